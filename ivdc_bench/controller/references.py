@@ -1,0 +1,89 @@
+"""The IVDC's estimator, targets and stability measure (thesis sections 4.1-4.2, 4.5).
+
+Everything here reads only what a production car measures (handwheel angle, yaw rate,
+lateral acceleration, speed) and the controller's own bicycle model; never the plant's truth.
+Angles in rad, rates in rad/s, except where the thesis defines a formula in degrees (eq. 4.8).
+
+References
+----------
+[1] W. Jung, MASc thesis, University of Windsor, 2020, eqs. 4.1-4.8, Fig. 4.5.
+[2] R. Rajamani, *Vehicle Dynamics and Control*, 2nd ed., Springer, 2012, s. 8.5 (bounds).
+"""
+
+import numpy as np
+
+from ..units import DEG, G
+
+#: Speed below which the controller's divisions by v_x use this floor [m/s].
+V_MIN_MPS = 1.0
+
+
+def side_slip_rate_estimate(ay_mps2, yaw_rate_rad_s, vx_mps):
+    """Estimated side-slip rate [rad/s]: ``beta_dot = a_y / v_x - r`` (eq. 4.1)."""
+    return ay_mps2 / np.maximum(vx_mps, V_MIN_MPS) - yaw_rate_rad_s
+
+
+def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
+    """Understeer coefficient [rad*s^2/m] ``k_u = m (l_r C_r - l_f C_f) / (2 L C_f C_r)`` (eq. 4.4).
+
+    C_f and C_r are per tire; the 2 accounts for two tires per axle.
+    """
+    wheelbase = lf_m + lr_m
+    return mass_kg * (lr_m * cr_n_per_rad - lf_m * cf_n_per_rad) / (2.0 * wheelbase * cf_n_per_rad * cr_n_per_rad)
+
+
+def desired_yaw_rate(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
+    """Steady-state bicycle yaw rate [rad/s]: ``r = v_x / (L + k_u v_x^2) * delta`` (eq. 4.3)."""
+    ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
+    return vx_mps / ((lf_m + lr_m) + ku * vx_mps ** 2) * delta_rad
+
+
+def desired_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
+    """Steady-state bicycle side slip [rad] (eq. 4.5, erratum: it is beta itself, not its rate).
+
+    ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) / (L + k_u v_x^2) * delta``.
+    """
+    wheelbase = lf_m + lr_m
+    ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
+    return (lr_m - lf_m * mass_kg * vx_mps ** 2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx_mps ** 2) * delta_rad
+
+
+def yaw_rate_bound(mu, vx_mps):
+    """Friction bound of the desired yaw rate [rad/s]: ``0.85 mu g / v_x`` (eq. 4.6)."""
+    return 0.85 * mu * G / np.maximum(vx_mps, V_MIN_MPS)
+
+
+def side_slip_bound(mu):
+    """Friction bound of the desired side slip [rad]: ``atan(0.02 mu g)`` (eq. 4.7; 10 deg at mu 0.9)."""
+    return np.arctan(0.02 * mu * G)
+
+
+def bounded(value, bound):
+    """``value`` clipped to ``[-bound, bound]`` (the saturation the thesis applies after 4.6-4.7)."""
+    return np.clip(value, -bound, bound)
+
+
+def stability_index(side_slip_rad, side_slip_rate_rad_s):
+    """Stability index chi of the beta-beta_dot phase plane (eq. 4.8), clipped to [0, 1].
+
+    ``chi = | beta_dot / 24 + 4 beta / 24 |`` with beta in deg and beta_dot in deg/s, as the
+    thesis (after He) defines it; chi < 1 is the stable region. Clipped to [0, 1] as the
+    adaptation gain and the variable AFS blend (eq. 5.2) use it.
+    """
+    chi = np.abs((side_slip_rate_rad_s / DEG) / 24.0 + 4.0 * (side_slip_rad / DEG) / 24.0)
+    return np.minimum(chi, 1.0)
+
+
+def stable_region_boundary(side_slip_rad):
+    """The two phase-plane lines chi = 1 [rad/s] for a given side slip [rad] (for plots)."""
+    beta_deg = np.asarray(side_slip_rad) / DEG
+    return (24.0 - 4.0 * beta_deg) * DEG, (-24.0 - 4.0 * beta_deg) * DEG
+
+
+def adaptation_gain(chi, chi_breakpoints, rho_values):
+    """Adaptation gain rho(chi) of Fig. 4.5: piecewise linear through the breakpoints [-].
+
+    The thesis gives rho only as a figure, so the breakpoints are configuration; rho = 1 puts
+    the whole corrective moment on the AFS, rho = 0 on the DYC (eq. 4.34).
+    """
+    return np.interp(chi, chi_breakpoints, rho_values)

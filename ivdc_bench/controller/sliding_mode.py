@@ -1,0 +1,99 @@
+"""The IVDC's sliding-mode laws (thesis sections 4.3-4.4, 4.7.1).
+
+* AFS side-slip control, integral terminal sliding mode (ITSM), eqs. 4.13-4.18;
+* AFS yaw-rate control, nonsingular fast terminal sliding mode (NFTSM), eqs. 4.19-4.24;
+* DYC side-slip control, NFTSM, eqs. 4.25-4.29;
+* sign-function substitutes of eq. 4.35.
+
+Pure functions on arrays, angles in rad. Errata handled (DESIGN.md s. 5):
+
+* eq. 4.23 drops the factor ``|psi_err_dot|^(2 - gamma_psi2)`` that its twin 4.29 has; the
+  standard NFTSM law has it, and so does :func:`nftsm_control` here.
+* eq. 4.28 writes the exponent ``beta_beta2`` for ``gamma_beta2``; eq. 4.29 writes
+  ``|beta_err|^(2-gamma) sgn(beta_err)`` where the NFTSM law has the error *rate*. Both laws
+  here use one NFTSM function with the error rate.
+
+References
+----------
+[1] W. Jung, MASc thesis, University of Windsor, 2020, ch. 4.
+[2] S. Mousavinejad et al., "Integrated control of ground vehicles dynamics via advanced
+    terminal sliding mode control", Vehicle System Dynamics 55(2), 2017.
+[3] Y. Feng, X. Yu, F. Han, "On nonsingular terminal sliding-mode control of nonlinear
+    systems", Automatica 49(6), 2013 (the NFTSM law).
+"""
+
+import numpy as np
+
+
+def sign_substitute(s, kind="exp", b=100.0):
+    """Substitute for sgn(s) (eq. 4.35): ``"sgn"``, ``"sat"`` (clip to [-1, 1]) or ``"exp"``.
+
+    ``"exp"`` is ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
+    so that large ``|b s|`` cannot overflow. The thesis uses ``exp`` with b = 100.
+    """
+    if kind == "exp":
+        return np.tanh(0.5 * b * s)
+    if kind == "sat":
+        return np.clip(s, -1.0, 1.0)
+    if kind == "sgn":
+        return np.sign(s)
+    raise ValueError(f"unknown sign substitute {kind!r} (expected 'sgn', 'sat' or 'exp')")
+
+
+def sig(x, power):
+    """``|x|^power * sgn(x)``: the odd power of the thesis's footnote to eq. 4.22."""
+    return np.abs(x) ** power * np.sign(x)
+
+
+def itsm_integrand(beta_err, alpha, beta, gamma):
+    """Integrand of the ITSM surface (eq. 4.16): ``alpha/2 e + beta/2^gamma sig(e, gamma)``."""
+    return 0.5 * alpha * beta_err + beta / 2.0 ** gamma * sig(beta_err, gamma)
+
+
+def itsm_surface(beta_err, beta_err_0, integral):
+    """ITSM surface ``s = e - e(0) + integral`` (eq. 4.16); ``integral`` of :func:`itsm_integrand`."""
+    return beta_err - beta_err_0 + integral
+
+
+def itsm_lateral_force(beta_err, yaw_rate, vx, s, mass_kg, alpha, beta, gamma, k, f_s):
+    """Lateral force command F_y* [N] of the ITSM side-slip law (eq. 4.17).
+
+    ``F_y* = -m v_x (alpha/2 e + beta/2^gamma sig(e,gamma) - r + alpha/2 s
+    + beta/sqrt(2) f(s) + k f(s))``, ``f`` the sign substitute evaluated at s (``f_s``).
+    """
+    return -mass_kg * vx * (itsm_integrand(beta_err, alpha, beta, gamma) - yaw_rate
+                            + 0.5 * alpha * s + beta / np.sqrt(2.0) * f_s + k * f_s)
+
+
+def road_wheel_angle_for_lateral_force(fy, side_slip, yaw_rate, vx, lf, lr, cf, cr):
+    """Road-wheel angle [rad] at which the linear bicycle makes lateral force ``fy`` (eq. 4.18).
+
+    ``delta = (F_y + 2 (C_f + C_r) beta - 2 (l_r C_r - l_f C_f) r / v_x) / (2 C_f)``.
+    """
+    return (fy + 2.0 * (cf + cr) * side_slip - 2.0 * (lr * cr - lf * cf) * yaw_rate / vx) / (2.0 * cf)
+
+
+def road_wheel_angle_for_yaw_moment(mz, side_slip, yaw_rate, vx, lf, lr, cf, cr):
+    """Road-wheel angle [rad] at which the linear bicycle makes yaw moment ``mz`` (eq. 4.24).
+
+    ``delta = (M_z - 2 (l_r C_r - l_f C_f) beta + 2 (l_f^2 C_f + l_r^2 C_r) r / v_x) / (2 l_f C_f)``.
+    """
+    return (mz - 2.0 * (lr * cr - lf * cf) * side_slip
+            + 2.0 * (lf ** 2 * cf + lr ** 2 * cr) * yaw_rate / vx) / (2.0 * lf * cf)
+
+
+def nftsm_surface(e, e_dot, alpha, beta, gamma1, gamma2):
+    """NFTSM surface ``s = e + alpha sig(e, gamma1) + beta sig(e_dot, gamma2)`` (eqs. 4.22, 4.28)."""
+    return e + alpha * sig(e, gamma1) + beta * sig(e_dot, gamma2)
+
+
+def nftsm_control(e, e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s):
+    """NFTSM reaching law, per unit inertia (eqs. 4.23 and 4.29, errata applied).
+
+    ``(1 + alpha gamma1 |e|^(gamma1-1)) / (beta gamma2) |e_dot|^(2-gamma2) f(e_dot)
+    + k1 f(s) + k2 s``; ``f_e_dot`` and ``f_s`` are the sign substitutes of e_dot and s.
+    M_AFS = -I_zz * this (eq. 4.23, yaw angle error e); M_DYC = +I_zz * this (eq. 4.29,
+    side-slip error e, whose second derivative has -M/I_zz by eq. 4.25).
+    """
+    return ((1.0 + alpha * gamma1 * np.abs(e) ** (gamma1 - 1.0)) / (beta * gamma2)
+            * np.abs(e_dot) ** (2.0 - gamma2) * f_e_dot + k1 * f_s + k2 * s)
