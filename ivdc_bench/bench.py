@@ -1,0 +1,163 @@
+"""The orchestrator: one bench config in, results on disk out. Reads like the lab procedure.
+
+``run_bench`` does what a homologation lab does for FMVSS 126 / UN R13-H, then the thesis's
+double lane changes:
+
+1. slowly increasing steer -> A (:mod:`ivdc_bench.procedures.sis`);
+2. the whole sine-with-dwell series, both directions, with and without the controller
+   (:mod:`ivdc_bench.procedures.swd`);
+3. the double-lane-change cases of Table 5.3 (:mod:`ivdc_bench.procedures.dlc`);
+4. the verdict, the comparison with the thesis's published values, the report.
+
+Each procedure's tables and time series are written as soon as it is done (a sweep
+interrupted later keeps them); ``summary.json`` is written last and the manifest then says
+``complete``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import time
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import __version__, results
+from .comparison import dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from .errors import ConfigError
+from .model_card import model_card
+from .procedures.context import context_from_config
+from .procedures.dlc import run_dlc
+from .procedures.sis import run_sis
+from .procedures.swd import run_swd
+
+
+def _now():
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _versions():
+    import pandas
+    import scipy
+
+    return {"ivdc_bench": __version__, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "pandas": pandas.__version__, "platform": platform.platform()}
+
+
+def _write_runs(run_dir, procedure, response):
+    for i, label in enumerate(response.labels):
+        results.write_timeseries(run_dir, procedure, label, response.to_pandas(i))
+
+
+def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], None]] = None,
+              render_report: bool = True) -> dict:
+    """Run every enabled procedure of ``loaded`` (a :class:`LoadedConfig`) into ``run_dir``.
+
+    Returns the summary dict (also written to ``run_dir/summary.json``).
+    """
+    cfg = loaded.config
+    procs = cfg.procedures
+    sis_cfg, swd_cfg, dlc_cfg = (p if (p is not None and p.enabled) else None
+                                 for p in (procs.sis, procs.swd, procs.dlc))
+    if swd_cfg is not None and sis_cfg is None and swd_cfg.amplitude_deg is None and not swd_cfg.fixed_amplitudes_deg:
+        raise ConfigError([(str(loaded.source), "procedures.swd.amplitude_deg",
+                            "the SwD series needs A: enable procedures.sis or give amplitude_deg")])
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / results.SUMMARY).unlink(missing_ok=True)
+    manifest = {
+        "status": "running", "config_source": str(loaded.source), "config_files": [str(f) for f in loaded.files],
+        "config": loaded.resolved, "versions": _versions(), "dt_s": cfg.simulation.dt_s,
+        "controller_period_s": cfg.simulation.controller_period_s,
+        "output_rate_hz": cfg.simulation.output_rate_hz, "started": _now(), "finished": None,
+        "procedures": {}, "wall_time_s": None,
+    }
+    results.write_json(run_dir / results.MANIFEST, manifest)
+    t_start = time.perf_counter()
+    ctx = context_from_config(cfg)
+    summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
+               "controller": _controller_summary(cfg), "model_card": model_card(cfg),
+               "tables": {}, "notes": []}
+
+    def step(name, fn):
+        t0 = time.perf_counter()
+        out = fn((lambda f: progress(name, f)) if progress else None)
+        manifest["procedures"][name] = {"wall_time_s": round(time.perf_counter() - t0, 3), "finished": _now()}
+        results.write_json(run_dir / results.MANIFEST, manifest)
+        return out
+
+    a_deg = None
+    if sis_cfg is not None:
+        resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
+        _write_runs(run_dir, "sis", resp)
+        results.write_table(run_dir, "sis", rows)
+        summary["sis"] = sis
+        summary["tables"]["sis"] = rows
+        summary["tables"]["sis_thesis"] = sis_comparison(sis)
+        results.write_table(run_dir, "sis_thesis", summary["tables"]["sis_thesis"])
+        a_deg = sis["a_deg"]
+    if swd_cfg is not None:
+        if swd_cfg.amplitude_deg is not None:
+            a_deg = swd_cfg.amplitude_deg
+        resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
+        _write_runs(run_dir, "swd", resp)
+        results.write_table(run_dir, "swd", rows)
+        summary["swd"] = swd
+        summary["tables"]["swd"] = rows
+        summary["tables"]["swd_thesis"] = swd_comparison(rows)
+        results.write_table(run_dir, "swd_thesis", summary["tables"]["swd_thesis"])
+    if dlc_cfg is not None:
+        resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
+        _write_runs(run_dir, "dlc", resp)
+        results.write_table(run_dir, "dlc", rows)
+        summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
+                          "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
+        summary["tables"]["dlc"] = rows
+        summary["tables"]["dlc_thesis"] = dlc_comparison(rows)
+        results.write_table(run_dir, "dlc_thesis", summary["tables"]["dlc_thesis"])
+        results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
+
+    summary["verdict"] = verdict(summary, swd_cfg)
+    manifest.update(status="complete", finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
+    summary["run"] = {k: manifest[k] for k in ("started", "finished", "wall_time_s", "dt_s", "versions")}
+    results.write_json(run_dir / results.SUMMARY, summary)
+    results.write_json(run_dir / results.MANIFEST, manifest)
+    if render_report:
+        from .report.render import write_report
+
+        write_report(run_dir)
+    return summary
+
+
+def verdict(summary: dict, swd_cfg) -> dict:
+    """The FMVSS 126 verdict: the controlled vehicle passes every SwD run of both series.
+
+    ``gated`` is False when no gated procedure ran (no SwD, or ``swd.gate: false``); then the
+    CLI exits 0 whatever the outcome.
+    """
+    swd = summary.get("swd")
+    if swd is None:
+        return {"gated": False, "passed": None, "text": "no FMVSS 126 sine-with-dwell series was run"}
+    v = swd["verdicts"]
+    judged = "controlled" if "controlled" in v else next(iter(v))
+    passed = bool(v[judged]["passed"])
+    enabled = summary["controller"]["enabled"] and summary["controller"]["mode"] == "actuate"
+    text = (f"{'PASS' if passed else 'FAIL'}: the {'controlled' if enabled else 'uncontrolled (controller off)'} "
+            f"vehicle {'passes' if passed else 'fails'} {v[judged]['n_passed']} of {v[judged]['n_runs']} "
+            f"sine-with-dwell runs ({summary['regulation']})")
+    return {"gated": bool(swd_cfg.gate), "passed": passed, "judged_vehicle": judged, "text": text,
+            "uncontrolled_passed": v.get("uncontrolled", {}).get("passed")}
+
+
+def _controller_summary(cfg) -> dict:
+    c = cfg.controller
+    return {"name": c.name, "enabled": c.enabled, "mode": c.mode, "gains": c.gains.name,
+            "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
+            "afs_distribution": c.afs.distribution, "weight_yaw": c.afs.weight_yaw,
+            "weight_side_slip": c.afs.weight_side_slip, "afs_max_angle_deg": c.afs.max_angle_deg,
+            "afs_max_rate_deg_s": c.afs.max_rate_deg_s, "sign_function": c.sign_function,
+            "sign_function_b": c.sign_function_b, "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s,
+            "max_brake_torque_nm": c.dyc.max_brake_torque_nm, "rho_chi": list(c.rho.chi),
+            "rho": list(c.rho.rho), "target_side_slip": c.target_side_slip}

@@ -1,0 +1,166 @@
+"""The command line: ``ivdc-bench run | report | validate``.
+
+Each command is thin: parse, load the config, call the library, map errors to exit codes.
+
+Exit codes: 0 the controlled vehicle passes FMVSS 126 (or no gated procedure ran, or
+``--no-gate``); 1 it fails; 2 bad usage or an invalid config; 3 an internal error.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import click
+
+from . import __version__
+from .errors import ConfigError, IvdcBenchError, ResultsError
+
+EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+def _config_problems(exc: ConfigError):
+    click.echo(f"error: invalid configuration ({len(exc.problems)} problem{'s' if len(exc.problems) != 1 else ''}):", err=True)
+    for f, k, m in exc.problems:
+        click.echo(f"  {f}: {k}: {m}" if k else f"  {f}: {m}", err=True)
+
+
+class _Progress:
+    """One status line on stderr per procedure (a TTY gets an updating line)."""
+
+    def __init__(self, quiet):
+        self.quiet = quiet
+        self.current = None
+        self.t0 = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, name, fraction):
+        if self.quiet:
+            return
+        if name != self.current:
+            if self.current is not None and self.tty:
+                click.echo("", err=True)
+            self.current = name
+            if not self.tty:
+                click.echo(f"  {name}: running", err=True)
+        if self.tty:
+            click.echo(f"\r  {name}: {100 * fraction:5.1f} %  ({time.perf_counter() - self.t0:6.1f} s)", err=True, nl=False)
+
+    def close(self):
+        if not self.quiet and self.tty and self.current is not None:
+            click.echo("", err=True)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="ivdc-bench")
+def cli():
+    """ivdc-bench: FMVSS 126 / UN R13-H homologation bench for integrated vehicle dynamics
+    control (active front steering + differential-braking yaw-moment control).
+
+    \b
+    ivdc-bench run configs/fmvss126.yaml     SIS -> A, full SwD sweep (+/- controller), DLC cases
+    ivdc-bench report reports/fmvss126/      re-render the HTML report from results on disk
+    ivdc-bench validate configs/fmvss126.yaml
+
+    Exit codes: 0 pass (or nothing gated), 1 the controlled vehicle fails FMVSS 126,
+    2 bad usage or config, 3 internal error.
+    """
+
+
+@cli.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Results directory (default: the config's output.directory, else reports/<config name>/).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Override a config key, e.g. --set road.mu=0.5 (repeatable).")
+@click.option("--no-gate", is_flag=True, help="Exit 0 on a completed run even if FMVSS 126 fails.")
+@click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress display; only the verdict line.")
+def run(config, output, overrides, no_gate, no_report, quiet):
+    """Run every procedure of CONFIG and write results, tables and the report.
+
+    SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
+    directions with and without the controller, then the double-lane-change cases. The exit
+    code is the FMVSS 126 verdict of the controlled vehicle.
+    """
+    from .bench import run_bench
+    from .config import load_config
+
+    try:
+        loaded = load_config(config, overrides)
+    except ConfigError as exc:
+        _config_problems(exc)
+        sys.exit(EXIT_USAGE)
+    run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
+                         else Path("reports") / Path(config).stem)
+    progress = _Progress(quiet)
+    if not quiet:
+        click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
+    try:
+        summary = run_bench(loaded, run_dir, progress=progress, render_report=not no_report)
+    except ConfigError as exc:
+        progress.close()
+        _config_problems(exc)
+        sys.exit(EXIT_USAGE)
+    except IvdcBenchError as exc:
+        progress.close()
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_INTERNAL)
+    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
+        progress.close()
+        traceback.print_exc()
+        click.echo("internal error: please report it with the traceback above", err=True)
+        sys.exit(EXIT_INTERNAL)
+    progress.close()
+    v = summary["verdict"]
+    click.echo(v["text"])
+    if not quiet:
+        click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
+    if v["gated"] and v["passed"] is False and not no_gate:
+        sys.exit(EXIT_FAIL)
+    sys.exit(EXIT_PASS)
+
+
+@cli.command()
+@click.argument("run_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.option("-o", "--output", "output", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Report file (default: RUN_DIR/report.html).")
+def report(run_dir, output):
+    """Render the HTML report of RUN_DIR from the results on disk alone."""
+    from .report.render import write_report
+
+    try:
+        path = write_report(run_dir, output)
+    except ResultsError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_USAGE)
+    except Exception:  # noqa: BLE001
+        traceback.print_exc()
+        sys.exit(EXIT_INTERNAL)
+    click.echo(str(path))
+
+
+@cli.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a config key (repeatable).")
+def validate(config, overrides):
+    """Check CONFIG (and every file it extends) against the schema; list every problem."""
+    from .config import load_config
+
+    try:
+        loaded = load_config(config, overrides)
+    except ConfigError as exc:
+        _config_problems(exc)
+        sys.exit(EXIT_USAGE)
+    click.echo(f"{config}: valid ({len(loaded.files)} file{'s' if len(loaded.files) != 1 else ''}: "
+               + ", ".join(str(f) for f in loaded.files) + ")")
+
+
+def main():
+    cli(prog_name="ivdc-bench")
+
+
+if __name__ == "__main__":
+    main()

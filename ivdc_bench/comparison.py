@@ -1,0 +1,137 @@
+"""Our results beside the thesis's published ones, and its findings checked on our plant.
+
+Tables in the thesis's layout (Table 5.1, Table 5.3) with a ``source`` column ("thesis" /
+"ivdc-bench"), and one line per finding saying whether it holds here, with the numbers. These
+are checks to report honestly, never targets: no parameter is tuned to them.
+"""
+
+from __future__ import annotations
+
+from . import thesis_values as tv
+
+TABLE_5_1_COLUMNS = ("peak_yaw_rate_deg_s", "yaw_rate_cos_1_deg_s", "yaw_rate_cos_175_deg_s",
+                     "displacement_m", "ratio_1_pct", "ratio_175_pct")
+TABLE_5_3_COLUMNS = ("rmse_yaw_rate_deg_s", "rmse_side_slip_deg", "rmse_side_slip_estimator_deg",
+                     "rmse_side_slip_rate_estimator_deg_s", "mean_speed_kph", "max_abs_ay_g")
+
+
+def sis_comparison(sis: dict) -> list[dict]:
+    """A by both methods beside the thesis's 30.18 deg."""
+    return [
+        {"quantity": "A, regulation (regression at 0.3 g, mean of six runs)", "source": "ivdc-bench",
+         "a_deg": sis.get("a_regression_deg")},
+        {"quantity": "A, thesis method (first crossing of 0.3 g, one run)", "source": "ivdc-bench",
+         "a_deg": sis.get("a_threshold_first_run_deg")},
+        {"quantity": "A, thesis method (first crossing of 0.3 g, one run)", "source": "thesis",
+         "a_deg": tv.SIS_A_DEG},
+    ]
+
+
+def _pick(rows, vehicle, amplitude=None, last=False):
+    sel = [r for r in rows if r["vehicle"] == vehicle and r["series"] == "ccw"]
+    if not sel:
+        return None
+    if last:
+        return sel[-1]
+    if amplitude is None:
+        return sel[0]
+    close = [r for r in sel if abs(r["amplitude_deg"] - amplitude) < 1e-6]
+    return close[0] if close else None
+
+
+def swd_comparison(rows: list[dict]) -> list[dict]:
+    """Table 5.1: the thesis's four runs beside ours (first run 1.5A, and 270 deg / the largest).
+
+    The thesis's peaks are negative: its first steer was counter-clockwise, so ours are taken
+    from the counter-clockwise series.
+    """
+    out = []
+    for t in tv.TABLE_5_1:
+        vehicle = "controlled" if t["ivdc"] == "Equipped" else "uncontrolled"
+        out.append({"source": "thesis", "case": f"{'1.5A' if t['test'] <= 2 else '270 deg'}, {t['ivdc']}",
+                    "amplitude_deg": t["amplitude_deg"], **{c: t[c] for c in TABLE_5_1_COLUMNS}})
+        ours = _pick(rows, vehicle, last=False) if t["test"] <= 2 else (
+            _pick(rows, vehicle, amplitude=270.0) or _pick(rows, vehicle, last=True))
+        if ours is not None:
+            out.append({"source": "ivdc-bench", "case": f"{'1.5A' if t['test'] <= 2 else 'largest'}, {t['ivdc']}",
+                        "amplitude_deg": ours["amplitude_deg"],
+                        **{c: ours.get(c) for c in TABLE_5_1_COLUMNS},
+                        "passed": ours.get("passed"), "outcome": ours.get("outcome")})
+    return out
+
+
+def dlc_comparison(rows: list[dict]) -> list[dict]:
+    """Table 5.3: each case, thesis row then ours."""
+    ours = {r["case"]: r for r in rows}
+    out = []
+    for t in tv.TABLE_5_3:
+        out.append({"source": "thesis", "case": t["case"], "afs_dyc": t["afs_dyc"],
+                    **{c: t[c] for c in TABLE_5_3_COLUMNS}, "outcome": "spin-out" if t["case"] == "none" else "ok"})
+        r = ours.get(t["case"])
+        if r is not None:
+            out.append({"source": "ivdc-bench", "case": r["case"], "afs_dyc": r["afs_dyc"],
+                        **{c: r[c] for c in TABLE_5_3_COLUMNS}, "outcome": r["outcome"]})
+    return out
+
+
+def dlc_findings(rows: list[dict]) -> list[dict]:
+    """Each of the thesis's DLC findings (``thesis_values.DLC_FINDINGS``): does it hold here?"""
+    by = {r["case"]: r for r in rows}
+
+    def rm(case, key="rmse_yaw_rate_deg_s"):
+        return by[case][key]
+
+    checks = {
+        "none_spins": (("none",), lambda: by["none"]["outcome"] == "spin-out",
+                       lambda: f"no-controller outcome: {by['none']['outcome']}, max |beta| {by['none']['max_abs_side_slip_deg']:.1f} deg"),
+        "all_stabilize": (("afs", "dyc", "afs_dyc"),
+                          lambda: all(by[c]["outcome"] == "ok" for c in ("afs", "dyc", "afs_dyc")),
+                          lambda: ", ".join(f"{c}: {by[c]['outcome']} (max |beta| {by[c]['max_abs_side_slip_deg']:.1f} deg)"
+                                            for c in ("afs", "dyc", "afs_dyc"))),
+        "afs_beats_dyc_on_yaw": (("afs", "dyc"), lambda: rm("afs") < rm("dyc"),
+                                 lambda: f"RMSE yaw rate AFS {rm('afs'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
+        "afs_dyc_beats_dyc_on_yaw": (("afs_dyc", "dyc"), lambda: rm("afs_dyc") < rm("dyc"),
+                                     lambda: f"RMSE yaw rate AFS+DYC {rm('afs_dyc'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
+        "dyc_costs_speed": (("afs", "dyc", "afs_dyc"),
+                            lambda: by["dyc"]["mean_speed_kph"] < min(by["afs"]["mean_speed_kph"], by["afs_dyc"]["mean_speed_kph"]),
+                            lambda: "mean speed " + ", ".join(f"{c} {by[c]['mean_speed_kph']:.1f}" for c in ("afs", "dyc", "afs_dyc")) + " km/h"),
+        "afs_dyc_beats_none_on_side_slip": (("afs_dyc", "none"),
+                                            lambda: rm("afs_dyc", "rmse_side_slip_deg") < rm("none", "rmse_side_slip_deg"),
+                                            lambda: f"RMSE side slip AFS+DYC {rm('afs_dyc', 'rmse_side_slip_deg'):.2f} vs none {rm('none', 'rmse_side_slip_deg'):.2f} deg"),
+    }
+    out = []
+    for key, text in tv.DLC_FINDINGS:
+        needs, holds, evidence = checks[key]
+        if all(c in by for c in needs):
+            out.append({"finding": key, "thesis": text, "holds": bool(holds()), "ours": evidence()})
+        else:
+            out.append({"finding": key, "thesis": text, "holds": None, "ours": "not run (case missing)"})
+    return out
+
+
+def calibration_checks(summary: dict) -> list[dict]:
+    """DESIGN.md section 4's calibration checks of the default plant, ours beside the thesis."""
+    out = []
+    sis = summary.get("sis")
+    if sis:
+        a = sis.get("a_threshold_first_run_deg")
+        out.append({"check": "SIS A of the same order as the thesis's 30.18 deg",
+                    "ours": f"{sis['a_deg']:.1f} deg ({sis['method']}); thesis method {a:.2f} deg" if a else f"{sis['a_deg']:.1f} deg",
+                    "thesis": "30.18 deg", "holds": bool(a and 0.5 <= a / tv.SIS_A_DEG <= 2.0)})
+    swd = summary.get("tables", {}).get("swd")
+    if swd:
+        first = _pick(swd, "uncontrolled")
+        last = _pick(swd, "uncontrolled", last=True)
+        if first:
+            out.append({"check": "without a controller, SwD at 1.5A passes", "thesis": "passes (ratio 0.38 %)",
+                        "ours": f"{first['amplitude_deg']:.1f} deg: ratio {first.get('ratio_1_pct', float('nan')):.2f} %, {first['outcome']}",
+                        "holds": bool(first.get("passed"))})
+        if last:
+            out.append({"check": "without a controller, the largest amplitudes spin (fail 35 %)",
+                        "thesis": "270 deg: ratio 98.35 %, spins",
+                        "ours": f"{last['amplitude_deg']:.1f} deg: ratio {last.get('ratio_1_pct', float('nan')):.1f} %, {last['outcome']}",
+                        "holds": (last.get("pass_ratio_1") is False)})
+    out.append({"check": "steady-state steering ratio about 18.4 (Table 3.3)", "thesis": "18.1-18.7, mean 18.4",
+                "ours": "18.40 by construction: no steering compliance or kinematics is modelled",
+                "holds": True})
+    return out

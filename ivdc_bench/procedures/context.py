@@ -1,0 +1,70 @@
+"""What every procedure needs to plan runs: the plant, the controller, the settings.
+
+Built once from a validated config (:func:`context_from_config`); the procedures then make
+:class:`ivdc_bench.simulation.Batch` objects with :func:`make_batch`, so the closed loop is
+wired in one place.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from .. import simulation as sim
+from ..controller.ivdc import params_from_config as controller_params
+from ..units import DEG
+from ..vehicle import VehicleParams, params_from_config as vehicle_params
+
+
+class BenchContext(NamedTuple):
+    vehicle: VehicleParams
+    controller_config: object   # the validated controller config model
+    controller_enabled: bool    # False: every run is "observe only"
+    controller_actuates: bool   # mode == "actuate"
+    road_mu: float
+    settings: sim.Settings
+    mass_kg: float
+    gvwr_kg: float
+
+
+def context_from_config(cfg) -> BenchContext:
+    """The :class:`BenchContext` of a validated :class:`BenchConfig`."""
+    s, c = cfg.simulation, cfg.controller
+    abort = s.max_side_slip_abort_deg
+    settings = sim.Settings(
+        dt_s=s.dt_s, controller_period_s=s.controller_period_s, output_rate_hz=s.output_rate_hz,
+        afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
+        spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
+        abort_side_slip_rad=np.inf if abort is None else abort * DEG)
+    return BenchContext(
+        vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
+        controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
+        mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg)
+
+
+def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
+               afs, dyc, t_end_s, rho_override=np.nan):
+    """A batch and its controller parameters. ``afs``/``dyc``: (n,) bool, the cases' wishes;
+    they act only if the controller is enabled and in ``actuate`` mode and the subsystem is on.
+    """
+    n = len(labels)
+    c = ctx.controller_config
+    on = ctx.controller_enabled and ctx.controller_actuates
+    afs = np.broadcast_to(np.asarray(afs, bool), (n,)) & on & c.afs.enabled
+    dyc = np.broadcast_to(np.asarray(dyc, bool), (n,)) & on & c.dyc.enabled
+    speed = np.broadcast_to(np.asarray(speed_mps, float), (n,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (n,)).copy()
+    batch = sim.Batch(handwheel=handwheel, initial_speed_mps=speed,
+                      target_speed_mps=speed if hold_speed else np.full(n, np.nan), mu=mu,
+                      actuate_afs=afs, actuate_dyc=dyc, t_end_s=t_end_s, labels=tuple(labels))
+    rho = np.broadcast_to(np.asarray(rho_override, float), (n,))
+    if c.rho_override is not None:
+        rho = np.where(np.isnan(rho), c.rho_override, rho)
+    params = controller_params(c, mu, rho, n)   # the ECU assumes the road's mu (ideal estimate)
+    return batch, params
+
+
+def simulate(ctx: BenchContext, batch, params, spin_heading_rad: Optional[float] = None, progress=None):
+    settings = ctx.settings._replace(spin_heading_rad=spin_heading_rad)
+    return sim.simulate(ctx.vehicle, params, batch, settings, progress)

@@ -1,0 +1,65 @@
+"""The thesis's open-loop double lane change cases (section 5.4, Table 5.3).
+
+Handwheel profile of :func:`ivdc_bench.maneuvers.dlc_handwheel` (600 deg, steering done at
+7.22 s, run to 10 s), speed held at 120 km/h, mu 0.85. Four cases: ``none`` (the controller
+observes only, as the thesis's reference row), ``afs`` (AFS acts, rho fixed at 1 as in
+section 5.4.1), ``dyc`` (DYC acts, rho fixed at 0 as in section 5.4.2), ``afs_dyc`` (both, rho
+from the stability index, eq. 4.34). A spin-out here is a body side slip beyond the configured
+bound only: an open-loop DLC with a yaw-limiting controller may end at a large heading change
+without skidding, and that is not a spin.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import maneuvers
+from ..metrics import run_metrics
+from ..units import DEG, KPH
+from .context import BenchContext, make_batch, simulate
+
+#: case -> (AFS acts, DYC acts, rho override (nan = rho(chi)), label as the thesis's Table 5.3)
+CASES = {
+    "none": (False, False, np.nan, "None"),
+    "afs": (True, False, 1.0, "AFS"),
+    "dyc": (False, True, 0.0, "DYC"),
+    "afs_dyc": (True, True, np.nan, "AFS, DYC"),
+}
+
+
+def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
+    """Simulate the configured DLC cases in one batch.
+
+    Returns ``(response, rows)``: the :class:`ivdc_bench.simulation.Response` and one Table
+    5.3-style row per case (RMSEs by eq. 4.37, mean speed, max a_y, outcome).
+    """
+    cases = list(dlc_cfg.cases)
+    amp = dlc_cfg.amplitude_deg * DEG
+    t0, lc, hold = dlc_cfg.t_start_s, dlc_cfg.lane_change_s, dlc_cfg.hold_s
+    mu = ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu
+
+    def handwheel(t):
+        return maneuvers.dlc_handwheel(t, amp, t_start_s=t0, lane_change_s=lc, hold_s=hold)
+
+    batch, params = make_batch(
+        ctx, handwheel, [f"dlc_{c}" for c in cases], speed_mps=dlc_cfg.speed_kph * KPH,
+        hold_speed=True, mu=mu, afs=[CASES[c][0] for c in cases], dyc=[CASES[c][1] for c in cases],
+        t_end_s=dlc_cfg.end_s, rho_override=[CASES[c][2] for c in cases])
+    response = simulate(ctx, batch, params, spin_heading_rad=None, progress=progress)
+    rows = []
+    for i, case in enumerate(cases):
+        run = response.run(i)
+        heading = run["heading_rad"]
+        rows.append({
+            "run_id": batch.labels[i], "case": case, "afs_dyc": CASES[case][3],
+            "afs_actuated": bool(batch.actuate_afs[i]), "dyc_actuated": bool(batch.actuate_dyc[i]),
+            **run_metrics(run),
+            "final_lateral_position_m": float(run["y_m"][-1]),
+            "final_heading_deg": float(heading[-1] / DEG),
+            "outcome": response.outcome[i],
+            "event_time_s": float(response.event_time_s[i]),
+            "mu": float(mu), "amplitude_deg": float(dlc_cfg.amplitude_deg),
+            "speed_kph": float(dlc_cfg.speed_kph),
+            "end_of_steer_s": float(maneuvers.dlc_end_of_steer(t0, lc, hold)),
+        })
+    return response, rows

@@ -1,0 +1,78 @@
+"""Slowly increasing steer (49 CFR 571.126 S7.6): six ramps -> the steering amplitude A.
+
+Three runs counter-clockwise and three clockwise at 80 km/h held, handwheel ramp 13.5 deg/s,
+the vehicle as tested (ESC on by default, as the regulation runs every test). Each run's A by
+the regulation's regression at 0.3 g and by the thesis's first-crossing method; the final A is
+the mean of the six |A| by the configured method, rounded to 0.1 deg (S7.6.1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import maneuvers
+from ..errors import DataError
+from ..units import DEG, KPH
+from . import fmvss126
+from .context import BenchContext, make_batch, simulate
+
+
+def run_sis(ctx: BenchContext, sis_cfg, progress=None):
+    """Simulate and judge the SIS runs.
+
+    Returns ``(response, rows, result)``: the simulation response, one row per run (both
+    methods' A), and a dict with the final A [deg] by each method and the method used.
+    """
+    n_dir = sis_cfg.runs_per_direction
+    directions = np.array([+1] * n_dir + [-1] * n_dir, float)
+    labels = [f"sis_{'ccw' if d > 0 else 'cw'}_{i % n_dir + 1}" for i, d in enumerate(directions)]
+    rate = sis_cfg.steer_rate_deg_s * DEG
+    t0 = sis_cfg.settle_s
+
+    def handwheel(t):
+        return maneuvers.sis_handwheel(t, rate, directions, t_start_s=t0)
+
+    on = sis_cfg.controller == "on"
+    batch, params = make_batch(ctx, handwheel, labels, speed_mps=sis_cfg.speed_kph * KPH,
+                               hold_speed=True, mu=ctx.road_mu, afs=on, dyc=on,
+                               t_end_s=t0 + sis_cfg.ramp_duration_s)
+    response = simulate(ctx, batch, params, progress=progress)
+    rows, regression, threshold = [], [], []
+    for i, label in enumerate(labels):
+        run = response.run(i)
+        row = {"run_id": label, "direction": "ccw" if directions[i] > 0 else "cw",
+               "outcome": response.outcome[i], "max_abs_ay_g": float(np.max(np.abs(run["ay_mps2"])) / 9.80665)}
+        try:
+            reg = fmvss126.sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
+                                                    window_g=tuple(sis_cfg.fit_window_g),
+                                                    target_g=sis_cfg.target_g)
+            regression.append(reg)
+            row.update(a_regression_deg=reg.a_abs_rad / DEG, slope_deg_per_g=reg.slope_rad_per_mps2 / DEG * 9.80665,
+                       intercept_deg=reg.intercept_rad / DEG, fit_points=reg.n_points,
+                       window_low_g=reg.window_low_mps2 / 9.80665, window_high_g=reg.window_high_mps2 / 9.80665,
+                       zeroing_start_s=reg.zeroing_start_s, zeroing_end_s=reg.zeroing_end_s,
+                       notes="; ".join(reg.notes))
+        except DataError as exc:
+            row.update(a_regression_deg=None, error=str(exc))
+        try:
+            thr = fmvss126.sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
+                                                   target_g=sis_cfg.target_g)
+            threshold.append(thr)
+            row.update(a_threshold_deg=thr.a_abs_rad / DEG, t_threshold_s=thr.t_target_s - t0)
+        except DataError as exc:
+            row.update(a_threshold_deg=None, error=str(exc))
+        rows.append(row)
+    chosen = regression if sis_cfg.method == "regression" else threshold
+    if len(chosen) < len(labels):
+        raise DataError(f"SIS: A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "
+                        f"({'; '.join(r.get('error', '') for r in rows if r.get('error'))})")
+    result = {
+        "a_deg": fmvss126.final_sis_amplitude(chosen) / DEG,
+        "method": sis_cfg.method,
+        "a_regression_deg": fmvss126.final_sis_amplitude(regression) / DEG if regression else None,
+        "a_threshold_deg": (float(np.mean([r.a_abs_rad for r in threshold])) / DEG) if threshold else None,
+        "a_threshold_first_run_deg": threshold[0].a_abs_rad / DEG if threshold else None,
+        "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,
+        "controller": sis_cfg.controller, "runs": len(labels),
+    }
+    return response, rows, result

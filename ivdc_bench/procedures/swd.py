@@ -1,0 +1,97 @@
+"""Sine with dwell (49 CFR 571.126 S7.9) over the amplitude series, judged by S5.2.
+
+Every amplitude of the series (1.5A, 2.0A, ... up to max(6.5A, 270 deg), capped at 300 deg;
+:func:`ivdc_bench.procedures.fmvss126.swd_amplitude_series`) in both directions, for the
+controlled vehicle and the uncontrolled baseline (the same car with its controller observing
+only), all in one batch. The car coasts from 80 km/h. Each run's recorded signals are judged
+by the evaluator that also judges measured logs (:func:`fmvss126.evaluate_swd`), from the
+recorded 200 Hz channels only: handwheel angle, yaw rate, lateral acceleration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import maneuvers
+from ..errors import DataError
+from ..metrics import run_metrics
+from ..units import DEG, KPH
+from . import fmvss126
+from .context import BenchContext, make_batch, simulate
+
+
+def plan_amplitudes(swd_cfg, a_deg):
+    """The amplitudes [deg] of each series: the configured fixed list or the regulation's."""
+    if swd_cfg.fixed_amplitudes_deg:
+        return [float(a) for a in swd_cfg.fixed_amplitudes_deg]
+    return [float(a) for a in fmvss126.swd_amplitude_series(a_deg * DEG) / DEG]
+
+
+def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, progress=None):
+    """Simulate and judge the SwD series. Returns ``(response, rows, verdicts)``."""
+    amps = plan_amplitudes(swd_cfg, a_deg)
+    plan = [(veh, d, k, a) for veh in swd_cfg.vehicles for d in swd_cfg.directions
+            for k, a in enumerate(amps, start=1)]
+    labels = [f"swd_{veh}_{d}_{k:02d}" for veh, d, k, _ in plan]
+    amp = np.array([a for *_, a in plan]) * DEG
+    direction = np.array([+1.0 if d == "ccw" else -1.0 for _, d, _, _ in plan])
+    controlled = np.array([veh == "controlled" for veh, *_ in plan])
+    t0, f, dwell = swd_cfg.settle_s, swd_cfg.frequency_hz, swd_cfg.dwell_s
+    t_cos = float(maneuvers.swd_cos_time(t0, f, dwell))
+
+    def handwheel(t):
+        return maneuvers.swd_handwheel(t, amp, direction, frequency_hz=f, dwell_s=dwell, t_start_s=t0)
+
+    batch, params = make_batch(ctx, handwheel, labels, speed_mps=swd_cfg.speed_kph * KPH,
+                               hold_speed=(swd_cfg.longitudinal == "hold"), mu=ctx.road_mu,
+                               afs=controlled, dyc=controlled, t_end_s=t_cos + swd_cfg.post_steer_s)
+    response = simulate(ctx, batch, params, spin_heading_rad=spin_heading_deg * DEG, progress=progress)
+
+    rows = []
+    for i, (veh, d, k, a) in enumerate(plan):
+        run = response.run(i)
+        row = {"run_id": labels[i], "vehicle": veh, "series": d, "run": k, "amplitude_deg": a,
+               "amplitude_over_a": a / a_deg if a_deg else None,
+               "controller_actuates": bool(batch.actuate_afs[i] or batch.actuate_dyc[i]),
+               "outcome": response.outcome[i], "event_time_s": float(response.event_time_s[i])}
+        try:
+            ev = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
+                                       run["ay_mps2"], a_rad=a_deg * DEG, amplitude_rad=a * DEG,
+                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction[i]))
+            t_eval = ev.bos_s + fmvss126.LATERAL_DISPLACEMENT_TIME_S
+            y_true = (np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"]))
+            row.update({
+                "peak_yaw_rate_deg_s": ev.peak_yaw_rate_rad_s / DEG, "t_peak_s": ev.t_peak_s,
+                "yaw_rate_cos_1_deg_s": ev.yaw_rate_cos_1_rad_s / DEG,
+                "yaw_rate_cos_175_deg_s": ev.yaw_rate_cos_175_rad_s / DEG,
+                "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
+                "displacement_m": ev.lateral_displacement_m,
+                "displacement_true_m": float(y_true * direction[i]),
+                "displacement_limit_m": ev.displacement_limit_m,
+                "responsiveness_applies": ev.responsiveness_applies,
+                "pass_ratio_1": ev.pass_ratio_1, "pass_ratio_175": ev.pass_ratio_175,
+                "pass_responsiveness": ev.pass_responsiveness, "passed": ev.passed,
+                "bos_s": ev.bos_s, "cos_s": ev.cos_s, "zeroing_fallback": ev.zeroing_fallback,
+                "notes": "; ".join(ev.notes),
+            })
+        except DataError as exc:
+            row.update({"passed": False, "pass_ratio_1": False, "pass_ratio_175": False,
+                        "pass_responsiveness": None, "responsiveness_applies": False,
+                        "error": str(exc), "notes": f"not evaluable: {exc}"})
+        row.update({k2: v for k2, v in run_metrics(run).items()
+                    if k2 in ("rmse_yaw_rate_deg_s", "max_abs_side_slip_deg", "mean_speed_kph")})
+        row["final_heading_deg"] = float(run["heading_rad"][-1] / DEG)
+        rows.append(row)
+
+    verdicts = {}
+    for veh in swd_cfg.vehicles:
+        sel = [r for r in rows if r["vehicle"] == veh]
+        v = fmvss126.series_verdict([
+            {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
+             "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
+             "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}
+            for r in sel])
+        v["first_failing_run_id"] = None if v["first_failing_run"] is None else sel[v["first_failing_run"]]["run_id"]
+        v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in sel)
+        verdicts[veh] = v
+    return response, rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}

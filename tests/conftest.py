@@ -1,0 +1,30 @@
+"""Shared fixtures: the shipped default vehicle and controller, built from configs/."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ivdc_bench.config import load_config
+from ivdc_bench.controller.ivdc import params_from_config as controller_params
+from ivdc_bench.vehicle import params_from_config as vehicle_params
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIGS = REPO / "configs"
+
+
+@pytest.fixture(scope="session")
+def default_config():
+    return load_config(CONFIGS / "fmvss126.yaml").config
+
+
+@pytest.fixture(scope="session")
+def vehicle(default_config):
+    return vehicle_params(default_config.vehicle)
+
+
+@pytest.fixture
+def controller_factory(default_config):
+    def make(n, mu=0.9, rho_override=np.nan, controller=None):
+        return controller_params(controller or default_config.controller, mu, rho_override, n)
+    return make

@@ -1,0 +1,65 @@
+"""Sign substitutes (eq. 4.35) and the ITSM / NFTSM laws (eqs. 4.16-4.29, errata applied)."""
+
+import numpy as np
+import pytest
+
+from ivdc_bench.controller import sliding_mode as smc
+
+
+def test_exp_substitute_is_the_thesis_formula():
+    s = np.linspace(-0.05, 0.05, 101)
+    b = 100.0
+    expected = (np.exp(b * s) - 1) / (np.exp(b * s) + 1)
+    assert np.allclose(smc.sign_substitute(s, "exp", b), expected, atol=1e-14)
+    assert smc.sign_substitute(np.array([1e6]), "exp", b)[0] == 1.0  # no overflow
+
+
+def test_sat_and_sgn():
+    s = np.array([-3.0, -0.5, 0.0, 0.5, 3.0])
+    assert smc.sign_substitute(s, "sat").tolist() == [-1.0, -0.5, 0.0, 0.5, 1.0]
+    assert smc.sign_substitute(s, "sgn").tolist() == [-1.0, -1.0, 0.0, 1.0, 1.0]
+    with pytest.raises(ValueError):
+        smc.sign_substitute(s, "tanh")
+
+
+def test_sig_is_odd():
+    x = np.array([-2.0, 2.0])
+    assert smc.sig(x, 2.5).tolist() == pytest.approx([-(2 ** 2.5), 2 ** 2.5])
+
+
+def test_nftsm_control_has_the_error_rate_factor():
+    """Erratum of 4.23/4.29: the first term scales with |e_dot|^(2-gamma2) sgn(e_dot)."""
+    args = dict(alpha=2.1, beta=0.009, gamma1=1.305, gamma2=1.285, k1=0.0, k2=0.0)
+    e, s = 0.1, 0.0
+    u1 = smc.nftsm_control(e, 0.2, s, f_e_dot=1.0, f_s=0.0, **args)
+    u2 = smc.nftsm_control(e, 0.4, s, f_e_dot=1.0, f_s=0.0, **args)
+    assert u2 / u1 == pytest.approx(2 ** (2 - 1.285))
+    assert smc.nftsm_control(e, 0.0, s, f_e_dot=0.0, f_s=0.0, **args) == 0.0
+    expected = (1 + 2.1 * 1.305 * 0.1 ** 0.305) / (0.009 * 1.285) * 0.2 ** (2 - 1.285)
+    assert u1 == pytest.approx(expected)
+
+
+def test_nftsm_surface():
+    s = smc.nftsm_surface(0.1, -0.2, 2.0, 0.5, 1.3, 1.2)
+    assert s == pytest.approx(0.1 + 2.0 * 0.1 ** 1.3 - 0.5 * 0.2 ** 1.2)
+
+
+def test_itsm_law_drives_the_error_dynamics_eq_4_13():
+    """With F_y* of 4.17, eq. 4.13 gives e_dot = -(a/2 e + b/2^g sig(e,g)) - a/2 s - (b/sqrt2 + k) f(s)."""
+    m, vx, r, e, s = 1300.0, 20.0, 0.1, 0.02, 0.01
+    a, b, g, k = 1.5, 0.045, 0.6, 0.05
+    fs = smc.sign_substitute(s, "exp", 100.0)
+    fy = smc.itsm_lateral_force(e, r, vx, s, m, a, b, g, k, fs)
+    e_dot = -r + fy / (m * vx)
+    assert e_dot == pytest.approx(-(smc.itsm_integrand(e, a, b, g) + a / 2 * s + (b / np.sqrt(2) + k) * fs))
+
+
+def test_wheel_angles_invert_the_linear_bicycle():
+    lf, lr, cf, cr, vx = 1.2247, 1.4373, 40000.0, 40000.0, 20.0
+    beta, r, delta = 0.01, 0.2, 0.03
+    a_f = beta + lf * r / vx - delta  # eq. 4.11
+    a_r = beta - lr * r / vx          # eq. 4.12
+    fy = -2 * cf * a_f - 2 * cr * a_r  # eqs. 4.9-4.10
+    mz = -2 * cf * a_f * lf + 2 * cr * a_r * lr
+    assert smc.road_wheel_angle_for_lateral_force(fy, beta, r, vx, lf, lr, cf, cr) == pytest.approx(delta)
+    assert smc.road_wheel_angle_for_yaw_moment(mz, beta, r, vx, lf, lr, cf, cr) == pytest.approx(delta)

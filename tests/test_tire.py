@@ -1,0 +1,79 @@
+"""Tire curves against closed-form answers (slope, peak, sliding value, friction ellipse)."""
+
+import numpy as np
+import pytest
+
+from ivdc_bench.tire import (cornering_stiffness, magic_formula, make_tire_params, peak_argument,
+                             peak_friction, tire_forces)
+
+
+@pytest.fixture
+def tire(vehicle):
+    return vehicle.tire
+
+
+def test_cornering_stiffness_at_nominal_load_is_the_controllers_40_kN(tire):
+    # p_Ky1 * Fz0 * sin(2 atan(1/2)) = 15.6 * 3200 * 0.8
+    assert cornering_stiffness(tire.nominal_load_n, tire) == pytest.approx(15.6 * 3200 * 0.8, rel=1e-12)
+    assert cornering_stiffness(tire.nominal_load_n, tire) == pytest.approx(40000, rel=0.01)
+
+
+def test_lateral_slope_at_zero_slip_is_minus_cornering_stiffness(tire):
+    fz = np.array([2000.0, 3200.0, 4500.0])
+    a = 1e-5
+    _, fy = tire_forces(0.0, a, fz, 0.9, tire)
+    assert np.allclose(fy / a, -cornering_stiffness(fz, tire), rtol=1e-4)
+
+
+def test_longitudinal_slope_at_zero_slip(tire):
+    fz = np.array([2000.0, 3200.0, 4500.0])
+    fx, _ = tire_forces(1e-6, 0.0, fz, 0.9, tire)
+    assert np.allclose(fx / 1e-6, tire.p_kx1 * fz, rtol=1e-4)
+
+
+def test_pure_lateral_peak_is_mu_fz_at_the_predicted_slip(tire):
+    fz = tire.nominal_load_n  # no load-sensitivity change at Fz0
+    mu = 0.9
+    alpha = np.linspace(0, 0.6, 60001)
+    _, fy = tire_forces(0.0, alpha, fz, mu, tire)
+    i = np.argmax(-fy)
+    assert -fy[i] == pytest.approx(mu * fz, rel=1e-6)
+    b = cornering_stiffness(fz, tire) / (tire.c_y * mu * fz)
+    assert alpha[i] == pytest.approx(tire.u_peak_y / b, abs=2e-5)
+
+
+def test_sliding_value_is_d_sin_c_pi_over_2():
+    assert magic_formula(1e6, 10.0, 1.3, 1.0, -1.0) == pytest.approx(np.sin(1.3 * np.pi / 2), rel=1e-4)
+
+
+def test_peak_argument_solves_the_peak_condition():
+    for c, e in [(1.3, -1.0), (1.65, 0.0), (1.9, 0.5)]:
+        u = peak_argument(c, e)
+        assert c * np.arctan(u - e * (u - np.arctan(u))) == pytest.approx(np.pi / 2, abs=1e-10)
+
+
+def test_load_sensitivity_lowers_peak_friction(tire):
+    assert peak_friction(2 * tire.nominal_load_n, 1.0, tire) == pytest.approx(1 + tire.load_sensitivity)
+    assert peak_friction(tire.nominal_load_n, 0.7, tire) == pytest.approx(0.7)
+
+
+def test_combined_slip_stays_inside_the_friction_circle(tire):
+    k, a = np.meshgrid(np.linspace(-1, 1, 81), np.linspace(-0.8, 0.8, 81))
+    fz = 3500.0
+    fx, fy = tire_forces(k, a, fz, 0.9, tire)
+    mu = peak_friction(fz, 0.9, tire)
+    assert np.all(np.hypot(fx, fy) <= mu * fz * (1 + 1e-9))
+    # Braking reduces the lateral force at a given slip angle.
+    _, fy_pure = tire_forces(0.0, 0.05, fz, 0.9, tire)
+    _, fy_comb = tire_forces(-0.1, 0.05, fz, 0.9, tire)
+    assert abs(fy_comb) < abs(fy_pure)
+
+
+def test_lifted_wheel_has_no_force(tire):
+    fx, fy = tire_forces(0.1, 0.1, -50.0, 0.9, tire)
+    assert fx == 0 and fy == 0
+
+
+def test_make_tire_params_roundtrip():
+    p = make_tire_params(3000, 15, 2, 1.3, -1, 16, 1.65, 0, -0.1, 1)
+    assert p.nominal_load_n == 3000 and p.u_peak_y > 0 and p.u_peak_x > 0
