@@ -129,9 +129,9 @@ def run(config, output, overrides, no_gate, no_report, quiet):
               help="Report file (default: RUN_DIR/report.html).")
 def report(run_dir, output):
     """Render the HTML report of RUN_DIR from the results on disk alone."""
-    from .report.render import write_report
-
     try:
+        from .report.render import write_report
+
         path = write_report(run_dir, output)
     except ResultsError as exc:
         click.echo(f"error: {exc}", err=True)

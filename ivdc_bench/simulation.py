@@ -134,7 +134,7 @@ def simulate(vehicle: veh.VehicleParams, controller: ControllerParams, batch: Ba
     ctrl_every = 1 if settings.controller_period_s is None else max(1, int(round(settings.controller_period_s / dt)))
     n_out = n_steps // every + 1
 
-    minv = veh.mass_matrix_inverse(vehicle)
+    geom = veh.geometry(vehicle)
     x = veh.initial_state(n, batch.initial_speed_mps, vehicle)
     heading0 = x[:, veh.PSI].copy()
     cstate = ControllerState.zeros(n)
@@ -171,7 +171,7 @@ def simulate(vehicle: veh.VehicleParams, controller: ControllerParams, batch: Ba
         drive, drive_total = _drive_torque(x, batch.target_speed_mps, vehicle)
         delta = hw / vehicle.steering_ratio + correction
         u = veh.Inputs(delta, brake, drive, batch.mu, ax, ay)
-        dx, jac, d = veh.rhs(t, x, u, vehicle, minv)
+        dx, jac, d = veh.rhs(t, x, u, vehicle, geom)
 
         if k % every == 0:
             j = k // every

@@ -120,6 +120,20 @@ def wheel_positions(p: VehicleParams):
     return x, y
 
 
+class Geometry(NamedTuple):
+    """Constant quantities of a parameter set, computed once per simulation by :func:`geometry`."""
+
+    minv: np.ndarray   # (3, 3) or (n, 3, 3) inverse mass matrix
+    xi: np.ndarray     # (4,) or (n, 4) contact-point x [m]
+    yi: np.ndarray     # (4,) or (n, 4) contact-point y [m]
+
+
+def geometry(p: VehicleParams) -> Geometry:
+    """The :class:`Geometry` of ``p``."""
+    xi, yi = wheel_positions(p)
+    return Geometry(mass_matrix_inverse(p), xi, yi)
+
+
 def mass_matrix_inverse(p: VehicleParams):
     """Inverse of the constant mass matrix coupling (v_y_dot, r_dot, phi_ddot), eqs. 3.4, 3.5, 3.7.
 
@@ -149,7 +163,7 @@ def initial_state(n_runs: int, speed_mps, p: VehicleParams) -> np.ndarray:
     return x
 
 
-def rhs(t, x, u: Inputs, p: VehicleParams, minv):
+def rhs(t, x, u: Inputs, p: VehicleParams, geom: Geometry):
     """Right-hand side of the 8-DOF model, ``(t, x, u, params)`` order.
 
     Parameters
@@ -158,7 +172,7 @@ def rhs(t, x, u: Inputs, p: VehicleParams, minv):
     x : (n, N_STATES) state, columns as the module constants
     u : :class:`Inputs`
     p : :class:`VehicleParams`
-    minv : :func:`mass_matrix_inverse` of ``p`` (constant, computed once per simulation)
+    geom : :func:`geometry` of ``p`` (constant, computed once per simulation)
 
     Returns
     -------
@@ -171,7 +185,7 @@ def rhs(t, x, u: Inputs, p: VehicleParams, minv):
     phi, phid = x[:, PHI], x[:, PHI_DOT]
     omega = x[:, WHEELS]
     psi = x[:, PSI]
-    xi, yi = wheel_positions(p)
+    xi, yi = geom.xi, geom.yi
     radius = per_wheel(p.wheel_radius_m)
 
     # Steer angle of each wheel: the AFS correction is already in the front road-wheel angle,
@@ -208,9 +222,10 @@ def rhs(t, x, u: Inputs, p: VehicleParams, minv):
     b_yaw = sum_mz
     b_roll = (ms * hs * vx * r + ms * G * hs * np.sin(phi)
               - p.roll_stiffness_nm_per_rad * phi - p.roll_damping_nms_per_rad * phid)
-    rhs_vec = np.stack([b_lat, b_yaw, b_roll], axis=-1)
-    acc = np.einsum("...ij,...j->...i", minv, rhs_vec)
-    vy_dot, r_dot, phi_ddot = acc[:, 0], acc[:, 1], acc[:, 2]
+    mi = geom.minv
+    vy_dot = mi[..., 0, 0] * b_lat + mi[..., 0, 1] * b_yaw + mi[..., 0, 2] * b_roll
+    r_dot = mi[..., 1, 0] * b_lat + mi[..., 1, 1] * b_yaw + mi[..., 1, 2] * b_roll
+    phi_ddot = mi[..., 2, 0] * b_lat + mi[..., 2, 1] * b_yaw + mi[..., 2, 2] * b_roll
     # Eq. 3.6: longitudinal motion.
     vx_dot = sum_fx / m + vy * r - (ms * hs / m) * r * phid
 

@@ -50,7 +50,7 @@ def test_free_rolling_keeps_slip_ratio_near_zero(vehicle):
 
     x = veh.initial_state(1, 80 * KPH, vehicle)
     u = veh.Inputs(np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.full(1, 0.9), np.zeros(1), np.zeros(1))
-    _, _, d = veh.rhs(0.0, x, u, vehicle, veh.mass_matrix_inverse(vehicle))
+    _, _, d = veh.rhs(0.0, x, u, vehicle, veh.geometry(vehicle))
     assert np.all(np.abs(d.slip_ratio) < 1e-12)
 
 

@@ -1,0 +1,122 @@
+"""The CLI end to end: run, report, validate; exit codes; nothing written for a bad config."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from ivdc_bench.cli import cli
+
+REPO = Path(__file__).resolve().parents[1]
+QUICK = str(REPO / "configs" / "quick.yaml")
+# One SwD run at 270 deg with a fixed A, nothing else: the cheapest gated run.
+SWD_ONLY = ["--set", "procedures.sis=null", "--set", "procedures.dlc=null",
+            "--set", "procedures.swd.amplitude_deg=30", "--set", "procedures.swd.fixed_amplitudes_deg=[270]",
+            "--set", "procedures.swd.directions=[ccw]", "--set", "procedures.swd.vehicles=[controlled]"]
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick")
+    res = CliRunner().invoke(cli, ["run", QUICK, "-o", str(out), "--quiet"])
+    return res, out
+
+
+@pytest.mark.slow
+def test_run_quick_passes_and_writes_everything(quick_run):
+    res, out = quick_run
+    assert res.exit_code == 0, res.output
+    assert res.output.startswith("PASS")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "complete" and manifest["dt_s"] == 0.001
+    assert set(manifest["versions"]) >= {"ivdc_bench", "numpy", "python"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["verdict"]["passed"] is True
+    for table in ("sis", "sis_thesis", "swd", "swd_thesis", "dlc", "dlc_thesis", "dlc_findings"):
+        assert (out / "tables" / f"{table}.csv").is_file(), table
+    swd = pd.read_csv(out / "tables" / "swd.csv")
+    assert len(swd) == 4 and set(swd["vehicle"]) == {"controlled", "uncontrolled"}
+    ts = pd.read_csv(out / "timeseries" / "swd" / "swd_controlled_ccw_02.csv")
+    assert ts.columns[0] == "time_s" and {"yaw_rate_rad_s", "ay_mps2", "handwheel_rad"} <= set(ts.columns)
+    assert (out / "report.html").is_file()
+    assert not list(out.rglob("*.tmp"))
+
+
+@pytest.mark.slow
+def test_report_regenerates_from_disk(quick_run, tmp_path):
+    _, out = quick_run
+    target = tmp_path / "again.html"
+    res = CliRunner().invoke(cli, ["report", str(out), "-o", str(target)])
+    assert res.exit_code == 0, res.output
+    assert target.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_controller_off_fails_fmvss126_with_exit_1(tmp_path):
+    args = ["run", QUICK, "-o", str(tmp_path / "off"), "--quiet", "--no-report",
+            "--set", "controller.enabled=false", *SWD_ONLY]
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 1, res.output
+    assert res.output.startswith("FAIL")
+    res = CliRunner().invoke(cli, args + ["--no-gate"])
+    assert res.exit_code == 0, res.output
+
+
+@pytest.mark.slow
+def test_ungated_run_exits_0(tmp_path):
+    res = CliRunner().invoke(cli, ["run", QUICK, "-o", str(tmp_path / "u"), "--quiet", "--no-report",
+                                   "--set", "controller.enabled=false", "--set", "procedures.swd.gate=false",
+                                   *SWD_ONLY])
+    assert res.exit_code == 0, res.output
+
+
+def test_validate_good_and_bad(tmp_path):
+    assert CliRunner().invoke(cli, ["validate", QUICK]).exit_code == 0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"extends: {REPO / 'configs' / 'fmvss126.yaml'}\nroad: {{mu: -0.2}}\nbogus_key: 1\n")
+    res = CliRunner().invoke(cli, ["validate", str(bad)])
+    assert res.exit_code == 2
+    assert "road.mu" in res.output and "bogus_key" in res.output and "bad.yaml" in res.output
+
+
+def test_bad_config_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"extends: {REPO / 'configs' / 'fmvss126.yaml'}\nvehicle: {{mass_kg: -5}}\n")
+    out = tmp_path / "never"
+    res = CliRunner().invoke(cli, ["run", str(bad), "-o", str(out)])
+    assert res.exit_code == 2
+    assert "vehicle.mass_kg" in res.output
+    assert not out.exists()
+
+
+def test_missing_and_non_yaml_files(tmp_path):
+    res = CliRunner().invoke(cli, ["run", str(tmp_path / "nope.yaml")])
+    assert res.exit_code == 2
+    junk = tmp_path / "junk.yaml"
+    junk.write_text("a: [unclosed\n")
+    res = CliRunner().invoke(cli, ["validate", str(junk)])
+    assert res.exit_code == 2 and "junk.yaml" in res.output
+
+
+def test_report_of_missing_or_incomplete_dir(tmp_path):
+    assert CliRunner().invoke(cli, ["report", str(tmp_path / "nothing")]).exit_code == 2
+    (tmp_path / "half").mkdir()
+    (tmp_path / "half" / "manifest.json").write_text('{"status": "running"}')
+    res = CliRunner().invoke(cli, ["report", str(tmp_path / "half")])
+    assert res.exit_code == 2 and "incomplete" in res.output
+
+
+def test_usage_error_is_exit_2():
+    assert CliRunner().invoke(cli, ["run"]).exit_code == 2
+    assert CliRunner().invoke(cli, ["frobnicate"]).exit_code == 2
+
+
+def test_console_script_help():
+    res = subprocess.run([sys.executable, "-m", "ivdc_bench.cli", "--help"], capture_output=True, text=True)
+    assert res.returncode == 0 and "Exit codes" in res.stdout
+    for cmd in ("run", "report", "validate"):
+        assert cmd in res.stdout
