@@ -23,14 +23,16 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
+import pandas as pd
 
 from . import __version__, results
-from .comparison import dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
 from .procedures.sis import run_sis
+from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
 
 
@@ -119,7 +121,31 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         results.write_table(run_dir, "dlc_thesis", summary["tables"]["dlc_thesis"])
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
 
+    if procs.studies is not None:
+        summary["studies"] = {}
+        for key, (fn, thesis_rows, title) in STUDIES.items():
+            study_cfg = getattr(procs.studies, key)
+            if study_cfg is None or not study_cfg.enabled:
+                continue
+            responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
+            for resp in responses.values():
+                _write_runs(run_dir, "studies", resp)
+            extra = result.pop("extra_signals", None)
+            if extra is not None:
+                results.write_timeseries(run_dir, "studies", f"{key}_references", pd.DataFrame(extra))
+            results.write_table(run_dir, f"study_{key}", rows)
+            results.write_table(run_dir, f"study_{key}_thesis", thesis_rows)
+            checks = result["checks"]
+            held = sum(c["holds"] is True for c in checks)
+            summary["studies"][key] = {
+                "title": title, "rows": rows, "thesis": thesis_rows, **result,
+                "conclusion": (f"{held} of {len(checks)} of the thesis's findings hold on our plant"
+                               + ("" if held == len(checks) else "; not: " + "; ".join(
+                                   c["finding"] for c in checks if c["holds"] is not True))),
+            }
+
     summary["verdict"] = verdict(summary, swd_cfg)
+    summary["calibration"] = calibration_checks(summary)
     manifest.update(status="complete", finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
     summary["run"] = {k: manifest[k] for k in ("started", "finished", "wall_time_s", "dt_s", "versions")}
     results.write_json(run_dir / results.SUMMARY, summary)

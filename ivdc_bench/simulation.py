@@ -77,6 +77,7 @@ SIGNALS = (
     "drive_torque_nm", "x_m", "y_m", "heading_rad", "roll_rad",
     "fz_lf_n", "fz_rf_n", "fz_lr_n", "fz_rr_n",
     "slip_angle_lf_rad", "slip_angle_rf_rad", "slip_angle_lr_rad", "slip_angle_rr_rad",
+    "fy_lf_n", "fy_rf_n", "fy_lr_n", "fy_rr_n",
 )
 
 OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED = "ok", "spin-out", "diverged"
@@ -196,6 +197,7 @@ def simulate(vehicle: veh.VehicleParams, controller: ControllerParams, batch: Ba
                 "fz_rr_n": d.fz_n[:, 3],
                 "slip_angle_lf_rad": d.slip_angle_rad[:, 0], "slip_angle_rf_rad": d.slip_angle_rad[:, 1],
                 "slip_angle_lr_rad": d.slip_angle_rad[:, 2], "slip_angle_rr_rad": d.slip_angle_rad[:, 3],
+                "fy_lf_n": d.fy_n[:, 0], "fy_rf_n": d.fy_n[:, 1], "fy_lr_n": d.fy_n[:, 2], "fy_rr_n": d.fy_n[:, 3],
             }
             for name, value in row.items():
                 col = rec[name]

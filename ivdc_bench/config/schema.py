@@ -644,12 +644,122 @@ class DlcConfig(_Model):
         return value
 
 
+class SteeringRatioCase(_Model):
+    """One run of the Table 3.3 steering-ratio study."""
+
+    kind: Literal["constant", "ramp"] = Field(description="constant handwheel, or slowly increasing (ramp).")
+    speed_kph: float = Field(gt=0, description="Speed held [km/h].")
+    handwheel_deg: float | None = Field(None, gt=0, description="Constant handwheel angle (kind constant) [deg].")
+    rate_deg_s: float | None = Field(None, gt=0, description="Handwheel rate (kind ramp) [deg/s].")
+
+    @model_validator(mode="after")
+    def _kind_has_its_value(self):
+        if self.kind == "constant" and self.handwheel_deg is None:
+            raise ValueError("a constant-handwheel case needs handwheel_deg")
+        if self.kind == "ramp" and self.rate_deg_s is None:
+            raise ValueError("a ramp case needs rate_deg_s")
+        return self
+
+
+class SteeringRatioStudy(_Model):
+    """Table 3.3: steady-state ratio of handwheel to mean front road-wheel angle."""
+
+    enabled: bool = Field(True, description="Whether the study runs.")
+    duration_s: float = Field(15.0, gt=1, description="Length of each run [s].")
+    cases: list[SteeringRatioCase] = Field(
+        default_factory=lambda: [
+            SteeringRatioCase(kind="constant", speed_kph=120, handwheel_deg=160),
+            SteeringRatioCase(kind="constant", speed_kph=40, handwheel_deg=160),
+            SteeringRatioCase(kind="ramp", speed_kph=120, rate_deg_s=2),
+            SteeringRatioCase(kind="ramp", speed_kph=40, rate_deg_s=2),
+        ],
+        min_length=1, description="The runs (default: the four of Table 3.3).")
+
+
+class CorneringStiffnessStudy(_Model):
+    """Table 3.4: the bicycle reference (eq. 4.3) with four cornering-stiffness sets vs the plant."""
+
+    enabled: bool = Field(True, description="Whether the study runs.")
+    speed_kph: float = Field(120.0, gt=0, description="Speed held [km/h].")
+    steer_rate_deg_s: float = Field(2.0, gt=0, description="Handwheel ramp rate [deg/s].")
+    duration_s: float = Field(20.0, gt=1, description="Length of the ramp run [s].")
+    static_slope_deg: float = Field(2.0, gt=0, le=10, description="Slip-angle span of the static-load slope [deg].")
+    min_slip_deg: float = Field(0.05, gt=0, description="Below this axle slip angle F/alpha is singular: "
+                                "the live set holds its last value, the mean excludes it [deg].")
+    literature_n_per_rad: tuple[float, float] = Field((40000.0, 40000.0), description="The literature set C_f, C_r [N/rad].")
+
+    @field_validator("literature_n_per_rad")
+    @classmethod
+    def _positive(cls, value):
+        if min(value) <= 0:
+            raise _invalid("both cornering stiffnesses must be > 0")
+        return value
+
+
+class AfsWeightStudy(_Model):
+    """Table 4.2: SwD at a held speed, AFS weight w1 swept (w2 = 1 - w1), plus the uncontrolled row."""
+
+    enabled: bool = Field(True, description="Whether the study runs.")
+    speed_kph: float = Field(120.0, gt=0, description="Speed held [km/h].")
+    amplitude_deg: float = Field(600.0, gt=0, description="SwD handwheel amplitude [deg] (a study, not the regulation).")
+    frequency_hz: float = Field(0.7, gt=0, description="SwD frequency [Hz].")
+    dwell_s: float = Field(0.5, ge=0, description="SwD dwell [s].")
+    settle_s: float = Field(1.0, ge=0, description="Straight driving before the steer [s].")
+    post_steer_s: float = Field(3.0, gt=0, description="Run length after the steer [s].")
+    weights_yaw: list[float] = Field(default_factory=lambda: [round(0.1 * i, 1) for i in range(11)],
+                                     min_length=1, description="w1 values, each in [0, 1].")
+    include_reference: bool = Field(True, description="Add the uncontrolled reference row.")
+
+    @field_validator("weights_yaw")
+    @classmethod
+    def _in_unit_interval(cls, value):
+        if any(not 0.0 <= w <= 1.0 for w in value):
+            raise _invalid("every w1 must lie in [0, 1]")
+        return value
+
+
+class DlcStudyBase(_Model):
+    """A DLC study of section 5.2 / 5.3: the thesis's open-loop profile at 200 deg."""
+
+    enabled: bool = Field(True, description="Whether the study runs.")
+    speed_kph: float = Field(120.0, gt=0, description="Speed held [km/h].")
+    amplitude_deg: float = Field(200.0, gt=0, description="DLC handwheel amplitude [deg].")
+    mu: float | None = Field(0.85, gt=0, le=MAX_ROAD_MU, description="Road mu; null = road.mu [-].")
+    end_s: float = Field(10.0, gt=7.22, description="Run length [s] (steering ends at 7.22 s).")
+    include_reference: bool = Field(True, description="Add the uncontrolled reference run.")
+
+
+class TargetSideSlipStudy(DlcStudyBase):
+    """Section 5.2: desired side slip = steady state (eq. 4.5) vs zero; AFS w = (0, 1), DYC on."""
+
+    weight_yaw: float = Field(0.0, ge=0, le=1, description="AFS w1 (w2 = 1 - w1) [-].")
+    dyc: bool = Field(True, description="Whether the DYC acts.")
+
+
+class AfsDistributionStudy(DlcStudyBase):
+    """Table 5.2: fixed AFS distribution (eq. 4.36) vs variable (eq. 5.2); DYC off."""
+
+    weight_yaw: float = Field(0.9, ge=0, le=1, description="w1 of the fixed distribution (w2 = 1 - w1) [-].")
+    dyc: bool = Field(False, description="Whether the DYC acts.")
+
+
+class StudiesConfig(_Model):
+    """The thesis's studies (issue: one-command configs); an absent section is not run."""
+
+    steering_ratio: SteeringRatioStudy | None = Field(None, description="Table 3.3.")
+    cornering_stiffness: CorneringStiffnessStudy | None = Field(None, description="Table 3.4.")
+    afs_weights: AfsWeightStudy | None = Field(None, description="Table 4.2.")
+    target_side_slip: TargetSideSlipStudy | None = Field(None, description="Section 5.2.")
+    afs_distribution: AfsDistributionStudy | None = Field(None, description="Table 5.2.")
+
+
 class ProceduresConfig(_Model):
     """The procedures to run; an absent (or null) section is not run."""
 
     sis: SisConfig | None = Field(None, description="Slowly increasing steer; null = not run.")
     swd: SwdConfig | None = Field(None, description="Sine with dwell; null = not run.")
     dlc: DlcConfig | None = Field(None, description="Double lane change; null = not run.")
+    studies: StudiesConfig | None = Field(None, description="The thesis's studies; null = none.")
 
 
 class OutputConfig(_Model):

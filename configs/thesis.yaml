@@ -1,0 +1,12 @@
+# The complete reproduction of the thesis in one command: FMVSS 126 (SIS, SwD sweep), the DLC
+# cases of Table 5.3, and the five studies (Tables 3.3, 3.4, 4.2, 5.2, section 5.2).
+#   ivdc-bench run configs/thesis.yaml
+extends: fmvss126.yaml
+name: "Thesis reproduction (FMVSS 126, DLC, five studies)"
+procedures:
+  studies:
+    steering_ratio: {}
+    cornering_stiffness: {}
+    afs_weights: {}
+    target_side_slip: {}
+    afs_distribution: {}

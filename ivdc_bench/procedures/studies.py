@@ -1,0 +1,299 @@
+"""The thesis's studies, each one config section (Tables 3.3, 3.4, 4.2, 5.2 and section 5.2).
+
+Every study returns ``(responses, rows, result)``: the simulation responses keyed by run id,
+one table row per case in the thesis's columns, and a result dict with the study's conclusion
+checks (does the thesis's finding hold on our plant, with our numbers). A case that changes
+the controller (AFS weights, distribution, side-slip target) runs as its own batch with a
+modified copy of the controller config; nothing else changes between cases.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import maneuvers, thesis_values as tv
+from ..controller.references import desired_yaw_rate, yaw_rate_bound
+from ..load_transfer import static_axle_loads
+from ..metrics import rmse, run_metrics
+from ..tire import tire_forces
+from ..units import DEG, KPH
+from .context import BenchContext, make_batch, simulate
+
+
+def _with_controller(ctx: BenchContext, afs=None, **top):
+    """``ctx`` with a copy of its controller config, ``afs`` and top-level keys updated."""
+    c = ctx.controller_config
+    update = dict(top)
+    if afs:
+        update["afs"] = c.afs.model_copy(update=afs)
+    return ctx._replace(controller_config=c.model_copy(update=update))
+
+
+def _single(ctx, label, handwheel, *, speed_kph, mu, afs, dyc, t_end_s, rho_override=np.nan,
+            spin_heading_rad=None):
+    batch, params = make_batch(ctx, handwheel, [label], speed_mps=speed_kph * KPH, hold_speed=True,
+                               mu=mu, afs=afs, dyc=dyc, t_end_s=t_end_s, rho_override=rho_override)
+    return simulate(ctx, batch, params, spin_heading_rad=spin_heading_rad)
+
+
+# --- Table 3.3 ----------------------------------------------------------------------------
+def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
+    """Steady-state handwheel / mean front road-wheel angle (eq. 3.9), the runs of Table 3.3.
+
+    Without the controller acting (the thesis measured the plant's steering). The ratio is
+    the mean over the last 2 s of the run.
+    """
+    responses, rows = {}, []
+    for k, case in enumerate(cfg.cases, start=1):
+        if case.kind == "constant":
+            angle = case.handwheel_deg * DEG
+            hw = lambda t, a=angle: maneuvers.constant_handwheel(t, a, t_start_s=0.5, ramp_s=0.5)  # noqa: E731
+            setting = f"constant {case.handwheel_deg:g} deg"
+        else:
+            rate = case.rate_deg_s * DEG
+            hw = lambda t, r=rate: maneuvers.sis_handwheel(t, r, 1.0, t_start_s=1.0)  # noqa: E731
+            setting = f"ramp {case.rate_deg_s:g} deg/s"
+        label = f"steering_ratio_{k}"
+        resp = _single(ctx, label, hw, speed_kph=case.speed_kph, mu=ctx.road_mu, afs=False, dyc=False,
+                       t_end_s=cfg.duration_s)
+        run = resp.run(0)
+        last = run["time_s"] >= run["time_s"][-1] - 2.0
+        ratio = float(np.mean(run["handwheel_rad"][last] / run["road_wheel_rad"][last]))
+        responses[label] = resp
+        rows.append({"run_id": label, "test": k, "setting": setting, "speed_kph": case.speed_kph,
+                     "steering_ratio": ratio, "outcome": resp.outcome[0],
+                     "max_abs_ay_g": run_metrics(run)["max_abs_ay_g"]})
+        if progress:
+            progress(k / len(cfg.cases))
+    mean = float(np.mean([r["steering_ratio"] for r in rows]))
+    checks = [{"finding": "The steady-state steering ratio is about 18.4 in every run (Table 3.3: 18.1-18.7).",
+               "holds": all(abs(r["steering_ratio"] - 18.4) / 18.4 < 0.03 for r in rows),
+               "ours": f"mean {mean:.2f}; by construction: our plant has no steering compliance or kinematics, "
+                       "so the ratio is the configured 18.4 whatever the speed or load"}]
+    return responses, rows, {"mean_ratio": mean, "checks": checks}
+
+
+# --- Table 3.4 ----------------------------------------------------------------------------
+def _axle_stiffness(run, front: bool, min_slip_rad):
+    """Per-tire cornering stiffness F/alpha of an axle over time [N/rad], nan where singular."""
+    tags = ("lf", "rf") if front else ("lr", "rr")
+    f = -0.5 * (run[f"fy_{tags[0]}_n"] + run[f"fy_{tags[1]}_n"])
+    a = 0.5 * (run[f"slip_angle_{tags[0]}_rad"] + run[f"slip_angle_{tags[1]}_rad"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = f / a
+    c[np.abs(a) < min_slip_rad] = np.nan
+    return c
+
+
+def _hold_last(x, initial):
+    """Replace nans by the last finite value (``initial`` before the first)."""
+    out = np.empty_like(x)
+    last = initial
+    for i, v in enumerate(x):
+        last = v if np.isfinite(v) else last
+        out[i] = last
+    return out
+
+
+def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
+    """The bicycle reference (eqs. 4.3, 4.6) with four cornering-stiffness sets vs the plant.
+
+    One slowly increasing steer run (2 deg/s, 120 km/h held, controller not acting); the
+    reference yaw rate is computed after the run from the recorded handwheel angle and speed
+    with each set (the controller's own model otherwise: mass, l_f, l_r, steering ratio).
+    Sets: (1) the slope of our tire curves over the first ``static_slope_deg`` at the static
+    wheel loads (the thesis's "static event"); (2) the live F/alpha during the run (singular
+    near zero slip: held at its last valid value, so the run reports instead of crashing);
+    (3) the literature 40000/40000 N/rad; (4) the time-history mean of F/alpha.
+    """
+    rate = cfg.steer_rate_deg_s * DEG
+    label = "cornering_stiffness"
+    resp = _single(ctx, label, lambda t: maneuvers.sis_handwheel(t, rate, 1.0, t_start_s=1.0),
+                   speed_kph=cfg.speed_kph, mu=ctx.road_mu, afs=False, dyc=False, t_end_s=cfg.duration_s)
+    run = resp.run(0)
+    v, m = ctx.vehicle, ctx.controller_config.model
+    fz_f, fz_r = static_axle_loads(v)
+    a_s = cfg.static_slope_deg * DEG
+    static = tuple(float(-tire_forces(0.0, a_s, fz, ctx.road_mu, v.tire)[1] / a_s) for fz in (fz_f, fz_r))
+    min_slip = cfg.min_slip_deg * DEG
+    live_f = _axle_stiffness(run, True, min_slip)
+    live_r = _axle_stiffness(run, False, min_slip)
+    mean = (float(np.nanmean(live_f)), float(np.nanmean(live_r)))
+    lit = tuple(cfg.literature_n_per_rad)
+    delta = run["handwheel_rad"] / m.steering_ratio
+    vx = run["vx_mps"]
+
+    def reference(cf, cr):
+        r = desired_yaw_rate(delta, vx, m.mass_kg, m.lf_m, m.lr_m, cf, cr)
+        return np.clip(r, -yaw_rate_bound(ctx.road_mu, vx), yaw_rate_bound(ctx.road_mu, vx))
+
+    live = (_hold_last(live_f, lit[0]), _hold_last(live_r, lit[1]))
+    sets = [("static", "Static-event slope (first {:g} deg)".format(cfg.static_slope_deg), static),
+            ("live", "Directly calculated (live F/alpha, singularity guarded)", live),
+            ("literature", "Literature", lit),
+            ("mean", "Time-history mean of F/alpha", mean)]
+    rows, refs = [], {}
+    for k, (key, name, (cf, cr)) in enumerate(sets, start=1):
+        ref = reference(np.asarray(cf), np.asarray(cr))
+        refs[key] = ref
+        err = rmse(run["yaw_rate_rad_s"], ref) / DEG
+        rows.append({"test": k, "set": key, "description": name,
+                     "cf_n_per_rad": float(np.nanmean(cf)) if key == "live" else float(cf),
+                     "cr_n_per_rad": float(np.nanmean(cr)) if key == "live" else float(cr),
+                     "rmse_yaw_rate_deg_s": err,
+                     "singular_samples": int(np.sum(~np.isfinite(live_f))) if key == "live" else 0})
+    if progress:
+        progress(1.0)
+    by = {r["set"]: r["rmse_yaw_rate_deg_s"] for r in rows}
+    best = min(by, key=by.get)
+    checks = [
+        {"finding": "The literature set 40000/40000 N/rad predicts the yaw rate best (Table 3.4: 0.675 deg/s).",
+         "holds": best == "literature",
+         "ours": "RMSE " + ", ".join(f"{k} {v:.3f}" for k, v in by.items()) + f" deg/s; best: {best}"},
+        {"finding": "The static-event set predicts worst of the constant sets (Table 3.4: 4.27 deg/s).",
+         "holds": by["static"] >= max(by["literature"], by["mean"]),
+         "ours": f"static {by['static']:.3f} vs literature {by['literature']:.3f}, mean {by['mean']:.3f} deg/s"},
+        {"finding": "Live F/alpha is singular near zero slip (the thesis's run failed on it).",
+         "holds": rows[1]["singular_samples"] > 0,
+         "ours": f"{rows[1]['singular_samples']} samples with |alpha| < {cfg.min_slip_deg:g} deg; guarded here "
+                 f"(held at the last valid value), so the run reports: RMSE {by['live']:.3f} deg/s"},
+    ]
+    extra = {"time_s": run["time_s"], **{f"yaw_rate_ref_{k}_rad_s": r for k, r in refs.items()},
+             "cf_live_n_per_rad": live[0], "cr_live_n_per_rad": live[1]}
+    return {label: resp}, rows, {"checks": checks, "static_n_per_rad": static, "mean_n_per_rad": mean,
+                                 "extra_signals": extra}
+
+
+# --- Table 4.2 ----------------------------------------------------------------------------
+def afs_weight_study(ctx: BenchContext, cfg, progress=None):
+    """SwD at a held speed with the AFS weight w1 swept (w2 = 1 - w1), and the reference row."""
+    amp = cfg.amplitude_deg * DEG
+    t0 = cfg.settle_s
+    t_end = float(maneuvers.swd_cos_time(t0, cfg.frequency_hz, cfg.dwell_s)) + cfg.post_steer_s
+
+    def hw(t):
+        return maneuvers.swd_handwheel(t, amp, 1.0, frequency_hz=cfg.frequency_hz, dwell_s=cfg.dwell_s, t_start_s=t0)
+
+    cases = ([("reference", None)] if cfg.include_reference else []) + [(f"w1_{w:.1f}", w) for w in cfg.weights_yaw]
+    responses, rows = {}, []
+    for k, (key, w) in enumerate(cases, start=1):
+        label = f"afs_weights_{key}"
+        c = ctx if w is None else _with_controller(ctx, afs={"weight_yaw": w, "weight_side_slip": 1.0 - w,
+                                                             "distribution": "fixed"})
+        resp = _single(c, label, hw, speed_kph=cfg.speed_kph, mu=ctx.road_mu, afs=w is not None,
+                       dyc=w is not None, t_end_s=t_end)
+        responses[label] = resp
+        rows.append({"run_id": label, "afs_coefficients": "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}",
+                     "weight_yaw": w, "outcome": resp.outcome[0], **run_metrics(resp.run(0))})
+        if progress:
+            progress(k / len(cases))
+    ctrl = [r for r in rows if r["weight_yaw"] is not None]
+    ref = next((r for r in rows if r["weight_yaw"] is None), None)
+    yaw = [r["rmse_yaw_rate_deg_s"] for r in ctrl]
+    ss = [r["rmse_side_slip_deg"] for r in ctrl]
+    checks = []
+    if ref is not None:
+        checks.append({"finding": "Every controlled row beats the uncontrolled reference on yaw-rate RMSE.",
+                       "holds": all(y < ref["rmse_yaw_rate_deg_s"] for y in yaw),
+                       "ours": f"reference {ref['rmse_yaw_rate_deg_s']:.2f} deg/s, controlled {min(yaw):.2f}-{max(yaw):.2f} deg/s"})
+    w_of = {r["weight_yaw"]: r for r in ctrl}
+    if 0.0 in w_of and 1.0 in w_of:
+        checks.append({"finding": "Yaw-rate RMSE at w1 = 1 is below that at w1 = 0 (the yaw controller does its job).",
+                       "holds": w_of[1.0]["rmse_yaw_rate_deg_s"] < w_of[0.0]["rmse_yaw_rate_deg_s"],
+                       "ours": f"w1=1: {w_of[1.0]['rmse_yaw_rate_deg_s']:.2f}, w1=0: {w_of[0.0]['rmse_yaw_rate_deg_s']:.2f} deg/s"})
+    order = np.argsort([r["weight_yaw"] for r in ctrl])
+    yaw_sorted = np.asarray(yaw)[order]
+    checks.append({"finding": "Yaw-rate RMSE falls steadily as w1 grows (Table 4.2).",
+                   "holds": bool(np.all(np.diff(yaw_sorted) <= 0)),
+                   "ours": "by w1: " + ", ".join(f"{v:.2f}" for v in yaw_sorted) + " deg/s"})
+    checks.append({"finding": "Side-slip RMSE is lowest at w1 = 0 (side-slip control only).",
+                   "holds": bool(ctrl[int(np.argmin(ss))]["weight_yaw"] == min(r["weight_yaw"] for r in ctrl)),
+                   "ours": f"lowest at w1 = {ctrl[int(np.argmin(ss))]['weight_yaw']:.1f} ({min(ss):.2f} deg)"})
+    return responses, rows, {"checks": checks}
+
+
+# --- Section 5.2 and Table 5.2: DLC studies -----------------------------------------------
+def _dlc_hw(cfg):
+    amp = cfg.amplitude_deg * DEG
+    return lambda t: maneuvers.dlc_handwheel(t, amp)
+
+
+def _dlc_row(label, case, resp):
+    run = resp.run(0)
+    return {"run_id": label, "case": case, "outcome": resp.outcome[0], **run_metrics(run),
+            "peak_lateral_position_m": float(np.max(np.abs(run["y_m"]))),
+            "final_lateral_position_m": float(run["y_m"][-1])}
+
+
+def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
+    """Section 5.2: the side-slip target of both side-slip controllers, steady state vs zero."""
+    mu = ctx.road_mu if cfg.mu is None else cfg.mu
+    cases = ([("reference", None)] if cfg.include_reference else []) + [("steady_state", "steady_state"), ("zero", "zero")]
+    responses, rows = {}, []
+    for k, (key, target) in enumerate(cases, start=1):
+        label = f"target_side_slip_{key}"
+        c = ctx if target is None else _with_controller(
+            ctx, afs={"weight_yaw": cfg.weight_yaw, "weight_side_slip": 1 - cfg.weight_yaw, "distribution": "fixed"},
+            target_side_slip=target)
+        resp = _single(c, label, _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu, afs=target is not None,
+                       dyc=(target is not None) and cfg.dyc, t_end_s=cfg.end_s)
+        responses[label] = resp
+        rows.append(_dlc_row(label, key, resp))
+        if progress:
+            progress(k / len(cases))
+    by = {r["case"]: r for r in rows}
+    ss, zero = by["steady_state"], by["zero"]
+    checks = [
+        {"finding": "With the steady-state target the car makes the lane changes (peak lateral displacement ~20 m); "
+                    "with a zero target it barely moves sideways (0.4 m).",
+         "holds": ss["peak_lateral_position_m"] > 5 * max(zero["peak_lateral_position_m"], 1e-3),
+         "ours": f"peak |y| steady state {ss['peak_lateral_position_m']:.2f} m, zero {zero['peak_lateral_position_m']:.2f} m"},
+        {"finding": "Both targets keep the car out of a spin; the uncontrolled reference spins.",
+         "holds": ss["outcome"] == "ok" and zero["outcome"] == "ok" and by.get("reference", {"outcome": "spin-out"})["outcome"] == "spin-out",
+         "ours": ", ".join(f"{r['case']}: {r['outcome']}" for r in rows)},
+    ]
+    return responses, rows, {"checks": checks, "mu": mu}
+
+
+def afs_distribution_study(ctx: BenchContext, cfg, progress=None):
+    """Table 5.2: fixed AFS weights (eq. 4.36) vs the stability-index blend (eq. 5.2), DYC off."""
+    mu = ctx.road_mu if cfg.mu is None else cfg.mu
+    cases = ([("reference", None)] if cfg.include_reference else []) + [("fixed", "fixed"), ("variable", "variable")]
+    responses, rows = {}, []
+    for k, (key, dist) in enumerate(cases, start=1):
+        label = f"afs_distribution_{key}"
+        c = ctx if dist is None else _with_controller(
+            ctx, afs={"weight_yaw": cfg.weight_yaw, "weight_side_slip": 1 - cfg.weight_yaw, "distribution": dist})
+        resp = _single(c, label, _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu, afs=dist is not None,
+                       dyc=(dist is not None) and cfg.dyc, t_end_s=cfg.end_s)
+        responses[label] = resp
+        row = _dlc_row(label, key, resp)
+        row["afs_setting"] = {"fixed": f"{cfg.weight_yaw:.1f}, {1 - cfg.weight_yaw:.1f}", "variable": "1-chi, chi",
+                              None: "Reference (no controller)"}[dist]
+        rows.append(row)
+        if progress:
+            progress(k / len(cases))
+    by = {r["case"]: r for r in rows}
+    f, v = by["fixed"], by["variable"]
+    checks = [
+        {"finding": "The fixed distribution tracks the yaw rate better than the variable one (Table 5.2: 0.355 vs 2.918 deg/s).",
+         "holds": f["rmse_yaw_rate_deg_s"] < v["rmse_yaw_rate_deg_s"],
+         "ours": f"fixed {f['rmse_yaw_rate_deg_s']:.3f} vs variable {v['rmse_yaw_rate_deg_s']:.3f} deg/s"},
+        {"finding": "The fixed distribution tracks the side slip better (5.00 vs 5.35 deg).",
+         "holds": f["rmse_side_slip_deg"] < v["rmse_side_slip_deg"],
+         "ours": f"fixed {f['rmse_side_slip_deg']:.3f} vs variable {v['rmse_side_slip_deg']:.3f} deg"},
+        {"finding": "The fixed distribution has the lower peak lateral acceleration (0.689 vs 0.781 g).",
+         "holds": f["max_abs_ay_g"] < v["max_abs_ay_g"],
+         "ours": f"fixed {f['max_abs_ay_g']:.3f} vs variable {v['max_abs_ay_g']:.3f} g"},
+    ]
+    return responses, rows, {"checks": checks, "mu": mu}
+
+
+#: section key -> (function, thesis table for the report, title)
+STUDIES = {
+    "steering_ratio": (steering_ratio_study, tv.TABLE_3_3, "Steering ratio (Table 3.3)"),
+    "cornering_stiffness": (cornering_stiffness_study, tv.TABLE_3_4, "Cornering-stiffness sets (Table 3.4)"),
+    "afs_weights": (afs_weight_study, tv.TABLE_4_2, "AFS weight sweep (Table 4.2)"),
+    "target_side_slip": (target_side_slip_study, tv.SECTION_5_2, "Target side slip (section 5.2)"),
+    "afs_distribution": (afs_distribution_study, tv.TABLE_5_2, "Fixed vs variable AFS distribution (Table 5.2)"),
+}
