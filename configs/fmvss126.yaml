@@ -36,7 +36,7 @@ procedures:
     speed_kph: 80          # S7.9: 80 +/- 2 km/h, then coast
     frequency_hz: 0.7      # S7.9: 0.7 Hz sine
     dwell_s: 0.5           # S7.9: 500 ms dwell at the second peak
-    settle_s: 1.0          # our choice: straight-ahead data before the steer (zeroing range, S7.11)
+    settle_s: 1.5          # our choice: straight-ahead data before the steer, room for the full 1.0 s zeroing range (S7.11)
     post_steer_s: 2.5      # our choice: past COS + 1.75 s, the last evaluation time of S5.2.2
     directions: [ccw, cw]  # S7.9: two series, first steer counter-clockwise, then clockwise
     vehicles: [controlled, uncontrolled]   # the uncontrolled baseline at the same amplitudes, row for row

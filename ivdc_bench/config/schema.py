@@ -566,7 +566,7 @@ class SwdConfig(_Model):
     speed_kph: float = Field(80.0, gt=0, description="Entry speed before coasting [km/h].")
     frequency_hz: float = Field(0.7, gt=0, description="Frequency of the sine [Hz].")
     dwell_s: float = Field(0.5, ge=0, description="Dwell at the second peak [s].")
-    settle_s: float = Field(1.0, ge=0, description="Straight-ahead time before the steer [s].")
+    settle_s: float = Field(1.5, ge=0, description="Straight-ahead time before the steer [s].")
     post_steer_s: float = Field(
         2.5, gt=0, description="Recorded time after the completion of steer [s]."
     )
@@ -704,7 +704,7 @@ class AfsWeightStudy(_Model):
     amplitude_deg: float = Field(600.0, gt=0, description="SwD handwheel amplitude [deg] (a study, not the regulation).")
     frequency_hz: float = Field(0.7, gt=0, description="SwD frequency [Hz].")
     dwell_s: float = Field(0.5, ge=0, description="SwD dwell [s].")
-    settle_s: float = Field(1.0, ge=0, description="Straight driving before the steer [s].")
+    settle_s: float = Field(1.5, ge=0, description="Straight driving before the steer [s].")
     post_steer_s: float = Field(3.0, gt=0, description="Run length after the steer [s].")
     weights_yaw: list[float] = Field(default_factory=lambda: [round(0.1 * i, 1) for i in range(11)],
                                      min_length=1, description="w1 values, each in [0, 1].")
