@@ -28,6 +28,8 @@ import pandas as pd
 from . import __version__, results
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
+from .executor import SerialExecutor
+from .simulation import resolve_engine
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
@@ -54,13 +56,16 @@ def _write_runs(run_dir, procedure, response):
 
 
 def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], None]] = None,
-              render_report: bool = True) -> dict:
+              render_report: bool = True, executor=None, engine: str = "auto") -> dict:
     """Run every enabled procedure of ``loaded`` (a :class:`LoadedConfig`) into ``run_dir``.
 
+    ``executor`` (:mod:`ivdc_bench.executor`; default: this process) decides where the
+    simulations run; ``engine`` is the simulation engine (``auto``, ``numba``, ``numpy``).
     Returns the summary dict (also written to ``run_dir/summary.json``).
     """
     cfg = loaded.config
     procs = cfg.procedures
+    executor = executor or SerialExecutor()
     sis_cfg, swd_cfg, dlc_cfg = (p if (p is not None and p.enabled) else None
                                  for p in (procs.sis, procs.swd, procs.dlc))
     if swd_cfg is not None and sis_cfg is None and swd_cfg.amplitude_deg is None and not swd_cfg.fixed_amplitudes_deg:
@@ -75,10 +80,11 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         "controller_period_s": cfg.simulation.controller_period_s,
         "output_rate_hz": cfg.simulation.output_rate_hz, "started": _now(), "finished": None,
         "procedures": {}, "wall_time_s": None,
+        "executor": executor.name, "jobs": executor.jobs, "engine": resolve_engine(engine),
     }
     results.write_json(run_dir / results.MANIFEST, manifest)
     t_start = time.perf_counter()
-    ctx = context_from_config(cfg)
+    ctx = context_from_config(cfg, executor=executor, engine=engine)
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
                "controller": _controller_summary(cfg), "model_card": model_card(cfg),
                "tables": {}, "notes": []}

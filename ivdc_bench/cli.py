@@ -78,7 +78,15 @@ def cli():
 @click.option("--no-gate", is_flag=True, help="Exit 0 on a completed run even if FMVSS 126 fails.")
 @click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress display; only the verdict line.")
-def run(config, output, overrides, no_gate, no_report, quiet):
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+              help="Worker processes for independent runs (default: all cores; 1 = this process).")
+@click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default="local",
+              show_default=True, help="Run locally, or on a Dask distributed cluster.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler address (with --executor dask; default: a LocalCluster on this machine).")
+@click.option("--engine", type=click.Choice(["auto", "numba", "numpy"]), default="auto", show_default=True,
+              help="Simulation engine: numba (compiled), numpy (the reference), auto = numba if installed.")
+def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler, engine):
     """Run every procedure of CONFIG and write results, tables and the report.
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
@@ -98,8 +106,17 @@ def run(config, output, overrides, no_gate, no_report, quiet):
     progress = _Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
+    from .executor import make_executor
+
     try:
-        summary = run_bench(loaded, run_dir, progress=progress, render_report=not no_report)
+        executor = make_executor(executor_kind, jobs, scheduler)
+    except ImportError as exc:
+        click.echo(f"error: --executor {executor_kind} needs a package that is not installed ({exc}); "
+                   "install it with: pip install \".[dask]\"", err=True)
+        sys.exit(EXIT_USAGE)
+    try:
+        summary = run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
+                            executor=executor, engine=engine)
     except ConfigError as exc:
         progress.close()
         _config_problems(exc)
@@ -113,6 +130,8 @@ def run(config, output, overrides, no_gate, no_report, quiet):
         traceback.print_exc()
         click.echo("internal error: please report it with the traceback above", err=True)
         sys.exit(EXIT_INTERNAL)
+    finally:
+        executor.close()
     progress.close()
     v = summary["verdict"]
     click.echo(v["text"])

@@ -275,3 +275,28 @@ def constant_handwheel(t_s, angle_rad, t_start_s=0.5, ramp_s=0.5):
     frac = np.where(tau >= ramp, 1.0, 0.5 * (1.0 - np.cos(np.pi * np.clip(tau, 0.0, None) / safe)))
     frac = np.where(tau >= 0.0, frac, 0.0)
     return np.multiply(angle_rad, frac, dtype=float)[()]
+
+
+class Profile:
+    """A handwheel profile bound to its arguments: picklable and sliceable by run.
+
+    ``Profile(swd_handwheel, per_run={"amplitude_rad": amp, "direction": d}, frequency_hz=0.7)``
+    is called like the simulation calls any handwheel callable, ``profile(t)``; ``per_run``
+    arguments are ``(n_runs,)`` arrays and :meth:`take` keeps a subset of the runs, so a batch
+    can be split over processes or a cluster (a lambda could not be pickled).
+    """
+
+    def __init__(self, fn, per_run=None, **fixed):
+        self.fn = fn
+        self.per_run = {k: np.asarray(v, dtype=float) for k, v in (per_run or {}).items()}
+        self.fixed = fixed
+
+    def __call__(self, t_s):
+        return self.fn(t_s, **self.per_run, **self.fixed)
+
+    def take(self, index):
+        """The profile of the runs ``index`` (an index array into the per-run arguments)."""
+        return Profile(self.fn, {k: v[index] for k, v in self.per_run.items()}, **self.fixed)
+
+    def __repr__(self):
+        return f"Profile({self.fn.__name__}, runs={ {k: v.shape for k, v in self.per_run.items()} }, {self.fixed})"

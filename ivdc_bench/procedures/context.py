@@ -12,6 +12,7 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from .. import simulation as sim
+from ..executor import SerialExecutor, Task
 from ..controller.ivdc import params_from_config as controller_params
 from ..units import DEG
 from ..vehicle import VehicleParams, params_from_config as vehicle_params
@@ -26,9 +27,10 @@ class BenchContext(NamedTuple):
     settings: sim.Settings
     mass_kg: float
     gvwr_kg: float
+    executor: object = SerialExecutor()   # where simulations run (ivdc_bench.executor)
 
 
-def context_from_config(cfg) -> BenchContext:
+def context_from_config(cfg, executor=None, engine: str = "auto") -> BenchContext:
     """The :class:`BenchContext` of a validated :class:`BenchConfig`."""
     s, c = cfg.simulation, cfg.controller
     abort = s.max_side_slip_abort_deg
@@ -36,11 +38,11 @@ def context_from_config(cfg) -> BenchContext:
         dt_s=s.dt_s, controller_period_s=s.controller_period_s, output_rate_hz=s.output_rate_hz,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
-        abort_side_slip_rad=np.inf if abort is None else abort * DEG)
+        abort_side_slip_rad=np.inf if abort is None else abort * DEG, engine=engine)
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
-        mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg)
+        mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg, executor=executor or SerialExecutor())
 
 
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
@@ -65,6 +67,11 @@ def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hol
     return batch, params
 
 
+def task(ctx: BenchContext, batch, params, spin_heading_rad: Optional[float] = None) -> Task:
+    """The :class:`ivdc_bench.executor.Task` of a batch planned by :func:`make_batch`."""
+    return Task(ctx.vehicle, params, batch, ctx.settings._replace(spin_heading_rad=spin_heading_rad))
+
+
 def simulate(ctx: BenchContext, batch, params, spin_heading_rad: Optional[float] = None, progress=None):
-    settings = ctx.settings._replace(spin_heading_rad=spin_heading_rad)
-    return sim.simulate(ctx.vehicle, params, batch, settings, progress)
+    """Simulate one batch on the context's executor."""
+    return ctx.executor.simulate_many([task(ctx, batch, params, spin_heading_rad)], progress)[0]

@@ -38,9 +38,9 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
     t0, lc, hold = dlc_cfg.t_start_s, dlc_cfg.lane_change_s, dlc_cfg.hold_s
     mu = ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu
 
-    def handwheel(t):
-        return maneuvers.dlc_handwheel(t, amp, t_start_s=t0, lane_change_s=lc, hold_s=hold)
-
+    n = len(cases)
+    handwheel = maneuvers.Profile(maneuvers.dlc_handwheel, {"amplitude_rad": np.full(n, amp)},
+                                  t_start_s=t0, lane_change_s=lc, hold_s=hold)
     batch, params = make_batch(
         ctx, handwheel, [f"dlc_{c}" for c in cases], speed_mps=dlc_cfg.speed_kph * KPH,
         hold_speed=True, mu=mu, afs=[CASES[c][0] for c in cases], dyc=[CASES[c][1] for c in cases],

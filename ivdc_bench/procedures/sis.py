@@ -29,9 +29,7 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     rate = sis_cfg.steer_rate_deg_s * DEG
     t0 = sis_cfg.settle_s
 
-    def handwheel(t):
-        return maneuvers.sis_handwheel(t, rate, directions, t_start_s=t0)
-
+    handwheel = maneuvers.Profile(maneuvers.sis_handwheel, {"direction": directions}, rate_rad_s=rate, t_start_s=t0)
     on = sis_cfg.controller == "on"
     batch, params = make_batch(ctx, handwheel, labels, speed_mps=sis_cfg.speed_kph * KPH,
                                hold_speed=True, mu=ctx.road_mu, afs=on, dyc=on,

@@ -17,7 +17,7 @@ from ..load_transfer import static_axle_loads
 from ..metrics import rmse, run_metrics
 from ..tire import tire_forces
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, simulate
+from .context import BenchContext, make_batch, task as make_task
 
 
 def _with_controller(ctx: BenchContext, afs=None, **top):
@@ -29,11 +29,21 @@ def _with_controller(ctx: BenchContext, afs=None, **top):
     return ctx._replace(controller_config=c.model_copy(update=update))
 
 
-def _single(ctx, label, handwheel, *, speed_kph, mu, afs, dyc, t_end_s, rho_override=np.nan,
-            spin_heading_rad=None):
+def _plan(ctx, label, handwheel, *, speed_kph, mu, afs, dyc, t_end_s):
+    """The task of one study run (speed held; ``handwheel`` a maneuvers.Profile of one run)."""
     batch, params = make_batch(ctx, handwheel, [label], speed_mps=speed_kph * KPH, hold_speed=True,
-                               mu=mu, afs=afs, dyc=dyc, t_end_s=t_end_s, rho_override=rho_override)
-    return simulate(ctx, batch, params, spin_heading_rad=spin_heading_rad)
+                               mu=mu, afs=afs, dyc=dyc, t_end_s=t_end_s)
+    return make_task(ctx, batch, params)
+
+
+def _run(ctx, tasks, progress):
+    """Simulate the study's runs together on the context's executor (they are independent)."""
+    return ctx.executor.simulate_many(tasks, progress)
+
+
+def _one(profile_fn, **kw):
+    """A one-run :class:`maneuvers.Profile`."""
+    return maneuvers.Profile(profile_fn, None, **kw)
 
 
 # --- Table 3.3 ----------------------------------------------------------------------------
@@ -43,19 +53,19 @@ def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
     Without the controller acting (the thesis measured the plant's steering). The ratio is
     the mean over the last 2 s of the run.
     """
-    responses, rows = {}, []
+    tasks, settings = [], []
     for k, case in enumerate(cfg.cases, start=1):
         if case.kind == "constant":
-            angle = case.handwheel_deg * DEG
-            hw = lambda t, a=angle: maneuvers.constant_handwheel(t, a, t_start_s=0.5, ramp_s=0.5)  # noqa: E731
-            setting = f"constant {case.handwheel_deg:g} deg"
+            hw = _one(maneuvers.constant_handwheel, angle_rad=case.handwheel_deg * DEG, t_start_s=0.5, ramp_s=0.5)
+            settings.append(f"constant {case.handwheel_deg:g} deg")
         else:
-            rate = case.rate_deg_s * DEG
-            hw = lambda t, r=rate: maneuvers.sis_handwheel(t, r, 1.0, t_start_s=1.0)  # noqa: E731
-            setting = f"ramp {case.rate_deg_s:g} deg/s"
-        label = f"steering_ratio_{k}"
-        resp = _single(ctx, label, hw, speed_kph=case.speed_kph, mu=ctx.road_mu, afs=False, dyc=False,
-                       t_end_s=cfg.duration_s)
+            hw = _one(maneuvers.sis_handwheel, rate_rad_s=case.rate_deg_s * DEG, direction=1.0, t_start_s=1.0)
+            settings.append(f"ramp {case.rate_deg_s:g} deg/s")
+        tasks.append(_plan(ctx, f"steering_ratio_{k}", hw, speed_kph=case.speed_kph, mu=ctx.road_mu,
+                           afs=False, dyc=False, t_end_s=cfg.duration_s))
+    responses, rows = {}, []
+    for k, (case, setting, resp) in enumerate(zip(cfg.cases, settings, _run(ctx, tasks, progress)), start=1):
+        label = resp.labels[0]
         run = resp.run(0)
         last = run["time_s"] >= run["time_s"][-1] - 2.0
         ratio = float(np.mean(run["handwheel_rad"][last] / run["road_wheel_rad"][last]))
@@ -63,8 +73,6 @@ def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
         rows.append({"run_id": label, "test": k, "setting": setting, "speed_kph": case.speed_kph,
                      "steering_ratio": ratio, "outcome": resp.outcome[0],
                      "max_abs_ay_g": run_metrics(run)["max_abs_ay_g"]})
-        if progress:
-            progress(k / len(cfg.cases))
     mean = float(np.mean([r["steering_ratio"] for r in rows]))
     checks = [{"finding": "The steady-state steering ratio is about 18.4 in every run (Table 3.3: 18.1-18.7).",
                "holds": all(abs(r["steering_ratio"] - 18.4) / 18.4 < 0.03 for r in rows),
@@ -108,8 +116,9 @@ def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
     """
     rate = cfg.steer_rate_deg_s * DEG
     label = "cornering_stiffness"
-    resp = _single(ctx, label, lambda t: maneuvers.sis_handwheel(t, rate, 1.0, t_start_s=1.0),
-                   speed_kph=cfg.speed_kph, mu=ctx.road_mu, afs=False, dyc=False, t_end_s=cfg.duration_s)
+    hw = _one(maneuvers.sis_handwheel, rate_rad_s=rate, direction=1.0, t_start_s=1.0)
+    resp, = _run(ctx, [_plan(ctx, label, hw, speed_kph=cfg.speed_kph, mu=ctx.road_mu, afs=False, dyc=False,
+                             t_end_s=cfg.duration_s)], progress)
     run = resp.run(0)
     v, m = ctx.vehicle, ctx.controller_config.model
     fz_f, fz_r = static_axle_loads(v)
@@ -142,8 +151,6 @@ def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
                      "cr_n_per_rad": float(np.nanmean(cr)) if key == "live" else float(cr),
                      "rmse_yaw_rate_deg_s": err,
                      "singular_samples": int(np.sum(~np.isfinite(live_f))) if key == "live" else 0})
-    if progress:
-        progress(1.0)
     by = {r["set"]: r["rmse_yaw_rate_deg_s"] for r in rows}
     best = min(by, key=by.get)
     checks = [
@@ -171,22 +178,22 @@ def afs_weight_study(ctx: BenchContext, cfg, progress=None):
     t0 = cfg.settle_s
     t_end = float(maneuvers.swd_cos_time(t0, cfg.frequency_hz, cfg.dwell_s)) + cfg.post_steer_s
 
-    def hw(t):
-        return maneuvers.swd_handwheel(t, amp, 1.0, frequency_hz=cfg.frequency_hz, dwell_s=cfg.dwell_s, t_start_s=t0)
+    hw = _one(maneuvers.swd_handwheel, amplitude_rad=amp, direction=1.0, frequency_hz=cfg.frequency_hz,
+              dwell_s=cfg.dwell_s, t_start_s=t0)
 
     cases = ([("reference", None)] if cfg.include_reference else []) + [(f"w1_{w:.1f}", w) for w in cfg.weights_yaw]
-    responses, rows = {}, []
-    for k, (key, w) in enumerate(cases, start=1):
-        label = f"afs_weights_{key}"
+    tasks = []
+    for key, w in cases:
         c = ctx if w is None else _with_controller(ctx, afs={"weight_yaw": w, "weight_side_slip": 1.0 - w,
                                                              "distribution": "fixed"})
-        resp = _single(c, label, hw, speed_kph=cfg.speed_kph, mu=ctx.road_mu, afs=w is not None,
-                       dyc=w is not None, t_end_s=t_end)
+        tasks.append(_plan(c, f"afs_weights_{key}", hw, speed_kph=cfg.speed_kph, mu=ctx.road_mu,
+                           afs=w is not None, dyc=w is not None, t_end_s=t_end))
+    responses, rows = {}, []
+    for (key, w), resp in zip(cases, _run(ctx, tasks, progress)):
+        label = resp.labels[0]
         responses[label] = resp
         rows.append({"run_id": label, "afs_coefficients": "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}",
                      "weight_yaw": w, "outcome": resp.outcome[0], **run_metrics(resp.run(0))})
-        if progress:
-            progress(k / len(cases))
     ctrl = [r for r in rows if r["weight_yaw"] is not None]
     ref = next((r for r in rows if r["weight_yaw"] is None), None)
     yaw = [r["rmse_yaw_rate_deg_s"] for r in ctrl]
@@ -214,8 +221,7 @@ def afs_weight_study(ctx: BenchContext, cfg, progress=None):
 
 # --- Section 5.2 and Table 5.2: DLC studies -----------------------------------------------
 def _dlc_hw(cfg):
-    amp = cfg.amplitude_deg * DEG
-    return lambda t: maneuvers.dlc_handwheel(t, amp)
+    return _one(maneuvers.dlc_handwheel, amplitude_rad=cfg.amplitude_deg * DEG)
 
 
 def _dlc_row(label, case, resp):
@@ -229,18 +235,17 @@ def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
     """Section 5.2: the side-slip target of both side-slip controllers, steady state vs zero."""
     mu = ctx.road_mu if cfg.mu is None else cfg.mu
     cases = ([("reference", None)] if cfg.include_reference else []) + [("steady_state", "steady_state"), ("zero", "zero")]
-    responses, rows = {}, []
-    for k, (key, target) in enumerate(cases, start=1):
-        label = f"target_side_slip_{key}"
+    tasks = []
+    for key, target in cases:
         c = ctx if target is None else _with_controller(
             ctx, afs={"weight_yaw": cfg.weight_yaw, "weight_side_slip": 1 - cfg.weight_yaw, "distribution": "fixed"},
             target_side_slip=target)
-        resp = _single(c, label, _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu, afs=target is not None,
-                       dyc=(target is not None) and cfg.dyc, t_end_s=cfg.end_s)
-        responses[label] = resp
-        rows.append(_dlc_row(label, key, resp))
-        if progress:
-            progress(k / len(cases))
+        tasks.append(_plan(c, f"target_side_slip_{key}", _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu,
+                           afs=target is not None, dyc=(target is not None) and cfg.dyc, t_end_s=cfg.end_s))
+    responses, rows = {}, []
+    for (key, _), resp in zip(cases, _run(ctx, tasks, progress)):
+        responses[resp.labels[0]] = resp
+        rows.append(_dlc_row(resp.labels[0], key, resp))
     by = {r["case"]: r for r in rows}
     ss, zero = by["steady_state"], by["zero"]
     checks = [
@@ -259,20 +264,20 @@ def afs_distribution_study(ctx: BenchContext, cfg, progress=None):
     """Table 5.2: fixed AFS weights (eq. 4.36) vs the stability-index blend (eq. 5.2), DYC off."""
     mu = ctx.road_mu if cfg.mu is None else cfg.mu
     cases = ([("reference", None)] if cfg.include_reference else []) + [("fixed", "fixed"), ("variable", "variable")]
-    responses, rows = {}, []
-    for k, (key, dist) in enumerate(cases, start=1):
-        label = f"afs_distribution_{key}"
+    tasks = []
+    for key, dist in cases:
         c = ctx if dist is None else _with_controller(
             ctx, afs={"weight_yaw": cfg.weight_yaw, "weight_side_slip": 1 - cfg.weight_yaw, "distribution": dist})
-        resp = _single(c, label, _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu, afs=dist is not None,
-                       dyc=(dist is not None) and cfg.dyc, t_end_s=cfg.end_s)
+        tasks.append(_plan(c, f"afs_distribution_{key}", _dlc_hw(cfg), speed_kph=cfg.speed_kph, mu=mu,
+                           afs=dist is not None, dyc=(dist is not None) and cfg.dyc, t_end_s=cfg.end_s))
+    responses, rows = {}, []
+    for (key, dist), resp in zip(cases, _run(ctx, tasks, progress)):
+        label = resp.labels[0]
         responses[label] = resp
         row = _dlc_row(label, key, resp)
         row["afs_setting"] = {"fixed": f"{cfg.weight_yaw:.1f}, {1 - cfg.weight_yaw:.1f}", "variable": "1-chi, chi",
                               None: "Reference (no controller)"}[dist]
         rows.append(row)
-        if progress:
-            progress(k / len(cases))
     by = {r["case"]: r for r in rows}
     f, v = by["fixed"], by["variable"]
     checks = [

@@ -39,9 +39,8 @@ def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, p
     t0, f, dwell = swd_cfg.settle_s, swd_cfg.frequency_hz, swd_cfg.dwell_s
     t_cos = float(maneuvers.swd_cos_time(t0, f, dwell))
 
-    def handwheel(t):
-        return maneuvers.swd_handwheel(t, amp, direction, frequency_hz=f, dwell_s=dwell, t_start_s=t0)
-
+    handwheel = maneuvers.Profile(maneuvers.swd_handwheel, {"amplitude_rad": amp, "direction": direction},
+                                  frequency_hz=f, dwell_s=dwell, t_start_s=t0)
     batch, params = make_batch(ctx, handwheel, labels, speed_mps=swd_cfg.speed_kph * KPH,
                                hold_speed=(swd_cfg.longitudinal == "hold"), mu=ctx.road_mu,
                                afs=controlled, dyc=controlled, t_end_s=t_cos + swd_cfg.post_steer_s)

@@ -1,0 +1,238 @@
+"""Where simulations run: in this process, on all local cores, or on a Dask cluster.
+
+Runs of a batch are independent (every array operation is per run), so a batch can be split
+into chunks of runs, simulated anywhere, and merged back in its original order with the same
+numbers as one process. An executor takes :class:`Task` objects (plant, controller parameters,
+batch, settings) and returns :class:`ivdc_bench.simulation.Response` objects.
+
+* :class:`SerialExecutor` -- this process (``--jobs 1``).
+* :class:`LocalExecutor` -- a process pool on the local cores (``--jobs N``, default all cores).
+  Work that is too small to pay for the processes runs in this process.
+* :class:`DaskExecutor` -- ``dask.distributed`` (``--executor dask [--scheduler ADDRESS]``; a
+  LocalCluster when no address is given). A worker that dies mid-sweep loses nothing: finished
+  chunks are kept by the client and the lost ones are recomputed (``retries``).
+
+Failure policy: a run that diverges or spins is a result inside its Response; an exception in
+a chunk (a bug, not a physical outcome) is raised after the other chunks finish.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Callable, NamedTuple, Optional, Sequence
+
+import numpy as np
+
+from . import simulation as sim
+from .maneuvers import Profile
+
+#: Below this many run-steps a task runs in the calling process (process start-up dominates).
+MIN_PARALLEL_RUN_STEPS = 200_000
+
+
+class Task(NamedTuple):
+    """One simulation to run: what :func:`ivdc_bench.simulation.simulate` takes."""
+
+    vehicle: object
+    controller: object
+    batch: sim.Batch
+    settings: sim.Settings
+
+    @property
+    def n_runs(self):
+        return len(self.batch.labels)
+
+    @property
+    def run_steps(self):
+        return self.n_runs * self.batch.t_end_s / self.settings.dt_s
+
+
+def run_task(task: Task) -> sim.Response:
+    """Simulate one task (module-level so that process pools and Dask can pickle it)."""
+    return sim.simulate(task.vehicle, task.controller, task.batch, task.settings)
+
+
+def _take(value, index, n):
+    """``value`` restricted to the runs ``index`` if it is a per-run array, else unchanged."""
+    if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n:
+        return value[index]
+    return value
+
+
+def split_task(task: Task, index) -> Task:
+    """The sub-task of the runs ``index``; the batch's handwheel must be a :class:`Profile`."""
+    n = task.n_runs
+    b = task.batch
+    index = np.asarray(index)
+    batch = b._replace(
+        handwheel=b.handwheel.take(index),
+        **{f: _take(getattr(b, f), index, n) for f in ("initial_speed_mps", "target_speed_mps", "mu",
+                                                       "actuate_afs", "actuate_dyc")},
+        labels=tuple(b.labels[i] for i in index))
+    controller = task.controller._replace(**{f: _take(v, index, n) for f, v in task.controller._asdict().items()})
+    vehicle = task.vehicle._replace(**{f: _take(v, index, n) for f, v in task.vehicle._asdict().items()})
+    return Task(vehicle, controller, batch, task.settings)
+
+
+def merge_responses(parts: Sequence[sim.Response], indices: Sequence[np.ndarray], n: int) -> sim.Response:
+    """Put chunk responses back in the original run order."""
+    first = parts[0]
+    signals = {"time_s": first.signals["time_s"]}
+    for name in first.signals:
+        if name == "time_s":
+            continue
+        out = np.empty((n, first.signals[name].shape[1]))
+        for part, idx in zip(parts, indices):
+            out[idx] = part.signals[name]
+        signals[name] = out
+    n_valid = np.empty(n, dtype=first.n_valid.dtype)
+    event = np.empty(n)
+    outcome = [None] * n
+    labels = [None] * n
+    for part, idx in zip(parts, indices):
+        n_valid[idx] = part.n_valid
+        event[idx] = part.event_time_s
+        for j, i in enumerate(idx):
+            outcome[i] = part.outcome[j]
+            labels[i] = part.labels[j]
+    return sim.Response(signals, n_valid, tuple(outcome), event, tuple(labels))
+
+
+def chunk_indices(n_runs: int, n_chunks: int):
+    """Split ``range(n_runs)`` into at most ``n_chunks`` contiguous, nearly equal chunks."""
+    return [c for c in np.array_split(np.arange(n_runs), max(1, min(n_chunks, n_runs))) if c.size]
+
+
+class SerialExecutor:
+    """Everything in this process."""
+
+    jobs = 1
+    name = "serial"
+
+    def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
+        out = []
+        for k, task in enumerate(tasks):
+            sub = None if progress is None else (lambda f, k=k: progress((k + f) / len(tasks)))
+            out.append(sim.simulate(task.vehicle, task.controller, task.batch, task.settings, sub))
+        return out
+
+    def close(self):
+        pass
+
+
+class _ChunkingExecutor:
+    """Shared logic: split every task into chunks, submit them all, merge in order."""
+
+    jobs = 1
+
+    def _plan(self, tasks):
+        plan = []  # (task index, chunk indices or None for "whole task in-process")
+        for t_i, task in enumerate(tasks):
+            splittable = isinstance(task.batch.handwheel, Profile)
+            if not splittable:
+                plan.append((t_i, None))
+                continue
+            n_chunks = self.jobs if task.run_steps >= MIN_PARALLEL_RUN_STEPS else 1
+            for idx in chunk_indices(task.n_runs, n_chunks):
+                plan.append((t_i, idx))
+        return plan
+
+    def _assemble(self, tasks, plan, results):
+        out = []
+        for t_i, task in enumerate(tasks):
+            mine = [(idx, r) for (ti, idx), r in zip(plan, results) if ti == t_i]
+            if len(mine) == 1 and (mine[0][0] is None or len(mine[0][0]) == task.n_runs):
+                out.append(mine[0][1])
+            else:
+                out.append(merge_responses([r for _, r in mine], [idx for idx, _ in mine], task.n_runs))
+        return out
+
+    def _subtask(self, tasks, t_i, idx):
+        return tasks[t_i] if idx is None or len(idx) == tasks[t_i].n_runs else split_task(tasks[t_i], idx)
+
+
+class LocalExecutor(_ChunkingExecutor):
+    """A pool of worker processes on the local cores (created on first use, reused)."""
+
+    name = "local"
+
+    def __init__(self, jobs: Optional[int] = None):
+        self.jobs = max(1, jobs or os.cpu_count() or 1)
+        self._pool = None
+
+    def simulate_many(self, tasks, progress=None):
+        plan = self._plan(tasks)
+        if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
+            return SerialExecutor().simulate_many(tasks, progress)
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs)
+        futures = {self._pool.submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
+        results = [None] * len(plan)
+        errors = []
+        for done, fut in enumerate(as_completed(futures), start=1):
+            try:
+                results[futures[fut]] = fut.result()
+            except Exception as exc:  # noqa: BLE001 - re-raised after the others finish
+                errors.append(exc)
+            if progress is not None:
+                progress(done / len(plan))
+        if errors:
+            raise errors[0]
+        return self._assemble(tasks, plan, results)
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+class DaskExecutor(_ChunkingExecutor):
+    """A Dask distributed cluster: ``scheduler`` address, or a LocalCluster on loopback."""
+
+    name = "dask"
+
+    def __init__(self, scheduler: Optional[str] = None, jobs: Optional[int] = None, retries: int = 3):
+        from dask.distributed import Client, LocalCluster
+
+        self._cluster = None
+        if scheduler:
+            self.client = Client(scheduler)
+        else:
+            n = max(1, jobs or os.cpu_count() or 1)
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                         host="127.0.0.1", dashboard_address=None)
+            self.client = Client(self._cluster)
+        workers = len(self.client.scheduler_info().get("workers", {})) or 1
+        self.jobs = max(1, jobs or workers)
+        self.retries = retries
+
+    def simulate_many(self, tasks, progress=None):
+        from dask.distributed import as_completed as dask_completed
+
+        plan = self._plan(tasks)
+        subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
+        futures = self.client.map(run_task, subtasks, retries=self.retries, pure=False)
+        order = {f.key: k for k, f in enumerate(futures)}
+        results = [None] * len(plan)
+        for done, fut in enumerate(dask_completed(futures), start=1):
+            results[order[fut.key]] = fut.result()
+            if progress is not None:
+                progress(done / len(plan))
+        return self._assemble(tasks, plan, results)
+
+    def close(self):
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(kind: str = "local", jobs: Optional[int] = None, scheduler: Optional[str] = None):
+    """The executor of the CLI's ``--executor`` / ``--jobs`` / ``--scheduler`` options."""
+    if kind == "dask":
+        return DaskExecutor(scheduler, jobs)
+    if kind == "local":
+        return SerialExecutor() if jobs == 1 else LocalExecutor(jobs)
+    if kind == "serial":
+        return SerialExecutor()
+    raise ValueError(f"unknown executor {kind!r} (expected local, serial or dask)")
