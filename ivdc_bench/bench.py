@@ -34,6 +34,7 @@ from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
 from .procedures.sis import run_sis
+from .procedures.robustness import run_robustness
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
 
@@ -149,6 +150,13 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
                                + ("" if held == len(checks) else "; not: " + "; ".join(
                                    c["finding"] for c in checks if c["holds"] is not True))),
             }
+
+    rob_cfg = procs.robustness
+    if rob_cfg is not None and rob_cfg.enabled:
+        rows, result = step("robustness", lambda p: run_robustness(ctx, rob_cfg, cfg, p))
+        results.write_table(run_dir, "robustness", rows)
+        summary["robustness"] = result
+        summary["tables"]["robustness"] = rows
 
     summary["verdict"] = verdict(summary, swd_cfg)
     summary["calibration"] = calibration_checks(summary)

@@ -66,6 +66,9 @@ def write_atomic(path: Path, data: bytes | str) -> Path:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; results are for every reader
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -753,6 +753,44 @@ class StudiesConfig(_Model):
     afs_distribution: AfsDistributionStudy | None = Field(None, description="Table 5.2.")
 
 
+def _range(low_min=None):
+    def check(value: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = value
+        if lo > hi:
+            raise _invalid(f"range [{lo:g}, {hi:g}] must have low <= high")
+        if low_min is not None and lo < low_min:
+            raise _invalid(f"range [{lo:g}, {hi:g}] must start at >= {low_min:g}")
+        return value
+    return AfterValidator(check)
+
+
+class RobustnessConfig(_Model):
+    """Monte-Carlo robustness: plant variants, the controller kept at its nominal parameters.
+
+    Each sample is a vehicle drawn uniformly from the ranges; it gets its own SIS (A of the
+    vehicle as tested) and the whole controlled SwD series; the sample passes when every run does.
+    """
+
+    enabled: bool = Field(True, description="Whether the study runs.")
+    samples: int = Field(40, ge=1, le=100000, description="Number of plant samples.")
+    seed: int = Field(2026, ge=0, description="Seed of the sampler (reproducible studies).")
+    mu: Annotated[tuple[float, float], _range(0.05)] = Field((0.7, 1.0), description="Road mu range [-].")
+    payload_kg: Annotated[tuple[float, float], _range(0.0)] = Field(
+        (0.0, 250.0), description="Payload at the CG [kg]; FMVSS 126 S6.3 tests with up to 168 kg (driver, "
+        "instruments); the range goes beyond it.")
+    cornering_stiffness_scale: Annotated[tuple[float, float], _range(0.1)] = Field(
+        (0.8, 1.2), description="Plant tire cornering stiffness x this [-].")
+    peak_friction_scale: Annotated[tuple[float, float], _range(0.1)] = Field(
+        (0.8, 1.2), description="Plant tire peak friction x this [-].")
+    cg_height_offset_m: Annotated[tuple[float, float], _range()] = Field(
+        (-0.05, 0.05), description="CG height change [m].")
+    directions: Annotated[list[Direction], AfterValidator(_unique)] = Field(
+        ["ccw", "cw"], min_length=1, description="SwD series run for every sample.")
+    sis_runs_per_direction: int = Field(1, ge=1, description="SIS runs each way per sample.")
+    confidence: float = Field(0.95, gt=0, lt=1, description="Level of the pass-rate confidence interval [-].")
+    worst: int = Field(5, ge=1, description="How many worst samples the report lists.")
+
+
 class ProceduresConfig(_Model):
     """The procedures to run; an absent (or null) section is not run."""
 
@@ -760,6 +798,7 @@ class ProceduresConfig(_Model):
     swd: SwdConfig | None = Field(None, description="Sine with dwell; null = not run.")
     dlc: DlcConfig | None = Field(None, description="Double lane change; null = not run.")
     studies: StudiesConfig | None = Field(None, description="The thesis's studies; null = none.")
+    robustness: RobustnessConfig | None = Field(None, description="Monte-Carlo robustness; null = not run.")
 
 
 class OutputConfig(_Model):

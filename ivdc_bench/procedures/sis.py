@@ -14,7 +14,7 @@ from .. import maneuvers
 from ..errors import DataError
 from ..units import DEG, KPH
 from . import fmvss126
-from .context import BenchContext, make_batch, simulate
+from .context import BenchContext, make_batch, task as make_task
 
 
 def run_sis(ctx: BenchContext, sis_cfg, progress=None):
@@ -23,6 +23,13 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     Returns ``(response, rows, result)``: the simulation response, one row per run (both
     methods' A), and a dict with the final A [deg] by each method and the method used.
     """
+    task = plan_sis(ctx, sis_cfg)
+    response = ctx.executor.simulate_many([task], progress)[0]
+    return (response, *judge_sis(response, sis_cfg))
+
+
+def plan_sis(ctx: BenchContext, sis_cfg):
+    """The :class:`ivdc_bench.executor.Task` of the SIS runs (three each way by default)."""
     n_dir = sis_cfg.runs_per_direction
     directions = np.array([+1] * n_dir + [-1] * n_dir, float)
     labels = [f"sis_{'ccw' if d > 0 else 'cw'}_{i % n_dir + 1}" for i, d in enumerate(directions)]
@@ -34,11 +41,17 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     batch, params = make_batch(ctx, handwheel, labels, speed_mps=sis_cfg.speed_kph * KPH,
                                hold_speed=True, mu=ctx.road_mu, afs=on, dyc=on,
                                t_end_s=t0 + sis_cfg.ramp_duration_s)
-    response = simulate(ctx, batch, params, progress=progress)
+    return make_task(ctx, batch, params)
+
+
+def judge_sis(response, sis_cfg):
+    """A of each SIS run by both methods, and the final A. Returns ``(rows, result)``."""
+    t0 = sis_cfg.settle_s
+    labels = response.labels
     rows, regression, threshold = [], [], []
     for i, label in enumerate(labels):
         run = response.run(i)
-        row = {"run_id": label, "direction": "ccw" if directions[i] > 0 else "cw",
+        row = {"run_id": label, "direction": "ccw" if "_ccw_" in label else "cw",
                "outcome": response.outcome[i], "max_abs_ay_g": float(np.max(np.abs(run["ay_mps2"])) / 9.80665)}
         try:
             reg = fmvss126.sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
@@ -73,4 +86,4 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
         "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,
         "controller": sis_cfg.controller, "runs": len(labels),
     }
-    return response, rows, result
+    return rows, result

@@ -17,7 +17,7 @@ from ..errors import DataError
 from ..metrics import run_metrics
 from ..units import DEG, KPH
 from . import fmvss126
-from .context import BenchContext, make_batch, simulate
+from .context import BenchContext, make_batch, task as make_task
 
 
 def plan_amplitudes(swd_cfg, a_deg):
@@ -28,7 +28,14 @@ def plan_amplitudes(swd_cfg, a_deg):
 
 
 def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, progress=None):
-    """Simulate and judge the SwD series. Returns ``(response, rows, verdicts)``."""
+    """Simulate and judge the SwD series. Returns ``(response, rows, result)``."""
+    task, plan = plan_swd(ctx, swd_cfg, a_deg, spin_heading_deg)
+    response = ctx.executor.simulate_many([task], progress)[0]
+    return (response, *judge_swd(ctx, response, plan, swd_cfg, a_deg))
+
+
+def plan_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float):
+    """The task of the whole SwD series and its plan ``[(vehicle, series, run, amplitude_deg)]``."""
     amps = plan_amplitudes(swd_cfg, a_deg)
     plan = [(veh, d, k, a) for veh in swd_cfg.vehicles for d in swd_cfg.directions
             for k, a in enumerate(amps, start=1)]
@@ -44,19 +51,26 @@ def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, p
     batch, params = make_batch(ctx, handwheel, labels, speed_mps=swd_cfg.speed_kph * KPH,
                                hold_speed=(swd_cfg.longitudinal == "hold"), mu=ctx.road_mu,
                                afs=controlled, dyc=controlled, t_end_s=t_cos + swd_cfg.post_steer_s)
-    response = simulate(ctx, batch, params, spin_heading_rad=spin_heading_deg * DEG, progress=progress)
+    return make_task(ctx, batch, params, spin_heading_rad=spin_heading_deg * DEG), plan
 
+
+def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
+    """Evaluate every run of a SwD series (S7.11, S5.2). Returns ``(rows, result)``."""
+    amps = plan_amplitudes(swd_cfg, a_deg)
+    t_cos = float(maneuvers.swd_cos_time(swd_cfg.settle_s, swd_cfg.frequency_hz, swd_cfg.dwell_s))
+    labels = response.labels
     rows = []
     for i, (veh, d, k, a) in enumerate(plan):
         run = response.run(i)
+        direction_i = 1.0 if d == "ccw" else -1.0
         row = {"run_id": labels[i], "vehicle": veh, "series": d, "run": k, "amplitude_deg": a,
                "amplitude_over_a": a / a_deg if a_deg else None,
-               "controller_actuates": bool(batch.actuate_afs[i] or batch.actuate_dyc[i]),
+               "controller_actuates": veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
                "outcome": response.outcome[i], "event_time_s": float(response.event_time_s[i])}
         try:
             ev = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
                                        run["ay_mps2"], a_rad=a_deg * DEG, amplitude_rad=a * DEG,
-                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction[i]))
+                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction_i))
             t_eval = ev.bos_s + fmvss126.LATERAL_DISPLACEMENT_TIME_S
             y_true = (np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"]))
             row.update({
@@ -65,7 +79,7 @@ def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, p
                 "yaw_rate_cos_175_deg_s": ev.yaw_rate_cos_175_rad_s / DEG,
                 "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
                 "displacement_m": ev.lateral_displacement_m,
-                "displacement_true_m": float(y_true * direction[i]),
+                "displacement_true_m": float(y_true * direction_i),
                 "displacement_limit_m": ev.displacement_limit_m,
                 "responsiveness_applies": ev.responsiveness_applies,
                 "pass_ratio_1": ev.pass_ratio_1, "pass_ratio_175": ev.pass_ratio_175,
@@ -93,4 +107,4 @@ def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, p
         v["first_failing_run_id"] = None if v["first_failing_run"] is None else sel[v["first_failing_run"]]["run_id"]
         v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in sel)
         verdicts[veh] = v
-    return response, rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}
+    return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}

@@ -1,0 +1,114 @@
+"""Monte-Carlo robustness of the FMVSS 126 verdict over plant variants.
+
+Each sample is a vehicle drawn (seeded, uniformly) from the configured ranges of road mu,
+payload, plant tire cornering stiffness and peak friction, and CG height, while the controller
+keeps its nominal parameters (its bicycle model, gains and the nominal road mu it assumes).
+Every sample gets what the regulation gives a vehicle: its own SIS (A of the vehicle as
+tested) and the whole controlled SwD series; it passes when every run passes. All samples'
+SIS runs are simulated together, then all their SwD series, on the bench's executor.
+
+Payload sits at the CG: it adds to the total and the sprung mass and to the roll inertia
+about the roll axis (m h_s^2); the yaw inertia about the CG is unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import beta as beta_dist
+
+from ..config.schema import SisConfig, SwdConfig
+from ..vehicle import params_from_config as vehicle_params
+from .context import BenchContext
+from .sis import judge_sis, plan_sis
+from .swd import judge_swd, plan_swd
+
+#: Sampled quantities: (config key, column name in the samples table).
+PARAMETERS = ("mu", "payload_kg", "cornering_stiffness_scale", "peak_friction_scale", "cg_height_offset_m")
+
+
+def draw_samples(cfg) -> list[dict]:
+    """The plant samples: uniform in each range, from ``numpy.random.default_rng(seed)``."""
+    rng = np.random.default_rng(cfg.seed)
+    draws = {k: rng.uniform(*getattr(cfg, k), size=cfg.samples) for k in PARAMETERS}
+    return [{"sample": i, **{k: float(draws[k][i]) for k in PARAMETERS}} for i in range(cfg.samples)]
+
+
+def sample_vehicle(vehicle_cfg, s: dict):
+    """The vehicle config of one sample (a modified copy of the nominal one)."""
+    v = vehicle_cfg
+    hs = v.cg_height_m + s["cg_height_offset_m"] - v.roll_axis_height_m
+    tire = v.tire.model_copy(update={
+        "cornering_stiffness_per_load": v.tire.cornering_stiffness_per_load * s["cornering_stiffness_scale"],
+        "peak_friction_scale": v.tire.peak_friction_scale * s["peak_friction_scale"]})
+    return v.model_copy(update={
+        "mass_kg": v.mass_kg + s["payload_kg"], "sprung_mass_kg": v.sprung_mass_kg + s["payload_kg"],
+        "cg_height_m": v.cg_height_m + s["cg_height_offset_m"],
+        "roll_inertia_kgm2": v.roll_inertia_kgm2 + s["payload_kg"] * hs ** 2, "tire": tire})
+
+
+def clopper_pearson(k: int, n: int, level: float):
+    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n."""
+    a = 1.0 - level
+    lo = 0.0 if k == 0 else float(beta_dist.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta_dist.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None):
+    """Run the study. Returns ``(rows, result)``: one row per sample and the aggregate."""
+    sis_cfg = (bench_cfg.procedures.sis or SisConfig()).model_copy(
+        update={"runs_per_direction": cfg.sis_runs_per_direction, "controller": "on"})
+    swd_cfg = (bench_cfg.procedures.swd or SwdConfig()).model_copy(
+        update={"vehicles": ["controlled"], "directions": list(cfg.directions),
+                "amplitude_deg": None, "fixed_amplitudes_deg": None})
+    samples = draw_samples(cfg)
+    ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
+                         gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
+            for s in samples]
+    half = (lambda f: progress(0.5 * f)) if progress else None
+    # The ECU keeps the nominal road mu: only the plant's road changes.
+    sis_tasks = [_nominal_ecu(plan_sis(c, sis_cfg), ctx.road_mu) for c in ctxs]
+    sis_resp = ctx.executor.simulate_many(sis_tasks, half)
+    a_deg = []
+    for s, resp in zip(samples, sis_resp):
+        _, res = judge_sis(resp, sis_cfg)
+        a_deg.append(res["a_deg"])
+    planned = [plan_swd(c, swd_cfg, a, bench_cfg.simulation.spin_heading_deg) for c, a in zip(ctxs, a_deg)]
+    swd_tasks = [_nominal_ecu(t, ctx.road_mu) for t, _ in planned]
+    rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
+    swd_resp = ctx.executor.simulate_many(swd_tasks, rest)
+
+    rows = []
+    for s, c, a, (_, plan), resp in zip(samples, ctxs, a_deg, planned, swd_resp):
+        runs, res = judge_swd(c, resp, plan, swd_cfg, a)
+        v = res["verdicts"]["controlled"]
+        r1 = [r.get("ratio_1_pct", np.nan) for r in runs]
+        r175 = [r.get("ratio_175_pct", np.nan) for r in runs]
+        disp = [r["displacement_m"] for r in runs if r.get("responsiveness_applies")]
+        lim = [r["displacement_limit_m"] for r in runs if r.get("responsiveness_applies")]
+        util = [np.nanmax(r1) / 35.0, np.nanmax(r175) / 20.0]
+        if disp:
+            util.append(max(li / max(d, 1e-9) for d, li in zip(disp, lim)))
+        rows.append({**s, "a_deg": a, "runs": v["n_runs"], "runs_passed": v["n_passed"], "passed": v["passed"],
+                     "spin_outs": v["spin_outs"], "max_ratio_1_pct": float(np.nanmax(r1)),
+                     "max_ratio_175_pct": float(np.nanmax(r175)),
+                     "min_displacement_m": float(min(disp)) if disp else None,
+                     "utilisation": float(max(util)), "first_failing_run": v["first_failing_run_id"]})
+    n_pass = sum(r["passed"] for r in rows)
+    lo, hi = clopper_pearson(n_pass, len(rows), cfg.confidence)
+    worst = sorted(rows, key=lambda r: -r["utilisation"])[:cfg.worst]
+    result = {
+        "samples": len(rows), "passed": n_pass, "pass_rate": n_pass / len(rows),
+        "confidence": cfg.confidence, "pass_rate_ci": [lo, hi], "seed": cfg.seed,
+        "ranges": {k: list(getattr(cfg, k)) for k in PARAMETERS},
+        "worst_samples": [r["sample"] for r in worst],
+        "text": (f"{n_pass} of {len(rows)} plant samples pass FMVSS 126 ({100 * n_pass / len(rows):.1f} %, "
+                 f"{100 * cfg.confidence:.0f} % CI {100 * lo:.1f}-{100 * hi:.1f} %)"),
+    }
+    return rows, result
+
+
+def _nominal_ecu(task, mu_nominal):
+    """The task with the controller's friction assumption set back to the nominal road mu."""
+    return task._replace(controller=task.controller._replace(
+        mu_estimate=np.full_like(task.controller.mu_estimate, mu_nominal)))

@@ -1,0 +1,602 @@
+"""The report's figures: plain data in (DataFrames, row dicts), an inline SVG string out.
+
+Each function draws one figure with matplotlib on its own :class:`~matplotlib.figure.Figure`
+(Agg canvas, no pyplot state, so it is safe in threads and never opens a window) and returns
+it as an ``<svg>`` element ready to be placed in an HTML page: text stays text
+(``svg.fonttype: none``), the XML prolog, DOCTYPE and metadata are stripped, there is no
+external reference, and element ids are prefixed per figure so several figures can share one
+page. Long lines are decimated to at most :data:`MAX_POINTS` points.
+
+Time series arrive in SI (the columns of :data:`ivdc_bench.simulation.SIGNALS`); axes show
+degrees, deg/s, g and m, and every label says its unit. Tables arrive as the bench writes
+them (deg, deg/s, m, %, g).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from ..controller.references import side_slip_bound, stable_region_boundary
+from ..units import mps22g, rad2deg
+
+#: Largest number of points drawn per line.
+MAX_POINTS = 1000
+
+#: FMVSS 126 S5.2.1 / S5.2.2 limits of the yaw-rate ratios [%] (drawn as limit lines).
+RATIO_1_LIMIT_PCT = 35.0
+RATIO_175_LIMIT_PCT = 20.0
+#: FMVSS 126 S5.2.3 lateral displacement limit for vehicles of GVWR <= 3500 kg [m].
+DISPLACEMENT_LIMIT_M = 1.83
+
+_RC = {
+    "svg.fonttype": "none",
+    "font.family": "sans-serif",
+    "font.sans-serif": ["DejaVu Sans", "Arial", "Helvetica", "Liberation Sans"],
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.6,
+    "lines.linewidth": 1.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+
+#: Colours (Okabe-Ito, colour-blind safe).
+_VEHICLE_COLOURS = {"controlled": "#0072B2", "uncontrolled": "#D55E00"}
+_CASE_COLOURS = {"none": "#D55E00", "afs": "#0072B2", "dyc": "#009E73", "afs_dyc": "#CC79A7"}
+_EXTRA_COLOURS = ("#E69F00", "#56B4E9", "#F0E442", "#000000", "#999999")
+_SERIES_STYLES = {"ccw": ("-", "o"), "cw": ("--", "s")}
+_WHEEL_STYLES = (("brake_lf_nm", "left front", "#0072B2", "-"), ("brake_rf_nm", "right front", "#56B4E9", "--"),
+                 ("brake_lr_nm", "left rear", "#D55E00", "-"), ("brake_rr_nm", "right rear", "#E69F00", "--"))
+_SPIN_STYLE = dict(marker="X", s=70, facecolors="none", edgecolors="#B00020", linewidths=1.4, zorder=5)
+
+# ----------------------------------------------------------------------------- helpers
+
+def _text(s) -> str:
+    """A string for a matplotlib label: ``$`` would start mathtext, so it is escaped."""
+    return str(s).replace("$", r"\$")
+
+
+def _colour(mapping: dict, key, index: int) -> str:
+    return mapping.get(key, _EXTRA_COLOURS[index % len(_EXTRA_COLOURS)])
+
+
+def decimate(x, *ys, max_points: int = MAX_POINTS):
+    """Every k-th sample of ``x`` and ``ys`` so at most ``max_points`` remain (last sample kept)."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    if n <= max_points:
+        return (x, *(np.asarray(y, dtype=float) for y in ys))
+    step = int(math.ceil((n - 1) / (max_points - 1)))
+    idx = np.arange(0, n, step)
+    if idx[-1] != n - 1:
+        idx = np.append(idx[: max_points - 1], n - 1)
+    return (x[idx], *(np.asarray(y, dtype=float)[idx] for y in ys))
+
+
+def break_wraps(y, jump: float = 180.0):
+    """``y`` with NaN where it jumps by more than ``jump`` (a wrapped angle), so no line crosses the plot."""
+    y = np.array(y, dtype=float)
+    if y.size > 1:
+        wrap = np.abs(np.diff(y)) > jump
+        y[1:][wrap] = np.nan
+    return y
+
+
+def _new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1, **kw):
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+_ID_RE = re.compile(r'\bid="([^"]+)"')
+
+
+def _to_svg(fig: Figure, key: str) -> str:
+    """Serialise ``fig`` as an inline ``<svg>`` element (no prolog, unique ids)."""
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
+    svg = buf.getvalue()
+    start = svg.find("<svg")
+    svg = svg[start:]
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    # Inline SVG in HTML5 needs no namespace declarations; dropping them leaves no URL at all.
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)
+    prefix = f"{key}-"
+    ids = set(_ID_RE.findall(svg))
+    if ids:
+        svg = _ID_RE.sub(lambda m: f'id="{prefix}{m.group(1)}"', svg)
+        svg = re.sub(r'(href="#)([^"]+)"', lambda m: f'{m.group(1)}{prefix}{m.group(2)}"'
+                     if m.group(2) in ids else m.group(0), svg)
+        svg = re.sub(r"url\(#([^)]+)\)", lambda m: f"url(#{prefix}{m.group(1)})" if m.group(1) in ids
+                     else m.group(0), svg)
+    svg = svg.replace("<svg ", f'<svg class="figure" role="img" aria-label="{key}" ', 1)
+    return svg.strip() + "\n"
+
+
+def _render(draw, key: str, *args, **kwargs) -> str:
+    """Draw with the report's style and return the SVG.
+
+    ``key`` names the figure: it prefixes the SVG's ids and salts matplotlib's hashed ids, so
+    the output is deterministic (a report can be diffed) and unique per figure of a page.
+    """
+    key = "fig-" + re.sub(r"[^A-Za-z0-9_-]+", "-", key)
+    with matplotlib.rc_context({**_RC, "svg.hashsalt": key}):
+        fig = draw(*args, **kwargs)
+        return _to_svg(fig, key)
+
+
+def _rows(table) -> pd.DataFrame:
+    return table.copy() if isinstance(table, pd.DataFrame) else pd.DataFrame(list(table))
+
+
+def _num(v, default=float("nan")) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return default
+    return f if math.isfinite(f) else default
+
+
+def _case_grid(n: int):
+    """(rows, cols) of small multiples for ``n`` cases."""
+    if n <= 2:
+        return 1, max(n, 1)
+    if n <= 4:
+        return 2, 2
+    return int(math.ceil(n / 3)), 3
+
+
+def _case_axes(cases: dict, height_per_row: float = 2.6, sharex=True, sharey=False):
+    n = len(cases)
+    rows, cols = _case_grid(n)
+    fig, axes = _new_figure(8.0, 0.6 + height_per_row * rows, rows, cols, sharex=sharex, sharey=sharey)
+    flat = list(axes.ravel())
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    return fig, flat[:n], axes
+
+
+def _empty(message: str, width=8.0, height=2.0) -> Figure:
+    fig, axes = _new_figure(width, height)
+    ax = axes[0, 0]
+    ax.axis("off")
+    ax.text(0.5, 0.5, _text(message), ha="center", va="center", transform=ax.transAxes)
+    return fig
+
+
+# ----------------------------------------------------------------------------- SIS
+
+def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
+    rows = _rows(sis_rows)
+    if rows.empty:
+        return _empty("no SIS runs")
+    fig, axes = _new_figure(8.0, 4.6)
+    ax = axes[0, 0]
+    lo = _num(rows["window_low_g"].iloc[0], 0.1)
+    hi = _num(rows["window_high_g"].iloc[0], 0.375)
+    ax.axvspan(lo, hi, color="#0072B2", alpha=0.08, lw=0, label=f"fit window {lo:g}-{hi:g} g")
+    ay_max = 0.0
+    for i, r in enumerate(rows.to_dict("records")):
+        colour = None
+        df = runs.get(r["run_id"])
+        style = "-" if str(r.get("direction")) == "ccw" else "--"
+        if df is not None and len(df):
+            ay = np.abs(mps22g(df["ay_mps2"].to_numpy()))
+            hw = np.abs(rad2deg(df["handwheel_rad"].to_numpy()))
+            ay_d, hw_d = decimate(ay, hw)
+            line, = ax.plot(ay_d, hw_d, style, lw=1.0, alpha=0.8, color=colour, label=_text(r["run_id"]))
+            colour = line.get_color()
+            ay_max = max(ay_max, float(np.nanmax(ay)) if ay.size else 0.0)
+        slope, icpt = _num(r.get("slope_deg_per_g")), _num(r.get("intercept_deg"))
+        if math.isfinite(slope) and math.isfinite(icpt):
+            g = np.array([0.0, max(hi * 1.25, 0.45)])
+            ax.plot(g, icpt + slope * g, ":", lw=1.0, color=colour or "#333333", alpha=0.9)
+    g = np.array([lo, hi])
+    first = rows.iloc[0]
+    slope, icpt = _num(first.get("slope_deg_per_g")), _num(first.get("intercept_deg"))
+    if math.isfinite(slope) and math.isfinite(icpt):
+        ax.plot(g, icpt + slope * g, "-", lw=3.0, color="#222222", alpha=0.55,
+                label=f"fit: {slope:.4g} deg/g x |a_y| + {icpt:.3g} deg")
+    a = _num(a_deg)
+    if math.isfinite(a):
+        ax.axvline(0.3, color="#555555", lw=0.8, ls="-.")
+        ax.plot([0.3], [a], "o", ms=8, color="#B00020", zorder=6, label=f"A = {a:.1f} deg at 0.3 g")
+        ax.annotate(f"A = {a:.1f} deg", (0.3, a), xytext=(12, -18), textcoords="offset points",
+                    color="#B00020", fontsize=9, fontweight="bold")
+    t = _num(thesis_a_deg)
+    if math.isfinite(t):
+        ax.plot([0.3], [t], "D", ms=6, mfc="none", mec="#444444", zorder=6, label=f"thesis A = {t:.2f} deg")
+    ax.set_xlim(0.0, max(0.55, min(ay_max * 1.02, 1.2)) if ay_max else 0.55)
+    top = [a * 2.2 if math.isfinite(a) else 0.0, t * 1.6 if math.isfinite(t) else 0.0]
+    ax.set_ylim(0.0, max(top) if max(top) > 0 else None)
+    ax.set_xlabel("lateral acceleration |a_y| [g]")
+    ax.set_ylabel("handwheel angle |delta_H| [deg]")
+    ax.set_title("Slowly increasing steer: handwheel angle vs lateral acceleration (80 km/h)")
+    ax.legend(loc="upper left", ncols=2)
+    return fig
+
+
+def sis_regression(runs: dict, sis_rows, a_deg, thesis_a_deg=None) -> str:
+    """Handwheel angle [deg] vs lateral acceleration [g] of every SIS run, in the steer's frame.
+
+    ``runs``: run_id -> time-series DataFrame (SI); ``sis_rows``: the ``sis`` table (list of
+    dicts or DataFrame: run_id, direction, slope_deg_per_g, intercept_deg, window_low_g,
+    window_high_g); ``a_deg``: the final A, marked at 0.3 g; ``thesis_a_deg`` beside it.
+    """
+    return _render(_draw_sis, "sis-regression", runs, sis_rows, a_deg, thesis_a_deg)
+
+
+# ----------------------------------------------------------------------------- SwD sweeps
+
+def _series_groups(df: pd.DataFrame):
+    keys = [k for k in ("vehicle", "series") if k in df.columns]
+    for i, (name, g) in enumerate(df.groupby(keys, sort=False)):
+        vehicle, series = (name if isinstance(name, tuple) else (name, ""))
+        yield i, str(vehicle), str(series), g.sort_values("amplitude_deg")
+
+
+def _spin_mask(g: pd.DataFrame):
+    return (g["outcome"].astype(str) == "spin-out").to_numpy() if "outcome" in g else np.zeros(len(g), bool)
+
+
+def _draw_swd_ratios(swd_rows):
+    df = _rows(swd_rows)
+    if df.empty:
+        return _empty("no sine-with-dwell runs")
+    fig, axes = _new_figure(8.0, 4.4, 1, 2, sharex=True)
+    panels = (("ratio_1_pct", RATIO_1_LIMIT_PCT, "yaw rate at COS + 1.00 s / peak [%]", "COS + 1.00 s"),
+              ("ratio_175_pct", RATIO_175_LIMIT_PCT, "yaw rate at COS + 1.75 s / peak [%]", "COS + 1.75 s"))
+    for ax, (col, limit, ylabel, title) in zip(axes[0], panels):
+        vals = pd.to_numeric(df[col], errors="coerce")
+        finite = vals[np.isfinite(vals)]
+        ymax = max(limit * 1.3, float(finite.max()) * 1.08 if len(finite) else 0.0)
+        ymin = min(-5.0, float(finite.min()) * 1.08 if len(finite) else 0.0)
+        for i, vehicle, series, g in _series_groups(df):
+            ls, mk = _SERIES_STYLES.get(series, ("-", "^"))
+            amp = g["amplitude_deg"].to_numpy(float)
+            y = pd.to_numeric(g[col], errors="coerce").to_numpy(float)
+            ax.plot(amp, y, ls=ls, marker=mk, ms=3.5, color=_colour(_VEHICLE_COLOURS, vehicle, i),
+                    label=_text(f"{vehicle}, {series}"))
+            spin = _spin_mask(g)
+            if spin.any():
+                ys = np.where(np.isfinite(y[spin]), y[spin], ymax * 0.97)
+                ax.scatter(amp[spin], ys, label="spin-out", **_SPIN_STYLE)
+        ax.axhline(limit, color="#B00020", lw=1.2, ls="--")
+        ax.text(0.01, limit, f" limit {limit:g} %", color="#B00020", va="bottom", ha="left",
+                transform=ax.get_yaxis_transform(), fontsize=8)
+        ax.set_ylim(ymin, ymax)
+        ax.set_xlabel("handwheel amplitude [deg]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"Lateral stability: {title}")
+    handles, labels = [], []
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    order = sorted(range(len(labels)), key=lambda k: labels[k] == "spin-out")
+    fig.legend([handles[k] for k in order], [labels[k] for k in order], loc="outside lower center",
+               ncols=min(5, len(labels)))
+    return fig
+
+
+def swd_ratios(swd_rows) -> str:
+    """Yaw-rate ratios at COS + 1.00 s and COS + 1.75 s [%] vs amplitude [deg].
+
+    One line per vehicle (controlled / uncontrolled) and series (ccw / cw), the 35 % and 20 %
+    limits, spin-outs marked. ``swd_rows``: the ``swd`` table.
+    """
+    return _render(_draw_swd_ratios, "swd-ratios", swd_rows)
+
+
+def _draw_swd_displacement(swd_rows, a_deg):
+    df = _rows(swd_rows)
+    if df.empty:
+        return _empty("no sine-with-dwell runs")
+    fig, axes = _new_figure(8.0, 4.0)
+    ax = axes[0, 0]
+    limit = DISPLACEMENT_LIMIT_M
+    if "displacement_limit_m" in df:
+        lims = pd.to_numeric(df["displacement_limit_m"], errors="coerce").dropna()
+        if len(lims):
+            limit = float(lims.iloc[0])
+    amps = df["amplitude_deg"].to_numpy(float)
+    xmax = float(np.nanmax(amps)) * 1.04 if len(amps) else 1.0
+    a = _num(a_deg)
+    if math.isfinite(a):
+        start = 5.0 * a
+        if start < xmax:
+            ax.axvspan(start, xmax, color="#009E73", alpha=0.08, lw=0,
+                       label=f"responsiveness applies (amplitude >= 5A = {start:.1f} deg)")
+        ax.axvline(start, color="#009E73", lw=0.8, ls=":")
+    spin_labelled = False
+    for i, vehicle, series, g in _series_groups(df):
+        ls, mk = _SERIES_STYLES.get(series, ("-", "^"))
+        amp = g["amplitude_deg"].to_numpy(float)
+        y = pd.to_numeric(g["displacement_m"], errors="coerce").to_numpy(float)
+        ax.plot(amp, y, ls=ls, marker=mk, ms=3.5, color=_colour(_VEHICLE_COLOURS, vehicle, i),
+                label=_text(f"{vehicle}, {series}"))
+        spin = _spin_mask(g) & np.isfinite(y)
+        if spin.any():
+            ax.scatter(amp[spin], y[spin], label=None if spin_labelled else "spin-out", **_SPIN_STYLE)
+            spin_labelled = True
+    ax.axhline(limit, color="#B00020", lw=1.2, ls="--", label=f"limit {limit:g} m")
+    ax.set_xlim(0.0, xmax)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("handwheel amplitude [deg]")
+    ax.set_ylabel("lateral displacement at BOS + 1.07 s [m]")
+    ax.set_title("Responsiveness: lateral displacement of the CG at BOS + 1.07 s")
+    ax.legend(loc="lower right", ncols=2)
+    return fig
+
+
+def swd_displacement(swd_rows, a_deg) -> str:
+    """Lateral displacement at BOS + 1.07 s [m] vs amplitude [deg], limit line, 5A region shaded."""
+    return _render(_draw_swd_displacement, "swd-displacement", swd_rows, a_deg)
+
+
+# ----------------------------------------------------------------------------- SwD run
+
+def _draw_swd_run(ts, row, a_deg):
+    row = dict(row)
+    t = ts["time_s"].to_numpy(float)
+    fig, axes = _new_figure(8.0, 6.2, 3, 1, sharex=True)
+    ax_hw, ax_r, ax_ay = axes[:, 0]
+    td, hw, r, rdes, ay = decimate(t, rad2deg(ts["handwheel_rad"].to_numpy(float)),
+                                   rad2deg(ts["yaw_rate_rad_s"].to_numpy(float)),
+                                   rad2deg(ts["yaw_rate_des_rad_s"].to_numpy(float)) if "yaw_rate_des_rad_s" in ts
+                                   else np.full(t.shape, np.nan),
+                                   mps22g(ts["ay_mps2"].to_numpy(float)))
+    ax_hw.plot(td, hw, color="#333333", label="handwheel")
+    ax_r.plot(td, r, color="#0072B2", label="yaw rate")
+    if np.isfinite(rdes).any():
+        ax_r.plot(td, rdes, color="#E69F00", ls="--", lw=1.1, label="desired yaw rate (eq. 4.3, bounded)")
+    ax_ay.plot(td, ay, color="#009E73", label="lateral acceleration")
+    bos, cos = _num(row.get("bos_s")), _num(row.get("cos_s"))
+    marks = []
+    if math.isfinite(bos):
+        marks += [(bos, "BOS", "#777777", "-"), (bos + 1.07, "BOS+1.07", "#009E73", "--")]
+    if math.isfinite(cos):
+        marks += [(cos, "COS", "#777777", "-"), (cos + 1.0, "COS+1.00", "#B00020", "--"),
+                  (cos + 1.75, "COS+1.75", "#B00020", ":")]
+    for tm, label, colour, ls in marks:
+        for ax in (ax_hw, ax_r, ax_ay):
+            ax.axvline(tm, color=colour, lw=0.9, ls=ls, alpha=0.9)
+        ax_hw.text(tm, 1.0, label, rotation=90, ha="right", va="top", fontsize=7, color=colour,
+                   transform=ax_hw.get_xaxis_transform())
+    peak, t_peak = _num(row.get("peak_yaw_rate_deg_s")), _num(row.get("t_peak_s"))
+    if math.isfinite(peak) and math.isfinite(t_peak):
+        ax_r.plot([t_peak], [peak], "v" if peak < 0 else "^", ms=8, color="#B00020", zorder=6,
+                  label=f"peak {peak:.3g} deg/s at {t_peak:.3g} s")
+        if math.isfinite(cos):
+            for dt, key, frac, lab in ((1.0, "yaw_rate_cos_1_deg_s", RATIO_1_LIMIT_PCT, "35 %"),
+                                       (1.75, "yaw_rate_cos_175_deg_s", RATIO_175_LIMIT_PCT, "20 %")):
+                val = _num(row.get(key))
+                ax_r.hlines(peak * frac / 100.0, cos + dt - 0.18, cos + dt + 0.18, colors="#B00020", lw=2.0)
+                if math.isfinite(val):
+                    ax_r.plot([cos + dt], [val], "o", ms=5, color="#B00020", mfc="white", zorder=6)
+            ax_r.plot([], [], "o", ms=5, color="#B00020", mfc="white", label="yaw rate at COS+1.00 / +1.75")
+            ax_r.plot([], [], "-", lw=2.0, color="#B00020", label="limits 35 % / 20 % of the peak")
+    disp = _num(row.get("displacement_m"))
+    if math.isfinite(bos) and math.isfinite(disp):
+        ax_ay.text(bos + 1.07, 0.97, f" Y(BOS+1.07) = {disp:.3g} m", color="#009E73", fontsize=8,
+                   transform=ax_ay.get_xaxis_transform(), ha="left", va="top")
+    ax_hw.set_ylabel("handwheel [deg]")
+    ax_r.set_ylabel("yaw rate [deg/s]")
+    ax_ay.set_ylabel("lateral acc. [g]")
+    ax_ay.set_xlabel("time [s]")
+    ax_r.legend(loc="best", fontsize=7, ncols=2)
+    amp = _num(row.get("amplitude_deg"))
+    a = _num(a_deg)
+    ratio = _num(row.get("amplitude_over_a"))
+    if not math.isfinite(ratio) and math.isfinite(a) and a > 0:
+        ratio = amp / a
+    verdict = "PASS" if row.get("passed") is True else ("FAIL" if row.get("passed") is False else "not judged")
+    outcome = str(row.get("outcome", ""))
+    title = f"{row.get('run_id', '')}: {row.get('vehicle', '')}, {row.get('series', '')}, amplitude {amp:.4g} deg"
+    if math.isfinite(ratio):
+        title += f" ({ratio:.3g}A)"
+    title += f": {verdict}" + (f" ({outcome})" if outcome and outcome != "ok" else "")
+    ax_hw.set_title(_text(title), color="#B00020" if verdict == "FAIL" else "#1B5E20")
+    if len(td):
+        ax_ay.set_xlim(float(td[0]), float(td[-1]))
+    return fig
+
+
+def swd_time_history(ts: pd.DataFrame, row: dict, a_deg=None) -> str:
+    """One SwD run: handwheel [deg]; yaw rate and desired yaw rate [deg/s]; lateral acc. [g].
+
+    Vertical markers at BOS, COS, COS + 1.00 s, COS + 1.75 s, BOS + 1.07 s (from the run's
+    ``swd`` table row: bos_s, cos_s), the first yaw-rate peak after the reversal marked
+    (t_peak_s, peak_yaw_rate_deg_s), and the 35 % / 20 % limits at the evaluation times.
+    """
+    return _render(_draw_swd_run, f"swd-run-{row.get('run_id', 'run')}", ts, row, a_deg)
+
+
+# ----------------------------------------------------------------------------- DLC
+
+def _case_title(case, row):
+    row = row or {}
+    label = row.get("afs_dyc") or case
+    outcome = row.get("outcome")
+    return _text(f"{case} ({label})" + (f": {outcome}" if outcome else ""))
+
+
+def _draw_dlc_yaw(cases, rows):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, flat, _ = _case_axes(cases)
+    for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
+        t, r, rd = decimate(ts["time_s"], rad2deg(ts["yaw_rate_rad_s"].to_numpy(float)),
+                            rad2deg(ts["yaw_rate_des_rad_s"].to_numpy(float)))
+        ax.plot(t, r, color=_colour(_CASE_COLOURS, case, i), label="yaw rate")
+        ax.plot(t, rd, color="#333333", ls="--", lw=1.0, label="desired yaw rate")
+        ax.set_title(_case_title(case, rows.get(case)))
+        ax.set_ylabel("yaw rate [deg/s]")
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="best", fontsize=7)
+    fig.suptitle("DLC: yaw rate vs desired yaw rate")
+    return fig
+
+
+def dlc_yaw_rate(cases: dict, rows: dict | None = None) -> str:
+    """Yaw rate and desired yaw rate [deg/s] vs time, one panel per DLC case.
+
+    ``cases``: case -> time-series DataFrame (SI); ``rows``: case -> its ``dlc`` table row.
+    """
+    return _render(_draw_dlc_yaw, "dlc-yaw-rate", cases, rows or {})
+
+
+def _draw_dlc_side_slip(cases, rows, mu):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, flat, _ = _case_axes(cases)
+    bound = float(np.rad2deg(side_slip_bound(mu))) if mu is not None and math.isfinite(_num(mu)) else None
+    for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
+        cols = [rad2deg(ts["side_slip_rad"].to_numpy(float))]
+        has_des = "side_slip_des_rad" in ts
+        if has_des:
+            cols.append(rad2deg(ts["side_slip_des_rad"].to_numpy(float)))
+        t, *ys = decimate(ts["time_s"], *cols)
+        ax.plot(t, break_wraps(ys[0]), color=_colour(_CASE_COLOURS, case, i), label="side slip")
+        if has_des:
+            ax.plot(t, ys[1], color="#333333", ls="--", lw=1.0, label="desired side slip")
+        if bound is not None:
+            ax.axhspan(-bound, bound, color="#009E73", alpha=0.08, lw=0)
+            for b in (bound, -bound):
+                ax.axhline(b, color="#009E73", lw=1.0, ls=":")
+            ax.plot([], [], color="#009E73", ls=":", label=f"+/- atan(0.02 mu g) = {bound:.2f} deg")
+        ax.set_title(_case_title(case, rows.get(case)))
+        ax.set_ylabel("side slip [deg]")
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="best", fontsize=7)
+    fig.suptitle(_text(f"DLC: body side slip with the bounds of eq. 4.7 (mu = {_num(mu):.3g})"))
+    return fig
+
+
+def dlc_side_slip(cases: dict, mu, rows: dict | None = None) -> str:
+    """Body side slip (and the desired side slip) [deg] per case, bounds +/- atan(0.02 mu g) (eq. 4.7)."""
+    return _render(_draw_dlc_side_slip, "dlc-side-slip", cases, rows or {}, mu)
+
+
+def _draw_dlc_phase(cases, rows):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, flat, _ = _case_axes(cases, height_per_row=3.0, sharex=False)
+    for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
+        _, b, bd = decimate(ts["time_s"], rad2deg(ts["side_slip_rad"].to_numpy(float)),
+                            rad2deg(ts["side_slip_rate_rad_s"].to_numpy(float)))
+        finite = np.isfinite(b) & np.isfinite(bd)
+        bmax = max(8.0, float(np.max(np.abs(b[finite]))) * 1.1 if finite.any() else 8.0)
+        bdmax = max(40.0, float(np.max(np.abs(bd[finite]))) * 1.1 if finite.any() else 40.0)
+        grid = np.linspace(-bmax, bmax, 200)
+        upper, lower = (np.rad2deg(v) for v in stable_region_boundary(np.deg2rad(grid)))
+        ax.fill_between(grid, lower, upper, color="#009E73", alpha=0.10, lw=0, label="stable region (eq. 4.8)")
+        ax.plot(grid, upper, color="#009E73", lw=1.0)
+        ax.plot(grid, lower, color="#009E73", lw=1.0)
+        gap = np.isnan(break_wraps(b))
+        ax.plot(np.where(gap, np.nan, b), bd, color=_colour(_CASE_COLOURS, case, i), lw=1.0, label="trajectory")
+        if finite.any():
+            j = np.flatnonzero(finite)
+            ax.plot([b[j[0]]], [bd[j[0]]], "o", ms=4, color="#333333")
+            ax.plot([b[j[-1]]], [bd[j[-1]]], "s", ms=4, color="#333333", label="start (o) / end (s)")
+        ax.set_xlim(-bmax, bmax)
+        ax.set_ylim(-bdmax, bdmax)
+        ax.set_title(_case_title(case, rows.get(case)))
+        ax.set_xlabel("side slip [deg]")
+        ax.set_ylabel("side-slip rate [deg/s]")
+        ax.legend(loc="upper right", fontsize=7)
+    fig.suptitle("DLC: phase plane, stable region |beta_dot/24 + 4 beta/24| < 1 (deg, deg/s)")
+    return fig
+
+
+def dlc_phase_plane(cases: dict, rows: dict | None = None) -> str:
+    """Side slip [deg] vs side-slip rate [deg/s] per case with the stable region of eq. 4.8."""
+    return _render(_draw_dlc_phase, "dlc-phase-plane", cases, rows or {})
+
+
+def _draw_dlc_trajectory(cases, rows):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, axes = _new_figure(8.0, 3.8)
+    ax = axes[0, 0]
+    for i, (case, ts) in enumerate(cases.items()):
+        _, x, y = decimate(ts["time_s"], ts["x_m"], ts["y_m"])
+        ax.plot(x, y, color=_colour(_CASE_COLOURS, case, i), label=_case_title(case, rows.get(case)))
+        if len(x):
+            ax.plot([x[-1]], [y[-1]], "s", ms=4, color=_colour(_CASE_COLOURS, case, i))
+    ax.set_xlabel("x (global) [m]")
+    ax.set_ylabel("y (global) [m]")
+    ax.set_title("DLC: trajectory of the CG (end marked)")
+    ax.legend(loc="best")
+    return fig
+
+
+def dlc_trajectory(cases: dict, rows: dict | None = None) -> str:
+    """Trajectory of the CG, y vs x [m], all cases in one axes."""
+    return _render(_draw_dlc_trajectory, "dlc-trajectory", cases, rows or {})
+
+
+def _draw_dlc_brakes(cases, rows):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, flat, _ = _case_axes(cases, sharey=True)
+    for ax, (case, ts) in zip(flat, cases.items()):
+        present = [w for w in _WHEEL_STYLES if w[0] in ts]
+        t, *ys = decimate(ts["time_s"], *(ts[w[0]].to_numpy(float) for w in present))
+        for (col, label, colour, ls), y in zip(present, ys):
+            ax.plot(t, y, color=colour, ls=ls, lw=1.1, label=label)
+        ax.set_title(_case_title(case, rows.get(case)))
+        ax.set_ylabel("brake torque [N m]")
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="upper left", fontsize=7, ncols=2)
+    fig.suptitle("DLC: brake torques of the four wheels (DYC through the brake actuator)")
+    return fig
+
+
+def dlc_brake_torques(cases: dict, rows: dict | None = None) -> str:
+    """Brake torques of the four wheels [N m] vs time, one panel per case."""
+    return _render(_draw_dlc_brakes, "dlc-brakes", cases, rows or {})
+
+
+def _draw_dlc_afs(cases, rows, max_angle_deg):
+    if not cases:
+        return _empty("no DLC runs")
+    fig, flat, _ = _case_axes(cases)
+    limit = _num(max_angle_deg)
+    for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
+        t, applied, command = decimate(ts["time_s"], rad2deg(ts["afs_correction_rad"].to_numpy(float)),
+                                       rad2deg(ts["afs_command_rad"].to_numpy(float)))
+        ax.plot(t, command, color="#333333", ls="--", lw=1.0, label="command")
+        ax.plot(t, applied, color=_colour(_CASE_COLOURS, case, i), label="applied (after authority limits)")
+        if math.isfinite(limit):
+            for b in (limit, -limit):
+                ax.axhline(b, color="#B00020", lw=0.8, ls=":")
+            ax.plot([], [], color="#B00020", lw=0.8, ls=":", label=f"authority +/- {limit:g} deg")
+        ax.set_title(_case_title(case, rows.get(case)))
+        ax.set_ylabel("AFS correction [deg] (road wheel)")
+        ax.set_xlabel("time [s]")
+        ax.legend(loc="best", fontsize=7)
+    fig.suptitle("DLC: AFS road-wheel angle correction")
+    return fig
+
+
+def dlc_afs_correction(cases: dict, rows: dict | None = None, max_angle_deg=None) -> str:
+    """AFS correction [deg]: applied (solid) and commanded (dashed), one panel per case.
+
+    ``max_angle_deg``: the configured AFS angle authority, drawn as limit lines when given.
+    """
+    return _render(_draw_dlc_afs, "dlc-afs", cases, rows or {}, max_angle_deg)

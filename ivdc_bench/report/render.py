@@ -1,0 +1,438 @@
+"""The HTML report, rendered from a results directory on disk alone.
+
+``render_report(run_dir)`` reads ``manifest.json``, ``summary.json`` and the time series the
+figures need (:mod:`ivdc_bench.results`), builds the tables and figures
+(:mod:`ivdc_bench.report.figures`) and renders ``templates/report.html.j2`` into one
+self-contained HTML page: the CSS is inlined, every figure is an inline SVG, and the page
+loads no remote resource. ``write_report`` writes it atomically (default
+``run_dir/report.html``).
+
+Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only the SVGs this
+module generates and the package's own stylesheet are marked safe.
+
+Sections (each an ``id``): ``verdict``, ``sis``, ``swd``, ``dlc``, ``model-card``,
+``provenance``. A procedure that did not run has no section.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, NamedTuple, Optional
+
+import yaml
+from jinja2 import Environment, PackageLoader, StrictUndefined
+from markupsafe import Markup
+
+from .. import results
+from .. import thesis_values as tv
+from ..errors import ResultsError
+from . import figures
+
+#: Default file name of the report inside a results directory.
+REPORT_NAME = "report.html"
+
+REGULATIONS = {
+    "fmvss126": "FMVSS 126 (49 CFR 571.126)",
+    "unece-r13h": "UN R13-H (ESC; same test as GTR 8 and FMVSS 126)",
+}
+
+DASH = "\u2014"
+
+
+# ----------------------------------------------------------------------------- formatting
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number for a table: ``digits`` significant digits, None/NaN as an em dash.
+
+    Integers print as integers, large numbers without an exponent, booleans as yes/no.
+    """
+    if value is None:
+        return DASH
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return DASH
+        if value == 0.0:
+            return "0"
+        if abs(value) >= 10 ** digits:
+            return f"{value:.0f}"
+        return f"{value:.{digits}g}"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(fmt(v, digits) for v in value)
+    text = str(value)
+    return text if text else DASH
+
+
+class Cell(NamedTuple):
+    text: str
+    cls: str = ""
+
+
+class Table(NamedTuple):
+    caption: str
+    headers: list
+    rows: list            # list of (row_class, [Cell, ...])
+    cls: str = "data"
+    id: str = ""
+
+
+def _cell(value, digits=4) -> Cell:
+    return Cell(fmt(value, digits), "num" if isinstance(value, (int, float)) and not isinstance(value, bool) else "")
+
+
+def _pass_cell(value, applies=True) -> Cell:
+    if not applies or value is None:
+        return Cell("n/a", "na")
+    return Cell("pass", "pass") if bool(value) else Cell("fail", "fail")
+
+
+def _holds_cell(value) -> Cell:
+    if value is None:
+        return Cell("not checked", "na")
+    return Cell("holds", "pass") if bool(value) else Cell("does not hold", "fail")
+
+
+def _outcome_cell(value) -> Cell:
+    if value is None:
+        return Cell(DASH, "na")
+    text = str(value)
+    return Cell(text, "ok" if text == "ok" else "fail")
+
+
+def _table(caption, columns, rows, *, cls="data", id="", row_class=None) -> Table:
+    """``columns``: (header, function row -> Cell | value)."""
+    body = []
+    for r in rows:
+        cells = []
+        for _, get in columns:
+            v = get(r)
+            cells.append(v if isinstance(v, Cell) else _cell(v))
+        body.append((row_class(r) if row_class else "", cells))
+    return Table(caption, [h for h, _ in columns], body, cls, id)
+
+
+def _g(key):
+    return lambda r: r.get(key)
+
+
+# ----------------------------------------------------------------------------- sections
+
+def _verdict(summary: dict) -> dict:
+    v = summary.get("verdict") or {}
+    gated = bool(v.get("gated"))
+    passed = v.get("passed")
+    if gated and passed is True:
+        state, label = "pass", "PASS"
+    elif gated and passed is False:
+        state, label = "fail", "FAIL"
+    else:
+        state, label = "not-gated", "NOT GATED"
+    c = summary.get("controller") or {}
+    baseline = None
+    swd = summary.get("swd") or {}
+    unc = (swd.get("verdicts") or {}).get("uncontrolled")
+    if unc and v.get("judged_vehicle") != "uncontrolled":
+        baseline = (f"{'passes' if unc.get('passed') else 'fails'}: {unc.get('n_passed')} of {unc.get('n_runs')} "
+                    f"runs pass, {unc.get('spin_outs', 0)} spin-out{'' if unc.get('spin_outs') == 1 else 's'}")
+    return {
+        "state": state, "label": label, "text": v.get("text", ""), "gated": gated,
+        "regulation": REGULATIONS.get(summary.get("regulation"), summary.get("regulation") or DASH),
+        "controller": c, "baseline": baseline,
+        "afs_angle": fmt(c.get("afs_max_angle_deg")), "afs_rate": fmt(c.get("afs_max_rate_deg_s")),
+        "weights": f"w_yaw {fmt(c.get('weight_yaw'))}, w_side_slip {fmt(c.get('weight_side_slip'))}",
+        "dyc_threshold": fmt(c.get("dyc_threshold_deg_s")), "max_brake": fmt(c.get("max_brake_torque_nm")),
+    }
+
+
+def _sis(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    sis = summary.get("sis")
+    if not sis:
+        return None
+    tables = summary.get("tables", {})
+    thesis = _table(
+        "A by the regulation's method and by the thesis's, beside the thesis's published A",
+        [("quantity", _g("quantity")), ("source", _g("source")), ("A [deg]", _g("a_deg"))],
+        tables.get("sis_thesis", []), id="table-sis-thesis", row_class=lambda r: f"src-{r.get('source')}")
+    rows = tables.get("sis", [])
+    per_run = _table(
+        "SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at 0.3 g",
+        [("run", _g("run_id")), ("direction", _g("direction")), ("outcome", lambda r: _outcome_cell(r.get("outcome"))),
+         ("max |a_y| [g]", _g("max_abs_ay_g")), ("slope [deg/g]", _g("slope_deg_per_g")),
+         ("intercept [deg]", _g("intercept_deg")),
+         ("fit window [g]", lambda r: f"{fmt(r.get('window_low_g'))}\u2013{fmt(r.get('window_high_g'))}"),
+         ("fit points", _g("fit_points")), ("A, regression [deg]", _g("a_regression_deg")),
+         ("A, first crossing of 0.3 g [deg]", _g("a_threshold_deg")), ("t at 0.3 g [s]", _g("t_threshold_s")),
+         ("notes", _g("notes"))],
+        rows, id="table-sis")
+    runs = {}
+    for r in rows:
+        try:
+            runs[r["run_id"]] = results.read_timeseries(run_dir, "sis", r["run_id"])
+        except ResultsError as e:
+            notes.append(str(e))
+    svg = figures.sis_regression(runs, rows, sis.get("a_deg"), tv.SIS_A_DEG)
+    return {"sis": sis, "a": fmt(sis.get("a_deg")), "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
+            "thesis_table": thesis, "table": per_run, "figure": Markup(svg),
+            "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
+
+
+_SWD_COLUMNS = [
+    ("run", _g("run")), ("series", _g("series")), ("amplitude [deg]", _g("amplitude_deg")),
+    ("amplitude / A", lambda r: Cell(fmt(r.get("amplitude_over_a"), 3), "num")),
+    ("peak yaw rate [deg/s]", _g("peak_yaw_rate_deg_s")),
+    ("r(COS+1.00) [deg/s]", _g("yaw_rate_cos_1_deg_s")), ("r(COS+1.75) [deg/s]", _g("yaw_rate_cos_175_deg_s")),
+    ("Y(BOS+1.07) [m]", _g("displacement_m")),
+    ("ratio 1.00 [%]", _g("ratio_1_pct")), ("ratio 1.75 [%]", _g("ratio_175_pct")),
+    ("ratio 1.00 \u2264 35 %", lambda r: _pass_cell(r.get("pass_ratio_1"))),
+    ("ratio 1.75 \u2264 20 %", lambda r: _pass_cell(r.get("pass_ratio_175"))),
+    ("respon\u00adsiveness", lambda r: _pass_cell(r.get("pass_responsiveness"), bool(r.get("responsiveness_applies")))),
+    ("verdict", lambda r: _pass_cell(r.get("passed"))),
+    ("outcome", lambda r: _outcome_cell(r.get("outcome"))),
+]
+
+_VEHICLE_TITLES = {"controlled": "vehicle with the controller", "uncontrolled": "vehicle without the controller (baseline)"}
+
+
+def _ordered(values: Iterable) -> list:
+    out = []
+    for v in values:
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def _selected_runs(rows: list, verdicts: dict) -> list:
+    """Per-run time histories: per vehicle and series the first run and the largest amplitude,
+    plus the first failing run of each vehicle."""
+    chosen = []
+    for vehicle in _ordered(r.get("vehicle") for r in rows):
+        vrows = [r for r in rows if r.get("vehicle") == vehicle]
+        for series in _ordered(r.get("series") for r in vrows):
+            srows = sorted((r for r in vrows if r.get("series") == series), key=lambda r: (r.get("run") or 0))
+            if not srows:
+                continue
+            first = srows[0]
+            largest = max(srows, key=lambda r: (r.get("amplitude_deg") or 0.0, r.get("run") or 0))
+            for r in (first, largest):
+                if r["run_id"] not in chosen:
+                    chosen.append(r["run_id"])
+        failing = (verdicts.get(vehicle) or {}).get("first_failing_run_id")
+        if failing is None:
+            failing = next((r["run_id"] for r in vrows if r.get("passed") is False), None)
+        if failing is not None and failing not in chosen:
+            chosen.append(failing)
+    order = {r["run_id"]: i for i, r in enumerate(rows)}
+    return sorted(chosen, key=lambda rid: order.get(rid, len(order)))
+
+
+def _swd(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    swd = summary.get("swd")
+    if not swd:
+        return None
+    tables = summary.get("tables", {})
+    rows = tables.get("swd", [])
+    verdicts = swd.get("verdicts") or {}
+    a_deg = swd.get("a_deg")
+    vehicles = []
+    for vehicle in _ordered(r.get("vehicle") for r in rows):
+        vrows = [r for r in rows if r.get("vehicle") == vehicle]
+        series = _ordered(r.get("series") for r in vrows)
+        vrows.sort(key=lambda r: (series.index(r.get("series")), r.get("run") or 0))
+        v = verdicts.get(vehicle) or {}
+        title = _VEHICLE_TITLES.get(vehicle, str(vehicle))
+        caption = (f"Sine with dwell, {title}: both series (Table 5.1 layout); "
+                   f"{v.get('n_passed', DASH)} of {v.get('n_runs', DASH)} runs pass")
+        table = _table(caption, _SWD_COLUMNS, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
+                       row_class=lambda r: "row-fail" if r.get("passed") is False else "")
+        run_notes = [(r["run_id"], r["notes"]) for r in vrows if r.get("notes")]
+        vehicles.append({"name": vehicle, "title": title, "table": table, "verdict": v, "notes": run_notes,
+                         "passed": v.get("passed")})
+    thesis = _table(
+        "Table 5.1 beside ours: the thesis's 1.5A and 270 deg runs (counter-clockwise series)",
+        [("source", _g("source")), ("case", _g("case")), ("amplitude [deg]", _g("amplitude_deg")),
+         ("peak yaw rate [deg/s]", _g("peak_yaw_rate_deg_s")), ("r(COS+1.00) [deg/s]", _g("yaw_rate_cos_1_deg_s")),
+         ("r(COS+1.75) [deg/s]", _g("yaw_rate_cos_175_deg_s")), ("Y(BOS+1.07) [m]", _g("displacement_m")),
+         ("ratio 1.00 [%]", _g("ratio_1_pct")), ("ratio 1.75 [%]", _g("ratio_175_pct")),
+         ("run verdict", lambda r: _pass_cell(r.get("passed")) if r.get("source") != "thesis" else Cell(DASH, "na")),
+         ("outcome", lambda r: _outcome_cell(r.get("outcome")))],
+        tables.get("swd_thesis", []), id="table-swd-thesis", row_class=lambda r: f"src-{r.get('source')}")
+    by_id = {r["run_id"]: r for r in rows}
+    histories = []
+    for rid in _selected_runs(rows, verdicts):
+        r = by_id[rid]
+        try:
+            ts = results.read_timeseries(run_dir, "swd", rid)
+        except ResultsError as e:
+            notes.append(str(e))
+            continue
+        histories.append({"run_id": rid, "vehicle": r.get("vehicle"), "series": r.get("series"),
+                          "amplitude": fmt(r.get("amplitude_deg")), "passed": r.get("passed"),
+                          "figure": Markup(figures.swd_time_history(ts, r, a_deg))})
+    limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
+                 figures.DISPLACEMENT_LIMIT_M)
+    return {"swd": swd, "a": fmt(a_deg), "five_a": fmt(5 * a_deg if a_deg is not None else None),
+            "n_amplitudes": len(swd.get("amplitudes_deg") or []),
+            "amplitudes": fmt(swd.get("amplitudes_deg") or []), "vehicles": vehicles, "thesis_table": thesis,
+            "ratio_figure": Markup(figures.swd_ratios(rows)),
+            "displacement_figure": Markup(figures.swd_displacement(rows, a_deg)),
+            "histories": histories, "displacement_limit": fmt(limit)}
+
+
+def _dlc(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    dlc = summary.get("dlc")
+    if not dlc:
+        return None
+    tables = summary.get("tables", {})
+    rows = tables.get("dlc", [])
+    thesis = _table(
+        "Table 5.3 beside ours: RMSE by eq. 4.37 over the run, mean speed, max lateral acceleration",
+        [("source", _g("source")), ("case", _g("case")), ("AFS / DYC", _g("afs_dyc")),
+         ("RMSE yaw rate [deg/s]", _g("rmse_yaw_rate_deg_s")), ("RMSE side slip [deg]", _g("rmse_side_slip_deg")),
+         ("RMSE side-slip estimator [deg]", _g("rmse_side_slip_estimator_deg")),
+         ("RMSE side-slip-rate estimator [deg/s]", _g("rmse_side_slip_rate_estimator_deg_s")),
+         ("mean speed [km/h]", _g("mean_speed_kph")), ("max |a_y| [g]", _g("max_abs_ay_g")),
+         ("outcome", lambda r: _outcome_cell(r.get("outcome")))],
+        tables.get("dlc_thesis", []), id="table-dlc-thesis", row_class=lambda r: f"src-{r.get('source')}")
+    ours = _table(
+        "DLC runs on our plant: outcome and end state",
+        [("run", _g("run_id")), ("case", _g("case")), ("AFS acts", _g("afs_actuated")),
+         ("DYC acts", _g("dyc_actuated")), ("max |side slip| [deg]", _g("max_abs_side_slip_deg")),
+         ("final y [m]", _g("final_lateral_position_m")), ("final heading [deg]", _g("final_heading_deg")),
+         ("outcome", lambda r: _outcome_cell(r.get("outcome"))), ("event at [s]", _g("event_time_s"))],
+        rows, id="table-dlc")
+    findings = [{"thesis": f.get("thesis", f.get("finding")), "ours": f.get("ours", ""), "holds": _holds_cell(f.get("holds"))}
+                for f in dlc.get("findings", [])]
+    cases, case_rows = {}, {}
+    for r in rows:
+        try:
+            cases[r["case"]] = results.read_timeseries(run_dir, "dlc", r["run_id"])
+            case_rows[r["case"]] = r
+        except ResultsError as e:
+            notes.append(str(e))
+    mu = dlc.get("mu")
+    max_angle = (summary.get("controller") or {}).get("afs_max_angle_deg")
+    figs = [
+        ("Yaw rate vs desired yaw rate", figures.dlc_yaw_rate(cases, case_rows)),
+        ("Side slip with the bounds of eq. 4.7", figures.dlc_side_slip(cases, mu, case_rows)),
+        ("Phase plane with the stable region of eq. 4.8", figures.dlc_phase_plane(cases, case_rows)),
+        ("Trajectory", figures.dlc_trajectory(cases, case_rows)),
+        ("Brake torques", figures.dlc_brake_torques(cases, case_rows)),
+        ("AFS correction", figures.dlc_afs_correction(cases, case_rows, max_angle)),
+    ] if cases else []
+    return {"dlc": dlc, "thesis_table": thesis, "table": ours, "findings": findings,
+            "amplitude": fmt(dlc.get("amplitude_deg")), "speed": fmt(dlc.get("speed_kph")), "mu": fmt(mu),
+            "figures": [{"caption": c, "svg": Markup(s)} for c, s in figs]}
+
+
+def _model_card(summary: dict) -> dict:
+    card = summary.get("model_card") or {}
+    params = _table(
+        f"Vehicle parameters: {card.get('vehicle_name', DASH)}",
+        [("parameter", _g("parameter")), ("value", lambda r: Cell(fmt(r.get("value"), 6), "num")),
+         ("source", _g("source"))],
+        card.get("parameters", []), id="table-model-card",
+        row_class=lambda r: "row-changed" if str(r.get("source", "")).startswith("set by") else "")
+    calib = _table(
+        "Calibration checks of the plant (DESIGN.md section 4): ours beside the thesis's",
+        [("check", _g("check")), ("ours", _g("ours")), ("thesis", _g("thesis")),
+         ("result", lambda r: _holds_cell(r.get("holds")))],
+        summary.get("calibration", []), id="table-calibration")
+    return {"vehicle_name": card.get("vehicle_name"), "params": params, "notes": card.get("notes", []),
+            "calibration": calib}
+
+
+def _files(run_dir: Path) -> list:
+    out = []
+    for root, dirs, names in os.walk(run_dir):
+        dirs.sort()
+        for n in sorted(names):
+            if n.startswith(".") or n == REPORT_NAME:
+                continue
+            p = Path(root) / n
+            out.append({"path": p.relative_to(run_dir).as_posix(), "size": _size(p.stat().st_size)})
+    return out
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1024 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024.0
+    return f"{n} B"
+
+
+def _provenance(run_dir: Path, manifest: dict, summary: dict) -> dict:
+    run = summary.get("run") or {}
+    versions = manifest.get("versions") or run.get("versions") or {}
+    config_yaml = yaml.safe_dump(manifest.get("config") or {}, sort_keys=False, allow_unicode=True, width=110)
+    procs = manifest.get("procedures") or {}
+    info = [
+        ("config", manifest.get("config_source")), ("config files", ", ".join(manifest.get("config_files") or [])),
+        ("time step [s]", manifest.get("dt_s", run.get("dt_s"))),
+        ("controller period [s]", manifest.get("controller_period_s")),
+        ("output rate [Hz]", manifest.get("output_rate_hz")),
+        ("started", manifest.get("started", run.get("started"))),
+        ("finished", manifest.get("finished", run.get("finished"))),
+        ("wall time [s]", manifest.get("wall_time_s", run.get("wall_time_s"))),
+    ] + [(f"wall time, {name} [s]", p.get("wall_time_s")) for name, p in procs.items()]
+    run_table = _table("Run", [("item", lambda r: r[0]), ("value", lambda r: r[1])], info, cls="data kv",
+                       id="table-run")
+    ver_table = _table("Versions", [("component", lambda r: r[0]), ("version", lambda r: r[1])],
+                       list(versions.items()), cls="data kv", id="table-versions")
+    return {"config_yaml": config_yaml, "run_table": run_table, "versions_table": ver_table,
+            "files": _files(run_dir), "run_dir": str(run_dir)}
+
+
+# ----------------------------------------------------------------------------- rendering
+
+def _environment() -> Environment:
+    return Environment(loader=PackageLoader("ivdc_bench.report", "templates"), autoescape=True,
+                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+
+
+def build_context(run_dir) -> dict:
+    """Everything the template needs, from the results directory alone.
+
+    Raises :class:`~ivdc_bench.errors.ResultsError` for a missing or incomplete directory.
+    """
+    run_dir = Path(run_dir)
+    manifest, summary = results.load_summary(run_dir)
+    notes: list = []
+    ctx = {
+        "name": summary.get("name") or run_dir.name,
+        "description": summary.get("description") or "",
+        "summary_notes": list(summary.get("notes") or []),
+        "verdict": _verdict(summary),
+        "sis": _sis(run_dir, summary, notes),
+        "swd": _swd(run_dir, summary, notes),
+        "dlc": _dlc(run_dir, summary, notes),
+        "model_card": _model_card(summary),
+        "provenance": _provenance(run_dir, manifest, summary),
+        "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
+    }
+    ctx["missing_notes"] = notes
+    return ctx
+
+
+def render_report(run_dir) -> str:
+    """The report of ``run_dir`` as one self-contained HTML string."""
+    env = _environment()
+    css, _, _ = env.loader.get_source(env, "report.css")
+    ctx = build_context(run_dir)
+    return env.get_template("report.html.j2").render(css=Markup(css), **ctx)
+
+
+def write_report(run_dir, output: Optional[Path] = None) -> Path:
+    """Render the report of ``run_dir`` and write it atomically; returns the file written.
+
+    ``output`` defaults to ``run_dir/report.html``.
+    """
+    run_dir = Path(run_dir)
+    html = render_report(run_dir)
+    path = Path(output) if output is not None else run_dir / REPORT_NAME
+    return results.write_atomic(path, html)

@@ -1,0 +1,352 @@
+"""The HTML report: rendered from a results directory on disk alone, self-contained, escaped.
+
+The end-to-end tests (marked slow) render the quick run of ``configs/quick.yaml``; the others
+exercise the formatting, the run selection and the figures on synthetic data.
+"""
+
+import json
+import math
+import re
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+from bs4 import BeautifulSoup
+
+from ivdc_bench.errors import ResultsError
+from ivdc_bench.report import figures
+from ivdc_bench.report.render import _selected_runs, fmt, render_report, write_report
+from ivdc_bench.results import read_json, write_json
+
+SECTION_IDS = ["verdict", "sis", "swd", "dlc", "model-card", "provenance"]
+N_DLC_FIGURES = 6
+
+
+# ----------------------------------------------------------------------------- helpers
+
+def _soup(html):
+    return BeautifulSoup(html, "html.parser")
+
+
+def _copy(src, tmp_path, name="copy"):
+    dst = tmp_path / name
+    shutil.copytree(src, dst)
+    (dst / "report.html").unlink(missing_ok=True)
+    return dst
+
+
+def _edit_summary(run_dir, edit):
+    summary = read_json(run_dir / "summary.json")
+    edit(summary)
+    write_json(run_dir / "summary.json", summary)
+
+
+def _external_refs(soup):
+    bad = []
+    for tag in soup.find_all(True):
+        for attr in ("src", "href", "xlink:href", "data", "poster", "action"):
+            v = tag.get(attr)
+            if v and re.match(r"\s*(https?:)?//", v, re.I):
+                bad.append((tag.name, attr, v))
+    return bad
+
+
+# ----------------------------------------------------------------------------- end to end
+
+@pytest.fixture(scope="module")
+def quick_report(quick_run_dir):
+    html = render_report(quick_run_dir)
+    summary = read_json(quick_run_dir / "summary.json")
+    return html, _soup(html), summary
+
+
+@pytest.mark.slow
+def test_verdict_banner_matches_summary(quick_report):
+    _, soup, summary = quick_report
+    banner = soup.find(id="verdict").select_one(".banner")
+    assert banner is not None
+    label = banner.select_one(".banner-label").get_text(strip=True)
+    verdict = summary["verdict"]
+    assert verdict["gated"] is True
+    assert label == ("PASS" if verdict["passed"] else "FAIL")
+    assert ("banner-pass" if verdict["passed"] else "banner-fail") in banner["class"]
+    assert verdict["text"] in banner.get_text(" ", strip=True)
+    text = " ".join(soup.find(id="verdict").get_text(" ", strip=True).split())
+    c = summary["controller"]
+    assert c["name"] in text and c["gains"] in text and c["mode"] in text
+    assert f"max angle {fmt(c['afs_max_angle_deg'])} deg" in text
+    assert f"max rate {fmt(c['afs_max_rate_deg_s'])} deg/s" in text
+    assert "steer-by-wire assumption of the thesis" in text
+
+
+@pytest.mark.slow
+def test_every_section_present_in_order(quick_report):
+    _, soup, _ = quick_report
+    ids = [s["id"] for s in soup.find_all("section")]
+    assert ids == SECTION_IDS
+
+
+@pytest.mark.slow
+def test_swd_tables_have_one_row_per_run(quick_report):
+    _, soup, summary = quick_report
+    rows = summary["tables"]["swd"]
+    body_rows = soup.select("table.swd-runs tbody tr")
+    assert len(body_rows) == len(rows)
+    for vehicle in {r["vehicle"] for r in rows}:
+        table = soup.find("table", id=f"table-swd-{vehicle}")
+        assert table is not None
+        assert len(table.select("tbody tr")) == sum(r["vehicle"] == vehicle for r in rows)
+    # responsiveness shows n/a where it does not apply
+    header = [th.get_text(strip=True) for th in soup.select("table.swd-runs thead th")][:15]
+    col = next(i for i, h in enumerate(header) if h.replace("\u00ad", "") == "responsiveness")
+    cells = [tr.find_all("td")[col].get_text(strip=True) for tr in body_rows]
+    ordered = sorted(rows, key=lambda r: (r["vehicle"] != rows[0]["vehicle"], r["series"], r["run"]))
+    assert cells == ["n/a" if not r["responsiveness_applies"] else ("pass" if r["pass_responsiveness"] else "fail")
+                     for r in ordered]
+    assert soup.find("table", id="table-swd-thesis") is not None
+
+
+@pytest.mark.slow
+def test_table_5_3_has_thesis_and_ours(quick_report):
+    _, soup, summary = quick_report
+    table = soup.find("table", id="table-dlc-thesis")
+    sources = [tr.find("td").get_text(strip=True) for tr in table.select("tbody tr")]
+    assert "thesis" in sources and "ivdc-bench" in sources
+    assert len(sources) == len(summary["tables"]["dlc_thesis"])
+    findings = soup.select("#dlc ul.findings li")
+    assert len(findings) == len(summary["dlc"]["findings"])
+    for li, f in zip(findings, summary["dlc"]["findings"]):
+        tag = li.select_one(".tag").get_text(strip=True)
+        assert tag == {True: "holds", False: "does not hold", None: "not checked"}[f["holds"]]
+
+
+@pytest.mark.slow
+def test_figures_are_inline_svg(quick_report):
+    html, soup, summary = quick_report
+    selected = _selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])
+    expected = 1 + 2 + len(selected) + N_DLC_FIGURES
+    # quick.yaml: one SwD series, two amplitudes per vehicle -> four time histories
+    assert len(selected) == 4
+    svgs = soup.find_all("svg")
+    assert len(svgs) >= expected == 13
+    assert "<?xml" not in html and "<!DOCTYPE svg" not in html
+    assert all(svg.find("text") is not None for svg in svgs)  # svg.fonttype none: text stays text
+    ids = [t["id"] for t in soup.find_all(id=True)]
+    assert len(ids) == len(set(ids))
+
+
+@pytest.mark.slow
+def test_page_is_self_contained(quick_report):
+    html, soup, _ = quick_report
+    assert _external_refs(soup) == []
+    for name in ("script", "link", "img", "iframe", "object", "embed"):
+        assert soup.find(name) is None, name
+    style = " ".join(s.get_text() for s in soup.find_all("style"))
+    assert "url(" not in style.replace("url(#", "") and "@import" not in style
+    assert "@media print" in style
+    assert not re.search(r"url\(\s*['\"]?https?:", html, re.I)
+
+
+@pytest.mark.slow
+def test_tables_have_class_and_caption(quick_report):
+    _, soup, _ = quick_report
+    tables = soup.find_all("table")
+    assert len(tables) >= 10
+    for t in tables:
+        assert "data" in t["class"]
+        assert t.find("caption") is not None and t.find("caption").get_text(strip=True)
+    assert "nan" not in {td.get_text(strip=True).lower() for td in soup.find_all("td")}
+
+
+@pytest.mark.slow
+def test_model_card_and_provenance(quick_report):
+    _, soup, summary = quick_report
+    card = soup.find(id="model-card")
+    assert len(card.select("#table-model-card tbody tr")) == len(summary["model_card"]["parameters"])
+    assert len(card.select("#table-calibration tbody tr")) == len(summary["calibration"])
+    assert "CarSim" in card.get_text()
+    prov = soup.find(id="provenance")
+    yaml_text = prov.find("pre").get_text()
+    assert "mass_kg: 1300" in yaml_text
+    assert "summary.json" in prov.get_text() and "tables/swd.csv" in prov.get_text()
+
+
+@pytest.mark.slow
+def test_write_report_default_and_explicit_path(quick_run_dir, tmp_path):
+    run_dir = _copy(quick_run_dir, tmp_path)
+    path = write_report(run_dir)
+    assert path == run_dir / "report.html" and path.is_file()
+    other = write_report(run_dir, tmp_path / "out" / "r.html")
+    assert other == tmp_path / "out" / "r.html" and other.is_file()
+    assert other.read_text(encoding="utf-8") == path.read_text(encoding="utf-8")  # deterministic
+    assert not [p for p in run_dir.iterdir() if p.name.endswith(".tmp")]
+
+
+@pytest.mark.slow
+def test_names_from_the_config_are_escaped(quick_run_dir, tmp_path):
+    run_dir = _copy(quick_run_dir, tmp_path)
+    evil = "<script>alert(1)</script>"
+    _edit_summary(run_dir, lambda s: s.update(name=f"Bench {evil}", description=f"d {evil}"))
+    html = render_report(run_dir)
+    soup = _soup(html)
+    assert soup.find("script") is None
+    assert evil not in html
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+    assert evil in soup.find("h1").get_text()
+
+
+@pytest.mark.slow
+def test_incomplete_run_dir_raises(quick_run_dir, tmp_path):
+    run_dir = _copy(quick_run_dir, tmp_path)
+    manifest = read_json(run_dir / "manifest.json")
+    manifest["status"] = "running"
+    write_json(run_dir / "manifest.json", manifest)
+    with pytest.raises(ResultsError):
+        render_report(run_dir)
+    with pytest.raises(ResultsError):
+        write_report(run_dir)
+    assert not (run_dir / "report.html").exists()
+
+
+@pytest.mark.slow
+def test_missing_sections_are_omitted(quick_run_dir, tmp_path):
+    run_dir = _copy(quick_run_dir, tmp_path)
+
+    def dlc_only(s):
+        for key in ("sis", "swd"):
+            s.pop(key)
+        for key in ("sis", "sis_thesis", "swd", "swd_thesis"):
+            s["tables"].pop(key)
+        s["verdict"] = {"gated": False, "passed": None, "text": "no FMVSS 126 sine-with-dwell series was run"}
+        s["calibration"] = [c for c in s["calibration"] if "SwD" not in c["check"] and "SIS" not in c["check"]]
+
+    _edit_summary(run_dir, dlc_only)
+    soup = _soup(render_report(run_dir))
+    assert [s["id"] for s in soup.find_all("section")] == ["verdict", "dlc", "model-card", "provenance"]
+    banner = soup.select_one("#verdict .banner")
+    assert "banner-not-gated" in banner["class"]
+    assert banner.select_one(".banner-label").get_text(strip=True) == "NOT GATED"
+    assert len(soup.find_all("svg")) == N_DLC_FIGURES
+
+
+@pytest.mark.slow
+def test_missing_time_series_is_noted_not_fatal(quick_run_dir, tmp_path):
+    run_dir = _copy(quick_run_dir, tmp_path)
+    victim = next((run_dir / "timeseries" / "swd").glob("*.csv"))
+    victim.unlink()
+    soup = _soup(render_report(run_dir))
+    assert victim.name in soup.select_one("#verdict ul.notes").get_text()
+
+
+# ----------------------------------------------------------------------------- units
+
+def test_fmt():
+    assert fmt(None) == "\u2014" and fmt(float("nan")) == "\u2014" and fmt(math.inf) == "\u2014"
+    assert fmt(0.0) == "0"
+    assert fmt(30.18) == "30.18"
+    assert fmt(1.2247) == "1.225"
+    assert fmt(0.000123456) == "0.0001235"
+    assert fmt(1648.5) == "1648"
+    assert fmt(150000.0) == "150000"
+    assert fmt(22) == "22"
+    assert fmt(True) == "yes"
+    assert fmt("") == "\u2014" and fmt("ok") == "ok"
+
+
+def _row(vehicle, series, run, amp, passed=True):
+    return {"run_id": f"swd_{vehicle}_{series}_{run:02d}", "vehicle": vehicle, "series": series, "run": run,
+            "amplitude_deg": amp, "passed": passed}
+
+
+def test_selected_runs():
+    rows = []
+    for vehicle in ("controlled", "uncontrolled"):
+        for series in ("ccw", "cw"):
+            for run, amp in enumerate((30.0, 40.0, 50.0, 60.0), start=1):
+                rows.append(_row(vehicle, series, run, amp, passed=not (vehicle == "uncontrolled" and amp >= 50)))
+    verdicts = {"controlled": {"first_failing_run_id": None},
+                "uncontrolled": {"first_failing_run_id": "swd_uncontrolled_ccw_03"}}
+    chosen = _selected_runs(rows, verdicts)
+    assert chosen == ["swd_controlled_ccw_01", "swd_controlled_ccw_04", "swd_controlled_cw_01", "swd_controlled_cw_04",
+                      "swd_uncontrolled_ccw_01", "swd_uncontrolled_ccw_03", "swd_uncontrolled_ccw_04",
+                      "swd_uncontrolled_cw_01", "swd_uncontrolled_cw_04"]
+    # without the verdict's id, the first failing row of the vehicle is taken
+    assert "swd_uncontrolled_ccw_03" in _selected_runs(rows, {})
+
+
+def test_decimate():
+    x = np.arange(5001.0)
+    xd, yd = figures.decimate(x, 2 * x)
+    assert len(xd) <= figures.MAX_POINTS and xd[0] == 0 and xd[-1] == 5000 and np.all(yd == 2 * xd)
+    xs, = figures.decimate(x[:10])
+    assert len(xs) == 10
+
+
+def _synthetic_swd_run(amp_deg=90.0, n=1200):
+    t = np.linspace(0.0, 6.0, n)
+    hw = np.deg2rad(amp_deg) * np.sin(2 * np.pi * 0.7 * np.clip(t - 1.0, 0, None)) * (t > 1.0)
+    r = 0.3 * np.sin(2 * np.pi * 0.7 * np.clip(t - 1.1, 0, None)) * (t > 1.1)
+    return pd.DataFrame({"time_s": t, "handwheel_rad": hw, "yaw_rate_rad_s": r, "yaw_rate_des_rad_s": 0.9 * r,
+                         "ay_mps2": 5.0 * r})
+
+
+def test_swd_time_history_svg():
+    row = {"run_id": "swd_test_ccw_01", "vehicle": "controlled", "series": "ccw", "amplitude_deg": 90.0,
+           "amplitude_over_a": 4.0, "bos_s": 1.0, "cos_s": 2.9, "t_peak_s": 2.3, "peak_yaw_rate_deg_s": -17.0,
+           "yaw_rate_cos_1_deg_s": 0.1, "yaw_rate_cos_175_deg_s": None, "displacement_m": 2.1, "passed": False,
+           "outcome": "ok"}
+    svg = figures.swd_time_history(_synthetic_swd_run(), row, 22.5)
+    assert svg.startswith("<svg") and "<?xml" not in svg and "http" not in svg
+    assert "<text" in svg
+    for label in ("BOS", "COS+1.00", "COS+1.75", "BOS+1.07", "FAIL", "handwheel [deg]", "yaw rate [deg/s]"):
+        assert label in svg, label
+    # every id is prefixed by the figure's key, so figures can share a page
+    assert all(i.startswith("fig-swd-run-swd_test_ccw_01-") for i in re.findall(r'\bid="([^"]+)"', svg))
+
+
+def test_sweep_figures_handle_spin_outs_and_nan():
+    rows = [{"run_id": f"r{i}", "vehicle": v, "series": "ccw", "amplitude_deg": a, "ratio_1_pct": p,
+             "ratio_175_pct": p, "displacement_m": d, "displacement_limit_m": 1.83, "outcome": o}
+            for i, (v, a, p, d, o) in enumerate([("controlled", 30.0, 0.1, 1.2, "ok"),
+                                                 ("controlled", 120.0, 0.2, 2.4, "ok"),
+                                                 ("uncontrolled", 30.0, 0.3, 1.2, "ok"),
+                                                 ("uncontrolled", 120.0, None, 3.1, "spin-out")])]
+    ratio = figures.swd_ratios(rows)
+    disp = figures.swd_displacement(rows, 22.5)
+    assert "spin-out" in ratio and "35 %" in ratio and "20 %" in ratio
+    assert "1.83 m" in disp and "5A" in disp
+    assert figures.swd_ratios([]).startswith("<svg")
+
+
+def test_dlc_figures_and_sis_svg():
+    n = 600
+    t = np.linspace(0, 6, n)
+    ts = pd.DataFrame({"time_s": t, "yaw_rate_rad_s": 0.2 * np.sin(t), "yaw_rate_des_rad_s": 0.2 * np.sin(t),
+                       "side_slip_rad": 0.02 * np.sin(t), "side_slip_des_rad": 0.0 * t,
+                       "side_slip_rate_rad_s": 0.02 * np.cos(t), "x_m": 30 * t, "y_m": np.sin(t),
+                       "brake_lf_nm": 0 * t, "brake_rf_nm": 100 * t, "brake_lr_nm": 0 * t, "brake_rr_nm": 0 * t,
+                       "afs_correction_rad": 0.01 * np.sin(t), "afs_command_rad": 0.02 * np.sin(t)})
+    cases = {"none": ts, "afs_dyc": ts}
+    rows = {"none": {"afs_dyc": "None", "outcome": "ok"}, "afs_dyc": {"afs_dyc": "AFS, DYC", "outcome": "ok"}}
+    out = [figures.dlc_yaw_rate(cases, rows), figures.dlc_side_slip(cases, 0.85, rows),
+           figures.dlc_phase_plane(cases, rows), figures.dlc_trajectory(cases, rows),
+           figures.dlc_brake_torques(cases, rows), figures.dlc_afs_correction(cases, rows, 30.0)]
+    assert all(s.startswith("<svg") and "http" not in s for s in out)
+    assert "9.46 deg" in out[1]          # atan(0.02 * 0.85 * g)
+    assert "eq. 4.8" in out[2]
+    assert "[N m]" in out[4] and "authority" in out[5]
+    sis_ts = pd.DataFrame({"time_s": t, "handwheel_rad": -np.deg2rad(13.5) * t, "ay_mps2": -1.5 * t})
+    sis = figures.sis_regression({"sis_cw_1": sis_ts}, [{"run_id": "sis_cw_1", "direction": "cw",
+                                                         "slope_deg_per_g": 60.0, "intercept_deg": 1.0,
+                                                         "window_low_g": 0.1, "window_high_g": 0.375}], 19.0, 30.18)
+    assert "A = 19.0 deg" in sis and "30.18" in sis
+
+
+def test_summary_fixture_layout_is_what_the_report_reads(tmp_path):
+    """A directory without a summary (interrupted) is refused before any rendering."""
+    (tmp_path / "manifest.json").write_text(json.dumps({"status": "running"}), encoding="utf-8")
+    with pytest.raises(ResultsError):
+        render_report(tmp_path)
+    with pytest.raises(ResultsError):
+        render_report(tmp_path / "nonexistent")
