@@ -191,6 +191,8 @@ class DaskExecutor(_ChunkingExecutor):
     """A Dask distributed cluster: ``scheduler`` address, or a LocalCluster on loopback."""
 
     name = "dask"
+    #: The function each chunk runs on a worker (a module-level, picklable callable).
+    task_fn = staticmethod(run_task)
 
     def __init__(self, scheduler: Optional[str] = None, jobs: Optional[int] = None, retries: int = 3):
         from dask.distributed import Client, LocalCluster
@@ -212,7 +214,7 @@ class DaskExecutor(_ChunkingExecutor):
 
         plan = self._plan(tasks)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
-        futures = self.client.map(run_task, subtasks, retries=self.retries, pure=False)
+        futures = self.client.map(self.task_fn, subtasks, retries=self.retries, pure=False)
         order = {f.key: k for k, f in enumerate(futures)}
         results = [None] * len(plan)
         for done, fut in enumerate(dask_completed(futures), start=1):

@@ -1,0 +1,53 @@
+"""Monte-Carlo robustness: seeded sampling, plant variants, the exact binomial interval, a small run."""
+
+import numpy as np
+import pytest
+from scipy.stats import binomtest
+
+from ivdc_bench.config.schema import RobustnessConfig
+from ivdc_bench.procedures import robustness as rb
+from ivdc_bench.procedures.context import context_from_config
+
+
+def test_samples_are_seeded_and_inside_the_ranges():
+    cfg = RobustnessConfig(samples=50, seed=7)
+    a, b = rb.draw_samples(cfg), rb.draw_samples(cfg)
+    assert a == b
+    assert a != rb.draw_samples(RobustnessConfig(samples=50, seed=8))
+    for key in rb.PARAMETERS:
+        lo, hi = getattr(cfg, key)
+        assert all(lo <= s[key] <= hi for s in a)
+
+
+def test_clopper_pearson_matches_scipy():
+    for k, n in [(0, 10), (3, 10), (10, 10), (37, 40)]:
+        lo, hi = rb.clopper_pearson(k, n, 0.95)
+        ci = binomtest(k, n).proportion_ci(0.95, method="exact")
+        assert (lo, hi) == pytest.approx((ci.low, ci.high), abs=1e-9)
+
+
+def test_sample_vehicle_applies_payload_at_the_cg(default_config):
+    v = default_config.vehicle
+    s = {"mu": 0.8, "payload_kg": 100.0, "cornering_stiffness_scale": 1.1, "peak_friction_scale": 0.9,
+         "cg_height_offset_m": 0.02}
+    w = rb.sample_vehicle(v, s)
+    assert w.mass_kg == v.mass_kg + 100 and w.sprung_mass_kg == v.sprung_mass_kg + 100
+    assert w.yaw_inertia_kgm2 == v.yaw_inertia_kgm2
+    hs = v.cg_height_m + 0.02 - v.roll_axis_height_m
+    assert w.roll_inertia_kgm2 == pytest.approx(v.roll_inertia_kgm2 + 100 * hs ** 2)
+    assert w.tire.cornering_stiffness_per_load == pytest.approx(v.tire.cornering_stiffness_per_load * 1.1)
+    assert w.tire.peak_friction_scale == pytest.approx(0.9)
+    assert v.mass_kg == 1300  # the nominal config is untouched
+
+
+@pytest.mark.slow
+def test_small_study_runs_and_aggregates(default_config):
+    ctx = context_from_config(default_config)
+    cfg = RobustnessConfig(samples=2, seed=1, directions=["ccw"])
+    rows, result = rb.run_robustness(ctx, cfg, default_config)
+    assert len(rows) == 2 and result["samples"] == 2
+    assert result["passed"] == sum(r["passed"] for r in rows)
+    lo, hi = result["pass_rate_ci"]
+    assert lo <= result["pass_rate"] <= hi
+    assert all(np.isfinite(r["a_deg"]) and r["runs"] > 10 for r in rows)
+    assert all(r["utilisation"] > 0 for r in rows)

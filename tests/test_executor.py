@@ -1,0 +1,97 @@
+"""Executors: split + merge, local processes and a real Dask LocalCluster give the serial results."""
+
+import os
+
+import numpy as np
+import pytest
+
+from ivdc_bench import executor as ex
+from ivdc_bench import maneuvers
+from ivdc_bench.procedures.context import context_from_config, make_batch, task
+from ivdc_bench.units import DEG, KPH
+
+
+@pytest.fixture(scope="module")
+def swd_task(default_config):
+    ctx = context_from_config(default_config)
+    amp = np.array([40.0, 120.0, 200.0, 270.0, 60.0]) * DEG
+    direction = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
+    hw = maneuvers.Profile(maneuvers.swd_handwheel, {"amplitude_rad": amp, "direction": direction}, t_start_s=0.5)
+    batch, params = make_batch(ctx, hw, [f"r{i}" for i in range(5)], speed_mps=80 * KPH, hold_speed=False,
+                               mu=np.array([0.9, 0.9, 0.8, 0.9, 1.0]), afs=np.array([1, 1, 0, 0, 1], bool),
+                               dyc=np.array([1, 0, 1, 0, 1], bool), t_end_s=3.5)
+    return task(ctx, batch, params, spin_heading_rad=np.pi / 2)
+
+
+@pytest.fixture(scope="module")
+def serial(swd_task):
+    return ex.SerialExecutor().simulate_many([swd_task])[0]
+
+
+def _same(a, b):
+    assert a.labels == b.labels and a.outcome == b.outcome
+    assert np.array_equal(a.n_valid, b.n_valid)
+    for name in a.signals:
+        assert np.array_equal(a.signals[name], b.signals[name], equal_nan=True), name
+
+
+def test_split_and_merge_is_exact(swd_task, serial):
+    parts = [np.array([3, 0]), np.array([4, 1, 2])]
+    responses = [ex.run_task(ex.split_task(swd_task, idx)) for idx in parts]
+    _same(ex.merge_responses(responses, parts, 5), serial)
+
+
+def test_chunk_indices():
+    chunks = ex.chunk_indices(7, 3)
+    assert [c.tolist() for c in chunks] == [[0, 1, 2], [3, 4], [5, 6]]
+    assert len(ex.chunk_indices(2, 8)) == 2
+
+
+def test_local_processes_equal_serial(swd_task, serial, monkeypatch):
+    monkeypatch.setattr(ex, "MIN_PARALLEL_RUN_STEPS", 0)
+    pool = ex.LocalExecutor(jobs=2)
+    try:
+        fractions = []
+        out = pool.simulate_many([swd_task, swd_task], fractions.append)
+    finally:
+        pool.close()
+    _same(out[0], serial)
+    _same(out[1], serial)
+    assert fractions[-1] == 1.0
+
+
+def test_unsplittable_batch_runs_in_process(swd_task, serial, monkeypatch):
+    monkeypatch.setattr(ex, "MIN_PARALLEL_RUN_STEPS", 0)
+    plain = swd_task._replace(batch=swd_task.batch._replace(handwheel=lambda t: swd_task.batch.handwheel(t)))
+    pool = ex.LocalExecutor(jobs=2)
+    try:
+        assert pool._plan([plain]) == [(0, None)]
+    finally:
+        pool.close()
+
+
+def _flaky_run_task(task):
+    """Kill this Dask worker process the first time chunk r0 runs anywhere (a marker file)."""
+    marker = os.environ["IVDC_TEST_MARKER"]
+    if "r0" in task.batch.labels and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    return ex.run_task(task)
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_equals_serial_and_survives_a_dead_worker(swd_task, serial, monkeypatch, tmp_path):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr(ex, "MIN_PARALLEL_RUN_STEPS", 0)
+    monkeypatch.setenv("IVDC_TEST_MARKER", str(tmp_path / "killed"))
+
+    class Flaky(ex.DaskExecutor):
+        task_fn = staticmethod(_flaky_run_task)
+
+    dask = Flaky(jobs=2)
+    try:
+        out = dask.simulate_many([swd_task])
+    finally:
+        dask.close()
+    assert (tmp_path / "killed").exists()   # a worker really died mid-sweep
+    _same(out[0], serial)
