@@ -1,4 +1,4 @@
-"""The command line: ``ivdc-bench run | report | validate``.
+"""The command line: ``ivdc-bench run | report | validate | evaluate``.
 
 Each command is thin: parse, load the config, call the library, map errors to exit codes.
 
@@ -63,6 +63,7 @@ def cli():
     ivdc-bench run configs/fmvss126.yaml     SIS -> A, full SwD sweep (+/- controller), DLC cases
     ivdc-bench report reports/fmvss126/      re-render the HTML report from results on disk
     ivdc-bench validate configs/fmvss126.yaml
+    ivdc-bench evaluate logs/*.csv --mapping logs/mapping.yaml   judge measured track data
 
     Exit codes: 0 pass (or nothing gated), 1 the controlled vehicle fails FMVSS 126,
     2 bad usage or config, 3 internal error.
@@ -175,6 +176,69 @@ def validate(config, overrides):
         sys.exit(EXIT_USAGE)
     click.echo(f"{config}: valid ({len(loaded.files)} file{'s' if len(loaded.files) != 1 else ''}: "
                + ", ".join(str(f) for f in loaded.files) + ")")
+
+
+@cli.command()
+@click.argument("data", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--mapping", "mapping", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="YAML mapping of the logs' columns / MDF channels and units (none: the bench's own time series).")
+@click.option("--regulation", type=click.Choice(["fmvss126", "unece-r13h"]), default="fmvss126", show_default=True,
+              help="Criteria to judge by (same numbers; the displacement limit's mass split differs in name).")
+@click.option("--mass-kg", "mass_kg", type=float, default=None,
+              help="GVWR (FMVSS 126) / maximum mass (UN R13-H) [kg]; default: the mapping's vehicle_mass_kg.")
+@click.option("--a-deg", "a_deg", type=float, default=None,
+              help="Steering amplitude A [deg] instead of the SIS runs' (they are still evaluated).")
+@click.option("--fit-window-g", "fit_window_g", type=float, nargs=2, default=(0.1, 0.375), show_default=True,
+              metavar="LOW HIGH", help="SIS regression window on |lateral acceleration| [g].")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Results directory (default: reports/measured/).")
+@click.option("--no-gate", is_flag=True, help="Exit 0 on a completed evaluation even if the vehicle fails.")
+@click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
+@click.option("-q", "--quiet", is_flag=True, help="Only the verdict line.")
+def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no_gate, no_report, quiet):
+    """Judge measured SIS and SwD runs from DATA files (CSV, ASAM MDF 3/4, the bench's time series).
+
+    Each file's kind (SIS or SwD), direction and amplitude are inferred from the handwheel signal
+    unless the mapping's runs: say so. SIS -> A, every SwD run judged by S7.11 / S5.2; results,
+    tables (tables/files.csv lists every file and what happened to it) and the report are written
+    as by `run`. Exit codes: 0 pass, 1 fail, 2 bad usage / mapping or no usable file, 3 internal.
+    """
+    from .procedures.measured import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
+
+    run_dir = output or DEFAULT_OUT_DIR
+    progress = _Progress(quiet)
+    if not quiet:
+        click.echo(f"ivdc-bench {__version__}: evaluate {len(data)} input(s) ({regulation}) -> {run_dir}", err=True)
+    try:
+        summary = evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir, a_deg=a_deg,
+                                render_report=not no_report)
+    except ConfigError as exc:
+        progress.close()
+        _config_problems(exc)
+        sys.exit(EXIT_USAGE)
+    except IvdcBenchError as exc:
+        progress.close()
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_INTERNAL)
+    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
+        progress.close()
+        traceback.print_exc()
+        click.echo("internal error: please report it with the traceback above", err=True)
+        sys.exit(EXIT_INTERNAL)
+    progress.close()
+    if not quiet:
+        for e in summary["files"]:
+            mark = "ok " if e["status"] == STATUS_JUDGED else "!! "
+            click.echo(f"  {mark}{e['file']}: {e['status']}: {e['message']}", err=True)
+    v = summary["verdict"]
+    click.echo(v["text"])
+    if not quiet:
+        click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
+    if not v.get("usable", True):
+        sys.exit(EXIT_USAGE)
+    if v["gated"] and v["passed"] is False and not no_gate:
+        sys.exit(EXIT_FAIL)
+    sys.exit(EXIT_PASS)
 
 
 def main():

@@ -1,6 +1,9 @@
 """FMVSS 126 (49 CFR 571.126) electronic stability control: run planning and judging.
 
-GTR 8 and UN R13-H (Annex 9 / 21 of R13 for the ESC test) use the same numbers.
+GTR 8 and UN R13-H (Annex 9 / 21 of R13 for the ESC test) use the same numbers. The criteria
+of both are in :data:`REGULATIONS` (``regulation="fmvss126"`` or ``"unece-r13h"``); they differ
+only in the mass that selects the displacement limit: the GVWR in FMVSS 126 S5.2.3, the
+vehicle's maximum mass in GTR 8 paragraph 5.2.3 / UN R13-H Annex 9.
 
 The procedure in words
 ----------------------
@@ -61,9 +64,15 @@ Gaps in the regulation's words, and what we decided
   steer after the handwheel changes sign between the lobes, ignoring noise wiggles of less than
   ``YAW_PEAK_MIN_PROMINENCE_RAD_S`` prominence. A spinning car may have no local peak: then the
   largest yaw-rate magnitude after the reversal is used and the notes say so.
-- Roll correction (S7.11.3): applied only when a roll channel exists (``roll_correct_ay``); the
-  simulated lateral acceleration is the true CG lateral acceleration and needs none. Sensor
-  placement correction is the data source's job.
+- Roll correction (S7.11.3): applied only when a roll channel exists (``roll_rad`` of
+  ``evaluate_swd`` and ``sis_amplitude_regression``; ``roll_correct_ay``), on the raw samples
+  before the 6 Hz filter; the simulated lateral acceleration is the true CG lateral acceleration
+  and needs none. Sensor placement correction is the data source's job.
+- Sampling rate: the regulation names the filters but no sampling rate. A record sampled below
+  ``MIN_SAMPLE_RATE_HZ`` (five times the 10 Hz handwheel cutoff) is refused (DataError): the
+  12-pole filter's transition band would reach the Nyquist frequency, and BOS, COS and the
+  200 ms zeroing rule would rest on a handful of samples. Test-track loggers record at
+  100-200 Hz.
 - Lateral displacement: from a lateral-position channel when one is given (position relative to
   the initial straight path, difference from its value at BOS), else by the S7.11.9 double
   integration.
@@ -154,6 +163,21 @@ LATERAL_DISPLACEMENT_LIMIT_LIGHT_M = 1.83
 LATERAL_DISPLACEMENT_LIMIT_HEAVY_M = 1.52
 #: GVWR separating the two displacement limits [kg] (S5.2.3: 3500 kg).
 GVWR_LIMIT_KG = 3500.0
+
+# --- UN R13-H Annex 9 / GTR No. 8 performance requirements ----------------------------------
+# GTR No. 8 (ECE/TRANS/180/Add.8, 2008) paragraph 5.2 and UN R13-H Annex 9 (whose ESC provisions
+# were transferred to UN R140, paragraph 5.2, in 2017) use the same criteria as FMVSS 126 S5.2;
+# the displacement limit is selected by the vehicle's maximum mass instead of its GVWR.
+#: Largest yaw rate at COS + 1.00 s, fraction of the first peak (GTR 8 5.2.1 / R13-H Annex 9: 35 per cent).
+UNECE_YAW_RATIO_1_LIMIT = 0.35
+#: Largest yaw rate at COS + 1.75 s, fraction of the first peak (GTR 8 5.2.2 / R13-H Annex 9: 20 per cent).
+UNECE_YAW_RATIO_175_LIMIT = 0.20
+#: Smallest lateral displacement at BOS + 1.07 s, maximum mass <= 3500 kg [m] (GTR 8 5.2.3 / R13-H Annex 9).
+UNECE_LATERAL_DISPLACEMENT_LIMIT_LIGHT_M = 1.83
+#: Smallest lateral displacement at BOS + 1.07 s, maximum mass > 3500 kg [m] (GTR 8 5.2.3 / R13-H Annex 9).
+UNECE_LATERAL_DISPLACEMENT_LIMIT_HEAVY_M = 1.52
+#: Maximum mass separating the two displacement limits [kg] (GTR 8 5.2.3 / R13-H Annex 9: 3,500 kg).
+UNECE_MAXIMUM_MASS_LIMIT_KG = 3500.0
 #: Smallest amplitude, in units of A, of the runs judged for responsiveness (S5.2.3: 5A).
 RESPONSIVENESS_MIN_AMPLITUDE_FACTOR = 5.0
 #: Relative tolerance of the 5A comparison (our choice: 5A is on the 0.5A grid).
@@ -178,6 +202,8 @@ ZEROING_RATE_MIN_DURATION_S = 0.2
 ZEROING_RANGE_S = 1.0
 #: Handwheel angle defining the beginning of steer [rad] (S7.11.6: 5 deg).
 BOS_HANDWHEEL_RAD = 5.0 * DEG
+#: Lowest sampling rate accepted by the S7.11 processing [Hz] (our choice: 5 x the 10 Hz cutoff).
+MIN_SAMPLE_RATE_HZ = 50.0
 
 # --- Our choices for the gaps (see module docstring) ----------------------------------------
 #: Band around the initial handwheel angle whose exit marks the start of steering [rad].
@@ -215,6 +241,70 @@ def _plain(v):
 
 def _as_dict(obj):
     return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj)}
+
+
+# --- regulations ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Regulation:
+    """The S5.2 criteria of one regulation: limits, the mass that splits the displacement limit.
+
+    ``mass_basis`` names that mass ("GVWR" or "maximum mass"); ``paragraphs`` maps each
+    criterion (``ratio_1``, ``ratio_175``, ``responsiveness``) to the paragraph stating it.
+    """
+
+    key: str
+    title: str
+    yaw_ratio_1_limit: float
+    yaw_ratio_175_limit: float
+    displacement_limit_light_m: float
+    displacement_limit_heavy_m: float
+    mass_limit_kg: float
+    mass_basis: str
+    paragraphs: tuple
+
+    def displacement_limit_m(self, vehicle_mass_kg):
+        """The displacement limit for a vehicle of ``vehicle_mass_kg`` (None: the light limit)."""
+        if vehicle_mass_kg is None or float(vehicle_mass_kg) <= self.mass_limit_kg:
+            return self.displacement_limit_light_m
+        return self.displacement_limit_heavy_m
+
+    def paragraph(self, criterion):
+        return dict(self.paragraphs)[criterion]
+
+    def to_dict(self):
+        d = _as_dict(self)
+        d["paragraphs"] = dict(self.paragraphs)
+        return d
+
+
+#: The regulations the evaluator judges by, keyed as in the config's ``regulation``.
+REGULATIONS = {
+    "fmvss126": Regulation(
+        key="fmvss126", title="FMVSS 126 (49 CFR 571.126)",
+        yaw_ratio_1_limit=YAW_RATIO_1_LIMIT, yaw_ratio_175_limit=YAW_RATIO_175_LIMIT,
+        displacement_limit_light_m=LATERAL_DISPLACEMENT_LIMIT_LIGHT_M,
+        displacement_limit_heavy_m=LATERAL_DISPLACEMENT_LIMIT_HEAVY_M,
+        mass_limit_kg=GVWR_LIMIT_KG, mass_basis="GVWR",
+        paragraphs=(("ratio_1", "S5.2.1"), ("ratio_175", "S5.2.2"), ("responsiveness", "S5.2.3"))),
+    "unece-r13h": Regulation(
+        key="unece-r13h", title="UN R13-H Annex 9 / GTR No. 8",
+        yaw_ratio_1_limit=UNECE_YAW_RATIO_1_LIMIT, yaw_ratio_175_limit=UNECE_YAW_RATIO_175_LIMIT,
+        displacement_limit_light_m=UNECE_LATERAL_DISPLACEMENT_LIMIT_LIGHT_M,
+        displacement_limit_heavy_m=UNECE_LATERAL_DISPLACEMENT_LIMIT_HEAVY_M,
+        mass_limit_kg=UNECE_MAXIMUM_MASS_LIMIT_KG, mass_basis="maximum mass",
+        paragraphs=(("ratio_1", "GTR 8 5.2.1 / R13-H Annex 9"), ("ratio_175", "GTR 8 5.2.2 / R13-H Annex 9"),
+                    ("responsiveness", "GTR 8 5.2.3 / R13-H Annex 9"))),
+}
+
+
+def regulation_rules(regulation="fmvss126"):
+    """The :class:`Regulation` named ``regulation`` (a key of ``REGULATIONS``, or a Regulation)."""
+    if isinstance(regulation, Regulation):
+        return regulation
+    try:
+        return REGULATIONS[regulation]
+    except KeyError:
+        raise DataError(f"unknown regulation {regulation!r}: one of {', '.join(REGULATIONS)}") from None
 
 
 # --- amplitude planning --------------------------------------------------------------------
@@ -332,6 +422,7 @@ class SwdEvaluation:
     zeroing_end_s: float
     zeroing_fallback: bool
     notes: tuple = ()
+    regulation: str = "fmvss126"
 
     def to_dict(self):
         """Plain python scalars (SI), None for a criterion that does not apply, list of notes."""
@@ -370,14 +461,71 @@ def _prepare(t_s, channels, fs_hz, notes):
     """
     t, arrays = _validate(t_s, channels)
     if is_uniform(t):
-        return t, arrays, sample_rate(t)
+        fs = sample_rate(t)
+        check_sample_rate(fs)
+        return t, arrays, fs
     fs = float(fs_hz) if fs_hz is not None else sample_rate(t)
+    check_sample_rate(fs)
     present = [x for x in arrays if x is not None]
     t_u, stacked = resample_uniform(t, np.stack(present), fs)
     it = iter(stacked)
     arrays = [None if x is None else next(it) for x in arrays]
     notes.append(f"irregular time stamps: resampled to a uniform {fs:g} Hz by linear interpolation")
     return t_u, arrays, fs
+
+
+def check_sample_rate(fs_hz):
+    """Raise DataError if ``fs_hz`` is below ``MIN_SAMPLE_RATE_HZ`` (module docstring)."""
+    if not np.isfinite(fs_hz) or fs_hz < MIN_SAMPLE_RATE_HZ * (1.0 - 1e-6):
+        raise DataError(
+            f"sampling rate {fs_hz:.4g} Hz is too low for the S7.11 filters: at least "
+            f"{MIN_SAMPLE_RATE_HZ:g} Hz is needed (12-pole {HANDWHEEL_CUTOFF_HZ:g} Hz handwheel filter, "
+            f"Nyquist frequency {0.5 * fs_hz:.4g} Hz)"
+        )
+
+
+def filter_channels(fs_hz, handwheel_rad=None, yaw_rate_rad_s=None, ay_mps2=None):
+    """The S7.11.1-S7.11.3 filters: 12-pole phaseless Butterworth, 10 Hz handwheel, 6 Hz yaw
+    rate and lateral acceleration, on uniformly sampled channels. None stays None."""
+    cut = ((handwheel_rad, HANDWHEEL_CUTOFF_HZ), (yaw_rate_rad_s, YAW_RATE_CUTOFF_HZ),
+           (ay_mps2, LATERAL_ACCEL_CUTOFF_HZ))
+    return tuple(None if x is None else butterworth_zero_phase(x, fs_hz, fc, FILTER_POLES) for x, fc in cut)
+
+
+def _roll_corrected(ay, roll, notes):
+    if roll is None:
+        return ay
+    notes.append("lateral acceleration corrected for body roll with the roll channel (S7.11.3)")
+    return roll_correct_ay(ay, roll)
+
+
+def processed_signals(t_s, handwheel_rad, yaw_rate_rad_s=None, ay_mps2=None, *, zeroing_s, roll_rad=None,
+                      fs_hz=None):
+    """The channels as the evaluator judged them: uniform time, roll corrected, filtered, zeroed.
+
+    The same steps as ``evaluate_swd`` / ``sis_amplitude_regression`` (resampling if irregular,
+    roll correction when ``roll_rad`` is given, the S7.11 filters), each channel then zeroed on
+    its mean over ``zeroing_s = (start, end)`` [s] (the run's zeroing range). For plots and
+    exported time series.
+
+    Returns
+    -------
+    dict
+        ``time_s``, ``handwheel_rad`` and, when given, ``yaw_rate_rad_s`` and ``ay_mps2``.
+    """
+    notes = []
+    t, (hw, r, ay, roll), fs = _prepare(
+        t_s, [("handwheel_rad", handwheel_rad), ("yaw_rate_rad_s", yaw_rate_rad_s), ("ay_mps2", ay_mps2),
+              ("roll_rad", roll_rad)], fs_hz, notes)
+    if ay is not None:
+        ay = _roll_corrected(ay, roll, notes)
+    hw_f, r_f, ay_f = filter_channels(fs, hw, r, ay)
+    z0, z1 = (float(v) for v in zeroing_s)
+    out = {"time_s": t}
+    for name, x in (("handwheel_rad", hw_f), ("yaw_rate_rad_s", r_f), ("ay_mps2", ay_f)):
+        if x is not None:
+            out[name] = x - _window_mean(t, x, z0, z1)
+    return out
 
 
 def _pre_steer(t, hw_f):
@@ -482,14 +630,15 @@ def roll_correct_ay(ay_mps2, roll_rad, g=G):
 
 
 # --- SIS -----------------------------------------------------------------------------------
-def _sis_prepare(t_s, handwheel_rad, ay_mps2, fs_hz):
+def _sis_prepare(t_s, handwheel_rad, ay_mps2, fs_hz, roll_rad=None):
     notes = []
-    t, (hw, ay), fs = _prepare(t_s, [("handwheel_rad", handwheel_rad), ("ay_mps2", ay_mps2)], fs_hz, notes)
-    return t, hw, ay, fs, notes
+    t, (hw, ay, roll), fs = _prepare(
+        t_s, [("handwheel_rad", handwheel_rad), ("ay_mps2", ay_mps2), ("roll_rad", roll_rad)], fs_hz, notes)
+    return t, hw, _roll_corrected(ay, roll, notes), fs, notes
 
 
 def sis_amplitude_regression(t_s, handwheel_rad, ay_mps2, fs_hz=None, window_g=SIS_REGRESSION_WINDOW_G,
-                             target_g=SIS_TARGET_G):
+                             target_g=SIS_TARGET_G, roll_rad=None):
     """A of one SIS run by linear regression (49 CFR 571.126 S7.6.1).
 
     Steps: resample to uniform if the time stamps are irregular (at ``fs_hz``, default 1/median
@@ -517,6 +666,9 @@ def sis_amplitude_regression(t_s, handwheel_rad, ay_mps2, fs_hz=None, window_g=S
         Fit window on the lateral acceleration magnitude [g] (default 0.1-0.375, our choice).
     target_g : float
         Lateral acceleration defining A [g] (0.3, S7.6.1).
+    roll_rad : array_like, shape (n,), optional
+        Roll angle [rad] (ISO 8855); when given the lateral acceleration is roll corrected
+        (``roll_correct_ay``, S7.11.3) before filtering.
 
     Returns
     -------
@@ -526,14 +678,14 @@ def sis_amplitude_regression(t_s, handwheel_rad, ay_mps2, fs_hz=None, window_g=S
     ------
     DataError
         If the lateral acceleration never reaches ``target_g``, the window holds fewer than
-        ``SIS_MIN_REGRESSION_POINTS`` samples, or there is no static pre-steer data.
+        ``SIS_MIN_REGRESSION_POINTS`` samples, there is no static pre-steer data, or the
+        sampling rate is below ``MIN_SAMPLE_RATE_HZ``.
     """
     lo_g, hi_g = (float(w) for w in window_g)
     if not 0.0 <= lo_g < hi_g:
         raise DataError(f"regression window must satisfy 0 <= low < high, got {window_g}")
-    t, hw, ay, fs, notes = _sis_prepare(t_s, handwheel_rad, ay_mps2, fs_hz)
-    hw_f = butterworth_zero_phase(hw, fs, HANDWHEEL_CUTOFF_HZ, FILTER_POLES)
-    ay_f = butterworth_zero_phase(ay, fs, LATERAL_ACCEL_CUTOFF_HZ, FILTER_POLES)
+    t, hw, ay, fs, notes = _sis_prepare(t_s, handwheel_rad, ay_mps2, fs_hz, roll_rad)
+    hw_f, _, ay_f = filter_channels(fs, hw, None, ay)
     _, i_dep, _, direction = _pre_steer(t, hw_f)
     z0, z1 = _static_window(t, i_dep, notes, "SIS zeroing")
     hw_z = hw_f - _window_mean(t, hw_f, z0, z1)
@@ -649,7 +801,8 @@ def final_sis_amplitude(a_values_rad):
 
 # --- SwD -----------------------------------------------------------------------------------
 def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitude_rad,
-                 lateral_position_m=None, vehicle_mass_kg=None, direction=None, fs_hz=None):
+                 lateral_position_m=None, vehicle_mass_kg=None, direction=None, fs_hz=None,
+                 roll_rad=None, regulation="fmvss126"):
     """S7.11 processing and S5.2 criteria of one Sine-with-Dwell run, on plain signals.
 
     Works on any time series (simulated or measured); it never reads plant state.
@@ -657,7 +810,8 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
     Steps:
 
     1. Resample to a uniform time base if the stamps are irregular (``fs_hz``, default
-       1/median interval; a uniform record keeps its own rate).
+       1/median interval; a uniform record keeps its own rate); refuse a rate below
+       ``MIN_SAMPLE_RATE_HZ``. Roll-correct the lateral acceleration when ``roll_rad`` is given.
     2. Filter: handwheel 10 Hz, yaw rate and lateral acceleration 6 Hz, 12-pole phaseless
        Butterworth (S7.11.1-S7.11.3).
     3. Zeroing range (S7.11.4, S7.11.5): handwheel rate = derivative of the filtered angle,
@@ -679,7 +833,8 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
        change since BOS) if given, else the double integral of the zeroed, filtered lateral
        acceleration from BOS; positive in the initial steer direction. Judged only when
        ``amplitude_rad >= 5 a_rad`` (relative tolerance 1e-9): >= 1.83 m for
-       ``vehicle_mass_kg <= 3500`` (or not given), else >= 1.52 m.
+       ``vehicle_mass_kg <= 3500`` (or not given), else >= 1.52 m. The limits are those of
+       ``regulation`` (``REGULATIONS``; FMVSS 126 and UN R13-H / GTR 8 share the numbers).
 
     Parameters
     ----------
@@ -698,11 +853,17 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
     lateral_position_m : array_like, shape (n,), optional
         CG lateral position relative to the initial straight path [m], positive left.
     vehicle_mass_kg : float, optional
-        The vehicle's GVWR [kg], selecting the displacement limit.
+        The vehicle's GVWR (FMVSS 126) or maximum mass (UN R13-H / GTR 8) [kg], selecting the
+        displacement limit.
     direction : {+1, -1}, optional
         Initial steer direction; detected from the handwheel when None.
     fs_hz : float, optional
         Resampling rate for irregular time stamps [Hz].
+    roll_rad : array_like, shape (n,), optional
+        Roll angle [rad] (ISO 8855); when given, ``ay_mps2`` is a body-fixed accelerometer's
+        reading and is roll corrected (``roll_correct_ay``, S7.11.3) before filtering.
+    regulation : str or Regulation
+        ``"fmvss126"`` (default) or ``"unece-r13h"``: the thresholds judged against.
 
     Returns
     -------
@@ -715,21 +876,21 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
         missing or malformed, or the handwheel trace has no recognisable sine with dwell.
     """
     notes = []
+    rules = regulation_rules(regulation)
     if direction is not None and direction not in (1, -1):
         raise DataError(f"direction must be +1, -1 or None, got {direction!r}")
     a_rad = float(a_rad)
     if not np.isfinite(a_rad) or a_rad <= 0.0:
         raise DataError(f"A must be a positive angle, got {a_rad!r} rad")
-    t, (hw, r, ay, y_pos), fs = _prepare(
+    t, (hw, r, ay, y_pos, roll), fs = _prepare(
         t_s,
         [("handwheel_rad", handwheel_rad), ("yaw_rate_rad_s", yaw_rate_rad_s), ("ay_mps2", ay_mps2),
-         ("lateral_position_m", lateral_position_m)],
+         ("lateral_position_m", lateral_position_m), ("roll_rad", roll_rad)],
         fs_hz,
         notes,
     )
-    hw_f = butterworth_zero_phase(hw, fs, HANDWHEEL_CUTOFF_HZ, FILTER_POLES)
-    r_f = butterworth_zero_phase(r, fs, YAW_RATE_CUTOFF_HZ, FILTER_POLES)
-    ay_f = butterworth_zero_phase(ay, fs, LATERAL_ACCEL_CUTOFF_HZ, FILTER_POLES)
+    ay = _roll_corrected(ay, roll, notes)
+    hw_f, r_f, ay_f = filter_channels(fs, hw, r, ay)
 
     # Initial direction and start of steering (on the filtered, not yet zeroed handwheel).
     ref, i_dep, i_big, detected = _pre_steer(t, hw_f)
@@ -848,16 +1009,14 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
         disp = direction * interp_at(t, double_integrate(t, ay_z, bos), t_disp)
     amplitude = abs(float(amplitude_rad))
     applies = bool(amplitude >= RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a_rad * (1.0 - RESPONSIVENESS_AMPLITUDE_RTOL))
-    if vehicle_mass_kg is None:
-        limit = LATERAL_DISPLACEMENT_LIMIT_LIGHT_M
-        if applies:
-            notes.append("GVWR not given: the 1.83 m displacement limit (GVWR <= 3500 kg) is used")
-    elif float(vehicle_mass_kg) <= GVWR_LIMIT_KG:
-        limit = LATERAL_DISPLACEMENT_LIMIT_LIGHT_M
-    else:
-        limit = LATERAL_DISPLACEMENT_LIMIT_HEAVY_M
-    pass_1 = bool(ratio_1 <= YAW_RATIO_1_LIMIT)
-    pass_175 = bool(ratio_175 <= YAW_RATIO_175_LIMIT)
+    limit = rules.displacement_limit_m(vehicle_mass_kg)
+    if vehicle_mass_kg is None and applies:
+        notes.append(
+            f"{rules.mass_basis} not given: the {limit:g} m displacement limit ({rules.mass_basis} <= "
+            f"{rules.mass_limit_kg:g} kg) is used"
+        )
+    pass_1 = bool(ratio_1 <= rules.yaw_ratio_1_limit)
+    pass_175 = bool(ratio_175 <= rules.yaw_ratio_175_limit)
     pass_resp = bool(disp >= limit) if applies else None
     passed = pass_1 and pass_175 and pass_resp is not False
     return SwdEvaluation(
@@ -883,6 +1042,7 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
         zeroing_end_s=float(z1),
         zeroing_fallback=bool(fallback),
         notes=tuple(notes),
+        regulation=rules.key,
     )
 
 
