@@ -51,7 +51,7 @@ def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
     """Steady-state handwheel / mean front road-wheel angle (eq. 3.9), the runs of Table 3.3.
 
     Without the controller acting (the thesis measured the plant's steering). The ratio is
-    the mean over the last 2 s of the run.
+    the mean over the last 2 s of the run (samples with more than 1 deg of handwheel).
     """
     tasks, settings = [], []
     for k, case in enumerate(cfg.cases, start=1):
@@ -67,8 +67,8 @@ def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
     for k, (case, setting, resp) in enumerate(zip(cfg.cases, settings, _run(ctx, tasks, progress)), start=1):
         label = resp.labels[0]
         run = resp.run(0)
-        last = run["time_s"] >= run["time_s"][-1] - 2.0
-        ratio = float(np.mean(run["handwheel_rad"][last] / run["road_wheel_rad"][last]))
+        last = (run["time_s"] >= run["time_s"][-1] - 2.0) & (np.abs(run["handwheel_rad"]) > 1.0 * DEG)
+        ratio = float(np.mean(run["handwheel_rad"][last] / run["road_wheel_rad"][last])) if last.any() else float("nan")
         responses[label] = resp
         rows.append({"run_id": label, "test": k, "setting": setting, "speed_kph": case.speed_kph,
                      "steering_ratio": ratio, "outcome": resp.outcome[0],
