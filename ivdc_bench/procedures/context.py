@@ -28,6 +28,7 @@ class BenchContext(NamedTuple):
     mass_kg: float
     gvwr_kg: float
     executor: object = SerialExecutor()   # where simulations run (ivdc_bench.executor)
+    regulation: str = "fmvss126"          # whose thresholds judge the runs
 
 
 def context_from_config(cfg, executor=None, engine: str = "auto") -> BenchContext:
@@ -42,7 +43,8 @@ def context_from_config(cfg, executor=None, engine: str = "auto") -> BenchContex
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
-        mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg, executor=executor or SerialExecutor())
+        mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg, executor=executor or SerialExecutor(),
+        regulation=cfg.regulation)
 
 
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,

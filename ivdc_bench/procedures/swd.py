@@ -70,7 +70,8 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
         try:
             ev = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
                                        run["ay_mps2"], a_rad=a_deg * DEG, amplitude_rad=a * DEG,
-                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction_i))
+                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction_i),
+                                       regulation=ctx.regulation)
             t_eval = ev.bos_s + fmvss126.LATERAL_DISPLACEMENT_TIME_S
             y_true = (np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"]))
             row.update({
