@@ -147,8 +147,8 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
             summary["studies"][key] = {
                 "title": title, "rows": rows, "thesis": thesis_rows, **result,
                 "conclusion": (f"{held} of {len(checks)} of the thesis's findings hold on our plant"
-                               + ("" if held == len(checks) else "; not: " + "; ".join(
-                                   c["finding"] for c in checks if c["holds"] is not True))),
+                               + ("" if held == len(checks) else "; not: " + " / ".join(
+                                   c["finding"].rstrip(".") for c in checks if c["holds"] is not True))),
             }
 
     rob_cfg = procs.robustness

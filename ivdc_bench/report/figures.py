@@ -5,7 +5,14 @@ Each function draws one figure with matplotlib on its own :class:`~matplotlib.fi
 it as an ``<svg>`` element ready to be placed in an HTML page: text stays text
 (``svg.fonttype: none``), the XML prolog, DOCTYPE and metadata are stripped, there is no
 external reference, and element ids are prefixed per figure so several figures can share one
-page. Long lines are decimated to at most :data:`MAX_POINTS` points.
+page. Long lines are decimated to at most :data:`MAX_POINTS` points. Layouts are fixed (margins
+in inches, no constrained or tight layout): each figure is drawn once, which keeps a full
+report's rendering to a few seconds.
+
+Figures: SIS regression; SwD ratios, displacement and per-run time histories; the six DLC
+figures; one per study of the thesis (steering ratio, cornering-stiffness references, AFS
+weights, and the two DLC studies' trajectories and yaw rates); the robustness histograms and
+utilisation small multiples.
 
 Time series arrive in SI (the columns of :data:`ivdc_bench.simulation.SIGNALS`); axes show
 degrees, deg/s, g and m, and every label says its unit. Tables arrive as the bench writes
@@ -23,6 +30,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..controller.references import side_slip_bound, stable_region_boundary
 from ..units import mps22g, rad2deg
@@ -94,10 +102,28 @@ def break_wraps(y, jump: float = 180.0):
     return y
 
 
-def _new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1, **kw):
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+def _margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap) -> dict:
+    """``subplots_adjust`` fractions from margins and gaps in inches."""
+    aw = max((width_in - left - right - (ncols - 1) * wgap) / ncols, 0.1)
+    ah = max((height_in - top - bottom - (nrows - 1) * hgap) / nrows, 0.1)
+    return {"left": left / width_in, "right": 1.0 - right / width_in, "bottom": bottom / height_in,
+            "top": 1.0 - top / height_in, "wspace": wgap / aw if ncols > 1 else 0.0,
+            "hspace": hgap / ah if nrows > 1 else 0.0}
+
+
+def _new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1, *, left=0.8, right=0.2,
+                top=0.4, bottom=0.55, hgap=0.65, wgap=0.8, **kw):
+    """A figure with a fixed layout: margins and gaps between axes in inches.
+
+    A fixed layout instead of matplotlib's constrained or tight layout: those measure every
+    text artist and draw each figure twice, which was most of a report's rendering time.
+    The defaults fit a title, tick labels and axis labels of the report's font sizes.
+    """
+    fig = Figure(figsize=(width_in, height_in))
     FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    axes = fig.subplots(nrows, ncols, squeeze=False,
+                        gridspec_kw=_margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap),
+                        **kw)
     return fig, axes
 
 
@@ -160,13 +186,29 @@ def _case_grid(n: int):
 
 
 def _case_axes(cases: dict, height_per_row: float = 2.6, sharex=True, sharey=False):
+    """Small multiples, one axes per case. Returns ``(fig, axes, finish)``: call ``finish()``
+    after labelling to keep axis labels only where the shared tick labels are shown."""
     n = len(cases)
     rows, cols = _case_grid(n)
-    fig, axes = _new_figure(8.0, 0.6 + height_per_row * rows, rows, cols, sharex=sharex, sharey=sharey)
+    fig, axes = _new_figure(8.0, 0.8 + height_per_row * rows, rows, cols, sharex=sharex, sharey=sharey,
+                            top=0.8, bottom=0.5, hgap=0.5 if sharex else 0.8, wgap=0.85 if not sharey else 0.3,
+                            left=0.85)
     flat = list(axes.ravel())
     for ax in flat[n:]:
         ax.set_visible(False)
-    return fig, flat[:n], axes
+    inner_x = [sharex and i + cols < n for i in range(n)]
+    for i in range(n):
+        if sharex and not inner_x[i] and i // cols < rows - 1:
+            flat[i].xaxis.set_tick_params(labelbottom=True)   # nothing below it: show its times
+
+    def finish():
+        for i, ax in enumerate(flat[:n]):
+            if inner_x[i]:
+                ax.set_xlabel("")
+            if sharey and i % cols:
+                ax.set_ylabel("")
+
+    return fig, flat[:n], finish
 
 
 def _empty(message: str, width=8.0, height=2.0) -> Figure:
@@ -256,7 +298,7 @@ def _draw_swd_ratios(swd_rows):
     df = _rows(swd_rows)
     if df.empty:
         return _empty("no sine-with-dwell runs")
-    fig, axes = _new_figure(8.0, 4.4, 1, 2, sharex=True)
+    fig, axes = _new_figure(8.0, 4.4, 1, 2, sharex=True, bottom=0.95, wgap=0.8)
     panels = (("ratio_1_pct", RATIO_1_LIMIT_PCT, "yaw rate at COS + 1.00 s / peak [%]", "COS + 1.00 s"),
               ("ratio_175_pct", RATIO_175_LIMIT_PCT, "yaw rate at COS + 1.75 s / peak [%]", "COS + 1.75 s"))
     for ax, (col, limit, ylabel, title) in zip(axes[0], panels):
@@ -288,8 +330,8 @@ def _draw_swd_ratios(swd_rows):
                 handles.append(h)
                 labels.append(lab)
     order = sorted(range(len(labels)), key=lambda k: labels[k] == "spin-out")
-    fig.legend([handles[k] for k in order], [labels[k] for k in order], loc="outside lower center",
-               ncols=min(5, len(labels)))
+    fig.legend([handles[k] for k in order], [labels[k] for k in order], loc="lower center",
+               bbox_to_anchor=(0.5, 0.0), ncols=min(5, len(labels)), frameon=False)
     return fig
 
 
@@ -353,7 +395,7 @@ def swd_displacement(swd_rows, a_deg) -> str:
 def _draw_swd_run(ts, row, a_deg):
     row = dict(row)
     t = ts["time_s"].to_numpy(float)
-    fig, axes = _new_figure(8.0, 6.2, 3, 1, sharex=True)
+    fig, axes = _new_figure(8.0, 6.2, 3, 1, sharex=True, hgap=0.15)
     ax_hw, ax_r, ax_ay = axes[:, 0]
     td, hw, r, rdes, ay = decimate(t, rad2deg(ts["handwheel_rad"].to_numpy(float)),
                                    rad2deg(ts["yaw_rate_rad_s"].to_numpy(float)),
@@ -438,7 +480,7 @@ def _case_title(case, row):
 def _draw_dlc_yaw(cases, rows):
     if not cases:
         return _empty("no DLC runs")
-    fig, flat, _ = _case_axes(cases)
+    fig, flat, finish = _case_axes(cases)
     for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
         t, r, rd = decimate(ts["time_s"], rad2deg(ts["yaw_rate_rad_s"].to_numpy(float)),
                             rad2deg(ts["yaw_rate_des_rad_s"].to_numpy(float)))
@@ -448,6 +490,7 @@ def _draw_dlc_yaw(cases, rows):
         ax.set_ylabel("yaw rate [deg/s]")
         ax.set_xlabel("time [s]")
         ax.legend(loc="best", fontsize=7)
+    finish()
     fig.suptitle("DLC: yaw rate vs desired yaw rate")
     return fig
 
@@ -463,7 +506,7 @@ def dlc_yaw_rate(cases: dict, rows: dict | None = None) -> str:
 def _draw_dlc_side_slip(cases, rows, mu):
     if not cases:
         return _empty("no DLC runs")
-    fig, flat, _ = _case_axes(cases)
+    fig, flat, finish = _case_axes(cases)
     bound = float(np.rad2deg(side_slip_bound(mu))) if mu is not None and math.isfinite(_num(mu)) else None
     for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
         cols = [rad2deg(ts["side_slip_rad"].to_numpy(float))]
@@ -483,6 +526,7 @@ def _draw_dlc_side_slip(cases, rows, mu):
         ax.set_ylabel("side slip [deg]")
         ax.set_xlabel("time [s]")
         ax.legend(loc="best", fontsize=7)
+    finish()
     fig.suptitle(_text(f"DLC: body side slip with the bounds of eq. 4.7 (mu = {_num(mu):.3g})"))
     return fig
 
@@ -495,7 +539,7 @@ def dlc_side_slip(cases: dict, mu, rows: dict | None = None) -> str:
 def _draw_dlc_phase(cases, rows):
     if not cases:
         return _empty("no DLC runs")
-    fig, flat, _ = _case_axes(cases, height_per_row=3.0, sharex=False)
+    fig, flat, finish = _case_axes(cases, height_per_row=3.0, sharex=False)
     for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
         _, b, bd = decimate(ts["time_s"], rad2deg(ts["side_slip_rad"].to_numpy(float)),
                             rad2deg(ts["side_slip_rate_rad_s"].to_numpy(float)))
@@ -519,6 +563,7 @@ def _draw_dlc_phase(cases, rows):
         ax.set_xlabel("side slip [deg]")
         ax.set_ylabel("side-slip rate [deg/s]")
         ax.legend(loc="upper right", fontsize=7)
+    finish()
     fig.suptitle("DLC: phase plane, stable region |beta_dot/24 + 4 beta/24| < 1 (deg, deg/s)")
     return fig
 
@@ -553,7 +598,7 @@ def dlc_trajectory(cases: dict, rows: dict | None = None) -> str:
 def _draw_dlc_brakes(cases, rows):
     if not cases:
         return _empty("no DLC runs")
-    fig, flat, _ = _case_axes(cases, sharey=True)
+    fig, flat, finish = _case_axes(cases, sharey=True)
     for ax, (case, ts) in zip(flat, cases.items()):
         present = [w for w in _WHEEL_STYLES if w[0] in ts]
         t, *ys = decimate(ts["time_s"], *(ts[w[0]].to_numpy(float) for w in present))
@@ -563,6 +608,7 @@ def _draw_dlc_brakes(cases, rows):
         ax.set_ylabel("brake torque [N m]")
         ax.set_xlabel("time [s]")
         ax.legend(loc="upper left", fontsize=7, ncols=2)
+    finish()
     fig.suptitle("DLC: brake torques of the four wheels (DYC through the brake actuator)")
     return fig
 
@@ -575,7 +621,7 @@ def dlc_brake_torques(cases: dict, rows: dict | None = None) -> str:
 def _draw_dlc_afs(cases, rows, max_angle_deg):
     if not cases:
         return _empty("no DLC runs")
-    fig, flat, _ = _case_axes(cases)
+    fig, flat, finish = _case_axes(cases)
     limit = _num(max_angle_deg)
     for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
         t, applied, command = decimate(ts["time_s"], rad2deg(ts["afs_correction_rad"].to_numpy(float)),
@@ -590,6 +636,7 @@ def _draw_dlc_afs(cases, rows, max_angle_deg):
         ax.set_ylabel("AFS correction [deg] (road wheel)")
         ax.set_xlabel("time [s]")
         ax.legend(loc="best", fontsize=7)
+    finish()
     fig.suptitle("DLC: AFS road-wheel angle correction")
     return fig
 
@@ -600,3 +647,350 @@ def dlc_afs_correction(cases: dict, rows: dict | None = None, max_angle_deg=None
     ``max_angle_deg``: the configured AFS angle authority, drawn as limit lines when given.
     """
     return _render(_draw_dlc_afs, "dlc-afs", cases, rows or {}, max_angle_deg)
+
+
+# ----------------------------------------------------------------------------- studies
+
+_THESIS_STYLE = dict(color="#555555", ls="--", marker="D", ms=4, mfc="white", lw=1.1)
+_STUDY_CASE_COLOURS = {"reference": "#D55E00", "steady_state": "#0072B2", "fixed": "#0072B2",
+                       "zero": "#009E73", "variable": "#009E73"}
+_REFERENCE_STYLES = {"static": ("#E69F00", "--"), "live": ("#CC79A7", "-."), "literature": ("#009E73", ":"),
+                     "mean": ("#56B4E9", (0, (6, 2, 1, 2)))}
+
+
+def _legend_below(fig, axes, ncols=4, y=0.0):
+    """One legend for all ``axes`` (labels deduplicated) centred at the bottom of ``fig``."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels and not lab.startswith("_"):
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, y), ncols=min(ncols, len(labels)),
+                   frameon=False)
+
+
+def _draw_steering_ratio(rows, thesis_rows):
+    ours, thesis = _rows(rows), _rows(thesis_rows)
+    if ours.empty and thesis.empty:
+        return _empty("no steering-ratio runs")
+    fig, axes = _new_figure(8.0, 3.8, bottom=0.75, left=0.8)
+    ax = axes[0, 0]
+    tests, ticks = [], []
+    for df in (thesis, ours):
+        for r in df.to_dict("records"):
+            t = r.get("test")
+            if t not in tests:
+                tests.append(t)
+                ticks.append(_text(f"test {t}\n{r.get('setting', '')}\n{_num(r.get('speed_kph')):g} km/h"))
+    pos = {t: i for i, t in enumerate(tests)}
+    values = []
+    for df, label, style, dx in ((thesis, "thesis (Table 3.3, CarSim)", dict(marker="D", color="#555555", mfc="white"), -0.08),
+                                 (ours, "ivdc-bench (our plant)", dict(marker="o", color="#0072B2"), 0.08)):
+        if df.empty or "steering_ratio" not in df:
+            continue
+        x = np.array([pos[t] + dx for t in df["test"]])
+        y = pd.to_numeric(df["steering_ratio"], errors="coerce").to_numpy(float)
+        ax.plot(x, y, ls="none", ms=7, label=label, **style)
+        for xi, yi in zip(x, y):
+            if math.isfinite(yi):
+                ax.annotate(f"{yi:.2f}", (xi, yi), xytext=(0, 7), textcoords="offset points", ha="center",
+                            fontsize=7.5, color=style["color"])
+        values.extend(v for v in y if math.isfinite(v))
+    if values:
+        lo, hi = min(values), max(values)
+        pad = max(0.4, 0.25 * (hi - lo))
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xticks(range(len(tests)), ticks)
+    ax.set_xlim(-0.5, len(tests) - 0.5)
+    ax.set_ylabel("steering ratio delta_H / delta [-]")
+    ax.set_title("Steady-state steering ratio per run: the thesis's vs ours")
+    ax.legend(loc="upper left", ncols=2)
+    return fig
+
+
+def study_steering_ratio(rows, thesis_rows) -> str:
+    """Steady-state steering ratio per run (Table 3.3): ours and the thesis's as points per test."""
+    return _render(_draw_steering_ratio, "study-steering-ratio", rows, thesis_rows)
+
+
+def _draw_cornering_stiffness(plant, refs, rows):
+    if plant is None or not len(plant):
+        return _empty("no cornering-stiffness run")
+    fig, axes = _new_figure(8.0, 5.6, 2, 1, sharex=True, hgap=0.2, height_ratios=[3, 2], bottom=1.15)
+    ax, ax_err = axes[:, 0]
+    rmse = {r.get("set"): _num(r.get("rmse_yaw_rate_deg_s")) for r in (rows or [])}
+    cols = []
+    if refs is not None and len(refs):
+        cols = [k for k in _REFERENCE_STYLES if f"yaw_rate_ref_{k}_rad_s" in refs]
+    t, r = decimate(plant["time_s"], rad2deg(plant["yaw_rate_rad_s"].to_numpy(float)))
+    ax.plot(t, r, color="#222222", lw=2.2, alpha=0.85, label="plant yaw rate")
+    if cols:
+        n = min(len(refs), len(plant))
+        t_ref = refs["time_s"].to_numpy(float)[:n]
+        plant_on_ref = np.interp(t_ref, plant["time_s"].to_numpy(float),
+                                 rad2deg(plant["yaw_rate_rad_s"].to_numpy(float)))
+        for key in cols:
+            colour, ls = _REFERENCE_STYLES[key]
+            ref = rad2deg(refs[f"yaw_rate_ref_{key}_rad_s"].to_numpy(float))[:n]
+            td, rd, ed = decimate(t_ref, ref, ref - plant_on_ref)
+            e = rmse.get(key, float("nan"))
+            label = f"reference, {key} set" + (f" (RMSE {e:.3g} deg/s)" if math.isfinite(e) else "")
+            ax.plot(td, rd, color=colour, ls=ls, lw=1.3, label=label)
+            ax_err.plot(td, ed, color=colour, ls=ls, lw=1.2)
+    ax_err.axhline(0.0, color="#222222", lw=0.8)
+    ax.set_ylabel("yaw rate [deg/s]")
+    ax_err.set_ylabel("reference - plant [deg/s]")
+    ax_err.set_xlabel("time [s]")
+    ax.set_title("Bicycle reference (eq. 4.3) with four cornering-stiffness sets vs the plant (SIS, 120 km/h)")
+    if len(t):
+        ax_err.set_xlim(float(t[0]), float(t[-1]))
+    _legend_below(fig, [ax], ncols=2)
+    return fig
+
+
+def study_cornering_stiffness(plant: pd.DataFrame, references: pd.DataFrame | None, rows=None) -> str:
+    """Plant yaw rate and the bicycle reference of each cornering-stiffness set (Table 3.4) vs time.
+
+    ``plant``: the study run's time series (SI); ``references``: the
+    ``cornering_stiffness_references`` series (time_s, yaw_rate_ref_<set>_rad_s); ``rows``: the
+    study's table (RMSE per set, shown in the legend). Lower panel: reference minus plant.
+    """
+    return _render(_draw_cornering_stiffness, "study-cornering-stiffness", plant, references, rows)
+
+
+#: Table 4.2 columns drawn by the AFS-weight figure: (column, axis label).
+AFS_WEIGHT_COLUMNS = (("rmse_yaw_rate_deg_s", "RMSE yaw rate [deg/s]"),
+                      ("rmse_side_slip_deg", "RMSE side slip [deg]"),
+                      ("rmse_side_slip_estimator_deg", "RMSE side-slip estimator [deg]"),
+                      ("rmse_side_slip_rate_estimator_deg_s", "RMSE side-slip-rate estimator [deg/s]"))
+
+
+def _weight_split(df):
+    if df.empty or "weight_yaw" not in df:
+        return df, df
+    w = pd.to_numeric(df["weight_yaw"], errors="coerce")
+    return df[w.notna()].assign(weight_yaw=w[w.notna()]).sort_values("weight_yaw"), df[w.isna()]
+
+
+def _draw_afs_weights(rows, thesis_rows):
+    ours, thesis = _rows(rows), _rows(thesis_rows)
+    if ours.empty:
+        return _empty("no AFS-weight runs")
+    ctrl, ref = _weight_split(ours)
+    t_ctrl, t_ref = _weight_split(thesis)
+    fig, axes = _new_figure(8.0, 6.4, 2, 2, sharex=True, bottom=1.2, hgap=0.45, wgap=0.9, top=0.65)
+    ref_outcome = str(ref["outcome"].iloc[0]) if len(ref) and "outcome" in ref else ""
+    for ax, (col, label) in zip(axes.ravel(), AFS_WEIGHT_COLUMNS):
+        vals = []
+        if col in ctrl and len(ctrl):
+            y = pd.to_numeric(ctrl[col], errors="coerce").to_numpy(float)
+            ax.plot(ctrl["weight_yaw"].to_numpy(float), y, "-o", ms=4, color="#0072B2",
+                    label="ivdc-bench, controlled")
+            vals.extend(y)
+        if col in t_ctrl and len(t_ctrl):
+            y = pd.to_numeric(t_ctrl[col], errors="coerce").to_numpy(float)
+            ax.plot(t_ctrl["weight_yaw"].to_numpy(float), y, label="thesis (Table 4.2), controlled", **_THESIS_STYLE)
+            vals.extend(y)
+        if col in ref and len(ref):
+            v = _num(ref[col].iloc[0])
+            if math.isfinite(v):
+                ax.axhline(v, color="#D55E00", lw=1.4,
+                           label="ivdc-bench, no controller" + (f" ({ref_outcome})" if ref_outcome else ""))
+                vals.append(v)
+        if col in t_ref and len(t_ref):
+            v = _num(t_ref[col].iloc[0])
+            if math.isfinite(v):
+                ax.axhline(v, color="#D55E00", lw=1.2, ls="--", alpha=0.8, label="thesis, no controller")
+                vals.append(v)
+        pos = [v for v in vals if math.isfinite(v) and v > 0]
+        if pos and max(pos) / min(pos) > 10.0:
+            ax.set_yscale("log")
+            decades = math.log10(max(pos) / min(pos))
+            ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0) if decades < 2.0 else (1.0,)))
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.yaxis.set_minor_formatter(NullFormatter())
+            ax.set_ylim(min(pos) / 1.6, max(pos) * 1.6)
+            label += " (log)"
+        elif pos:
+            ax.set_ylim(0.0, max(pos) * 1.08)
+        ax.set_ylabel(label)
+        ax.set_xlim(-0.05, 1.05)
+    for ax in axes[1]:
+        ax.set_xlabel("AFS weight w1 (yaw rate); w2 = 1 - w1")
+    fig.suptitle("AFS weight sweep (Table 4.2): RMSE vs w1; no-controller reference as horizontal lines")
+    _legend_below(fig, list(axes.ravel()), ncols=2)
+    return fig
+
+
+def study_afs_weights(rows, thesis_rows) -> str:
+    """The four RMSEs of Table 4.2 vs the AFS weight w1: ours solid, the thesis's dashed, the
+    uncontrolled reference rows as horizontal lines (log axis where values span > 10x)."""
+    return _render(_draw_afs_weights, "study-afs-weights", rows, thesis_rows)
+
+
+def _draw_study_cases(cases, rows, title):
+    if not cases:
+        return _empty("no runs of this study")
+    n = len(cases)
+    cols = min(n, 3)
+    nrows_yaw = int(math.ceil(n / cols))
+    width, top, bottom, left, right = 8.0, 0.75, 0.5, 0.85, 0.2
+    traj_h, yaw_h, gap = 2.8, 2.3, 0.8
+    height = top + traj_h + nrows_yaw * (yaw_h + gap) + bottom
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(1 + nrows_yaw, cols, height_ratios=[traj_h] + [yaw_h] * nrows_yaw,
+                          **_margins(width, height, 1 + nrows_yaw, cols, left, right, top, bottom, gap, 0.8))
+    ax_traj = fig.add_subplot(gs[0, :])
+    yaw_axes = []
+    for i in range(n):
+        yaw_axes.append(fig.add_subplot(gs[1 + i // cols, i % cols],
+                                        sharex=yaw_axes[0] if yaw_axes else None))
+    for i, ((case, ts), ax) in enumerate(zip(cases.items(), yaw_axes)):
+        colour = _colour(_STUDY_CASE_COLOURS, case, i)
+        row = rows.get(case) or {}
+        name = _text(f"{case}: {row.get('outcome', '')}" if row.get("outcome") else case)
+        _, x, y = decimate(ts["time_s"], ts["x_m"], ts["y_m"])
+        ax_traj.plot(x, y, color=colour, label=name)
+        if len(x):
+            ax_traj.plot([x[-1]], [y[-1]], "s", ms=4, color=colour)
+        t, r, rd = decimate(ts["time_s"], rad2deg(ts["yaw_rate_rad_s"].to_numpy(float)),
+                            rad2deg(ts["yaw_rate_des_rad_s"].to_numpy(float)))
+        ax.plot(t, r, color=colour, label="yaw rate")
+        ax.plot(t, rd, color="#333333", ls="--", lw=1.0, label="desired")
+        e = _num(row.get("rmse_yaw_rate_deg_s"))
+        ax.set_title(name + (f", RMSE {e:.3g} deg/s" if math.isfinite(e) else ""), fontsize=9)
+        ax.set_xlabel("time [s]")
+        if i % cols == 0:
+            ax.set_ylabel("yaw rate [deg/s]")
+        ax.legend(loc="best", fontsize=7)
+    ax_traj.set_xlabel("x (global) [m]")
+    ax_traj.set_ylabel("y (global) [m]")
+    ax_traj.set_title("Trajectory of the CG (end marked)")
+    ax_traj.legend(loc="best")
+    fig.suptitle(_text(title))
+    return fig
+
+
+def study_cases(cases: dict, rows: dict | None, title: str, key: str) -> str:
+    """A DLC study (section 5.2, Table 5.2): the CG trajectories of every case (y vs x, one
+    axes) and per case the yaw rate vs the desired yaw rate over time.
+
+    ``cases``: case -> time-series DataFrame (SI); ``rows``: case -> the study's table row.
+    """
+    return _render(_draw_study_cases, "study-" + str(key).replace("_", "-"), cases, rows or {}, title)
+
+
+# ----------------------------------------------------------------------------- robustness
+
+#: Robustness histograms: (column, limit, axis label, the limit's side that passes).
+ROBUSTNESS_HISTOGRAMS = (
+    ("max_ratio_1_pct", RATIO_1_LIMIT_PCT, "max ratio at COS + 1.00 s [%]", "below"),
+    ("max_ratio_175_pct", RATIO_175_LIMIT_PCT, "max ratio at COS + 1.75 s [%]", "below"),
+    ("min_displacement_m", DISPLACEMENT_LIMIT_M, "min Y(BOS + 1.07 s) [m]", "above"),
+)
+#: Sampled parameters of the robustness study and their axis labels.
+ROBUSTNESS_PARAMETERS = (("mu", "road mu [-]"), ("payload_kg", "payload [kg]"),
+                         ("cornering_stiffness_scale", "tire cornering-stiffness scale [-]"),
+                         ("peak_friction_scale", "tire peak-friction scale [-]"),
+                         ("cg_height_offset_m", "CG height offset [m]"))
+_PASS_COLOUR, _FAIL_COLOUR = "#0072B2", "#B00020"
+
+
+def _passed_mask(df):
+    if "passed" not in df:
+        return np.ones(len(df), bool)
+    return df["passed"].map(lambda v: v is True or v == 1 or str(v).lower() == "true").to_numpy(bool)
+
+
+def _draw_robustness_hist(sample_rows):
+    df = _rows(sample_rows)
+    if df.empty:
+        return _empty("no robustness samples")
+    fig, axes = _new_figure(8.0, 3.4, 1, 3, bottom=0.95, wgap=0.55, left=0.6, top=0.75)
+    passed = _passed_mask(df)
+    for ax, (col, limit, label, side) in zip(axes[0], ROBUSTNESS_HISTOGRAMS):
+        v = pd.to_numeric(df[col], errors="coerce").to_numpy(float) if col in df else np.full(len(df), np.nan)
+        finite = np.isfinite(v)
+        if not finite.any():
+            ax.text(0.5, 0.5, "no values", ha="center", va="center", transform=ax.transAxes)
+            ax.set_xlabel(label)
+            continue
+        lo, hi = float(v[finite].min()), float(v[finite].max())
+        span = max(hi - lo, 0.05 * max(abs(hi), 1e-6), 1e-6)
+        edges = np.linspace(lo - 0.05 * span, hi + 0.05 * span, min(12, max(4, int(finite.sum()) // 2)) + 1)
+        groups = [(v[finite & passed], _PASS_COLOUR, "sample passes")]
+        if (finite & ~passed).any():
+            groups.append((v[finite & ~passed], _FAIL_COLOUR, "sample fails"))
+        ax.hist([g[0] for g in groups], bins=edges, stacked=True, color=[g[1] for g in groups],
+                label=[g[2] for g in groups], rwidth=0.9)
+        unit = "%" if "pct" in col else "m"
+        if limit > hi + 2.0 * span or limit < lo - 2.0 * span:
+            right = limit > hi
+            ax.set_title(f"limit {limit:g} {unit}: off scale " + ("\u2192" if right else "\u2190"),
+                         color="#B00020", fontsize=8.5)
+        else:
+            ax.axvline(limit, color="#B00020", lw=1.3, ls="--", label="limit")
+            ax.set_title(f"limit {limit:g} {unit} (dashed)", color="#B00020", fontsize=8.5)
+            ax.set_xlim(min(lo - 0.1 * span, limit - 0.1 * span), max(hi + 0.1 * span, limit + 0.1 * span))
+        ax.set_xlabel(label)
+        ax.yaxis.get_major_locator().set_params(integer=True)
+    axes[0, 0].set_ylabel("samples")
+    fig.suptitle("Robustness: the FMVSS 126 criteria over the samples (each sample's worst run)")
+    _legend_below(fig, list(axes[0]), ncols=3)
+    return fig
+
+
+def robustness_histograms(sample_rows) -> str:
+    """Histograms over the samples of the largest ratios at COS + 1.00 s / 1.75 s [%] and the
+    smallest displacement [m], with the 35 % / 20 % / 1.83 m limits (noted when off scale)."""
+    return _render(_draw_robustness_hist, "robustness-histograms", sample_rows)
+
+
+def _draw_robustness_util(sample_rows, ranges, worst):
+    df = _rows(sample_rows)
+    if df.empty:
+        return _empty("no robustness samples")
+    params = [(k, lab) for k, lab in ROBUSTNESS_PARAMETERS if k in df]
+    cols = 3
+    nrows = max(1, int(math.ceil(len(params) / cols)))
+    fig, axes = _new_figure(8.0, 0.65 + 1.0 + 2.3 * nrows + 0.6 * (nrows - 1), nrows, cols, sharey=True,
+                            bottom=1.0, top=0.65, hgap=0.6, wgap=0.25, left=0.8)
+    flat = list(axes.ravel())
+    for ax in flat[len(params):]:
+        ax.set_visible(False)
+    passed = _passed_mask(df)
+    util = pd.to_numeric(df["utilisation"], errors="coerce").to_numpy(float)
+    worst = set(worst or [])
+    ids = df["sample"].tolist() if "sample" in df else list(range(len(df)))
+    top = max(1.1, float(np.nanmax(util)) * 1.1 if np.isfinite(util).any() else 1.1)
+    for i, (ax, (key, label)) in enumerate(zip(flat, params)):
+        x = pd.to_numeric(df[key], errors="coerce").to_numpy(float)
+        ax.scatter(x[passed], util[passed], s=22, color=_PASS_COLOUR, label="sample passes", zorder=3)
+        if (~passed).any():
+            ax.scatter(x[~passed], util[~passed], s=30, marker="X", color=_FAIL_COLOUR, label="sample fails",
+                       zorder=4)
+        for xi, ui, sid in zip(x, util, ids):
+            if sid in worst and math.isfinite(xi) and math.isfinite(ui):
+                ax.annotate(str(sid), (xi, ui), xytext=(3, 3), textcoords="offset points", fontsize=7,
+                            color="#333333")
+        ax.axhline(1.0, color="#B00020", lw=1.2, ls="--", label="at a limit (utilisation 1)")
+        rng = (ranges or {}).get(key)
+        if rng and len(rng) == 2 and rng[1] > rng[0]:
+            pad = 0.04 * (rng[1] - rng[0])
+            ax.set_xlim(rng[0] - pad, rng[1] + pad)
+        ax.set_xlabel(label)
+        if i % cols == 0:
+            ax.set_ylabel("utilisation [-]")
+    flat[0].set_ylim(0.0, top)
+    fig.suptitle("Robustness: utilisation vs each sampled parameter (worst samples numbered)")
+    _legend_below(fig, flat[:len(params)], ncols=3)
+    return fig
+
+
+def robustness_utilisation(sample_rows, ranges=None, worst=None) -> str:
+    """Utilisation (worst criterion / its limit; 1 = at a limit) of every sample vs each sampled
+    parameter, small multiples; failing samples marked, the worst samples numbered."""
+    return _render(_draw_robustness_util, "robustness-utilisation", sample_rows, ranges, worst)

@@ -10,7 +10,8 @@ loads no remote resource. ``write_report`` writes it atomically (default
 Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only the SVGs this
 module generates and the package's own stylesheet are marked safe.
 
-Sections (each an ``id``): ``verdict``, ``sis``, ``swd``, ``dlc``, ``model-card``,
+Sections (each an ``id``): ``verdict``, ``sis``, ``swd``, ``dlc``, ``studies`` (one
+sub-section ``study-<key>`` per study of the thesis that ran), ``robustness``, ``model-card``,
 ``provenance``. A procedure that did not run has no section.
 """
 
@@ -329,6 +330,223 @@ def _dlc(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
             "figures": [{"caption": c, "svg": Markup(s)} for c, s in figs]}
 
 
+# ----------------------------------------------------------------------------- studies
+
+_RMSE_COLUMNS = [("RMSE yaw rate [deg/s]", "rmse_yaw_rate_deg_s"), ("RMSE side slip [deg]", "rmse_side_slip_deg"),
+                 ("RMSE side-slip estimator [deg]", "rmse_side_slip_estimator_deg"),
+                 ("RMSE side-slip-rate estimator [deg/s]", "rmse_side_slip_rate_estimator_deg_s")]
+
+#: Per study: the key matching a thesis row to ours, and the table columns (header, row key).
+STUDY_LAYOUTS = {
+    "steering_ratio": ("test", [("test", "test"), ("setting", "setting"), ("speed [km/h]", "speed_kph"),
+                                ("steering ratio [-]", "steering_ratio"), ("max |a_y| [g]", "max_abs_ay_g"),
+                                ("outcome", "outcome")]),
+    "cornering_stiffness": ("set", [("test", "test"), ("set", "set"), ("description", "description"),
+                                    ("C_f [N/rad]", "cf_n_per_rad"), ("C_r [N/rad]", "cr_n_per_rad"),
+                                    ("RMSE yaw rate [deg/s]", "rmse_yaw_rate_deg_s"),
+                                    ("samples with |alpha| below the guard", "singular_samples"), ("note", "note")]),
+    "afs_weights": ("weight_yaw", [("AFS coefficients w1, w2", "afs_coefficients")] + _RMSE_COLUMNS
+                    + [("mean speed [km/h]", "mean_speed_kph"), ("max |a_y| [g]", "max_abs_ay_g"),
+                       ("outcome", "outcome")]),
+    "target_side_slip": ("case", [("case", "case"), ("outcome", "outcome"),
+                                  ("peak |y| [m]", "peak_lateral_position_m"), ("final y [m]", "final_lateral_position_m")]
+                         + _RMSE_COLUMNS[:2] + [("max |side slip| [deg]", "max_abs_side_slip_deg"),
+                                                ("mean speed [km/h]", "mean_speed_kph"), ("note", "note")]),
+    "afs_distribution": ("case", [("case", "case"), ("AFS setting", "afs_setting")] + _RMSE_COLUMNS
+                         + [("mean speed [km/h]", "mean_speed_kph"), ("max |a_y| [g]", "max_abs_ay_g"),
+                            ("outcome", "outcome")]),
+}
+
+_STUDY_FIGURE_CAPTIONS = {
+    "steering_ratio": "Steady-state steering ratio (handwheel / mean front road-wheel angle, eq. 3.9) per run: "
+                      "the thesis's CarSim car (diamonds) and our plant (circles).",
+    "cornering_stiffness": "The plant's yaw rate during the slow ramp steer and the bicycle reference yaw rate "
+                           "(eq. 4.3, bounded) computed with each cornering-stiffness set; below, reference minus plant.",
+    "afs_weights": "The four RMSEs of Table 4.2 vs the AFS weight w1: ours solid, the thesis's dashed; the rows "
+                   "without the controller as horizontal lines.",
+    "target_side_slip": "Trajectories of the CG of every case, and per case the yaw rate vs the desired yaw rate.",
+    "afs_distribution": "Trajectories of the CG of every case, and per case the yaw rate vs the desired yaw rate.",
+}
+
+_MATCH_KEYS = ("case", "set", "weight_yaw", "test")
+
+
+def _match_key(value):
+    if isinstance(value, bool) or value is None:
+        return value
+    if isinstance(value, (int, float)):
+        return round(float(value), 6)
+    return str(value)
+
+
+def _merged_keys(thesis_keys: list, our_keys: list) -> list:
+    """The thesis's order, each of our keys the thesis lacks placed after our previous key."""
+    out = list(dict.fromkeys(thesis_keys))
+    for i, k in enumerate(our_keys):
+        if k in out:
+            continue
+        prev = next((p for p in reversed(our_keys[:i]) if p in out), None)
+        out.insert(out.index(prev) + 1 if prev is not None else 0, k)
+    return out
+
+
+def _study_layout(key: str, thesis: list, ours: list):
+    if key in STUDY_LAYOUTS:
+        return STUDY_LAYOUTS[key]
+    keys = [k for k in dict.fromkeys(k for r in list(thesis) + list(ours) for k in r) if k != "run_id"]
+    match = next((k for k in _MATCH_KEYS if k in keys), None)
+    return match, [(k.replace("_", " "), k) for k in keys]
+
+
+def _study_value(row: dict, col: str):
+    v = row.get(col)
+    if col == "outcome":
+        return _outcome_cell(v)
+    if v is None:
+        return Cell(DASH, "na")
+    return v
+
+
+def study_table(key: str, title: str, thesis: list, ours: list) -> Table:
+    """Thesis row then ours per case, in the thesis's layout, with a ``source`` column."""
+    match, columns = _study_layout(key, thesis, ours)
+    def mk(r):
+        return _match_key(r.get(match)) if match else None
+    if match:
+        order = _merged_keys([mk(r) for r in thesis], [mk(r) for r in ours])
+        rows = []
+        for k in order:
+            rows += [("thesis", r) for r in thesis if mk(r) == k]
+            rows += [("ivdc-bench", r) for r in ours if mk(r) == k]
+    else:
+        rows = [("thesis", r) for r in thesis] + [("ivdc-bench", r) for r in ours]
+    cols = [("source", lambda sr: Cell(sr[0], "src"))] + [
+        (h, (lambda c: lambda sr: _study_value(sr[1], c))(c)) for h, c in columns]
+    if any(r.get("run_id") for r in ours):
+        cols.append(("run", lambda sr: Cell(sr[1].get("run_id") or DASH, "" if sr[1].get("run_id") else "na")))
+    return _table(f"{title}: the thesis's rows and ours in the same layout", cols, rows, id=f"table-study-{key}",
+                  row_class=lambda sr: f"src-{sr[0]}", cls="data study")
+
+
+def _study_figure(run_dir: Path, key: str, study: dict, notes: list) -> Optional[str]:
+    rows, thesis = study.get("rows") or [], study.get("thesis") or []
+    if key == "steering_ratio":
+        return figures.study_steering_ratio(rows, thesis)
+    if key == "afs_weights":
+        return figures.study_afs_weights(rows, thesis)
+    if key == "cornering_stiffness":
+        run_id = next((r["run_id"] for r in rows if r.get("run_id")), "cornering_stiffness")
+        try:
+            plant = results.read_timeseries(run_dir, "studies", run_id)
+        except ResultsError as e:
+            notes.append(str(e))
+            return None
+        try:
+            refs = results.read_timeseries(run_dir, "studies", "cornering_stiffness_references")
+        except ResultsError as e:
+            notes.append(str(e))
+            refs = None
+        return figures.study_cornering_stiffness(plant, refs, rows)
+    if key in ("target_side_slip", "afs_distribution"):
+        cases, case_rows = {}, {}
+        for r in rows:
+            if not r.get("run_id"):
+                continue
+            try:
+                cases[r.get("case", r["run_id"])] = results.read_timeseries(run_dir, "studies", r["run_id"])
+                case_rows[r.get("case", r["run_id"])] = r
+            except ResultsError as e:
+                notes.append(str(e))
+        return figures.study_cases(cases, case_rows, study.get("title") or key, key) if cases else None
+    return None
+
+
+def _studies(run_dir: Path, summary: dict, notes: list) -> list:
+    out = []
+    for key, study in (summary.get("studies") or {}).items():
+        title = study.get("title") or key.replace("_", " ")
+        checks = [{"finding": c.get("finding", ""), "ours": c.get("ours", ""), "holds": _holds_cell(c.get("holds"))}
+                  for c in study.get("checks") or []]
+        held = sum(c.get("holds") is True for c in study.get("checks") or [])
+        svg = _study_figure(run_dir, key, study, notes)
+        facts = []
+        if study.get("mu") is not None:
+            facts.append(f"road mu {fmt(study['mu'])}")
+        if study.get("mean_ratio") is not None:
+            facts.append(f"mean steering ratio {fmt(study['mean_ratio'])}")
+        out.append({"key": key, "id": f"study-{key}", "title": title,
+                    "table": study_table(key, title, study.get("thesis") or [], study.get("rows") or []),
+                    "conclusion": study.get("conclusion") or f"{held} of {len(checks)} of the thesis's findings hold",
+                    "all_hold": held == len(checks), "checks": checks, "facts": facts,
+                    "figure": Markup(svg) if svg else None, "caption": _STUDY_FIGURE_CAPTIONS.get(key, "")})
+    return out
+
+
+# ----------------------------------------------------------------------------- robustness
+
+ROBUSTNESS_PARAMETERS = {
+    "mu": "road mu (plant only; the controller keeps the nominal mu)", "payload_kg": "payload at the CG [kg]",
+    "cornering_stiffness_scale": "tire cornering-stiffness scale [-]",
+    "peak_friction_scale": "tire peak-friction scale [-]", "cg_height_offset_m": "CG height offset [m]",
+}
+
+_ROBUSTNESS_COLUMNS = [
+    ("sample", _g("sample")), ("mu", _g("mu")), ("payload [kg]", _g("payload_kg")),
+    ("cornering-stiffness scale", _g("cornering_stiffness_scale")),
+    ("peak-friction scale", _g("peak_friction_scale")), ("CG height offset [m]", _g("cg_height_offset_m")),
+    ("A [deg]", _g("a_deg")), ("runs passed", lambda r: f"{fmt(r.get('runs_passed'))} of {fmt(r.get('runs'))}"),
+    ("spin-outs", _g("spin_outs")), ("max ratio 1.00 [%]", _g("max_ratio_1_pct")),
+    ("max ratio 1.75 [%]", _g("max_ratio_175_pct")), ("min Y(BOS+1.07) [m]", _g("min_displacement_m")),
+    ("utilisation", _g("utilisation")), ("verdict", lambda r: _pass_cell(r.get("passed"))),
+    ("first failing run", lambda r: Cell(r.get("first_failing_run") or DASH, "" if r.get("first_failing_run") else "na")),
+]
+
+
+def _pct(x) -> str:
+    v = _num(x)
+    return DASH if v is None else f"{100.0 * v:.1f} %"
+
+
+def _num(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _robustness(summary: dict) -> Optional[dict]:
+    rob = summary.get("robustness")
+    if not rob:
+        return None
+    rows = (summary.get("tables") or {}).get("robustness") or []
+    n, k = rob.get("samples"), rob.get("passed")
+    ci = rob.get("pass_rate_ci") or [None, None]
+    state = "pass" if n and k == n else "fail"
+    ranges = rob.get("ranges") or {}
+    range_table = _table(
+        "Sampled ranges (uniform, seeded); the controller keeps its nominal parameters",
+        [("parameter", lambda r: r[0]), ("meaning", lambda r: ROBUSTNESS_PARAMETERS.get(r[0], DASH)),
+         ("low", lambda r: r[1][0] if len(r[1]) > 0 else None), ("high", lambda r: r[1][1] if len(r[1]) > 1 else None)],
+        [(key, list(v or [])) for key, v in ranges.items()], id="table-robustness-ranges")
+    by_id = {r.get("sample"): r for r in rows}
+    worst_ids = [i for i in rob.get("worst_samples") or [] if i in by_id]
+    row_class = lambda r: "row-fail" if r.get("passed") is False else ""
+    worst = _table(f"The {len(worst_ids)} worst samples (highest utilisation first): their parameters and results",
+                   _ROBUSTNESS_COLUMNS, [by_id[i] for i in worst_ids], id="table-robustness-worst",
+                   row_class=row_class, cls="data robustness")
+    full = _table(f"All {len(rows)} samples", _ROBUSTNESS_COLUMNS, rows, id="table-robustness-samples",
+                  row_class=row_class, cls="data robustness")
+    return {"rob": rob, "state": state, "label": f"{fmt(k)} / {fmt(n)}", "text": rob.get("text", ""),
+            "pass_rate": _pct(rob.get("pass_rate")), "ci_lo": _pct(ci[0]), "ci_hi": _pct(ci[1]),
+            "confidence": f"{100.0 * _num(rob.get('confidence')):g} %" if _num(rob.get("confidence")) else DASH,
+            "seed": fmt(rob.get("seed")),
+            "ranges_table": range_table, "worst_table": worst, "samples_table": full,
+            "n_failed": sum(r.get("passed") is False for r in rows),
+            "hist_figure": Markup(figures.robustness_histograms(rows)),
+            "util_figure": Markup(figures.robustness_utilisation(rows, ranges, worst_ids))}
+
+
 def _model_card(summary: dict) -> dict:
     card = summary.get("model_card") or {}
     params = _table(
@@ -411,6 +629,8 @@ def build_context(run_dir) -> dict:
         "sis": _sis(run_dir, summary, notes),
         "swd": _swd(run_dir, summary, notes),
         "dlc": _dlc(run_dir, summary, notes),
+        "studies": _studies(run_dir, summary, notes),
+        "robustness": _robustness(summary),
         "model_card": _model_card(summary),
         "provenance": _provenance(run_dir, manifest, summary),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
