@@ -72,6 +72,14 @@ def test_sample_with_report(tmp_path):
     res = invoke(*SAMPLE_CSV, "--mapping", MAPPING, "-o", tmp_path, "-q")
     assert res.exit_code == 0, res.output
     assert (tmp_path / "report.html").stat().st_size > 10_000
+    from bs4 import BeautifulSoup
+
+    soup = BeautifulSoup((tmp_path / "report.html").read_text(), "html.parser")
+    # Measured data: every input file listed; no simulated-plant sections or thesis comparisons.
+    files = soup.find(id="table-files")
+    assert files is not None and len(files.find("tbody").find_all("tr")) == len(SAMPLE_CSV)
+    assert soup.find(id="model-card") is None and soup.find(id="table-sis-thesis") is None
+    assert soup.find(id="sis") is not None and soup.find(id="swd") is not None
 
 
 def test_fail_exits_1_and_no_gate_exits_0(synth):

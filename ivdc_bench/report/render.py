@@ -176,8 +176,10 @@ def _sis(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
             runs[r["run_id"]] = results.read_timeseries(run_dir, "sis", r["run_id"])
         except ResultsError as e:
             notes.append(str(e))
-    svg = figures.sis_regression(runs, rows, sis.get("a_deg"), tv.SIS_A_DEG)
-    return {"sis": sis, "a": fmt(sis.get("a_deg")), "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
+    measured = summary.get("source") == "measured"
+    svg = figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
+    return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,
+            "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
             "thesis_table": thesis, "table": per_run, "figure": Markup(svg),
             "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
 
@@ -547,7 +549,28 @@ def _robustness(summary: dict) -> Optional[dict]:
             "util_figure": Markup(figures.robustness_utilisation(rows, ranges, worst_ids))}
 
 
-def _model_card(summary: dict) -> dict:
+def _measured(summary: dict):
+    """The input-files table of a measured-data summary (``ivdc-bench evaluate``), else None."""
+    if summary.get("source") != "measured":
+        return None
+    files = summary.get("files") or []
+    table = _table(
+        "Input files: kind, status and message of every file",
+        [("file", _g("file")), ("format", _g("format")), ("kind", _g("kind")), ("direction", _g("direction")),
+         ("amplitude [deg]", lambda r: Cell(fmt(r.get("amplitude_deg") or r.get("amplitude_measured_deg")), "num")),
+         ("status", _g("status")), ("message", _g("message")), ("notes", _g("notes"))],
+        files, id="table-files",
+        row_class=lambda r: "" if r.get("status") == "judged" else "row-changed")
+    vehicle = summary.get("vehicle")
+    if isinstance(vehicle, dict):
+        vehicle = ", ".join(f"{k} {v}" for k, v in vehicle.items())
+    return {"files": table, "n_files": len(files), "n_judged": sum(f.get("status") == "judged" for f in files),
+            "n_problems": sum(f.get("status") != "judged" for f in files), "vehicle": vehicle}
+
+
+def _model_card(summary: dict):
+    if "model_card" not in summary:
+        return None
     card = summary.get("model_card") or {}
     params = _table(
         f"Vehicle parameters: {card.get('vehicle_name', DASH)}",
@@ -632,6 +655,7 @@ def build_context(run_dir) -> dict:
         "studies": _studies(run_dir, summary, notes),
         "robustness": _robustness(summary),
         "model_card": _model_card(summary),
+        "measured": _measured(summary),
         "provenance": _provenance(run_dir, manifest, summary),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
     }
