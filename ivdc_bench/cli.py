@@ -27,6 +27,27 @@ def _config_problems(exc: ConfigError):
         click.echo(f"  {f}: {k}: {m}" if k else f"  {f}: {m}", err=True)
 
 
+def _guarded(progress, job):
+    """Run ``job()``; map its errors to exit codes (config 2, bench error 3, anything else 3)."""
+    try:
+        out = job()
+    except ConfigError as exc:
+        progress.close()
+        _config_problems(exc)
+        sys.exit(EXIT_USAGE)
+    except IvdcBenchError as exc:
+        progress.close()
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_INTERNAL)
+    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
+        progress.close()
+        traceback.print_exc()
+        click.echo("internal error: please report it with the traceback above", err=True)
+        sys.exit(EXIT_INTERNAL)
+    progress.close()
+    return out
+
+
 class _Progress:
     """One status line on stderr per procedure (a TTY gets an updating line)."""
 
@@ -116,24 +137,11 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
                    "install it with: pip install \".[dask]\"", err=True)
         sys.exit(EXIT_USAGE)
     try:
-        summary = run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
-                            executor=executor, engine=engine)
-    except ConfigError as exc:
-        progress.close()
-        _config_problems(exc)
-        sys.exit(EXIT_USAGE)
-    except IvdcBenchError as exc:
-        progress.close()
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(EXIT_INTERNAL)
-    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
-        progress.close()
-        traceback.print_exc()
-        click.echo("internal error: please report it with the traceback above", err=True)
-        sys.exit(EXIT_INTERNAL)
+        summary = _guarded(progress, lambda: run_bench(loaded, run_dir, progress=progress,
+                                                       render_report=not no_report, executor=executor,
+                                                       engine=engine))
     finally:
         executor.close()
-    progress.close()
     v = summary["verdict"]
     click.echo(v["text"])
     if not quiet:
@@ -209,23 +217,8 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     progress = _Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: evaluate {len(data)} input(s) ({regulation}) -> {run_dir}", err=True)
-    try:
-        summary = evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir, a_deg=a_deg,
-                                render_report=not no_report)
-    except ConfigError as exc:
-        progress.close()
-        _config_problems(exc)
-        sys.exit(EXIT_USAGE)
-    except IvdcBenchError as exc:
-        progress.close()
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(EXIT_INTERNAL)
-    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
-        progress.close()
-        traceback.print_exc()
-        click.echo("internal error: please report it with the traceback above", err=True)
-        sys.exit(EXIT_INTERNAL)
-    progress.close()
+    summary = _guarded(progress, lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
+                                                        a_deg=a_deg, render_report=not no_report))
     if not quiet:
         for e in summary["files"]:
             mark = "ok " if e["status"] == STATUS_JUDGED else "!! "
