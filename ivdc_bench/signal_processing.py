@@ -5,6 +5,8 @@ series alike (49 CFR 571.126 S7.11). Time in s, frequencies in Hz; the signals k
 unit they came in. Multi-channel arrays are processed along the last axis (time last).
 """
 
+import functools
+
 import numpy as np
 from scipy import signal
 from scipy.integrate import cumulative_trapezoid
@@ -41,6 +43,13 @@ def sample_rate(t):
     """Sample rate [Hz] of a time base: 1 / median sample interval."""
     t = _as_time(t)
     return float(1.0 / np.median(np.diff(t)))
+
+
+@functools.lru_cache(maxsize=64)
+def _butter_sos(order, cutoff_hz, fs_hz):
+    """Second-order sections of a Butterworth low-pass (designed once per order/cutoff/rate)."""
+    sos = signal.butter(order, cutoff_hz, btype="low", fs=fs_hz, output="sos")
+    return sos
 
 
 def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
@@ -86,7 +95,7 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
             f"filter cutoff {cutoff_hz:g} Hz must lie between 0 and the Nyquist frequency "
             f"{nyquist:g} Hz of a {fs_hz:g} Hz record"
         )
-    sos = signal.butter(int(poles) // 2, cutoff_hz, btype="low", fs=fs_hz, output="sos")
+    sos = _butter_sos(int(poles) // 2, cutoff_hz, fs_hz).copy()
     padlen = 3 * (2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum())))
     n = x.shape[-1] if x.ndim else 0
     if n <= padlen:
