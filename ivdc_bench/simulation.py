@@ -22,6 +22,7 @@ a batch of one. Each step, in this order:
 
 from __future__ import annotations
 
+import warnings
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
@@ -64,6 +65,7 @@ class Settings(NamedTuple):
     spin_side_slip_rad: float = np.deg2rad(30.0)
     spin_heading_rad: Optional[float] = None     # None = heading criterion off (DLC)
     abort_side_slip_rad: float = np.deg2rad(120.0)
+    engine: str = "auto"   # "auto" (numba if installed, else numpy) | "numba" | "numpy" (the reference)
 
 
 #: Recorded signals, SI, in column order (time first).
@@ -125,9 +127,53 @@ def _drive_torque(x, target_speed, p: veh.VehicleParams):
                      0.5 * (1 - ff) * total, 0.5 * (1 - ff) * total], axis=-1), total
 
 
+ENGINES = ("auto", "numba", "numpy")
+
+
+_NUMBA_PROBLEM: list = []   # [] = not checked yet; [None] = available; [message] = not usable
+
+
+def numba_available() -> bool:
+    """True if the compiled loop :mod:`ivdc_bench.fast_loop` (needs numba) can be imported."""
+    if not _NUMBA_PROBLEM:
+        import importlib.util
+
+        if importlib.util.find_spec("numba") is None:
+            _NUMBA_PROBLEM.append("numba is not installed (pip install numba)")
+        else:
+            try:
+                from . import fast_loop  # noqa: F401
+            except ImportError as exc:   # installed but unusable: say so, run the reference
+                _NUMBA_PROBLEM.append(f"ivdc_bench.fast_loop cannot be imported: {exc}")
+                warnings.warn(f"{_NUMBA_PROBLEM[0]}; simulating with the numpy reference", RuntimeWarning)
+            else:
+                _NUMBA_PROBLEM.append(None)
+    return _NUMBA_PROBLEM[0] is None
+
+
+def resolve_engine(engine: str) -> str:
+    """The engine that runs for ``Settings.engine``: ``"numba"`` or ``"numpy"``."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown simulation engine {engine!r} (expected one of {', '.join(ENGINES)})")
+    if engine == "auto":
+        return "numba" if numba_available() else "numpy"
+    if engine == "numba" and not numba_available():
+        raise ImportError(f"simulation engine 'numba' requested but {_NUMBA_PROBLEM[0]}")
+    return engine
+
+
 def simulate(vehicle: veh.VehicleParams, controller: ControllerParams, batch: Batch,
              settings: Settings = Settings(), progress: Optional[Callable[[float], None]] = None) -> Response:
-    """Simulate a batch of closed-loop runs; see the module docstring for the step."""
+    """Simulate a batch of closed-loop runs; see the module docstring for the step.
+
+    ``settings.engine`` picks the implementation: ``"numpy"`` is the reference below,
+    ``"numba"`` its compiled twin :func:`ivdc_bench.fast_loop.simulate_numba` (same step, same
+    Response to floating-point tolerance), ``"auto"`` numba when it is installed.
+    """
+    if resolve_engine(settings.engine) == "numba":
+        from . import fast_loop
+
+        return fast_loop.simulate_numba(vehicle, controller, batch, settings, progress)
     dt = settings.dt_s
     n = len(batch.labels)
     n_steps = int(round(batch.t_end_s / dt))

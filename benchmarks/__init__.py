@@ -1,0 +1,1 @@
+"""Benchmarks of the bench (``python -m benchmarks.bench [--quick]``): figures, never tests."""

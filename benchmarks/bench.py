@@ -1,0 +1,406 @@
+"""Speed and scale of the bench, printed: ``python -m benchmarks.bench [--quick]``.
+
+What it measures (DESIGN.md section 9; every timing is the median of repeats, wall clock, one
+core unless said otherwise):
+
+1. the machine: cores, CPU, numpy and its BLAS (threadpoolctl), numba, and whether the compiled
+   loop reproduces numpy's floating-point math bit for bit here;
+2. compilation: the first call in this process (a load from numba's cache, or a compile), and
+   in full mode a cold compile and a cache load in fresh processes;
+3. the real-time factor of one sine-with-dwell run (270 deg, 80 km/h, coasting, dt 1 ms), with
+   and without the controller acting, on both engines;
+4. throughput (runs/s) of batches of 1, 10, 100, 1000 SwD runs (numba), 1, 10, 100 (numpy);
+5. how the cost grows with the simulated time and the batch size, the cost of the progress
+   callback's chunked kernel calls, and the peak memory of the largest batch;
+6. the default config end to end (``run_bench`` of ``configs/fmvss126.yaml``, without and with
+   the HTML report) with where its time goes;
+7. the halving-dt check of a controlled 270 deg run (peak yaw rate, ratios at 1 ms vs 0.5 ms);
+8. the same SwD maneuver on the multi-body model of ``commonroad-vehicle-models`` (optional:
+   ``pip install ".[benchmark]"``), integrated with scipy's ``solve_ivp``, as a wall-time ratio.
+
+``--quick`` makes every size small (CI runs it in well under a minute to keep it from rotting).
+Nothing here asserts a speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import os
+import platform
+import pstats
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_CONFIG = REPO / "configs" / "fmvss126.yaml"
+QUICK_CONFIG = REPO / "configs" / "quick.yaml"
+
+SWD_AMPLITUDE_DEG = 270.0
+SWD_SPEED_KPH = 80.0
+SWD_T_START_S = 1.0          # as configs/fmvss126.yaml (settle_s)
+SWD_POST_STEER_S = 2.5       # as configs/fmvss126.yaml (post_steer_s): 5.43 s per run
+
+
+# ---------------------------------------------------------------------------------------------
+# Helpers.
+
+def _median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), float(np.min(times))
+
+
+def _header(title):
+    print()
+    print(title)
+    print("-" * len(title))
+
+
+class Swd:
+    """Sine-with-dwell batches on the shipped default plant and controller."""
+
+    def __init__(self):
+        from ivdc_bench import maneuvers
+        from ivdc_bench.config import load_config
+        from ivdc_bench.procedures.context import context_from_config
+
+        self.maneuvers = maneuvers
+        self.cfg = load_config(DEFAULT_CONFIG).config
+        self.ctx = context_from_config(self.cfg)
+        self.t_cos = float(maneuvers.swd_cos_time(SWD_T_START_S))
+
+    def batch(self, n, controlled=True, t_end=None, amplitudes_deg=None):
+        from ivdc_bench.procedures.context import make_batch
+        from ivdc_bench.units import DEG, KPH
+
+        amp = (np.full(n, SWD_AMPLITUDE_DEG) if amplitudes_deg is None else np.asarray(amplitudes_deg, float)) * DEG
+        direction = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+        hw = self.maneuvers.Profile(self.maneuvers.swd_handwheel, {"amplitude_rad": amp, "direction": direction},
+                                    t_start_s=SWD_T_START_S)
+        t_end = self.t_cos + SWD_POST_STEER_S if t_end is None else t_end
+        return make_batch(self.ctx, hw, [f"swd{i}" for i in range(n)], speed_mps=SWD_SPEED_KPH * KPH,
+                          hold_speed=False, mu=self.ctx.road_mu, afs=controlled, dyc=controlled, t_end_s=t_end)
+
+    def settings(self, engine, **kw):
+        return self.ctx.settings._replace(spin_heading_rad=np.pi / 2, engine=engine, **kw)
+
+    def run(self, engine, batch, params, progress=None, **kw):
+        from ivdc_bench import simulation as sim
+
+        return sim.simulate(self.ctx.vehicle, params, batch, self.settings(engine, **kw), progress)
+
+
+# ---------------------------------------------------------------------------------------------
+# Sections.
+
+def machine():
+    _header("Machine")
+    import numpy
+
+    cpu = platform.processor() or "?"
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    print(f"cores (os.cpu_count)   {os.cpu_count()}   usable: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else '?'}")
+    print(f"CPU                    {cpu}")
+    print(f"load average           {' '.join(f'{v:.2f}' for v in os.getloadavg())} (other work on the machine inflates timings)")
+    print(f"python                 {platform.python_version()} ({platform.platform()})")
+    print(f"numpy                  {numpy.__version__}")
+    try:
+        from threadpoolctl import threadpool_info
+
+        for pool in threadpool_info():
+            print(f"  BLAS/threads         {pool.get('internal_api')} {pool.get('version')} "
+                  f"({pool.get('num_threads')} threads, {pool.get('threading_layer', '?')}, {pool.get('architecture', '?')})")
+    except ImportError:
+        print("  BLAS                 (threadpoolctl not installed: pip install threadpoolctl)")
+    try:
+        import numba
+
+        from ivdc_bench import fast_loop
+
+        probe = fast_loop.math_probe()
+        import llvmlite
+
+        print(f"numba                  {numba.__version__} (llvmlite {llvmlite.__version__})")
+        print(f"compiled loop math     tanh = {probe['tanh']}; bit-identical to numpy: {probe['bitwise']} "
+              f"(mismatches on 20000 probes: {probe['mismatches']})")
+        return True
+    except ImportError:
+        print("numba                  not installed: only the numpy reference is measured (pip install numba)")
+        return False
+
+
+def compilation(swd, quick, has_numba):
+    _header("Compilation (numba, cache=True)")
+    if not has_numba:
+        print("skipped: numba not installed")
+        return
+    batch, params = swd.batch(1, t_end=0.01)
+    t0 = time.perf_counter()
+    swd.run("numba", batch, params)
+    first = time.perf_counter() - t0
+    steady, _ = _median_time(lambda: swd.run("numba", batch, params), 20)
+    print(f"first call in this process   {first:8.3f} s   (a load from numba's cache if one exists, else a compile)")
+    print(f"steady state, same call      {steady * 1e3:8.3f} ms  (a 10-step run: the fixed cost of a call)")
+    if quick:
+        print("cold compile in a fresh process: skipped in --quick")
+        return
+    code = ("import time, numpy as np; t0 = time.perf_counter();"
+            "from benchmarks.bench import Swd; s = Swd(); b, p = s.batch(1, t_end=0.01); t1 = time.perf_counter();"
+            "s.run('numba', b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        for label in ("cold (empty cache): compile", "warm (cache filled): load"):
+            out = subprocess.run([sys.executable, "-c", code], env=env, cwd=REPO, capture_output=True, text=True)
+            if out.returncode != 0:
+                print(f"{label}: failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
+                continue
+            imp, call = (float(v) for v in out.stdout.split())
+            print(f"fresh process, {label:30s} first call {call:7.2f} s   (imports and config {imp:.2f} s)")
+
+
+def single_run(swd, quick, has_numba):
+    _header("One sine-with-dwell run (270 deg, 80 km/h, coast, dt 1 ms): real-time factor")
+    t_full = swd.t_cos + SWD_POST_STEER_S
+    rows = []
+    for engine in (["numba"] if has_numba else []) + ["numpy"]:
+        t_ends = [t_full, 7.0] if engine == "numba" else [t_full]
+        if quick:
+            t_ends = [t_full] if engine == "numba" else [1.5]
+        repeats = (9 if quick else 21) if engine == "numba" else (1 if quick else 3)
+        for t_end in t_ends:
+            for controlled in (True, False):
+                batch, params = swd.batch(1, controlled, t_end=t_end)
+                swd.run(engine, batch, params)
+                med, best = _median_time(lambda: swd.run(engine, batch, params), repeats)
+                rows.append((engine, controlled, t_end, med, best))
+                print(f"{engine:6s} {'controlled  ' if controlled else 'uncontrolled'} {t_end:5.2f} s simulated: "
+                      f"{med * 1e3:9.2f} ms median ({best * 1e3:8.2f} best of {repeats})   "
+                      f"RTF {t_end / med:7.0f}x   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
+    return rows
+
+
+def throughput(swd, quick, has_numba):
+    _header("Batches of SwD runs (half of them controlled, amplitudes 1.5A..300 deg): throughput")
+    sizes = {"numba": [1, 10, 50] if quick else [1, 10, 100, 1000], "numpy": [1, 10] if quick else [1, 10, 100]}
+    t_end = {"numba": None, "numpy": 1.0 if quick else None}
+    peak = None
+    for engine in (["numba"] if has_numba else []) + ["numpy"]:
+        for n in sizes[engine]:
+            amps = np.linspace(45.0, 300.0, n)
+            batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, t_end=t_end[engine], amplitudes_deg=amps)
+            repeats = 1 if (engine == "numpy" or n >= 1000 or quick) else 3
+            if engine == "numba":
+                swd.run(engine, batch, params)
+            med, _ = _median_time(lambda: swd.run(engine, batch, params), repeats)
+            steps = round(batch.t_end_s / 1e-3)
+            print(f"{engine:6s} {n:5d} runs x {batch.t_end_s:4.2f} s: {med:8.3f} s wall   {n / med:9.1f} runs/s   "
+                  f"{med / (n * steps) * 1e9:6.0f} ns per run-step")
+            if engine == ("numba" if has_numba else "numpy"):
+                peak = (n, batch, params, engine)
+    return peak
+
+
+def scaling(swd, quick, has_numba, peak):
+    engine = "numba" if has_numba else "numpy"
+    _header(f"Cost against simulated time, chunked progress calls, memory ({engine})")
+    for t_end in ([1.0, 2.0] if quick else [2.0, 4.0, 8.0]):
+        batch, params = swd.batch(1, t_end=t_end)
+        swd.run(engine, batch, params)
+        med, _ = _median_time(lambda: swd.run(engine, batch, params), 5 if quick else 11)
+        print(f"1 controlled run, {t_end:4.1f} s simulated: {med * 1e3:8.2f} ms   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
+    if has_numba:
+        from ivdc_bench import fast_loop
+
+        for n in ([1, 10] if quick else [1, 100]):
+            batch, params = swd.batch(n)
+            plain, _ = _median_time(lambda: swd.run(engine, batch, params), 3 if quick else 7)
+            calls = []
+            chunked, _ = _median_time(lambda: swd.run(engine, batch, params, progress=calls.append), 3 if quick else 7)
+            old = fast_loop.CHUNK_WORK
+            fast_loop.CHUNK_WORK = 0   # every call MIN_CHUNK_STEPS steps
+            try:
+                small, _ = _median_time(lambda: swd.run(engine, batch, params, progress=calls.append), 3 if quick else 7)
+            finally:
+                fast_loop.CHUNK_WORK = old
+            print(f"{n:4d} runs: no progress {plain * 1e3:8.2f} ms; with progress {chunked * 1e3:8.2f} ms "
+                  f"({100 * (chunked / plain - 1):+5.1f} %); {fast_loop.MIN_CHUNK_STEPS}-step chunks {small * 1e3:8.2f} ms "
+                  f"({100 * (small / plain - 1):+5.1f} %)")
+    if peak is not None:
+        n, batch, params, eng = peak
+        tracemalloc.start()
+        swd.run(eng, batch, params)
+        _, top = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        n_out = round(batch.t_end_s * 200) + 1
+        print(f"peak traced memory of {n} runs x {batch.t_end_s:.2f} s ({eng}): {top / 2**20:8.1f} MiB "
+              f"(the record alone: 46 signals x {n} x {n_out} x 8 B = {46 * n * n_out * 8 / 2**20:.1f} MiB)")
+    print(f"peak RSS of this process so far: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:8.1f} MiB")
+
+
+def end_to_end(quick):
+    from ivdc_bench.bench import run_bench
+    from ivdc_bench.config import load_config
+    from ivdc_bench.simulation import resolve_engine
+
+    config = QUICK_CONFIG if quick else DEFAULT_CONFIG
+    _header(f"End to end: run_bench({config.relative_to(REPO)}) (engine {resolve_engine('auto')}, this process, one core)")
+    loaded = load_config(config)
+
+    def once(render, profiler=None):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            if profiler is not None:
+                profiler.enable()
+            try:
+                summary = run_bench(loaded, Path(d), render_report=render)
+            finally:
+                if profiler is not None:
+                    profiler.disable()
+            wall = time.perf_counter() - t0
+            manifest = json.loads((Path(d) / "manifest.json").read_text())
+            return wall, summary, manifest
+
+    for render in (False, True):
+        try:
+            wall, summary, manifest = once(render)
+        except Exception as exc:  # noqa: BLE001 - a benchmark reports, it does not stop
+            print(f"render_report={render}: failed: {type(exc).__name__}: {exc}")
+            continue
+        procs = ", ".join(f"{k} {v['wall_time_s']:.2f} s" for k, v in manifest["procedures"].items())
+        print(f"render_report={str(render):5s}: {wall:7.2f} s wall; procedures (simulate + judge): {procs}")
+        print(f"   verdict: {summary['verdict']['text']}")
+    profiler = cProfile.Profile()
+    try:
+        wall, _, _ = once(False, profiler)
+    except Exception as exc:  # noqa: BLE001
+        print(f"profiled run failed: {type(exc).__name__}: {exc}")
+        return
+    groups = _time_groups(pstats.Stats(profiler, stream=io.StringIO()))
+    total = sum(groups.values()) or 1.0
+    print(f"where the time of render_report=False goes (cProfile, own time by area; {wall:.2f} s under the profiler):")
+    for k, v in sorted(groups.items(), key=lambda kv: -kv[1]):
+        print(f"   {k:48s} {v:7.2f} s  {100 * v / total:5.1f} %")
+
+
+def _time_groups(stats):
+    """Own time of a cProfile run grouped into the bench's areas."""
+    groups = {}
+    sim_area = "simulation (compiled kernel + its python side)"
+    areas = (("fast_loop.py", sim_area), ("simulation.py", sim_area), ("maneuvers.py", "handwheel profiles"),
+             ("_npyio_impl", "time-series CSV writing (numpy savetxt)"),
+             ("pandas/io/formats", "CSV writing (pandas to_csv)"), ("pandas", "pandas (frames, other)"),
+             ("results.py", "results on disk (json, atomic writes)"), ("fmvss126.py", "S7.11 evaluation"),
+             ("signal_processing.py", "S7.11 evaluation"), ("scipy", "S7.11 evaluation"),
+             ("matplotlib", "report figures"), ("report", "report figures"), ("numba", "numba (cache load)"),
+             ("llvmlite", "numba (cache load)"), ("numpy", "numpy (other)"))
+    for (filename, _, name), (_, _, tottime, _, _) in stats.stats.items():
+        area = next((label for key, label in areas if key in filename), None)
+        if area is None:
+            area = "results on disk (json, atomic writes)" if "fsync" in name else "other"
+        groups[area] = groups.get(area, 0.0) + tottime
+    return groups
+
+
+def halving_dt(swd, has_numba):
+    _header("Halving the time step: controlled 270 deg SwD, 1 ms vs 0.5 ms (DESIGN.md: < 1 %)")
+    from ivdc_bench.procedures import fmvss126
+    from ivdc_bench.units import DEG
+
+    engine = "numba" if has_numba else "numpy"
+    out = {}
+    for dt in (1e-3, 5e-4):
+        batch, params = swd.batch(1)
+        run = swd.run(engine, batch, params, dt_s=dt).run(0)
+        out[dt] = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
+                                        a_rad=22.5 * DEG, amplitude_rad=SWD_AMPLITUDE_DEG * DEG,
+                                        vehicle_mass_kg=swd.cfg.vehicle.gvwr_kg, direction=1)
+    a, b = out[1e-3], out[5e-4]
+    for label, x, y, pct in (("peak yaw rate [deg/s]", a.peak_yaw_rate_rad_s / DEG, b.peak_yaw_rate_rad_s / DEG, True),
+                             ("ratio at COS + 1 s [%]", 100 * a.ratio_1, 100 * b.ratio_1, False),
+                             ("ratio at COS + 1.75 s [%]", 100 * a.ratio_175, 100 * b.ratio_175, False),
+                             ("lateral displacement [m]", a.lateral_displacement_m, b.lateral_displacement_m, True)):
+        change = f"{100 * (x / y - 1):+.3f} %" if pct else f"{x - y:+.3f} points"
+        print(f"{label:28s} dt 1 ms {x:9.4f}   dt 0.5 ms {y:9.4f}   change {change}")
+    print(f"verdict: {'pass' if a.passed else 'fail'} at 1 ms, {'pass' if b.passed else 'fail'} at 0.5 ms")
+
+
+def commonroad(swd, quick, single_rows):
+    _header("The same SwD on commonroad-vehicle-models' multi-body model (scipy solve_ivp)")
+    try:
+        from scipy.integrate import solve_ivp
+        from vehiclemodels.init_mb import init_mb
+        from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+        from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
+    except ImportError:
+        print('skipped: vehiclemodels is not installed; install the optional extra: pip install ".[benchmark]"')
+        return
+    from ivdc_bench import maneuvers
+    from ivdc_bench.units import DEG, KPH
+
+    p = parameters_vehicle2()
+    ratio = swd.ctx.vehicle.steering_ratio
+    amp = SWD_AMPLITUDE_DEG * DEG
+
+    def handwheel(t):
+        return float(maneuvers.swd_handwheel(t, amp, 1.0, t_start_s=SWD_T_START_S))
+
+    def rhs(t, x, h=1e-4):
+        # Input 1: steering-angle velocity of the front wheels (handwheel / steering ratio, by a
+        # central difference); input 2: longitudinal acceleration 0 (coasting).
+        return vehicle_dynamics_mb(x, [(handwheel(t + h) - handwheel(t - h)) / (2 * h) / ratio, 0.0], p)
+
+    t_end = 1.5 if quick else swd.t_cos + SWD_POST_STEER_S
+    x0 = init_mb([0.0, 0.0, 0.0, SWD_SPEED_KPH * KPH, 0.0, 0.0, 0.0], p)
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, t_end), x0, t_eval=np.arange(0.0, t_end, 0.005))
+    wall = time.perf_counter() - t0
+    print(f"vehicle_dynamics_mb (parameters_vehicle2, 29 states), solve_ivp RK45 (defaults), {t_end:.2f} s simulated: "
+          f"{wall:.2f} s wall, RTF {t_end / wall:.1f}x, {sol.nfev} right-hand-side calls, status {sol.status}; "
+          f"peak yaw rate {np.degrees(np.abs(sol.y[5]).max()):.1f} deg/s (its steering-rate limit "
+          f"{p.steering.v_max} rad/s clips this input)")
+    ours = [r for r in single_rows if r[0] == "numba" and not r[1]] or [r for r in single_rows if not r[1]]
+    if ours:
+        engine, _, t_ours, med, _ = ours[0]
+        ours_rtf = t_ours / med
+        print(f"ivdc-bench 8-DOF, {engine}, uncontrolled (as the multi-body model): RTF {ours_rtf:.0f}x "
+              f"-> wall-time ratio {ours_rtf / (t_end / wall):.0f} : 1 for the same simulated time")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes (CI: well under a minute)")
+    args = parser.parse_args(argv)
+    t_start = time.perf_counter()
+    print(f"ivdc-bench benchmarks{' (--quick)' if args.quick else ''}")
+    has_numba = machine()
+    swd = Swd()
+    compilation(swd, args.quick, has_numba)
+    single = single_run(swd, args.quick, has_numba)
+    peak = throughput(swd, args.quick, has_numba)
+    scaling(swd, args.quick, has_numba, peak)
+    halving_dt(swd, has_numba)
+    commonroad(swd, args.quick, single)
+    end_to_end(args.quick)
+    print(f"\nbenchmark wall time {time.perf_counter() - t_start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
