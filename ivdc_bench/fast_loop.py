@@ -1197,7 +1197,8 @@ def _controller_fixed_rows(c, n: int) -> np.ndarray:
 #: Profiles whose broadcast evaluation (a column of times) gives exactly the bits of their
 #: per-step scalar evaluation, which is what the numpy reference calls (checked at every step of
 #: a 10 s grid for SwD, SIS and the constant ramp).
-_EXACT_PROFILES = (maneuvers.swd_handwheel, maneuvers.sis_handwheel, maneuvers.constant_handwheel)
+_EXACT_PROFILES = (maneuvers.swd_handwheel, maneuvers.sis_handwheel, maneuvers.constant_handwheel,
+                   maneuvers.dlc_handwheel)
 #: Steps at which any other profile's broadcast table is compared with per-step calls.
 _PROBE_STEPS = 64
 

@@ -233,12 +233,12 @@ def dlc_handwheel(t_s, amplitude_rad, t_start_s=DLC_DEFAULT_T_START_S,
         return _times(shape, amplitude_rad)
     tau = np.subtract(t_s, t_start_s, dtype=float)
     a = np.asarray(amplitude_rad, dtype=float)
-    w = 2.0 * np.pi / np.asarray(lane_change_s, dtype=float)
     second = tau >= np.add(lane_change_s, hold_s)
     phase = np.where(second, tau - lane_change_s - hold_s, tau)
     sign = np.where(second, -1.0, 1.0)
     active = (tau >= 0.0) & (phase < lane_change_s) & ((tau < lane_change_s) | second)
-    return np.where(active, sign * a * np.sin(w * phase), 0.0)[()]
+    # Same operation order as the scalar path (2 pi tau / L), so both agree to the last bit.
+    return np.where(active, sign * a * np.sin(2.0 * np.pi * phase / np.asarray(lane_change_s, dtype=float)), 0.0)[()]
 
 
 def dlc_end_of_steer(t_start_s=DLC_DEFAULT_T_START_S, lane_change_s=DLC_DEFAULT_LANE_CHANGE_S,
