@@ -51,9 +51,15 @@ def _versions():
             "scipy": scipy.__version__, "pandas": pandas.__version__, "platform": platform.platform()}
 
 
-def _write_runs(run_dir, procedure, response):
-    for i, label in enumerate(response.labels):
-        results.write_timeseries(run_dir, procedure, label, response.to_pandas(i))
+def _write_one(item):
+    run_dir, procedure, label, signals = item
+    results.write_timeseries(run_dir, procedure, label, pd.DataFrame(signals))
+
+
+def _write_runs(run_dir, procedure, response, executor):
+    """Write every run's time series (formatting dominates: spread over the executor)."""
+    executor.map(_write_one, [(str(run_dir), procedure, label, response.run(i))
+                              for i, label in enumerate(response.labels)])
 
 
 def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], None]] = None,
@@ -100,7 +106,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
     a_deg = None
     if sis_cfg is not None:
         resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
-        _write_runs(run_dir, "sis", resp)
+        _write_runs(run_dir, "sis", resp, executor)
         results.write_table(run_dir, "sis", rows)
         summary["sis"] = sis
         summary["tables"]["sis"] = rows
@@ -111,7 +117,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         if swd_cfg.amplitude_deg is not None:
             a_deg = swd_cfg.amplitude_deg
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
-        _write_runs(run_dir, "swd", resp)
+        _write_runs(run_dir, "swd", resp, executor)
         results.write_table(run_dir, "swd", rows)
         summary["swd"] = swd
         summary["tables"]["swd"] = rows
@@ -119,7 +125,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         results.write_table(run_dir, "swd_thesis", summary["tables"]["swd_thesis"])
     if dlc_cfg is not None:
         resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
-        _write_runs(run_dir, "dlc", resp)
+        _write_runs(run_dir, "dlc", resp, executor)
         results.write_table(run_dir, "dlc", rows)
         summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
@@ -136,7 +142,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
                 continue
             responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
             for resp in responses.values():
-                _write_runs(run_dir, "studies", resp)
+                _write_runs(run_dir, "studies", resp, executor)
             extra = result.pop("extra_signals", None)
             if extra is not None:
                 results.write_timeseries(run_dir, "studies", f"{key}_references", pd.DataFrame(extra))

@@ -104,11 +104,19 @@ def chunk_indices(n_runs: int, n_chunks: int):
     return [c for c in np.array_split(np.arange(n_runs), max(1, min(n_chunks, n_runs))) if c.size]
 
 
+#: Below this many items :meth:`map` runs in the calling process.
+MIN_PARALLEL_ITEMS = 16
+
+
 class SerialExecutor:
     """Everything in this process."""
 
     jobs = 1
     name = "serial"
+
+    def map(self, fn, items):
+        """``[fn(item) for item in items]`` (the executors' generic parallel map)."""
+        return [fn(item) for item in items]
 
     def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
         out = []
@@ -161,13 +169,24 @@ class LocalExecutor(_ChunkingExecutor):
         self.jobs = max(1, jobs or os.cpu_count() or 1)
         self._pool = None
 
+    def _ensure_pool(self):
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs)
+        return self._pool
+
+    def map(self, fn, items):
+        """``[fn(item) for item in items]`` over the pool (``fn`` module-level, items picklable)."""
+        items = list(items)
+        if self.jobs == 1 or len(items) < MIN_PARALLEL_ITEMS:
+            return [fn(item) for item in items]
+        chunk = max(1, len(items) // (4 * self.jobs))
+        return list(self._ensure_pool().map(fn, items, chunksize=chunk))
+
     def simulate_many(self, tasks, progress=None):
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
             return SerialExecutor().simulate_many(tasks, progress)
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs)
-        futures = {self._pool.submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
+        futures = {self._ensure_pool().submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
         results = [None] * len(plan)
         errors = []
         for done, fut in enumerate(as_completed(futures), start=1):
@@ -208,6 +227,13 @@ class DaskExecutor(_ChunkingExecutor):
         workers = len(self.client.scheduler_info().get("workers", {})) or 1
         self.jobs = max(1, jobs or workers)
         self.retries = retries
+
+    def map(self, fn, items):
+        """``[fn(item) for item in items]`` on the cluster."""
+        items = list(items)
+        if len(items) < MIN_PARALLEL_ITEMS:
+            return [fn(item) for item in items]
+        return self.client.gather(self.client.map(fn, items, pure=False))
 
     def simulate_many(self, tasks, progress=None):
         from dask.distributed import as_completed as dask_completed
