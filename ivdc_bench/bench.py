@@ -190,9 +190,12 @@ def verdict(summary: dict, swd_cfg) -> dict:
     judged = "controlled" if "controlled" in v else next(iter(v))
     passed = bool(v[judged]["passed"])
     enabled = summary["controller"]["enabled"] and summary["controller"]["mode"] == "actuate"
-    text = (f"{'PASS' if passed else 'FAIL'}: the {'controlled' if enabled else 'uncontrolled (controller off)'} "
-            f"vehicle {'passes' if passed else 'fails'} {v[judged]['n_passed']} of {v[judged]['n_runs']} "
-            f"sine-with-dwell runs ({summary['regulation']})")
+    who = "controlled" if enabled else "uncontrolled (controller off)"
+    n_pass, n_runs = v[judged]["n_passed"], v[judged]["n_runs"]
+    text = (f"PASS: the {who} vehicle passes {n_pass} of {n_runs} sine-with-dwell runs ({summary['regulation']})"
+            if passed else
+            f"FAIL: the {who} vehicle fails {n_runs - n_pass} of {n_runs} sine-with-dwell runs "
+            f"({summary['regulation']}; first failing: {v[judged]['first_failing_run_id']})")
     return {"gated": bool(swd_cfg.gate), "passed": passed, "judged_vehicle": judged, "text": text,
             "uncontrolled_passed": v.get("uncontrolled", {}).get("passed")}
 
