@@ -185,7 +185,9 @@ def verdict(summary: dict, swd_cfg) -> dict:
     """
     swd = summary.get("swd")
     if swd is None:
-        return {"gated": False, "passed": None, "text": "no FMVSS 126 sine-with-dwell series was run"}
+        rob = summary.get("robustness")
+        text = f"NOT GATED: {rob['text']}" if rob else "no FMVSS 126 sine-with-dwell series was run"
+        return {"gated": False, "passed": None, "text": text}
     v = swd["verdicts"]
     judged = "controlled" if "controlled" in v else next(iter(v))
     passed = bool(v[judged]["passed"])
