@@ -166,14 +166,8 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
 
     summary["verdict"] = verdict(summary, swd_cfg)
     summary["calibration"] = calibration_checks(summary)
-    manifest.update(status="complete", finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
-    summary["run"] = {k: manifest[k] for k in ("started", "finished", "wall_time_s", "dt_s", "versions")}
-    results.write_json(run_dir / results.SUMMARY, summary)
-    results.write_json(run_dir / results.MANIFEST, manifest)
-    if render_report:
-        from .report.render import write_report
-
-        write_report(run_dir)
+    manifest.update(finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
+    results.finish(run_dir, manifest, summary, render_report)
     return summary
 
 

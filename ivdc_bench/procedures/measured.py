@@ -56,6 +56,7 @@ from ..logs import LOG_SUFFIXES, LogDataError, LogMapping, expand_inputs, load_m
 from ..signal_processing import interp_at, is_uniform, resample_uniform, sample_rate
 from ..units import DEG, G, KPH
 from . import fmvss126 as fm
+from .swd import table_verdict
 
 STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
 #: Absolute tolerance of a run's amplitude against the series [deg] (our choice).
@@ -555,29 +556,14 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     summary["tables"]["files"] = entries
     results.write_table(run_dir, "files", entries)
     summary["verdict"] = _verdict(summary, entries, rules)
-    manifest.update(status="complete", finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
-    summary["run"] = {k: manifest[k] for k in ("started", "finished", "wall_time_s", "dt_s", "versions")}
-    results.write_json(run_dir / results.SUMMARY, summary)
-    results.write_json(run_dir / results.MANIFEST, manifest)
-    if render_report:
-        from ..report.render import write_report
-
-        write_report(run_dir)
+    manifest.update(finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
+    results.finish(run_dir, manifest, summary, render_report)
     return summary
 
 
 def _swd_summary(rows, a_deg, a_source, notes):
     series = [float(a) for a in fm.swd_amplitude_series(a_deg * DEG) / DEG]
 
-    def verdict_of(sel):
-        v = fm.series_verdict([
-            {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
-             "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
-             "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}
-            for r in sel])
-        v["first_failing_run_id"] = None if v["first_failing_run"] is None else sel[v["first_failing_run"]]["run_id"]
-        v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in sel)
-        return v
 
     by_dir, coverage = {}, {}
     for d in ("ccw", "cw"):
@@ -587,13 +573,13 @@ def _swd_summary(rows, a_deg, a_source, notes):
         coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
                        "complete": not missing}
         if sel:
-            by_dir[d] = verdict_of(sel)
+            by_dir[d] = table_verdict(sel)
     incomplete = [d for d in ("ccw", "cw") if not coverage[d]["complete"]]
     if incomplete:
         notes.append("incomplete series (a homologation runs every amplitude in both directions, S7.9.2-S7.9.4): "
                      + "; ".join(f"{d} misses {len(coverage[d]['missing_amplitudes_deg'])} of {len(series)}"
                                  for d in incomplete))
-    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series, "verdicts": {"measured": verdict_of(rows)},
+    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series, "verdicts": {"measured": table_verdict(rows)},
             "series_verdicts": by_dir, "coverage": coverage}
 
 

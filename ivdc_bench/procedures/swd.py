@@ -97,15 +97,18 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
         row["final_heading_deg"] = float(run["heading_rad"][-1] / DEG)
         rows.append(row)
 
-    verdicts = {}
-    for veh in swd_cfg.vehicles:
-        sel = [r for r in rows if r["vehicle"] == veh]
-        v = fmvss126.series_verdict([
-            {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
-             "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
-             "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}
-            for r in sel])
-        v["first_failing_run_id"] = None if v["first_failing_run"] is None else sel[v["first_failing_run"]]["run_id"]
-        v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in sel)
-        verdicts[veh] = v
+    verdicts = {veh: table_verdict([r for r in rows if r["vehicle"] == veh]) for veh in swd_cfg.vehicles}
     return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}
+
+
+def table_verdict(rows: list[dict]) -> dict:
+    """:func:`fmvss126.series_verdict` of SwD table rows (table units), with the first failing
+    run's id and the number of spin-outs."""
+    v = fmvss126.series_verdict([
+        {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
+         "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
+         "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}
+        for r in rows])
+    v["first_failing_run_id"] = None if v["first_failing_run"] is None else rows[v["first_failing_run"]]["run_id"]
+    v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in rows)
+    return v

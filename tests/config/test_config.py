@@ -687,7 +687,7 @@ def test_every_problem_of_every_file_is_reported(configs):
     vehicle = configs / "vehicles" / "thesis_table31.yaml"
     write(vehicle, vehicle.read_text().replace("mass_kg: 1300", "mass_kg: -1"))
     write(configs / "broken.yaml", "road: {mu: [\n")
-    path = study(
+    study(
         configs,
         "nmae: typo\n"
         "road: {mu: 0}\n"

@@ -357,7 +357,7 @@ def test_unmapped_file_among_bench_time_series_and_a_missing_file(tmp_path):
 
 def test_results_layout_like_a_simulated_run(tmp_path):
     paths = good_series(tmp_path)
-    summary = evaluate(paths, tmp_path, regulation="unece-r13h", vehicle_mass_kg=3600.0)
+    evaluate(paths, tmp_path, regulation="unece-r13h", vehicle_mass_kg=3600.0)
     out = tmp_path / "out"
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "complete" and manifest["source"] == "measured"
