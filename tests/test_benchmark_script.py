@@ -1,0 +1,18 @@
+"""The benchmark script runs (quick sizes), so it does not rot. It asserts no speed."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.slow
+def test_benchmark_quick_runs_and_prints_its_sections():
+    res = subprocess.run([sys.executable, "-m", "benchmarks.bench", "--quick"], cwd=REPO,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    for section in ("Machine", "real-time factor", "throughput", "Halving the time step", "End to end"):
+        assert section in res.stdout, section
