@@ -175,7 +175,7 @@ class LocalExecutor(_ChunkingExecutor):
         return self._pool
 
     def map(self, fn, items):
-        """``[fn(item) for item in items]`` over the pool (``fn`` module-level, items picklable)."""
+        """``[fn(item) for item in items]`` over the local pool (``fn`` module-level, items picklable)."""
         items = list(items)
         if self.jobs == 1 or len(items) < MIN_PARALLEL_ITEMS:
             return [fn(item) for item in items]
@@ -229,11 +229,9 @@ class DaskExecutor(_ChunkingExecutor):
         self.retries = retries
 
     def map(self, fn, items):
-        """``[fn(item) for item in items]`` on the cluster."""
-        items = list(items)
-        if len(items) < MIN_PARALLEL_ITEMS:
-            return [fn(item) for item in items]
-        return self.client.gather(self.client.map(fn, items, pure=False))
+        """``[fn(item) for item in items]`` in this process: the bench maps file writes, whose
+        files belong on this machine, not on a (possibly remote) worker's disk."""
+        return [fn(item) for item in items]
 
     def simulate_many(self, tasks, progress=None):
         from dask.distributed import as_completed as dask_completed
