@@ -159,7 +159,8 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
 
     rob_cfg = procs.robustness
     if rob_cfg is not None and rob_cfg.enabled:
-        rows, result = step("robustness", lambda p: run_robustness(ctx, rob_cfg, cfg, p))
+        rows, result = step("robustness", lambda p: run_robustness(
+            ctx, rob_cfg, cfg, p, on_partial=lambda part: results.write_table(run_dir, "robustness", part)))
         results.write_table(run_dir, "robustness", rows)
         summary["robustness"] = result
         summary["tables"]["robustness"] = rows

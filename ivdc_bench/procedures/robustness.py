@@ -22,6 +22,10 @@ from .context import BenchContext
 from .sis import judge_sis, plan_sis
 from .swd import judge_swd, plan_swd
 
+#: Samples per block (per executor job; at least BLOCK_MIN_SAMPLES): results are kept per block.
+BLOCK_SAMPLES_PER_JOB = 8
+BLOCK_MIN_SAMPLES = 8
+
 #: Sampled quantities: (config key, column name in the samples table).
 PARAMETERS = ("mu", "payload_kg", "cornering_stiffness_scale", "peak_friction_scale", "cg_height_offset_m")
 
@@ -54,30 +58,54 @@ def clopper_pearson(k: int, n: int, level: float):
     return lo, hi
 
 
-def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None):
-    """Run the study. Returns ``(rows, result)``: one row per sample and the aggregate."""
+def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=None):
+    """Run the study. Returns ``(rows, result)``: one row per sample and the aggregate.
+
+    Samples run in blocks (all of a block's runs on the executor at once); after each block
+    ``on_partial(rows_so_far)`` is called, so a long study interrupted keeps its finished samples.
+    """
     sis_cfg = (bench_cfg.procedures.sis or SisConfig()).model_copy(
         update={"runs_per_direction": cfg.sis_runs_per_direction, "controller": "on"})
     swd_cfg = (bench_cfg.procedures.swd or SwdConfig()).model_copy(
         update={"vehicles": ["controlled"], "directions": list(cfg.directions),
                 "amplitude_deg": None, "fixed_amplitudes_deg": None})
     samples = draw_samples(cfg)
+    block = max(BLOCK_MIN_SAMPLES, BLOCK_SAMPLES_PER_JOB * getattr(ctx.executor, "jobs", 1))
+    rows = []
+    for b0 in range(0, len(samples), block):
+        part = samples[b0:b0 + block]
+        sub = None if progress is None else (
+            lambda f, b0=b0, k=len(part): progress((b0 + f * k) / len(samples)))
+        rows.extend(_run_block(ctx, part, bench_cfg, sis_cfg, swd_cfg, sub))
+        if on_partial is not None:
+            on_partial(rows)
+    n_pass = sum(r["passed"] for r in rows)
+    lo, hi = clopper_pearson(n_pass, len(rows), cfg.confidence)
+    worst = sorted(rows, key=lambda r: -r["utilisation"])[:cfg.worst]
+    result = {
+        "samples": len(rows), "passed": n_pass, "pass_rate": n_pass / len(rows),
+        "confidence": cfg.confidence, "pass_rate_ci": [lo, hi], "seed": cfg.seed,
+        "ranges": {k: list(getattr(cfg, k)) for k in PARAMETERS},
+        "worst_samples": [r["sample"] for r in worst],
+        "text": (f"{n_pass} of {len(rows)} plant samples pass FMVSS 126 ({100 * n_pass / len(rows):.1f} %, "
+                 f"{100 * cfg.confidence:.0f} % CI {100 * lo:.1f}-{100 * hi:.1f} %)"),
+    }
+    return rows, result
+
+
+def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
+    """Simulate and judge one block of samples: their SIS runs together, then their SwD series."""
     ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
                          gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
             for s in samples]
     half = (lambda f: progress(0.5 * f)) if progress else None
     # The ECU keeps the nominal road mu: only the plant's road changes.
     sis_tasks = [_nominal_ecu(plan_sis(c, sis_cfg), ctx.road_mu) for c in ctxs]
-    sis_resp = ctx.executor.simulate_many(sis_tasks, half)
-    a_deg = []
-    for s, resp in zip(samples, sis_resp):
-        _, res = judge_sis(resp, sis_cfg)
-        a_deg.append(res["a_deg"])
+    a_deg = [judge_sis(resp, sis_cfg)[1]["a_deg"] for resp in ctx.executor.simulate_many(sis_tasks, half)]
     planned = [plan_swd(c, swd_cfg, a, bench_cfg.simulation.spin_heading_deg) for c, a in zip(ctxs, a_deg)]
     swd_tasks = [_nominal_ecu(t, ctx.road_mu) for t, _ in planned]
     rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
     swd_resp = ctx.executor.simulate_many(swd_tasks, rest)
-
     rows = []
     for s, c, a, (_, plan), resp in zip(samples, ctxs, a_deg, planned, swd_resp):
         runs, res = judge_swd(c, resp, plan, swd_cfg, a)
@@ -94,18 +122,7 @@ def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None):
                      "max_ratio_175_pct": float(np.nanmax(r175)),
                      "min_displacement_m": float(min(disp)) if disp else None,
                      "utilisation": float(max(util)), "first_failing_run": v["first_failing_run_id"]})
-    n_pass = sum(r["passed"] for r in rows)
-    lo, hi = clopper_pearson(n_pass, len(rows), cfg.confidence)
-    worst = sorted(rows, key=lambda r: -r["utilisation"])[:cfg.worst]
-    result = {
-        "samples": len(rows), "passed": n_pass, "pass_rate": n_pass / len(rows),
-        "confidence": cfg.confidence, "pass_rate_ci": [lo, hi], "seed": cfg.seed,
-        "ranges": {k: list(getattr(cfg, k)) for k in PARAMETERS},
-        "worst_samples": [r["sample"] for r in worst],
-        "text": (f"{n_pass} of {len(rows)} plant samples pass FMVSS 126 ({100 * n_pass / len(rows):.1f} %, "
-                 f"{100 * cfg.confidence:.0f} % CI {100 * lo:.1f}-{100 * hi:.1f} %)"),
-    }
-    return rows, result
+    return rows
 
 
 def _nominal_ecu(task, mu_nominal):

@@ -41,10 +41,14 @@ def test_sample_vehicle_applies_payload_at_the_cg(default_config):
 
 
 @pytest.mark.slow
-def test_small_study_runs_and_aggregates(default_config):
+def test_small_study_runs_and_aggregates(default_config, monkeypatch):
+    monkeypatch.setattr(rb, "BLOCK_MIN_SAMPLES", 1)
+    monkeypatch.setattr(rb, "BLOCK_SAMPLES_PER_JOB", 1)
     ctx = context_from_config(default_config)
     cfg = RobustnessConfig(samples=2, seed=1, directions=["ccw"])
-    rows, result = rb.run_robustness(ctx, cfg, default_config)
+    partial = []
+    rows, result = rb.run_robustness(ctx, cfg, default_config, on_partial=lambda r: partial.append(len(r)))
+    assert partial == [1, 2]  # results kept block by block
     assert len(rows) == 2 and result["samples"] == 2
     assert result["passed"] == sum(r["passed"] for r in rows)
     lo, hi = result["pass_rate_ci"]
