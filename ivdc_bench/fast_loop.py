@@ -437,11 +437,11 @@ def tire_forces(ws, mu_road, vp, ts):
         ts[T_D, w] = mu * fz
         ts[T_KX, w] = _maximum(vp[V_PKX1] * fz, 1e-6)
         ts[T_ARG, w] = _maximum(fz, 0.0) / vp[V_KY_DEN]
-    # cornering_stiffness: p_Ky1 Fz0 sin(2 atan(Fz / (p_Ky2 Fz0)))  (Pacejka eq. 4.E25)
+    # cornering_stiffness: p_Ky1 Fz0 sin(2 atan(u)) = p_Ky1 Fz0 * 2u / (1 + u^2), u = Fz / (p_Ky2 Fz0)
+    # (Pacejka eq. 4.E25; the same expression and order as ivdc_bench.tire.cornering_stiffness)
     for w in range(4):
-        ts[T_ATAN, w] = math.atan(ts[T_ARG, w])
-    for w in range(4):
-        ts[T_KY, w] = _maximum(vp[V_KY_AMP] * math.sin(2.0 * ts[T_ATAN, w]), 1e-6)
+        u = ts[T_ARG, w]
+        ts[T_KY, w] = _maximum(vp[V_KY_AMP] * (2.0 * u / (1.0 + u * u)), 1e-6)
     c_x, c_y = vp[V_CX], vp[V_CY]
     for w in range(4):
         d_safe = _maximum(ts[T_D, w], 1e-6)

@@ -103,10 +103,13 @@ def cornering_stiffness(fz_n, p: TireParams):
     """Cornering stiffness of one tire [N/rad] at vertical load ``fz_n`` [N].
 
     ``K_y = p_Ky1 * Fz0 * sin(2 atan(Fz / (p_Ky2 Fz0)))`` ([1] eq. 4.E25, camber terms
-    dropped). With the default vehicle it is 40 kN/rad at Fz0, the C_f = C_r of Table 3.1.
+    dropped), evaluated as the identical ``p_Ky1 Fz0 * 2u / (1 + u^2)`` with
+    ``u = Fz / (p_Ky2 Fz0)`` (``sin(2 atan u) = 2u / (1 + u^2)``: no transcendental call in the
+    per-step hot path). With the default vehicle it is 40 kN/rad at Fz0, the C_f = C_r of
+    Table 3.1.
     """
-    fz = np.maximum(fz_n, 0.0)
-    return p.p_ky1 * p.nominal_load_n * np.sin(2.0 * np.arctan(fz / (p.p_ky2 * p.nominal_load_n)))
+    u = np.maximum(fz_n, 0.0) / (p.p_ky2 * p.nominal_load_n)
+    return p.p_ky1 * p.nominal_load_n * (2.0 * u / (1.0 + u * u))
 
 
 def peak_friction(fz_n, mu_road, p: TireParams):
