@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ivdc_bench.errors import DataError
-from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time, swd_handwheel
+from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time
 from ivdc_bench.procedures import fmvss126 as fm
 from ivdc_bench.procedures.fmvss126 import (
     evaluate_swd,
@@ -18,6 +18,7 @@ from ivdc_bench.procedures.fmvss126 import (
     swd_amplitude_series,
 )
 from ivdc_bench.units import DEG, G
+from tests.synthetic_swd import DELTA, K_YAW, TAU_AY, TAU_YAW, ClosedFormSwd  # noqa: F401
 
 OMEGA = 2.0 * np.pi * 0.7
 
@@ -146,50 +147,13 @@ def test_final_sis_amplitude_mean_of_abs_rounded():
 # --- SwD evaluator (S7.11, S5.2) ------------------------------------------------------------
 T0 = 1.5
 COS = float(swd_cos_time(T0))
-K_YAW = 0.3  # yaw rate per handwheel angle [1/s]
-TAU_YAW = 0.25  # yaw delay [s]
-DELTA = 0.2  # the yaw rate starts decaying DELTA before COS + TAU_YAW
-TAU_AY = 0.15  # lateral acceleration delay [s]
 
 
-class Synth:
-    """Closed-form SwD run: handwheel, yaw rate with exponential decay, lateral acceleration."""
+class Synth(ClosedFormSwd):
+    """Closed-form SwD run (tests/synthetic_swd.py) recorded as a logger would, from T0."""
 
     def __init__(self, amp_deg, direction=1, decay_s=0.6, ay_peak_g=0.8):
-        self.a = amp_deg * DEG
-        self.d = direction
-        self.decay = decay_s
-        self.tc = COS + TAU_YAW - DELTA
-        self.vc = K_YAW * swd_handwheel(self.tc - TAU_YAW, self.a, direction, t_start_s=T0)
-        self.a0 = ay_peak_g * G
-
-    def hw(self, t):
-        return swd_handwheel(t, self.a, self.d, t_start_s=T0)
-
-    def r(self, t):
-        delayed = K_YAW * swd_handwheel(t - TAU_YAW, self.a, self.d, t_start_s=T0)
-        return np.where(t >= self.tc, self.vc * np.exp(-(t - self.tc) / self.decay), delayed)
-
-    def ay(self, t):
-        return self.a0 / self.a * swd_handwheel(t - TAU_AY, self.a, self.d, t_start_s=T0)
-
-    def bos(self):
-        return T0 + np.arcsin(5 * DEG / self.a) / OMEGA
-
-    def y(self, t):
-        """Lateral position for t in [T0 + TAU_AY, T0 + TAU_AY + 0.75/f] (closed form)."""
-        u = np.clip(t - T0 - TAU_AY, 0.0, None)
-        return self.d * self.a0 / OMEGA**2 * (OMEGA * u - np.sin(OMEGA * u))
-
-    def displacement(self, bos=None):
-        bos = self.bos() if bos is None else bos
-        return self.d * (self.y(bos + 1.07) - self.y(bos))
-
-    def peak(self):
-        return -self.d * K_YAW * self.a
-
-    def ratio(self, t_eval):
-        return float(self.r(t_eval) / self.peak())
+        super().__init__(amp_deg, direction, decay_s, ay_peak_g, t0=T0)
 
     def record(self, fs=200.0, t_end=COS + 3.0, offsets=(0.0, 0.0, 0.0), noise=False, jitter=False, seed=0):
         rng = np.random.default_rng(seed)

@@ -22,15 +22,15 @@ from ivdc_bench import results
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.logs import mapping_from_dict
-from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time, swd_handwheel
+from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time
 from ivdc_bench.procedures import fmvss126 as fm
 from ivdc_bench.procedures.measured import classify_run, evaluate_logs, match_series, NotInSeries
 from ivdc_bench.units import DEG, G
+from tests.synthetic_swd import DELTA, K_YAW, TAU_AY, TAU_YAW, ClosedFormSwd  # noqa: F401
 
 OMEGA = 2.0 * np.pi * 0.7
 T0 = 2.0                       # start of steer [s]
 COS = float(swd_cos_time(T0))  # commanded completion of steer [s]
-K_YAW, TAU_YAW, DELTA, TAU_AY = 0.3, 0.25, 0.2, 0.15
 ROLL_PER_MPS2 = 0.4 * DEG      # roll gradient of the synthetic car [rad per m/s^2]
 A_DEG = 20.0                   # A of the synthetic series [deg]
 
@@ -45,7 +45,7 @@ MAPPING = mapping_from_dict({"channels": {
 }})
 
 
-class SwdLog:
+class SwdLog(ClosedFormSwd):
     """A closed-form SwD run as a body-fixed logger records it.
 
     Handwheel: the ideal sine with dwell. Yaw rate: K x handwheel delayed by TAU_YAW, then an
@@ -56,36 +56,7 @@ class SwdLog:
     """
 
     def __init__(self, amp_deg, direction=1, decay_s=0.6, ay_peak_g=0.8):
-        self.a, self.d, self.decay = amp_deg * DEG, direction, decay_s
-        self.tc = COS + TAU_YAW - DELTA
-        self.vc = K_YAW * swd_handwheel(self.tc - TAU_YAW, self.a, direction, t_start_s=T0)
-        self.a0 = ay_peak_g * G
-
-    def hw(self, t):
-        return swd_handwheel(t, self.a, self.d, t_start_s=T0)
-
-    def r(self, t):
-        delayed = K_YAW * swd_handwheel(t - TAU_YAW, self.a, self.d, t_start_s=T0)
-        return np.where(t >= self.tc, self.vc * np.exp(-(t - self.tc) / self.decay), delayed)
-
-    def ay(self, t):
-        return self.a0 / self.a * swd_handwheel(t - TAU_AY, self.a, self.d, t_start_s=T0)
-
-    def bos(self):
-        return T0 + np.arcsin(fm.BOS_HANDWHEEL_RAD / self.a) / OMEGA
-
-    def y(self, t):
-        u = np.clip(t - T0 - TAU_AY, 0.0, None)
-        return self.d * self.a0 / OMEGA**2 * (OMEGA * u - np.sin(OMEGA * u))
-
-    def displacement(self, bos):
-        return abs(self.y(bos + 1.07) - self.y(bos))
-
-    def peak(self):
-        return -self.d * K_YAW * self.a
-
-    def ratio(self, t):
-        return float(self.r(t) / self.peak())
+        super().__init__(amp_deg, direction, decay_s, ay_peak_g, t0=T0)
 
     def frame(self, fs=200.0, t_end=COS + 3.0, t_start=0.0, noise=True, jitter=False, seed=0, roll=True,
               offsets=(1.5, 0.4, 0.02, 0.3), t0_ms=51_000.0):
