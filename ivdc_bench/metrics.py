@@ -6,7 +6,7 @@ Functions take plain arrays (SI) and return dicts of named scalars in the tables
 
 import numpy as np
 
-from .units import DEG, G, KPH
+from .units import DEG, KPH, G
 
 
 def rmse(simulated, desired):

@@ -49,7 +49,8 @@ DLC_FINDINGS = (
     ("afs_beats_dyc_on_yaw", "AFS tracks the desired yaw rate better than DYC alone (1.57 vs 10.67 deg/s)."),
     ("afs_dyc_beats_dyc_on_yaw", "AFS+DYC tracks the desired yaw rate better than DYC alone (1.56 vs 10.67 deg/s)."),
     ("dyc_costs_speed", "DYC alone costs speed: the lowest mean speed of the controlled cases (111.6 vs 119.9 km/h)."),
-    ("afs_dyc_beats_none_on_side_slip", "AFS+DYC keeps the side slip far closer to its target than no control (5.47 vs 63.76 deg)."),
+    ("afs_dyc_beats_none_on_side_slip",
+     "AFS+DYC keeps the side slip far closer to its target than no control (5.47 vs 63.76 deg)."),
 )
 
 #: Table 3.3: steady-state steering ratio of the modified CarSim vehicle.
@@ -87,7 +88,8 @@ _T42 = [
     (1.0, 1.1296, 5.6962, 0.01100, 0.4887, 119.9195, 0.6944),
 ]
 #: Table 4.2: SwD 600 deg at 120 km/h held, AFS weights (w1 yaw, w2 = 1 - w1 side slip).
-TABLE_4_2 = [{"weight_yaw": w, "afs_coefficients": "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}",
+TABLE_4_2 = [{"weight_yaw": w,
+              "afs_coefficients": "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}",
               **dict(zip(_T42_COLS, vals))} for w, *vals in _T42]
 
 #: Table 5.2: DLC 200 deg at 120 km/h, DYC off: fixed (0.9, 0.1) vs variable (1 - chi, chi).

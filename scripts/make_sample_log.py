@@ -31,7 +31,7 @@ from ivdc_bench import maneuvers
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures import fmvss126
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
-from ivdc_bench.units import DEG, G, KPH
+from ivdc_bench.units import DEG, KPH, G
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "configs" / "fmvss126.yaml"

@@ -490,7 +490,7 @@ def test_missing_required_key_in_the_top_file(configs):
 
 def test_missing_required_key_in_an_extended_file_names_that_file(configs):
     path = configs / "vehicles" / "thesis_table31.yaml"
-    write(path, "".join(l for l in path.read_text().splitlines(True) if not l.startswith("lf_m")))
+    write(path, "".join(line for line in path.read_text().splitlines(True) if not line.startswith("lf_m")))
     file, key, message = the_problem(configs / "fmvss126.yaml")
     assert (Path(file).name, key) == ("thesis_table31.yaml", "vehicle.lf_m")
     assert message == "field required"
@@ -518,7 +518,8 @@ def test_missing_sections_of_an_empty_top_file(configs):
             "procedures.swd.fixed_amplitudes_deg[1]",
             ("300", "310", "cap"),
         ),
-        ("procedures: {swd: {fixed_amplitudes_deg: [0]}}\n", "procedures.swd.fixed_amplitudes_deg[0]", ("must be > 0",)),
+        ("procedures: {swd: {fixed_amplitudes_deg: [0]}}\n", "procedures.swd.fixed_amplitudes_deg[0]",
+         ("must be > 0",)),
         ("procedures: {swd: {fixed_amplitudes_deg: []}}\n", "procedures.swd.fixed_amplitudes_deg", ("at least 1",)),
         ("procedures: {swd: {directions: [ccw, ccw]}}\n", "procedures.swd.directions", ("repeat",)),
         ("procedures: {sis: {runs_per_direction: 0}}\n", "procedures.sis.runs_per_direction", ("must be >= 1",)),
@@ -547,7 +548,8 @@ def test_physically_invalid_values(configs, text, key, words):
         ("vehicle: {sprung_mass_kg: 1300}\n", "vehicle.sprung_mass_kg", ("must be < mass_kg",)),
         ("vehicle: {mass_kg: 1100}\n", "vehicle.mass_kg", ("sprung_mass_kg (1150) must be < mass_kg (1100)",)),
         ("vehicle: {roll_axis_height_m: 0.5}\n", "vehicle.roll_axis_height_m", ("cg_height_m",)),
-        ("controller: {afs: {weight_yaw: 0.8}}\n", "controller.afs.weight_yaw", ("must be 1", "0.8 + 0.1", "ivdc.yaml")),
+        ("controller: {afs: {weight_yaw: 0.8}}\n", "controller.afs.weight_yaw",
+         ("must be 1", "0.8 + 0.1", "ivdc.yaml")),
         ("controller: {afs: {weight_side_slip: 0.2}}\n", "controller.afs.weight_side_slip", ("must be 1",)),
         ("controller: {rho: {chi: [0.0, 0.6, 0.6]}}\n", "controller.rho.chi", ("strictly increasing",)),
         ("controller: {rho: {chi: [0.0, 1.0]}}\n", "controller.rho.chi", ("one value per chi",)),
