@@ -13,4 +13,5 @@ road-wheel angle = counter-clockwise = left turn; positive yaw rate = left turn;
 lateral acceleration points left. SI units everywhere inside the package.
 """
 
+#: The one version source: pyproject.toml reads it ([tool.setuptools.dynamic]).
 __version__ = "0.1.0"
