@@ -29,8 +29,8 @@ import pandas as pd
 
 from ivdc_bench import maneuvers
 from ivdc_bench.config import load_config
-from ivdc_bench.procedures import fmvss126
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
+from ivdc_bench.regulation.sis import final_sis_amplitude, sis_amplitude_regression
 from ivdc_bench.units import DEG, KPH, G
 
 REPO = Path(__file__).resolve().parents[1]
@@ -132,9 +132,9 @@ def main(argv=None):
         return maneuvers.sis_handwheel(t, rate, directions, t_start_s=SETTLE_S)
 
     sis = _simulate(ctx, sis_hw, ["sis_ccw_1", "sis_cw_1"], SETTLE_S + SIS_RAMP_S, hold_speed=True)
-    a_runs = [fmvss126.sis_amplitude_regression(sis.run(i)["time_s"], sis.run(i)["handwheel_rad"],
+    a_runs = [sis_amplitude_regression(sis.run(i)["time_s"], sis.run(i)["handwheel_rad"],
                                                 sis.run(i)["ay_mps2"]) for i in range(2)]
-    a_deg = fmvss126.final_sis_amplitude(a_runs) / DEG
+    a_deg = final_sis_amplitude(a_runs) / DEG
     for i, label in enumerate(("sis_ccw_1", "sis_cw_1")):
         _logged(sis.run(i), rng).to_csv(out / f"{label}.csv", index=False)
 

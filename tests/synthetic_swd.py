@@ -9,7 +9,7 @@ whose double integral over the first lobe is ``d a0/w^2 (w u - sin w u)``.
 import numpy as np
 
 from ivdc_bench.maneuvers import swd_cos_time, swd_handwheel
-from ivdc_bench.procedures import fmvss126 as fm
+from ivdc_bench.regulation.rules import BOS_HANDWHEEL_RAD
 from ivdc_bench.units import DEG, G
 
 OMEGA = 2.0 * np.pi * 0.7      # SwD angular frequency [rad/s]
@@ -40,7 +40,7 @@ class ClosedFormSwd:
         return self.a0 / self.a * swd_handwheel(t - TAU_AY, self.a, self.d, t_start_s=self.t0)
 
     def bos(self):
-        return self.t0 + np.arcsin(fm.BOS_HANDWHEEL_RAD / self.a) / OMEGA
+        return self.t0 + np.arcsin(BOS_HANDWHEEL_RAD / self.a) / OMEGA
 
     def y(self, t):
         """Lateral position for t in [t0 + TAU_AY, t0 + TAU_AY + 0.75/f] (closed form)."""

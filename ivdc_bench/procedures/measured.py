@@ -12,7 +12,7 @@
    as the mean of the runs' |A| rounded to 0.1 deg; or A given (``a_deg``);
 4. each SwD run: its amplitude must be on the series of A (1.5A, 2.0A, ... to max(6.5A, 270 deg),
    the 300 deg cap; ``match_series``), else it is listed as "not in the series" and not judged;
-   judged by :func:`ivdc_bench.procedures.fmvss126.evaluate_swd` (S7.11 processing, roll
+   judged by :func:`ivdc_bench.regulation.swd.evaluate_swd` (S7.11 processing, roll
    correction where a roll angle is logged, S5.2 criteria of the chosen regulation);
 5. the verdict per series (direction) and overall (every judged run passes), written in the
    layout of :func:`ivdc_bench.bench.run_bench`: ``manifest.json``, ``tables/sis.csv``,
@@ -53,9 +53,13 @@ from scipy.integrate import cumulative_trapezoid
 from .. import __version__, results
 from ..errors import ConfigError, DataError
 from ..logs import LOG_SUFFIXES, LogDataError, LogMapping, expand_inputs, load_mapping, read_log
+from ..regulation import rules
+from ..regulation.processing import check_sample_rate, filter_channels, processed_signals, roll_correct_ay
+from ..regulation.rules import regulation_rules, swd_amplitude_series
+from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression, sis_amplitude_threshold
+from ..regulation.swd import evaluate_swd
 from ..signal_processing import interp_at, is_uniform, resample_uniform, sample_rate
 from ..units import DEG, G, KPH
-from . import fmvss126 as fm
 from .swd import table_verdict
 
 STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
@@ -136,22 +140,22 @@ def classify_run(run, spec=None):
     """
     t, (hw,) = _uniform(run.t_s, run.handwheel_rad)
     fs = sample_rate(t)
-    fm.check_sample_rate(fs)
-    hw_f = fm.filter_channels(fs, hw)[0]
-    n_ref = max(int(np.searchsorted(t, t[0] + fm.PRE_STEER_REFERENCE_S)), 1)
+    check_sample_rate(fs)
+    hw_f = filter_channels(fs, hw)[0]
+    n_ref = max(int(np.searchsorted(t, t[0] + rules.PRE_STEER_REFERENCE_S)), 1)
     dev = hw_f - float(np.median(hw_f[:n_ref]))
     pos, neg = float(np.max(dev)), float(-np.min(dev))
     big = max(pos, neg)
-    if big < fm.BOS_HANDWHEEL_RAD:
+    if big < rules.BOS_HANDWHEEL_RAD:
         raise DataError(f"no steer in the record: the handwheel stays within {big / DEG:.2f} deg of its initial "
-                        f"value (a SIS or SwD steers well beyond {fm.BOS_HANDWHEEL_RAD / DEG:g} deg)")
+                        f"value (a SIS or SwD steers well beyond {rules.BOS_HANDWHEEL_RAD / DEG:g} deg)")
     kind = "swd" if min(pos, neg) >= SWD_MIN_LOBE_RATIO * big else "sis"
     if kind == "swd":
         i_big = int(np.argmax(np.abs(dev) >= 0.5 * big))
         direction = 1 if dev[i_big] > 0 else -1
     else:
         direction = 1 if pos >= neg else -1
-    out = np.abs(dev) > fm.PRE_STEER_BAND_RAD
+    out = np.abs(dev) > rules.PRE_STEER_BAND_RAD
     t_start = float(t[int(np.argmax(out))])
     notes, source, given, d_given = [], "inferred from the handwheel signal", None, None
     if spec is not None:
@@ -178,7 +182,7 @@ def classify_run(run, spec=None):
 def _tolerance(amplitude_rad, a_rad):
     tol = max(AMPLITUDE_MATCH_ATOL_DEG * DEG, AMPLITUDE_MATCH_RTOL * abs(amplitude_rad))
     if a_rad is not None:
-        tol = min(tol, AMPLITUDE_MATCH_MAX_STEP_FRACTION * fm.SWD_AMPLITUDE_STEP_FACTOR * a_rad)
+        tol = min(tol, AMPLITUDE_MATCH_MAX_STEP_FRACTION * rules.SWD_AMPLITUDE_STEP_FACTOR * a_rad)
     return tol
 
 
@@ -191,7 +195,7 @@ def match_series(amplitude_rad, a_rad):
         If the amplitude is not within tolerance of one of ``swd_amplitude_series(a_rad)``
         (module docstring), e.g. above the 300 deg cap.
     """
-    series = fm.swd_amplitude_series(a_rad)
+    series = swd_amplitude_series(a_rad)
     amp = abs(float(amplitude_rad))
     i = int(np.argmin(np.abs(series - amp)))
     nearest = float(series[i])
@@ -199,8 +203,8 @@ def match_series(amplitude_rad, a_rad):
     if abs(amp - nearest) <= tol:
         return nearest, i + 1
     a_deg = a_rad / DEG
-    if amp > fm.SWD_AMPLITUDE_CAP_RAD + tol:
-        raise NotInSeries(f"amplitude {amp / DEG:.1f} deg exceeds the {fm.SWD_AMPLITUDE_CAP_RAD / DEG:g} deg cap "
+    if amp > rules.SWD_AMPLITUDE_CAP_RAD + tol:
+        raise NotInSeries(f"amplitude {amp / DEG:.1f} deg exceeds the {rules.SWD_AMPLITUDE_CAP_RAD / DEG:g} deg cap "
                           "of the series (S7.9.4): not in the series, not judged")
     raise NotInSeries(
         f"amplitude {amp / DEG:.1f} deg is not in the series of A = {a_deg:.1f} deg (1.5A = {series[0] / DEG:.1f}, "
@@ -211,12 +215,12 @@ def match_series(amplitude_rad, a_rad):
 def _sign_check(run, kind, direction, t_start):
     """LogDataError if yaw rate or lateral acceleration is inverted against the handwheel."""
     t = run.t_s
-    n_ref = max(int(np.searchsorted(t, t[0] + fm.PRE_STEER_REFERENCE_S)), 1)
+    n_ref = max(int(np.searchsorted(t, t[0] + rules.PRE_STEER_REFERENCE_S)), 1)
     hw = run.handwheel_rad - np.median(run.handwheel_rad[:n_ref])
     i0 = int(np.searchsorted(t, t_start))
     end = t.size
     if kind == "swd":
-        back = np.flatnonzero(direction * hw[i0:] < -fm.BOS_HANDWHEEL_RAD)
+        back = np.flatnonzero(direction * hw[i0:] < -rules.BOS_HANDWHEEL_RAD)
         end = i0 + int(back[0]) if back.size else t.size
     if end - i0 < 10:
         return
@@ -241,7 +245,7 @@ def _roll_for(run):
 
 def _timeseries(run, zeroing_s):
     """The processed channels (as judged) on the uniform time base, plus the raw ones in SI."""
-    proc = fm.processed_signals(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2,
+    proc = processed_signals(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2,
                                 zeroing_s=zeroing_s, roll_rad=_roll_for(run))
     t = proc["time_s"]
     cols = dict(proc)
@@ -258,17 +262,17 @@ def _entry_speed_kph(run, bos_s, notes):
     if run.speed_mps is None:
         return None
     v = float(interp_at(run.t_s, run.speed_mps, bos_s))
-    if abs(v - fm.SWD_SPEED_MPS) > fm.SWD_SPEED_TOLERANCE_MPS:
+    if abs(v - rules.SWD_SPEED_MPS) > rules.SWD_SPEED_TOLERANCE_MPS:
         notes.append(f"speed at BOS {v / KPH:.1f} km/h is outside 80 +/- 2 km/h (S7.9.1: coasting from 80 km/h)")
     return v / KPH
 
 
 def _evaluate_sis(run, cls, window_g):
     roll = _roll_for(run)
-    reg = fm.sis_amplitude_regression(run.t_s, run.handwheel_rad, run.ay_mps2, window_g=tuple(window_g),
+    reg = sis_amplitude_regression(run.t_s, run.handwheel_rad, run.ay_mps2, window_g=tuple(window_g),
                                       roll_rad=roll)
-    ay_c = run.ay_mps2 if roll is None else fm.roll_correct_ay(run.ay_mps2, roll)
-    thr = fm.sis_amplitude_threshold(run.t_s, run.handwheel_rad, ay_c)
+    ay_c = run.ay_mps2 if roll is None else roll_correct_ay(run.ay_mps2, roll)
+    thr = sis_amplitude_threshold(run.t_s, run.handwheel_rad, ay_c)
     notes = list(cls.notes) + list(reg.notes) + list(run.notes)
     ts = _timeseries(run, (reg.zeroing_start_s, reg.zeroing_end_s))
     t, hw = ts["time_s"].to_numpy(), np.abs(ts["handwheel_rad"].to_numpy())
@@ -278,7 +282,7 @@ def _evaluate_sis(run, cls, window_g):
     if run.speed_mps is not None:
         v = float(np.mean(run.speed_mps[int(np.searchsorted(run.t_s, cls.t_steer_start_s)):]))
         v_kph = v / KPH
-        if abs(v - fm.SIS_SPEED_MPS) > fm.SIS_SPEED_TOLERANCE_MPS:
+        if abs(v - rules.SIS_SPEED_MPS) > rules.SIS_SPEED_TOLERANCE_MPS:
             notes.append(f"mean speed during the ramp {v_kph:.1f} km/h is outside 80 +/- 2 km/h (S7.6)")
     if reg.direction != cls.direction:
         notes.append(f"the regression's steer direction ({_dir_name(reg.direction)}) differs from the "
@@ -296,7 +300,7 @@ def _evaluate_sis(run, cls, window_g):
 
 
 def _evaluate_swd(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, direction_given):
-    ev = fm.evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_rad,
+    ev = evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_rad,
                          amplitude_rad=nominal_rad, lateral_position_m=run.lateral_position_m,
                          vehicle_mass_kg=vehicle_mass_kg, direction=direction_given, roll_rad=_roll_for(run),
                          regulation=regulation)
@@ -306,11 +310,11 @@ def _evaluate_swd(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dir
     t = ts["time_s"].to_numpy()
     heading = cumulative_trapezoid(ts["yaw_rate_rad_s"].to_numpy(), t, initial=0.0)
     after = t >= ev.bos_s
-    spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > fm.SPINOUT_HEADING_CHANGE_RAD)
+    spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > rules.SPINOUT_HEADING_CHANGE_RAD)
     disp_true = None
     if run.lateral_position_m is not None:
         y = run.lateral_position_m
-        disp_true = float(ev.direction * (interp_at(run.t_s, y, ev.bos_s + fm.LATERAL_DISPLACEMENT_TIME_S)
+        disp_true = float(ev.direction * (interp_at(run.t_s, y, ev.bos_s + rules.LATERAL_DISPLACEMENT_TIME_S)
                                           - interp_at(run.t_s, y, ev.bos_s)))
     row = {"run_id": None, "vehicle": "measured", "series": _dir_name(ev.direction), "run": None,
            "amplitude_deg": nominal_rad / DEG, "amplitude_over_a": nominal_rad / a_rad,
@@ -344,12 +348,12 @@ def _run_id(path, taken):
 
 def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
     problems = []
-    if regulation not in fm.REGULATIONS:
-        problems.append(("--regulation", "", f"unknown regulation {regulation!r}: one of {', '.join(fm.REGULATIONS)}"))
+    if regulation not in rules.REGULATIONS:
+        problems.append(("--regulation", "", f"unknown regulation {regulation!r}: one of {', '.join(rules.REGULATIONS)}"))
     lo, hi = (float(v) for v in fit_window_g)
-    if not (0.0 <= lo < fm.SIS_TARGET_G < hi):
+    if not (0.0 <= lo < rules.SIS_TARGET_G < hi):
         problems.append(("--fit-window-g", "", f"the fit window [{lo:g}, {hi:g}] g must satisfy 0 <= low < "
-                                               f"{fm.SIS_TARGET_G:g} < high"))
+                                               f"{rules.SIS_TARGET_G:g} < high"))
     if a_deg is not None and not (np.isfinite(a_deg) and 0.0 < a_deg):
         problems.append(("--a-deg", "", f"A must be a positive angle, got {a_deg!r}"))
     if vehicle_mass_kg is not None and not (np.isfinite(vehicle_mass_kg) and vehicle_mass_kg > 0.0):
@@ -359,7 +363,7 @@ def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
 
 
 def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=None,
-                  fit_window_g=fm.SIS_REGRESSION_WINDOW_G, out_dir=DEFAULT_OUT_DIR, *, a_deg=None,
+                  fit_window_g=rules.SIS_REGRESSION_WINDOW_G, out_dir=DEFAULT_OUT_DIR, *, a_deg=None,
                   render_report=True, progress=None):
     """Evaluate measured SIS and SwD runs and write the results like a simulated run.
 
@@ -371,7 +375,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         The column mapping (a YAML file or a validated :class:`ivdc_bench.logs.LogMapping`);
         None reads the bench's own time series only.
     regulation : {"fmvss126", "unece-r13h"}
-        The criteria judged against (``fmvss126.REGULATIONS``).
+        The criteria judged against (``ivdc_bench.regulation.rules.REGULATIONS``).
     vehicle_mass_kg : float, optional
         GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg]; default the mapping's
         ``vehicle_mass_kg``; neither: the 1.83 m limit, noted.
@@ -406,7 +410,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     if vehicle_mass_kg is None and mapping is not None:
         vehicle_mass_kg = mapping.vehicle_mass_kg
     _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg)
-    rules = fm.regulation_rules(regulation)
+    criteria = regulation_rules(regulation)
     files = expand_inputs(paths)
     if not files:
         raise ConfigError([(", ".join(str(p) for p in paths) or "DATA", "",
@@ -418,7 +422,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     manifest = {
         "status": "running", "source": "measured", "inputs": [str(f) for f in files],
         "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
-        "regulation": rules.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
+        "regulation": criteria.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
         "fit_window_g": [float(v) for v in fit_window_g], "versions": _versions(), "dt_s": None,
         "output_rate_hz": None, "started": _now(), "finished": None, "procedures": {}, "wall_time_s": None,
     }
@@ -474,13 +478,13 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         sis_results.append(reg)
         results.write_timeseries(run_dir, "sis", e["run_id"], ts)
         e.update(status=STATUS_JUDGED, a_deg=reg.a_abs_rad / DEG, direction=row["direction"],
-                 message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {fm.SIS_TARGET_G:g} g", notes=row["notes"])
+                 message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {rules.SIS_TARGET_G:g} g", notes=row["notes"])
     summary_sis = None
-    a_from_sis = fm.final_sis_amplitude(sis_results) / DEG if sis_results else None
+    a_from_sis = final_sis_amplitude(sis_results) / DEG if sis_results else None
     if sis_rows:
         n_ccw = sum(r["direction"] == "ccw" for r in sis_rows)
         n_cw = len(sis_rows) - n_ccw
-        if (n_ccw, n_cw) != (fm.SIS_RUNS_PER_DIRECTION, fm.SIS_RUNS_PER_DIRECTION):
+        if (n_ccw, n_cw) != (rules.SIS_RUNS_PER_DIRECTION, rules.SIS_RUNS_PER_DIRECTION):
             notes.append(f"S7.6.1 averages six SIS runs (three per direction); A is from {len(sis_rows)} "
                          f"({n_ccw} ccw, {n_cw} cw)")
         thr = [r["a_threshold_deg"] for r in sis_rows]
@@ -523,7 +527,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
             continue
         e["amplitude_deg"] = nominal / DEG
         try:
-            ev, row, ts = _evaluate_swd(run, cls, a_rad, nominal, vehicle_mass_kg, rules.key, cls.direction_given)
+            ev, row, ts = _evaluate_swd(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key, cls.direction_given)
         except DataError as exc:
             hint = "".join(f" ({n})" for n in cls.notes)
             e.update(status=STATUS_ERROR, message=f"SwD not evaluable: {exc}{hint}", run_id=None)
@@ -541,9 +545,9 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
 
     summary = {"name": (mapping.name if mapping is not None and mapping.name else "Measured data"),
                "description": (mapping.description if mapping is not None and mapping.description else
-                               f"{rules.title} evaluation of {len(files)} measured file(s)"),
-               "regulation": rules.key, "source": "measured", "criteria": rules.to_dict(),
-               "vehicle": {"mass_kg": vehicle_mass_kg, "mass_basis": rules.mass_basis}, "tables": {}, "notes": notes}
+                               f"{criteria.title} evaluation of {len(files)} measured file(s)"),
+               "regulation": criteria.key, "source": "measured", "criteria": criteria.to_dict(),
+               "vehicle": {"mass_kg": vehicle_mass_kg, "mass_basis": criteria.mass_basis}, "tables": {}, "notes": notes}
     if summary_sis is not None:
         summary["sis"] = summary_sis
         summary["tables"]["sis"] = sis_rows
@@ -555,14 +559,14 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     summary["files"] = entries
     summary["tables"]["files"] = entries
     results.write_table(run_dir, "files", entries)
-    summary["verdict"] = _verdict(summary, entries, rules)
+    summary["verdict"] = _verdict(summary, entries, criteria)
     manifest.update(finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
     results.finish(run_dir, manifest, summary, render_report)
     return summary
 
 
 def _swd_summary(rows, a_deg, a_source, notes):
-    series = [float(a) for a in fm.swd_amplitude_series(a_deg * DEG) / DEG]
+    series = [float(a) for a in swd_amplitude_series(a_deg * DEG) / DEG]
 
 
     by_dir, coverage = {}, {}
@@ -583,7 +587,7 @@ def _swd_summary(rows, a_deg, a_source, notes):
             "series_verdicts": by_dir, "coverage": coverage}
 
 
-def _verdict(summary, entries, rules):
+def _verdict(summary, entries, criteria):
     n_files = len(entries)
     not_judged = [e for e in entries if e["status"] != STATUS_JUDGED]
     n_sis = sum(e["status"] == STATUS_JUDGED and e["kind"] == "sis" for e in entries)
@@ -593,16 +597,16 @@ def _verdict(summary, entries, rules):
         usable = n_sis > 0 and not not_judged
         if usable:
             text = (f"no sine-with-dwell run given: A = {summary['sis']['a_deg']:.1f} deg from {n_sis} SIS run(s) "
-                    f"({rules.key})")
+                    f"({criteria.key})")
         else:
-            text = f"NO VERDICT: no sine-with-dwell run could be judged ({rules.key}){extra}"
+            text = f"NO VERDICT: no sine-with-dwell run could be judged ({criteria.key}){extra}"
         return {"gated": False, "passed": None, "judged_vehicle": "measured", "text": text, "usable": usable,
                 "files_not_judged": len(not_judged)}
     v = swd["verdicts"]["measured"]
     passed = bool(v["passed"])
     incomplete = [d for d, c in swd["coverage"].items() if not c["complete"]]
     text = (f"{'PASS' if passed else 'FAIL'}: the measured vehicle {'passes' if passed else 'fails'} "
-            f"{v['n_passed']} of {v['n_runs']} sine-with-dwell runs ({rules.key}){extra}"
+            f"{v['n_passed']} of {v['n_runs']} sine-with-dwell runs ({criteria.key}){extra}"
             + ("; incomplete series: " + ", ".join(incomplete) if incomplete else ""))
     return {"gated": True, "passed": passed, "judged_vehicle": "measured", "text": text, "usable": True,
             "files_not_judged": len(not_judged)}

@@ -12,8 +12,8 @@ import numpy as np
 
 from .. import maneuvers
 from ..errors import DataError
+from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression, sis_amplitude_threshold
 from ..units import DEG, KPH
-from . import fmvss126
 from .context import BenchContext, make_batch, task as make_task
 
 
@@ -29,7 +29,7 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
 
 
 def plan_sis(ctx: BenchContext, sis_cfg):
-    """The :class:`ivdc_bench.executor.Task` of the SIS runs (three each way by default)."""
+    """The :class:`ivdc_bench.sim.executor.Task` of the SIS runs (three each way by default)."""
     n_dir = sis_cfg.runs_per_direction
     directions = np.array([+1] * n_dir + [-1] * n_dir, float)
     labels = [f"sis_{'ccw' if d > 0 else 'cw'}_{i % n_dir + 1}" for i, d in enumerate(directions)]
@@ -54,7 +54,7 @@ def judge_sis(response, sis_cfg):
         row = {"run_id": label, "direction": "ccw" if "_ccw_" in label else "cw",
                "outcome": response.outcome[i], "max_abs_ay_g": float(np.max(np.abs(run["ay_mps2"])) / 9.80665)}
         try:
-            reg = fmvss126.sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
+            reg = sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
                                                     window_g=tuple(sis_cfg.fit_window_g),
                                                     target_g=sis_cfg.target_g)
             regression.append(reg)
@@ -66,7 +66,7 @@ def judge_sis(response, sis_cfg):
         except DataError as exc:
             row.update(a_regression_deg=None, error=str(exc))
         try:
-            thr = fmvss126.sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
+            thr = sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
                                                    target_g=sis_cfg.target_g)
             threshold.append(thr)
             row.update(a_threshold_deg=thr.a_abs_rad / DEG, t_threshold_s=thr.t_target_s - t0)
@@ -78,9 +78,9 @@ def judge_sis(response, sis_cfg):
         raise DataError(f"SIS: A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "
                         f"({'; '.join(r.get('error', '') for r in rows if r.get('error'))})")
     result = {
-        "a_deg": fmvss126.final_sis_amplitude(chosen) / DEG,
+        "a_deg": final_sis_amplitude(chosen) / DEG,
         "method": sis_cfg.method,
-        "a_regression_deg": fmvss126.final_sis_amplitude(regression) / DEG if regression else None,
+        "a_regression_deg": final_sis_amplitude(regression) / DEG if regression else None,
         "a_threshold_deg": (float(np.mean([r.a_abs_rad for r in threshold])) / DEG) if threshold else None,
         "a_threshold_first_run_deg": threshold[0].a_abs_rad / DEG if threshold else None,
         "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,

@@ -1,10 +1,10 @@
 """Sine with dwell (49 CFR 571.126 S7.9) over the amplitude series, judged by S5.2.
 
 Every amplitude of the series (1.5A, 2.0A, ... up to max(6.5A, 270 deg), capped at 300 deg;
-:func:`ivdc_bench.procedures.fmvss126.swd_amplitude_series`) in both directions, for the
+:func:`ivdc_bench.regulation.rules.swd_amplitude_series`) in both directions, for the
 controlled vehicle and the uncontrolled baseline (the same car with its controller observing
 only), all in one batch. The car coasts from 80 km/h. Each run's recorded signals are judged
-by the evaluator that also judges measured logs (:func:`fmvss126.evaluate_swd`), from the
+by the evaluator that also judges measured logs (:func:`ivdc_bench.regulation.swd.evaluate_swd`), from the
 recorded 200 Hz channels only: handwheel angle, yaw rate, lateral acceleration.
 """
 
@@ -15,8 +15,9 @@ import numpy as np
 from .. import maneuvers
 from ..errors import DataError
 from ..metrics import run_metrics
+from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
+from ..regulation.swd import evaluate_swd, series_verdict
 from ..units import DEG, KPH
-from . import fmvss126
 from .context import BenchContext, make_batch, task as make_task
 
 
@@ -24,7 +25,7 @@ def plan_amplitudes(swd_cfg, a_deg):
     """The amplitudes [deg] of each series: the configured fixed list or the regulation's."""
     if swd_cfg.fixed_amplitudes_deg:
         return [float(a) for a in swd_cfg.fixed_amplitudes_deg]
-    return [float(a) for a in fmvss126.swd_amplitude_series(a_deg * DEG) / DEG]
+    return [float(a) for a in swd_amplitude_series(a_deg * DEG) / DEG]
 
 
 def run_swd(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, progress=None):
@@ -68,11 +69,11 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
                "controller_actuates": veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
                "outcome": response.outcome[i], "event_time_s": float(response.event_time_s[i])}
         try:
-            ev = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
+            ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
                                        run["ay_mps2"], a_rad=a_deg * DEG, amplitude_rad=a * DEG,
                                        vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction_i),
                                        regulation=ctx.regulation)
-            t_eval = ev.bos_s + fmvss126.LATERAL_DISPLACEMENT_TIME_S
+            t_eval = ev.bos_s + LATERAL_DISPLACEMENT_TIME_S
             y_true = (np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"]))
             row.update({
                 "peak_yaw_rate_deg_s": ev.peak_yaw_rate_rad_s / DEG, "t_peak_s": ev.t_peak_s,
@@ -102,9 +103,9 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
 
 
 def table_verdict(rows: list[dict]) -> dict:
-    """:func:`fmvss126.series_verdict` of SwD table rows (table units), with the first failing
+    """:func:`ivdc_bench.regulation.swd.series_verdict` of SwD table rows (table units), with the first failing
     run's id and the number of spin-outs."""
-    v = fmvss126.series_verdict([
+    v = series_verdict([
         {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
          "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
          "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}

@@ -20,11 +20,14 @@ import pytest
 
 from ivdc_bench import results
 from ivdc_bench.config import load_config
-from ivdc_bench.errors import ConfigError
+from ivdc_bench.errors import ConfigError, DataError
 from ivdc_bench.logs import mapping_from_dict
 from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time
-from ivdc_bench.procedures import fmvss126 as fm
 from ivdc_bench.procedures.measured import classify_run, evaluate_logs, match_series, NotInSeries
+from ivdc_bench.regulation.processing import check_sample_rate, processed_signals
+from ivdc_bench.regulation.rules import MIN_SAMPLE_RATE_HZ, REGULATIONS
+from ivdc_bench.regulation.sis import sis_amplitude_regression
+from ivdc_bench.regulation.swd import evaluate_swd
 from ivdc_bench.units import DEG, G
 from tests.synthetic_swd import DELTA, K_YAW, TAU_AY, TAU_YAW, ClosedFormSwd  # noqa: F401
 
@@ -115,7 +118,7 @@ def by_file(summary):
 
 # --- the evaluator's additions for measured data ---------------------------------------------
 def test_regulations_roll_and_sample_rate_in_the_evaluator():
-    r13h, us = fm.REGULATIONS["unece-r13h"], fm.REGULATIONS["fmvss126"]
+    r13h, us = REGULATIONS["unece-r13h"], REGULATIONS["fmvss126"]
     assert (r13h.yaw_ratio_1_limit, r13h.yaw_ratio_175_limit) == (0.35, 0.20) == (us.yaw_ratio_1_limit,
                                                                                   us.yaw_ratio_175_limit)
     assert (r13h.displacement_limit_light_m, r13h.displacement_limit_heavy_m, r13h.mass_limit_kg) == (1.83, 1.52, 3500)
@@ -125,25 +128,25 @@ def test_regulations_roll_and_sample_rate_in_the_evaluator():
     f = s.frame(noise=False)
     t, hw, r = (f["Time[ms]"].to_numpy() - 51_000.0) / 1e3, f["SWA[deg]"].to_numpy() * DEG, f["YawRate[deg/s]"].to_numpy() * DEG
     ay, roll = f["AccY[g]"].to_numpy() * G, f["Roll[deg]"].to_numpy() * DEG
-    ev = fm.evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
+    ev = evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
                          regulation="unece-r13h")
     assert ev.regulation == "unece-r13h" and any("maximum mass not given" in n for n in ev.notes)
     assert ev.lateral_displacement_m == pytest.approx(s.displacement(ev.bos_s), rel=0.01)
-    heavy = fm.evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
+    heavy = evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
                             regulation="unece-r13h", vehicle_mass_kg=3600.0)
     assert heavy.displacement_limit_m == 1.52
-    with pytest.raises(fm.DataError, match="unknown regulation"):
-        fm.evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, regulation="gb")
-    with pytest.raises(fm.DataError, match="sampling rate 40 Hz is too low"):
-        fm.evaluate_swd(t[::5], hw[::5], r[::5], ay[::5], a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG)
-    fm.check_sample_rate(fm.MIN_SAMPLE_RATE_HZ)
-    proc = fm.processed_signals(t, hw, r, ay, zeroing_s=(ev.zeroing_start_s, ev.zeroing_end_s), roll_rad=roll)
+    with pytest.raises(DataError, match="unknown regulation"):
+        evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, regulation="gb")
+    with pytest.raises(DataError, match="sampling rate 40 Hz is too low"):
+        evaluate_swd(t[::5], hw[::5], r[::5], ay[::5], a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG)
+    check_sample_rate(MIN_SAMPLE_RATE_HZ)
+    proc = processed_signals(t, hw, r, ay, zeroing_s=(ev.zeroing_start_s, ev.zeroing_end_s), roll_rad=roll)
     assert np.interp(ev.t_peak_s, proc["time_s"], proc["yaw_rate_rad_s"]) == pytest.approx(ev.peak_yaw_rate_rad_s)
     # the SIS regression takes the roll channel too
     g = sis_frame(A_DEG, 1)
     args = ((g["Time[ms]"] / 1e3).to_numpy(), g["SWA[deg]"].to_numpy() * DEG, g["AccY[g]"].to_numpy() * G)
-    corrected = fm.sis_amplitude_regression(*args, roll_rad=g["Roll[deg]"].to_numpy() * DEG)
-    leaky = fm.sis_amplitude_regression(*args)
+    corrected = sis_amplitude_regression(*args, roll_rad=g["Roll[deg]"].to_numpy() * DEG)
+    leaky = sis_amplitude_regression(*args)
     assert corrected.a_abs_rad / DEG == pytest.approx(A_DEG, abs=0.1 + 1e-9)
     assert leaky.a_abs_rad / DEG < A_DEG - 0.5        # gravity leak inflates ay: A comes out small
 

@@ -1,0 +1,316 @@
+"""The sine-with-dwell evaluator (49 CFR 571.126 S7.11, S5.2) and the series verdict.
+
+``evaluate_swd`` works on any time series (simulated or measured); it never reads plant state.
+Its steps:
+
+1. Resample to a uniform time base if the stamps are irregular (``fs_hz``, default
+   1/median interval; a uniform record keeps its own rate); refuse a rate below
+   ``MIN_SAMPLE_RATE_HZ``. Roll-correct the lateral acceleration when ``roll_rad`` is given.
+2. Filter: handwheel 10 Hz, yaw rate and lateral acceleration 6 Hz, 12-pole phaseless
+   Butterworth (S7.11.1-S7.11.3).
+3. Zeroing range (S7.11.4, S7.11.5): handwheel rate = derivative of the filtered angle,
+   0.1 s centred running average; the first instant its magnitude exceeds 75 deg/s and stays
+   above for 200 ms, accepted if it precedes the first handwheel peak; the range is the 1.0 s
+   before it. Otherwise (small amplitudes) the static pre-steer window is used and a note
+   says so (package docstring). Each channel's mean over the range is subtracted.
+4. Initial steer direction: the sign of the first handwheel excursion beyond half the largest
+   one (or ``direction``; a disagreement is noted).
+5. BOS (S7.11.6): first time after the zeroing range the zeroed handwheel reaches 5 deg in the
+   initial direction (interpolated). Reversal: the handwheel's sign change after the first
+   lobe. COS (S7.11.7): the first return to zero after the handwheel has been beyond half
+   the opposite lobe's amplitude (interpolated).
+6. Peak (S7.11.8): first local peak of the yaw rate of the sign opposite to the initial steer
+   after the reversal (prominence >= ``YAW_PEAK_MIN_PROMINENCE_RAD_S``); without one (a spin),
+   the largest yaw-rate magnitude after the reversal, noted. Yaw rates at COS + 1.00 s and
+   COS + 1.75 s interpolated; ratios r(T) / r_peak (signed).
+7. Lateral displacement at BOS + 1.07 s (S7.11.9, S5.2.3): from ``lateral_position_m`` (its
+   change since BOS) if given, else the double integral of the zeroed, filtered lateral
+   acceleration from BOS; positive in the initial steer direction. Judged only when
+   ``amplitude_rad >= 5 a_rad`` (relative tolerance 1e-9): >= 1.83 m for
+   ``vehicle_mass_kg <= 3500`` (or not given), else >= 1.52 m. The limits are those of
+   ``regulation`` (``REGULATIONS``; FMVSS 126 and UN R13-H / GTR 8 share the numbers).
+
+SI units: rad, rad/s, m/s^2, m, s.
+"""
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import cumulative_trapezoid
+from scipy.signal import find_peaks
+
+from ivdc_bench.errors import DataError
+from ivdc_bench.signal_processing import double_integrate, interp_at
+from ivdc_bench.units import DEG
+
+from .processing import (
+    filter_channels,
+    first_peak_time,
+    pre_steer,
+    prepare_channels,
+    roll_corrected,
+    steer_events,
+    swd_zeroing_range,
+    window_mean,
+)
+from .rules import (
+    LATERAL_DISPLACEMENT_TIME_S,
+    RESPONSIVENESS_AMPLITUDE_RTOL,
+    RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
+    SPINOUT_HEADING_CHANGE_RAD,
+    YAW_PEAK_MIN_PROMINENCE_RAD_S,
+    YAW_RATIO_175_DELAY_S,
+    YAW_RATIO_1_DELAY_S,
+    plain_dict,
+    regulation_rules,
+)
+
+
+@dataclass(frozen=True)
+class SwdEvaluation:
+    """S7.11 processing and S5.2 criteria of one SwD run. SI units: rad, rad/s, m, s.
+
+    ``direction`` is the initial steer direction (+1 counter-clockwise). ``peak_yaw_rate_rad_s``
+    is signed (opposite to ``direction`` for a normal run); ``ratio_1`` and ``ratio_175`` are the
+    signed fractions r(COS+1.00)/r_peak and r(COS+1.75)/r_peak (positive while the car still
+    turns in the peak's direction). ``lateral_displacement_m`` is positive in the initial steer
+    direction. ``pass_responsiveness`` is None when the criterion does not apply (amplitude < 5A).
+    ``t_reversal_s`` is the handwheel sign change between the lobes; ``zeroing_start_s`` /
+    ``zeroing_end_s`` the zeroing range used, ``zeroing_fallback`` True when it is the static
+    pre-steer window rather than the literal S7.11.5 range.
+    """
+
+    amplitude_rad: float
+    direction: int
+    bos_s: float
+    cos_s: float
+    t_peak_s: float
+    peak_yaw_rate_rad_s: float
+    yaw_rate_cos_1_rad_s: float
+    yaw_rate_cos_175_rad_s: float
+    ratio_1: float
+    ratio_175: float
+    lateral_displacement_m: float
+    responsiveness_applies: bool
+    displacement_limit_m: float
+    pass_ratio_1: bool
+    pass_ratio_175: bool
+    pass_responsiveness: object
+    passed: bool
+    t_reversal_s: float
+    zeroing_start_s: float
+    zeroing_end_s: float
+    zeroing_fallback: bool
+    notes: tuple = ()
+    regulation: str = "fmvss126"
+
+    def to_dict(self):
+        """Plain python scalars (SI), None for a criterion that does not apply, list of notes."""
+        return plain_dict(self)
+
+
+
+def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitude_rad,
+                 lateral_position_m=None, vehicle_mass_kg=None, direction=None, fs_hz=None,
+                 roll_rad=None, regulation="fmvss126"):
+    """S7.11 processing and S5.2 criteria of one Sine-with-Dwell run, on plain signals.
+
+    The steps are those of the module docstring (resample, filter, zero, BOS / COS, peak and
+    ratios, displacement, criteria).
+
+    Parameters
+    ----------
+    t_s : array_like, shape (n,)
+        Time [s], strictly increasing.
+    handwheel_rad : array_like, shape (n,)
+        Handwheel angle [rad], positive counter-clockwise.
+    yaw_rate_rad_s : array_like, shape (n,)
+        Yaw rate [rad/s], positive left.
+    ay_mps2 : array_like, shape (n,)
+        CG lateral acceleration [m/s^2], positive left, roll corrected if measured.
+    a_rad : float
+        The SIS quantity A [rad].
+    amplitude_rad : float
+        Commanded amplitude of this run [rad].
+    lateral_position_m : array_like, shape (n,), optional
+        CG lateral position relative to the initial straight path [m], positive left.
+    vehicle_mass_kg : float, optional
+        The vehicle's GVWR (FMVSS 126) or maximum mass (UN R13-H / GTR 8) [kg], selecting the
+        displacement limit.
+    direction : {+1, -1}, optional
+        Initial steer direction; detected from the handwheel when None.
+    fs_hz : float, optional
+        Resampling rate for irregular time stamps [Hz].
+    roll_rad : array_like, shape (n,), optional
+        Roll angle [rad] (ISO 8855); when given, ``ay_mps2`` is a body-fixed accelerometer's
+        reading and is roll corrected (``roll_correct_ay``, S7.11.3) before filtering.
+    regulation : str or Regulation
+        ``"fmvss126"`` (default) or ``"unece-r13h"``: the thresholds judged against.
+
+    Returns
+    -------
+    SwdEvaluation
+
+    Raises
+    ------
+    DataError
+        If the record is too short (for COS + 1.75 s or for the zeroing data), a channel is
+        missing or malformed, or the handwheel trace has no recognisable sine with dwell.
+    """
+    notes = []
+    rules = regulation_rules(regulation)
+    a_rad = _checked_a(a_rad, direction)
+    t, (hw, r, ay, y_pos, roll), fs = prepare_channels(
+        t_s,
+        [("handwheel_rad", handwheel_rad), ("yaw_rate_rad_s", yaw_rate_rad_s), ("ay_mps2", ay_mps2),
+         ("lateral_position_m", lateral_position_m), ("roll_rad", roll_rad)],
+        fs_hz,
+        notes,
+    )
+    hw_f, r_f, ay_f = filter_channels(fs, hw, r, roll_corrected(ay, roll, notes))
+    direction, (z0, z1, fallback) = _direction_and_zeroing(t, hw_f, fs, direction, notes)
+    hw_z, r_z, ay_z = (x - window_mean(t, x, z0, z1) for x in (hw_f, r_f, ay_f))
+    ev = steer_events(t, direction * hw_z, z1)
+    yaw = _yaw_rate_checks(t, r_z, direction, ev, notes)
+    _note_spinout(t, r_z, ev, notes)
+    disp = _lateral_displacement(t, ay_z, y_pos, direction, ev.bos_s, notes)
+    crit = _criteria(rules, yaw, disp, abs(float(amplitude_rad)), a_rad, vehicle_mass_kg, notes)
+    return SwdEvaluation(
+        amplitude_rad=abs(float(amplitude_rad)), direction=int(direction), bos_s=ev.bos_s, cos_s=ev.cos_s,
+        **yaw, lateral_displacement_m=float(disp), **crit, t_reversal_s=ev.t_reversal_s,
+        zeroing_start_s=float(z0), zeroing_end_s=float(z1), zeroing_fallback=bool(fallback),
+        notes=tuple(notes), regulation=rules.key,
+    )
+
+
+def _checked_a(a_rad, direction):
+    """A [rad] as a float; DataError unless it is a positive angle and ``direction`` is valid."""
+    if direction is not None and direction not in (1, -1):
+        raise DataError(f"direction must be +1, -1 or None, got {direction!r}")
+    a_rad = float(a_rad)
+    if not np.isfinite(a_rad) or a_rad <= 0.0:
+        raise DataError(f"A must be a positive angle, got {a_rad!r} rad")
+    return a_rad
+
+
+def _direction_and_zeroing(t, hw_f, fs, direction, notes):
+    """Initial steer direction (given or detected, a disagreement noted) and the zeroing range
+    ``(start, end, fallback)`` [s], both from the filtered, not yet zeroed handwheel."""
+    ref, i_dep, i_big, detected = pre_steer(t, hw_f)
+    if direction is None:
+        direction = detected
+    elif direction != detected:
+        notes.append(
+            f"given initial steer direction {direction:+d} disagrees with the handwheel trace ({detected:+d}); "
+            "the given one is used"
+        )
+    t_first_peak = first_peak_time(t, hw_f, ref, i_dep, i_big, direction)
+    return direction, swd_zeroing_range(t, hw_f, fs, i_dep, t_first_peak, notes)
+
+
+def _yaw_rate_checks(t, r_z, direction, ev, notes):
+    """Yaw-rate peak (S7.11.8), the yaw rates at COS + 1.00 s and COS + 1.75 s and their ratios
+    to the peak (S5.2.1, S5.2.2), as ``SwdEvaluation`` fields; DataError if the record ends early."""
+    t1 = ev.cos_s + YAW_RATIO_1_DELAY_S
+    t175 = ev.cos_s + YAW_RATIO_175_DELAY_S
+    if t175 > t[-1] + 1e-9:
+        raise DataError(
+            f"record too short: it ends at {t[-1]:.3f} s, before COS + {YAW_RATIO_175_DELAY_S:g} s = "
+            f"{t175:.3f} s (S5.2.2)"
+        )
+    i_rev = ev.i_reversal
+    peaks, _ = find_peaks(-direction * r_z[i_rev:], height=0.0, prominence=YAW_PEAK_MIN_PROMINENCE_RAD_S)
+    if peaks.size:
+        i_pk = i_rev + int(peaks[0])
+    else:
+        i_pk = i_rev + int(np.argmax(np.abs(r_z[i_rev:])))
+        notes.append(
+            "the yaw rate has no local peak after the steering reversal (spinning?): its extreme "
+            f"value after the reversal, at {t[i_pk]:.3f} s, is taken as the peak"
+        )
+    r_peak = float(r_z[i_pk])
+    r1 = interp_at(t, r_z, t1)
+    r175 = interp_at(t, r_z, t175)
+    return {"t_peak_s": float(t[i_pk]), "peak_yaw_rate_rad_s": r_peak, "yaw_rate_cos_1_rad_s": float(r1),
+            "yaw_rate_cos_175_rad_s": float(r175), "ratio_1": float(r1 / r_peak), "ratio_175": float(r175 / r_peak)}
+
+
+def _note_spinout(t, r_z, ev, notes):
+    """Note a heading change after BOS beyond 90 deg (NHTSA's research definition, not a criterion)."""
+    heading = cumulative_trapezoid(r_z, t, initial=0.0)
+    heading -= interp_at(t, heading, ev.bos_s)
+    if np.max(np.abs(heading[ev.i_bos:])) > SPINOUT_HEADING_CHANGE_RAD:
+        notes.append(
+            f"heading change after BOS exceeds {SPINOUT_HEADING_CHANGE_RAD / DEG:g} deg "
+            "(spin-out in NHTSA's research definition)"
+        )
+
+
+def _lateral_displacement(t, ay_z, y_pos, direction, bos, notes):
+    """Lateral displacement at BOS + 1.07 s [m] (S7.11.9), positive in the initial steer
+    direction: from the lateral-position channel when given (noted), else the double integral
+    of the zeroed lateral acceleration from BOS."""
+    t_disp = bos + LATERAL_DISPLACEMENT_TIME_S
+    if y_pos is not None:
+        notes.append("lateral displacement from the lateral-position channel")
+        return direction * (interp_at(t, y_pos, t_disp) - interp_at(t, y_pos, bos))
+    return direction * interp_at(t, double_integrate(t, ay_z, bos), t_disp)
+
+
+def _criteria(rules, yaw, disp, amplitude, a_rad, vehicle_mass_kg, notes):
+    """The S5.2 criteria of one run as ``SwdEvaluation`` fields (responsiveness for >= 5A only)."""
+    applies = bool(amplitude >= RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a_rad * (1.0 - RESPONSIVENESS_AMPLITUDE_RTOL))
+    limit = rules.displacement_limit_m(vehicle_mass_kg)
+    if vehicle_mass_kg is None and applies:
+        notes.append(
+            f"{rules.mass_basis} not given: the {limit:g} m displacement limit ({rules.mass_basis} <= "
+            f"{rules.mass_limit_kg:g} kg) is used"
+        )
+    pass_1 = bool(yaw["ratio_1"] <= rules.yaw_ratio_1_limit)
+    pass_175 = bool(yaw["ratio_175"] <= rules.yaw_ratio_175_limit)
+    pass_resp = bool(disp >= limit) if applies else None
+    return {"responsiveness_applies": applies, "displacement_limit_m": float(limit), "pass_ratio_1": pass_1,
+            "pass_ratio_175": pass_175, "pass_responsiveness": pass_resp,
+            "passed": bool(pass_1 and pass_175 and pass_resp is not False)}
+
+
+def series_verdict(evaluations):
+    """Verdict over SwD runs (S5.2): passed when every run passes.
+
+    Parameters
+    ----------
+    evaluations : iterable of SwdEvaluation or mapping
+        The runs in test order (both series); mappings as written by ``SwdEvaluation.to_dict``
+        are accepted, so a verdict can be rebuilt from results on disk.
+
+    Returns
+    -------
+    dict
+        ``passed`` (bool), ``n_runs``, ``n_passed``, ``n_failed``, ``n_failed_ratio_1``,
+        ``n_failed_ratio_175``, ``n_responsiveness_applied``, ``n_failed_responsiveness`` (ints),
+        ``first_failing_run`` (index into ``evaluations`` or None), and that run's
+        ``first_failing_amplitude_rad`` and ``first_failing_direction`` (None when all pass).
+    """
+    runs = list(evaluations)
+    if not runs:
+        raise DataError("no SwD runs to judge: a series without runs has no verdict")
+
+    def get(e, k):
+        return e[k] if isinstance(e, Mapping) else getattr(e, k)
+
+    first = next((i for i, e in enumerate(runs) if not get(e, "passed")), None)
+    n_pass = sum(bool(get(e, "passed")) for e in runs)
+    return {
+        "passed": first is None,
+        "n_runs": len(runs),
+        "n_passed": n_pass,
+        "n_failed": len(runs) - n_pass,
+        "n_failed_ratio_1": sum(not get(e, "pass_ratio_1") for e in runs),
+        "n_failed_ratio_175": sum(not get(e, "pass_ratio_175") for e in runs),
+        "n_responsiveness_applied": sum(bool(get(e, "responsiveness_applies")) for e in runs),
+        "n_failed_responsiveness": sum(get(e, "pass_responsiveness") is False for e in runs),
+        "first_failing_run": first,
+        "first_failing_amplitude_rad": None if first is None else float(get(runs[first], "amplitude_rad")),
+        "first_failing_direction": None if first is None else int(get(runs[first], "direction")),
+    }
