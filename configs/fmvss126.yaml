@@ -16,8 +16,8 @@ simulation:
   dt_s: 0.001              # fixed integration step
   controller_period_s: null   # null = the controller runs every step
   output_rate_hz: 200      # recorded time series (S7.11 filters run on these)
-  spin_side_slip_deg: 30   # DESIGN.md section 4: body side slip beyond this = the car skids (spun out)
-  spin_heading_deg: 90     # DESIGN.md section 4: SwD heading change beyond 90 deg = spin (NHTSA spin-out studies)
+  spin_side_slip_deg: 30   # docs/model.md, run outcomes: body side slip beyond this = the car skids (spun out)
+  spin_heading_deg: 90     # docs/model.md, run outcomes: SwD heading change beyond 90 deg = spin (NHTSA spin-out studies)
   max_side_slip_abort_deg: null  # null = never stop a spinning run early (the plant stays finite through a spin); a number stops integrating beyond it
 procedures:
   sis:                     # 49 CFR 571.126 S7.6, slowly increasing steer; thesis section 5.1.1
@@ -28,7 +28,7 @@ procedures:
     ramp_duration_s: 8.0   # our choice: 13.5 deg/s x 8 s = 108 deg of handwheel, well past 0.5 g for an A near 30 deg
     settle_s: 1.5          # our choice: straight-ahead data before the ramp (zeroing range, S7.11)
     target_g: 0.3          # S7.6: A is the handwheel angle at 0.3 g
-    fit_window_g: [0.1, 0.375]   # S7.6: A by linear regression of handwheel angle on lateral acceleration; window: our choice (DESIGN.md section 6)
+    fit_window_g: [0.1, 0.375]   # S7.6: A by linear regression of handwheel angle on lateral acceleration; window: our choice (docs/regulation.md)
     method: regression     # regression (the regulation) | threshold (first crossing of 0.3 g, thesis section 5.1.1)
     controller: "on"       # A comes from the vehicle as tested, ESC on (the regulation runs every test so)
   swd:                     # 49 CFR 571.126 S7.9, sine with dwell; criteria S5.2; thesis section 5.1.2

@@ -1,5 +1,5 @@
 # The bare car: no controller at all. The uncontrolled plant fails FMVSS 126 (it spins at the
-# largest SwD amplitudes, DESIGN.md section 4 calibration checks); the DLC is not run.
+# largest SwD amplitudes, docs/model.md, calibration checks); the DLC is not run.
 extends: ../fmvss126.yaml
 name: "Study: no controller (the uncontrolled car fails FMVSS 126)"
 controller: {enabled: false}

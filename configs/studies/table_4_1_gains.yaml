@@ -1,5 +1,5 @@
 # The full FMVSS 126 run with the gains as printed in Table 4.1 instead of Appendix A (the two
-# disagree on afs_yaw.gamma2 and dyc_side_slip.gamma2; DESIGN.md section 5, errata).
+# disagree on afs_yaw.gamma2 and dyc_side_slip.gamma2; docs/model.md, thesis errata).
 # The path is relative to this file.
 extends: ../fmvss126.yaml
 name: "Study: Table 4.1 gains"

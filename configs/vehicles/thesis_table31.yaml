@@ -1,5 +1,5 @@
 # The default plant: the 8-DOF vehicle of the thesis's Table 3.1 (eqs. 3.4-3.8) made complete
-# enough to spin (DESIGN.md section 4). Every parameter says where it comes from: the thesis
+# enough to spin (docs/model.md). Every parameter says where it comes from: the thesis
 # (Table 3.1, Table 3.3, Appendix A, a section) or "our choice" with the reason.
 name: "Thesis Table 3.1 vehicle (8-DOF), ivdc-bench default plant"
 mass_kg: 1300              # Table 3.1 / Appendix A (m_u), total vehicle mass
@@ -14,7 +14,7 @@ yaw_inertia_kgm2: 1808.8   # Table 3.1
 roll_yaw_product_kgm2: 0.0 # our choice: I_xz of eqs. 3.5 and 3.7 is not given; zero (symmetric sprung mass)
 roll_stiffness_nm_per_rad: 60000  # our choice: about 4.5 deg/g roll gradient, a mid-size car's
 roll_damping_nms_per_rad: 4000    # our choice: roll damping ratio about 0.4
-roll_stiffness_front_fraction: 0.45  # our choice: see DESIGN.md section 4 — rear-biased lateral load transfer so the rear axle saturates first and the car can spin, the phenomenon the SwD test exists for
+roll_stiffness_front_fraction: 0.45  # our choice: see docs/model.md, load transfer — rear-biased lateral load transfer so the rear axle saturates first and the car can spin, the phenomenon the SwD test exists for
 wheel_radius_m: 0.285      # Table 3.1
 wheel_inertia_kgm2: 1.1    # our choice: wheel + tire + half shaft of a 16-inch wheel
 steering_ratio: 18.4       # Table 3.3 (mean of the four CarSim runs)

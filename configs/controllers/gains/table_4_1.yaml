@@ -1,5 +1,5 @@
 # Sliding-mode gains as printed in the thesis's Table 4.1. Table 4.1 and Appendix A disagree on
-# afs_yaw.gamma2 and dyc_side_slip.gamma2 (swapped); see DESIGN.md section 5, errata. The bench
+# afs_yaw.gamma2 and dyc_side_slip.gamma2 (swapped); see docs/model.md, thesis errata. The bench
 # defaults to Appendix A (the setup file that ran); this set is shipped for comparison.
 name: "Table 4.1"
 afs_yaw:        {alpha: 2.1, beta: 0.009, gamma1: 1.305, gamma2: 1.01, k1: 0.001, k2: 1.5}     # eqs. 4.22-4.23
