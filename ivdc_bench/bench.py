@@ -16,16 +16,13 @@ interrupted later keeps them); ``summary.json`` is written last and the manifest
 
 from __future__ import annotations
 
-import datetime as _dt
-import platform
 import time
 from pathlib import Path
 from typing import Callable, Optional
 
-import numpy as np
 import pandas as pd
 
-from . import __version__, results
+from . import results
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
 from .executor import SerialExecutor
@@ -37,18 +34,7 @@ from .procedures.sis import run_sis
 from .procedures.robustness import run_robustness
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
-
-
-def _now():
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def _versions():
-    import pandas
-    import scipy
-
-    return {"ivdc_bench": __version__, "python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "pandas": pandas.__version__, "platform": platform.platform()}
+from .provenance import Manifest
 
 
 def _write_one(item):
@@ -81,16 +67,13 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / results.SUMMARY).unlink(missing_ok=True)
-    manifest = {
-        "status": "running", "config_source": str(loaded.source), "config_files": [str(f) for f in loaded.files],
-        "config": loaded.resolved, "versions": _versions(), "dt_s": cfg.simulation.dt_s,
+    manifest = Manifest(run_dir, {
+        "config_source": str(loaded.source), "config_files": [str(f) for f in loaded.files],
+        "config": loaded.resolved, "dt_s": cfg.simulation.dt_s,
         "controller_period_s": cfg.simulation.controller_period_s,
-        "output_rate_hz": cfg.simulation.output_rate_hz, "started": _now(), "finished": None,
-        "procedures": {}, "wall_time_s": None,
+        "output_rate_hz": cfg.simulation.output_rate_hz,
         "executor": executor.name, "jobs": executor.jobs, "engine": resolve_engine(engine),
-    }
-    results.write_json(run_dir / results.MANIFEST, manifest)
-    t_start = time.perf_counter()
+    })
     ctx = context_from_config(cfg, executor=executor, engine=engine)
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
                "controller": _controller_summary(cfg), "model_card": model_card(cfg),
@@ -99,8 +82,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
     def step(name, fn):
         t0 = time.perf_counter()
         out = fn((lambda f: progress(name, f)) if progress else None)
-        manifest["procedures"][name] = {"wall_time_s": round(time.perf_counter() - t0, 3), "finished": _now()}
-        results.write_json(run_dir / results.MANIFEST, manifest)
+        manifest.procedure_done(name, t0)
         return out
 
     a_deg = None
@@ -167,8 +149,11 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
 
     summary["verdict"] = verdict(summary, swd_cfg)
     summary["calibration"] = calibration_checks(summary)
-    manifest.update(finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
-    results.finish(run_dir, manifest, summary, render_report)
+    results.finish(run_dir, manifest.close(), summary)
+    if render_report:
+        from .report.render import write_report  # matplotlib and jinja2 only when a report is wanted
+
+        write_report(run_dir)
     return summary
 
 

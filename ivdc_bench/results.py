@@ -111,18 +111,17 @@ def read_timeseries(run_dir: Path, procedure: str, run_id: str) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
-def finish(run_dir: Path, manifest: dict, summary: dict, render_report: bool = True) -> None:
-    """Close a run: ``summary.json`` (last of the results), then the manifest says ``complete``,
-    then the report (rendered from the files just written)."""
+def finish(run_dir: Path, manifest: dict, summary: dict) -> None:
+    """Close a run: ``summary.json`` (last of the results), then the manifest says ``complete``.
+
+    Files only: the caller (``bench.run_bench``, ``procedures.measured.evaluate_logs``) renders
+    the report from them afterwards.
+    """
     run_dir = Path(run_dir)
     manifest["status"] = "complete"
     summary["run"] = {k: manifest.get(k) for k in ("started", "finished", "wall_time_s", "dt_s", "versions")}
     write_json(run_dir / SUMMARY, summary)
     write_json(run_dir / MANIFEST, manifest)
-    if render_report:
-        from .report.render import write_report
-
-        write_report(run_dir)
 
 
 def load_summary(run_dir: Path) -> tuple[dict, dict]:

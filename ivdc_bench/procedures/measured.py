@@ -39,8 +39,6 @@ Decisions where the regulation is silent (documented, noted per run):
 
 from __future__ import annotations
 
-import datetime as _dt
-import platform
 import re
 import time
 from dataclasses import dataclass
@@ -50,9 +48,10 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import cumulative_trapezoid
 
-from .. import __version__, results
+from .. import results
 from ..errors import ConfigError, DataError
 from ..logs import LOG_SUFFIXES, LogDataError, LogMapping, expand_inputs, load_mapping, read_log
+from ..provenance import Manifest
 from ..regulation import rules
 from ..regulation.processing import check_sample_rate, filter_channels, processed_signals, roll_correct_ay
 from ..regulation.rules import regulation_rules, swd_amplitude_series
@@ -95,24 +94,6 @@ class Classification:
 
 class NotInSeries(DataError):
     """A SwD run's amplitude is not one of the series of A."""
-
-
-def _now():
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def _versions():
-    import scipy
-
-    out = {"ivdc_bench": __version__, "python": platform.python_version(), "numpy": np.__version__,
-           "scipy": scipy.__version__, "pandas": pd.__version__, "platform": platform.platform()}
-    try:
-        import asammdf
-
-        out["asammdf"] = asammdf.__version__
-    except ImportError:
-        out["asammdf"] = None
-    return out
 
 
 def _dir_name(d):
@@ -400,7 +381,6 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     ConfigError
         An invalid mapping or argument, or no input files; nothing is written.
     """
-    t_start = time.perf_counter()
     if isinstance(paths, (str, Path)):
         paths = [paths]
     mapping_source = None
@@ -419,14 +399,12 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     run_dir = Path(out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / results.SUMMARY).unlink(missing_ok=True)
-    manifest = {
-        "status": "running", "source": "measured", "inputs": [str(f) for f in files],
+    manifest = Manifest(run_dir, {
+        "source": "measured", "inputs": [str(f) for f in files],
         "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
         "regulation": criteria.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
-        "fit_window_g": [float(v) for v in fit_window_g], "versions": _versions(), "dt_s": None,
-        "output_rate_hz": None, "started": _now(), "finished": None, "procedures": {}, "wall_time_s": None,
-    }
-    results.write_json(run_dir / results.MANIFEST, manifest)
+        "fit_window_g": [float(v) for v in fit_window_g], "dt_s": None, "output_rate_hz": None,
+    }, optional_packages=("asammdf",))
 
     def tick(name, f):
         if progress:
@@ -497,7 +475,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
                        "runs": len(sis_rows), "runs_ccw": n_ccw, "runs_cw": n_cw,
                        "fit_window_g": [float(v) for v in fit_window_g], "source": "measured"}
         results.write_table(run_dir, "sis", sis_rows)
-        manifest["procedures"]["sis"] = {"wall_time_s": round(time.perf_counter() - t0, 3), "finished": _now()}
+        manifest.procedure_done("sis", t0)
     if a_deg is not None:
         a_used, a_source = float(a_deg), "given"
         if a_from_sis is not None and abs(a_from_sis - a_used) > 0.05:
@@ -555,13 +533,16 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         results.write_table(run_dir, "swd", swd_rows)
         summary["swd"] = _swd_summary(swd_rows, a_used, a_source, notes)
         summary["tables"]["swd"] = swd_rows
-        manifest["procedures"]["swd"] = {"wall_time_s": round(time.perf_counter() - t0, 3), "finished": _now()}
+        manifest.procedure_done("swd", t0)
     summary["files"] = entries
     summary["tables"]["files"] = entries
     results.write_table(run_dir, "files", entries)
     summary["verdict"] = _verdict(summary, entries, criteria)
-    manifest.update(finished=_now(), wall_time_s=round(time.perf_counter() - t_start, 3))
-    results.finish(run_dir, manifest, summary, render_report)
+    results.finish(run_dir, manifest.close(), summary)
+    if render_report:
+        from ..report.render import write_report  # matplotlib and jinja2 only when a report is wanted
+
+        write_report(run_dir)
     return summary
 
 
