@@ -8,6 +8,9 @@ are checks to report honestly, never targets: no parameter is tuned to them.
 from __future__ import annotations
 
 from . import thesis_values as tv
+from .regulation.rules import SIS_TARGET_G, SWD_FIRST_AMPLITUDE_FACTOR, YAW_RATIO_1_LIMIT
+
+_FIRST = f"{SWD_FIRST_AMPLITUDE_FACTOR:g}A"   # the first run of a series, "1.5A" (S7.9.3)
 
 TABLE_5_1_COLUMNS = ("peak_yaw_rate_deg_s", "yaw_rate_cos_1_deg_s", "yaw_rate_cos_175_deg_s",
                      "displacement_m", "ratio_1_pct", "ratio_175_pct")
@@ -18,11 +21,11 @@ TABLE_5_3_COLUMNS = ("rmse_yaw_rate_deg_s", "rmse_side_slip_deg", "rmse_side_sli
 def sis_comparison(sis: dict) -> list[dict]:
     """A by both methods beside the thesis's 30.18 deg."""
     return [
-        {"quantity": "A, regulation (regression at 0.3 g, mean of six runs)", "source": "ivdc-bench",
+        {"quantity": f"A, regulation (regression at {SIS_TARGET_G:g} g, mean of six runs)", "source": "ivdc-bench",
          "a_deg": sis.get("a_regression_deg")},
-        {"quantity": "A, thesis method (first crossing of 0.3 g, one run)", "source": "ivdc-bench",
+        {"quantity": f"A, thesis method (first crossing of {SIS_TARGET_G:g} g, one run)", "source": "ivdc-bench",
          "a_deg": sis.get("a_threshold_first_run_deg")},
-        {"quantity": "A, thesis method (first crossing of 0.3 g, one run)", "source": "thesis",
+        {"quantity": f"A, thesis method (first crossing of {SIS_TARGET_G:g} g, one run)", "source": "thesis",
          "a_deg": tv.SIS_A_DEG},
     ]
 
@@ -40,7 +43,8 @@ def _pick(rows, vehicle, amplitude=None, last=False):
 
 
 def swd_comparison(rows: list[dict]) -> list[dict]:
-    """Table 5.1: the thesis's four runs beside ours (first run 1.5A, and 270 deg / the largest).
+    """Table 5.1: the thesis's four runs beside ours (the first run, 1.5A, and the thesis's 270 deg /
+    our largest).
 
     The thesis's peaks are negative: its first steer was counter-clockwise, so ours are taken
     from the counter-clockwise series.
@@ -48,12 +52,14 @@ def swd_comparison(rows: list[dict]) -> list[dict]:
     out = []
     for t in tv.TABLE_5_1:
         vehicle = "controlled" if t["ivdc"] == "Equipped" else "uncontrolled"
-        out.append({"source": "thesis", "case": f"{'1.5A' if t['test'] <= 2 else '270 deg'}, {t['ivdc']}",
+        first = t["test"] <= 2
+        out.append({"source": "thesis", "case": f"{_FIRST if first else format(t['amplitude_deg'], 'g') + ' deg'}, "
+                                                f"{t['ivdc']}",
                     "amplitude_deg": t["amplitude_deg"], **{c: t[c] for c in TABLE_5_1_COLUMNS}})
-        ours = _pick(rows, vehicle, last=False) if t["test"] <= 2 else (
-            _pick(rows, vehicle, amplitude=270.0) or _pick(rows, vehicle, last=True))
+        ours = _pick(rows, vehicle, last=False) if first else (
+            _pick(rows, vehicle, amplitude=t["amplitude_deg"]) or _pick(rows, vehicle, last=True))
         if ours is not None:
-            out.append({"source": "ivdc-bench", "case": f"{'1.5A' if t['test'] <= 2 else 'largest'}, {t['ivdc']}",
+            out.append({"source": "ivdc-bench", "case": f"{_FIRST if first else 'largest'}, {t['ivdc']}",
                         "amplitude_deg": ours["amplitude_deg"],
                         **{c: ours.get(c) for c in TABLE_5_1_COLUMNS},
                         "passed": ours.get("passed"), "outcome": ours.get("outcome")})
@@ -110,7 +116,7 @@ def dlc_findings(rows: list[dict]) -> list[dict]:
 
 
 def calibration_checks(summary: dict) -> list[dict]:
-    """DESIGN.md section 4's calibration checks of the default plant, ours beside the thesis."""
+    """The calibration checks of the default plant (docs/model.md), ours beside the thesis."""
     out = []
     sis = summary.get("sis")
     if sis:
@@ -123,11 +129,11 @@ def calibration_checks(summary: dict) -> list[dict]:
         first = _pick(swd, "uncontrolled")
         last = _pick(swd, "uncontrolled", last=True)
         if first:
-            out.append({"check": "without a controller, SwD at 1.5A passes", "thesis": "passes (ratio 0.38 %)",
+            out.append({"check": f"without a controller, SwD at {_FIRST} passes", "thesis": "passes (ratio 0.38 %)",
                         "ours": f"{first['amplitude_deg']:.1f} deg: ratio {first.get('ratio_1_pct', float('nan')):.2f} %, {first['outcome']}",
                         "holds": bool(first.get("passed"))})
         if last:
-            out.append({"check": "without a controller, the largest amplitudes spin (fail 35 %)",
+            out.append({"check": f"without a controller, the largest amplitudes spin (fail {100 * YAW_RATIO_1_LIMIT:g} %)",
                         "thesis": "270 deg: ratio 98.35 %, spins",
                         "ours": f"{last['amplitude_deg']:.1f} deg: ratio {last.get('ratio_1_pct', float('nan')):.1f} %, {last['outcome']}",
                         "holds": (last.get("pass_ratio_1") is False)})

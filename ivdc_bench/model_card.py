@@ -8,6 +8,8 @@ value a study changed.
 
 from __future__ import annotations
 
+from .regulation.rules import GVWR_LIMIT_KG
+
 #: key -> (shipped default value, source)
 VEHICLE_SOURCES = {
     "mass_kg": (1300, "Table 3.1 / Appendix A: total vehicle mass"),
@@ -22,12 +24,12 @@ VEHICLE_SOURCES = {
     "roll_yaw_product_kgm2": (0.0, "our choice: I_xz not given; symmetric sprung mass"),
     "roll_stiffness_nm_per_rad": (60000, "our choice: about 4.5 deg/g roll gradient"),
     "roll_damping_nms_per_rad": (4000, "our choice: roll damping ratio about 0.4"),
-    "roll_stiffness_front_fraction": (0.45, "our choice: rear-biased load transfer, the rear axle saturates first (DESIGN.md s. 4)"),
+    "roll_stiffness_front_fraction": (0.45, "our choice: rear-biased load transfer, the rear axle saturates first (docs/model.md, load transfer)"),
     "wheel_radius_m": (0.285, "Table 3.1"),
     "wheel_inertia_kgm2": (1.1, "our choice: wheel, tire and half shaft of a 16-inch wheel"),
     "steering_ratio": (18.4, "Table 3.3 (mean of four CarSim runs)"),
     "rolling_resistance_coeff": (0.010, "our choice: passenger-car tire on asphalt"),
-    "gvwr_kg": (1700, "our choice: GVWR for the FMVSS 126 displacement limit (<= 3500 kg)"),
+    "gvwr_kg": (1700, f"our choice: GVWR for the FMVSS 126 displacement limit (<= {GVWR_LIMIT_KG:g} kg)"),
     "tire.nominal_load_n": (3200, "our choice: Fz0, about the mean static wheel load"),
     "tire.cornering_stiffness_per_load": (15.6, "our choice: 40 kN/rad at Fz0, the controller's C_f = C_r (Table 3.1)"),
     "tire.cornering_stiffness_load_shape": (2.0, "our choice: K_y = p_Ky1 Fz0 sin(2 atan(Fz/(p_Ky2 Fz0)))"),

@@ -37,9 +37,27 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-# 49 CFR 571.126 S7.9.4 (final-run rule of the sine-with-dwell series; GTR 8 / UN R13-H use the
-# same number): no SwD run is steered beyond 300 deg of handwheel amplitude.
-SWD_AMPLITUDE_CAP_DEG = 300.0
+from ..regulation.rules import (
+    SIS_REGRESSION_WINDOW_G,
+    SIS_RUNS_PER_DIRECTION,
+    SIS_SPEED_MPS,
+    SIS_SPEED_TOLERANCE_MPS,
+    SIS_STEER_RATE_RAD_S,
+    SIS_TARGET_G,
+    SPINOUT_HEADING_CHANGE_RAD,
+    SWD_AMPLITUDE_CAP_RAD,
+    SWD_DWELL_S,
+    SWD_FREQUENCY_HZ,
+    SWD_SPEED_MPS,
+)
+from ..units import mps2kph, rad2deg
+
+# The regulation's numbers (ivdc_bench.regulation.rules) in the config's units (deg, km/h).
+#: No SwD run is steered beyond this handwheel amplitude [deg] (49 CFR 571.126 S7.9.4).
+SWD_AMPLITUDE_CAP_DEG = float(rad2deg(SWD_AMPLITUDE_CAP_RAD))
+_SIS_SPEED_KPH = float(mps2kph(SIS_SPEED_MPS))
+_SIS_SPEED_TOLERANCE_KPH = float(mps2kph(SIS_SPEED_TOLERANCE_MPS))
+_SWD_SPEED_KPH = float(mps2kph(SWD_SPEED_MPS))
 
 # Largest road friction coefficient the bench accepts (dry asphalt with a racing tire is about 1.2).
 MAX_ROAD_MU = 1.5
@@ -71,7 +89,7 @@ def _unique(values: list) -> list:
 
 
 def _within_swd_cap(amplitude_deg: float) -> float:
-    """A fixed SwD amplitude may not exceed the regulation's 300 deg cap."""
+    """A fixed SwD amplitude may not exceed the regulation's cap (``SWD_AMPLITUDE_CAP_DEG``)."""
     if amplitude_deg > SWD_AMPLITUDE_CAP_DEG:
         raise _invalid(
             f"must be <= {SWD_AMPLITUDE_CAP_DEG:g} deg, the regulation's cap on the SwD steering "
@@ -463,7 +481,8 @@ class SimulationConfig(_Model):
         30.0, gt=0, description="A run whose |body side slip| exceeds this has spun out [deg]."
     )
     spin_heading_deg: float = Field(
-        90.0, gt=0, description="An SwD run whose heading change exceeds this has spun out [deg]."
+        float(rad2deg(SPINOUT_HEADING_CHANGE_RAD)), gt=0,
+        description="An SwD run whose heading change exceeds this has spun out [deg].",
     )
     max_side_slip_abort_deg: float | None = Field(
         120.0,
@@ -514,21 +533,29 @@ class SimulationConfig(_Model):
 
 
 class SisConfig(_Model):
-    """Slowly increasing steer (49 CFR 571.126 S7.6): finds A, the handwheel angle at 0.3 g."""
+    """Slowly increasing steer (49 CFR 571.126 S7.6): finds A, the handwheel angle at 0.3 g
+    (defaults: the regulation's numbers, ``ivdc_bench.regulation.rules``)."""
 
     enabled: bool = Field(True, description="Whether the SIS runs.")
-    speed_kph: float = Field(80.0, gt=0, description="Entry speed, 80 +/- 2 km/h in S7.6 [km/h].")
-    steer_rate_deg_s: float = Field(13.5, gt=0, description="Handwheel ramp rate [deg/s].")
-    runs_per_direction: int = Field(3, ge=1, description="Runs to the left and to the right [-].")
+    speed_kph: float = Field(
+        _SIS_SPEED_KPH, gt=0,
+        description=f"Entry speed, {_SIS_SPEED_KPH:g} +/- {_SIS_SPEED_TOLERANCE_KPH:g} km/h in S7.6 [km/h].",
+    )
+    steer_rate_deg_s: float = Field(
+        float(rad2deg(SIS_STEER_RATE_RAD_S)), gt=0, description="Handwheel ramp rate [deg/s]."
+    )
+    runs_per_direction: int = Field(
+        SIS_RUNS_PER_DIRECTION, ge=1, description="Runs to the left and to the right [-]."
+    )
     ramp_duration_s: float = Field(8.0, gt=0, description="Length of the handwheel ramp [s].")
     settle_s: float = Field(
         1.5, ge=0, description="Straight-ahead time before the ramp starts [s]."
     )
     target_g: float = Field(
-        0.3, gt=0, description="Lateral acceleration at which A is taken [g]."
+        SIS_TARGET_G, gt=0, description="Lateral acceleration at which A is taken [g]."
     )
     fit_window_g: tuple[float, float] = Field(
-        (0.1, 0.375),
+        SIS_REGRESSION_WINDOW_G,
         description="Lateral-acceleration window of the regression of handwheel angle on lateral "
         "acceleration, [low, high] with 0 <= low < target_g < high [g].",
     )
@@ -560,12 +587,12 @@ class SisConfig(_Model):
 
 
 class SwdConfig(_Model):
-    """Sine with dwell (49 CFR 571.126 S7.9, criteria S5.2)."""
+    """Sine with dwell (49 CFR 571.126 S7.9, criteria S5.2); defaults: the regulation's numbers."""
 
     enabled: bool = Field(True, description="Whether the SwD series run.")
-    speed_kph: float = Field(80.0, gt=0, description="Entry speed before coasting [km/h].")
-    frequency_hz: float = Field(0.7, gt=0, description="Frequency of the sine [Hz].")
-    dwell_s: float = Field(0.5, ge=0, description="Dwell at the second peak [s].")
+    speed_kph: float = Field(_SWD_SPEED_KPH, gt=0, description="Entry speed before coasting [km/h].")
+    frequency_hz: float = Field(SWD_FREQUENCY_HZ, gt=0, description="Frequency of the sine [Hz].")
+    dwell_s: float = Field(SWD_DWELL_S, ge=0, description="Dwell at the second peak [s].")
     settle_s: float = Field(1.5, ge=0, description="Straight-ahead time before the steer [s].")
     post_steer_s: float = Field(
         2.5, gt=0, description="Recorded time after the completion of steer [s]."
@@ -589,7 +616,7 @@ class SwdConfig(_Model):
         None,
         min_length=1,
         description="Run exactly these handwheel amplitudes instead of the regulation series "
-        "1.5A, 2.0A, ...; each in (0, 300]; null = the regulation series [deg].",
+        f"1.5A, 2.0A, ...; each in (0, {SWD_AMPLITUDE_CAP_DEG:g}]; null = the regulation series [deg].",
     )
     longitudinal: Literal["coast", "hold"] = Field(
         "coast", description="Longitudinal driver: coast (the regulation) or hold speed_kph."
@@ -702,8 +729,8 @@ class AfsWeightStudy(_Model):
     enabled: bool = Field(True, description="Whether the study runs.")
     speed_kph: float = Field(120.0, gt=0, description="Speed held [km/h].")
     amplitude_deg: float = Field(600.0, gt=0, description="SwD handwheel amplitude [deg] (a study, not the regulation).")
-    frequency_hz: float = Field(0.7, gt=0, description="SwD frequency [Hz].")
-    dwell_s: float = Field(0.5, ge=0, description="SwD dwell [s].")
+    frequency_hz: float = Field(SWD_FREQUENCY_HZ, gt=0, description="SwD frequency [Hz].")
+    dwell_s: float = Field(SWD_DWELL_S, ge=0, description="SwD dwell [s].")
     settle_s: float = Field(1.5, ge=0, description="Straight driving before the steer [s].")
     post_steer_s: float = Field(3.0, gt=0, description="Run length after the steer [s].")
     weights_yaw: list[float] = Field(default_factory=lambda: [round(0.1 * i, 1) for i in range(11)],

@@ -33,16 +33,36 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..controller.references import side_slip_bound, stable_region_boundary
-from ..units import mps22g, rad2deg
+from ..regulation.rules import (
+    LATERAL_DISPLACEMENT_LIMIT_LIGHT_M,
+    LATERAL_DISPLACEMENT_TIME_S,
+    RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
+    SIS_REGRESSION_WINDOW_G,
+    SIS_SPEED_MPS,
+    SIS_TARGET_G,
+    YAW_RATIO_175_DELAY_S,
+    YAW_RATIO_175_LIMIT,
+    YAW_RATIO_1_DELAY_S,
+    YAW_RATIO_1_LIMIT,
+)
+from ..units import mps22g, mps2kph, rad2deg
 
 #: Largest number of points drawn per line.
 MAX_POINTS = 1000
 
 #: FMVSS 126 S5.2.1 / S5.2.2 limits of the yaw-rate ratios [%] (drawn as limit lines).
-RATIO_1_LIMIT_PCT = 35.0
-RATIO_175_LIMIT_PCT = 20.0
+RATIO_1_LIMIT_PCT = 100.0 * YAW_RATIO_1_LIMIT
+RATIO_175_LIMIT_PCT = 100.0 * YAW_RATIO_175_LIMIT
 #: FMVSS 126 S5.2.3 lateral displacement limit for vehicles of GVWR <= 3500 kg [m].
-DISPLACEMENT_LIMIT_M = 1.83
+DISPLACEMENT_LIMIT_M = LATERAL_DISPLACEMENT_LIMIT_LIGHT_M
+#: Labels of the evaluation instants (S5.2.1-S5.2.3): axis texts ("COS + 1.00 s") and markers ("COS+1.00").
+_COS_1 = f"COS + {YAW_RATIO_1_DELAY_S:.2f} s"
+_COS_175 = f"COS + {YAW_RATIO_175_DELAY_S:.2f} s"
+_BOS_DISP = f"BOS + {LATERAL_DISPLACEMENT_TIME_S:.2f} s"
+_COS_1_MARK = f"COS+{YAW_RATIO_1_DELAY_S:.2f}"
+_COS_175_MARK = f"COS+{YAW_RATIO_175_DELAY_S:.2f}"
+_BOS_DISP_MARK = f"BOS+{LATERAL_DISPLACEMENT_TIME_S:.2f}"
+_LIMITS_PCT = f"{RATIO_1_LIMIT_PCT:g} % / {RATIO_175_LIMIT_PCT:g} %"
 
 _RC = {
     "svg.fonttype": "none",
@@ -227,8 +247,8 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
         return _empty("no SIS runs")
     fig, axes = _new_figure(8.0, 4.6)
     ax = axes[0, 0]
-    lo = _num(rows["window_low_g"].iloc[0], 0.1)
-    hi = _num(rows["window_high_g"].iloc[0], 0.375)
+    lo = _num(rows["window_low_g"].iloc[0], SIS_REGRESSION_WINDOW_G[0])
+    hi = _num(rows["window_high_g"].iloc[0], SIS_REGRESSION_WINDOW_G[1])
     ax.axvspan(lo, hi, color="#0072B2", alpha=0.08, lw=0, label=f"fit window {lo:g}-{hi:g} g")
     ay_max = 0.0
     for i, r in enumerate(rows.to_dict("records")):
@@ -254,19 +274,20 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
                 label=f"fit: {slope:.4g} deg/g x |a_y| + {icpt:.3g} deg")
     a = _num(a_deg)
     if math.isfinite(a):
-        ax.axvline(0.3, color="#555555", lw=0.8, ls="-.")
-        ax.plot([0.3], [a], "o", ms=8, color="#B00020", zorder=6, label=f"A = {a:.1f} deg at 0.3 g")
-        ax.annotate(f"A = {a:.1f} deg", (0.3, a), xytext=(12, -18), textcoords="offset points",
+        ax.axvline(SIS_TARGET_G, color="#555555", lw=0.8, ls="-.")
+        ax.plot([SIS_TARGET_G], [a], "o", ms=8, color="#B00020", zorder=6, label=f"A = {a:.1f} deg at {SIS_TARGET_G:g} g")
+        ax.annotate(f"A = {a:.1f} deg", (SIS_TARGET_G, a), xytext=(12, -18), textcoords="offset points",
                     color="#B00020", fontsize=9, fontweight="bold")
     t = _num(thesis_a_deg)
     if math.isfinite(t):
-        ax.plot([0.3], [t], "D", ms=6, mfc="none", mec="#444444", zorder=6, label=f"thesis A = {t:.2f} deg")
+        ax.plot([SIS_TARGET_G], [t], "D", ms=6, mfc="none", mec="#444444", zorder=6, label=f"thesis A = {t:.2f} deg")
     ax.set_xlim(0.0, max(0.55, min(ay_max * 1.02, 1.2)) if ay_max else 0.55)
     top = [a * 2.2 if math.isfinite(a) else 0.0, t * 1.6 if math.isfinite(t) else 0.0]
     ax.set_ylim(0.0, max(top) if max(top) > 0 else None)
     ax.set_xlabel("lateral acceleration |a_y| [g]")
     ax.set_ylabel("handwheel angle |delta_H| [deg]")
-    ax.set_title("Slowly increasing steer: handwheel angle vs lateral acceleration (80 km/h)")
+    ax.set_title("Slowly increasing steer: handwheel angle vs lateral acceleration "
+                 f"({float(mps2kph(SIS_SPEED_MPS)):g} km/h)")
     ax.legend(loc="upper left", ncols=2)
     return fig
 
@@ -299,8 +320,8 @@ def _draw_swd_ratios(swd_rows):
     if df.empty:
         return _empty("no sine-with-dwell runs")
     fig, axes = _new_figure(8.0, 4.4, 1, 2, sharex=True, bottom=0.95, wgap=0.8)
-    panels = (("ratio_1_pct", RATIO_1_LIMIT_PCT, "yaw rate at COS + 1.00 s / peak [%]", "COS + 1.00 s"),
-              ("ratio_175_pct", RATIO_175_LIMIT_PCT, "yaw rate at COS + 1.75 s / peak [%]", "COS + 1.75 s"))
+    panels = (("ratio_1_pct", RATIO_1_LIMIT_PCT, f"yaw rate at {_COS_1} / peak [%]", _COS_1),
+              ("ratio_175_pct", RATIO_175_LIMIT_PCT, f"yaw rate at {_COS_175} / peak [%]", _COS_175))
     for ax, (col, limit, ylabel, title) in zip(axes[0], panels):
         vals = pd.to_numeric(df[col], errors="coerce")
         finite = vals[np.isfinite(vals)]
@@ -359,10 +380,11 @@ def _draw_swd_displacement(swd_rows, a_deg):
     xmax = float(np.nanmax(amps)) * 1.04 if len(amps) else 1.0
     a = _num(a_deg)
     if math.isfinite(a):
-        start = 5.0 * a
+        start = RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a
         if start < xmax:
             ax.axvspan(start, xmax, color="#009E73", alpha=0.08, lw=0,
-                       label=f"responsiveness applies (amplitude >= 5A = {start:.1f} deg)")
+                       label=f"responsiveness applies (amplitude >= {RESPONSIVENESS_MIN_AMPLITUDE_FACTOR:g}A = "
+                             f"{start:.1f} deg)")
         ax.axvline(start, color="#009E73", lw=0.8, ls=":")
     spin_labelled = False
     for i, vehicle, series, g in _series_groups(df):
@@ -379,8 +401,8 @@ def _draw_swd_displacement(swd_rows, a_deg):
     ax.set_xlim(0.0, xmax)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("handwheel amplitude [deg]")
-    ax.set_ylabel("lateral displacement at BOS + 1.07 s [m]")
-    ax.set_title("Responsiveness: lateral displacement of the CG at BOS + 1.07 s")
+    ax.set_ylabel(f"lateral displacement at {_BOS_DISP} [m]")
+    ax.set_title(f"Responsiveness: lateral displacement of the CG at {_BOS_DISP}")
     ax.legend(loc="lower right", ncols=2)
     return fig
 
@@ -410,10 +432,12 @@ def _draw_swd_run(ts, row, a_deg):
     bos, cos = _num(row.get("bos_s")), _num(row.get("cos_s"))
     marks = []
     if math.isfinite(bos):
-        marks += [(bos, "BOS", "#777777", "-"), (bos + 1.07, "BOS+1.07", "#009E73", "--")]
+        marks += [(bos, "BOS", "#777777", "-"),
+                  (bos + LATERAL_DISPLACEMENT_TIME_S, _BOS_DISP_MARK, "#009E73", "--")]
     if math.isfinite(cos):
-        marks += [(cos, "COS", "#777777", "-"), (cos + 1.0, "COS+1.00", "#B00020", "--"),
-                  (cos + 1.75, "COS+1.75", "#B00020", ":")]
+        marks += [(cos, "COS", "#777777", "-"),
+                  (cos + YAW_RATIO_1_DELAY_S, _COS_1_MARK, "#B00020", "--"),
+                  (cos + YAW_RATIO_175_DELAY_S, _COS_175_MARK, "#B00020", ":")]
     for tm, label, colour, ls in marks:
         for ax in (ax_hw, ax_r, ax_ay):
             ax.axvline(tm, color=colour, lw=0.9, ls=ls, alpha=0.9)
@@ -424,17 +448,17 @@ def _draw_swd_run(ts, row, a_deg):
         ax_r.plot([t_peak], [peak], "v" if peak < 0 else "^", ms=8, color="#B00020", zorder=6,
                   label=f"peak {peak:.3g} deg/s at {t_peak:.3g} s")
         if math.isfinite(cos):
-            for dt, key, frac, lab in ((1.0, "yaw_rate_cos_1_deg_s", RATIO_1_LIMIT_PCT, "35 %"),
-                                       (1.75, "yaw_rate_cos_175_deg_s", RATIO_175_LIMIT_PCT, "20 %")):
+            for dt, key, frac in ((YAW_RATIO_1_DELAY_S, "yaw_rate_cos_1_deg_s", RATIO_1_LIMIT_PCT),
+                                  (YAW_RATIO_175_DELAY_S, "yaw_rate_cos_175_deg_s", RATIO_175_LIMIT_PCT)):
                 val = _num(row.get(key))
                 ax_r.hlines(peak * frac / 100.0, cos + dt - 0.18, cos + dt + 0.18, colors="#B00020", lw=2.0)
                 if math.isfinite(val):
                     ax_r.plot([cos + dt], [val], "o", ms=5, color="#B00020", mfc="white", zorder=6)
-            ax_r.plot([], [], "o", ms=5, color="#B00020", mfc="white", label="yaw rate at COS+1.00 / +1.75")
-            ax_r.plot([], [], "-", lw=2.0, color="#B00020", label="limits 35 % / 20 % of the peak")
+            ax_r.plot([], [], "o", ms=5, color="#B00020", mfc="white", label=f"yaw rate at {_COS_1_MARK} / +{YAW_RATIO_175_DELAY_S:.2f}")
+            ax_r.plot([], [], "-", lw=2.0, color="#B00020", label=f"limits {_LIMITS_PCT} of the peak")
     disp = _num(row.get("displacement_m"))
     if math.isfinite(bos) and math.isfinite(disp):
-        ax_ay.text(bos + 1.07, 0.97, f" Y(BOS+1.07) = {disp:.3g} m", color="#009E73", fontsize=8,
+        ax_ay.text(bos + LATERAL_DISPLACEMENT_TIME_S, 0.97, f" Y({_BOS_DISP_MARK}) = {disp:.3g} m", color="#009E73", fontsize=8,
                    transform=ax_ay.get_xaxis_transform(), ha="left", va="top")
     ax_hw.set_ylabel("handwheel [deg]")
     ax_r.set_ylabel("yaw rate [deg/s]")
@@ -887,9 +911,9 @@ def study_cases(cases: dict, rows: dict | None, title: str, key: str) -> str:
 
 #: Robustness histograms: (column, limit, axis label, the limit's side that passes).
 ROBUSTNESS_HISTOGRAMS = (
-    ("max_ratio_1_pct", RATIO_1_LIMIT_PCT, "max ratio at COS + 1.00 s [%]", "below"),
-    ("max_ratio_175_pct", RATIO_175_LIMIT_PCT, "max ratio at COS + 1.75 s [%]", "below"),
-    ("min_displacement_m", DISPLACEMENT_LIMIT_M, "min Y(BOS + 1.07 s) [m]", "above"),
+    ("max_ratio_1_pct", RATIO_1_LIMIT_PCT, f"max ratio at {_COS_1} [%]", "below"),
+    ("max_ratio_175_pct", RATIO_175_LIMIT_PCT, f"max ratio at {_COS_175} [%]", "below"),
+    ("min_displacement_m", DISPLACEMENT_LIMIT_M, f"min Y({_BOS_DISP}) [m]", "above"),
 )
 #: Sampled parameters of the robustness study and their axis labels.
 ROBUSTNESS_PARAMETERS = (("mu", "road mu [-]"), ("payload_kg", "payload [kg]"),

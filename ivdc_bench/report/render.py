@@ -29,14 +29,28 @@ from markupsafe import Markup
 from .. import results
 from .. import thesis_values as tv
 from ..errors import ResultsError
+from ..regulation import rules
 from . import figures
 
 #: Default file name of the report inside a results directory.
 REPORT_NAME = "report.html"
 
-REGULATIONS = {
-    "fmvss126": "FMVSS 126 (49 CFR 571.126)",
-    "unece-r13h": "UN R13-H (ESC; same test as GTR 8 and FMVSS 126)",
+_T1 = f"{rules.YAW_RATIO_1_DELAY_S:.2f}"             # "1.00": the S5.2.1 instant after COS [s]
+_T175 = f"{rules.YAW_RATIO_175_DELAY_S:.2f}"         # "1.75": the S5.2.2 instant after COS [s]
+_TDISP = f"{rules.LATERAL_DISPLACEMENT_TIME_S:.2f}"  # "1.07": the S5.2.3 instant after BOS [s]
+
+#: The regulation's numbers as the report states them (display units: g, deg, %, s, m), from
+#: :mod:`ivdc_bench.regulation.rules`; the template reads them as ``rule.<name>``.
+RULE_TEXT = {
+    "target_g": f"{rules.SIS_TARGET_G:g}",
+    "resolution_deg": f"{rules.SIS_AMPLITUDE_RESOLUTION_DEG:g}",
+    "ratio_1_pct": f"{100.0 * rules.YAW_RATIO_1_LIMIT:g}",
+    "ratio_175_pct": f"{100.0 * rules.YAW_RATIO_175_LIMIT:g}",
+    "cos_1": f"COS + {rules.YAW_RATIO_1_DELAY_S:.2f} s",
+    "cos_175": f"COS + {rules.YAW_RATIO_175_DELAY_S:.2f} s",
+    "bos_disp": f"BOS + {rules.LATERAL_DISPLACEMENT_TIME_S:.2f} s",
+    "responsiveness_factor": f"{rules.RESPONSIVENESS_MIN_AMPLITUDE_FACTOR:g}",
+    "displacement_light_m": f"{rules.LATERAL_DISPLACEMENT_LIMIT_LIGHT_M:g}",
 }
 
 DASH = "\u2014"
@@ -142,7 +156,8 @@ def _verdict(summary: dict) -> dict:
                     f"runs pass, {unc.get('spin_outs', 0)} spin-out{'' if unc.get('spin_outs') == 1 else 's'}")
     return {
         "state": state, "label": label, "text": v.get("text", ""), "gated": gated,
-        "regulation": REGULATIONS.get(summary.get("regulation"), summary.get("regulation") or DASH),
+        "regulation": rules.REGULATIONS[summary["regulation"]].title
+        if summary.get("regulation") in rules.REGULATIONS else (summary.get("regulation") or DASH),
         "controller": c, "baseline": baseline,
         "afs_angle": fmt(c.get("afs_max_angle_deg")), "afs_rate": fmt(c.get("afs_max_rate_deg_s")),
         "weights": f"w_yaw {fmt(c.get('weight_yaw'))}, w_side_slip {fmt(c.get('weight_side_slip'))}",
@@ -161,13 +176,15 @@ def _sis(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         tables.get("sis_thesis", []), id="table-sis-thesis", row_class=lambda r: f"src-{r.get('source')}")
     rows = tables.get("sis", [])
     per_run = _table(
-        "SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at 0.3 g",
+        f"SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at "
+        f"{RULE_TEXT['target_g']} g",
         [("run", _g("run_id")), ("direction", _g("direction")), ("outcome", lambda r: _outcome_cell(r.get("outcome"))),
          ("max |a_y| [g]", _g("max_abs_ay_g")), ("slope [deg/g]", _g("slope_deg_per_g")),
          ("intercept [deg]", _g("intercept_deg")),
          ("fit window [g]", lambda r: f"{fmt(r.get('window_low_g'))}\u2013{fmt(r.get('window_high_g'))}"),
          ("fit points", _g("fit_points")), ("A, regression [deg]", _g("a_regression_deg")),
-         ("A, first crossing of 0.3 g [deg]", _g("a_threshold_deg")), ("t at 0.3 g [s]", _g("t_threshold_s")),
+         (f"A, first crossing of {RULE_TEXT['target_g']} g [deg]", _g("a_threshold_deg")),
+         (f"t at {RULE_TEXT['target_g']} g [s]", _g("t_threshold_s")),
          ("notes", _g("notes"))],
         rows, id="table-sis")
     runs = {}
@@ -188,11 +205,12 @@ _SWD_COLUMNS = [
     ("run", _g("run")), ("series", _g("series")), ("amplitude [deg]", _g("amplitude_deg")),
     ("amplitude / A", lambda r: Cell(fmt(r.get("amplitude_over_a"), 3), "num")),
     ("peak yaw rate [deg/s]", _g("peak_yaw_rate_deg_s")),
-    ("r(COS+1.00) [deg/s]", _g("yaw_rate_cos_1_deg_s")), ("r(COS+1.75) [deg/s]", _g("yaw_rate_cos_175_deg_s")),
-    ("Y(BOS+1.07) [m]", _g("displacement_m")),
-    ("ratio 1.00 [%]", _g("ratio_1_pct")), ("ratio 1.75 [%]", _g("ratio_175_pct")),
-    ("ratio 1.00 \u2264 35 %", lambda r: _pass_cell(r.get("pass_ratio_1"))),
-    ("ratio 1.75 \u2264 20 %", lambda r: _pass_cell(r.get("pass_ratio_175"))),
+    (f"r(COS+{_T1}) [deg/s]", _g("yaw_rate_cos_1_deg_s")), (f"r(COS+{_T175}) [deg/s]", _g("yaw_rate_cos_175_deg_s")),
+    (f"Y(BOS+{_TDISP}) [m]", _g("displacement_m")),
+    (f"ratio {_T1} [%]", _g("ratio_1_pct")), (f"ratio {_T175} [%]", _g("ratio_175_pct")),
+    (f"ratio {_T1} \u2264 {RULE_TEXT['ratio_1_pct']} %", lambda r: _pass_cell(r.get("pass_ratio_1"))),
+    (f"ratio {_T175} \u2264 {RULE_TEXT['ratio_175_pct']} %",
+     lambda r: _pass_cell(r.get("pass_ratio_175"))),
     ("respon\u00adsiveness", lambda r: _pass_cell(r.get("pass_responsiveness"), bool(r.get("responsiveness_applies")))),
     ("verdict", lambda r: _pass_cell(r.get("passed"))),
     ("outcome", lambda r: _outcome_cell(r.get("outcome"))),
@@ -258,9 +276,9 @@ def _swd(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     thesis = _table(
         "Table 5.1 beside ours: the thesis's 1.5A and 270 deg runs (counter-clockwise series)",
         [("source", _g("source")), ("case", _g("case")), ("amplitude [deg]", _g("amplitude_deg")),
-         ("peak yaw rate [deg/s]", _g("peak_yaw_rate_deg_s")), ("r(COS+1.00) [deg/s]", _g("yaw_rate_cos_1_deg_s")),
-         ("r(COS+1.75) [deg/s]", _g("yaw_rate_cos_175_deg_s")), ("Y(BOS+1.07) [m]", _g("displacement_m")),
-         ("ratio 1.00 [%]", _g("ratio_1_pct")), ("ratio 1.75 [%]", _g("ratio_175_pct")),
+         ("peak yaw rate [deg/s]", _g("peak_yaw_rate_deg_s")), (f"r(COS+{_T1}) [deg/s]", _g("yaw_rate_cos_1_deg_s")),
+         (f"r(COS+{_T175}) [deg/s]", _g("yaw_rate_cos_175_deg_s")), (f"Y(BOS+{_TDISP}) [m]", _g("displacement_m")),
+         (f"ratio {_T1} [%]", _g("ratio_1_pct")), (f"ratio {_T175} [%]", _g("ratio_175_pct")),
          ("run verdict", lambda r: _pass_cell(r.get("passed")) if r.get("source") != "thesis" else Cell(DASH, "na")),
          ("outcome", lambda r: _outcome_cell(r.get("outcome")))],
         tables.get("swd_thesis", []), id="table-swd-thesis", row_class=lambda r: f"src-{r.get('source')}")
@@ -278,7 +296,8 @@ def _swd(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
                           "figure": Markup(figures.swd_time_history(ts, r, a_deg))})
     limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
                  figures.DISPLACEMENT_LIMIT_M)
-    return {"swd": swd, "a": fmt(a_deg), "five_a": fmt(5 * a_deg if a_deg is not None else None),
+    return {"swd": swd, "a": fmt(a_deg),
+            "five_a": fmt(rules.RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a_deg if a_deg is not None else None),
             "n_amplitudes": len(swd.get("amplitudes_deg") or []),
             "amplitudes": fmt(swd.get("amplitudes_deg") or []), "vehicles": vehicles, "thesis_table": thesis,
             "ratio_figure": Markup(figures.swd_ratios(rows)),
@@ -497,8 +516,8 @@ _ROBUSTNESS_COLUMNS = [
     ("cornering-stiffness scale", _g("cornering_stiffness_scale")),
     ("peak-friction scale", _g("peak_friction_scale")), ("CG height offset [m]", _g("cg_height_offset_m")),
     ("A [deg]", _g("a_deg")), ("runs passed", lambda r: f"{fmt(r.get('runs_passed'))} of {fmt(r.get('runs'))}"),
-    ("spin-outs", _g("spin_outs")), ("max ratio 1.00 [%]", _g("max_ratio_1_pct")),
-    ("max ratio 1.75 [%]", _g("max_ratio_175_pct")), ("min Y(BOS+1.07) [m]", _g("min_displacement_m")),
+    ("spin-outs", _g("spin_outs")), (f"max ratio {_T1} [%]", _g("max_ratio_1_pct")),
+    (f"max ratio {_T175} [%]", _g("max_ratio_175_pct")), (f"min Y(BOS+{_TDISP}) [m]", _g("min_displacement_m")),
     ("utilisation", _g("utilisation")), ("verdict", lambda r: _pass_cell(r.get("passed"))),
     ("first failing run", lambda r: Cell(r.get("first_failing_run") or DASH, "" if r.get("first_failing_run") else "na")),
 ]
@@ -579,7 +598,7 @@ def _model_card(summary: dict):
         card.get("parameters", []), id="table-model-card",
         row_class=lambda r: "row-changed" if str(r.get("source", "")).startswith("set by") else "")
     calib = _table(
-        "Calibration checks of the plant (DESIGN.md section 4): ours beside the thesis's",
+        "Calibration checks of the plant (docs/model.md): ours beside the thesis's",
         [("check", _g("check")), ("ours", _g("ours")), ("thesis", _g("thesis")),
          ("result", lambda r: _holds_cell(r.get("holds")))],
         summary.get("calibration", []), id="table-calibration")
@@ -658,6 +677,7 @@ def build_context(run_dir) -> dict:
         "measured": _measured(summary),
         "provenance": _provenance(run_dir, manifest, summary),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
+        "rule": RULE_TEXT,
     }
     ctx["missing_notes"] = notes
     return ctx
