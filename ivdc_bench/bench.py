@@ -25,8 +25,8 @@ import pandas as pd
 from . import results
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
-from .executor import SerialExecutor
-from .simulation import resolve_engine
+from .sim.executor import SerialExecutor
+from . import _jit
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
@@ -49,11 +49,11 @@ def _write_runs(run_dir, procedure, response, executor):
 
 
 def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], None]] = None,
-              render_report: bool = True, executor=None, engine: str = "auto") -> dict:
+              render_report: bool = True, executor=None) -> dict:
     """Run every enabled procedure of ``loaded`` (a :class:`LoadedConfig`) into ``run_dir``.
 
-    ``executor`` (:mod:`ivdc_bench.executor`; default: this process) decides where the
-    simulations run; ``engine`` is the simulation engine (``auto``, ``numba``, ``numpy``).
+    ``executor`` (:mod:`ivdc_bench.sim.executor`; default: this process) decides where the
+    simulations run.
     Returns the summary dict (also written to ``run_dir/summary.json``).
     """
     cfg = loaded.config
@@ -72,9 +72,9 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         "config": loaded.resolved, "dt_s": cfg.simulation.dt_s,
         "controller_period_s": cfg.simulation.controller_period_s,
         "output_rate_hz": cfg.simulation.output_rate_hz,
-        "executor": executor.name, "jobs": executor.jobs, "engine": resolve_engine(engine),
+        "executor": executor.name, "jobs": executor.jobs, "kernels": "python (IVDC_NO_JIT)" if _jit.NO_JIT else "numba",
     })
-    ctx = context_from_config(cfg, executor=executor, engine=engine)
+    ctx = context_from_config(cfg, executor=executor)
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
                "controller": _controller_summary(cfg), "model_card": model_card(cfg),
                "tables": {}, "notes": []}

@@ -106,9 +106,7 @@ def cli():
               show_default=True, help="Run locally, or on a Dask distributed cluster.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Dask scheduler address (with --executor dask; default: a LocalCluster on this machine).")
-@click.option("--engine", type=click.Choice(["auto", "numba", "numpy"]), default="auto", show_default=True,
-              help="Simulation engine: numba (compiled), numpy (the reference), auto = numba if installed.")
-def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler, engine):
+def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler):
     """Run every procedure of CONFIG and write results, tables and the report.
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
@@ -128,7 +126,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
     progress = _Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
-    from .executor import make_executor
+    from .sim.executor import make_executor
 
     try:
         executor = make_executor(executor_kind, jobs, scheduler)
@@ -138,8 +136,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
         sys.exit(EXIT_USAGE)
     try:
         summary = _guarded(progress, lambda: run_bench(loaded, run_dir, progress=progress,
-                                                       render_report=not no_report, executor=executor,
-                                                       engine=engine))
+                                                       render_report=not no_report, executor=executor))
     finally:
         executor.close()
     v = summary["verdict"]

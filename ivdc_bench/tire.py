@@ -6,7 +6,10 @@ lateral force opposes it, ``Fy = -MF(alpha)``, so in the linear range ``Fy = -C_
 (thesis eqs. 3.3, 4.9, 4.10). The slip ratio is ``kappa = (omega*R - v_long) / |v_long|``;
 ``Fx > 0`` drives the wheel forward.
 
-Pure functions on numpy arrays; every argument broadcasts. Units in brackets.
+The equations are scalar kernels (:func:`ivdc_bench._jit.kernel`): one tire, one load, one
+slip; they read the tire's parameter record ``t`` (:func:`record`, fields :data:`FIELDS`).
+This module is the one place the tire model lives: changing the model is an edit of
+:func:`tire_forces` (and its helpers here), nothing else.
 
 References
 ----------
@@ -18,14 +21,17 @@ References
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import brentq
+
+from ._jit import kernel
+from .records import record_array
 
 
 class TireParams(NamedTuple):
-    """Parameters of one tire (all four tires share them).
+    """Parameters of one tire (all four tires share them); fields may be ``(n,)`` per-run arrays.
 
     nominal_load_n : Fz0 [N]
     p_ky1 : cornering stiffness per nominal load [1/rad]
@@ -57,11 +63,20 @@ def peak_argument(c: float, e: float) -> float:
     """B*x at which ``sin(C*atan(Bx - E*(Bx - atan(Bx))))`` peaks [-].
 
     The peak is where ``C*atan(phi) = pi/2``, i.e. ``phi = tan(pi/(2C))``; solve
-    ``u - E*(u - atan(u)) = phi`` for ``u = B*x`` (Pacejka [1] eq. 4.49). Valid for 1 < C < 2,
-    E <= 1.
+    ``u - E*(u - atan(u)) = phi`` for ``u = B*x`` (Pacejka [1] eq. 4.49) by bisection on
+    [1e-9, 1e3], where the left side increases monotonically for E <= 1. Valid for 1 < C < 2.
     """
-    phi = np.tan(np.pi / (2.0 * c))
-    return float(brentq(lambda u: u - e * (u - np.arctan(u)) - phi, 1e-9, 1e3))
+    phi = math.tan(math.pi / (2.0 * c))
+    lo, hi = 1e-9, 1e3
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid - e * (mid - math.atan(mid)) < phi:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-15 * hi:
+            break
+    return 0.5 * (lo + hi)
 
 
 def make_tire_params(
@@ -93,75 +108,145 @@ def make_tire_params(
     )
 
 
+#: Fields of the tire record (:func:`record`), SI.
+FIELDS = ("nominal_load_n", "ky_max_n_per_rad", "ky_peak_load_n", "c_y", "e_y", "p_kx1", "c_x", "e_x",
+          "load_sensitivity", "peak_friction_scale", "u_peak_y", "u_peak_x")
+
+
+def record(p: TireParams, n: int = 1) -> np.recarray:
+    """The ``(n,)`` parameter record of the tire, with its derived constants.
+
+    ``ky_max_n_per_rad`` = p_Ky1 Fz0 (the peak of the cornering stiffness over load) and
+    ``ky_peak_load_n`` = p_Ky2 Fz0 (the load where it peaks), eq. 4.E25 of [1].
+    """
+    fz0 = np.asarray(p.nominal_load_n, float)
+    return record_array({
+        "nominal_load_n": fz0, "ky_max_n_per_rad": np.asarray(p.p_ky1, float) * fz0,
+        "ky_peak_load_n": np.asarray(p.p_ky2, float) * fz0, "c_y": p.c_y, "e_y": p.e_y,
+        "p_kx1": p.p_kx1, "c_x": p.c_x, "e_x": p.e_x, "load_sensitivity": p.load_sensitivity,
+        "peak_friction_scale": p.peak_friction_scale, "u_peak_y": p.u_peak_y, "u_peak_x": p.u_peak_x,
+    }, n)
+
+
+@kernel
+def magic_formula_angle(bx, atan_bx, e):
+    """The angle of the Magic Formula, ``atan(Bx - E(Bx - atan Bx))``, given ``Bx`` and ``atan(Bx)``."""
+    return math.atan(bx - e * (bx - atan_bx))
+
+
+@kernel
+def magic_formula_of_angle(angle, c, d):
+    """The Magic Formula's value ``D sin(C angle)`` of its angle (:func:`magic_formula_angle`)."""
+    return d * math.sin(c * angle)
+
+
+@kernel
 def magic_formula(x, b, c, d, e):
     """Pacejka's Magic Formula ``D sin(C atan(Bx - E(Bx - atan Bx)))`` ([1] eq. 4.49)."""
     bx = b * x
-    return d * np.sin(c * np.arctan(bx - e * (bx - np.arctan(bx))))
+    return magic_formula_of_angle(magic_formula_angle(bx, math.atan(bx), e), c, d)
 
 
-def cornering_stiffness(fz_n, p: TireParams):
+@kernel
+def cornering_stiffness(fz_n, t):
     """Cornering stiffness of one tire [N/rad] at vertical load ``fz_n`` [N].
 
-    ``K_y = p_Ky1 * Fz0 * sin(2 atan(Fz / (p_Ky2 Fz0)))`` ([1] eq. 4.E25, camber terms
-    dropped), evaluated as the identical ``p_Ky1 Fz0 * 2u / (1 + u^2)`` with
-    ``u = Fz / (p_Ky2 Fz0)`` (``sin(2 atan u) = 2u / (1 + u^2)``: no transcendental call in the
-    per-step hot path). With the default vehicle it is 40 kN/rad at Fz0, the C_f = C_r of
-    Table 3.1.
+    ``K_y = p_Ky1 Fz0 sin(2 atan(Fz / (p_Ky2 Fz0)))`` ([1] eq. 4.E25, camber terms dropped),
+    evaluated as the identical ``p_Ky1 Fz0 * 2u / (1 + u^2)`` with ``u = Fz / (p_Ky2 Fz0)``
+    (``sin(2 atan u) = 2u / (1 + u^2)``: no transcendental call in the hot path).
     """
-    u = np.maximum(fz_n, 0.0) / (p.p_ky2 * p.nominal_load_n)
-    return p.p_ky1 * p.nominal_load_n * (2.0 * u / (1.0 + u * u))
+    u = max(fz_n, 0.0) / t.ky_peak_load_n
+    return t.ky_max_n_per_rad * (2.0 * u / (1.0 + u * u))
 
 
-def peak_friction(fz_n, mu_road, p: TireParams):
+@kernel
+def peak_friction(fz_n, mu_road, t):
     """Peak friction coefficient of one tire [-]: road mu, scaled, falling with load.
 
-    ``mu = mu_road * scale * (1 + load_sensitivity * (Fz - Fz0) / Fz0)`` ([1] eq. 4.E13 form).
+    ``mu = mu_road * scale * (1 + load_sensitivity * (Fz - Fz0) / Fz0)`` ([1] eq. 4.E13 form),
+    never below 5 % of the road's.
     """
-    dfz = (np.maximum(fz_n, 0.0) - p.nominal_load_n) / p.nominal_load_n
-    return mu_road * p.peak_friction_scale * np.maximum(1.0 + p.load_sensitivity * dfz, 0.05)
+    dfz = (max(fz_n, 0.0) - t.nominal_load_n) / t.nominal_load_n
+    return mu_road * t.peak_friction_scale * max(1.0 + t.load_sensitivity * dfz, 0.05)
 
 
-def tire_forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams):
-    """Longitudinal and lateral force of one tire [N] under combined slip.
+@kernel
+def longitudinal_slip_stiffness(fz_n, t):
+    """Initial slope dFx/dkappa of one tire [N] (the upper bound of the true slope)."""
+    return t.p_kx1 * max(fz_n, 0.0)
+
+
+#: Rows of the work array of :func:`tire_forces`, ``(N_WORK, n_tires)``.
+(_D, _KX, _KY, _KAPPA_M, _ALPHA_M, _S, _BX, _BY, _ATAN_X, _ATAN_Y) = range(10)
+N_WORK = 10
+
+
+@kernel
+def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
+    """Longitudinal and lateral forces of ``n`` tires [N] under combined slip, into ``fx_n``, ``fy_n``.
 
     Parameters
     ----------
-    kappa : slip ratio [-]
-    alpha_rad : slip angle [rad] (see the module's sign convention)
-    fz_n : vertical load [N] (negative = wheel lifted, treated as 0)
+    kappa : (n,) slip ratios [-]
+    alpha_rad : (n,) slip angles [rad] (see the module's sign convention)
+    fz_n : (n,) vertical loads [N] (negative = wheel lifted, treated as 0)
     mu_road : road friction coefficient [-]
-    p : :class:`TireParams`
+    t : the tire's parameter record (:func:`record`)
+    fx_n, fy_n : (n,) out: forces in the wheel frame [N]; ``fy_n = -C_alpha*alpha`` for small
+        slip (thesis eq. 3.3)
+    work : (N_WORK, n) scratch
 
-    Returns
-    -------
-    fx_n, fy_n : forces in the wheel frame [N]; ``fy_n = -C_alpha*alpha`` for small slip.
-
+    Magic Formula (:func:`magic_formula`, [1] eq. 4.49) with the load-dependent cornering
+    stiffness (:func:`cornering_stiffness`) and peak friction (:func:`peak_friction`).
     Combined slip by normalised slips: with the pure-slip peak slips ``kappa_m`` and
     ``alpha_m``, ``s = hypot(kappa/kappa_m, alpha/alpha_m)``; each force is its pure-slip
     curve evaluated at ``s`` times its share ``(slip/slip_m)/s``. The resultant stays inside
     the friction ellipse and each force keeps its linear slope at small slip.
+
+    The tires are evaluated stage by stage (all their slips, then all the arctangents, ...):
+    the same equations, but consecutive library calls are independent and overlap in the CPU.
     """
-    fz = np.maximum(fz_n, 0.0)
-    mu = peak_friction(fz, mu_road, p)
-    d = mu * fz
-    d_safe = np.maximum(d, 1e-6)
-    k_y = np.maximum(cornering_stiffness(fz, p), 1e-6)
-    k_x = np.maximum(p.p_kx1 * fz, 1e-6)
-    b_y = k_y / (p.c_y * d_safe)
-    b_x = k_x / (p.c_x * d_safe)
-    alpha_m = p.u_peak_y / b_y
-    kappa_m = p.u_peak_x / b_x
-    sx = kappa / kappa_m
-    sy = alpha_rad / alpha_m
-    s = np.sqrt(sx * sx + sy * sy)
-    small = s < 1e-9
-    s_safe = np.where(small, 1.0, s)
-    # Pure-slip curve at the combined slip, per unit normalised slip; linear limit for s -> 0.
-    fx_per_s = np.where(small, k_x * kappa_m, magic_formula(s_safe * kappa_m, b_x, p.c_x, d, p.e_x) / s_safe)
-    fy_per_s = np.where(small, k_y * alpha_m, magic_formula(s_safe * alpha_m, b_y, p.c_y, d, p.e_y) / s_safe)
-    return fx_per_s * sx, -fy_per_s * sy
+    n = fz_n.shape[0]
+    for i in range(n):
+        fz = max(fz_n[i], 0.0)
+        d = peak_friction(fz, mu_road, t) * fz
+        d_safe = max(d, 1e-6)
+        k_y = max(cornering_stiffness(fz, t), 1e-6)
+        k_x = max(t.p_kx1 * fz, 1e-6)
+        b_y = k_y / (t.c_y * d_safe)
+        b_x = k_x / (t.c_x * d_safe)
+        kappa_m = t.u_peak_x / b_x
+        alpha_m = t.u_peak_y / b_y
+        sx = kappa[i] / kappa_m
+        sy = alpha_rad[i] / alpha_m
+        s = math.sqrt(sx * sx + sy * sy)
+        work[_D, i], work[_KX, i], work[_KY, i] = d, k_x, k_y
+        work[_KAPPA_M, i], work[_ALPHA_M, i], work[_S, i] = kappa_m, alpha_m, s
+        # B x of the pure-slip curves at the combined slip s (x = s kappa_m, s alpha_m).
+        work[_BX, i] = b_x * s * kappa_m
+        work[_BY, i] = b_y * s * alpha_m
+    for i in range(n):
+        work[_ATAN_X, i] = math.atan(work[_BX, i])
+        work[_ATAN_Y, i] = math.atan(work[_BY, i])
+    for i in range(n):   # the pure-slip curves at the combined slip: their angles, ...
+        work[_ATAN_X, i] = magic_formula_angle(work[_BX, i], work[_ATAN_X, i], t.e_x)
+        work[_ATAN_Y, i] = magic_formula_angle(work[_BY, i], work[_ATAN_Y, i], t.e_y)
+    for i in range(n):   # ... then D sin(C angle) per unit combined slip, times the slip's share
+        s = work[_S, i]
+        if s < 1e-9:  # linear limit: the curves' initial slopes
+            fx_n[i] = work[_KX, i] * kappa[i]
+            fy_n[i] = -work[_KY, i] * alpha_rad[i]
+        else:
+            fx_n[i] = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i]) / s * (kappa[i] / work[_KAPPA_M, i])
+            fy_n[i] = -magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i]) / s * (alpha_rad[i] / work[_ALPHA_M, i])
 
 
-def longitudinal_slip_stiffness(fz_n, p: TireParams):
-    """Initial slope dFx/dkappa of one tire [N] (the upper bound of the true slope)."""
-    return p.p_kx1 * np.maximum(fz_n, 0.0)
+def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams):
+    """:func:`tire_forces` over broadcast arrays, for tables, plots and tests: ``(fx_n, fy_n)``
+    shaped as the broadcast arguments [N]. ``mu_road`` a float."""
+    k, a, f = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(kappa, alpha_rad, fz_n))
+    shape = k.shape
+    k, a, f = k.ravel(), a.ravel(), f.ravel()
+    fx, fy = np.empty_like(k), np.empty_like(k)
+    tire_forces(k, a, f, float(mu_road), record(p)[0], fx, fy, np.empty((N_WORK, k.size)))
+    return fx.reshape(shape), fy.reshape(shape)

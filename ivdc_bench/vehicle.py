@@ -2,7 +2,7 @@
 
 Degrees of freedom: longitudinal and lateral velocity, yaw, roll, and the spin of the four
 wheels; plus global position and heading for the trajectory. The plant is the thesis's 8-DOF
-model made complete enough to show what the homologation tests exist for (DESIGN.md s. 4):
+model made complete enough to show what the homologation tests exist for (``docs/model.md``):
 Magic Formula tires with combined slip and load sensitivity (:mod:`ivdc_bench.tire`),
 lateral and longitudinal load transfer (:mod:`ivdc_bench.load_transfer`), roll dynamics,
 brake and drive torque on each wheel.
@@ -15,7 +15,9 @@ the sprung mass's centre then sits ``-h_s*phi`` to the side of the roll axis.
 Wheel order everywhere: 0 = front left (LF), 1 = front right (RF), 2 = rear left (LR),
 3 = rear right (RR), as in the thesis's Appendix C.
 
-The state is a 2-D array ``(n_runs, N_STATES)``: a single run is a batch of one.
+:class:`VehicleParams` holds the parameters as the config gives them (SI; a field may be an
+``(n,)`` array of per-run values); :func:`record` turns them into the plant's parameter record
+with every derived constant computed once; :func:`rhs` is the right-hand side of one run.
 
 References
 ----------
@@ -25,11 +27,16 @@ References
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from . import driver, load_transfer
+from ._jit import kernel
+from .actuators import brake_lag_factor
 from .load_transfer import wheel_loads
+from .records import record_array
 from .tire import TireParams, longitudinal_slip_stiffness, tire_forces
 from .units import G
 
@@ -39,6 +46,14 @@ WHEELS = slice(W_FL, W_RR + 1)
 N_STATES = 12
 STATE_NAMES = ("vx", "vy", "yaw_rate", "roll", "roll_rate", "omega_fl", "omega_fr",
                "omega_rl", "omega_rr", "x", "y", "heading")
+
+# Derived outputs of :func:`rhs` (what the recorder and the next step need), by index.
+D_AX, D_AY, D_BETA, D_BETA_RATE = 0, 1, 2, 3
+D_ALPHA, D_FZ, D_FY = 4, 8, 12      # + wheel index
+N_DERIVED = 16
+# Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
+W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_FX, W_FY = range(8)
+N_WHEEL_ROWS = 8
 
 #: Below this speed [m/s] slips use it as denominator (low-speed guard of slip definitions).
 V_SLIP_FLOOR_MPS = 1.0
@@ -68,70 +83,11 @@ class VehicleParams(NamedTuple):
     rolling_resistance_coeff: float
     tire: TireParams
     brake_time_constant_s: float
+    brake_max_torque_nm: float
     max_power_w: float
     max_wheel_torque_nm: float
     front_torque_fraction: float
     speed_gain_n_per_mps: float
-
-
-class Inputs(NamedTuple):
-    """What acts on the plant during one step; arrays with a leading run dimension.
-
-    road_wheel_angle_rad : (n,) front road-wheel angle, both front wheels [rad]
-    brake_torque_nm : (n, 4) brake torque at each wheel, >= 0 [N*m]
-    drive_torque_nm : (n, 4) drive torque at each wheel [N*m]
-    mu : (n,) road friction coefficient [-]
-    ax_mps2, ay_mps2 : (n,) body accelerations of the previous step [m/s^2], used for the
-        quasi-static load transfer (one-step lag breaks the algebraic loop)
-    """
-
-    road_wheel_angle_rad: np.ndarray
-    brake_torque_nm: np.ndarray
-    drive_torque_nm: np.ndarray
-    mu: np.ndarray
-    ax_mps2: np.ndarray
-    ay_mps2: np.ndarray
-
-
-class Derived(NamedTuple):
-    """Quantities the right-hand side computes on the way (outputs, not states)."""
-
-    ax_mps2: np.ndarray        # (n,) longitudinal acceleration of the CG, v_x_dot - v_y r [m/s^2]
-    ay_mps2: np.ndarray        # (n,) lateral acceleration of the CG, v_y_dot + v_x r [m/s^2]
-    side_slip_rad: np.ndarray  # (n,) body side slip atan(v_y/v_x) [rad]
-    side_slip_rate_rad_s: np.ndarray  # (n,) its time derivative [rad/s]
-    slip_angle_rad: np.ndarray  # (n, 4)
-    slip_ratio: np.ndarray      # (n, 4)
-    fz_n: np.ndarray            # (n, 4)
-    fx_n: np.ndarray            # (n, 4) wheel-frame longitudinal tire forces
-    fy_n: np.ndarray            # (n, 4) wheel-frame lateral tire forces
-
-
-def per_wheel(value):
-    """A per-run parameter ((n,) array or float) shaped to broadcast against (n, 4) arrays."""
-    return np.asarray(value, float)[..., None] if np.ndim(value) else value
-
-
-def wheel_positions(p: VehicleParams):
-    """Contact-point coordinates in body axes [m]: (x_i, y_i), each shaped (4,) or (n, 4)."""
-    lf, lr, half = np.asarray(p.lf_m), np.asarray(p.lr_m), 0.5 * np.asarray(p.track_m)
-    x = np.stack(np.broadcast_arrays(lf, lf, -lr, -lr), axis=-1)
-    y = np.stack(np.broadcast_arrays(half, -half, half, -half), axis=-1)
-    return x, y
-
-
-class Geometry(NamedTuple):
-    """Constant quantities of a parameter set, computed once per simulation by :func:`geometry`."""
-
-    minv: np.ndarray   # (3, 3) or (n, 3, 3) inverse mass matrix
-    xi: np.ndarray     # (4,) or (n, 4) contact-point x [m]
-    yi: np.ndarray     # (4,) or (n, 4) contact-point y [m]
-
-
-def geometry(p: VehicleParams) -> Geometry:
-    """The :class:`Geometry` of ``p``."""
-    xi, yi = wheel_positions(p)
-    return Geometry(mass_matrix_inverse(p), xi, yi)
 
 
 def mass_matrix_inverse(p: VehicleParams):
@@ -155,117 +111,134 @@ def mass_matrix_inverse(p: VehicleParams):
     return np.linalg.inv(mm)
 
 
+def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
+    """The ``(n,)`` plant record: body constants, load transfer (:func:`load_transfer.fields`),
+    driver (:func:`driver.fields`) and brake actuator, each computed once.
+
+    Body fields: mass_kg, sprung_moment_kg_m (m_s h_s), sprung_moment_per_mass_m (m_s h_s / m),
+    minv_RC (the inverse mass matrix, row R, column C, of :func:`mass_matrix_inverse`), lf_m,
+    lr_m, half_track_m, wheel_radius_m, wheel_inertia_kgm2, rolling_resistance_coeff,
+    steering_ratio; brake: brake_lag_factor (per step of ``dt_s``), brake_max_torque_nm.
+    """
+    hs = np.asarray(p.cg_height_m, float) - np.asarray(p.roll_axis_height_m, float)
+    sprung_moment = np.asarray(p.sprung_mass_kg, float) * hs
+    minv = mass_matrix_inverse(p)
+    body = {
+        "mass_kg": p.mass_kg, "sprung_moment_kg_m": sprung_moment,
+        "sprung_moment_per_mass_m": sprung_moment / np.asarray(p.mass_kg, float),
+        **{f"minv_{a}{b}": minv[..., a, b] for a in range(3) for b in range(3)},
+        "lf_m": p.lf_m, "lr_m": p.lr_m, "half_track_m": 0.5 * np.asarray(p.track_m, float),
+        "wheel_radius_m": p.wheel_radius_m, "wheel_inertia_kgm2": p.wheel_inertia_kgm2,
+        "rolling_resistance_coeff": p.rolling_resistance_coeff, "steering_ratio": p.steering_ratio,
+        "brake_lag_factor": brake_lag_factor(dt_s, p.brake_time_constant_s),
+        "brake_max_torque_nm": p.brake_max_torque_nm,
+    }
+    return record_array({**load_transfer.fields(p), **driver.fields(p), **body}, n)
+
+
 def initial_state(n_runs: int, speed_mps, p: VehicleParams) -> np.ndarray:
-    """Straight-line state at ``speed_mps`` [m/s] with freely rolling wheels."""
+    """Straight-line state at ``speed_mps`` [m/s] with freely rolling wheels, ``(n_runs, N_STATES)``."""
     x = np.zeros((n_runs, N_STATES))
     x[:, VX] = speed_mps
     x[:, WHEELS] = (np.broadcast_to(speed_mps, (n_runs,)) / np.broadcast_to(p.wheel_radius_m, (n_runs,)))[:, None]
     return x
 
 
-def rhs(t, x, u: Inputs, p: VehicleParams, geom: Geometry):
-    """Right-hand side of the 8-DOF model, ``(t, x, u, params)`` order.
+@kernel
+def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, ax_prev_mps2, ay_prev_mps2, p, t, dx, jac, out, ws,
+        tire_work):
+    """Right-hand side of the 8-DOF model for one run (eqs. 3.4-3.8), written into ``dx``.
 
     Parameters
     ----------
-    t : time [s] (the model is time invariant; kept for the common signature)
-    x : (n, N_STATES) state, columns as the module constants
-    u : :class:`Inputs`
-    p : :class:`VehicleParams`
-    geom : :func:`geometry` of ``p`` (constant, computed once per simulation)
-
-    Returns
-    -------
-    dx : (n, N_STATES) time derivative of the state
-    jac_wheels : (n, 4) d(omega_dot)/d(omega) of each wheel [1/s], an upper bound used by the
+    x : (N_STATES,) state, columns as the module constants
+    road_wheel_angle_rad : front road-wheel angle, both front wheels (AFS correction included;
+        thesis section 4.6, no Ackermann); the rear wheels are not steered
+    brake_nm : (4,) brake torque at each wheel, >= 0 [N m]
+    drive_total_nm : total drive torque [N m], split by the driver's wheel shares
+    mu : road friction coefficient [-]
+    ax_prev_mps2, ay_prev_mps2 : body accelerations of the previous step [m/s^2], for the
+        quasi-static load transfer (the one-step lag breaks the algebraic loop)
+    p, t : the plant record (:func:`record`) and the tire record (:func:`ivdc_bench.tire.record`)
+    dx : (N_STATES,) out: time derivative of the state
+    jac : (4,) out: an upper bound of d(omega_dot)/d(omega) of each wheel [1/s], used by the
         linearly implicit step that keeps the stiff wheel spin stable at any step size
-    derived : :class:`Derived`
+    out : (N_DERIVED,) out: a_x, a_y, beta, beta_dot, slip angles, loads, lateral tire forces
+    ws, tire_work : scratch, ``(N_WHEEL_ROWS, 4)`` and ``(ivdc_bench.tire.N_WORK, 4)``
     """
-    vx, vy, r = x[:, VX], x[:, VY], x[:, R]
-    phi, phid = x[:, PHI], x[:, PHI_DOT]
-    omega = x[:, WHEELS]
-    psi = x[:, PSI]
-    xi, yi = geom.xi, geom.yi
-    radius = per_wheel(p.wheel_radius_m)
-
-    # Steer angle of each wheel: the AFS correction is already in the front road-wheel angle,
-    # both front wheels alike (thesis section 4.6; no Ackermann).
-    delta = np.zeros_like(omega)
-    delta[:, 0] = u.road_wheel_angle_rad
-    delta[:, 1] = u.road_wheel_angle_rad
-    cos_d, sin_d = np.cos(delta), np.sin(delta)
-
-    # Contact-point velocities in body axes, then in wheel axes.
-    v_bx = vx[:, None] - r[:, None] * yi
-    v_by = vy[:, None] + r[:, None] * xi
-    v_long = v_bx * cos_d + v_by * sin_d
-    v_lat = -v_bx * sin_d + v_by * cos_d
-    v_den = np.maximum(np.abs(v_long), V_SLIP_FLOOR_MPS)
-    alpha = np.arctan2(v_lat, v_den)                   # slip angle (eqs. 3.1-3.2, large-angle form)
-    kappa = (omega * radius - v_long) / v_den          # slip ratio
-
-    fz = wheel_loads(u.ax_mps2, u.ay_mps2, phi, phid, p)
-    fx_w, fy_w = tire_forces(kappa, alpha, fz, u.mu[:, None], p.tire)
-
-    # Tire forces in body axes and their resultants.
-    fx_b = fx_w * cos_d - fy_w * sin_d
-    fy_b = fx_w * sin_d + fy_w * cos_d
-    sum_fx = fx_b.sum(axis=1)
-    sum_fy = fy_b.sum(axis=1)
-    sum_mz = (xi * fy_b - yi * fx_b).sum(axis=1)
+    vx, vy, r = x[VX], x[VY], x[R]
+    phi, phid = x[PHI], x[PHI_DOT]
+    radius = p.wheel_radius_m
+    cos_f, sin_f = math.cos(road_wheel_angle_rad), math.sin(road_wheel_angle_rad)
+    wheel_loads(ax_prev_mps2, ay_prev_mps2, phi, phid, p, ws[W_FZ])
+    # Stage by stage over the four wheels (slips, then tire forces, then resultants): the same
+    # equations, but consecutive library calls are independent and overlap in the CPU.
+    for w in range(4):
+        # Contact-point velocity in body axes, then in wheel axes; slips (eqs. 3.1-3.2, large-angle form).
+        cos_d, sin_d = (cos_f, sin_f) if w < 2 else (1.0, 0.0)
+        v_bx = vx - r * (p.half_track_m if w % 2 == 0 else -p.half_track_m)
+        v_by = vy + r * (p.lf_m if w < 2 else -p.lr_m)
+        v_long = v_bx * cos_d + v_by * sin_d
+        v_den = max(abs(v_long), V_SLIP_FLOOR_MPS)
+        ws[W_VDEN, w] = v_den
+        ws[W_VLAT, w] = -v_bx * sin_d + v_by * cos_d
+        ws[W_KAPPA, w] = (x[W_FL + w] * radius - v_long) / v_den
+    for w in range(4):
+        ws[W_ALPHA, w] = math.atan2(ws[W_VLAT, w], ws[W_VDEN, w])
+        ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
+    tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_FX], ws[W_FY], tire_work)
+    sum_fx = 0.0
+    sum_fy = 0.0
+    sum_mz = 0.0
+    for w in range(4):
+        cos_d, sin_d = (cos_f, sin_f) if w < 2 else (1.0, 0.0)
+        fz, fx_w, fy_w = ws[W_FZ, w], ws[W_FX, w], ws[W_FY, w]
+        # Tire forces in body axes and their resultants.
+        fx_b = fx_w * cos_d - fy_w * sin_d
+        fy_b = fx_w * sin_d + fy_w * cos_d
+        sum_fx += fx_b
+        sum_fy += fy_b
+        sum_mz += (p.lf_m if w < 2 else -p.lr_m) * fy_b - (p.half_track_m if w % 2 == 0 else -p.half_track_m) * fx_b
+        # Eq. 3.8: wheel spin. Rolling resistance and brake torque oppose the spin and fade out
+        # smoothly through zero wheel speed (no chatter at standstill).
+        share = p.front_wheel_share if w < 2 else p.rear_wheel_share
+        smooth = ws[W_SMOOTH, w]
+        t_resist = brake_nm[w] + p.rolling_resistance_coeff * fz * radius
+        dx[W_FL + w] = (share * drive_total_nm - radius * fx_w - t_resist * smooth) / p.wheel_inertia_kgm2
+        # Upper bound of the wheel's self-coupling: tire slip stiffness plus the smoothed torques.
+        d_smooth = (1.0 - smooth * smooth) / OMEGA_SMOOTH_RAD_S
+        jac[w] = -(radius * radius * longitudinal_slip_stiffness(fz, t) / ws[W_VDEN, w]
+                   + t_resist * d_smooth) / p.wheel_inertia_kgm2
+        out[D_ALPHA + w] = ws[W_ALPHA, w]
+        out[D_FZ + w] = fz
+        out[D_FY + w] = fy_w
 
     m = p.mass_kg
-    ms = p.sprung_mass_kg
-    hs = p.cg_height_m - p.roll_axis_height_m
     # Eqs. 3.4, 3.5, 3.7 solved together for (v_y_dot, r_dot, phi_ddot).
     b_lat = sum_fy - m * vx * r
     b_yaw = sum_mz
-    b_roll = (ms * hs * vx * r + ms * G * hs * np.sin(phi)
+    b_roll = (p.sprung_moment_kg_m * (vx * r + G * math.sin(phi))
               - p.roll_stiffness_nm_per_rad * phi - p.roll_damping_nms_per_rad * phid)
-    mi = geom.minv
-    vy_dot = mi[..., 0, 0] * b_lat + mi[..., 0, 1] * b_yaw + mi[..., 0, 2] * b_roll
-    r_dot = mi[..., 1, 0] * b_lat + mi[..., 1, 1] * b_yaw + mi[..., 1, 2] * b_roll
-    phi_ddot = mi[..., 2, 0] * b_lat + mi[..., 2, 1] * b_yaw + mi[..., 2, 2] * b_roll
+    vy_dot = p.minv_00 * b_lat + p.minv_01 * b_yaw + p.minv_02 * b_roll
+    r_dot = p.minv_10 * b_lat + p.minv_11 * b_yaw + p.minv_12 * b_roll
+    phi_ddot = p.minv_20 * b_lat + p.minv_21 * b_yaw + p.minv_22 * b_roll
     # Eq. 3.6: longitudinal motion.
-    vx_dot = sum_fx / m + vy * r - (ms * hs / m) * r * phid
+    vx_dot = sum_fx / m + vy * r - p.sprung_moment_per_mass_m * r * phid
 
-    # Eq. 3.8: wheel spin. Rolling resistance and brake torque oppose the spin and fade out
-    # smoothly through zero wheel speed (no chatter at standstill).
-    iw = per_wheel(p.wheel_inertia_kgm2)
-    fr = per_wheel(p.rolling_resistance_coeff)
-    smooth = np.tanh(omega / OMEGA_SMOOTH_RAD_S)
-    t_resist = (u.brake_torque_nm + fr * fz * radius) * smooth
-    omega_dot = (u.drive_torque_nm - radius * fx_w - t_resist) / iw
-    # Upper bound of the wheel's self-coupling: tire slip stiffness plus the smoothed torques.
-    d_smooth = (1.0 - smooth * smooth) / OMEGA_SMOOTH_RAD_S
-    jac_wheels = -(radius * radius * longitudinal_slip_stiffness(fz, p.tire) / v_den
-                   + (u.brake_torque_nm + fr * fz * radius) * d_smooth) / iw
+    cos_psi, sin_psi = math.cos(x[PSI]), math.sin(x[PSI])
+    dx[VX] = vx_dot
+    dx[VY] = vy_dot
+    dx[R] = r_dot
+    dx[PHI] = phid
+    dx[PHI_DOT] = phi_ddot
+    dx[X] = vx * cos_psi - vy * sin_psi
+    dx[Y] = vx * sin_psi + vy * cos_psi
+    dx[PSI] = r
 
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    dx = np.empty_like(x)
-    dx[:, VX] = vx_dot
-    dx[:, VY] = vy_dot
-    dx[:, R] = r_dot
-    dx[:, PHI] = phid
-    dx[:, PHI_DOT] = phi_ddot
-    dx[:, WHEELS] = omega_dot
-    dx[:, X] = vx * cpsi - vy * spsi
-    dx[:, Y] = vx * spsi + vy * cpsi
-    dx[:, PSI] = r
-
-    speed2 = np.maximum(vx * vx + vy * vy, 1e-6)
-    derived = Derived(
-        ax_mps2=vx_dot - vy * r,
-        ay_mps2=vy_dot + vx * r,
-        side_slip_rad=np.arctan2(vy, vx),
-        side_slip_rate_rad_s=(vx * vy_dot - vy * vx_dot) / speed2,
-        slip_angle_rad=alpha,
-        slip_ratio=kappa,
-        fz_n=fz,
-        fx_n=fx_w,
-        fy_n=fy_w,
-    )
-    return dx, jac_wheels, derived
+    out[D_AX] = vx_dot - vy * r
+    out[D_AY] = vy_dot + vx * r
+    out[D_BETA] = math.atan2(vy, vx)
+    out[D_BETA_RATE] = (vx * vy_dot - vy * vx_dot) / max(vx * vx + vy * vy, 1e-6)
 
 
 def params_from_config(v) -> VehicleParams:
@@ -297,6 +270,7 @@ def params_from_config(v) -> VehicleParams:
             t.longitudinal_shape_c, t.longitudinal_curvature_e, t.load_sensitivity,
             t.peak_friction_scale),
         brake_time_constant_s=v.brake.time_constant_s,
+        brake_max_torque_nm=v.brake.max_torque_nm,
         max_power_w=v.powertrain.max_power_w,
         max_wheel_torque_nm=v.powertrain.max_wheel_torque_nm,
         front_torque_fraction=v.powertrain.front_torque_fraction,

@@ -20,7 +20,7 @@ sys.path.insert(0, str(REPO))
 from ivdc_bench import maneuvers  # noqa: E402
 from ivdc_bench.config import load_config  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config, make_batch, task  # noqa: E402
-from ivdc_bench.executor import run_task  # noqa: E402
+from ivdc_bench.sim.executor import run_task  # noqa: E402
 from ivdc_bench.units import DEG, KPH  # noqa: E402
 
 #: Signals kept in a golden trace (SI names of ivdc_bench.simulation.SIGNALS).

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from ivdc_bench.tire import (cornering_stiffness, magic_formula, make_tire_params, peak_argument,
-                             peak_friction, tire_forces)
+from ivdc_bench._jit import elementwise
+from ivdc_bench.tire import (cornering_stiffness, forces, magic_formula, make_tire_params, peak_argument,
+                             peak_friction, record)
 
 
 @pytest.fixture
@@ -12,33 +13,47 @@ def tire(vehicle):
     return vehicle.tire
 
 
-def test_cornering_stiffness_at_nominal_load_is_the_controllers_40_kN(tire):
+@pytest.fixture
+def rec(tire):
+    """The tire's parameter record, as the kernels read it."""
+    return record(tire)[0]
+
+
+def test_cornering_stiffness_at_nominal_load_is_the_controllers_40_kN(tire, rec):
     # p_Ky1 * Fz0 * sin(2 atan(1/2)) = 15.6 * 3200 * 0.8
-    assert cornering_stiffness(tire.nominal_load_n, tire) == pytest.approx(15.6 * 3200 * 0.8, rel=1e-12)
-    assert cornering_stiffness(tire.nominal_load_n, tire) == pytest.approx(40000, rel=0.01)
+    assert cornering_stiffness(tire.nominal_load_n, rec) == pytest.approx(15.6 * 3200 * 0.8, rel=1e-12)
+    assert cornering_stiffness(tire.nominal_load_n, rec) == pytest.approx(40000, rel=0.01)
 
 
-def test_lateral_slope_at_zero_slip_is_minus_cornering_stiffness(tire):
+def test_cornering_stiffness_is_the_sin_2_atan_curve_of_load(tire, rec):
+    """Pacejka eq. 4.E25: K_y = p_Ky1 Fz0 sin(2 atan(Fz / (p_Ky2 Fz0))), peak p_Ky1 Fz0 at p_Ky2 Fz0."""
+    fz = np.array([500.0, 2000.0, 3200.0, 6400.0, 9000.0])
+    want = tire.p_ky1 * tire.nominal_load_n * np.sin(2 * np.arctan(fz / (tire.p_ky2 * tire.nominal_load_n)))
+    assert elementwise(cornering_stiffness, fz, rec) == pytest.approx(want, rel=1e-12)
+    assert cornering_stiffness(tire.p_ky2 * tire.nominal_load_n, rec) == pytest.approx(tire.p_ky1 * tire.nominal_load_n)
+
+
+def test_lateral_slope_at_zero_slip_is_minus_cornering_stiffness(tire, rec):
     fz = np.array([2000.0, 3200.0, 4500.0])
     a = 1e-5
-    _, fy = tire_forces(0.0, a, fz, 0.9, tire)
-    assert np.allclose(fy / a, -cornering_stiffness(fz, tire), rtol=1e-4)
+    _, fy = forces(0.0, a, fz, 0.9, tire)
+    assert np.allclose(fy / a, -elementwise(cornering_stiffness, fz, rec), rtol=1e-4)
 
 
 def test_longitudinal_slope_at_zero_slip(tire):
     fz = np.array([2000.0, 3200.0, 4500.0])
-    fx, _ = tire_forces(1e-6, 0.0, fz, 0.9, tire)
+    fx, _ = forces(1e-6, 0.0, fz, 0.9, tire)
     assert np.allclose(fx / 1e-6, tire.p_kx1 * fz, rtol=1e-4)
 
 
-def test_pure_lateral_peak_is_mu_fz_at_the_predicted_slip(tire):
+def test_pure_lateral_peak_is_mu_fz_at_the_predicted_slip(tire, rec):
     fz = tire.nominal_load_n  # no load-sensitivity change at Fz0
     mu = 0.9
     alpha = np.linspace(0, 0.6, 60001)
-    _, fy = tire_forces(0.0, alpha, fz, mu, tire)
+    _, fy = forces(0.0, alpha, fz, mu, tire)
     i = np.argmax(-fy)
     assert -fy[i] == pytest.approx(mu * fz, rel=1e-6)
-    b = cornering_stiffness(fz, tire) / (tire.c_y * mu * fz)
+    b = cornering_stiffness(fz, rec) / (tire.c_y * mu * fz)
     assert alpha[i] == pytest.approx(tire.u_peak_y / b, abs=2e-5)
 
 
@@ -52,25 +67,25 @@ def test_peak_argument_solves_the_peak_condition():
         assert c * np.arctan(u - e * (u - np.arctan(u))) == pytest.approx(np.pi / 2, abs=1e-10)
 
 
-def test_load_sensitivity_lowers_peak_friction(tire):
-    assert peak_friction(2 * tire.nominal_load_n, 1.0, tire) == pytest.approx(1 + tire.load_sensitivity)
-    assert peak_friction(tire.nominal_load_n, 0.7, tire) == pytest.approx(0.7)
+def test_load_sensitivity_lowers_peak_friction(tire, rec):
+    assert peak_friction(2 * tire.nominal_load_n, 1.0, rec) == pytest.approx(1 + tire.load_sensitivity)
+    assert peak_friction(tire.nominal_load_n, 0.7, rec) == pytest.approx(0.7)
 
 
-def test_combined_slip_stays_inside_the_friction_circle(tire):
+def test_combined_slip_stays_inside_the_friction_circle(tire, rec):
     k, a = np.meshgrid(np.linspace(-1, 1, 81), np.linspace(-0.8, 0.8, 81))
     fz = 3500.0
-    fx, fy = tire_forces(k, a, fz, 0.9, tire)
-    mu = peak_friction(fz, 0.9, tire)
+    fx, fy = forces(k, a, fz, 0.9, tire)
+    mu = peak_friction(fz, 0.9, rec)
     assert np.all(np.hypot(fx, fy) <= mu * fz * (1 + 1e-9))
     # Braking reduces the lateral force at a given slip angle.
-    _, fy_pure = tire_forces(0.0, 0.05, fz, 0.9, tire)
-    _, fy_comb = tire_forces(-0.1, 0.05, fz, 0.9, tire)
+    _, fy_pure = forces(0.0, 0.05, fz, 0.9, tire)
+    _, fy_comb = forces(-0.1, 0.05, fz, 0.9, tire)
     assert abs(fy_comb) < abs(fy_pure)
 
 
 def test_lifted_wheel_has_no_force(tire):
-    fx, fy = tire_forces(0.1, 0.1, -50.0, 0.9, tire)
+    fx, fy = forces(0.1, 0.1, -50.0, 0.9, tire)
     assert fx == 0 and fy == 0
 
 

@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
-from ivdc_bench import simulation as sim
+from ivdc_bench import tire
+from ivdc_bench import vehicle as veh
 from ivdc_bench.controller.references import desired_side_slip, desired_yaw_rate
 from ivdc_bench.load_transfer import static_axle_loads, wheel_loads
+from ivdc_bench.sim import simulate as sim
 from ivdc_bench.tire import cornering_stiffness
 from ivdc_bench.units import DEG, G, KPH
 
@@ -29,7 +31,8 @@ def test_small_steer_yaw_rate_gain_matches_bicycle_eq_4_3(vehicle, controller_fa
     res = _run(vehicle, controller_factory, _ramp(hw), speed_kph, 8.0)
     run = res.run(0)
     fz_f, fz_r = static_axle_loads(vehicle)
-    cf, cr = cornering_stiffness(fz_f, vehicle.tire), cornering_stiffness(fz_r, vehicle.tire)
+    t = tire.record(vehicle.tire)[0]
+    cf, cr = cornering_stiffness(fz_f, t), cornering_stiffness(fz_r, t)
     vx = run["vx_mps"][-1]
     delta = hw / vehicle.steering_ratio
     expected_r = desired_yaw_rate(delta, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
@@ -45,13 +48,34 @@ def test_steering_ratio_is_handwheel_over_road_wheel(vehicle, controller_factory
     assert run["handwheel_rad"][-1] / run["road_wheel_rad"][-1] == pytest.approx(vehicle.steering_ratio)
 
 
-def test_free_rolling_keeps_slip_ratio_near_zero(vehicle):
-    from ivdc_bench import vehicle as veh
+def _rhs(vehicle, x, delta=0.0, brake=(0.0, 0.0, 0.0, 0.0), drive=0.0, mu=0.9, ax=0.0, ay=0.0):
+    """The plant's right-hand side at state ``x``: (dx, jac, derived outputs, wheel rows)."""
+    dx, jac, out = np.empty(veh.N_STATES), np.empty(4), np.empty(veh.N_DERIVED)
+    ws = np.empty((veh.N_WHEEL_ROWS, 4))
+    veh.rhs(x, delta, np.array(brake, float), drive, mu, ax, ay, veh.record(vehicle, 1, 1e-3)[0],
+            tire.record(vehicle.tire)[0], dx, jac, out, ws, np.empty((tire.N_WORK, 4)))
+    return dx, jac, out, ws
 
-    x = veh.initial_state(1, 80 * KPH, vehicle)
-    u = veh.Inputs(np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.full(1, 0.9), np.zeros(1), np.zeros(1))
-    _, _, d = veh.rhs(0.0, x, u, vehicle, veh.geometry(vehicle))
-    assert np.all(np.abs(d.slip_ratio) < 1e-12)
+
+def test_free_rolling_keeps_slip_ratio_near_zero(vehicle):
+    x = veh.initial_state(1, 80 * KPH, vehicle)[0]
+    dx, _, out, ws = _rhs(vehicle, x)
+    assert np.all(np.abs(ws[veh.W_KAPPA]) < 1e-12)
+    assert np.all(np.abs(out[veh.D_ALPHA:veh.D_ALPHA + 4]) < 1e-12)
+    # Straight at 80 km/h: no lateral or yaw acceleration, rolling resistance slows the wheels.
+    assert dx[veh.VY] == 0.0 and dx[veh.R] == 0.0 and np.all(dx[veh.WHEELS] < 0)
+
+
+def test_steady_state_yaw_moment_balance(vehicle):
+    """At a constant left-turn yaw rate with the bicycle's steer and side slip, the lateral
+    forces nearly balance m v_x r and the yaw moment is near zero (eqs. 3.4-3.5)."""
+    vx, r = 22.0, 0.1
+    x = veh.initial_state(1, vx, vehicle)[0]
+    x[veh.R] = r
+    delta = (vehicle.lf_m + vehicle.lr_m) * r / vx     # kinematic steer; small residual moment
+    dx, _, out, _ = _rhs(vehicle, x, delta=delta, ay=vx * r)
+    assert out[veh.D_AY] == pytest.approx(dx[veh.VY] + vx * r)
+    assert out[veh.D_BETA] == 0.0
 
 
 def test_coast_down_without_steering_stays_straight(vehicle, controller_factory):
@@ -82,18 +106,33 @@ def test_sign_convention_left_turn(vehicle, controller_factory):
     assert run["fz_rf_n"][-1] > run["fz_lf_n"][-1] and run["fz_rr_n"][-1] > run["fz_lr_n"][-1]
 
 
+def _loads(vehicle, ax, ay, phi, phi_dot):
+    fz = np.empty(4)
+    wheel_loads(ax, ay, phi, phi_dot, veh.record(vehicle, 1, 1e-3)[0], fz)
+    return fz
+
+
 def test_static_loads_sum_to_weight(vehicle):
-    fz = wheel_loads(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), vehicle)
+    fz = _loads(vehicle, 0.0, 0.0, 0.0, 0.0)
     assert fz.sum() == pytest.approx(vehicle.mass_kg * G)
+    assert fz[:2] == pytest.approx([static_axle_loads(vehicle)[0]] * 2)
 
 
 def test_load_transfer_conserves_weight_and_splits_by_roll_stiffness(vehicle):
-    ay, phi = np.array([4.0]), np.array([0.03])
-    fz = wheel_loads(np.array([-2.0]), ay, phi, np.zeros(1), vehicle)
+    ay, phi = 4.0, 0.03
+    fz = _loads(vehicle, -2.0, ay, phi, 0.0)
     assert fz.sum() == pytest.approx(vehicle.mass_kg * G)
     # Braking moves load forward by m h a_x / L.
-    front_gain = fz[0, :2].sum() - 2 * static_axle_loads(vehicle)[0]
+    front_gain = fz[:2].sum() - 2 * static_axle_loads(vehicle)[0]
     assert front_gain == pytest.approx(vehicle.mass_kg * vehicle.cg_height_m * 2.0 / (vehicle.lf_m + vehicle.lr_m))
+    # Lateral transfer (Gillespie ch. 8): the roll moment splits by the front share, the
+    # geometric part at the roll-axis height, the unsprung part at the wheel centre.
+    v = vehicle
+    L = v.lf_m + v.lr_m
+    m_roll = v.roll_stiffness_nm_per_rad * phi
+    want_f = (v.roll_stiffness_front_fraction * m_roll + v.sprung_mass_kg * v.lr_m / L * v.roll_axis_height_m * ay
+              + 0.5 * (v.mass_kg - v.sprung_mass_kg) * v.wheel_radius_m * ay) / v.track_m
+    assert (fz[1] - fz[0]) / 2 == pytest.approx(want_f)
 
 
 def test_batch_equals_single_runs(vehicle, controller_factory):

@@ -14,31 +14,31 @@ the mean front road-wheel angle (``u2``). Torque magnitudes are ``|.|`` as in ``
 Wheel order LF, RF, LR, RR as :mod:`ivdc_bench.vehicle`.
 """
 
-import numpy as np
+import math
+
+from .._jit import kernel
 
 
-def brake_torques(oversteer_measure, steer_direction, yaw_moment_nm, road_wheel_angle_rad,
-                  track_m, lf_m, wheel_radius_m):
-    """Brake torque command of each wheel [N*m], shaped (n, 4).
+@kernel
+def brake_torques(oversteer_measure, yaw_moment_nm, road_wheel_angle_rad, half_track_m, lf_m,
+                  wheel_radius_m, max_torque_nm):
+    """Brake torque command of each wheel [N m]: ``(lf, rf, lr, rr)``, each at most ``max_torque_nm``.
 
     Parameters
     ----------
-    oversteer_measure : (n,) ``|r| - |r_desired|`` [rad/s] (> 0 oversteer, < 0 understeer)
-    steer_direction : (n,) mean front road-wheel angle or its sign (> 0 left turn)
-    yaw_moment_nm : (n,) corrective yaw moment M_DYC* [N*m]
-    road_wheel_angle_rad : (n,) mean front road-wheel angle delta_w [rad] (eqs. 4.32-4.33)
+    oversteer_measure : ``|r| - |r_desired|`` [rad/s] (> 0 oversteer, < 0 understeer)
+    yaw_moment_nm : corrective yaw moment M_DYC* [N m]
+    road_wheel_angle_rad : mean front road-wheel angle delta_w [rad]; its sign is the turn
+        direction (Appendix C) and it sets the front lever arm (eqs. 4.32-4.33)
+    half_track_m, lf_m, wheel_radius_m : the controller model's d/2, l_f and R_w [m]
     """
-    # Eqs. 4.32-4.33: front-wheel lever arm of a braking force on a steered wheel.
-    lever_front = 0.5 * track_m * np.cos(road_wheel_angle_rad) - lf_m * np.sin(road_wheel_angle_rad)
-    t_over = np.abs(wheel_radius_m / lever_front * yaw_moment_nm)
-    t_under = np.abs(2.0 * wheel_radius_m / track_m * yaw_moment_nm)  # eqs. 4.30-4.31
-    over = oversteer_measure > 0
-    under = oversteer_measure < 0
-    left = steer_direction > 0
-    right = steer_direction < 0
-    out = np.zeros(np.shape(yaw_moment_nm) + (4,))
-    out[:, 0] = np.where(over & right, t_over, 0.0)   # LF: oversteer, right turn (eq. 4.33)
-    out[:, 1] = np.where(over & left, t_over, 0.0)    # RF: oversteer, left turn (eq. 4.32)
-    out[:, 2] = np.where(under & left, t_under, 0.0)  # LR: understeer, left turn (eq. 4.30)
-    out[:, 3] = np.where(under & right, t_under, 0.0)  # RR: understeer, right turn (eq. 4.31)
-    return out
+    lever_front = half_track_m * math.cos(road_wheel_angle_rad) - lf_m * math.sin(road_wheel_angle_rad)
+    t_over = min(abs(wheel_radius_m / lever_front * yaw_moment_nm), max_torque_nm)   # eqs. 4.32-4.33
+    t_under = min(abs(wheel_radius_m / half_track_m * yaw_moment_nm), max_torque_nm)  # eqs. 4.30-4.31
+    left = road_wheel_angle_rad > 0.0
+    right = road_wheel_angle_rad < 0.0
+    if oversteer_measure > 0.0:
+        return (t_over if right else 0.0), (t_over if left else 0.0), 0.0, 0.0     # LF (4.33), RF (4.32)
+    if oversteer_measure < 0.0:
+        return 0.0, 0.0, (t_under if left else 0.0), (t_under if right else 0.0)   # LR (4.30), RR (4.31)
+    return 0.0, 0.0, 0.0, 0.0

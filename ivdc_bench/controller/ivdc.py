@@ -1,4 +1,4 @@
-"""The integrated vehicle dynamics controller: one ECU step, batched over runs.
+"""The integrated vehicle dynamics controller: its parameters and one ECU step of one run.
 
 Wires the pieces of thesis chapter 4 in the order of its block diagram (Fig. 4.7):
 measurements -> road-wheel estimate (Fig. 3.4) -> side-slip estimator (4.1-4.2) -> targets
@@ -6,17 +6,20 @@ measurements -> road-wheel estimate (Fig. 3.4) -> side-slip estimator (4.1-4.2) 
 4.16-4.18, NFTSM yaw 4.22-4.24, blend 4.36 or 5.2) and DYC (NFTSM side slip 4.28-4.29,
 threshold, wheel selection 4.30-4.33), integrated by 4.34.
 
-The controller sees only :class:`Measurements`. Its outputs are commands; whether they act on
+The controller sees only what a car measures. Its outputs are commands; whether they act on
 the plant is the simulation's business (``actuate_afs`` / ``actuate_dyc`` per run, false in
 "observe only" runs, which still compute everything as the thesis's reference rows do).
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from .._jit import elementwise, kernel
+from ..records import record_array
 from ..units import DEG
 from . import references as ref
 from . import sliding_mode as smc
@@ -71,124 +74,153 @@ class ControllerParams(NamedTuple):
     mu_estimate: np.ndarray      # (n,) the friction the ECU assumes (bounds 4.6-4.7)
 
 
-class Measurements(NamedTuple):
-    """What the ECU reads: the car's sensors, ``(n,)`` arrays, SI."""
-
-    handwheel_rad: np.ndarray
-    yaw_rate_rad_s: np.ndarray
-    ay_mps2: np.ndarray
-    vx_mps: np.ndarray
+#: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
+GAIN_FIELDS = ("yaw_alpha", "yaw_beta", "yaw_gamma1", "yaw_gamma2", "yaw_k1", "yaw_k2",
+               "ss_alpha", "ss_beta", "ss_gamma", "ss_k",
+               "dyc_alpha", "dyc_beta", "dyc_gamma1", "dyc_gamma2", "dyc_k1", "dyc_k2")
 
 
-class ControllerState(NamedTuple):
-    """The ECU's memory, ``(n,)`` arrays."""
+def record(p: ControllerParams, n: int) -> np.recarray:
+    """The ``(n,)`` parameter record of the ECU.
 
-    side_slip_est_rad: np.ndarray    # integral of eq. 4.1 (eq. 4.2)
-    yaw_angle_err_rad: np.ndarray    # psi_err = integral of (r - r_desired) (eq. 4.21)
-    itsm_integral: np.ndarray        # the integral of eq. 4.16
-    side_slip_des_prev_rad: np.ndarray  # for the rate of the desired side slip
-    correction_prev_rad: np.ndarray  # last applied AFS correction (for the wheel angle of 4.32)
-
-    @classmethod
-    def zeros(cls, n):
-        z = np.zeros(n)
-        return cls(z, z.copy(), z.copy(), z.copy(), z.copy())
-
-
-class ControllerOutput(NamedTuple):
-    """Commands and every internal signal worth plotting, ``(n,)`` or ``(n, 4)``, SI."""
-
-    afs_correction_rad: np.ndarray   # corrective road-wheel angle command
-    brake_torque_nm: np.ndarray      # (n, 4) command LF, RF, LR, RR
-    yaw_rate_des_rad_s: np.ndarray
-    side_slip_des_rad: np.ndarray
-    side_slip_est_rad: np.ndarray
-    side_slip_rate_est_rad_s: np.ndarray
-    chi: np.ndarray
-    rho: np.ndarray
-    s_yaw: np.ndarray
-    s_side_slip_afs: np.ndarray
-    s_side_slip_dyc: np.ndarray
-    m_afs_nm: np.ndarray             # M_AFS* = rho M_AFS (eq. 4.34)
-    m_dyc_nm: np.ndarray             # M_DYC* = (1 - rho) M_DYC
-    delta_yaw_rad: np.ndarray        # delta_w_psi (4.24), a total road-wheel angle
-    delta_side_slip_rad: np.ndarray  # delta_w_beta (4.18)
-    dyc_active: np.ndarray           # threshold of section 4.4.2 exceeded
+    Model fields (``mass_kg``, ``lf_m``, ``lr_m``, ``half_track_m``, ``yaw_inertia_kgm2``,
+    ``wheel_radius_m``, ``cf_n_per_rad``, ``cr_n_per_rad``, ``steering_ratio``), the gains
+    (:data:`GAIN_FIELDS`) and ``ss_power_gain`` (:func:`~ivdc_bench.controller.sliding_mode.itsm_power_gain`), the blend (``weight_yaw``, ``weight_side_slip``,
+    ``variable_distribution`` 0/1), ``sign_kind`` (a code of
+    :data:`ivdc_bench.controller.sliding_mode.SIGN_KINDS`), ``sign_b``, ``dyc_threshold_rad_s``,
+    ``max_brake_torque_nm``, ``rho_override`` (nan: rho(chi)), ``zero_side_slip_target`` 0/1,
+    ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once).
+    """
+    fields = {
+        "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
+        "half_track_m": 0.5 * np.asarray(p.model_track_m, float), "yaw_inertia_kgm2": p.model_yaw_inertia_kgm2,
+        "wheel_radius_m": p.model_wheel_radius_m, "cf_n_per_rad": p.model_cf_n_per_rad,
+        "cr_n_per_rad": p.model_cr_n_per_rad, "steering_ratio": p.model_steering_ratio,
+        **{name: getattr(p, name) for name in GAIN_FIELDS},
+        "ss_power_gain": smc.itsm_power_gain(p.ss_beta, p.ss_gamma),
+        "weight_yaw": p.weight_yaw, "weight_side_slip": p.weight_side_slip,
+        "variable_distribution": float(p.variable_distribution), "sign_kind": float(smc.sign_kind_code(p.sign_kind)),
+        "sign_b": p.sign_b, "dyc_threshold_rad_s": p.dyc_threshold_rad_s, "max_brake_torque_nm": p.max_brake_torque_nm,
+        "rho_override": p.rho_override, "zero_side_slip_target": float(p.zero_side_slip_target),
+        "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
+    }
+    return record_array(fields, n)
 
 
-def controller_step(state: ControllerState, meas: Measurements, p: ControllerParams, dt_s: float):
-    """Advance the ECU by one period ``dt_s`` [s]; returns ``(new_state, ControllerOutput)``."""
-    f = lambda s: smc.sign_substitute(s, p.sign_kind, p.sign_b)  # noqa: E731 (eq. 4.35)
-    vx = np.maximum(meas.vx_mps, ref.V_MIN_MPS)
-    r = meas.yaw_rate_rad_s
-    m, lf, lr, cf, cr = (p.model_mass_kg, p.model_lf_m, p.model_lr_m,
-                         p.model_cf_n_per_rad, p.model_cr_n_per_rad)
+# The ECU's memory (a (N_MEMORY,) array per run).
+M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, N_MEMORY = range(6)
+"""side-slip estimate (eq. 4.2), yaw-angle error (integral of eq. 4.21), the integral of
+eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction."""
 
-    delta_est = meas.handwheel_rad / p.model_steering_ratio          # Fig. 3.4
-    beta_dot = ref.side_slip_rate_estimate(meas.ay_mps2, r, vx)       # eq. 4.1
-    beta = state.side_slip_est_rad + beta_dot * dt_s                 # eq. 4.2 (forward Euler)
+# The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
+(O_AFS, O_BRAKE) = (0, 1)        # AFS correction command [rad]; brake commands LF..RR [N m] (4)
+(O_R_DES, O_BETA_DES, O_BETA_EST, O_BETA_RATE_EST, O_CHI, O_RHO, O_S_YAW, O_S_B1, O_S_B2,
+ O_M_AFS, O_M_DYC, O_DELTA_YAW, O_DELTA_B, O_DYC_ACTIVE, N_OUTPUTS) = range(5, 20)
 
+
+@kernel
+def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c, rho_chi, rho_values, out,
+                    afs_due, dyc_acts, record_due):
+    """Advance the ECU of one run by one period ``dt_s`` [s] (eqs. 4.1-4.36).
+
+    Reads what a car measures (handwheel angle, yaw rate, lateral acceleration, speed) and
+    the controller record ``c`` (:func:`record`); advances the memory ``mem`` in place and
+    writes the commands and internal signals into ``out`` (indices ``O_*``).
+
+    Only what is observable is evaluated: the AFS laws when ``afs_due`` (the AFS acts, or an
+    output is recorded before the next period), the DYC law when it acts above its threshold
+    or ``record_due``. Outputs not evaluated keep their last values: they act on nothing and
+    are not recorded.
+    """
+    vx = max(vx_mps, ref.V_MIN_MPS)
+    r = yaw_rate_rad_s
+    m, lf, lr, cf, cr = c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad
+    kind = int(c.sign_kind)
+
+    delta_est = handwheel_rad / c.steering_ratio                     # Fig. 3.4
+    beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)           # eq. 4.1
+    beta = mem[M_BETA_EST] + beta_dot * dt_s                         # eq. 4.2 (forward Euler)
     r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr),
-                        ref.yaw_rate_bound(p.mu_estimate, vx))       # eqs. 4.3, 4.6
-    if p.zero_side_slip_target:
-        beta_des = np.zeros_like(beta)                               # section 5.2, case 2
+                        ref.yaw_rate_bound(c.mu_estimate, vx))       # eqs. 4.3, 4.6
+    if c.zero_side_slip_target != 0.0:
+        beta_des = 0.0                                               # section 5.2, case 2
     else:
         beta_des = ref.bounded(ref.desired_side_slip(delta_est, vx, m, lf, lr, cf, cr),
-                               ref.side_slip_bound(p.mu_estimate))   # eqs. 4.5, 4.7
-    beta_des_dot = (beta_des - state.side_slip_des_prev_rad) / dt_s
+                               c.side_slip_bound_rad)                # eqs. 4.5, 4.7
+    beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
-    chi = ref.stability_index(beta, beta_dot)                         # eq. 4.8
-    rho = np.where(np.isnan(p.rho_override),
-                   ref.adaptation_gain(chi, p.rho_chi, p.rho_values), p.rho_override)
+    chi = ref.stability_index(beta, beta_dot)                        # eq. 4.8
+    rho = c.rho_override
+    if math.isnan(rho):
+        rho = ref.adaptation_gain(chi, rho_chi, rho_values)          # Fig. 4.5
 
     beta_err = beta - beta_des
     beta_err_dot = beta_dot - beta_des_dot
-    yaw_err = r - r_des                                               # psi_err_dot (4.21)
-    yaw_angle_err = state.yaw_angle_err_rad + yaw_err * dt_s
+    yaw_err = r - r_des                                              # psi_err_dot (4.21)
+    yaw_angle_err = mem[M_YAW_ANGLE_ERR] + yaw_err * dt_s
+    integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
+    itsm_int = mem[M_ITSM] + integrand * dt_s                        # eq. 4.16, beta_err(0) = 0
+    wheel_angle = delta_est + mem[M_CORRECTION_PREV]                 # mean front road-wheel angle
+    mem[M_BETA_EST] = beta
+    mem[M_YAW_ANGLE_ERR] = yaw_angle_err
+    mem[M_ITSM] = itsm_int
+    mem[M_BETA_DES_PREV] = beta_des
 
-    # AFS, side slip: ITSM (eqs. 4.16-4.18), beta_err(0) = 0.
-    itsm_int = state.itsm_integral + smc.itsm_integrand(beta_err, p.ss_alpha, p.ss_beta, p.ss_gamma) * dt_s
     s_b1 = smc.itsm_surface(beta_err, 0.0, itsm_int)
-    fy_star = smc.itsm_lateral_force(beta_err, r, vx, s_b1, m, p.ss_alpha, p.ss_beta, p.ss_gamma,
-                                     p.ss_k, f(s_b1))
-    delta_b = smc.road_wheel_angle_for_lateral_force(fy_star, beta, r, vx, lf, lr, cf, cr)
+    oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
+    dyc_active = abs(oversteer) > c.dyc_threshold_rad_s              # section 4.4.2
+    out[O_R_DES] = r_des
+    out[O_BETA_DES] = beta_des
+    out[O_BETA_EST] = beta
+    out[O_BETA_RATE_EST] = beta_dot
+    out[O_CHI] = chi
+    out[O_RHO] = rho
+    out[O_S_B1] = s_b1
+    out[O_DYC_ACTIVE] = 1.0 if dyc_active else 0.0
 
-    # AFS, yaw: NFTSM (eqs. 4.22-4.24) with M_AFS* = rho M_AFS (eq. 4.34, Fig. B.5).
-    s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, p.yaw_alpha, p.yaw_beta, p.yaw_gamma1, p.yaw_gamma2)
-    m_afs = -p.model_yaw_inertia_kgm2 * smc.nftsm_control(
-        yaw_angle_err, yaw_err, s_psi, p.yaw_alpha, p.yaw_beta, p.yaw_gamma1, p.yaw_gamma2,
-        p.yaw_k1, p.yaw_k2, f(yaw_err), f(s_psi))
-    m_afs_star = rho * m_afs
-    delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
+    if afs_due:
+        # AFS, side slip: ITSM lateral force (eq. 4.17) and its road-wheel angle (eq. 4.18).
+        fy_star = smc.itsm_lateral_force(integrand, r, vx, s_b1, m, c.ss_alpha, c.ss_beta, c.ss_k,
+                                         smc.sign_substitute(s_b1, kind, c.sign_b))
+        delta_b = smc.road_wheel_angle_for_lateral_force(fy_star, beta, r, vx, lf, lr, cf, cr)
+        # AFS, yaw: NFTSM (eqs. 4.22-4.24) with M_AFS* = rho M_AFS (eq. 4.34, Fig. B.5).
+        s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2)
+        m_afs = -c.yaw_inertia_kgm2 * smc.nftsm_control(
+            yaw_angle_err, yaw_err, s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2,
+            c.yaw_k1, c.yaw_k2, smc.sign_substitute(yaw_err, kind, c.sign_b),
+            smc.sign_substitute(s_psi, kind, c.sign_b))
+        m_afs_star = rho * m_afs
+        delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
+        # Blend (eq. 4.36 fixed, or eq. 5.2 variable) and the correction of section 4.6.
+        if c.variable_distribution != 0.0:
+            delta_w = (1.0 - chi) * delta_psi + chi * delta_b
+        else:
+            delta_w = c.weight_yaw * delta_psi + c.weight_side_slip * delta_b
+        out[O_AFS] = delta_w - delta_est
+        out[O_S_YAW] = s_psi
+        out[O_M_AFS] = m_afs_star
+        out[O_DELTA_YAW] = delta_psi
+        out[O_DELTA_B] = delta_b
 
-    # Blend (eq. 4.36 fixed, or eq. 5.2 variable) and the correction of section 4.6.
-    if p.variable_distribution:
-        delta_w = (1.0 - chi) * delta_psi + chi * delta_b
+    if record_due or (dyc_acts and dyc_active):
+        # DYC: NFTSM side slip (eqs. 4.28-4.29), M_DYC* = (1 - rho) M_DYC (eq. 4.34).
+        s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2)
+        m_dyc = c.yaw_inertia_kgm2 * smc.nftsm_control(
+            beta_err, beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2,
+            c.dyc_k1, c.dyc_k2, smc.sign_substitute(beta_err_dot, kind, c.sign_b),
+            smc.sign_substitute(s_b2, kind, c.sign_b))
+        m_dyc_star = (1.0 - rho) * m_dyc
+        out[O_S_B2] = s_b2
+        out[O_M_DYC] = m_dyc_star
+    if dyc_active and (record_due or dyc_acts):
+        lf_t, rf_t, lr_t, rr_t = brake_torques(oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf,
+                                               c.wheel_radius_m, c.max_brake_torque_nm)   # eqs. 4.30-4.33
     else:
-        delta_w = p.weight_yaw * delta_psi + p.weight_side_slip * delta_b
-    correction = delta_w - delta_est
-
-    # DYC: NFTSM side slip (eqs. 4.28-4.29), M_DYC* = (1 - rho) M_DYC (eq. 4.34).
-    s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, p.dyc_alpha, p.dyc_beta, p.dyc_gamma1, p.dyc_gamma2)
-    m_dyc = p.model_yaw_inertia_kgm2 * smc.nftsm_control(
-        beta_err, beta_err_dot, s_b2, p.dyc_alpha, p.dyc_beta, p.dyc_gamma1, p.dyc_gamma2,
-        p.dyc_k1, p.dyc_k2, f(beta_err_dot), f(s_b2))
-    m_dyc_star = (1.0 - rho) * m_dyc
-    oversteer = np.abs(r) - np.abs(r_des)                             # Appendix C u1
-    dyc_active = np.abs(oversteer) > p.dyc_threshold_rad_s            # section 4.4.2
-    wheel_angle = delta_est + state.correction_prev_rad               # mean front road-wheel angle
-    torques = brake_torques(oversteer, wheel_angle, m_dyc_star, wheel_angle,
-                            p.model_track_m, lf, p.model_wheel_radius_m)
-    torques = np.where(dyc_active[:, None], np.minimum(torques, p.max_brake_torque_nm), 0.0)
-
-    new_state = ControllerState(beta, yaw_angle_err, itsm_int, beta_des, correction)
-    out = ControllerOutput(
-        afs_correction_rad=correction, brake_torque_nm=torques, yaw_rate_des_rad_s=r_des,
-        side_slip_des_rad=beta_des, side_slip_est_rad=beta, side_slip_rate_est_rad_s=beta_dot,
-        chi=chi, rho=rho, s_yaw=s_psi, s_side_slip_afs=s_b1, s_side_slip_dyc=s_b2,
-        m_afs_nm=m_afs_star, m_dyc_nm=m_dyc_star, delta_yaw_rad=delta_psi,
-        delta_side_slip_rad=delta_b, dyc_active=dyc_active)
-    return new_state, out
+        lf_t = rf_t = lr_t = rr_t = 0.0
+    out[O_BRAKE + 0] = lf_t
+    out[O_BRAKE + 1] = rf_t
+    out[O_BRAKE + 2] = lr_t
+    out[O_BRAKE + 3] = rr_t
 
 
 def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams:

@@ -4,25 +4,39 @@ Everything here reads only what a production car measures (handwheel angle, yaw 
 lateral acceleration, speed) and the controller's own bicycle model; never the plant's truth.
 Angles in rad, rates in rad/s, except where the thesis defines a formula in degrees (eq. 4.8).
 
+Scalar kernels (:func:`ivdc_bench._jit.kernel`); for arrays (tables, plots) apply them with
+:func:`ivdc_bench._jit.elementwise`.
+
 References
 ----------
 [1] W. Jung, MASc thesis, University of Windsor, 2020, eqs. 4.1-4.8, Fig. 4.5.
 [2] R. Rajamani, *Vehicle Dynamics and Control*, 2nd ed., Springer, 2012, s. 8.5 (bounds).
 """
 
+import math
+
 import numpy as np
 
+from .._jit import kernel
 from ..units import DEG, G
 
 #: Speed below which the controller's divisions by v_x use this floor [m/s].
 V_MIN_MPS = 1.0
+#: The friction share of eq. 4.6's yaw-rate bound [-].
+YAW_RATE_BOUND_FRICTION_SHARE = 0.85
+#: The factor of eq. 4.7's side-slip bound ``atan(0.02 mu g)`` [s^2/m].
+SIDE_SLIP_BOUND_FACTOR_S2_M = 0.02
+#: The phase-plane constants of eq. 4.8 (beta in deg, beta_dot in deg/s).
+STABILITY_B1, STABILITY_B2 = 4.0, 24.0
 
 
+@kernel
 def side_slip_rate_estimate(ay_mps2, yaw_rate_rad_s, vx_mps):
     """Estimated side-slip rate [rad/s]: ``beta_dot = a_y / v_x - r`` (eq. 4.1)."""
     return ay_mps2 / np.maximum(vx_mps, V_MIN_MPS) - yaw_rate_rad_s
 
 
+@kernel
 def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
     """Understeer coefficient [rad*s^2/m] ``k_u = m (l_r C_r - l_f C_f) / (2 L C_f C_r)`` (eq. 4.4).
 
@@ -32,12 +46,14 @@ def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
     return mass_kg * (lr_m * cr_n_per_rad - lf_m * cf_n_per_rad) / (2.0 * wheelbase * cf_n_per_rad * cr_n_per_rad)
 
 
+@kernel
 def desired_yaw_rate(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
     """Steady-state bicycle yaw rate [rad/s]: ``r = v_x / (L + k_u v_x^2) * delta`` (eq. 4.3)."""
     ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
-    return vx_mps / ((lf_m + lr_m) + ku * vx_mps ** 2) * delta_rad
+    return vx_mps / ((lf_m + lr_m) + ku * vx_mps * vx_mps) * delta_rad
 
 
+@kernel
 def desired_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
     """Steady-state bicycle side slip [rad] (eq. 4.5, erratum: it is beta itself, not its rate).
 
@@ -45,24 +61,29 @@ def desired_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
     """
     wheelbase = lf_m + lr_m
     ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
-    return (lr_m - lf_m * mass_kg * vx_mps ** 2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx_mps ** 2) * delta_rad
+    vx2 = vx_mps * vx_mps
+    return (lr_m - lf_m * mass_kg * vx2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx2) * delta_rad
 
 
+@kernel
 def yaw_rate_bound(mu, vx_mps):
     """Friction bound of the desired yaw rate [rad/s]: ``0.85 mu g / v_x`` (eq. 4.6)."""
-    return 0.85 * mu * G / np.maximum(vx_mps, V_MIN_MPS)
+    return YAW_RATE_BOUND_FRICTION_SHARE * mu * G / np.maximum(vx_mps, V_MIN_MPS)
 
 
+@kernel
 def side_slip_bound(mu):
     """Friction bound of the desired side slip [rad]: ``atan(0.02 mu g)`` (eq. 4.7; 10 deg at mu 0.9)."""
-    return np.arctan(0.02 * mu * G)
+    return math.atan(SIDE_SLIP_BOUND_FACTOR_S2_M * mu * G)
 
 
+@kernel
 def bounded(value, bound):
     """``value`` clipped to ``[-bound, bound]`` (the saturation the thesis applies after 4.6-4.7)."""
-    return np.clip(value, -bound, bound)
+    return np.minimum(np.maximum(value, -bound), bound)
 
 
+@kernel
 def stability_index(side_slip_rad, side_slip_rate_rad_s):
     """Stability index chi of the beta-beta_dot phase plane (eq. 4.8), clipped to [0, 1].
 
@@ -70,20 +91,30 @@ def stability_index(side_slip_rad, side_slip_rate_rad_s):
     thesis (after He) defines it; chi < 1 is the stable region. Clipped to [0, 1] as the
     adaptation gain and the variable AFS blend (eq. 5.2) use it.
     """
-    chi = np.abs((side_slip_rate_rad_s / DEG) / 24.0 + 4.0 * (side_slip_rad / DEG) / 24.0)
+    chi = np.abs((side_slip_rate_rad_s / DEG) / STABILITY_B2 + STABILITY_B1 * (side_slip_rad / DEG) / STABILITY_B2)
     return np.minimum(chi, 1.0)
 
 
 def stable_region_boundary(side_slip_rad):
     """The two phase-plane lines chi = 1 [rad/s] for a given side slip [rad] (for plots)."""
     beta_deg = np.asarray(side_slip_rad) / DEG
-    return (24.0 - 4.0 * beta_deg) * DEG, (-24.0 - 4.0 * beta_deg) * DEG
+    return (STABILITY_B2 - STABILITY_B1 * beta_deg) * DEG, (-STABILITY_B2 - STABILITY_B1 * beta_deg) * DEG
 
 
+@kernel
 def adaptation_gain(chi, chi_breakpoints, rho_values):
     """Adaptation gain rho(chi) of Fig. 4.5: piecewise linear through the breakpoints [-].
 
-    The thesis gives rho only as a figure, so the breakpoints are configuration; rho = 1 puts
-    the whole corrective moment on the AFS, rho = 0 on the DYC (eq. 4.34).
+    ``chi`` a float; ``chi_breakpoints`` increasing, ``rho_values`` the same length (arrays);
+    held constant beyond the first and last breakpoints. The thesis gives rho only as a
+    figure, so the breakpoints are configuration (our reading of Fig. 4.5 by default); rho = 1
+    puts the whole corrective moment on the AFS, rho = 0 on the DYC (eq. 4.34).
     """
-    return np.interp(chi, chi_breakpoints, rho_values)
+    n = chi_breakpoints.shape[0]
+    if chi <= chi_breakpoints[0]:
+        return rho_values[0]
+    for k in range(1, n):
+        if chi <= chi_breakpoints[k]:
+            x0, x1 = chi_breakpoints[k - 1], chi_breakpoints[k]
+            return rho_values[k - 1] + (rho_values[k] - rho_values[k - 1]) * (chi - x0) / (x1 - x0)
+    return rho_values[n - 1]

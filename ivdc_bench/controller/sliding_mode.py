@@ -5,7 +5,8 @@
 * DYC side-slip control, NFTSM, eqs. 4.25-4.29;
 * sign-function substitutes of eq. 4.35.
 
-Pure functions on arrays, angles in rad. Errata handled (DESIGN.md s. 5):
+Scalar kernels, angles in rad. Errata handled
+(``docs/model.md``):
 
 * eq. 4.23 drops the factor ``|psi_err_dot|^(2 - gamma_psi2)`` that its twin 4.29 has; the
   standard NFTSM law has it, and so does :func:`nftsm_control` here.
@@ -22,49 +23,77 @@ References
     systems", Automatica 49(6), 2013 (the NFTSM law).
 """
 
+import math
+
 import numpy as np
 
+from .._jit import kernel
 
-def sign_substitute(s, kind="exp", b=100.0):
-    """Substitute for sgn(s) (eq. 4.35): ``"sgn"``, ``"sat"`` (clip to [-1, 1]) or ``"exp"``.
+#: Codes of the sign-function substitutes of eq. 4.35 (the compiled kernels take the code).
+SIGN_EXP, SIGN_SAT, SIGN_SGN = 0, 1, 2
+SIGN_KINDS = {"exp": SIGN_EXP, "sat": SIGN_SAT, "sgn": SIGN_SGN}
 
-    ``"exp"`` is ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
-    so that large ``|b s|`` cannot overflow. The thesis uses ``exp`` with b = 100.
+
+def sign_kind_code(kind: str) -> int:
+    """The code of a sign substitute named ``"exp"``, ``"sat"`` or ``"sgn"``."""
+    try:
+        return SIGN_KINDS[kind]
+    except KeyError:
+        raise ValueError(f"unknown sign substitute {kind!r} (expected 'sgn', 'sat' or 'exp')") from None
+
+
+@kernel
+def sign_substitute(s, kind, b):
+    """Substitute for sgn(s) (eq. 4.35); ``kind`` a code of :data:`SIGN_KINDS`.
+
+    ``SIGN_EXP``: ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
+    so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100);
+    ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s).
     """
-    if kind == "exp":
-        return np.tanh(0.5 * b * s)
-    if kind == "sat":
-        return np.clip(s, -1.0, 1.0)
-    if kind == "sgn":
-        return np.sign(s)
-    raise ValueError(f"unknown sign substitute {kind!r} (expected 'sgn', 'sat' or 'exp')")
+    if kind == SIGN_EXP:
+        return math.tanh(0.5 * b * s)
+    if kind == SIGN_SAT:
+        return min(max(s, -1.0), 1.0)
+    return (1.0 if s > 0.0 else 0.0) - (1.0 if s < 0.0 else 0.0)
 
 
+@kernel
 def sig(x, power):
     """``|x|^power * sgn(x)``: the odd power of the thesis's footnote to eq. 4.22."""
     return np.abs(x) ** power * np.sign(x)
 
 
-def itsm_integrand(beta_err, alpha, beta, gamma):
-    """Integrand of the ITSM surface (eq. 4.16): ``alpha/2 e + beta/2^gamma sig(e, gamma)``."""
-    return 0.5 * alpha * beta_err + beta / 2.0 ** gamma * sig(beta_err, gamma)
+def itsm_power_gain(beta, gamma):
+    """The coefficient ``beta / 2^gamma`` of the ITSM surface's power term (eq. 4.16), computed
+    once per parameter set (floats or arrays)."""
+    return np.asarray(beta, float) / 2.0 ** np.asarray(gamma, float)
 
 
+@kernel
+def itsm_integrand(beta_err, alpha, power_gain, gamma):
+    """Integrand of the ITSM surface (eq. 4.16): ``alpha/2 e + beta/2^gamma sig(e, gamma)``,
+    with ``power_gain`` = beta / 2^gamma (:func:`itsm_power_gain`)."""
+    return 0.5 * alpha * beta_err + power_gain * sig(beta_err, gamma)
+
+
+@kernel
 def itsm_surface(beta_err, beta_err_0, integral):
     """ITSM surface ``s = e - e(0) + integral`` (eq. 4.16); ``integral`` of :func:`itsm_integrand`."""
     return beta_err - beta_err_0 + integral
 
 
-def itsm_lateral_force(beta_err, yaw_rate, vx, s, mass_kg, alpha, beta, gamma, k, f_s):
+@kernel
+def itsm_lateral_force(integrand, yaw_rate, vx, s, mass_kg, alpha, beta, k, f_s):
     """Lateral force command F_y* [N] of the ITSM side-slip law (eq. 4.17).
 
     ``F_y* = -m v_x (alpha/2 e + beta/2^gamma sig(e,gamma) - r + alpha/2 s
-    + beta/sqrt(2) f(s) + k f(s))``, ``f`` the sign substitute evaluated at s (``f_s``).
+    + beta/sqrt(2) f(s) + k f(s))``: ``integrand`` is the first two terms
+    (:func:`itsm_integrand` of the error), ``f_s`` the sign substitute evaluated at s.
     """
-    return -mass_kg * vx * (itsm_integrand(beta_err, alpha, beta, gamma) - yaw_rate
-                            + 0.5 * alpha * s + beta / np.sqrt(2.0) * f_s + k * f_s)
+    return -mass_kg * vx * (integrand - yaw_rate + 0.5 * alpha * s + beta / math.sqrt(2.0) * f_s + k * f_s)
 
 
+@kernel
 def road_wheel_angle_for_lateral_force(fy, side_slip, yaw_rate, vx, lf, lr, cf, cr):
     """Road-wheel angle [rad] at which the linear bicycle makes lateral force ``fy`` (eq. 4.18).
 
@@ -73,20 +102,23 @@ def road_wheel_angle_for_lateral_force(fy, side_slip, yaw_rate, vx, lf, lr, cf, 
     return (fy + 2.0 * (cf + cr) * side_slip - 2.0 * (lr * cr - lf * cf) * yaw_rate / vx) / (2.0 * cf)
 
 
+@kernel
 def road_wheel_angle_for_yaw_moment(mz, side_slip, yaw_rate, vx, lf, lr, cf, cr):
     """Road-wheel angle [rad] at which the linear bicycle makes yaw moment ``mz`` (eq. 4.24).
 
     ``delta = (M_z - 2 (l_r C_r - l_f C_f) beta + 2 (l_f^2 C_f + l_r^2 C_r) r / v_x) / (2 l_f C_f)``.
     """
     return (mz - 2.0 * (lr * cr - lf * cf) * side_slip
-            + 2.0 * (lf ** 2 * cf + lr ** 2 * cr) * yaw_rate / vx) / (2.0 * lf * cf)
+            + 2.0 * (lf * lf * cf + lr * lr * cr) * yaw_rate / vx) / (2.0 * lf * cf)
 
 
+@kernel
 def nftsm_surface(e, e_dot, alpha, beta, gamma1, gamma2):
     """NFTSM surface ``s = e + alpha sig(e, gamma1) + beta sig(e_dot, gamma2)`` (eqs. 4.22, 4.28)."""
     return e + alpha * sig(e, gamma1) + beta * sig(e_dot, gamma2)
 
 
+@kernel
 def nftsm_control(e, e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s):
     """NFTSM reaching law, per unit inertia (eqs. 4.23 and 4.29, errata applied).
 

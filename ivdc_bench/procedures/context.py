@@ -1,7 +1,7 @@
 """What every procedure needs to plan runs: the plant, the controller, the settings.
 
 Built once from a validated config (:func:`context_from_config`); the procedures then make
-:class:`ivdc_bench.simulation.Batch` objects with :func:`make_batch`, so the closed loop is
+:class:`ivdc_bench.sim.simulate.Batch` objects with :func:`make_batch`, so the closed loop is
 wired in one place.
 """
 
@@ -11,8 +11,8 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from .. import simulation as sim
-from ..executor import SerialExecutor, Task
+from ..sim import simulate as sim
+from ..sim.executor import SerialExecutor, Task
 from ..controller.ivdc import params_from_config as controller_params
 from ..units import DEG
 from ..vehicle import VehicleParams, params_from_config as vehicle_params
@@ -27,11 +27,11 @@ class BenchContext(NamedTuple):
     settings: sim.Settings
     mass_kg: float
     gvwr_kg: float
-    executor: object = SerialExecutor()   # where simulations run (ivdc_bench.executor)
+    executor: object = SerialExecutor()   # where simulations run (ivdc_bench.sim.executor)
     regulation: str = "fmvss126"          # whose thresholds judge the runs
 
 
-def context_from_config(cfg, executor=None, engine: str = "auto") -> BenchContext:
+def context_from_config(cfg, executor=None) -> BenchContext:
     """The :class:`BenchContext` of a validated :class:`BenchConfig`."""
     s, c = cfg.simulation, cfg.controller
     abort = s.max_side_slip_abort_deg
@@ -39,7 +39,7 @@ def context_from_config(cfg, executor=None, engine: str = "auto") -> BenchContex
         dt_s=s.dt_s, controller_period_s=s.controller_period_s, output_rate_hz=s.output_rate_hz,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
-        abort_side_slip_rad=np.inf if abort is None else abort * DEG, engine=engine)
+        abort_side_slip_rad=np.inf if abort is None else abort * DEG)
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
@@ -70,7 +70,7 @@ def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hol
 
 
 def task(ctx: BenchContext, batch, params, spin_heading_rad: Optional[float] = None) -> Task:
-    """The :class:`ivdc_bench.executor.Task` of a batch planned by :func:`make_batch`."""
+    """The :class:`ivdc_bench.sim.executor.Task` of a batch planned by :func:`make_batch`."""
     return Task(ctx.vehicle, params, batch, ctx.settings._replace(spin_heading_rad=spin_heading_rad))
 
 

@@ -12,10 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers, thesis_values as tv
-from ..controller.references import desired_yaw_rate, yaw_rate_bound
+from ..controller.references import bounded, desired_yaw_rate, yaw_rate_bound
 from ..load_transfer import static_axle_loads
 from ..metrics import rmse, run_metrics
-from ..tire import tire_forces
+from .. import tire
+from .._jit import elementwise
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, task as make_task
 
@@ -123,7 +124,7 @@ def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
     v, m = ctx.vehicle, ctx.controller_config.model
     fz_f, fz_r = static_axle_loads(v)
     a_s = cfg.static_slope_deg * DEG
-    static = tuple(float(-tire_forces(0.0, a_s, fz, ctx.road_mu, v.tire)[1] / a_s) for fz in (fz_f, fz_r))
+    static = tuple(float(-tire.forces(0.0, a_s, fz, ctx.road_mu, v.tire)[1] / a_s) for fz in (fz_f, fz_r))
     min_slip = cfg.min_slip_deg * DEG
     live_f = _axle_stiffness(run, True, min_slip)
     live_r = _axle_stiffness(run, False, min_slip)
@@ -133,8 +134,8 @@ def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
     vx = run["vx_mps"]
 
     def reference(cf, cr):
-        r = desired_yaw_rate(delta, vx, m.mass_kg, m.lf_m, m.lr_m, cf, cr)
-        return np.clip(r, -yaw_rate_bound(ctx.road_mu, vx), yaw_rate_bound(ctx.road_mu, vx))
+        r = elementwise(desired_yaw_rate, delta, vx, m.mass_kg, m.lf_m, m.lr_m, cf, cr)
+        return elementwise(bounded, r, elementwise(yaw_rate_bound, ctx.road_mu, vx))
 
     live = (_hold_last(live_f, lit[0]), _hold_last(live_r, lit[1]))
     sets = [("static", "Static-event slope (first {:g} deg)".format(cfg.static_slope_deg), static),

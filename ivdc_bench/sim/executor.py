@@ -3,7 +3,7 @@
 Runs of a batch are independent (every array operation is per run), so a batch can be split
 into chunks of runs, simulated anywhere, and merged back in its original order with the same
 numbers as one process. An executor takes :class:`Task` objects (plant, controller parameters,
-batch, settings) and returns :class:`ivdc_bench.simulation.Response` objects.
+batch, settings) and returns :class:`ivdc_bench.sim.response.Response` objects.
 
 * :class:`SerialExecutor` -- this process (``--jobs 1``).
 * :class:`LocalExecutor` -- a process pool on the local cores (``--jobs N``, default all cores).
@@ -24,15 +24,16 @@ from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 
-from . import simulation as sim
-from .maneuvers import Profile
+from ..maneuvers import Profile
+from . import simulate as sim
+from .response import Response
 
 #: Below this many run-steps a task runs in the calling process (process start-up dominates).
 MIN_PARALLEL_RUN_STEPS = 200_000
 
 
 class Task(NamedTuple):
-    """One simulation to run: what :func:`ivdc_bench.simulation.simulate` takes."""
+    """One simulation to run: what :func:`ivdc_bench.sim.simulate.simulate` takes."""
 
     vehicle: object
     controller: object
@@ -48,7 +49,7 @@ class Task(NamedTuple):
         return self.n_runs * self.batch.t_end_s / self.settings.dt_s
 
 
-def run_task(task: Task) -> sim.Response:
+def run_task(task: Task) -> Response:
     """Simulate one task (module-level so that process pools and Dask can pickle it)."""
     return sim.simulate(task.vehicle, task.controller, task.batch, task.settings)
 
@@ -75,7 +76,7 @@ def split_task(task: Task, index) -> Task:
     return Task(vehicle, controller, batch, task.settings)
 
 
-def merge_responses(parts: Sequence[sim.Response], indices: Sequence[np.ndarray], n: int) -> sim.Response:
+def merge_responses(parts: Sequence[Response], indices: Sequence[np.ndarray], n: int) -> Response:
     """Put chunk responses back in the original run order."""
     first = parts[0]
     signals = {"time_s": first.signals["time_s"]}
@@ -96,7 +97,7 @@ def merge_responses(parts: Sequence[sim.Response], indices: Sequence[np.ndarray]
         for j, i in enumerate(idx):
             outcome[i] = part.outcome[j]
             labels[i] = part.labels[j]
-    return sim.Response(signals, n_valid, tuple(outcome), event, tuple(labels))
+    return Response(signals, n_valid, tuple(outcome), event, tuple(labels))
 
 
 def chunk_indices(n_runs: int, n_chunks: int):

@@ -17,14 +17,17 @@ LF_, RF_, LR_, RR_ = range(4)
 ])
 def test_one_wheel_per_case(over, steer, wheel):
     delta = 0.05 * steer
-    t = brake_torques(np.array([0.1 * over]), np.array([delta]), np.array([-800.0]), np.array([delta]), D, LF, RW)
-    assert np.count_nonzero(t) == 1 and t[0, wheel] > 0
+    t = np.array(brake_torques(0.1 * over, -800.0, delta, D / 2, LF, RW, 1e9))
+    assert np.count_nonzero(t) == 1 and t[wheel] > 0
     if wheel in (LR_, RR_):
-        assert t[0, wheel] == pytest.approx(2 * RW / D * 800.0)
+        assert t[wheel] == pytest.approx(2 * RW / D * 800.0)
     else:
-        assert t[0, wheel] == pytest.approx(RW / (D / 2 * np.cos(delta) - LF * np.sin(delta)) * 800.0)
+        assert t[wheel] == pytest.approx(RW / (D / 2 * np.cos(delta) - LF * np.sin(delta)) * 800.0)
+
+
+def test_torque_is_capped_at_the_command_limit():
+    assert max(brake_torques(0.1, -1e6, 0.05, D / 2, LF, RW, 2000.0)) == 2000.0
 
 
 def test_no_braking_when_neither_over_nor_understeer():
-    t = brake_torques(np.array([0.0]), np.array([0.1]), np.array([500.0]), np.array([0.1]), D, LF, RW)
-    assert not t.any()
+    assert not any(brake_torques(0.0, 500.0, 0.1, D / 2, LF, RW, 1e9))

@@ -36,7 +36,7 @@ def test_bounds_eqs_4_6_4_7():
     # The thesis: 10 deg at mu = 0.9, 4 deg at mu = 0.35.
     assert ref.side_slip_bound(0.9) / DEG == pytest.approx(10.0, abs=0.05)
     assert ref.side_slip_bound(0.35) / DEG == pytest.approx(3.93, abs=0.05)
-    assert ref.bounded(np.array([-2.0, 0.5, 3.0]), 1.0).tolist() == [-1.0, 0.5, 1.0]
+    assert [ref.bounded(v, 1.0) for v in (-2.0, 0.5, 3.0)] == [-1.0, 0.5, 1.0]
 
 
 def test_side_slip_rate_estimate_eq_4_1():
@@ -55,5 +55,7 @@ def test_stability_index_eq_4_8():
 
 def test_adaptation_gain_piecewise_linear():
     chi_bp, rho_v = (0.0, 0.6, 1.0), (1.0, 1.0, 0.0)
-    assert ref.adaptation_gain(np.array([0.0, 0.3, 0.6, 0.8, 1.0]), chi_bp, rho_v).tolist() == \
-        pytest.approx([1.0, 1.0, 1.0, 0.5, 0.0])
+    chi_bp, rho_v = np.array(chi_bp), np.array(rho_v)
+    got = [ref.adaptation_gain(chi, chi_bp, rho_v) for chi in (-0.1, 0.0, 0.3, 0.6, 0.8, 1.0, 1.5)]
+    assert got == pytest.approx([1.0, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0])
+    assert got == pytest.approx(np.interp([-0.1, 0.0, 0.3, 0.6, 0.8, 1.0, 1.5], chi_bp, rho_v).tolist())

@@ -3,28 +3,31 @@
 import numpy as np
 import pytest
 
+from ivdc_bench._jit import elementwise
 from ivdc_bench.controller import sliding_mode as smc
+
+EXP, SAT, SGN = (smc.sign_kind_code(k) for k in ("exp", "sat", "sgn"))
 
 
 def test_exp_substitute_is_the_thesis_formula():
     s = np.linspace(-0.05, 0.05, 101)
     b = 100.0
     expected = (np.exp(b * s) - 1) / (np.exp(b * s) + 1)
-    assert np.allclose(smc.sign_substitute(s, "exp", b), expected, atol=1e-14)
-    assert smc.sign_substitute(np.array([1e6]), "exp", b)[0] == 1.0  # no overflow
+    assert np.allclose(elementwise(smc.sign_substitute, s, EXP, b), expected, atol=1e-14)
+    assert smc.sign_substitute(1e6, EXP, b) == 1.0  # no overflow
 
 
 def test_sat_and_sgn():
     s = np.array([-3.0, -0.5, 0.0, 0.5, 3.0])
-    assert smc.sign_substitute(s, "sat").tolist() == [-1.0, -0.5, 0.0, 0.5, 1.0]
-    assert smc.sign_substitute(s, "sgn").tolist() == [-1.0, -1.0, 0.0, 1.0, 1.0]
-    with pytest.raises(ValueError):
-        smc.sign_substitute(s, "tanh")
+    assert elementwise(smc.sign_substitute, s, SAT, 100.0).tolist() == [-1.0, -0.5, 0.0, 0.5, 1.0]
+    assert elementwise(smc.sign_substitute, s, SGN, 100.0).tolist() == [-1.0, -1.0, 0.0, 1.0, 1.0]
+    with pytest.raises(ValueError, match="unknown sign substitute"):
+        smc.sign_kind_code("tanh")
 
 
 def test_sig_is_odd():
-    x = np.array([-2.0, 2.0])
-    assert smc.sig(x, 2.5).tolist() == pytest.approx([-(2 ** 2.5), 2 ** 2.5])
+    assert [smc.sig(-2.0, 2.5), smc.sig(2.0, 2.5)] == pytest.approx([-(2 ** 2.5), 2 ** 2.5])
+    assert smc.sig(0.0, 0.6) == 0.0
 
 
 def test_nftsm_control_has_the_error_rate_factor():
@@ -48,10 +51,12 @@ def test_itsm_law_drives_the_error_dynamics_eq_4_13():
     """With F_y* of 4.17, eq. 4.13 gives e_dot = -(a/2 e + b/2^g sig(e,g)) - a/2 s - (b/sqrt2 + k) f(s)."""
     m, vx, r, e, s = 1300.0, 20.0, 0.1, 0.02, 0.01
     a, b, g, k = 1.5, 0.045, 0.6, 0.05
-    fs = smc.sign_substitute(s, "exp", 100.0)
-    fy = smc.itsm_lateral_force(e, r, vx, s, m, a, b, g, k, fs)
+    fs = smc.sign_substitute(s, EXP, 100.0)
+    integrand = smc.itsm_integrand(e, a, smc.itsm_power_gain(b, g), g)
+    assert integrand == pytest.approx(a / 2 * e + b / 2 ** g * e ** g)   # eq. 4.16
+    fy = smc.itsm_lateral_force(integrand, r, vx, s, m, a, b, k, fs)
     e_dot = -r + fy / (m * vx)
-    assert e_dot == pytest.approx(-(smc.itsm_integrand(e, a, b, g) + a / 2 * s + (b / np.sqrt(2) + k) * fs))
+    assert e_dot == pytest.approx(-(integrand + a / 2 * s + (b / np.sqrt(2) + k) * fs))
 
 
 def test_wheel_angles_invert_the_linear_bicycle():

@@ -1,0 +1,101 @@
+"""One switch for every physics kernel: compiled by numba, or plain Python.
+
+The plant, driver, actuator and controller equations are small scalar functions, each written
+once. :func:`kernel` compiles them with numba (the default); with the environment variable
+``IVDC_NO_JIT=1`` set before :mod:`ivdc_bench` is imported, it returns them unchanged, so the
+same source runs as plain Python: the debugging path (breakpoints, coverage) and the reference
+of the compiled-vs-uncompiled tests. This is how pvlib's ``spa.py`` does it.
+
+Numba options: ``cache=True`` (compiled once per machine and source; see below),
+``error_model="numpy"`` (a division by zero gives inf/nan, so a diverging run is a recorded
+outcome, not an exception), ``fastmath=False`` (IEEE semantics: nan and inf propagate to the
+outcome checks), ``nogil=True``.
+
+Cache: numba's on-disk cache is keyed on the source file of each compiled function only, so
+a cached loop would not notice an edited kernel in another module. The cache directory is
+therefore keyed on a hash of every kernel module's source (:data:`KERNEL_MODULES`): an edit
+anywhere compiles afresh, an unchanged tree loads in well under a second. The directory is
+``$IVDC_CACHE_DIR`` or ``$XDG_CACHE_HOME/ivdc-bench`` (``~/.cache/ivdc-bench``) unless
+``NUMBA_CACHE_DIR`` is set, which then wins.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+#: True when kernels run as plain Python (``IVDC_NO_JIT`` set to anything but "" or "0").
+NO_JIT = os.environ.get("IVDC_NO_JIT", "").strip() not in ("", "0")
+
+#: The package's modules that define compiled kernels (their sources key the cache).
+KERNEL_MODULES = (
+    "_jit.py", "tire.py", "load_transfer.py", "vehicle.py", "driver.py", "actuators.py",
+    "controller/references.py", "controller/sliding_mode.py", "controller/brake_allocation.py",
+    "controller/ivdc.py", "sim/signals.py", "sim/loop.py",
+)
+
+OPTIONS = dict(cache=True, error_model="numpy", fastmath=False, nogil=True)
+#: Kernels allocate nothing: compiled without reference counting (``_nrt=False``), the arrays
+#: they are passed cost no atomic increments per call.
+KERNEL_OPTIONS = dict(OPTIONS, _nrt=False)
+
+
+def source_hash() -> str:
+    """SHA-256 (first 16 hex digits) of the kernel modules' sources."""
+    root = Path(__file__).parent
+    h = hashlib.sha256()
+    for rel in KERNEL_MODULES:
+        h.update(rel.encode())
+        h.update((root / rel).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernels of this source tree are cached."""
+    base = os.environ.get("IVDC_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "ivdc-bench")
+    return Path(base) / f"numba-{source_hash()}"
+
+
+if NO_JIT:
+    numba = None
+    _CACHE_DIR = None
+else:
+    import numba
+    from numba.core import config as _numba_config
+
+    _CACHE_DIR = None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir())
+
+
+def loop(fn):
+    """Compile the step loop ``fn`` (it allocates its scratch arrays, so it keeps numba's
+    reference counting), or return it as it is under ``IVDC_NO_JIT``."""
+    return fn if NO_JIT else _njit(fn, OPTIONS)
+
+
+def kernel(fn):
+    """Compile ``fn`` with numba (:data:`OPTIONS`), or return it as it is under ``IVDC_NO_JIT``.
+
+    The cache directory is set for this function only (numba picks it when the function is
+    decorated), so other numba code in the process keeps its own.
+    """
+    return fn if NO_JIT else _njit(fn, KERNEL_OPTIONS)
+
+
+def _njit(fn, options):
+    saved = _numba_config.CACHE_DIR
+    if _CACHE_DIR is not None:
+        _numba_config.CACHE_DIR = _CACHE_DIR
+    try:
+        return numba.njit(**options)(fn)
+    finally:
+        _numba_config.CACHE_DIR = saved
+
+
+def elementwise(fn, *args):
+    """A scalar kernel applied element by element over broadcast arguments (for records,
+    tables and plots outside the loop): a float array of the broadcast shape."""
+    import numpy as np
+
+    return np.vectorize(fn, otypes=[float])(*args)

@@ -1,0 +1,208 @@
+"""The one step loop: handwheel -> ECU -> actuators -> driver -> plant -> integrator -> outcome.
+
+:func:`advance` runs steps ``k0 .. k1-1`` of every run of a batch, run after run (runs are
+independent), compiled as one numba function that calls the physics kernels of
+:mod:`ivdc_bench.tire`, :mod:`ivdc_bench.vehicle`, :mod:`ivdc_bench.driver`,
+:mod:`ivdc_bench.actuators` and :mod:`ivdc_bench.controller.ivdc`. Each step, in this order:
+
+1. the handwheel angle of the step (tabulated by the caller from the maneuver);
+2. the ECU, every ``ctrl_every`` steps (zero-order hold between), reads the sensors
+   (handwheel, yaw rate, lateral acceleration, speed) and computes its commands;
+3. the actuators: AFS correction through its rate and angle limits, brake torques through
+   their limit and first-order lag; the commands of a subsystem that does not act are zero;
+4. the longitudinal driver: coast or speed hold;
+5. the plant's right-hand side; the step is recorded every ``every`` steps;
+6. a linearly implicit Euler step: explicit for the body, implicit (diagonal) for the stiff
+   wheel spins, so the step is stable at any speed;
+7. outcome bookkeeping: a run whose state turns non-finite is ``diverged``; one whose body
+   side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes by more
+   than the heading bound, is ``spin-out``; past the abort bound a run stops integrating (its
+   record ends there). Nothing raises: an outcome is a result.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import vehicle as veh
+from .._jit import kernel, loop
+from ..actuators import afs_actuator, brake_actuator
+from ..controller import ivdc
+from ..driver import drive_torque
+from ..tire import N_WORK as N_TIRE_WORK
+from .signals import INDEX
+
+# Float state of each run between calls (a row of ``kst``): plant state, ECU memory, brake
+# torques, applied AFS correction, last accelerations, event time, initial heading, and the
+# held ECU output (zero-order hold).
+K_MEM = veh.N_STATES
+K_BRAKE = K_MEM + ivdc.N_MEMORY
+K_CORR = K_BRAKE + 4
+K_AX, K_AY, K_EVENT_T, K_HEADING0 = K_CORR + 1, K_CORR + 2, K_CORR + 3, K_CORR + 4
+K_OUT = K_HEADING0 + 1
+N_KSTATE = K_OUT + ivdc.N_OUTPUTS
+# Integer state of each run (a row of ``ist``).
+I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
+#: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
+CODE_OK, CODE_SPIN, CODE_DIVERGED = 0, 1, 2
+
+# Rows of the record (ivdc_bench.sim.signals), resolved once: numba reads them as constants.
+_HW, _DELTA, _CORR, _CMD = (INDEX[k] for k in ("handwheel_rad", "road_wheel_rad", "afs_correction_rad",
+                                               "afs_command_rad"))
+_R, _R_DES, _AY, _AX = (INDEX[k] for k in ("yaw_rate_rad_s", "yaw_rate_des_rad_s", "ay_mps2", "ax_mps2"))
+_VX, _VY, _BETA, _BETA_RATE = (INDEX[k] for k in ("vx_mps", "vy_mps", "side_slip_rad", "side_slip_rate_rad_s"))
+_ECU = tuple(INDEX[k] for k in (
+    "side_slip_des_rad", "side_slip_est_rad", "side_slip_rate_est_rad_s", "chi", "rho", "s_yaw",
+    "s_side_slip_afs", "s_side_slip_dyc", "m_afs_nm", "m_dyc_nm", "delta_yaw_rad", "delta_side_slip_rad",
+    "dyc_active"))
+_ECU_OUT = (ivdc.O_BETA_DES, ivdc.O_BETA_EST, ivdc.O_BETA_RATE_EST, ivdc.O_CHI, ivdc.O_RHO, ivdc.O_S_YAW,
+            ivdc.O_S_B1, ivdc.O_S_B2, ivdc.O_M_AFS, ivdc.O_M_DYC, ivdc.O_DELTA_YAW, ivdc.O_DELTA_B,
+            ivdc.O_DYC_ACTIVE)
+_BRAKE = INDEX["brake_lf_nm"]          # then RF, LR, RR
+_DRIVE, _X, _Y, _PSI, _PHI = (INDEX[k] for k in ("drive_torque_nm", "x_m", "y_m", "heading_rad", "roll_rad"))
+_FZ, _ALPHA, _FY = INDEX["fz_lf_n"], INDEX["slip_angle_lf_rad"], INDEX["fy_lf_n"]   # then RF, LR, RR
+
+
+@kernel
+def record_step(rec, i, j, hw, delta, correction, x, out, der, brake, drive_total):
+    """Write sample ``j`` of run ``i`` into the record (rows of ivdc_bench.sim.signals.INDEX)."""
+    rec[_HW, i, j] = hw
+    rec[_DELTA, i, j] = delta
+    rec[_CORR, i, j] = correction
+    rec[_CMD, i, j] = out[ivdc.O_AFS]
+    rec[_R, i, j] = x[veh.R]
+    rec[_R_DES, i, j] = out[ivdc.O_R_DES]
+    rec[_AY, i, j] = der[veh.D_AY]
+    rec[_AX, i, j] = der[veh.D_AX]
+    rec[_VX, i, j] = x[veh.VX]
+    rec[_VY, i, j] = x[veh.VY]
+    rec[_BETA, i, j] = der[veh.D_BETA]
+    rec[_BETA_RATE, i, j] = der[veh.D_BETA_RATE]
+    for k in range(len(_ECU)):
+        rec[_ECU[k], i, j] = out[_ECU_OUT[k]]
+    rec[_DRIVE, i, j] = drive_total
+    rec[_X, i, j] = x[veh.X]
+    rec[_Y, i, j] = x[veh.Y]
+    rec[_PSI, i, j] = x[veh.PSI]
+    rec[_PHI, i, j] = x[veh.PHI]
+    for w in range(4):
+        rec[_BRAKE + w, i, j] = brake[w]
+        rec[_FZ + w, i, j] = der[veh.D_FZ + w]
+        rec[_ALPHA + w, i, j] = der[veh.D_ALPHA + w]
+        rec[_FY + w, i, j] = der[veh.D_FY + w]
+
+
+@kernel
+def integrate(x, dx, jac, dt, x_new):
+    """Linearly implicit Euler step into ``x_new``: explicit for the body, implicit diagonal for
+    the wheel spins (``jac`` their self-coupling bound). Returns False if a value is not finite."""
+    finite = True
+    for c in range(veh.N_STATES):
+        if veh.W_FL <= c <= veh.W_RR:
+            v = x[c] + dt * dx[c] / (1.0 - dt * jac[c - veh.W_FL])
+        else:
+            v = x[c] + dt * dx[c]
+        x_new[c] = v
+        if not math.isfinite(v):
+            finite = False
+    return finite
+
+
+@loop
+def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rho_chi, rho_values, limits,
+            kst, ist, rec):
+    """Steps ``k0 .. k1-1`` of every live run of a batch (see the module docstring).
+
+    ``hw[k - k0, i]`` handwheel angle of run ``i`` at step ``k`` [rad]; ``runs`` the per-run
+    record (mu, target_speed_mps, actuate_afs, actuate_dyc); ``plant``, ``tires``, ``ctrl``
+    the parameter records (:func:`ivdc_bench.vehicle.record`, :func:`ivdc_bench.tire.record`,
+    :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the settings record (dt_s,
+    afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
+    abort_side_slip_rad); ``kst`` / ``ist`` the float / integer state of every run (rows
+    ``K_*`` / ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample).
+    """
+    n = kst.shape[0]
+    dt = limits.dt_s
+    ctrl_dt = dt * ctrl_every
+    heading_on = not math.isnan(limits.spin_heading_rad)
+    x = np.empty(veh.N_STATES)
+    x_new = np.empty(veh.N_STATES)
+    dx = np.empty(veh.N_STATES)
+    jac = np.empty(4)
+    der = np.empty(veh.N_DERIVED)
+    ws = np.empty((veh.N_WHEEL_ROWS, 4))
+    tire_work = np.empty((N_TIRE_WORK, 4))
+    brake = np.empty(4)
+    mem = np.empty(ivdc.N_MEMORY)
+    out = np.empty(ivdc.N_OUTPUTS)
+    for i in range(n):
+        if ist[i, I_ALIVE] == 0:
+            continue
+        p, t, c, run = plant[i], tires[i], ctrl[i], runs[i]
+        x[:] = kst[i, :K_MEM]
+        mem[:] = kst[i, K_MEM:K_BRAKE]
+        brake[:] = kst[i, K_BRAKE:K_CORR]
+        out[:] = kst[i, K_OUT:]
+        correction, ax, ay = kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY]
+        event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
+        outcome = ist[i, I_OUTCOME]
+        alive = True
+        afs_acts = run.actuate_afs != 0.0
+        dyc_acts = run.actuate_dyc != 0.0
+        # Next ECU step and next recorded step (counters instead of a modulo per step).
+        next_ctrl = (k0 + ctrl_every - 1) // ctrl_every * ctrl_every
+        next_rec = (k0 + every - 1) // every * every
+        for k in range(k0, k1):
+            hwk = hw[k - k0, i]
+            if k == next_ctrl:
+                next_ctrl += ctrl_every
+                # An output is recorded before the next ECU period: evaluate what it shows.
+                record_due = next_rec < next_ctrl and next_rec <= n_steps
+                mem[ivdc.M_CORRECTION_PREV] = correction
+                ivdc.controller_step(mem, hwk, x[veh.R], ay, x[veh.VX], ctrl_dt, c, rho_chi, rho_values, out,
+                                     afs_acts or record_due, dyc_acts, record_due)
+            # Actuators (ivdc_bench.actuators): what acts is zero for a subsystem that does not.
+            correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
+                                      limits.afs_max_step_rad, limits.afs_max_angle_rad)
+            for w in range(4):
+                brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc,
+                                          p.brake_lag_factor, p.brake_max_torque_nm)
+            omega_mean = 0.25 * (x[veh.W_FL] + x[veh.W_FR] + x[veh.W_RL] + x[veh.W_RR])
+            drive_total = drive_torque(x[veh.VX], run.target_speed_mps, omega_mean, p.wheel_radius_m, p)
+            delta = hwk / p.steering_ratio + correction
+            veh.rhs(x, delta, brake, drive_total, run.mu, ax, ay, p, t, dx, jac, der, ws, tire_work)
+            if k == next_rec:
+                next_rec += every
+                record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
+            if k == n_steps:
+                break
+            finite = integrate(x, dx, jac, dt, x_new)
+            ax, ay = der[veh.D_AX], der[veh.D_AY]
+            tk = k * dt
+            if not finite:
+                outcome = CODE_DIVERGED
+                if math.isnan(event_t):
+                    event_t = tk
+            beta = abs(der[veh.D_BETA])
+            spun = beta > limits.spin_side_slip_rad
+            if heading_on:
+                spun = spun or abs(x[veh.PSI] - heading0) > limits.spin_heading_rad
+            if finite and spun and outcome == CODE_OK:
+                outcome = CODE_SPIN
+                event_t = tk
+            if (not finite) or beta > limits.abort_side_slip_rad:
+                ist[i, I_N_VALID] = k // every + 1
+                alive = False
+                break
+            for s in range(veh.N_STATES):
+                x[s] = x_new[s]
+        kst[i, :K_MEM] = x
+        kst[i, K_MEM:K_BRAKE] = mem
+        kst[i, K_BRAKE:K_CORR] = brake
+        kst[i, K_OUT:] = out
+        kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY] = correction, ax, ay
+        kst[i, K_EVENT_T] = event_t
+        ist[i, I_OUTCOME] = outcome
+        ist[i, I_ALIVE] = 1 if alive else 0
