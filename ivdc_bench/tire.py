@@ -244,9 +244,9 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
 def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams):
     """:func:`tire_forces` over broadcast arrays, for tables, plots and tests: ``(fx_n, fy_n)``
     shaped as the broadcast arguments [N]. ``mu_road`` a float."""
-    k, a, f = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(kappa, alpha_rad, fz_n))
-    shape = k.shape
-    k, a, f = k.ravel(), a.ravel(), f.ravel()
+    bk, ba, bf = np.broadcast_arrays(kappa, alpha_rad, fz_n)
+    shape = bk.shape
+    k, a, f = (np.array(v, dtype=float).ravel() for v in (bk, ba, bf))
     fx, fy = np.empty_like(k), np.empty_like(k)
     tire_forces(k, a, f, float(mu_road), record(p)[0], fx, fy, np.empty((N_WORK, k.size)))
     return fx.reshape(shape), fy.reshape(shape)

@@ -1,10 +1,10 @@
-"""Fidelity: halving the time step barely moves the verdict quantities (DESIGN.md s. 9)."""
+"""Fidelity: halving the time step barely moves the verdict quantities (docs/model.md, integrator)."""
 
 import numpy as np
 import pytest
 
 from ivdc_bench import maneuvers
-from ivdc_bench.procedures import fmvss126
+from ivdc_bench.regulation.swd import evaluate_swd
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
 from ivdc_bench.units import DEG, KPH
 
@@ -20,7 +20,7 @@ def _swd_270(cfg, dt):
     batch, params = make_batch(ctx, hw, ["swd"], speed_mps=80 * KPH, hold_speed=False, mu=0.9,
                                afs=True, dyc=True, t_end_s=float(maneuvers.swd_cos_time(t0)) + 2.0)
     run = simulate(ctx, batch, params, spin_heading_rad=np.pi / 2).run(0)
-    return fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
+    return evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
                                  a_rad=22.5 * DEG, amplitude_rad=270 * DEG, vehicle_mass_kg=1700, direction=1)
 
 
