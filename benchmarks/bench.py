@@ -1,15 +1,15 @@
 """Speed and scale of the bench, printed: ``python -m benchmarks.bench [--quick]``.
 
-What it measures (DESIGN.md section 9; every timing is the median of repeats, wall clock, one
-core unless said otherwise):
+What it measures (the speed targets of docs/developing.md; every timing is the median of
+repeats, wall clock, one core unless said otherwise):
 
-1. the machine: cores, CPU, numpy and its BLAS (threadpoolctl), numba, and whether the compiled
-   loop reproduces numpy's floating-point math bit for bit here;
+1. the machine: cores, CPU, numpy and its BLAS (threadpoolctl), numba;
 2. compilation: the first call in this process (a load from numba's cache, or a compile), and
    in full mode a cold compile and a cache load in fresh processes;
 3. the real-time factor of one sine-with-dwell run (270 deg, 80 km/h, coasting, dt 1 ms), with
-   and without the controller acting, on both engines;
-4. throughput (runs/s) of batches of 1, 10, 100, 1000 SwD runs (numba), 1, 10, 100 (numpy);
+   and without the controller acting, compiled; and the same kernels as plain Python
+   (``IVDC_NO_JIT=1``, a fresh process, a short run), the debugging path;
+4. throughput (runs/s) of batches of 1, 10, 100, 1000 SwD runs;
 5. how the cost grows with the simulated time and the batch size, the cost of the progress
    callback's chunked kernel calls, and the peak memory of the largest batch;
 6. the default config end to end (``run_bench`` of ``configs/fmvss126.yaml``, without and with
@@ -94,13 +94,13 @@ class Swd:
         return make_batch(self.ctx, hw, [f"swd{i}" for i in range(n)], speed_mps=SWD_SPEED_KPH * KPH,
                           hold_speed=False, mu=self.ctx.road_mu, afs=controlled, dyc=controlled, t_end_s=t_end)
 
-    def settings(self, engine, **kw):
-        return self.ctx.settings._replace(spin_heading_rad=np.pi / 2, engine=engine, **kw)
+    def settings(self, **kw):
+        return self.ctx.settings._replace(spin_heading_rad=np.pi / 2, **kw)
 
-    def run(self, engine, batch, params, progress=None, **kw):
-        from ivdc_bench import simulation as sim
+    def run(self, batch, params, progress=None, **kw):
+        from ivdc_bench.sim.simulate import simulate
 
-        return sim.simulate(self.ctx.vehicle, params, batch, self.settings(engine, **kw), progress)
+        return simulate(self.ctx.vehicle, params, batch, self.settings(**kw), progress)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -130,33 +130,23 @@ def machine():
                   f"({pool.get('num_threads')} threads, {pool.get('threading_layer', '?')}, {pool.get('architecture', '?')})")
     except ImportError:
         print("  BLAS                 (threadpoolctl not installed: pip install threadpoolctl)")
-    try:
-        import numba
+    import llvmlite
+    import numba
 
-        from ivdc_bench import fast_loop
+    from ivdc_bench import _jit
 
-        probe = fast_loop.math_probe()
-        import llvmlite
-
-        print(f"numba                  {numba.__version__} (llvmlite {llvmlite.__version__})")
-        print(f"compiled loop math     tanh = {probe['tanh']}; bit-identical to numpy: {probe['bitwise']} "
-              f"(mismatches on 20000 probes: {probe['mismatches']})")
-        return True
-    except ImportError:
-        print("numba                  not installed: only the numpy reference is measured (pip install numba)")
-        return False
+    print(f"numba                  {numba.__version__} (llvmlite {llvmlite.__version__})")
+    print(f"kernels                {'plain Python (IVDC_NO_JIT set)' if _jit.NO_JIT else 'compiled'}; "
+          f"cache {_jit.cache_dir()}")
 
 
-def compilation(swd, quick, has_numba):
+def compilation(swd, quick):
     _header("Compilation (numba, cache=True)")
-    if not has_numba:
-        print("skipped: numba not installed")
-        return
     batch, params = swd.batch(1, t_end=0.01)
     t0 = time.perf_counter()
-    swd.run("numba", batch, params)
+    swd.run(batch, params)
     first = time.perf_counter() - t0
-    steady, _ = _median_time(lambda: swd.run("numba", batch, params), 20)
+    steady, _ = _median_time(lambda: swd.run(batch, params), 20)
     print(f"first call in this process   {first:8.3f} s   (a load from numba's cache if one exists, else a compile)")
     print(f"steady state, same call      {steady * 1e3:8.3f} ms  (a 10-step run: the fixed cost of a call)")
     if quick:
@@ -164,9 +154,10 @@ def compilation(swd, quick, has_numba):
         return
     code = ("import time, numpy as np; t0 = time.perf_counter();"
             "from benchmarks.bench import Swd; s = Swd(); b, p = s.batch(1, t_end=0.01); t1 = time.perf_counter();"
-            "s.run('numba', b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)")
+            "s.run(b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)")
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        env = dict(os.environ, IVDC_CACHE_DIR=cache, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        env.pop("NUMBA_CACHE_DIR", None)
         for label in ("cold (empty cache): compile", "warm (cache filled): load"):
             out = subprocess.run([sys.executable, "-c", code], env=env, cwd=REPO, capture_output=True, text=True)
             if out.returncode != 0:
@@ -176,92 +167,93 @@ def compilation(swd, quick, has_numba):
             print(f"fresh process, {label:30s} first call {call:7.2f} s   (imports and config {imp:.2f} s)")
 
 
-def single_run(swd, quick, has_numba):
+def single_run(swd, quick):
     _header("One sine-with-dwell run (270 deg, 80 km/h, coast, dt 1 ms): real-time factor")
     t_full = swd.t_cos + SWD_POST_STEER_S
     rows = []
-    for engine in (["numba"] if has_numba else []) + ["numpy"]:
-        t_ends = [t_full, 7.0] if engine == "numba" else [t_full]
-        if quick:
-            t_ends = [t_full] if engine == "numba" else [1.5]
-        repeats = (9 if quick else 21) if engine == "numba" else (1 if quick else 3)
-        for t_end in t_ends:
-            for controlled in (True, False):
-                batch, params = swd.batch(1, controlled, t_end=t_end)
-                swd.run(engine, batch, params)
-                med, best = _median_time(lambda: swd.run(engine, batch, params), repeats)
-                rows.append((engine, controlled, t_end, med, best))
-                print(f"{engine:6s} {'controlled  ' if controlled else 'uncontrolled'} {t_end:5.2f} s simulated: "
-                      f"{med * 1e3:9.2f} ms median ({best * 1e3:8.2f} best of {repeats})   "
-                      f"RTF {t_end / med:7.0f}x   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
+    repeats = 9 if quick else 21
+    for t_end in [t_full] if quick else [t_full, 7.0]:
+        for controlled in (True, False):
+            batch, params = swd.batch(1, controlled, t_end=t_end)
+            swd.run(batch, params)
+            med, best = _median_time(lambda: swd.run(batch, params), repeats)
+            rows.append(("compiled", controlled, t_end, med, best))
+            print(f"compiled {'controlled  ' if controlled else 'uncontrolled'} {t_end:5.2f} s simulated: "
+                  f"{med * 1e3:9.2f} ms median ({best * 1e3:8.2f} best of {repeats})   "
+                  f"RTF {t_end / med:7.0f}x   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
+    # The same kernels as plain Python (the debugging path), in a fresh process.
+    t_py = 0.2 if quick else 0.5
+    code = ("import time; from benchmarks.bench import Swd; s = Swd(); b, p = s.batch(1, t_end=%r); s.run(b, p); "
+            "t0 = time.perf_counter(); s.run(b, p); print(time.perf_counter() - t0)" % t_py)
+    env = dict(os.environ, IVDC_NO_JIT="1", PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=REPO, capture_output=True, text=True)
+    if out.returncode == 0:
+        wall = float(out.stdout.split()[-1])
+        print(f"python   controlled   {t_py:5.2f} s simulated: {wall * 1e3:9.2f} ms (IVDC_NO_JIT=1)   "
+              f"RTF {t_py / wall:7.2f}x   {wall / round(t_py / 1e-3) * 1e9:6.0f} ns/step")
+    else:
+        print(f"python (IVDC_NO_JIT=1): failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
     return rows
 
 
-def throughput(swd, quick, has_numba):
+def throughput(swd, quick):
     _header("Batches of SwD runs (half of them controlled, amplitudes 1.5A..300 deg): throughput")
-    sizes = {"numba": [1, 10, 50] if quick else [1, 10, 100, 1000], "numpy": [1, 10] if quick else [1, 10, 100]}
-    t_end = {"numba": None, "numpy": 1.0 if quick else None}
     peak = None
-    for engine in (["numba"] if has_numba else []) + ["numpy"]:
-        for n in sizes[engine]:
-            amps = np.linspace(45.0, 300.0, n)
-            batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, t_end=t_end[engine], amplitudes_deg=amps)
-            repeats = 1 if (engine == "numpy" or n >= 1000 or quick) else 3
-            if engine == "numba":
-                swd.run(engine, batch, params)
-            med, _ = _median_time(lambda: swd.run(engine, batch, params), repeats)
-            steps = round(batch.t_end_s / 1e-3)
-            print(f"{engine:6s} {n:5d} runs x {batch.t_end_s:4.2f} s: {med:8.3f} s wall   {n / med:9.1f} runs/s   "
-                  f"{med / (n * steps) * 1e9:6.0f} ns per run-step")
-            if engine == ("numba" if has_numba else "numpy"):
-                peak = (n, batch, params, engine)
+    for n in [1, 10, 50] if quick else [1, 10, 100, 1000]:
+        amps = np.linspace(45.0, 300.0, n)
+        batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, amplitudes_deg=amps)
+        repeats = 1 if (n >= 1000 or quick) else 3
+        swd.run(batch, params)
+        med, _ = _median_time(lambda: swd.run(batch, params), repeats)
+        steps = round(batch.t_end_s / 1e-3)
+        print(f"compiled {n:5d} runs x {batch.t_end_s:4.2f} s: {med:8.3f} s wall   {n / med:9.1f} runs/s   "
+              f"{med / (n * steps) * 1e9:6.0f} ns per run-step")
+        peak = (n, batch, params)
     return peak
 
 
-def scaling(swd, quick, has_numba, peak):
-    engine = "numba" if has_numba else "numpy"
-    _header(f"Cost against simulated time, chunked progress calls, memory ({engine})")
+def scaling(swd, quick, peak):
+    from ivdc_bench.sim import simulate as simulate_module
+    from ivdc_bench.sim.signals import N_RECORDED
+
+    _header("Cost against simulated time, chunked progress calls, memory")
     for t_end in ([1.0, 2.0] if quick else [2.0, 4.0, 8.0]):
         batch, params = swd.batch(1, t_end=t_end)
-        swd.run(engine, batch, params)
-        med, _ = _median_time(lambda: swd.run(engine, batch, params), 5 if quick else 11)
+        swd.run(batch, params)
+        med, _ = _median_time(lambda: swd.run(batch, params), 5 if quick else 11)
         print(f"1 controlled run, {t_end:4.1f} s simulated: {med * 1e3:8.2f} ms   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
-    if has_numba:
-        from ivdc_bench import fast_loop
-
-        for n in ([1, 10] if quick else [1, 100]):
-            batch, params = swd.batch(n)
-            plain, _ = _median_time(lambda: swd.run(engine, batch, params), 3 if quick else 7)
-            calls = []
-            chunked, _ = _median_time(lambda: swd.run(engine, batch, params, progress=calls.append), 3 if quick else 7)
-            old = fast_loop.CHUNK_WORK
-            fast_loop.CHUNK_WORK = 0   # every call MIN_CHUNK_STEPS steps
-            try:
-                small, _ = _median_time(lambda: swd.run(engine, batch, params, progress=calls.append), 3 if quick else 7)
-            finally:
-                fast_loop.CHUNK_WORK = old
-            print(f"{n:4d} runs: no progress {plain * 1e3:8.2f} ms; with progress {chunked * 1e3:8.2f} ms "
-                  f"({100 * (chunked / plain - 1):+5.1f} %); {fast_loop.MIN_CHUNK_STEPS}-step chunks {small * 1e3:8.2f} ms "
-                  f"({100 * (small / plain - 1):+5.1f} %)")
+    for n in ([1, 10] if quick else [1, 100]):
+        batch, params = swd.batch(n)
+        plain, _ = _median_time(lambda: swd.run(batch, params), 3 if quick else 7)
+        calls = []
+        chunked, _ = _median_time(lambda: swd.run(batch, params, progress=calls.append), 3 if quick else 7)
+        old = simulate_module.CHUNK_WORK
+        simulate_module.CHUNK_WORK = 0   # every call MIN_CHUNK_STEPS steps
+        try:
+            small, _ = _median_time(lambda: swd.run(batch, params, progress=calls.append), 3 if quick else 7)
+        finally:
+            simulate_module.CHUNK_WORK = old
+        print(f"{n:4d} runs: no progress {plain * 1e3:8.2f} ms; with progress {chunked * 1e3:8.2f} ms "
+              f"({100 * (chunked / plain - 1):+5.1f} %); {simulate_module.MIN_CHUNK_STEPS}-step chunks "
+              f"{small * 1e3:8.2f} ms ({100 * (small / plain - 1):+5.1f} %)")
     if peak is not None:
-        n, batch, params, eng = peak
+        n, batch, params = peak
         tracemalloc.start()
-        swd.run(eng, batch, params)
+        swd.run(batch, params)
         _, top = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         n_out = round(batch.t_end_s * 200) + 1
-        print(f"peak traced memory of {n} runs x {batch.t_end_s:.2f} s ({eng}): {top / 2**20:8.1f} MiB "
-              f"(the record alone: 46 signals x {n} x {n_out} x 8 B = {46 * n * n_out * 8 / 2**20:.1f} MiB)")
+        print(f"peak traced memory of {n} runs x {batch.t_end_s:.2f} s: {top / 2**20:8.1f} MiB "
+              f"(the record alone: {N_RECORDED} signals x {n} x {n_out} x 8 B = "
+              f"{N_RECORDED * n * n_out * 8 / 2**20:.1f} MiB)")
     print(f"peak RSS of this process so far: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:8.1f} MiB")
 
 
 def end_to_end(quick):
     from ivdc_bench.bench import run_bench
     from ivdc_bench.config import load_config
-    from ivdc_bench.simulation import resolve_engine
-
     config = QUICK_CONFIG if quick else DEFAULT_CONFIG
-    _header(f"End to end: run_bench({config.relative_to(REPO)}) (engine {resolve_engine('auto')}, this process, one core)")
+    _header(f"End to end: run_bench({config.relative_to(REPO)}) (compiled, this process, one core)")
     loaded = load_config(config)
 
     def once(render, profiler=None):
@@ -304,10 +296,10 @@ def _time_groups(stats):
     """Own time of a cProfile run grouped into the bench's areas."""
     groups = {}
     sim_area = "simulation (compiled kernel + its python side)"
-    areas = (("fast_loop.py", sim_area), ("simulation.py", sim_area), ("maneuvers.py", "handwheel profiles"),
+    areas = (("sim/", sim_area), ("maneuvers.py", "handwheel profiles"),
              ("_npyio_impl", "time-series CSV writing (numpy savetxt)"),
              ("pandas/io/formats", "CSV writing (pandas to_csv)"), ("pandas", "pandas (frames, other)"),
-             ("results.py", "results on disk (json, atomic writes)"), ("fmvss126.py", "S7.11 evaluation"),
+             ("results.py", "results on disk (json, atomic writes)"), ("regulation/", "S7.11 evaluation"),
              ("signal_processing.py", "S7.11 evaluation"), ("scipy", "S7.11 evaluation"),
              ("matplotlib", "report figures"), ("report", "report figures"), ("numba", "numba (cache load)"),
              ("llvmlite", "numba (cache load)"), ("numpy", "numpy (other)"))
@@ -319,19 +311,18 @@ def _time_groups(stats):
     return groups
 
 
-def halving_dt(swd, has_numba):
-    _header("Halving the time step: controlled 270 deg SwD, 1 ms vs 0.5 ms (DESIGN.md: < 1 %)")
-    from ivdc_bench.procedures import fmvss126
+def halving_dt(swd):
+    _header("Halving the time step: controlled 270 deg SwD, 1 ms vs 0.5 ms (target: < 1 %)")
+    from ivdc_bench.regulation.swd import evaluate_swd
     from ivdc_bench.units import DEG
 
-    engine = "numba" if has_numba else "numpy"
     out = {}
     for dt in (1e-3, 5e-4):
         batch, params = swd.batch(1)
-        run = swd.run(engine, batch, params, dt_s=dt).run(0)
-        out[dt] = fmvss126.evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
-                                        a_rad=22.5 * DEG, amplitude_rad=SWD_AMPLITUDE_DEG * DEG,
-                                        vehicle_mass_kg=swd.cfg.vehicle.gvwr_kg, direction=1)
+        run = swd.run(batch, params, dt_s=dt).run(0)
+        out[dt] = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
+                               a_rad=22.5 * DEG, amplitude_rad=SWD_AMPLITUDE_DEG * DEG,
+                               vehicle_mass_kg=swd.cfg.vehicle.gvwr_kg, direction=1)
     a, b = out[1e-3], out[5e-4]
     for label, x, y, pct in (("peak yaw rate [deg/s]", a.peak_yaw_rate_rad_s / DEG, b.peak_yaw_rate_rad_s / DEG, True),
                              ("ratio at COS + 1 s [%]", 100 * a.ratio_1, 100 * b.ratio_1, False),
@@ -376,7 +367,7 @@ def commonroad(swd, quick, single_rows):
           f"{wall:.2f} s wall, RTF {t_end / wall:.1f}x, {sol.nfev} right-hand-side calls, status {sol.status}; "
           f"peak yaw rate {np.degrees(np.abs(sol.y[5]).max()):.1f} deg/s (its steering-rate limit "
           f"{p.steering.v_max} rad/s clips this input)")
-    ours = [r for r in single_rows if r[0] == "numba" and not r[1]] or [r for r in single_rows if not r[1]]
+    ours = [r for r in single_rows if not r[1]]
     if ours:
         engine, _, t_ours, med, _ = ours[0]
         ours_rtf = t_ours / med
@@ -390,13 +381,13 @@ def main(argv=None):
     args = parser.parse_args(argv)
     t_start = time.perf_counter()
     print(f"ivdc-bench benchmarks{' (--quick)' if args.quick else ''}")
-    has_numba = machine()
+    machine()
     swd = Swd()
-    compilation(swd, args.quick, has_numba)
-    single = single_run(swd, args.quick, has_numba)
-    peak = throughput(swd, args.quick, has_numba)
-    scaling(swd, args.quick, has_numba, peak)
-    halving_dt(swd, has_numba)
+    compilation(swd, args.quick)
+    single = single_run(swd, args.quick)
+    peak = throughput(swd, args.quick)
+    scaling(swd, args.quick, peak)
+    halving_dt(swd)
     commonroad(swd, args.quick, single)
     end_to_end(args.quick)
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.1f} s")
