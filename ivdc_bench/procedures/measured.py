@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import re
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,8 +58,8 @@ from ..regulation.rules import regulation_rules, swd_amplitude_series
 from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression, sis_amplitude_threshold
 from ..regulation.swd import evaluate_swd
 from ..signal_processing import interp_at, is_uniform, resample_uniform, sample_rate
-from ..units import DEG, G, KPH
-from .swd import table_verdict
+from ..tables import SisRow, SwdRow, table_verdict
+from ..units import DEG, mps2kph
 
 STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
 #: Absolute tolerance of a run's amplitude against the series [deg] (our choice).
@@ -238,14 +238,21 @@ def _timeseries(run, zeroing_s):
     return pd.DataFrame(cols)
 
 
-def _entry_speed_kph(run, bos_s, notes):
-    """Speed at BOS [km/h] (None without a speed channel); noted outside 80 +/- 2 km/h (S7.9.1)."""
+def _speed_band(speed_mps, tolerance_mps):
+    """The regulation's speed band as text, e.g. "80 +/- 2 km/h"."""
+    return f"{mps2kph(speed_mps):g} +/- {mps2kph(tolerance_mps):g} km/h"
+
+
+def _entry_speed(run, bos_s, notes):
+    """Speed at BOS [m/s] (None without a speed channel); noted outside 80 +/- 2 km/h (S7.9.1)."""
     if run.speed_mps is None:
         return None
     v = float(interp_at(run.t_s, run.speed_mps, bos_s))
     if abs(v - rules.SWD_SPEED_MPS) > rules.SWD_SPEED_TOLERANCE_MPS:
-        notes.append(f"speed at BOS {v / KPH:.1f} km/h is outside 80 +/- 2 km/h (S7.9.1: coasting from 80 km/h)")
-    return v / KPH
+        notes.append(f"speed at BOS {mps2kph(v):.1f} km/h is outside "
+                     f"{_speed_band(rules.SWD_SPEED_MPS, rules.SWD_SPEED_TOLERANCE_MPS)} "
+                     f"(S7.9.1: coasting from {mps2kph(rules.SWD_SPEED_MPS):g} km/h)")
+    return v
 
 
 def _evaluate_sis(run, cls, window_g):
@@ -259,24 +266,17 @@ def _evaluate_sis(run, cls, window_g):
     t, hw = ts["time_s"].to_numpy(), np.abs(ts["handwheel_rad"].to_numpy())
     ramp = (t >= cls.t_steer_start_s + 0.2) & (t <= t[int(np.argmax(hw))])
     rate = float(np.polyfit(t[ramp], hw[ramp], 1)[0]) if ramp.sum() >= 10 else float("nan")
-    v_kph = None
+    v = None
     if run.speed_mps is not None:
         v = float(np.mean(run.speed_mps[int(np.searchsorted(run.t_s, cls.t_steer_start_s)):]))
-        v_kph = v / KPH
         if abs(v - rules.SIS_SPEED_MPS) > rules.SIS_SPEED_TOLERANCE_MPS:
-            notes.append(f"mean speed during the ramp {v_kph:.1f} km/h is outside 80 +/- 2 km/h (S7.6)")
+            notes.append(f"mean speed during the ramp {mps2kph(v):.1f} km/h is outside {_speed_band(rules.SIS_SPEED_MPS, rules.SIS_SPEED_TOLERANCE_MPS)} (S7.6)")
     if reg.direction != cls.direction:
         notes.append(f"the regression's steer direction ({_dir_name(reg.direction)}) differs from the "
                      f"classification ({_dir_name(cls.direction)})")
-    row = {"run_id": None, "direction": _dir_name(reg.direction), "outcome": "ok",
-           "max_abs_ay_g": float(np.max(np.abs(ay_c)) / G),
-           "a_regression_deg": reg.a_abs_rad / DEG, "slope_deg_per_g": reg.slope_rad_per_mps2 / DEG * G,
-           "intercept_deg": reg.intercept_rad / DEG, "fit_points": reg.n_points,
-           "window_low_g": reg.window_low_mps2 / G, "window_high_g": reg.window_high_mps2 / G,
-           "zeroing_start_s": reg.zeroing_start_s, "zeroing_end_s": reg.zeroing_end_s,
-           "notes": "; ".join(notes), "a_threshold_deg": thr.a_abs_rad / DEG,
-           "t_threshold_s": thr.t_target_s - cls.t_steer_start_s,
-           "steer_rate_deg_s": rate / DEG, "mean_speed_kph": v_kph}
+    row = SisRow(run_id=None, direction=reg.direction, outcome="ok", max_abs_ay_mps2=float(np.max(np.abs(ay_c))),
+                 regression=reg, threshold=thr, t_threshold_s=thr.t_target_s - cls.t_steer_start_s,
+                 notes=tuple(notes), steer_rate_rad_s=rate, mean_speed_mps=v, file=run.source)
     return reg, row, ts
 
 
@@ -287,7 +287,7 @@ def _evaluate_swd(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dir
                          regulation=regulation)
     ts = _timeseries(run, (ev.zeroing_start_s, ev.zeroing_end_s))
     notes = list(cls.notes) + list(ev.notes) + list(run.notes)
-    entry_kph = _entry_speed_kph(run, ev.bos_s, notes)
+    entry = _entry_speed(run, ev.bos_s, notes)
     t = ts["time_s"].to_numpy()
     heading = cumulative_trapezoid(ts["yaw_rate_rad_s"].to_numpy(), t, initial=0.0)
     after = t >= ev.bos_s
@@ -297,23 +297,11 @@ def _evaluate_swd(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dir
         y = run.lateral_position_m
         disp_true = float(ev.direction * (interp_at(run.t_s, y, ev.bos_s + rules.LATERAL_DISPLACEMENT_TIME_S)
                                           - interp_at(run.t_s, y, ev.bos_s)))
-    row = {"run_id": None, "vehicle": "measured", "series": _dir_name(ev.direction), "run": None,
-           "amplitude_deg": nominal_rad / DEG, "amplitude_over_a": nominal_rad / a_rad,
-           "controller_actuates": None, "outcome": "spin-out" if spin else "ok", "event_time_s": None,
-           "peak_yaw_rate_deg_s": ev.peak_yaw_rate_rad_s / DEG, "t_peak_s": ev.t_peak_s,
-           "yaw_rate_cos_1_deg_s": ev.yaw_rate_cos_1_rad_s / DEG,
-           "yaw_rate_cos_175_deg_s": ev.yaw_rate_cos_175_rad_s / DEG,
-           "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
-           "displacement_m": ev.lateral_displacement_m, "displacement_true_m": disp_true,
-           "displacement_limit_m": ev.displacement_limit_m, "responsiveness_applies": ev.responsiveness_applies,
-           "pass_ratio_1": ev.pass_ratio_1, "pass_ratio_175": ev.pass_ratio_175,
-           "pass_responsiveness": ev.pass_responsiveness, "passed": ev.passed,
-           "bos_s": ev.bos_s, "cos_s": ev.cos_s, "zeroing_fallback": ev.zeroing_fallback,
-           "notes": "; ".join(notes), "rmse_yaw_rate_deg_s": None, "max_abs_side_slip_deg": None,
-           "mean_speed_kph": None if run.speed_mps is None else float(np.mean(run.speed_mps)) / KPH,
-           "final_heading_deg": float(heading[-1] / DEG),
-           "file": run.source, "amplitude_measured_deg": cls.amplitude_measured_rad / DEG,
-           "entry_speed_kph": entry_kph}
+    row = SwdRow(run_id=None, vehicle="measured", direction=ev.direction, run=None, amplitude_rad=nominal_rad,
+                 a_rad=a_rad, controller_actuates=None, outcome="spin-out" if spin else "ok", event_time_s=None,
+                 evaluation=ev, displacement_true_m=disp_true, final_heading_rad=float(heading[-1]),
+                 notes=tuple(notes), mean_speed_mps=None if run.speed_mps is None else float(np.mean(run.speed_mps)),
+                 file=run.source, amplitude_measured_rad=cls.amplitude_measured_rad, entry_speed_mps=entry)
     return ev, row, ts
 
 
@@ -445,13 +433,12 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
             continue
         run, cls = runs[e["file"]]
         try:
-            reg, row, ts = _evaluate_sis(run, cls, fit_window_g)
+            reg, typed, ts = _evaluate_sis(run, cls, fit_window_g)
         except DataError as exc:
             hint = "".join(f" ({n})" for n in cls.notes)
             e.update(status=STATUS_ERROR, message=f"SIS not evaluable: {exc}{hint}", run_id=None)
             continue
-        row["run_id"] = e["run_id"]
-        row["file"] = e["file"]
+        row = replace(typed, run_id=e["run_id"], file=e["file"]).table_row()
         sis_rows.append(row)
         sis_results.append(reg)
         results.write_timeseries(run_dir, "sis", e["run_id"], ts)
@@ -505,13 +492,14 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
             continue
         e["amplitude_deg"] = nominal / DEG
         try:
-            ev, row, ts = _evaluate_swd(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key, cls.direction_given)
+            ev, typed, ts = _evaluate_swd(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key, cls.direction_given)
         except DataError as exc:
             hint = "".join(f" ({n})" for n in cls.notes)
             e.update(status=STATUS_ERROR, message=f"SwD not evaluable: {exc}{hint}", run_id=None)
             continue
-        row.update(run_id=e["run_id"], run=k)
-        swd_rows.append(row)
+        typed = replace(typed, run_id=e["run_id"], run=k)
+        row = typed.table_row()
+        swd_rows.append((typed, row))
         results.write_timeseries(run_dir, "swd", e["run_id"], ts)
         e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
                  message=(f"SwD {row['series']} {nominal / DEG:.1f} deg ({nominal / a_rad:.3g}A): "
@@ -519,7 +507,8 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
                           f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m)"),
                  notes=row["notes"])
     order = {e["file"]: i for i, e in enumerate(entries)}
-    swd_rows.sort(key=lambda r: (0 if r["series"] == "ccw" else 1, r["amplitude_deg"], order[r["file"]]))
+    swd_rows.sort(key=lambda tr: (0 if tr[1]["series"] == "ccw" else 1, tr[1]["amplitude_deg"], order[tr[1]["file"]]))
+    swd_typed, swd_rows = [t for t, _ in swd_rows], [r for _, r in swd_rows]
 
     summary = {"name": (mapping.name if mapping is not None and mapping.name else "Measured data"),
                "description": (mapping.description if mapping is not None and mapping.description else
@@ -531,7 +520,7 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         summary["tables"]["sis"] = sis_rows
     if swd_rows:
         results.write_table(run_dir, "swd", swd_rows)
-        summary["swd"] = _swd_summary(swd_rows, a_used, a_source, notes)
+        summary["swd"] = _swd_summary(swd_typed, swd_rows, a_used, a_source, notes)
         summary["tables"]["swd"] = swd_rows
         manifest.procedure_done("swd", t0)
     summary["files"] = entries
@@ -546,10 +535,9 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     return summary
 
 
-def _swd_summary(rows, a_deg, a_source, notes):
+def _swd_summary(typed, rows, a_deg, a_source, notes):
+    """Verdicts per series and overall from the typed rows, coverage from the table rows [deg]."""
     series = [float(a) for a in swd_amplitude_series(a_deg * DEG) / DEG]
-
-
     by_dir, coverage = {}, {}
     for d in ("ccw", "cw"):
         sel = [r for r in rows if r["series"] == d]
@@ -558,13 +546,13 @@ def _swd_summary(rows, a_deg, a_source, notes):
         coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
                        "complete": not missing}
         if sel:
-            by_dir[d] = table_verdict(sel)
+            by_dir[d] = table_verdict([t for t in typed if t.direction == (1 if d == "ccw" else -1)])
     incomplete = [d for d in ("ccw", "cw") if not coverage[d]["complete"]]
     if incomplete:
         notes.append("incomplete series (a homologation runs every amplitude in both directions, S7.9.2-S7.9.4): "
                      + "; ".join(f"{d} misses {len(coverage[d]['missing_amplitudes_deg'])} of {len(series)}"
                                  for d in incomplete))
-    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series, "verdicts": {"measured": table_verdict(rows)},
+    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series, "verdicts": {"measured": table_verdict(typed)},
             "series_verdicts": by_dir, "coverage": coverage}
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from .. import maneuvers
 from ..errors import DataError
 from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression, sis_amplitude_threshold
+from ..tables import SisRow
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, task as make_task
 
@@ -51,28 +52,22 @@ def judge_sis(response, sis_cfg):
     rows, regression, threshold = [], [], []
     for i, label in enumerate(labels):
         run = response.run(i)
-        row = {"run_id": label, "direction": "ccw" if "_ccw_" in label else "cw",
-               "outcome": response.outcome[i], "max_abs_ay_g": float(np.max(np.abs(run["ay_mps2"])) / 9.80665)}
+        reg = thr = error = None
         try:
             reg = sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
-                                                    window_g=tuple(sis_cfg.fit_window_g),
-                                                    target_g=sis_cfg.target_g)
+                                           window_g=tuple(sis_cfg.fit_window_g), target_g=sis_cfg.target_g)
             regression.append(reg)
-            row.update(a_regression_deg=reg.a_abs_rad / DEG, slope_deg_per_g=reg.slope_rad_per_mps2 / DEG * 9.80665,
-                       intercept_deg=reg.intercept_rad / DEG, fit_points=reg.n_points,
-                       window_low_g=reg.window_low_mps2 / 9.80665, window_high_g=reg.window_high_mps2 / 9.80665,
-                       zeroing_start_s=reg.zeroing_start_s, zeroing_end_s=reg.zeroing_end_s,
-                       notes="; ".join(reg.notes))
         except DataError as exc:
-            row.update(a_regression_deg=None, error=str(exc))
+            error = str(exc)
         try:
-            thr = sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
-                                                   target_g=sis_cfg.target_g)
+            thr = sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"], target_g=sis_cfg.target_g)
             threshold.append(thr)
-            row.update(a_threshold_deg=thr.a_abs_rad / DEG, t_threshold_s=thr.t_target_s - t0)
         except DataError as exc:
-            row.update(a_threshold_deg=None, error=str(exc))
-        rows.append(row)
+            error = str(exc)
+        rows.append(SisRow(run_id=label, direction=1 if "_ccw_" in label else -1, outcome=response.outcome[i],
+                           max_abs_ay_mps2=float(np.max(np.abs(run["ay_mps2"]))), regression=reg, threshold=thr,
+                           t_threshold_s=None if thr is None else thr.t_target_s - t0,
+                           notes=() if reg is None else reg.notes, error=error).table_row())
     chosen = regression if sis_cfg.method == "regression" else threshold
     if len(chosen) < len(labels):
         raise DataError(f"SIS: A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "

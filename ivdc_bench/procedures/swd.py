@@ -14,9 +14,10 @@ import numpy as np
 
 from .. import maneuvers
 from ..errors import DataError
-from ..metrics import run_metrics
+from ..metrics import rmse
 from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
-from ..regulation.swd import evaluate_swd, series_verdict
+from ..regulation.swd import evaluate_swd
+from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, task as make_task
 
@@ -60,56 +61,35 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
     amps = plan_amplitudes(swd_cfg, a_deg)
     t_cos = float(maneuvers.swd_cos_time(swd_cfg.settle_s, swd_cfg.frequency_hz, swd_cfg.dwell_s))
     labels = response.labels
-    rows = []
-    for i, (veh, d, k, a) in enumerate(plan):
-        run = response.run(i)
-        direction_i = 1.0 if d == "ccw" else -1.0
-        row = {"run_id": labels[i], "vehicle": veh, "series": d, "run": k, "amplitude_deg": a,
-               "amplitude_over_a": a / a_deg if a_deg else None,
-               "controller_actuates": veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
-               "outcome": response.outcome[i], "event_time_s": float(response.event_time_s[i])}
-        try:
-            ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"],
-                                       run["ay_mps2"], a_rad=a_deg * DEG, amplitude_rad=a * DEG,
-                                       vehicle_mass_kg=ctx.gvwr_kg, direction=int(direction_i),
-                                       regulation=ctx.regulation)
-            t_eval = ev.bos_s + LATERAL_DISPLACEMENT_TIME_S
-            y_true = (np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"]))
-            row.update({
-                "peak_yaw_rate_deg_s": ev.peak_yaw_rate_rad_s / DEG, "t_peak_s": ev.t_peak_s,
-                "yaw_rate_cos_1_deg_s": ev.yaw_rate_cos_1_rad_s / DEG,
-                "yaw_rate_cos_175_deg_s": ev.yaw_rate_cos_175_rad_s / DEG,
-                "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
-                "displacement_m": ev.lateral_displacement_m,
-                "displacement_true_m": float(y_true * direction_i),
-                "displacement_limit_m": ev.displacement_limit_m,
-                "responsiveness_applies": ev.responsiveness_applies,
-                "pass_ratio_1": ev.pass_ratio_1, "pass_ratio_175": ev.pass_ratio_175,
-                "pass_responsiveness": ev.pass_responsiveness, "passed": ev.passed,
-                "bos_s": ev.bos_s, "cos_s": ev.cos_s, "zeroing_fallback": ev.zeroing_fallback,
-                "notes": "; ".join(ev.notes),
-            })
-        except DataError as exc:
-            row.update({"passed": False, "pass_ratio_1": False, "pass_ratio_175": False,
-                        "pass_responsiveness": None, "responsiveness_applies": False,
-                        "error": str(exc), "notes": f"not evaluable: {exc}"})
-        row.update({k2: v for k2, v in run_metrics(run).items()
-                    if k2 in ("rmse_yaw_rate_deg_s", "max_abs_side_slip_deg", "mean_speed_kph")})
-        row["final_heading_deg"] = float(run["heading_rad"][-1] / DEG)
-        rows.append(row)
-
-    verdicts = {veh: table_verdict([r for r in rows if r["vehicle"] == veh]) for veh in swd_cfg.vehicles}
+    rows = [_judge_run(ctx, response, i, label, plan[i], a_deg) for i, label in enumerate(labels)]
+    verdicts = {veh: table_verdict([r for r in rows if r.vehicle == veh]) for veh in swd_cfg.vehicles}
+    rows = [r.table_row() for r in rows]
     return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}
 
 
-def table_verdict(rows: list[dict]) -> dict:
-    """:func:`ivdc_bench.regulation.swd.series_verdict` of SwD table rows (table units), with the first failing
-    run's id and the number of spin-outs."""
-    v = series_verdict([
-        {"passed": r["passed"], "pass_ratio_1": r["pass_ratio_1"], "pass_ratio_175": r["pass_ratio_175"],
-         "responsiveness_applies": r["responsiveness_applies"], "pass_responsiveness": r["pass_responsiveness"],
-         "amplitude_rad": r["amplitude_deg"] * DEG, "direction": 1 if r["series"] == "ccw" else -1}
-        for r in rows])
-    v["first_failing_run_id"] = None if v["first_failing_run"] is None else rows[v["first_failing_run"]]["run_id"]
-    v["spin_outs"] = sum(r["outcome"] == "spin-out" for r in rows)
-    return v
+def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg):
+    """The :class:`ivdc_bench.tables.SwdRow` of simulated run ``i`` (S7.11, S5.2)."""
+    veh, d, k, a = planned
+    run = response.run(i)
+    direction = 1 if d == "ccw" else -1
+    ev = error = disp_true = None
+    try:
+        ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
+                          a_rad=a_deg * DEG, amplitude_rad=a * DEG, vehicle_mass_kg=ctx.gvwr_kg,
+                          direction=direction, regulation=ctx.regulation)
+        t_eval = ev.bos_s + LATERAL_DISPLACEMENT_TIME_S
+        y_true = np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"])
+        disp_true = float(y_true * float(direction))
+        notes = ev.notes
+    except DataError as exc:
+        error, notes = str(exc), (f"not evaluable: {exc}",)
+    return SwdRow(
+        run_id=label, vehicle=veh, direction=direction, run=k, amplitude_rad=a * DEG,
+        a_rad=a_deg * DEG if a_deg else None,
+        controller_actuates=veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
+        outcome=response.outcome[i], event_time_s=float(response.event_time_s[i]), evaluation=ev,
+        displacement_true_m=disp_true, final_heading_rad=float(run["heading_rad"][-1]), notes=notes, error=error,
+        rmse_yaw_rate_rad_s=rmse(run["yaw_rate_rad_s"], run["yaw_rate_des_rad_s"]),
+        max_abs_side_slip_rad=float(np.nanmax(np.abs(run["side_slip_rad"]))),
+        mean_speed_mps=float(np.nanmean(run["vx_mps"])),
+    )
