@@ -7,7 +7,7 @@ same source runs as plain Python: the debugging path (breakpoints, coverage) and
 of the compiled-vs-uncompiled tests. This is how pvlib's ``spa.py`` does it.
 
 Numba options: ``cache=True`` (compiled once per machine and source; see below),
-``error_model="numpy"`` (a division by zero gives inf/nan, so a diverging run is a recorded
+``_nrt=False`` (no reference counting: kernels allocate nothing), ``error_model="numpy"`` (a division by zero gives inf/nan, so a diverging run is a recorded
 outcome, not an exception), ``fastmath=False`` (IEEE semantics: nan and inf propagate to the
 outcome checks), ``nogil=True``.
 
@@ -35,10 +35,9 @@ KERNEL_MODULES = (
     "controller/ivdc.py", "sim/signals.py", "sim/loop.py",
 )
 
-OPTIONS = dict(cache=True, error_model="numpy", fastmath=False, nogil=True)
-#: Kernels allocate nothing: compiled without reference counting (``_nrt=False``), the arrays
-#: they are passed cost no atomic increments per call.
-KERNEL_OPTIONS = dict(OPTIONS, _nrt=False)
+#: Kernels allocate nothing (the loop's working arrays come from its caller): compiled without
+#: numba's reference counting (``_nrt=False``), the arrays they pass cost no atomic operations.
+OPTIONS = dict(cache=True, error_model="numpy", fastmath=False, nogil=True, _nrt=False)
 
 
 def source_hash() -> str:
@@ -68,19 +67,13 @@ else:
     _CACHE_DIR = None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir())
 
 
-def loop(fn):
-    """Compile the step loop ``fn`` (it allocates its scratch arrays, so it keeps numba's
-    reference counting), or return it as it is under ``IVDC_NO_JIT``."""
-    return fn if NO_JIT else _njit(fn, OPTIONS)
-
-
 def kernel(fn):
     """Compile ``fn`` with numba (:data:`OPTIONS`), or return it as it is under ``IVDC_NO_JIT``.
 
     The cache directory is set for this function only (numba picks it when the function is
     decorated), so other numba code in the process keeps its own.
     """
-    return fn if NO_JIT else _njit(fn, KERNEL_OPTIONS)
+    return fn if NO_JIT else _njit(fn, OPTIONS)
 
 
 def _njit(fn, options):

@@ -8,6 +8,7 @@ constants once, as a mapping of field name to a float or an ``(n,)`` array, and
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 
 import numpy as np
@@ -23,10 +24,33 @@ def per_run(value, n: int, name: str = "parameter") -> np.ndarray:
     raise ValueError(f"{name}: expected a scalar or {n} per-run values, got shape {a.shape}")
 
 
+@functools.lru_cache(maxsize=64)
+def _dtype(names: tuple) -> np.dtype:
+    return np.dtype([(name, np.float64) for name in names], align=True)
+
+
 def record_array(fields: Mapping[str, object], n: int) -> np.recarray:
     """The ``(n,)`` record array of ``fields`` (name -> float or ``(n,)`` array), aligned float64."""
-    dtype = np.dtype([(name, np.float64) for name in fields], align=True)
-    out = np.zeros(n, dtype).view(np.recarray)
+    plain = np.empty(n, _dtype(tuple(fields)))
     for name, value in fields.items():
-        out[name] = per_run(value, n, name)
-    return out
+        if isinstance(value, float | int):
+            plain[name] = value
+        else:
+            plain[name] = per_run(value, n, name)
+    return plain.view(np.recarray)
+
+
+def memoised(build):
+    """``build(*args)`` remembered for hashable arguments (parameters of plain floats), built
+    afresh for unhashable ones (per-run arrays); every call returns its own copy."""
+    cached = functools.lru_cache(maxsize=64)(build)
+
+    @functools.wraps(build)
+    def wrapper(*args):
+        try:
+            hash(args)
+        except TypeError:
+            return build(*args)
+        return cached(*args).copy()
+
+    return wrapper

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import kernel
-from .records import record_array
+from .records import memoised, record_array
 
 
 class TireParams(NamedTuple):
@@ -113,6 +113,7 @@ FIELDS = ("nominal_load_n", "ky_max_n_per_rad", "ky_peak_load_n", "c_y", "e_y", 
           "load_sensitivity", "peak_friction_scale", "u_peak_y", "u_peak_x")
 
 
+@memoised
 def record(p: TireParams, n: int = 1) -> np.recarray:
     """The ``(n,)`` parameter record of the tire, with its derived constants.
 

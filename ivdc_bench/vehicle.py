@@ -36,7 +36,7 @@ from . import driver, load_transfer
 from ._jit import kernel
 from .actuators import brake_lag_factor
 from .load_transfer import wheel_loads
-from .records import record_array
+from .records import memoised, record_array
 from .tire import TireParams, longitudinal_slip_stiffness, tire_forces
 from .units import G
 
@@ -111,6 +111,7 @@ def mass_matrix_inverse(p: VehicleParams):
     return np.linalg.inv(mm)
 
 
+@memoised
 def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
     """The ``(n,)`` plant record: body constants, load transfer (:func:`load_transfer.fields`),
     driver (:func:`driver.fields`) and brake actuator, each computed once.

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import elementwise, kernel
-from ..records import record_array
+from ..records import memoised, record_array
 from ..units import DEG
 from . import references as ref
 from . import sliding_mode as smc
@@ -81,6 +81,21 @@ GAIN_FIELDS = ("yaw_alpha", "yaw_beta", "yaw_gamma1", "yaw_gamma2", "yaw_k1", "y
 
 
 def record(p: ControllerParams, n: int) -> np.recarray:
+    """The ``(n,)`` parameter record of the ECU (fields: :func:`_record`); the part that does not
+    depend on the per-run ``mu_estimate`` and ``rho_override`` is built once per parameter set."""
+    rec = _fixed_record(p._replace(mu_estimate=0.9, rho_override=0.0), n)
+    rec["rho_override"] = p.rho_override
+    rec["mu_estimate"] = p.mu_estimate
+    rec["side_slip_bound_rad"] = elementwise(ref.side_slip_bound, p.mu_estimate)
+    return rec
+
+
+@memoised
+def _fixed_record(p: ControllerParams, n: int) -> np.recarray:
+    return _record(p, n)
+
+
+def _record(p: ControllerParams, n: int) -> np.recarray:
     """The ``(n,)`` parameter record of the ECU.
 
     Model fields (``mass_kg``, ``lf_m``, ``lr_m``, ``half_track_m``, ``yaw_inertia_kgm2``,

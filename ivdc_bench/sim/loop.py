@@ -23,11 +23,12 @@ independent), compiled as one numba function that calls the physics kernels of
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import vehicle as veh
-from .._jit import kernel, loop
+from .._jit import kernel
 from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
 from ..driver import drive_torque
@@ -95,6 +96,13 @@ def record_step(rec, i, j, hw, delta, correction, x, out, der, brake, drive_tota
 
 
 @kernel
+def _copy(src, dst):
+    """``dst[:] = src`` element by element (no temporary, no reference counting)."""
+    for k in range(src.shape[0]):
+        dst[k] = src[k]
+
+
+@kernel
 def integrate(x, dx, jac, dt, x_new):
     """Linearly implicit Euler step into ``x_new``: explicit for the body, implicit diagonal for
     the wheel spins (``jac`` their self-coupling bound). Returns False if a value is not finite."""
@@ -110,41 +118,58 @@ def integrate(x, dx, jac, dt, x_new):
     return finite
 
 
-@loop
+class Scratch(NamedTuple):
+    """The loop's working arrays (allocated once per simulation by :func:`scratch`, so the
+    compiled loop allocates nothing and runs without reference counting)."""
+
+    x: np.ndarray          # (N_STATES,) state
+    x_new: np.ndarray      # (N_STATES,) state after the step
+    dx: np.ndarray         # (N_STATES,) its derivative
+    jac: np.ndarray        # (4,) wheel-spin self-coupling bounds
+    der: np.ndarray        # (N_DERIVED,) derived outputs of the plant
+    wheels: np.ndarray     # (N_WHEEL_ROWS, 4) per-wheel scratch of the plant
+    tire_work: np.ndarray  # (N_TIRE_WORK, 4) scratch of the tire model
+    brake: np.ndarray      # (4,) brake torques
+    mem: np.ndarray        # (N_MEMORY,) ECU memory
+    out: np.ndarray        # (N_OUTPUTS,) held ECU output
+
+
+def scratch() -> Scratch:
+    """Fresh working arrays for :func:`advance`."""
+    return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(4),
+                   np.empty(veh.N_DERIVED), np.empty((veh.N_WHEEL_ROWS, 4)), np.empty((N_TIRE_WORK, 4)),
+                   np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
+
+
+@kernel
 def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rho_chi, rho_values, limits,
-            kst, ist, rec):
+            kst, ist, rec, work):
     """Steps ``k0 .. k1-1`` of every live run of a batch (see the module docstring).
 
     ``hw[k - k0, i]`` handwheel angle of run ``i`` at step ``k`` [rad]; ``runs`` the per-run
     record (mu, target_speed_mps, actuate_afs, actuate_dyc); ``plant``, ``tires``, ``ctrl``
     the parameter records (:func:`ivdc_bench.vehicle.record`, :func:`ivdc_bench.tire.record`,
-    :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the settings record (dt_s,
+    :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
     abort_side_slip_rad); ``kst`` / ``ist`` the float / integer state of every run (rows
-    ``K_*`` / ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample).
+    ``K_*`` / ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample);
+    ``work`` the :class:`Scratch` arrays.
     """
     n = kst.shape[0]
+    limits = limits[0]
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
     heading_on = not math.isnan(limits.spin_heading_rad)
-    x = np.empty(veh.N_STATES)
-    x_new = np.empty(veh.N_STATES)
-    dx = np.empty(veh.N_STATES)
-    jac = np.empty(4)
-    der = np.empty(veh.N_DERIVED)
-    ws = np.empty((veh.N_WHEEL_ROWS, 4))
-    tire_work = np.empty((N_TIRE_WORK, 4))
-    brake = np.empty(4)
-    mem = np.empty(ivdc.N_MEMORY)
-    out = np.empty(ivdc.N_OUTPUTS)
+    x, x_new, dx, jac, der, ws, tire_work = work.x, work.x_new, work.dx, work.jac, work.der, work.wheels, work.tire_work
+    brake, mem, out = work.brake, work.mem, work.out
     for i in range(n):
         if ist[i, I_ALIVE] == 0:
             continue
         p, t, c, run = plant[i], tires[i], ctrl[i], runs[i]
-        x[:] = kst[i, :K_MEM]
-        mem[:] = kst[i, K_MEM:K_BRAKE]
-        brake[:] = kst[i, K_BRAKE:K_CORR]
-        out[:] = kst[i, K_OUT:]
+        _copy(kst[i, :K_MEM], x)
+        _copy(kst[i, K_MEM:K_BRAKE], mem)
+        _copy(kst[i, K_BRAKE:K_CORR], brake)
+        _copy(kst[i, K_OUT:], out)
         correction, ax, ay = kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY]
         event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
         outcome = ist[i, I_OUTCOME]
@@ -196,12 +221,11 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
                 ist[i, I_N_VALID] = k // every + 1
                 alive = False
                 break
-            for s in range(veh.N_STATES):
-                x[s] = x_new[s]
-        kst[i, :K_MEM] = x
-        kst[i, K_MEM:K_BRAKE] = mem
-        kst[i, K_BRAKE:K_CORR] = brake
-        kst[i, K_OUT:] = out
+            _copy(x_new, x)
+        _copy(x, kst[i, :K_MEM])
+        _copy(mem, kst[i, K_MEM:K_BRAKE])
+        _copy(brake, kst[i, K_BRAKE:K_CORR])
+        _copy(out, kst[i, K_OUT:])
         kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY] = correction, ax, ay
         kst[i, K_EVENT_T] = event_t
         ist[i, I_OUTCOME] = outcome

@@ -14,6 +14,7 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from .. import tire
+from .._jit import NO_JIT
 from .. import vehicle as veh
 from ..controller import ivdc
 from ..records import record_array
@@ -97,7 +98,10 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         "dt_s": dt, "afs_max_step_rad": settings.afs_max_rate_rad_s * dt,
         "afs_max_angle_rad": settings.afs_max_angle_rad, "spin_side_slip_rad": settings.spin_side_slip_rad,
         "spin_heading_rad": np.nan if settings.spin_heading_rad is None else settings.spin_heading_rad,
-        "abort_side_slip_rad": settings.abort_side_slip_rad}, 1)[0]
+        "abort_side_slip_rad": settings.abort_side_slip_rad}, 1)
+    if not NO_JIT:   # the compiled loop reads plain structured arrays (numba types them fastest)
+        plant, tires, ctrl, runs = (a.view(np.ndarray) for a in (plant, tires, ctrl, runs))
+        limits = limits.view(np.ndarray)
     rho_chi = np.ascontiguousarray(controller.rho_chi, dtype=float)
     rho_values = np.ascontiguousarray(controller.rho_values, dtype=float)
 
@@ -110,13 +114,14 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     ist[:, loop.I_N_VALID] = n_out
     rec = np.full((N_RECORDED, n, n_out), np.nan)
 
+    work = loop.scratch()
     total = n_steps + 1
     chunk = total if progress is None else max(MIN_CHUNK_STEPS, CHUNK_WORK // max(n, 1))
     k0 = 0
     while k0 < total:
         k1 = min(total, k0 + chunk)
         loop.advance(k0, k1, n_steps, every, ctrl_every, _handwheel_table(batch.handwheel, k0, k1, dt, n),
-                     runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec)
+                     runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
         k0 = k1
         if progress is not None:
             progress(min(k0, n_steps) / n_steps if n_steps else 1.0)
