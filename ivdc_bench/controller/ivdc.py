@@ -199,11 +199,11 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
                                          smc.sign_substitute(s_b1, kind, c.sign_b))
         delta_b = smc.road_wheel_angle_for_lateral_force(fy_star, beta, r, vx, lf, lr, cf, cr)
         # AFS, yaw: NFTSM (eqs. 4.22-4.24) with M_AFS* = rho M_AFS (eq. 4.34, Fig. B.5).
-        s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2)
+        e_pow, e_dot_pow = smc.nftsm_powers(yaw_angle_err, yaw_err, c.yaw_gamma1, c.yaw_gamma2)
+        s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, c.yaw_alpha, c.yaw_beta, e_pow, e_dot_pow)
         m_afs = -c.yaw_inertia_kgm2 * smc.nftsm_control(
-            yaw_angle_err, yaw_err, s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2,
-            c.yaw_k1, c.yaw_k2, smc.sign_substitute(yaw_err, kind, c.sign_b),
-            smc.sign_substitute(s_psi, kind, c.sign_b))
+            yaw_err, s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2, c.yaw_k1, c.yaw_k2,
+            smc.sign_substitute(yaw_err, kind, c.sign_b), smc.sign_substitute(s_psi, kind, c.sign_b), e_pow, e_dot_pow)
         m_afs_star = rho * m_afs
         delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
         # Blend (eq. 4.36 fixed, or eq. 5.2 variable) and the correction of section 4.6.
@@ -219,11 +219,12 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
 
     if record_due or (dyc_acts and dyc_active):
         # DYC: NFTSM side slip (eqs. 4.28-4.29), M_DYC* = (1 - rho) M_DYC (eq. 4.34).
-        s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2)
+        e_pow, e_dot_pow = smc.nftsm_powers(beta_err, beta_err_dot, c.dyc_gamma1, c.dyc_gamma2)
+        s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, c.dyc_alpha, c.dyc_beta, e_pow, e_dot_pow)
         m_dyc = c.yaw_inertia_kgm2 * smc.nftsm_control(
-            beta_err, beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2,
-            c.dyc_k1, c.dyc_k2, smc.sign_substitute(beta_err_dot, kind, c.sign_b),
-            smc.sign_substitute(s_b2, kind, c.sign_b))
+            beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2, c.dyc_k1, c.dyc_k2,
+            smc.sign_substitute(beta_err_dot, kind, c.sign_b), smc.sign_substitute(s_b2, kind, c.sign_b),
+            e_pow, e_dot_pow)
         m_dyc_star = (1.0 - rho) * m_dyc
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star

@@ -113,19 +113,32 @@ def road_wheel_angle_for_yaw_moment(mz, side_slip, yaw_rate, vx, lf, lr, cf, cr)
 
 
 @kernel
-def nftsm_surface(e, e_dot, alpha, beta, gamma1, gamma2):
-    """NFTSM surface ``s = e + alpha sig(e, gamma1) + beta sig(e_dot, gamma2)`` (eqs. 4.22, 4.28)."""
-    return e + alpha * sig(e, gamma1) + beta * sig(e_dot, gamma2)
+def nftsm_powers(e, e_dot, gamma1, gamma2):
+    """The two powers of an NFTSM surface and law: ``(|e|^(gamma1-1), |e_dot|^gamma2)``.
+
+    The others follow from them without another power: ``sig(e, gamma1) = e |e|^(gamma1-1)``,
+    ``sig(e_dot, gamma2) = sgn(e_dot) |e_dot|^gamma2`` and ``|e_dot|^(2-gamma2) =
+    e_dot^2 / |e_dot|^gamma2`` (NFTSM needs 1 < gamma2 < 2, so it is 0 at e_dot = 0).
+    """
+    return abs(e) ** (gamma1 - 1.0), abs(e_dot) ** gamma2
 
 
 @kernel
-def nftsm_control(e, e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s):
+def nftsm_surface(e, e_dot, alpha, beta, e_pow, e_dot_pow):
+    """NFTSM surface ``s = e + alpha sig(e, gamma1) + beta sig(e_dot, gamma2)`` (eqs. 4.22, 4.28);
+    ``e_pow``, ``e_dot_pow`` of :func:`nftsm_powers`."""
+    return e + alpha * e * e_pow + beta * np.sign(e_dot) * e_dot_pow
+
+
+@kernel
+def nftsm_control(e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s, e_pow, e_dot_pow):
     """NFTSM reaching law, per unit inertia (eqs. 4.23 and 4.29, errata applied).
 
     ``(1 + alpha gamma1 |e|^(gamma1-1)) / (beta gamma2) |e_dot|^(2-gamma2) f(e_dot)
-    + k1 f(s) + k2 s``; ``f_e_dot`` and ``f_s`` are the sign substitutes of e_dot and s.
-    M_AFS = -I_zz * this (eq. 4.23, yaw angle error e); M_DYC = +I_zz * this (eq. 4.29,
-    side-slip error e, whose second derivative has -M/I_zz by eq. 4.25).
+    + k1 f(s) + k2 s``; ``f_e_dot`` and ``f_s`` are the sign substitutes of e_dot and s,
+    ``e_pow``, ``e_dot_pow`` of :func:`nftsm_powers`. M_AFS = -I_zz * this (eq. 4.23, yaw
+    angle error e); M_DYC = +I_zz * this (eq. 4.29, side-slip error e, whose second
+    derivative has -M/I_zz by eq. 4.25).
     """
-    return ((1.0 + alpha * gamma1 * np.abs(e) ** (gamma1 - 1.0)) / (beta * gamma2)
-            * np.abs(e_dot) ** (2.0 - gamma2) * f_e_dot + k1 * f_s + k2 * s)
+    e_dot_2mg2 = e_dot * e_dot / e_dot_pow if e_dot_pow > 0.0 else 0.0
+    return (1.0 + alpha * gamma1 * e_pow) / (beta * gamma2) * e_dot_2mg2 * f_e_dot + k1 * f_s + k2 * s

@@ -30,21 +30,30 @@ def test_sig_is_odd():
     assert smc.sig(0.0, 0.6) == 0.0
 
 
+def _nftsm(e, e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s):
+    e_pow, e_dot_pow = smc.nftsm_powers(e, e_dot, gamma1, gamma2)
+    return smc.nftsm_control(e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s, e_pow, e_dot_pow)
+
+
 def test_nftsm_control_has_the_error_rate_factor():
     """Erratum of 4.23/4.29: the first term scales with |e_dot|^(2-gamma2) sgn(e_dot)."""
     args = dict(alpha=2.1, beta=0.009, gamma1=1.305, gamma2=1.285, k1=0.0, k2=0.0)
     e, s = 0.1, 0.0
-    u1 = smc.nftsm_control(e, 0.2, s, f_e_dot=1.0, f_s=0.0, **args)
-    u2 = smc.nftsm_control(e, 0.4, s, f_e_dot=1.0, f_s=0.0, **args)
+    u1 = _nftsm(e, 0.2, s, f_e_dot=1.0, f_s=0.0, **args)
+    u2 = _nftsm(e, 0.4, s, f_e_dot=1.0, f_s=0.0, **args)
     assert u2 / u1 == pytest.approx(2 ** (2 - 1.285))
-    assert smc.nftsm_control(e, 0.0, s, f_e_dot=0.0, f_s=0.0, **args) == 0.0
+    assert _nftsm(e, 0.0, s, f_e_dot=0.0, f_s=0.0, **args) == 0.0
     expected = (1 + 2.1 * 1.305 * 0.1 ** 0.305) / (0.009 * 1.285) * 0.2 ** (2 - 1.285)
-    assert u1 == pytest.approx(expected)
+    assert u1 == pytest.approx(expected, rel=1e-14)
+    # the reaching terms
+    assert _nftsm(e, 0.0, 0.3, f_e_dot=0.0, f_s=0.5, **dict(args, k1=2.0, k2=3.0)) == pytest.approx(2.0 * 0.5 + 3.0 * 0.3)
 
 
 def test_nftsm_surface():
-    s = smc.nftsm_surface(0.1, -0.2, 2.0, 0.5, 1.3, 1.2)
-    assert s == pytest.approx(0.1 + 2.0 * 0.1 ** 1.3 - 0.5 * 0.2 ** 1.2)
+    for e, e_dot in ((0.1, -0.2), (-0.1, 0.2), (0.0, 0.0), (0.3, 0.0)):
+        e_pow, e_dot_pow = smc.nftsm_powers(e, e_dot, 1.3, 1.2)
+        want = e + 2.0 * np.sign(e) * abs(e) ** 1.3 + 0.5 * np.sign(e_dot) * abs(e_dot) ** 1.2
+        assert smc.nftsm_surface(e, e_dot, 2.0, 0.5, e_pow, e_dot_pow) == pytest.approx(want, rel=1e-14, abs=1e-300)
 
 
 def test_itsm_law_drives_the_error_dynamics_eq_4_13():
