@@ -7,29 +7,20 @@
 """
 
 from ivdc_bench.config.loader import LoadedConfig, load_config
-from ivdc_bench.config.schema import (
+from ivdc_bench.config.schema import BenchConfig, OutputConfig, RoadConfig, SimulationConfig
+from ivdc_bench.config.schema_controller import (
     AfsConfig,
     AfsSideSlipGains,
     AfsYawGains,
-    BenchConfig,
-    BrakeConfig,
     ControllerConfig,
     ControllerModelConfig,
-    DlcConfig,
     DycConfig,
     DycSideSlipGains,
     Gains,
-    OutputConfig,
-    PowertrainConfig,
-    ProceduresConfig,
     RhoConfig,
-    RoadConfig,
-    SimulationConfig,
-    SisConfig,
-    SwdConfig,
-    TireConfig,
-    VehicleConfig,
 )
+from ivdc_bench.config.schema_procedures import DlcConfig, ProceduresConfig, SisConfig, SwdConfig
+from ivdc_bench.config.schema_vehicle import BrakeConfig, PowertrainConfig, TireConfig, VehicleConfig
 
 __all__ = [
     "load_config",

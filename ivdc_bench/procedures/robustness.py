@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import beta as beta_dist
 
-from ..config.schema import SisConfig, SwdConfig
+from ..config.schema_procedures import SisConfig, SwdConfig
 from ..vehicle import params_from_config as vehicle_params
 from .context import BenchContext
 from .sis import judge_sis, plan_sis

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.stats import binomtest
 
-from ivdc_bench.config.schema import RobustnessConfig
+from ivdc_bench.config.schema_studies import RobustnessConfig
 from ivdc_bench.procedures import robustness as rb
 from ivdc_bench.procedures.context import context_from_config
 

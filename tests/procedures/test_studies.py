@@ -3,8 +3,13 @@
 import numpy as np
 import pytest
 
-from ivdc_bench.config.schema import (AfsDistributionStudy, AfsWeightStudy, CorneringStiffnessStudy,
-                                      SteeringRatioStudy, TargetSideSlipStudy)
+from ivdc_bench.config.schema_studies import (
+    AfsDistributionStudy,
+    AfsWeightStudy,
+    CorneringStiffnessStudy,
+    SteeringRatioStudy,
+    TargetSideSlipStudy,
+)
 from ivdc_bench.procedures import studies
 from ivdc_bench.procedures.context import context_from_config
 

@@ -1,0 +1,211 @@
+"""Config schema of the controller under test: the IVDC of thesis chapter 4.
+
+Gain sets, the controller's own bicycle model, AFS and DYC settings and rho(chi) (eq. 4.34).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, ValidationInfo, field_validator
+
+from .schema_base import ConfigModel, invalid
+
+# Tolerance of the fixed AFS distribution check w1 + w2 == 1 (eq. 4.36).
+WEIGHT_SUM_TOLERANCE = 1e-9
+
+UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class AfsYawGains(ConfigModel):
+    """NFTSM yaw-rate controller of the AFS, eqs. 4.22-4.23."""
+
+    alpha: float = Field(gt=0, description="Sliding-surface gain alpha_psi [-].")
+    beta: float = Field(gt=0, description="Sliding-surface gain beta_psi [-].")
+    gamma1: float = Field(gt=1, description="Sliding-surface exponent gamma_psi1 (> 1) [-].")
+    gamma2: float = Field(gt=1, lt=2, description="Sliding-surface exponent gamma_psi2 (1, 2) [-].")
+    k1: float = Field(gt=0, description="Reaching-law gain k_psi1 [-].")
+    k2: float = Field(gt=0, description="Reaching-law gain k_psi2 [-].")
+
+
+class AfsSideSlipGains(ConfigModel):
+    """ITSM side-slip controller of the AFS, eqs. 4.16-4.17."""
+
+    alpha: float = Field(gt=0, description="Sliding-surface gain alpha_beta [-].")
+    beta: float = Field(gt=0, description="Sliding-surface gain beta_beta [-].")
+    gamma: float = Field(gt=0, lt=1, description="Terminal exponent gamma_beta (0, 1) [-].")
+    k: float = Field(gt=0, description="Reaching-law gain k_beta [-].")
+
+
+class DycSideSlipGains(ConfigModel):
+    """NFTSM side-slip controller of the DYC, eqs. 4.28-4.29."""
+
+    alpha: float = Field(gt=0, description="Sliding-surface gain alpha_beta [-].")
+    beta: float = Field(gt=0, description="Sliding-surface gain beta_beta [-].")
+    gamma1: float = Field(gt=1, description="Sliding-surface exponent gamma_beta1 (> 1) [-].")
+    gamma2: float = Field(
+        gt=1, lt=2, description="Sliding-surface exponent gamma_beta2 (1, 2) [-]."
+    )
+    k1: float = Field(gt=0, description="Reaching-law gain k_beta1 [-].")
+    k2: float = Field(gt=0, description="Reaching-law gain k_beta2 [-].")
+
+
+class Gains(ConfigModel):
+    """A named set of sliding-mode gains (Appendix A, Table 4.1, or a set tuned for our plant)."""
+
+    name: str = Field(
+        "gains", min_length=1, description="Name of the gain set shown in the report."
+    )
+    afs_yaw: AfsYawGains = Field(description="AFS yaw-rate NFTSM gains, eqs. 4.22-4.23.")
+    afs_side_slip: AfsSideSlipGains = Field(description="AFS side-slip ITSM gains, eqs. 4.16-4.17.")
+    dyc_side_slip: DycSideSlipGains = Field(
+        description="DYC side-slip NFTSM gains, eqs. 4.28-4.29."
+    )
+
+
+class ControllerModelConfig(ConfigModel):
+    """The controller's own bicycle model: what the ECU believes about the car, not the plant."""
+
+    mass_kg: float = Field(gt=0, description="Vehicle mass m [kg].")
+    lf_m: float = Field(gt=0, description="Distance CG to front axle l_f [m].")
+    lr_m: float = Field(gt=0, description="Distance CG to rear axle l_r [m].")
+    track_m: float = Field(gt=0, description="Track width d [m].")
+    yaw_inertia_kgm2: float = Field(gt=0, description="Yaw moment of inertia I_zz [kg*m^2].")
+    wheel_radius_m: float = Field(gt=0, description="Effective rolling radius R_w [m].")
+    cornering_stiffness_front_n_per_rad: float = Field(
+        gt=0, description="Cornering stiffness C_f of each front tire [N/rad]."
+    )
+    cornering_stiffness_rear_n_per_rad: float = Field(
+        gt=0, description="Cornering stiffness C_r of each rear tire [N/rad]."
+    )
+    steering_ratio: float = Field(gt=0, description="Handwheel angle per road-wheel angle [-].")
+
+
+class AfsConfig(ConfigModel):
+    """Active front steering: blend of the yaw-rate and side-slip controllers and its authority."""
+
+    enabled: bool = Field(True, description="Whether the AFS acts.")
+    distribution: Literal["fixed", "variable"] = Field(
+        "fixed",
+        description="Blend of the two AFS controllers: fixed weights (eq. 4.36) or variable "
+        "w = (1 - chi, chi) by the stability index (eq. 5.2).",
+    )
+    weight_yaw: float = Field(
+        0.9, ge=0, le=1, description="w1: weight of the yaw-rate controller (section 4.7.3) [-]."
+    )
+    weight_side_slip: float = Field(
+        0.1,
+        ge=0,
+        le=1,
+        description="w2: weight of the side-slip controller; w1 + w2 = 1 for the fixed "
+        "distribution [-].",
+    )
+    max_angle_deg: float = Field(
+        30.0, gt=0, description="AFS authority: largest corrective road-wheel angle [deg]."
+    )
+    max_rate_deg_s: float = Field(
+        300.0, gt=0, description="AFS authority: largest corrective road-wheel rate [deg/s]."
+    )
+
+    @field_validator("weight_side_slip")
+    @classmethod
+    def _weights_sum_to_one(cls, value: float, info: ValidationInfo) -> float:
+        w1 = info.data.get("weight_yaw")
+        if info.data.get("distribution") == "fixed" and w1 is not None:
+            if abs(w1 + value - 1.0) > WEIGHT_SUM_TOLERANCE:
+                raise invalid(
+                    "weight_yaw + weight_side_slip must be 1 for the fixed distribution "
+                    f"(got {w1:g} + {value:g} = {w1 + value:g})",
+                    ("weight_yaw",),
+                )
+        return value
+
+
+class DycConfig(ConfigModel):
+    """Direct yaw-moment control by differential braking."""
+
+    enabled: bool = Field(True, description="Whether the DYC acts.")
+    yaw_rate_threshold_deg_s: float = Field(
+        5.0,
+        ge=0,
+        description="The DYC acts only when | |r| - |r_des| | exceeds this (section 4.4.2) "
+        "[deg/s].",
+    )
+    max_brake_torque_nm: float = Field(
+        2000.0, gt=0, description="Command limit of the brake torque per wheel [N*m]."
+    )
+
+
+class RhoConfig(ConfigModel):
+    """Adaptation gain rho(chi) of Fig. 4.5 (eq. 4.34) as a piecewise-linear table."""
+
+    chi: list[UnitInterval] = Field(
+        [0.0, 0.6, 1.0],
+        min_length=2,
+        description="Stability-index breakpoints, strictly increasing, each in [0, 1] [-].",
+    )
+    rho: list[UnitInterval] = Field(
+        [1.0, 1.0, 0.0],
+        min_length=2,
+        description="rho at each breakpoint, each in [0, 1]: 1 = AFS only, 0 = DYC only [-].",
+    )
+
+    @field_validator("chi")
+    @classmethod
+    def _chi_increasing(cls, value: list[float]) -> list[float]:
+        if any(b <= a for a, b in zip(value, value[1:])):
+            raise invalid(f"chi breakpoints must be strictly increasing (got {value})")
+        return value
+
+    @field_validator("rho")
+    @classmethod
+    def _rho_matches_chi(cls, value: list[float], info: ValidationInfo) -> list[float]:
+        chi = info.data.get("chi")
+        if chi is not None and len(chi) != len(value):
+            raise invalid(
+                f"rho must have one value per chi breakpoint ({len(chi)} breakpoints, "
+                f"{len(value)} values)",
+                ("chi",),
+            )
+        return value
+
+
+class ControllerConfig(ConfigModel):
+    """The IVDC controller (thesis chapter 4): AFS + DYC integrated by rho(chi)."""
+
+    name: str = Field(
+        "controller", min_length=1, description="Controller name shown in the report."
+    )
+    enabled: bool = Field(True, description="false = no controller at all (the bare car).")
+    mode: Literal["actuate", "observe"] = Field(
+        "actuate",
+        description="actuate, or observe: compute everything, actuate nothing (the thesis's "
+        "reference rows).",
+    )
+    gains: Gains = Field(description="Sliding-mode gain set.")
+    model: ControllerModelConfig = Field(description="The controller's bicycle model.")
+    afs: AfsConfig = Field(default_factory=AfsConfig, description="Active front steering.")
+    dyc: DycConfig = Field(default_factory=DycConfig, description="Direct yaw-moment control.")
+    sign_function: Literal["sgn", "sat", "exp"] = Field(
+        "exp",
+        description="Substitute of sgn() in the sliding-mode laws (eq. 4.35): sgn, sat, or "
+        "(e^bs - 1)/(e^bs + 1).",
+    )
+    sign_function_b: float = Field(
+        100.0, gt=0, description="b of the sat/exp sign-function substitutes (section 4.7.1) [-]."
+    )
+    target_side_slip: Literal["steady_state", "zero"] = Field(
+        "steady_state",
+        description="Desired side slip: the bicycle model's steady state (eq. 4.5) or zero "
+        "(section 5.2 case 2).",
+    )
+    rho: RhoConfig = Field(
+        default_factory=RhoConfig, description="Adaptation gain rho(chi) of Fig. 4.5."
+    )
+    rho_override: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="null, or a constant rho in [0, 1] used instead of rho(chi) "
+        "(section 5.4: 1 = AFS only, 0 = DYC only) [-].",
+    )

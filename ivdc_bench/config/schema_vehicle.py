@@ -1,0 +1,145 @@
+"""Config schema of the plant: the 8-DOF vehicle, its tires, brakes and powertrain.
+
+Keys keep the YAML's units, named in the key (``mass_kg``, ``roll_stiffness_nm_per_rad``).
+"""
+
+from __future__ import annotations
+
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from .schema_base import ConfigModel, invalid
+
+
+class TireConfig(ConfigModel):
+    """Magic Formula tire of the plant (lateral and longitudinal, load dependent, combined slip)."""
+
+    nominal_load_n: float = Field(gt=0, description="Nominal wheel load Fz0 [N].")
+    cornering_stiffness_per_load: float = Field(
+        gt=0,
+        description="p_Ky1: peak cornering stiffness per nominal load, K_y,max / Fz0 [1/rad].",
+    )
+    cornering_stiffness_load_shape: float = Field(
+        gt=0,
+        description="p_Ky2: load at the cornering-stiffness peak in units of Fz0 [-]; "
+        "K_y = p_Ky1*Fz0*sin(2*atan(Fz/(p_Ky2*Fz0))).",
+    )
+    lateral_shape_c: float = Field(gt=1, lt=2, description="Lateral shape factor C_y [-].")
+    lateral_curvature_e: float = Field(le=1, description="Lateral curvature factor E_y [-].")
+    longitudinal_slip_stiffness_per_load: float = Field(
+        gt=0, description="Longitudinal slip stiffness per wheel load, (dFx/dkappa) / Fz [-]."
+    )
+    longitudinal_shape_c: float = Field(
+        gt=1, lt=2, description="Longitudinal shape factor C_x [-]."
+    )
+    longitudinal_curvature_e: float = Field(
+        le=1, description="Longitudinal curvature factor E_x [-]."
+    )
+    load_sensitivity: float = Field(
+        gt=-1,
+        lt=1,
+        description="Change of peak friction per Fz0 of extra load, "
+        "mu_peak = mu*(1 + load_sensitivity*(Fz - Fz0)/Fz0) [-].",
+    )
+    peak_friction_scale: float = Field(
+        gt=0, description="Tire peak friction as a multiple of the road's mu [-]."
+    )
+
+
+class BrakeConfig(ConfigModel):
+    """Hydraulic brake actuator of each wheel: first-order lag and a torque limit."""
+
+    time_constant_s: float = Field(gt=0, description="Brake actuator time constant [s].")
+    max_torque_nm: float = Field(gt=0, description="Largest brake torque per wheel [N*m].")
+
+
+class PowertrainConfig(ConfigModel):
+    """Drive torque for the longitudinal driver's speed hold (aero off, as in the thesis)."""
+
+    max_power_w: float = Field(gt=0, description="Engine power limit [W].")
+    max_wheel_torque_nm: float = Field(
+        gt=0, description="Largest total drive torque at the wheels [N*m]."
+    )
+    front_torque_fraction: float = Field(
+        ge=0, le=1, description="Share of the drive torque sent to the front axle [-]."
+    )
+    speed_gain_n_per_mps: float = Field(
+        ge=0, description="Proportional gain of the speed-hold driver [N/(m/s)]."
+    )
+
+
+class VehicleConfig(ConfigModel):
+    """The 8-DOF plant (Table 3.1 plus documented choices for what the thesis does not give)."""
+
+    name: str = Field("vehicle", min_length=1, description="Vehicle name shown in the report.")
+    mass_kg: float = Field(gt=0, description="Total vehicle mass m [kg].")
+    sprung_mass_kg: float = Field(gt=0, description="Sprung mass m_s, less than mass_kg [kg].")
+    lf_m: float = Field(gt=0, description="Distance CG to front axle l_f [m].")
+    lr_m: float = Field(gt=0, description="Distance CG to rear axle l_r [m].")
+    track_m: float = Field(gt=0, description="Track width d (front and rear) [m].")
+    cg_height_m: float = Field(gt=0, description="CG height above ground h [m].")
+    roll_axis_height_m: float = Field(
+        ge=0, description="Roll axis height under the CG, less than cg_height_m [m]."
+    )
+    roll_inertia_kgm2: float = Field(
+        gt=0,
+        description="Roll moment of inertia I_xx of the sprung mass about the roll axis [kg*m^2].",
+    )
+    yaw_inertia_kgm2: float = Field(gt=0, description="Yaw moment of inertia I_zz [kg*m^2].")
+    roll_yaw_product_kgm2: float = Field(
+        0.0, description="Roll-yaw product of inertia I_xz of eqs. 3.5 and 3.7 [kg*m^2]."
+    )
+    roll_stiffness_nm_per_rad: float = Field(gt=0, description="Total roll stiffness [N*m/rad].")
+    roll_damping_nms_per_rad: float = Field(ge=0, description="Total roll damping [N*m*s/rad].")
+    roll_stiffness_front_fraction: float = Field(
+        gt=0,
+        lt=1,
+        description="Front share of the roll stiffness, which splits the lateral load "
+        "transfer [-].",
+    )
+    wheel_radius_m: float = Field(gt=0, description="Effective rolling radius R_w [m].")
+    wheel_inertia_kgm2: float = Field(
+        gt=0, description="Spin inertia of one wheel I_w [kg*m^2]."
+    )
+    steering_ratio: float = Field(
+        gt=0, description="Handwheel angle per road-wheel angle [-]."
+    )
+    rolling_resistance_coeff: float = Field(
+        ge=0, lt=1, description="Rolling resistance force per wheel load [-]."
+    )
+    gvwr_kg: float = Field(
+        None,
+        gt=0,
+        description="Gross vehicle weight rating, selects the FMVSS 126 displacement limit [kg]; "
+        "defaults to mass_kg.",
+    )
+    tire: TireConfig = Field(description="Tire model parameters (all four tires).")
+    brake: BrakeConfig = Field(description="Brake actuator parameters.")
+    powertrain: PowertrainConfig = Field(description="Powertrain and speed-hold parameters.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _gvwr_defaults_to_mass(cls, data):
+        """A missing (or null) gvwr_kg takes the value of mass_kg."""
+        if isinstance(data, dict) and data.get("gvwr_kg") is None and "mass_kg" in data:
+            data = {**data, "gvwr_kg": data["mass_kg"]}
+        return data
+
+    @field_validator("sprung_mass_kg")
+    @classmethod
+    def _sprung_below_total(cls, value: float, info: ValidationInfo) -> float:
+        mass = info.data.get("mass_kg")
+        if mass is not None and value >= mass:
+            raise invalid(
+                f"sprung_mass_kg ({value:g}) must be < mass_kg ({mass:g})", ("mass_kg",)
+            )
+        return value
+
+    @field_validator("roll_axis_height_m")
+    @classmethod
+    def _roll_axis_below_cg(cls, value: float, info: ValidationInfo) -> float:
+        cg = info.data.get("cg_height_m")
+        if cg is not None and value >= cg:
+            raise invalid(
+                f"roll_axis_height_m ({value:g}) must be < cg_height_m ({cg:g})", ("cg_height_m",)
+            )
+        return value
