@@ -22,19 +22,18 @@ from typing import Callable, Optional
 
 import pandas as pd
 
-from . import results
+from . import _jit, results
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
-from .sim.executor import SerialExecutor
-from . import _jit
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
-from .procedures.sis import run_sis
 from .procedures.robustness import run_robustness
+from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
 from .provenance import Manifest
+from .sim.executor import SerialExecutor
 
 
 def _write_one(item):

@@ -87,23 +87,34 @@ def dlc_findings(rows: list[dict]) -> list[dict]:
     def rm(case, key="rmse_yaw_rate_deg_s"):
         return by[case][key]
 
+    controlled = ("afs", "dyc", "afs_dyc")
+
+    def beta(case):
+        return f"max |beta| {by[case]['max_abs_side_slip_deg']:.1f} deg"
+
+    def speed(case):
+        return by[case]["mean_speed_kph"]
+
+    def side_slip(case):
+        return rm(case, "rmse_side_slip_deg")
+
     checks = {
         "none_spins": (("none",), lambda: by["none"]["outcome"] == "spin-out",
-                       lambda: f"no-controller outcome: {by['none']['outcome']}, max |beta| {by['none']['max_abs_side_slip_deg']:.1f} deg"),
-        "all_stabilize": (("afs", "dyc", "afs_dyc"),
-                          lambda: all(by[c]["outcome"] == "ok" for c in ("afs", "dyc", "afs_dyc")),
-                          lambda: ", ".join(f"{c}: {by[c]['outcome']} (max |beta| {by[c]['max_abs_side_slip_deg']:.1f} deg)"
-                                            for c in ("afs", "dyc", "afs_dyc"))),
+                       lambda: f"no-controller outcome: {by['none']['outcome']}, {beta('none')}"),
+        "all_stabilize": (controlled,
+                          lambda: all(by[c]["outcome"] == "ok" for c in controlled),
+                          lambda: ", ".join(f"{c}: {by[c]['outcome']} ({beta(c)})" for c in controlled)),
         "afs_beats_dyc_on_yaw": (("afs", "dyc"), lambda: rm("afs") < rm("dyc"),
                                  lambda: f"RMSE yaw rate AFS {rm('afs'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
-        "afs_dyc_beats_dyc_on_yaw": (("afs_dyc", "dyc"), lambda: rm("afs_dyc") < rm("dyc"),
-                                     lambda: f"RMSE yaw rate AFS+DYC {rm('afs_dyc'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
-        "dyc_costs_speed": (("afs", "dyc", "afs_dyc"),
-                            lambda: by["dyc"]["mean_speed_kph"] < min(by["afs"]["mean_speed_kph"], by["afs_dyc"]["mean_speed_kph"]),
-                            lambda: "mean speed " + ", ".join(f"{c} {by[c]['mean_speed_kph']:.1f}" for c in ("afs", "dyc", "afs_dyc")) + " km/h"),
-        "afs_dyc_beats_none_on_side_slip": (("afs_dyc", "none"),
-                                            lambda: rm("afs_dyc", "rmse_side_slip_deg") < rm("none", "rmse_side_slip_deg"),
-                                            lambda: f"RMSE side slip AFS+DYC {rm('afs_dyc', 'rmse_side_slip_deg'):.2f} vs none {rm('none', 'rmse_side_slip_deg'):.2f} deg"),
+        "afs_dyc_beats_dyc_on_yaw": (
+            ("afs_dyc", "dyc"), lambda: rm("afs_dyc") < rm("dyc"),
+            lambda: f"RMSE yaw rate AFS+DYC {rm('afs_dyc'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
+        "dyc_costs_speed": (
+            controlled, lambda: speed("dyc") < min(speed("afs"), speed("afs_dyc")),
+            lambda: "mean speed " + ", ".join(f"{c} {speed(c):.1f}" for c in controlled) + " km/h"),
+        "afs_dyc_beats_none_on_side_slip": (
+            ("afs_dyc", "none"), lambda: side_slip("afs_dyc") < side_slip("none"),
+            lambda: f"RMSE side slip AFS+DYC {side_slip('afs_dyc'):.2f} vs none {side_slip('none'):.2f} deg"),
     }
     out = []
     for key, text in tv.DLC_FINDINGS:
@@ -121,21 +132,26 @@ def calibration_checks(summary: dict) -> list[dict]:
     sis = summary.get("sis")
     if sis:
         a = sis.get("a_threshold_first_run_deg")
-        out.append({"check": "SIS A of the same order as the thesis's 30.18 deg",
-                    "ours": f"{sis['a_deg']:.1f} deg ({sis['method']}); thesis method {a:.2f} deg" if a else f"{sis['a_deg']:.1f} deg",
+        ours = f"{sis['a_deg']:.1f} deg"
+        if a:
+            ours += f" ({sis['method']}); thesis method {a:.2f} deg"
+        out.append({"check": "SIS A of the same order as the thesis's 30.18 deg", "ours": ours,
                     "thesis": "30.18 deg", "holds": bool(a and 0.5 <= a / tv.SIS_A_DEG <= 2.0)})
     swd = summary.get("tables", {}).get("swd")
     if swd:
         first = _pick(swd, "uncontrolled")
         last = _pick(swd, "uncontrolled", last=True)
         if first:
+            ratio = first.get("ratio_1_pct", float("nan"))
             out.append({"check": f"without a controller, SwD at {_FIRST} passes", "thesis": "passes (ratio 0.38 %)",
-                        "ours": f"{first['amplitude_deg']:.1f} deg: ratio {first.get('ratio_1_pct', float('nan')):.2f} %, {first['outcome']}",
+                        "ours": f"{first['amplitude_deg']:.1f} deg: ratio {ratio:.2f} %, {first['outcome']}",
                         "holds": bool(first.get("passed"))})
         if last:
-            out.append({"check": f"without a controller, the largest amplitudes spin (fail {100 * YAW_RATIO_1_LIMIT:g} %)",
+            ratio = last.get("ratio_1_pct", float("nan"))
+            out.append({"check": "without a controller, the largest amplitudes spin "
+                                 f"(fail {100 * YAW_RATIO_1_LIMIT:g} %)",
                         "thesis": "270 deg: ratio 98.35 %, spins",
-                        "ours": f"{last['amplitude_deg']:.1f} deg: ratio {last.get('ratio_1_pct', float('nan')):.1f} %, {last['outcome']}",
+                        "ours": f"{last['amplitude_deg']:.1f} deg: ratio {ratio:.1f} %, {last['outcome']}",
                         "holds": (last.get("pass_ratio_1") is False)})
     out.append({"check": "steady-state steering ratio about 18.4 (Table 3.3)", "thesis": "18.1-18.7, mean 18.4",
                 "ours": "18.40 by construction: no steering compliance or kinematics is modelled",

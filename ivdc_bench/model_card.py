@@ -24,7 +24,8 @@ VEHICLE_SOURCES = {
     "roll_yaw_product_kgm2": (0.0, "our choice: I_xz not given; symmetric sprung mass"),
     "roll_stiffness_nm_per_rad": (60000, "our choice: about 4.5 deg/g roll gradient"),
     "roll_damping_nms_per_rad": (4000, "our choice: roll damping ratio about 0.4"),
-    "roll_stiffness_front_fraction": (0.45, "our choice: rear-biased load transfer, the rear axle saturates first (docs/model.md, load transfer)"),
+    "roll_stiffness_front_fraction": (0.45, "our choice: rear-biased load transfer, the rear axle saturates first "
+                                            "(docs/model.md, load transfer)"),
     "wheel_radius_m": (0.285, "Table 3.1"),
     "wheel_inertia_kgm2": (1.1, "our choice: wheel, tire and half shaft of a 16-inch wheel"),
     "steering_ratio": (18.4, "Table 3.3 (mean of four CarSim runs)"),
@@ -50,13 +51,20 @@ VEHICLE_SOURCES = {
 
 #: Modelling choices the report states beside the parameters.
 MODEL_NOTES = (
-    "8-DOF plant of thesis eqs. 3.4-3.8: longitudinal, lateral, yaw, roll, four wheel spins; global position and heading.",
-    "Magic Formula tires (Pacejka) with load-dependent cornering stiffness and peak friction, combined slip by normalised slips.",
-    "Lateral load transfer split by roll-stiffness distribution (elastic), roll-axis height (geometric) and unsprung masses; longitudinal transfer m h a_x / L.",
-    "Steering: handwheel / 18.4 plus the AFS correction, applied to both front wheels (no Ackermann, no compliance): the Table 3.3 ratio is exact by construction.",
-    "Brake actuator: first-order lag; drive: coast, or hold speed with a P driver limited by 150 kW; aero off (as the thesis).",
+    "8-DOF plant of thesis eqs. 3.4-3.8: longitudinal, lateral, yaw, roll, four wheel spins; "
+    "global position and heading.",
+    "Magic Formula tires (Pacejka) with load-dependent cornering stiffness and peak friction, "
+    "combined slip by normalised slips.",
+    "Lateral load transfer split by roll-stiffness distribution (elastic), roll-axis height (geometric) "
+    "and unsprung masses; longitudinal transfer m h a_x / L.",
+    "Steering: handwheel / 18.4 plus the AFS correction, applied to both front wheels "
+    "(no Ackermann, no compliance): the Table 3.3 ratio is exact by construction.",
+    "Brake actuator: first-order lag; drive: coast, or hold speed with a P driver limited by 150 kW; "
+    "aero off (as the thesis).",
     "Integration: fixed step, explicit Euler for the body, linearly implicit for the wheel spins.",
-    "Differences from the thesis's CarSim D-class SUV: no suspension kinematics or compliance, no steering system model, no engine braking or gearbox, different tire (the thesis's CarSim table is not published).",
+    "Differences from the thesis's CarSim D-class SUV: no suspension kinematics or compliance, "
+    "no steering system model, no engine braking or gearbox, different tire "
+    "(the thesis's CarSim table is not published).",
 )
 
 

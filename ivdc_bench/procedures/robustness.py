@@ -74,8 +74,9 @@ def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=
     rows = []
     for b0 in range(0, len(samples), block):
         part = samples[b0:b0 + block]
+        size = len(part)
         sub = None if progress is None else (
-            lambda f, b0=b0, k=len(part): progress((b0 + f * k) / len(samples)))
+            lambda f, b0=b0, k=size: progress((b0 + f * k) / len(samples)))
         rows.extend(_run_block(ctx, part, bench_cfg, sis_cfg, swd_cfg, sub))
         if on_partial is not None:
             on_partial(rows)

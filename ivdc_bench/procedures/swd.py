@@ -19,7 +19,8 @@ from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
 from ..regulation.swd import evaluate_swd
 from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, task as make_task
+from .context import BenchContext, make_batch
+from .context import task as make_task
 
 
 def plan_amplitudes(swd_cfg, a_deg):

@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ivdc_bench.errors import DataError
-from ivdc_bench.units import DEG, G, KPH
+from ivdc_bench.units import DEG, KPH, G
 
 # --- S7.6 Slowly Increasing Steer -----------------------------------------------------------
 #: SIS test speed [m/s] (S7.6: 80 km/h).

@@ -60,8 +60,8 @@ from .rules import (
     RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
     SPINOUT_HEADING_CHANGE_RAD,
     YAW_PEAK_MIN_PROMINENCE_RAD_S,
-    YAW_RATIO_175_DELAY_S,
     YAW_RATIO_1_DELAY_S,
+    YAW_RATIO_175_DELAY_S,
     plain_dict,
     regulation_rules,
 )

@@ -12,7 +12,6 @@ from ivdc_bench.regulation.swd import evaluate_swd, series_verdict
 from ivdc_bench.units import DEG
 from tests.synthetic_swd import DELTA, K_YAW, TAU_AY, TAU_YAW, ClosedFormSwd  # noqa: F401
 
-
 # --- SwD evaluator (S7.11, S5.2) ------------------------------------------------------------
 T0 = 1.5
 COS = float(swd_cos_time(T0))
