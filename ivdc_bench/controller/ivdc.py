@@ -134,9 +134,31 @@ eq. 4.16, the previous desired side slip (for its rate), the last applied AFS co
 
 
 @kernel
+def afs_share(m_afs_nm, rho):
+    """The AFS's share of its corrective yaw moment, ``M_AFS* = rho M_AFS`` (eq. 4.34, Fig. B.5)."""
+    return rho * m_afs_nm
+
+
+@kernel
+def dyc_share(m_dyc_nm, rho):
+    """The brakes' share of the DYC's corrective yaw moment, ``M_DYC* = (1 - rho) M_DYC`` (eq. 4.34)."""
+    return (1.0 - rho) * m_dyc_nm
+
+
+@kernel
+def afs_blend(delta_yaw_rad, delta_side_slip_rad, chi, variable, weight_yaw, weight_side_slip):
+    """The AFS's road-wheel angle from its two laws [rad]: fixed weights ``w1 delta_psi + w2
+    delta_beta`` (eq. 4.36) or, with ``variable``, by the stability index ``(1 - chi)
+    delta_psi + chi delta_beta`` (eq. 5.2)."""
+    if variable:
+        return (1.0 - chi) * delta_yaw_rad + chi * delta_side_slip_rad
+    return weight_yaw * delta_yaw_rad + weight_side_slip * delta_side_slip_rad
+
+
+@kernel
 def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c, rho_chi, rho_values, out,
                     afs_due, dyc_acts, record_due):
-    """Advance the ECU of one run by one period ``dt_s`` [s] (eqs. 4.1-4.36).
+    """Advance the ECU of one run by one period ``dt_s`` [s]: the wiring of chapter 4's kernels.
 
     Reads what a car measures (handwheel angle, yaw rate, lateral acceleration, speed) and
     the controller record ``c`` (:func:`record`); advances the memory ``mem`` in place and
@@ -153,28 +175,26 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     kind = int(c.sign_kind)
 
     delta_est = handwheel_rad / c.steering_ratio                     # Fig. 3.4
-    beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)           # eq. 4.1
-    beta = mem[M_BETA_EST] + beta_dot * dt_s                         # eq. 4.2 (forward Euler)
-    r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr),
-                        ref.yaw_rate_bound(c.mu_estimate, vx))       # eqs. 4.3, 4.6
+    beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)
+    beta = ref.side_slip_estimate(mem[M_BETA_EST], beta_dot, dt_s)
+    r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr), ref.yaw_rate_bound(c.mu_estimate, vx))
     if c.zero_side_slip_target != 0.0:
         beta_des = 0.0                                               # section 5.2, case 2
     else:
-        beta_des = ref.bounded(ref.desired_side_slip(delta_est, vx, m, lf, lr, cf, cr),
-                               c.side_slip_bound_rad)                # eqs. 4.5, 4.7
+        beta_des = ref.bounded(ref.desired_side_slip(delta_est, vx, m, lf, lr, cf, cr), c.side_slip_bound_rad)
     beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
-    chi = ref.stability_index(beta, beta_dot)                        # eq. 4.8
+    chi = ref.stability_index(beta, beta_dot)
     rho = c.rho_override
     if math.isnan(rho):
-        rho = ref.adaptation_gain(chi, rho_chi, rho_values)          # Fig. 4.5
+        rho = ref.adaptation_gain(chi, rho_chi, rho_values)
 
     beta_err = beta - beta_des
     beta_err_dot = beta_dot - beta_des_dot
-    yaw_err = r - r_des                                              # psi_err_dot (4.21)
+    yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
     yaw_angle_err = mem[M_YAW_ANGLE_ERR] + yaw_err * dt_s
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
-    itsm_int = mem[M_ITSM] + integrand * dt_s                        # eq. 4.16, beta_err(0) = 0
+    itsm_int = mem[M_ITSM] + integrand * dt_s                        # the ITSM integral, beta_err(0) = 0
     wheel_angle = delta_est + mem[M_CORRECTION_PREV]                 # mean front road-wheel angle
     mem[M_BETA_EST] = beta
     mem[M_YAW_ANGLE_ERR] = yaw_angle_err
@@ -194,23 +214,20 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     out[O_DYC_ACTIVE] = 1.0 if dyc_active else 0.0
 
     if afs_due:
-        # AFS, side slip: ITSM lateral force (eq. 4.17) and its road-wheel angle (eq. 4.18).
+        # AFS, side slip: the ITSM lateral force and its road-wheel angle.
         fy_star = smc.itsm_lateral_force(integrand, r, vx, s_b1, m, c.ss_alpha, c.ss_beta, c.ss_k,
                                          smc.sign_substitute(s_b1, kind, c.sign_b))
         delta_b = smc.road_wheel_angle_for_lateral_force(fy_star, beta, r, vx, lf, lr, cf, cr)
-        # AFS, yaw: NFTSM (eqs. 4.22-4.24) with M_AFS* = rho M_AFS (eq. 4.34, Fig. B.5).
+        # AFS, yaw: the NFTSM yaw moment, its share for the AFS, and its road-wheel angle.
         e_pow, e_dot_pow = smc.nftsm_powers(yaw_angle_err, yaw_err, c.yaw_gamma1, c.yaw_gamma2)
         s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, c.yaw_alpha, c.yaw_beta, e_pow, e_dot_pow)
         m_afs = -c.yaw_inertia_kgm2 * smc.nftsm_control(
             yaw_err, s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2, c.yaw_k1, c.yaw_k2,
             smc.sign_substitute(yaw_err, kind, c.sign_b), smc.sign_substitute(s_psi, kind, c.sign_b), e_pow, e_dot_pow)
-        m_afs_star = rho * m_afs
+        m_afs_star = afs_share(m_afs, rho)
         delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
-        # Blend (eq. 4.36 fixed, or eq. 5.2 variable) and the correction of section 4.6.
-        if c.variable_distribution != 0.0:
-            delta_w = (1.0 - chi) * delta_psi + chi * delta_b
-        else:
-            delta_w = c.weight_yaw * delta_psi + c.weight_side_slip * delta_b
+        # The blend of the two road-wheel angles; the AFS adds the difference to the driver's.
+        delta_w = afs_blend(delta_psi, delta_b, chi, c.variable_distribution != 0.0, c.weight_yaw, c.weight_side_slip)
         out[O_AFS] = delta_w - delta_est
         out[O_S_YAW] = s_psi
         out[O_M_AFS] = m_afs_star
@@ -218,19 +235,19 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_DELTA_B] = delta_b
 
     if record_due or (dyc_acts and dyc_active):
-        # DYC: NFTSM side slip (eqs. 4.28-4.29), M_DYC* = (1 - rho) M_DYC (eq. 4.34).
+        # DYC: the NFTSM side-slip yaw moment and its share for the brakes.
         e_pow, e_dot_pow = smc.nftsm_powers(beta_err, beta_err_dot, c.dyc_gamma1, c.dyc_gamma2)
         s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, c.dyc_alpha, c.dyc_beta, e_pow, e_dot_pow)
         m_dyc = c.yaw_inertia_kgm2 * smc.nftsm_control(
             beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2, c.dyc_k1, c.dyc_k2,
             smc.sign_substitute(beta_err_dot, kind, c.sign_b), smc.sign_substitute(s_b2, kind, c.sign_b),
             e_pow, e_dot_pow)
-        m_dyc_star = (1.0 - rho) * m_dyc
+        m_dyc_star = dyc_share(m_dyc, rho)
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
         lf_t, rf_t, lr_t, rr_t = brake_torques(oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf,
-                                               c.wheel_radius_m, c.max_brake_torque_nm)   # eqs. 4.30-4.33
+                                               c.wheel_radius_m, c.max_brake_torque_nm)
     else:
         lf_t = rf_t = lr_t = rr_t = 0.0
     out[O_BRAKE + 0] = lf_t

@@ -37,6 +37,13 @@ def side_slip_rate_estimate(ay_mps2, yaw_rate_rad_s, vx_mps):
 
 
 @kernel
+def side_slip_estimate(side_slip_prev_rad, side_slip_rate_rad_s, dt_s):
+    """Side-slip estimate after one ECU period [rad]: the integral of eq. 4.1 by forward Euler
+    (eq. 4.2), ``beta = beta_prev + beta_dot dt``."""
+    return side_slip_prev_rad + side_slip_rate_rad_s * dt_s
+
+
+@kernel
 def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
     """Understeer coefficient [rad*s^2/m] ``k_u = m (l_r C_r - l_f C_f) / (2 L C_f C_r)`` (eq. 4.4).
 
