@@ -117,9 +117,11 @@ def machine():
         cpu = names[0] if names else cpu
     except OSError:
         pass
-    print(f"cores (os.cpu_count)   {os.cpu_count()}   usable: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else '?'}")
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
+    print(f"cores (os.cpu_count)   {os.cpu_count()}   usable: {usable}")
     print(f"CPU                    {cpu}")
-    print(f"load average           {' '.join(f'{v:.2f}' for v in os.getloadavg())} (other work on the machine inflates timings)")
+    load = " ".join(f"{v:.2f}" for v in os.getloadavg())
+    print(f"load average           {load} (other work on the machine inflates timings)")
     print(f"python                 {platform.python_version()} ({platform.platform()})")
     print(f"numpy                  {numpy.__version__}")
     try:
@@ -127,7 +129,8 @@ def machine():
 
         for pool in threadpool_info():
             print(f"  BLAS/threads         {pool.get('internal_api')} {pool.get('version')} "
-                  f"({pool.get('num_threads')} threads, {pool.get('threading_layer', '?')}, {pool.get('architecture', '?')})")
+                  f"({pool.get('num_threads')} threads, {pool.get('threading_layer', '?')}, "
+                  f"{pool.get('architecture', '?')})")
     except ImportError:
         print("  BLAS                 (threadpoolctl not installed: pip install threadpoolctl)")
     import llvmlite
@@ -156,7 +159,8 @@ def compilation(swd, quick):
             "from benchmarks.bench import Swd; s = Swd(); b, p = s.batch(1, t_end=0.01); t1 = time.perf_counter();"
             "s.run(b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)")
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, IVDC_CACHE_DIR=cache, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        env = dict(os.environ, IVDC_CACHE_DIR=cache,
+                   PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
         env.pop("NUMBA_CACHE_DIR", None)
         for label in ("cold (empty cache): compile", "warm (cache filled): load"):
             out = subprocess.run([sys.executable, "-c", code], env=env, cwd=REPO, capture_output=True, text=True)
@@ -192,7 +196,8 @@ def single_run(swd, quick):
         print(f"python   controlled   {t_py:5.2f} s simulated: {wall * 1e3:9.2f} ms (IVDC_NO_JIT=1)   "
               f"RTF {t_py / wall:7.2f}x   {wall / round(t_py / 1e-3) * 1e9:6.0f} ns/step")
     else:
-        print(f"python (IVDC_NO_JIT=1): failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
+        why = out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode
+        print(f"python (IVDC_NO_JIT=1): failed: {why}")
     return rows
 
 
@@ -221,7 +226,8 @@ def scaling(swd, quick, peak):
         batch, params = swd.batch(1, t_end=t_end)
         swd.run(batch, params)
         med, _ = _median_time(lambda: swd.run(batch, params), 5 if quick else 11)
-        print(f"1 controlled run, {t_end:4.1f} s simulated: {med * 1e3:8.2f} ms   {med / round(t_end / 1e-3) * 1e9:6.0f} ns/step")
+        per_step = med / round(t_end / 1e-3) * 1e9
+        print(f"1 controlled run, {t_end:4.1f} s simulated: {med * 1e3:8.2f} ms   {per_step:6.0f} ns/step")
     for n in ([1, 10] if quick else [1, 100]):
         batch, params = swd.batch(n)
         plain, _ = _median_time(lambda: swd.run(batch, params), 3 if quick else 7)

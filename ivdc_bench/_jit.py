@@ -7,7 +7,8 @@ same source runs as plain Python: the debugging path (breakpoints, coverage) and
 of the compiled-vs-uncompiled tests. This is how pvlib's ``spa.py`` does it.
 
 Numba options: ``cache=True`` (compiled once per machine and source; see below),
-``_nrt=False`` (no reference counting: kernels allocate nothing), ``error_model="numpy"`` (a division by zero gives inf/nan, so a diverging run is a recorded
+``_nrt=False`` (no reference counting: kernels allocate nothing), ``error_model="numpy"``
+(a division by zero gives inf/nan, so a diverging run is a recorded
 outcome, not an exception), ``fastmath=False`` (IEEE semantics: nan and inf propagate to the
 outcome checks), ``nogil=True``.
 

@@ -238,8 +238,10 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
             fx_n[i] = work[_KX, i] * kappa[i]
             fy_n[i] = -work[_KY, i] * alpha_rad[i]
         else:
-            fx_n[i] = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i]) / s * (kappa[i] / work[_KAPPA_M, i])
-            fy_n[i] = -magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i]) / s * (alpha_rad[i] / work[_ALPHA_M, i])
+            mf_x = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i])
+            mf_y = magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i])
+            fx_n[i] = mf_x / s * (kappa[i] / work[_KAPPA_M, i])
+            fy_n[i] = -mf_y / s * (alpha_rad[i] / work[_ALPHA_M, i])
 
 
 def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from ivdc_bench import maneuvers
-from ivdc_bench.regulation.swd import evaluate_swd
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
+from ivdc_bench.regulation.swd import evaluate_swd
 from ivdc_bench.units import DEG, KPH
 
 

@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from ivdc_bench._jit import elementwise
-from ivdc_bench.tire import (cornering_stiffness, forces, magic_formula, make_tire_params, peak_argument,
-                             peak_friction, record)
+from ivdc_bench.tire import (
+    cornering_stiffness,
+    forces,
+    magic_formula,
+    make_tire_params,
+    peak_argument,
+    peak_friction,
+    record,
+)
 
 
 @pytest.fixture

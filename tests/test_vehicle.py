@@ -9,7 +9,7 @@ from ivdc_bench.controller.references import desired_side_slip, desired_yaw_rate
 from ivdc_bench.load_transfer import static_axle_loads, wheel_loads
 from ivdc_bench.sim import simulate as sim
 from ivdc_bench.tire import cornering_stiffness
-from ivdc_bench.units import DEG, G, KPH
+from ivdc_bench.units import DEG, KPH, G
 
 
 def _run(vehicle, controller_factory, handwheel, speed_kph, t_end, hold=True, n=1, mu=0.9):

@@ -100,7 +100,8 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
 
     Model fields (``mass_kg``, ``lf_m``, ``lr_m``, ``half_track_m``, ``yaw_inertia_kgm2``,
     ``wheel_radius_m``, ``cf_n_per_rad``, ``cr_n_per_rad``, ``steering_ratio``), the gains
-    (:data:`GAIN_FIELDS`) and ``ss_power_gain`` (:func:`~ivdc_bench.controller.sliding_mode.itsm_power_gain`), the blend (``weight_yaw``, ``weight_side_slip``,
+    (:data:`GAIN_FIELDS`) and ``ss_power_gain``
+    (:func:`~ivdc_bench.controller.sliding_mode.itsm_power_gain`), the blend (``weight_yaw``, ``weight_side_slip``,
     ``variable_distribution`` 0/1), ``sign_kind`` (a code of
     :data:`ivdc_bench.controller.sliding_mode.SIGN_KINDS`), ``sign_b``, ``dyc_threshold_rad_s``,
     ``max_brake_torque_nm``, ``rho_override`` (nan: rho(chi)), ``zero_side_slip_target`` 0/1,

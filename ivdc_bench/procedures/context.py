@@ -11,11 +11,12 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
+from ..controller.ivdc import params_from_config as controller_params
 from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
-from ..controller.ivdc import params_from_config as controller_params
 from ..units import DEG
-from ..vehicle import VehicleParams, params_from_config as vehicle_params
+from ..vehicle import VehicleParams
+from ..vehicle import params_from_config as vehicle_params
 
 
 class BenchContext(NamedTuple):

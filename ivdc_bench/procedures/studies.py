@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers, thesis_values as tv
+from .. import maneuvers, tire
+from .. import thesis_values as tv
+from .._jit import elementwise
 from ..controller.references import bounded, desired_yaw_rate, yaw_rate_bound
 from ..load_transfer import static_axle_loads
 from ..metrics import rmse, run_metrics
-from .. import tire
-from .._jit import elementwise
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, task as make_task
+from .context import BenchContext, make_batch
+from .context import task as make_task
 
 
 def _with_controller(ctx: BenchContext, afs=None, **top):

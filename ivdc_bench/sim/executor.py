@@ -187,7 +187,8 @@ class LocalExecutor(_ChunkingExecutor):
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
             return SerialExecutor().simulate_many(tasks, progress)
-        futures = {self._ensure_pool().submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
+        pool = self._ensure_pool()
+        futures = {pool.submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
         results = [None] * len(plan)
         errors = []
         for done, fut in enumerate(as_completed(futures), start=1):

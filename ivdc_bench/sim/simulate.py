@@ -14,8 +14,8 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from .. import tire
-from .._jit import NO_JIT
 from .. import vehicle as veh
+from .._jit import NO_JIT
 from ..controller import ivdc
 from ..records import record_array
 from . import loop

@@ -46,7 +46,8 @@ def test_nftsm_control_has_the_error_rate_factor():
     expected = (1 + 2.1 * 1.305 * 0.1 ** 0.305) / (0.009 * 1.285) * 0.2 ** (2 - 1.285)
     assert u1 == pytest.approx(expected, rel=1e-14)
     # the reaching terms
-    assert _nftsm(e, 0.0, 0.3, f_e_dot=0.0, f_s=0.5, **dict(args, k1=2.0, k2=3.0)) == pytest.approx(2.0 * 0.5 + 3.0 * 0.3)
+    reaching = _nftsm(e, 0.0, 0.3, f_e_dot=0.0, f_s=0.5, **dict(args, k1=2.0, k2=3.0))
+    assert reaching == pytest.approx(2.0 * 0.5 + 3.0 * 0.3)
 
 
 def test_nftsm_surface():
