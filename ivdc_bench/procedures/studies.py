@@ -191,10 +191,11 @@ def afs_weight_study(ctx: BenchContext, cfg, progress=None):
         tasks.append(_plan(c, f"afs_weights_{key}", hw, speed_kph=cfg.speed_kph, mu=ctx.road_mu,
                            afs=w is not None, dyc=w is not None, t_end_s=t_end))
     responses, rows = {}, []
-    for (key, w), resp in zip(cases, _run(ctx, tasks, progress)):
+    for (_, w), resp in zip(cases, _run(ctx, tasks, progress)):
         label = resp.labels[0]
         responses[label] = resp
-        rows.append({"run_id": label, "afs_coefficients": "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}",
+        coefficients = "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}"
+        rows.append({"run_id": label, "afs_coefficients": coefficients,
                      "weight_yaw": w, "outcome": resp.outcome[0], **run_metrics(resp.run(0))})
     ctrl = [r for r in rows if r["weight_yaw"] is not None]
     ref = next((r for r in rows if r["weight_yaw"] is None), None)
@@ -204,12 +205,14 @@ def afs_weight_study(ctx: BenchContext, cfg, progress=None):
     if ref is not None:
         checks.append({"finding": "Every controlled row beats the uncontrolled reference on yaw-rate RMSE.",
                        "holds": all(y < ref["rmse_yaw_rate_deg_s"] for y in yaw),
-                       "ours": f"reference {ref['rmse_yaw_rate_deg_s']:.2f} deg/s, controlled {min(yaw):.2f}-{max(yaw):.2f} deg/s"})
+                       "ours": f"reference {ref['rmse_yaw_rate_deg_s']:.2f} deg/s, "
+                               f"controlled {min(yaw):.2f}-{max(yaw):.2f} deg/s"})
     w_of = {r["weight_yaw"]: r for r in ctrl}
     if 0.0 in w_of and 1.0 in w_of:
         checks.append({"finding": "Yaw-rate RMSE at w1 = 1 is below that at w1 = 0 (the yaw controller does its job).",
                        "holds": w_of[1.0]["rmse_yaw_rate_deg_s"] < w_of[0.0]["rmse_yaw_rate_deg_s"],
-                       "ours": f"w1=1: {w_of[1.0]['rmse_yaw_rate_deg_s']:.2f}, w1=0: {w_of[0.0]['rmse_yaw_rate_deg_s']:.2f} deg/s"})
+                       "ours": f"w1=1: {w_of[1.0]['rmse_yaw_rate_deg_s']:.2f}, "
+                               f"w1=0: {w_of[0.0]['rmse_yaw_rate_deg_s']:.2f} deg/s"})
     order = np.argsort([r["weight_yaw"] for r in ctrl])
     yaw_sorted = np.asarray(yaw)[order]
     checks.append({"finding": "Yaw-rate RMSE falls steadily as w1 grows (Table 4.2).",
@@ -236,7 +239,8 @@ def _dlc_row(label, case, resp):
 def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
     """Section 5.2: the side-slip target of both side-slip controllers, steady state vs zero."""
     mu = ctx.road_mu if cfg.mu is None else cfg.mu
-    cases = ([("reference", None)] if cfg.include_reference else []) + [("steady_state", "steady_state"), ("zero", "zero")]
+    cases = (([("reference", None)] if cfg.include_reference else [])
+             + [("steady_state", "steady_state"), ("zero", "zero")])
     tasks = []
     for key, target in cases:
         c = ctx if target is None else _with_controller(
@@ -254,9 +258,11 @@ def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
         {"finding": "With the steady-state target the car makes the lane changes (peak lateral displacement ~20 m); "
                     "with a zero target it barely moves sideways (0.4 m).",
          "holds": ss["peak_lateral_position_m"] > 5 * max(zero["peak_lateral_position_m"], 1e-3),
-         "ours": f"peak |y| steady state {ss['peak_lateral_position_m']:.2f} m, zero {zero['peak_lateral_position_m']:.2f} m"},
+         "ours": f"peak |y| steady state {ss['peak_lateral_position_m']:.2f} m, "
+                 f"zero {zero['peak_lateral_position_m']:.2f} m"},
         {"finding": "Both targets keep the car out of a spin; the uncontrolled reference spins.",
-         "holds": ss["outcome"] == "ok" and zero["outcome"] == "ok" and by.get("reference", {"outcome": "spin-out"})["outcome"] == "spin-out",
+         "holds": (ss["outcome"] == "ok" and zero["outcome"] == "ok"
+                   and by.get("reference", {"outcome": "spin-out"})["outcome"] == "spin-out"),
          "ours": ", ".join(f"{r['case']}: {r['outcome']}" for r in rows)},
     ]
     return responses, rows, {"checks": checks, "mu": mu}
@@ -283,7 +289,8 @@ def afs_distribution_study(ctx: BenchContext, cfg, progress=None):
     by = {r["case"]: r for r in rows}
     f, v = by["fixed"], by["variable"]
     checks = [
-        {"finding": "The fixed distribution tracks the yaw rate better than the variable one (Table 5.2: 0.355 vs 2.918 deg/s).",
+        {"finding": "The fixed distribution tracks the yaw rate better than the variable one "
+                    "(Table 5.2: 0.355 vs 2.918 deg/s).",
          "holds": f["rmse_yaw_rate_deg_s"] < v["rmse_yaw_rate_deg_s"],
          "ours": f"fixed {f['rmse_yaw_rate_deg_s']:.3f} vs variable {v['rmse_yaw_rate_deg_s']:.3f} deg/s"},
         {"finding": "The fixed distribution tracks the side slip better (5.00 vs 5.35 deg).",
