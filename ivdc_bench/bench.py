@@ -47,6 +47,42 @@ def _write_runs(run_dir, procedure, response, executor):
                               for i, label in enumerate(response.labels)])
 
 
+def _write_procedure(run_dir, executor, summary, name, response, rows, thesis_rows):
+    """One procedure's time series, its table and the thesis's table beside it: on disk, in the summary."""
+    _write_runs(run_dir, name, response, executor)
+    results.write_table(run_dir, name, rows)
+    summary["tables"][name] = rows
+    summary["tables"][f"{name}_thesis"] = thesis_rows
+    results.write_table(run_dir, f"{name}_thesis", thesis_rows)
+
+
+def _run_studies(ctx, studies_cfg, run_dir, executor, step) -> dict:
+    """Run the enabled thesis studies (``step(name, fn)`` times each one), write their tables and
+    time series; return their summaries by study key."""
+    out = {}
+    for key, (fn, thesis_rows, title) in STUDIES.items():
+        study_cfg = getattr(studies_cfg, key)
+        if study_cfg is None or not study_cfg.enabled:
+            continue
+        responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
+        for resp in responses.values():
+            _write_runs(run_dir, "studies", resp, executor)
+        extra = result.pop("extra_signals", None)
+        if extra is not None:
+            results.write_timeseries(run_dir, "studies", f"{key}_references", pd.DataFrame(extra))
+        results.write_table(run_dir, f"study_{key}", rows)
+        results.write_table(run_dir, f"study_{key}_thesis", thesis_rows)
+        checks = result["checks"]
+        held = sum(c["holds"] is True for c in checks)
+        out[key] = {
+            "title": title, "rows": rows, "thesis": thesis_rows, **result,
+            "conclusion": (f"{held} of {len(checks)} of the thesis's findings hold on our plant"
+                           + ("" if held == len(checks) else "; not: " + " / ".join(
+                               c["finding"].rstrip(".") for c in checks if c["holds"] is not True))),
+        }
+    return out
+
+
 def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], None]] = None,
               render_report: bool = True, executor=None) -> dict:
     """Run every enabled procedure of ``loaded`` (a :class:`LoadedConfig`) into ``run_dir``.
@@ -87,56 +123,24 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
     a_deg = None
     if sis_cfg is not None:
         resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
-        _write_runs(run_dir, "sis", resp, executor)
-        results.write_table(run_dir, "sis", rows)
+        _write_procedure(run_dir, executor, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
-        summary["tables"]["sis"] = rows
-        summary["tables"]["sis_thesis"] = sis_comparison(sis)
-        results.write_table(run_dir, "sis_thesis", summary["tables"]["sis_thesis"])
         a_deg = sis["a_deg"]
     if swd_cfg is not None:
         if swd_cfg.amplitude_deg is not None:
             a_deg = swd_cfg.amplitude_deg
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
-        _write_runs(run_dir, "swd", resp, executor)
-        results.write_table(run_dir, "swd", rows)
+        _write_procedure(run_dir, executor, summary, "swd", resp, rows, swd_comparison(rows))
         summary["swd"] = swd
-        summary["tables"]["swd"] = rows
-        summary["tables"]["swd_thesis"] = swd_comparison(rows)
-        results.write_table(run_dir, "swd_thesis", summary["tables"]["swd_thesis"])
     if dlc_cfg is not None:
         resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
-        _write_runs(run_dir, "dlc", resp, executor)
-        results.write_table(run_dir, "dlc", rows)
+        _write_procedure(run_dir, executor, summary, "dlc", resp, rows, dlc_comparison(rows))
         summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
-        summary["tables"]["dlc"] = rows
-        summary["tables"]["dlc_thesis"] = dlc_comparison(rows)
-        results.write_table(run_dir, "dlc_thesis", summary["tables"]["dlc_thesis"])
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
 
     if procs.studies is not None:
-        summary["studies"] = {}
-        for key, (fn, thesis_rows, title) in STUDIES.items():
-            study_cfg = getattr(procs.studies, key)
-            if study_cfg is None or not study_cfg.enabled:
-                continue
-            responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
-            for resp in responses.values():
-                _write_runs(run_dir, "studies", resp, executor)
-            extra = result.pop("extra_signals", None)
-            if extra is not None:
-                results.write_timeseries(run_dir, "studies", f"{key}_references", pd.DataFrame(extra))
-            results.write_table(run_dir, f"study_{key}", rows)
-            results.write_table(run_dir, f"study_{key}_thesis", thesis_rows)
-            checks = result["checks"]
-            held = sum(c["holds"] is True for c in checks)
-            summary["studies"][key] = {
-                "title": title, "rows": rows, "thesis": thesis_rows, **result,
-                "conclusion": (f"{held} of {len(checks)} of the thesis's findings hold on our plant"
-                               + ("" if held == len(checks) else "; not: " + " / ".join(
-                                   c["finding"].rstrip(".") for c in checks if c["holds"] is not True))),
-            }
+        summary["studies"] = _run_studies(ctx, procs.studies, run_dir, executor, step)
 
     rob_cfg = procs.robustness
     if rob_cfg is not None and rob_cfg.enabled:

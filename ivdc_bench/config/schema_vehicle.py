@@ -10,6 +10,14 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from .schema_base import ConfigModel, invalid
 
 
+def _below_sibling(value: float, info: ValidationInfo, sibling: str) -> float:
+    """``value`` of the field being validated, which must be < the already validated ``sibling``."""
+    bound = info.data.get(sibling)
+    if bound is not None and value >= bound:
+        raise invalid(f"{info.field_name} ({value:g}) must be < {sibling} ({bound:g})", (sibling,))
+    return value
+
+
 class TireConfig(ConfigModel):
     """Magic Formula tire of the plant (lateral and longitudinal, load dependent, combined slip)."""
 
@@ -127,19 +135,9 @@ class VehicleConfig(ConfigModel):
     @field_validator("sprung_mass_kg")
     @classmethod
     def _sprung_below_total(cls, value: float, info: ValidationInfo) -> float:
-        mass = info.data.get("mass_kg")
-        if mass is not None and value >= mass:
-            raise invalid(
-                f"sprung_mass_kg ({value:g}) must be < mass_kg ({mass:g})", ("mass_kg",)
-            )
-        return value
+        return _below_sibling(value, info, "mass_kg")
 
     @field_validator("roll_axis_height_m")
     @classmethod
     def _roll_axis_below_cg(cls, value: float, info: ValidationInfo) -> float:
-        cg = info.data.get("cg_height_m")
-        if cg is not None and value >= cg:
-            raise invalid(
-                f"roll_axis_height_m ({value:g}) must be < cg_height_m ({cg:g})", ("cg_height_m",)
-            )
-        return value
+        return _below_sibling(value, info, "cg_height_m")
