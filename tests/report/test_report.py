@@ -15,8 +15,10 @@ import pytest
 from bs4 import BeautifulSoup
 
 from ivdc_bench.errors import ResultsError
-from ivdc_bench.report import figures
-from ivdc_bench.report.render import _selected_runs, fmt, render_report, write_report
+from ivdc_bench.report import dlc_figures, plotting, sis_figures, swd_figures
+from ivdc_bench.report.building import fmt
+from ivdc_bench.report.regulation_sections import selected_runs
+from ivdc_bench.report.render import render_report, write_report
 from ivdc_bench.results import read_json, write_json
 
 SECTION_IDS = ["verdict", "sis", "swd", "dlc", "model-card", "provenance"]
@@ -124,7 +126,7 @@ def test_table_5_3_has_thesis_and_ours(quick_report):
 @pytest.mark.slow
 def test_figures_are_inline_svg(quick_report):
     html, soup, summary = quick_report
-    selected = _selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])
+    selected = selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])
     expected = 1 + 2 + len(selected) + N_DLC_FIGURES
     # quick.yaml: one SwD series, two amplitudes per vehicle -> four time histories
     assert len(selected) == 4
@@ -267,19 +269,19 @@ def test_selected_runs():
                 rows.append(_row(vehicle, series, run, amp, passed=not (vehicle == "uncontrolled" and amp >= 50)))
     verdicts = {"controlled": {"first_failing_run_id": None},
                 "uncontrolled": {"first_failing_run_id": "swd_uncontrolled_ccw_03"}}
-    chosen = _selected_runs(rows, verdicts)
+    chosen = selected_runs(rows, verdicts)
     assert chosen == ["swd_controlled_ccw_01", "swd_controlled_ccw_04", "swd_controlled_cw_01", "swd_controlled_cw_04",
                       "swd_uncontrolled_ccw_01", "swd_uncontrolled_ccw_03", "swd_uncontrolled_ccw_04",
                       "swd_uncontrolled_cw_01", "swd_uncontrolled_cw_04"]
     # without the verdict's id, the first failing row of the vehicle is taken
-    assert "swd_uncontrolled_ccw_03" in _selected_runs(rows, {})
+    assert "swd_uncontrolled_ccw_03" in selected_runs(rows, {})
 
 
 def test_decimate():
     x = np.arange(5001.0)
-    xd, yd = figures.decimate(x, 2 * x)
-    assert len(xd) <= figures.MAX_POINTS and xd[0] == 0 and xd[-1] == 5000 and np.all(yd == 2 * xd)
-    xs, = figures.decimate(x[:10])
+    xd, yd = plotting.decimate(x, 2 * x)
+    assert len(xd) <= plotting.MAX_POINTS and xd[0] == 0 and xd[-1] == 5000 and np.all(yd == 2 * xd)
+    xs, = plotting.decimate(x[:10])
     assert len(xs) == 10
 
 
@@ -296,7 +298,7 @@ def test_swd_time_history_svg():
            "amplitude_over_a": 4.0, "bos_s": 1.0, "cos_s": 2.9, "t_peak_s": 2.3, "peak_yaw_rate_deg_s": -17.0,
            "yaw_rate_cos_1_deg_s": 0.1, "yaw_rate_cos_175_deg_s": None, "displacement_m": 2.1, "passed": False,
            "outcome": "ok"}
-    svg = figures.swd_time_history(_synthetic_swd_run(), row, 22.5)
+    svg = swd_figures.swd_time_history(_synthetic_swd_run(), row, 22.5)
     assert svg.startswith("<svg") and "<?xml" not in svg and "http" not in svg
     assert "<text" in svg
     for label in ("BOS", "COS+1.00", "COS+1.75", "BOS+1.07", "FAIL", "handwheel [deg]", "yaw rate [deg/s]"):
@@ -312,11 +314,11 @@ def test_sweep_figures_handle_spin_outs_and_nan():
                                                  ("controlled", 120.0, 0.2, 2.4, "ok"),
                                                  ("uncontrolled", 30.0, 0.3, 1.2, "ok"),
                                                  ("uncontrolled", 120.0, None, 3.1, "spin-out")])]
-    ratio = figures.swd_ratios(rows)
-    disp = figures.swd_displacement(rows, 22.5)
+    ratio = swd_figures.swd_ratios(rows)
+    disp = swd_figures.swd_displacement(rows, 22.5)
     assert "spin-out" in ratio and "35 %" in ratio and "20 %" in ratio
     assert "1.83 m" in disp and "5A" in disp
-    assert figures.swd_ratios([]).startswith("<svg")
+    assert swd_figures.swd_ratios([]).startswith("<svg")
 
 
 def test_dlc_figures_and_sis_svg():
@@ -329,15 +331,15 @@ def test_dlc_figures_and_sis_svg():
                        "afs_correction_rad": 0.01 * np.sin(t), "afs_command_rad": 0.02 * np.sin(t)})
     cases = {"none": ts, "afs_dyc": ts}
     rows = {"none": {"afs_dyc": "None", "outcome": "ok"}, "afs_dyc": {"afs_dyc": "AFS, DYC", "outcome": "ok"}}
-    out = [figures.dlc_yaw_rate(cases, rows), figures.dlc_side_slip(cases, 0.85, rows),
-           figures.dlc_phase_plane(cases, rows), figures.dlc_trajectory(cases, rows),
-           figures.dlc_brake_torques(cases, rows), figures.dlc_afs_correction(cases, rows, 30.0)]
+    out = [dlc_figures.dlc_yaw_rate(cases, rows), dlc_figures.dlc_side_slip(cases, 0.85, rows),
+           dlc_figures.dlc_phase_plane(cases, rows), dlc_figures.dlc_trajectory(cases, rows),
+           dlc_figures.dlc_brake_torques(cases, rows), dlc_figures.dlc_afs_correction(cases, rows, 30.0)]
     assert all(s.startswith("<svg") and "http" not in s for s in out)
     assert "9.46 deg" in out[1]          # atan(0.02 * 0.85 * g)
     assert "eq. 4.8" in out[2]
     assert "[N m]" in out[4] and "authority" in out[5]
     sis_ts = pd.DataFrame({"time_s": t, "handwheel_rad": -np.deg2rad(13.5) * t, "ay_mps2": -1.5 * t})
-    sis = figures.sis_regression({"sis_cw_1": sis_ts}, [{"run_id": "sis_cw_1", "direction": "cw",
+    sis = sis_figures.sis_regression({"sis_cw_1": sis_ts}, [{"run_id": "sis_cw_1", "direction": "cw",
                                                          "slope_deg_per_g": 60.0, "intercept_deg": 1.0,
                                                          "window_low_g": 0.1, "window_high_g": 0.375}], 19.0, 30.18)
     assert "A = 19.0 deg" in sis and "30.18" in sis

@@ -13,8 +13,10 @@ import pandas as pd
 import pytest
 from bs4 import BeautifulSoup
 
-from ivdc_bench.report import figures
-from ivdc_bench.report.render import _merged_keys, fmt, render_report, study_table
+from ivdc_bench.report import robustness_figures, study_figures
+from ivdc_bench.report.building import fmt
+from ivdc_bench.report.render import render_report
+from ivdc_bench.report.study_sections import merged_keys, study_table
 from ivdc_bench.results import read_json, write_json
 
 STUDY_KEYS = ["steering_ratio", "cornering_stiffness", "afs_weights", "target_side_slip", "afs_distribution"]
@@ -251,14 +253,15 @@ def test_every_section_in_order(quick_run_dir, studies_run_dir, robustness_run_d
 # ----------------------------------------------------------------------------- units
 
 def test_merged_keys():
-    assert _merged_keys(["fixed", "variable"], ["reference", "fixed", "variable"]) == ["reference", "fixed", "variable"]
-    assert _merged_keys([None, 0.0, 0.5, 1.0], [None, 0.0, 1.0, 2.0]) == [None, 0.0, 0.5, 1.0, 2.0]
-    assert _merged_keys(["a"], ["a", "x", "y"]) == ["a", "x", "y"]
+    assert merged_keys(["fixed", "variable"], ["reference", "fixed", "variable"]) == ["reference", "fixed", "variable"]
+    assert merged_keys([None, 0.0, 0.5, 1.0], [None, 0.0, 1.0, 2.0]) == [None, 0.0, 0.5, 1.0, 2.0]
+    assert merged_keys(["a"], ["a", "x", "y"]) == ["a", "x", "y"]
 
 
 def test_study_table_layout_and_unknown_study():
     thesis = [{"case": "a", "value": 1.0}, {"case": "b", "value": 2.0, "note": "only in the thesis"}]
-    ours = [{"run_id": "s_b", "case": "b", "value": 2.5, "outcome": "ok"}, {"run_id": "s_c", "case": "c", "value": None}]
+    ours = [{"run_id": "s_b", "case": "b", "value": 2.5, "outcome": "ok"},
+            {"run_id": "s_c", "case": "c", "value": None}]
     t = study_table("some_new_study", "A new study", thesis, ours)
     assert t.id == "table-study-some_new_study"
     assert t.headers[0] == "source" and t.headers[-1] == "run"
@@ -280,7 +283,7 @@ def _dlc_like(n=400, spin=False):
 
 
 def test_study_figures_svg():
-    ratio = figures.study_steering_ratio(
+    ratio = study_figures.study_steering_ratio(
         [{"test": 1, "setting": "constant 160 deg", "speed_kph": 120, "steering_ratio": 18.4}],
         [{"test": 1, "setting": "constant 160 deg", "speed_kph": 120, "steering_ratio": 18.1}])
     assert "18.10" in ratio and "18.40" in ratio and "thesis" in ratio
@@ -288,13 +291,13 @@ def test_study_figures_svg():
     plant = pd.DataFrame({"time_s": t, "yaw_rate_rad_s": 0.02 * t})
     refs = pd.DataFrame({"time_s": t, **{f"yaw_rate_ref_{k}_rad_s": (0.02 + 0.001 * i) * t
                                          for i, k in enumerate(("static", "live", "literature", "mean"))}})
-    cs = figures.study_cornering_stiffness(plant, refs, [{"set": "literature", "rmse_yaw_rate_deg_s": 0.87}])
+    cs = study_figures.study_cornering_stiffness(plant, refs, [{"set": "literature", "rmse_yaw_rate_deg_s": 0.87}])
     for label in ("plant yaw rate", "static set", "live set", "literature set (RMSE 0.87 deg/s)", "mean set"):
         assert label in cs, label
-    assert figures.study_cornering_stiffness(plant, None).startswith("<svg")
+    assert study_figures.study_cornering_stiffness(plant, None).startswith("<svg")
     cases = {"reference": _dlc_like(spin=True), "fixed": _dlc_like()}
     rows = {"reference": {"outcome": "spin-out", "rmse_yaw_rate_deg_s": 40.0}, "fixed": {"outcome": "ok"}}
-    dlc = figures.study_cases(cases, rows, "Fixed vs variable", "afs_distribution")
+    dlc = study_figures.study_cases(cases, rows, "Fixed vs variable", "afs_distribution")
     assert "reference: spin-out" in dlc and "desired" in dlc and "x (global) [m]" in dlc
     assert re.findall(r'\bid="([^"]+)"', dlc) and all(
         i.startswith("fig-study-afs-distribution-") for i in re.findall(r'\bid="([^"]+)"', dlc))
@@ -303,19 +306,19 @@ def test_study_figures_svg():
 
 
 def test_afs_weight_figure_thesis_dashed_and_reference_lines():
-    cols = [c for c, _ in figures.AFS_WEIGHT_COLUMNS]
+    cols = [c for c, _ in study_figures.AFS_WEIGHT_COLUMNS]
     ours = [{"weight_yaw": None, "outcome": "spin-out", **dict(zip(cols, (36.0, 79.0, 123.0, 111.0)))},
             {"weight_yaw": 0.0, "outcome": "ok", **dict(zip(cols, (26.0, 6.0, 0.036, 0.097)))},
             {"weight_yaw": 1.0, "outcome": "ok", **dict(zip(cols, (4.8, 4.4, 0.035, 0.12)))}]
     thesis = [{"weight_yaw": None, **dict(zip(cols, (12.1, 7.46, 0.236, 0.208)))},
               {"weight_yaw": 0.0, **dict(zip(cols, (4.43, 5.16, 0.038, 0.121)))},
               {"weight_yaw": 1.0, **dict(zip(cols, (1.13, 5.70, 0.011, 0.489)))}]
-    svg = figures.study_afs_weights(ours, thesis)
+    svg = study_figures.study_afs_weights(ours, thesis)
     for label in ("ivdc-bench, controlled", "thesis (Table 4.2), controlled", "no controller (spin-out)",
                   "thesis, no controller", "(log)", "RMSE yaw rate", "RMSE side-slip-rate estimator"):
         assert label in svg, label
     assert "stroke-dasharray" in svg
-    assert figures.study_afs_weights([], thesis).startswith("<svg")
+    assert study_figures.study_afs_weights([], thesis).startswith("<svg")
 
 
 def _samples(n=8, failing=(2,)):
@@ -334,16 +337,16 @@ def _samples(n=8, failing=(2,)):
 
 def test_robustness_figures_svg():
     rows = _samples()
-    hist = figures.robustness_histograms(rows)
+    hist = robustness_figures.robustness_histograms(rows)
     assert "sample passes" in hist and "sample fails" in hist
     assert "limit 35 %" in hist and "limit 20 %" in hist and "limit 1.83 m" in hist
-    far = figures.robustness_histograms([dict(r, max_ratio_1_pct=0.4, passed=True) for r in rows])
+    far = robustness_figures.robustness_histograms([dict(r, max_ratio_1_pct=0.4, passed=True) for r in rows])
     assert "off scale" in far
     ranges = {"mu": [0.7, 1.0], "payload_kg": [0, 250]}
-    util = figures.robustness_utilisation(rows, ranges, worst=[2, 5])
+    util = robustness_figures.robustness_utilisation(rows, ranges, worst=[2, 5])
     for label in ("road mu", "payload [kg]", "CG height offset [m]", "utilisation", "sample fails", "at a limit"):
         assert label in util, label
     for svg in (hist, far, util):
         assert svg.startswith("<svg") and "http" not in svg
-    assert figures.robustness_histograms([]).startswith("<svg")
-    assert figures.robustness_utilisation([]).startswith("<svg")
+    assert robustness_figures.robustness_histograms([]).startswith("<svg")
+    assert robustness_figures.robustness_utilisation([]).startswith("<svg")

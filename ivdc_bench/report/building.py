@@ -1,0 +1,113 @@
+"""The building blocks of the report's sections: values formatted for a table, cells and tables,
+and a run's time series read from the results directory with any problem noted.
+
+Each section of the report (:mod:`~ivdc_bench.report.regulation_sections`,
+:mod:`~ivdc_bench.report.dlc_section`, :mod:`~ivdc_bench.report.study_sections`,
+:mod:`~ivdc_bench.report.robustness_section`, :mod:`~ivdc_bench.report.run_sections`) is a
+function of the summary (and the results directory) that returns what the template shows: plain
+values, :class:`Table` objects and inline SVG figures.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, NamedTuple, Optional
+
+import pandas as pd
+
+from .. import results
+from ..errors import ResultsError
+
+DASH = "\u2014"
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number for a table: ``digits`` significant digits, None/NaN as an em dash.
+
+    Integers print as integers, large numbers without an exponent, booleans as yes/no.
+    """
+    if value is None:
+        return DASH
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return DASH
+        if value == 0.0:
+            return "0"
+        if abs(value) >= 10 ** digits:
+            return f"{value:.0f}"
+        return f"{value:.{digits}g}"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(fmt(v, digits) for v in value)
+    text = str(value)
+    return text if text else DASH
+
+
+class Cell(NamedTuple):
+    text: str
+    cls: str = ""
+
+
+class Table(NamedTuple):
+    caption: str
+    headers: list
+    rows: list            # list of (row_class, [Cell, ...])
+    cls: str = "data"
+    id: str = ""
+
+
+def cell(value, digits=4) -> Cell:
+    return Cell(fmt(value, digits), "num" if isinstance(value, (int, float)) and not isinstance(value, bool) else "")
+
+
+def pass_cell(value, applies=True) -> Cell:
+    if not applies or value is None:
+        return Cell("n/a", "na")
+    return Cell("pass", "pass") if bool(value) else Cell("fail", "fail")
+
+
+def holds_cell(value) -> Cell:
+    if value is None:
+        return Cell("not checked", "na")
+    return Cell("holds", "pass") if bool(value) else Cell("does not hold", "fail")
+
+
+def outcome_cell(value) -> Cell:
+    if value is None:
+        return Cell(DASH, "na")
+    text = str(value)
+    return Cell(text, "ok" if text == "ok" else "fail")
+
+
+def make_table(caption, columns, rows, *, cls="data", id="", row_class=None) -> Table:
+    """``columns``: (header, function row -> Cell | value)."""
+    body = []
+    for r in rows:
+        cells = []
+        for _, get in columns:
+            v = get(r)
+            cells.append(v if isinstance(v, Cell) else cell(v))
+        body.append((row_class(r) if row_class else "", cells))
+    return Table(caption, [h for h, _ in columns], body, cls, id)
+
+
+def field(key):
+    return lambda r: r.get(key)
+
+
+def fail_row(row) -> str:
+    """The row class of a table row: ``row-fail`` when its run or sample failed."""
+    return "row-fail" if row.get("passed") is False else ""
+
+
+def read_series(run_dir: Path, procedure: str, run_id: str, notes: list) -> Optional[pd.DataFrame]:
+    """The time series ``timeseries/<procedure>/<run_id>.csv``, or None with the problem added to ``notes``."""
+    try:
+        return results.read_timeseries(run_dir, procedure, run_id)
+    except ResultsError as e:
+        notes.append(str(e))
+        return None

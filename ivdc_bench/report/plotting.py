@@ -1,0 +1,213 @@
+"""The report's plotting helpers: one style, fixed layouts, inline SVG out.
+
+Each figure function of the report (:mod:`~ivdc_bench.report.sis_figures`,
+:mod:`~ivdc_bench.report.swd_figures`, :mod:`~ivdc_bench.report.dlc_figures`,
+:mod:`~ivdc_bench.report.study_figures`, :mod:`~ivdc_bench.report.robustness_figures`) takes plain
+data (DataFrames, row dicts), draws one figure with matplotlib on its own
+:class:`~matplotlib.figure.Figure` (Agg canvas, no pyplot state, so it is safe in threads and
+never opens a window) and returns it through :func:`render_svg` as an ``<svg>`` element ready to
+be placed in an HTML page: text stays text (``svg.fonttype: none``), the XML prolog, DOCTYPE and
+metadata are stripped, there is no external reference, and element ids are prefixed per figure
+so several figures can share one page. Long lines are decimated to at most :data:`MAX_POINTS`
+points. Layouts are fixed (margins in inches, no constrained or tight layout): each figure is
+drawn once, which keeps a full report's rendering to a few seconds.
+
+Time series arrive in SI (the columns of :data:`ivdc_bench.sim.signals.SIGNALS`); axes show
+the display units of :mod:`ivdc_bench.report.labels` and every label says its unit. Tables
+arrive as the bench writes them (deg, deg/s, m, %, g).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+#: Largest number of points drawn per line.
+MAX_POINTS = 1000
+
+_RC = {
+    "svg.fonttype": "none",
+    "font.family": "sans-serif",
+    "font.sans-serif": ["DejaVu Sans", "Arial", "Helvetica", "Liberation Sans"],
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.6,
+    "lines.linewidth": 1.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+
+#: Colours beyond a figure's own palette (Okabe-Ito, colour-blind safe).
+_EXTRA_COLOURS = ("#E69F00", "#56B4E9", "#F0E442", "#000000", "#999999")
+
+
+def safe_text(s) -> str:
+    """A string for a matplotlib label: ``$`` would start mathtext, so it is escaped."""
+    return str(s).replace("$", r"\$")
+
+
+def pick_colour(mapping: dict, key, index: int) -> str:
+    return mapping.get(key, _EXTRA_COLOURS[index % len(_EXTRA_COLOURS)])
+
+
+def decimate(x, *ys, max_points: int = MAX_POINTS):
+    """Every k-th sample of ``x`` and ``ys`` so at most ``max_points`` remain (last sample kept)."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    if n <= max_points:
+        return (x, *(np.asarray(y, dtype=float) for y in ys))
+    step = int(math.ceil((n - 1) / (max_points - 1)))
+    idx = np.arange(0, n, step)
+    if idx[-1] != n - 1:
+        idx = np.append(idx[: max_points - 1], n - 1)
+    return (x[idx], *(np.asarray(y, dtype=float)[idx] for y in ys))
+
+
+def break_wraps(y, jump: float = 180.0):
+    """``y`` with NaN where it jumps by more than ``jump`` (a wrapped angle), so no line crosses the plot."""
+    y = np.array(y, dtype=float)
+    if y.size > 1:
+        wrap = np.abs(np.diff(y)) > jump
+        y[1:][wrap] = np.nan
+    return y
+
+
+def margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap) -> dict:
+    """``subplots_adjust`` fractions from margins and gaps in inches."""
+    aw = max((width_in - left - right - (ncols - 1) * wgap) / ncols, 0.1)
+    ah = max((height_in - top - bottom - (nrows - 1) * hgap) / nrows, 0.1)
+    return {"left": left / width_in, "right": 1.0 - right / width_in, "bottom": bottom / height_in,
+            "top": 1.0 - top / height_in, "wspace": wgap / aw if ncols > 1 else 0.0,
+            "hspace": hgap / ah if nrows > 1 else 0.0}
+
+
+def new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1, *, left=0.8, right=0.2,
+                top=0.4, bottom=0.55, hgap=0.65, wgap=0.8, **kw):
+    """A figure with a fixed layout: margins and gaps between axes in inches.
+
+    A fixed layout instead of matplotlib's constrained or tight layout: those measure every
+    text artist and draw each figure twice, which was most of a report's rendering time.
+    The defaults fit a title, tick labels and axis labels of the report's font sizes.
+    """
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False,
+                        gridspec_kw=margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap),
+                        **kw)
+    return fig, axes
+
+
+_ID_RE = re.compile(r'\bid="([^"]+)"')
+
+
+def to_svg(fig: Figure, key: str) -> str:
+    """Serialise ``fig`` as an inline ``<svg>`` element (no prolog, unique ids)."""
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
+    svg = buf.getvalue()
+    start = svg.find("<svg")
+    svg = svg[start:]
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    # Inline SVG in HTML5 needs no namespace declarations; dropping them leaves no URL at all.
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)
+    prefix = f"{key}-"
+    ids = set(_ID_RE.findall(svg))
+    if ids:
+        svg = _ID_RE.sub(lambda m: f'id="{prefix}{m.group(1)}"', svg)
+        svg = re.sub(r'(href="#)([^"]+)"', lambda m: f'{m.group(1)}{prefix}{m.group(2)}"'
+                     if m.group(2) in ids else m.group(0), svg)
+        svg = re.sub(r"url\(#([^)]+)\)", lambda m: f"url(#{prefix}{m.group(1)})" if m.group(1) in ids
+                     else m.group(0), svg)
+    svg = svg.replace("<svg ", f'<svg class="figure" role="img" aria-label="{key}" ', 1)
+    return svg.strip() + "\n"
+
+
+def render_svg(draw, key: str, *args, **kwargs) -> str:
+    """Draw with the report's style and return the SVG.
+
+    ``key`` names the figure: it prefixes the SVG's ids and salts matplotlib's hashed ids, so
+    the output is deterministic (a report can be diffed) and unique per figure of a page.
+    """
+    key = "fig-" + re.sub(r"[^A-Za-z0-9_-]+", "-", key)
+    with matplotlib.rc_context({**_RC, "svg.hashsalt": key}):
+        fig = draw(*args, **kwargs)
+        return to_svg(fig, key)
+
+
+def frame(table) -> pd.DataFrame:
+    return table.copy() if isinstance(table, pd.DataFrame) else pd.DataFrame(list(table))
+
+
+def num(v, default=float("nan")) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return default
+    return f if math.isfinite(f) else default
+
+
+def case_grid(n: int):
+    """(rows, cols) of small multiples for ``n`` cases."""
+    if n <= 2:
+        return 1, max(n, 1)
+    if n <= 4:
+        return 2, 2
+    return int(math.ceil(n / 3)), 3
+
+
+def case_axes(cases: dict, height_per_row: float = 2.6, sharex=True, sharey=False):
+    """Small multiples, one axes per case. Returns ``(fig, axes, finish)``: call ``finish()``
+    after labelling to keep axis labels only where the shared tick labels are shown."""
+    n = len(cases)
+    rows, cols = case_grid(n)
+    fig, axes = new_figure(8.0, 0.8 + height_per_row * rows, rows, cols, sharex=sharex, sharey=sharey,
+                            top=0.8, bottom=0.5, hgap=0.5 if sharex else 0.8, wgap=0.85 if not sharey else 0.3,
+                            left=0.85)
+    flat = list(axes.ravel())
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    inner_x = [sharex and i + cols < n for i in range(n)]
+    for i in range(n):
+        if sharex and not inner_x[i] and i // cols < rows - 1:
+            flat[i].xaxis.set_tick_params(labelbottom=True)   # nothing below it: show its times
+
+    def finish():
+        for i, ax in enumerate(flat[:n]):
+            if inner_x[i]:
+                ax.set_xlabel("")
+            if sharey and i % cols:
+                ax.set_ylabel("")
+
+    return fig, flat[:n], finish
+
+
+def empty_figure(message: str, width=8.0, height=2.0) -> Figure:
+    fig, axes = new_figure(width, height)
+    ax = axes[0, 0]
+    ax.axis("off")
+    ax.text(0.5, 0.5, safe_text(message), ha="center", va="center", transform=ax.transAxes)
+    return fig
+
+
+def legend_below(fig, axes, ncols=4, y=0.0):
+    """One legend for all ``axes`` (labels deduplicated) centred at the bottom of ``fig``."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels and not lab.startswith("_"):
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, y), ncols=min(ncols, len(labels)),
+                   frameon=False)

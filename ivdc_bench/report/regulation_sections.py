@@ -1,0 +1,203 @@
+"""The report's sections of the regulation's tests: the verdict, the SIS (A), the sine-with-dwell
+series and, for measured data (``ivdc-bench evaluate``), the input files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable, Optional
+
+from markupsafe import Markup
+
+from .. import thesis_values as tv
+from ..regulation import rules
+from . import sis_figures, swd_figures
+from .building import DASH, Cell, fail_row, field, fmt, make_table, outcome_cell, pass_cell, read_series
+from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
+
+
+def verdict_section(summary: dict) -> dict:
+    v = summary.get("verdict") or {}
+    gated = bool(v.get("gated"))
+    passed = v.get("passed")
+    if gated and passed is True:
+        state, label = "pass", "PASS"
+    elif gated and passed is False:
+        state, label = "fail", "FAIL"
+    else:
+        state, label = "not-gated", "NOT GATED"
+    c = summary.get("controller") or {}
+    baseline = None
+    swd = summary.get("swd") or {}
+    unc = (swd.get("verdicts") or {}).get("uncontrolled")
+    if unc and v.get("judged_vehicle") != "uncontrolled":
+        baseline = (f"{'passes' if unc.get('passed') else 'fails'}: {unc.get('n_passed')} of {unc.get('n_runs')} "
+                    f"runs pass, {unc.get('spin_outs', 0)} spin-out{'' if unc.get('spin_outs') == 1 else 's'}")
+    return {
+        "state": state, "label": label, "text": v.get("text", ""), "gated": gated,
+        "regulation": rules.REGULATIONS[summary["regulation"]].title
+        if summary.get("regulation") in rules.REGULATIONS else (summary.get("regulation") or DASH),
+        "controller": c, "baseline": baseline,
+        "afs_angle": fmt(c.get("afs_max_angle_deg")), "afs_rate": fmt(c.get("afs_max_rate_deg_s")),
+        "weights": f"w_yaw {fmt(c.get('weight_yaw'))}, w_side_slip {fmt(c.get('weight_side_slip'))}",
+        "dyc_threshold": fmt(c.get("dyc_threshold_deg_s")), "max_brake": fmt(c.get("max_brake_torque_nm")),
+    }
+
+
+def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    sis = summary.get("sis")
+    if not sis:
+        return None
+    tables = summary.get("tables", {})
+    thesis = make_table(
+        "A by the regulation's method and by the thesis's, beside the thesis's published A",
+        [("quantity", field("quantity")), ("source", field("source")), ("A [deg]", field("a_deg"))],
+        tables.get("sis_thesis", []), id="table-sis-thesis", row_class=lambda r: f"src-{r.get('source')}")
+    rows = tables.get("sis", [])
+    per_run = make_table(
+        f"SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at "
+        f"{RULE_TEXT['target_g']} g",
+        [("run", field("run_id")), ("direction", field("direction")),
+         ("outcome", lambda r: outcome_cell(r.get("outcome"))),
+         ("max |a_y| [g]", field("max_abs_ay_g")), ("slope [deg/g]", field("slope_deg_per_g")),
+         ("intercept [deg]", field("intercept_deg")),
+         ("fit window [g]", lambda r: f"{fmt(r.get('window_low_g'))}\u2013{fmt(r.get('window_high_g'))}"),
+         ("fit points", field("fit_points")), ("A, regression [deg]", field("a_regression_deg")),
+         (f"A, first crossing of {RULE_TEXT['target_g']} g [deg]", field("a_threshold_deg")),
+         (f"t at {RULE_TEXT['target_g']} g [s]", field("t_threshold_s")),
+         ("notes", field("notes"))],
+        rows, id="table-sis")
+    runs = {r["run_id"]: ts for r in rows if (ts := read_series(run_dir, "sis", r["run_id"], notes)) is not None}
+    measured = summary.get("source") == "measured"
+    svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
+    return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,
+            "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
+            "thesis_table": thesis, "table": per_run, "figure": Markup(svg),
+            "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
+
+
+#: The S5.2 quantities of a SwD run, in our table and beside the thesis's.
+_CRITERIA_COLUMNS = [
+    ("peak yaw rate [deg/s]", field("peak_yaw_rate_deg_s")),
+    (f"r(COS+{T_1}) [deg/s]", field("yaw_rate_cos_1_deg_s")),
+    (f"r(COS+{T_175}) [deg/s]", field("yaw_rate_cos_175_deg_s")),
+    (f"Y(BOS+{T_DISP}) [m]", field("displacement_m")),
+    (f"ratio {T_1} [%]", field("ratio_1_pct")), (f"ratio {T_175} [%]", field("ratio_175_pct")),
+]
+
+_SWD_COLUMNS = [
+    ("run", field("run")), ("series", field("series")), ("amplitude [deg]", field("amplitude_deg")),
+    ("amplitude / A", lambda r: Cell(fmt(r.get("amplitude_over_a"), 3), "num")),
+    *_CRITERIA_COLUMNS,
+    (f"ratio {T_1} \u2264 {RULE_TEXT['ratio_1_pct']} %", lambda r: pass_cell(r.get("pass_ratio_1"))),
+    (f"ratio {T_175} \u2264 {RULE_TEXT['ratio_175_pct']} %",
+     lambda r: pass_cell(r.get("pass_ratio_175"))),
+    ("respon\u00adsiveness",
+     lambda r: pass_cell(r.get("pass_responsiveness"), bool(r.get("responsiveness_applies")))),
+    ("verdict", lambda r: pass_cell(r.get("passed"))),
+    ("outcome", lambda r: outcome_cell(r.get("outcome"))),
+]
+
+_VEHICLE_TITLES = {"controlled": "vehicle with the controller",
+                   "uncontrolled": "vehicle without the controller (baseline)"}
+
+
+def _ordered(values: Iterable) -> list:
+    out = []
+    for v in values:
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def selected_runs(rows: list, verdicts: dict) -> list:
+    """Per-run time histories: per vehicle and series the first run and the largest amplitude,
+    plus the first failing run of each vehicle."""
+    chosen = []
+    for vehicle in _ordered(r.get("vehicle") for r in rows):
+        vrows = [r for r in rows if r.get("vehicle") == vehicle]
+        for series in _ordered(r.get("series") for r in vrows):
+            srows = sorted((r for r in vrows if r.get("series") == series), key=lambda r: (r.get("run") or 0))
+            if not srows:
+                continue
+            first = srows[0]
+            largest = max(srows, key=lambda r: (r.get("amplitude_deg") or 0.0, r.get("run") or 0))
+            for r in (first, largest):
+                if r["run_id"] not in chosen:
+                    chosen.append(r["run_id"])
+        failing = (verdicts.get(vehicle) or {}).get("first_failing_run_id")
+        if failing is None:
+            failing = next((r["run_id"] for r in vrows if r.get("passed") is False), None)
+        if failing is not None and failing not in chosen:
+            chosen.append(failing)
+    order = {r["run_id"]: i for i, r in enumerate(rows)}
+    return sorted(chosen, key=lambda rid: order.get(rid, len(order)))
+
+
+def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    swd = summary.get("swd")
+    if not swd:
+        return None
+    tables = summary.get("tables", {})
+    rows = tables.get("swd", [])
+    verdicts = swd.get("verdicts") or {}
+    a_deg = swd.get("a_deg")
+    vehicles = []
+    for vehicle in _ordered(r.get("vehicle") for r in rows):
+        vrows = [r for r in rows if r.get("vehicle") == vehicle]
+        series = _ordered(r.get("series") for r in vrows)
+        vrows.sort(key=lambda r: (series.index(r.get("series")), r.get("run") or 0))
+        v = verdicts.get(vehicle) or {}
+        title = _VEHICLE_TITLES.get(vehicle, str(vehicle))
+        caption = (f"Sine with dwell, {title}: both series (Table 5.1 layout); "
+                   f"{v.get('n_passed', DASH)} of {v.get('n_runs', DASH)} runs pass")
+        table = make_table(caption, _SWD_COLUMNS, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
+                           row_class=fail_row)
+        run_notes = [(r["run_id"], r["notes"]) for r in vrows if r.get("notes")]
+        vehicles.append({"name": vehicle, "title": title, "table": table, "verdict": v, "notes": run_notes,
+                         "passed": v.get("passed")})
+    thesis = make_table(
+        "Table 5.1 beside ours: the thesis's 1.5A and 270 deg runs (counter-clockwise series)",
+        [("source", field("source")), ("case", field("case")), ("amplitude [deg]", field("amplitude_deg")),
+         *_CRITERIA_COLUMNS,
+         ("run verdict", lambda r: pass_cell(r.get("passed")) if r.get("source") != "thesis" else Cell(DASH, "na")),
+         ("outcome", lambda r: outcome_cell(r.get("outcome")))],
+        tables.get("swd_thesis", []), id="table-swd-thesis", row_class=lambda r: f"src-{r.get('source')}")
+    by_id = {r["run_id"]: r for r in rows}
+    histories = []
+    for rid in selected_runs(rows, verdicts):
+        r = by_id[rid]
+        ts = read_series(run_dir, "swd", rid, notes)
+        if ts is None:
+            continue
+        histories.append({"run_id": rid, "vehicle": r.get("vehicle"), "series": r.get("series"),
+                          "amplitude": fmt(r.get("amplitude_deg")), "passed": r.get("passed"),
+                          "figure": Markup(swd_figures.swd_time_history(ts, r, a_deg))})
+    limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
+                 DISPLACEMENT_LIMIT_M)
+    return {"swd": swd, "a": fmt(a_deg),
+            "five_a": fmt(rules.RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a_deg if a_deg is not None else None),
+            "n_amplitudes": len(swd.get("amplitudes_deg") or []),
+            "amplitudes": fmt(swd.get("amplitudes_deg") or []), "vehicles": vehicles, "thesis_table": thesis,
+            "ratio_figure": Markup(swd_figures.swd_ratios(rows)),
+            "displacement_figure": Markup(swd_figures.swd_displacement(rows, a_deg)),
+            "histories": histories, "displacement_limit": fmt(limit)}
+
+
+def measured_section(summary: dict):
+    """The input-files table of a measured-data summary (``ivdc-bench evaluate``), else None."""
+    if summary.get("source") != "measured":
+        return None
+    files = summary.get("files") or []
+    table = make_table(
+        "Input files: kind, status and message of every file",
+        [("file", field("file")), ("format", field("format")), ("kind", field("kind")),
+         ("direction", field("direction")),
+         ("amplitude [deg]", lambda r: Cell(fmt(r.get("amplitude_deg") or r.get("amplitude_measured_deg")), "num")),
+         ("status", field("status")), ("message", field("message")), ("notes", field("notes"))],
+        files, id="table-files",
+        row_class=lambda r: "" if r.get("status") == "judged" else "row-changed")
+    vehicle = summary.get("vehicle")
+    if isinstance(vehicle, dict):
+        vehicle = ", ".join(f"{k} {v}" for k, v in vehicle.items())
+    return {"files": table, "n_files": len(files), "n_judged": sum(f.get("status") == "judged" for f in files),
+            "n_problems": sum(f.get("status") != "judged" for f in files), "vehicle": vehicle}

@@ -1,0 +1,73 @@
+"""The report's sections about the run itself: the model card (every plant parameter and its
+source, the calibration checks) and the provenance (config, versions, times, files)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import yaml
+
+from .building import DASH, Cell, field, fmt, holds_cell, make_table
+
+
+def model_card_section(summary: dict):
+    if "model_card" not in summary:
+        return None
+    card = summary.get("model_card") or {}
+    params = make_table(
+        f"Vehicle parameters: {card.get('vehicle_name', DASH)}",
+        [("parameter", field("parameter")), ("value", lambda r: Cell(fmt(r.get("value"), 6), "num")),
+         ("source", field("source"))],
+        card.get("parameters", []), id="table-model-card",
+        row_class=lambda r: "row-changed" if str(r.get("source", "")).startswith("set by") else "")
+    calib = make_table(
+        "Calibration checks of the plant (docs/model.md): ours beside the thesis's",
+        [("check", field("check")), ("ours", field("ours")), ("thesis", field("thesis")),
+         ("result", lambda r: holds_cell(r.get("holds")))],
+        summary.get("calibration", []), id="table-calibration")
+    return {"vehicle_name": card.get("vehicle_name"), "params": params, "notes": card.get("notes", []),
+            "calibration": calib}
+
+
+def _files(run_dir: Path, report_name: str) -> list:
+    out = []
+    for root, dirs, names in os.walk(run_dir):
+        dirs.sort()
+        for n in sorted(names):
+            if n.startswith(".") or n == report_name:
+                continue
+            p = Path(root) / n
+            out.append({"path": p.relative_to(run_dir).as_posix(), "size": _size(p.stat().st_size)})
+    return out
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1024 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024.0
+    return f"{n} B"
+
+
+def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name: str) -> dict:
+    """The run's facts, versions, resolved config and the files of ``run_dir`` but the report."""
+    run = summary.get("run") or {}
+    versions = manifest.get("versions") or run.get("versions") or {}
+    config_yaml = yaml.safe_dump(manifest.get("config") or {}, sort_keys=False, allow_unicode=True, width=110)
+    procs = manifest.get("procedures") or {}
+    info = [
+        ("config", manifest.get("config_source")), ("config files", ", ".join(manifest.get("config_files") or [])),
+        ("time step [s]", manifest.get("dt_s", run.get("dt_s"))),
+        ("controller period [s]", manifest.get("controller_period_s")),
+        ("output rate [Hz]", manifest.get("output_rate_hz")),
+        ("started", manifest.get("started", run.get("started"))),
+        ("finished", manifest.get("finished", run.get("finished"))),
+        ("wall time [s]", manifest.get("wall_time_s", run.get("wall_time_s"))),
+    ] + [(f"wall time, {name} [s]", p.get("wall_time_s")) for name, p in procs.items()]
+    run_table = make_table("Run", [("item", lambda r: r[0]), ("value", lambda r: r[1])], info, cls="data kv",
+                       id="table-run")
+    ver_table = make_table("Versions", [("component", lambda r: r[0]), ("version", lambda r: r[1])],
+                       list(versions.items()), cls="data kv", id="table-versions")
+    return {"config_yaml": config_yaml, "run_table": run_table, "versions_table": ver_table,
+            "files": _files(run_dir, report_name), "run_dir": str(run_dir)}
