@@ -1,11 +1,12 @@
 """Typed rows of the SIS and SwD result tables, SI inside; the one place they take table units.
 
 ``run`` (:mod:`ivdc_bench.procedures.sis`, :mod:`ivdc_bench.procedures.swd`) and ``evaluate``
-(:mod:`ivdc_bench.procedures.measured`) build the same :class:`SisRow` and :class:`SwdRow`
+(:mod:`ivdc_bench.measured`) build the same :class:`SisRow` and :class:`SwdRow`
 from the evaluators' results (:mod:`ivdc_bench.regulation`); ``table_row`` turns one into the
 columns of ``tables/sis.csv`` / ``tables/swd.csv``, the summary and the report (units in the
 column names: deg, deg/s, g, km/h, %), with :mod:`ivdc_bench.units`. Measured rows (``file``
-given) carry three more columns each.
+given) carry three more columns each. Both build the summary of the SIS runs with
+:func:`sis_summary` and of a SwD series with :func:`table_verdict`.
 """
 
 from __future__ import annotations
@@ -13,17 +14,19 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .regulation.sis import SisResult
-from .regulation.swd import SwdEvaluation, series_verdict
-from .units import G, mps22g, mps2kph, rad2deg
+import numpy as np
 
+from .regulation.sis import SisResult, final_sis_amplitude
+from .regulation.swd import SwdEvaluation, series_verdict
+from .units import DEG, G, mps2kph, mps22g, rad2deg
 
 #: Decimals [deg] of a commanded amplitude in the table: far below any steering robot's
 #: resolution, and a configured 60 deg reads 60 again after its trip through radians.
 AMPLITUDE_DECIMALS_DEG = 9
 
 
-def _direction_name(direction: int) -> str:
+def direction_name(direction: int) -> str:
+    """"ccw" for +1 (counter-clockwise), "cw" for -1."""
     return "ccw" if direction > 0 else "cw"
 
 
@@ -60,7 +63,7 @@ class SisRow:
     def table_row(self) -> dict:
         """The ``tables/sis.csv`` columns (deg, g, s)."""
         reg, thr = self.regression, self.threshold
-        row = {"run_id": self.run_id, "direction": _direction_name(self.direction), "outcome": self.outcome,
+        row = {"run_id": self.run_id, "direction": direction_name(self.direction), "outcome": self.outcome,
                "max_abs_ay_g": _f(mps22g(self.max_abs_ay_mps2))}
         if reg is not None:
             row.update(a_regression_deg=_f(rad2deg(reg.a_abs_rad)),
@@ -76,8 +79,9 @@ class SisRow:
         else:
             row.update(a_threshold_deg=None, error=self.error)
         if self.file is not None:
-            row.update(steer_rate_deg_s=_f(rad2deg(self.steer_rate_rad_s)), mean_speed_kph=_f(mps2kph(self.mean_speed_mps))
-                       if self.mean_speed_mps is not None else None, file=self.file)
+            row.update(steer_rate_deg_s=_f(rad2deg(self.steer_rate_rad_s)),
+                       mean_speed_kph=_f(mps2kph(self.mean_speed_mps)) if self.mean_speed_mps is not None else None,
+                       file=self.file)
         return row
 
 
@@ -132,7 +136,7 @@ class SwdRow:
     def table_row(self) -> dict:
         """The ``tables/swd.csv`` columns (deg, deg/s, %, m, s, km/h)."""
         ev = self.evaluation
-        row = {"run_id": self.run_id, "vehicle": self.vehicle, "series": _direction_name(self.direction),
+        row = {"run_id": self.run_id, "vehicle": self.vehicle, "series": direction_name(self.direction),
                "run": self.run, "amplitude_deg": round(_f(rad2deg(self.amplitude_rad)), AMPLITUDE_DECIMALS_DEG),
                "amplitude_over_a": self.amplitude_rad / self.a_rad if self.a_rad else None,
                "controller_actuates": self.controller_actuates, "outcome": self.outcome,
@@ -171,3 +175,18 @@ def table_verdict(rows: list[SwdRow]) -> dict:
     v["first_failing_run_id"] = None if v["first_failing_run"] is None else rows[v["first_failing_run"]].run_id
     v["spin_outs"] = sum(r.outcome == "spin-out" for r in rows)
     return v
+
+
+def sis_summary(regression: list[SisResult], threshold: list[SisResult], method: str, **facts) -> dict:
+    """The summary of the SIS runs [deg]: the final A by ``method`` ("regression" | "threshold"),
+    the final A by the regression (S7.6.1), the mean |A| of the first crossings and the first
+    run's, then ``facts`` as given (speed_kph, steer_rate_deg_s, controller, runs, ...)."""
+    chosen = regression if method == "regression" else threshold
+    return {
+        "a_deg": final_sis_amplitude(chosen) / DEG,
+        "method": method,
+        "a_regression_deg": final_sis_amplitude(regression) / DEG if regression else None,
+        "a_threshold_deg": (float(np.mean([r.a_abs_rad for r in threshold])) / DEG) if threshold else None,
+        "a_threshold_first_run_deg": threshold[0].a_abs_rad / DEG if threshold else None,
+        **facts,
+    }

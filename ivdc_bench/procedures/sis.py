@@ -12,10 +12,11 @@ import numpy as np
 
 from .. import maneuvers
 from ..errors import DataError
-from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression, sis_amplitude_threshold
-from ..tables import SisRow
+from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
+from ..tables import SisRow, sis_summary
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, task as make_task
+from .context import BenchContext, make_batch
+from .context import task as make_task
 
 
 def run_sis(ctx: BenchContext, sis_cfg, progress=None):
@@ -54,13 +55,17 @@ def judge_sis(response, sis_cfg):
         run = response.run(i)
         reg = thr = error = None
         try:
-            reg = sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
-                                           window_g=tuple(sis_cfg.fit_window_g), target_g=sis_cfg.target_g)
+            # The regulation's A: the body-fixed accelerometer, corrected for roll (S7.11.3).
+            reg = sis_amplitude_regression(run["time_s"], run["handwheel_rad"], run["ay_sensor_mps2"],
+                                           window_g=tuple(sis_cfg.fit_window_g), target_g=sis_cfg.target_g,
+                                           roll_rad=run["roll_rad"])
             regression.append(reg)
         except DataError as exc:
             error = str(exc)
         try:
-            thr = sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"], target_g=sis_cfg.target_g)
+            # The thesis's A: the first crossing of 0.3 g by the simulator's CG acceleration.
+            thr = sis_amplitude_threshold(run["time_s"], run["handwheel_rad"], run["ay_mps2"],
+                                          target_g=sis_cfg.target_g)
             threshold.append(thr)
         except DataError as exc:
             error = str(exc)
@@ -72,13 +77,6 @@ def judge_sis(response, sis_cfg):
     if len(chosen) < len(labels):
         raise DataError(f"SIS: A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "
                         f"({'; '.join(r.get('error', '') for r in rows if r.get('error'))})")
-    result = {
-        "a_deg": final_sis_amplitude(chosen) / DEG,
-        "method": sis_cfg.method,
-        "a_regression_deg": final_sis_amplitude(regression) / DEG if regression else None,
-        "a_threshold_deg": (float(np.mean([r.a_abs_rad for r in threshold])) / DEG) if threshold else None,
-        "a_threshold_first_run_deg": threshold[0].a_abs_rad / DEG if threshold else None,
-        "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,
-        "controller": sis_cfg.controller, "runs": len(labels),
-    }
+    result = sis_summary(regression, threshold, sis_cfg.method, speed_kph=sis_cfg.speed_kph,
+                         steer_rate_deg_s=sis_cfg.steer_rate_deg_s, controller=sis_cfg.controller, runs=len(labels))
     return rows, result
