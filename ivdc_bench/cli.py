@@ -208,7 +208,7 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     tables (tables/files.csv lists every file and what happened to it) and the report are written
     as by `run`. Exit codes: 0 pass, 1 fail, 2 bad usage / mapping or no usable file, 3 internal.
     """
-    from .procedures.measured import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
+    from .measured.evaluate import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
 
     run_dir = output or DEFAULT_OUT_DIR
     progress = _Progress(quiet)

@@ -124,7 +124,7 @@ def test_no_usable_file_exits_2_but_lists_every_file(synth):
 
 
 def test_internal_error_exits_3(synth, monkeypatch):
-    import ivdc_bench.procedures.measured as measured
+    import ivdc_bench.measured.evaluate as measured
 
     def boom(*a, **k):
         raise RuntimeError("boom")

@@ -7,9 +7,16 @@ import pytest
 
 from ivdc_bench import results
 from ivdc_bench.errors import ConfigError, DataError
-from ivdc_bench.logs import (LogDataError, expand_inputs, load_mapping, mapping_from_dict, read_bench_timeseries,
-                             read_csv_log, read_log, read_mdf_log, unit_from_label)
-from ivdc_bench.units import DEG, G, KPH
+from ivdc_bench.measured.mapping import load_mapping, mapping_from_dict, unit_from_label
+from ivdc_bench.measured.readers import (
+    LogDataError,
+    expand_inputs,
+    read_bench_timeseries,
+    read_csv_log,
+    read_log,
+    read_mdf_log,
+)
+from ivdc_bench.units import DEG, KPH, G
 
 FS = 200.0
 N = 600
@@ -67,7 +74,8 @@ def test_csv_units_from_headers_or_a_units_row_invert_and_candidates(tmp_path):
     np.testing.assert_allclose(run.ay_mps2, f["AccY[g]"] * G)
     assert run.ay_roll_corrected and any("ignoring case" in n for n in run.notes)
     # a units row after the header, ';' separated, decimal comma, two preamble lines
-    g = pd.DataFrame({"t": f["Time[ms]"] / 1e3, "swa": f["SWA[deg]"], "r": f["YawRate[deg/s]"] * DEG, "ay": f["AccY[g]"] * G})
+    g = pd.DataFrame({"t": f["Time[ms]"] / 1e3, "swa": f["SWA[deg]"], "r": f["YawRate[deg/s]"] * DEG,
+                      "ay": f["AccY[g]"] * G})
     path = tmp_path / "units.csv"
     body = g.to_csv(index=False, sep=";", decimal=",").splitlines()
     path.write_text("\n".join(["logger X v1.2", "track 2", body[0], "s;deg;rad/s;m/s^2", *body[1:]]) + "\n")
@@ -91,7 +99,8 @@ def test_unit_labels():
     (lambda f: f.assign(**{"YawRate[deg/s]": f["YawRate[deg/s]"].where(~f.index.isin(range(100, 104)))}),
      r"channel yaw_rate \(column 'YawRate\[deg/s\]', deg/s\) has 4 missing \(NaN\) or non-numeric value\(s\) in 1 "
      r"gap\(s\), the first at data rows 101-104 \(t = 12.5-12.515 s\)"),
-    (lambda f: f.astype({"SWA[deg]": object}).assign(**{"SWA[deg]": lambda g: g["SWA[deg]"].where(g.index != 7, "n/a")}),
+    (lambda f: f.astype({"SWA[deg]": object}).assign(
+        **{"SWA[deg]": lambda g: g["SWA[deg]"].where(g.index != 7, "n/a")}),
      r"channel handwheel .* 1 missing \(NaN\) or non-numeric value\(s\) .* data row 8 "),
     (lambda f: f.assign(**{"Time[ms]": f["Time[ms]"].where(f.index != 50, f["Time[ms]"].shift(1))}),
      r"duplicated time stamp 12.245 s at data rows 50 and 51"),

@@ -21,9 +21,10 @@ import pytest
 from ivdc_bench import results
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import ConfigError, DataError
-from ivdc_bench.logs import mapping_from_dict
 from ivdc_bench.maneuvers import sis_handwheel, swd_cos_time
-from ivdc_bench.procedures.measured import classify_run, evaluate_logs, match_series, NotInSeries
+from ivdc_bench.measured.classify import NotInSeries, classify_run, match_series
+from ivdc_bench.measured.evaluate import evaluate_logs
+from ivdc_bench.measured.mapping import mapping_from_dict
 from ivdc_bench.regulation.processing import check_sample_rate, processed_signals
 from ivdc_bench.regulation.rules import MIN_SAMPLE_RATE_HZ, REGULATIONS
 from ivdc_bench.regulation.sis import sis_amplitude_regression
@@ -126,7 +127,8 @@ def test_regulations_roll_and_sample_rate_in_the_evaluator():
     assert r13h.displacement_limit_m(3500.0) == 1.83 and r13h.displacement_limit_m(3500.1) == 1.52
     s = SwdLog(5 * A_DEG, 1, ay_peak_g=0.7)
     f = s.frame(noise=False)
-    t, hw, r = (f["Time[ms]"].to_numpy() - 51_000.0) / 1e3, f["SWA[deg]"].to_numpy() * DEG, f["YawRate[deg/s]"].to_numpy() * DEG
+    t, hw, r = ((f["Time[ms]"].to_numpy() - 51_000.0) / 1e3, f["SWA[deg]"].to_numpy() * DEG,
+                f["YawRate[deg/s]"].to_numpy() * DEG)
     ay, roll = f["AccY[g]"].to_numpy() * G, f["Roll[deg]"].to_numpy() * DEG
     ev = evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
                          regulation="unece-r13h")
@@ -224,7 +226,7 @@ def test_without_sis_or_a_the_swd_runs_are_listed_not_judged(tmp_path):
 
 
 def test_classification_inferred_and_overridden(tmp_path):
-    from ivdc_bench.logs import read_csv_log
+    from ivdc_bench.measured.readers import read_csv_log
 
     run = read_csv_log(write(tmp_path, "r.csv", SwdLog(3 * A_DEG, -1).frame()), MAPPING)
     c = classify_run(run)
@@ -288,10 +290,12 @@ BAD = {
     "sampling rate too low": (lambda: SwdLog(3 * A_DEG).frame(fs=25.0), "error",
                               r"sampling rate 25 Hz is too low for the S7.11 filters: at least 50 Hz"),
     "amplitude not in the series": (lambda: SwdLog(2.3 * A_DEG).frame(), "not in the series",
-                                    r"amplitude 46\.\d deg is not in the series of A = 20.0 deg .* nearest is 50.0 deg"),
+                                    r"amplitude 46\.\d deg is not in the series of A = 20.0 deg .* "
+                                    r"nearest is 50.0 deg"),
     "amplitude above the cap": (lambda: SwdLog(320.0).frame(), "not in the series",
                                 r"amplitude 320\.\d deg exceeds the 300 deg cap"),
-    "inverted yaw rate": (lambda: SwdLog(3 * A_DEG).frame().assign(**{"YawRate[deg/s]": lambda f: -f["YawRate[deg/s]"]}),
+    "inverted yaw rate": (lambda: SwdLog(3 * A_DEG).frame().assign(
+        **{"YawRate[deg/s]": lambda f: -f["YawRate[deg/s]"]}),
                           "error", r"yaw rate is opposite in sign .*yaw_rate\.invert: true"),
 }
 

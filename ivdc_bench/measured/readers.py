@@ -1,252 +1,44 @@
 """Measured test data in: CSV and ASAM MDF 3/4 track logs, and the bench's own time series.
 
-Every reader returns one :class:`LoggedRun` in SI units (s, rad, rad/s, m/s^2, m/s, m) and
-the bench's sign convention (ISO 8855: positive handwheel angle, yaw rate and lateral
-acceleration = left turn; positive roll = left side up, the body leaning right).
+Every reader returns one :class:`LoggedRun` in SI units (s, rad, rad/s, m/s^2, m/s, m: the units
+of the signal table, :data:`ivdc_bench.measured.mapping.SI_UNITS`) and the bench's sign
+convention (ISO 8855: positive handwheel angle, yaw rate and lateral acceleration = left turn;
+positive roll = left side up, the body leaning right). Logs are read through a
+:class:`~ivdc_bench.measured.mapping.LogMapping`; the bench's own time series need none.
 
-A mapping (YAML, validated by :class:`LogMapping`, unknown keys rejected) says which column or
-MDF channel holds which signal and in what unit::
-
-    name: "Track day 2024-05-14"         # optional, shown in the report
-    vehicle_mass_kg: 1850                # optional: GVWR (FMVSS 126) / maximum mass (UN R13-H)
-    channels:
-      time:                 {column: "Time[ms]", unit: ms}       # s | ms | us (CSV only)
-      handwheel:            {column: "SWA[deg]", unit: deg}      # deg | rad
-      yaw_rate:             {column: "YawRate[deg/s]", unit: deg/s}   # deg/s | rad/s
-      lateral_acceleration: {column: "AccY[g]", unit: g}         # g | m/s^2
-      roll:                 {column: "Roll[deg]", unit: deg}     # optional: deg | rad
-      speed:                {column: "Speed[km/h]", unit: km/h}  # optional: km/h | m/s
-      lateral_position:     {column: "PosY[m]", unit: m}         # optional: m
-    csv: {delimiter: ",", decimal: ".", skip_rows: 0, units_row: false}
-    runs:                                # optional; by default kind, direction, amplitude are
-      - {file: "sis_*.csv", kind: sis}   #   inferred from the handwheel signal
-      - {file: "swd_cw_270.csv", kind: swd, direction: cw, amplitude_deg: 270}
-
-``column`` may be a list of names (e.g. ``["SWA[deg]", "SWA"]``: the CSV header and the MDF
-channel name); the first one the file has is used. ``unit`` may be left out when the column
-header carries it in brackets (``"SWA[deg]"``), when
-the CSV has a units row, or when the MDF channel has a unit. ``invert: true`` flips a channel's
-sign (loggers on SAE J670 axes, y to the right). ``lateral_acceleration.roll_corrected: true``
-says the logger already removed the gravity component of body roll (an inertial platform's
-level-frame acceleration), so a roll channel is not applied again.
-
-Every problem is reported with the file (and the mapping key or the column) it concerns:
-mapping problems as :class:`ivdc_bench.errors.ConfigError`, data problems as
+Every problem is reported with the file (and the mapping key or the column) it concerns, as
 :class:`LogDataError` (a :class:`ivdc_bench.errors.DataError`).
 """
 
 from __future__ import annotations
 
 import csv
-import fnmatch
-import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal, Optional, Union
+from typing import Optional
 
 import numpy as np
 import pandas as pd
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
-from pydantic_core import PydanticCustomError
 
-from . import units
-from .errors import ConfigError, DataError
+from ..errors import DataError
+from .mapping import (
+    CHANNEL_SIGNALS,
+    OPTIONAL_CHANNELS,
+    REQUIRED_CHANNELS,
+    UNITS,
+    CsvOptions,
+    normalise_unit,
+    unit_from_label,
+)
 
 #: File suffixes read as CSV / as ASAM MDF (MDF 3 ``.mdf``/``.dat``, MDF 4 ``.mf4``).
 CSV_SUFFIXES = (".csv", ".txt")
 MDF_SUFFIXES = (".mf4", ".mdf", ".dat")
 LOG_SUFFIXES = CSV_SUFFIXES + MDF_SUFFIXES
 
-#: The bench's own time-series columns (``timeseries/<procedure>/<run_id>.csv``).
-BENCH_COLUMNS = {"time": "time_s", "handwheel": "handwheel_rad", "yaw_rate": "yaw_rate_rad_s",
-                 "lateral_acceleration": "ay_mps2", "roll": "roll_rad", "speed": "vx_mps",
-                 "lateral_position": "y_m"}
-#: Channels every run needs (time is also needed, from a column or the MDF master).
-REQUIRED_CHANNELS = ("handwheel", "yaw_rate", "lateral_acceleration")
-OPTIONAL_CHANNELS = ("roll", "speed", "lateral_position")
-
 #: A gap in the time stamps longer than this many median sample intervals is missing data.
 MAX_GAP_INTERVALS = 3.0
 
-_IDENTITY = np.asarray
-
-
-def _scale(k):
-    return lambda x: np.asarray(x, dtype=float) * k
-
-
-#: Accepted units per channel and their conversion to SI (through ivdc_bench.units).
-UNITS = {
-    "time": {"s": _IDENTITY, "ms": _scale(1e-3), "us": _scale(1e-6)},
-    "handwheel": {"deg": units.deg2rad, "rad": _IDENTITY},
-    "yaw_rate": {"deg/s": units.deg2rad, "rad/s": _IDENTITY},
-    "lateral_acceleration": {"g": units.g2mps2, "m/s^2": _IDENTITY},
-    "roll": {"deg": units.deg2rad, "rad": _IDENTITY},
-    "speed": {"km/h": units.kph2mps, "m/s": _IDENTITY},
-    "lateral_position": {"m": _IDENTITY},
-}
-#: Spellings of the units above that loggers write.
-UNIT_ALIASES = {
-    "sec": "s", "second": "s", "seconds": "s", "msec": "ms", "µs": "us", "μs": "us",
-    "°": "deg", "degree": "deg", "degrees": "deg", "grad": "deg",
-    "°/s": "deg/s", "deg/sec": "deg/s", "dps": "deg/s", "rad/sec": "rad/s",
-    "m/s2": "m/s^2", "m/s²": "m/s^2", "m/s/s": "m/s^2", "mps2": "m/s^2", "m/sec^2": "m/s^2",
-    "kph": "km/h", "kmh": "km/h", "km/hr": "km/h", "mps": "m/s",
-}
-
-
-def normalise_unit(text):
-    """A unit as the mapping spells it (``UNITS`` keys), or None if not recognised."""
-    if text is None:
-        return None
-    u = str(text).strip()
-    u = UNIT_ALIASES.get(u, UNIT_ALIASES.get(u.lower(), u))
-    for table in UNITS.values():
-        for k in table:
-            if u == k or u.lower() == k.lower():
-                return k
-    return None
-
-
-def unit_from_label(label):
-    """The unit written in brackets at the end of a column name (``"SWA[deg]"`` -> ``"deg"``)."""
-    m = re.search(r"[\[(]([^\[\]()]+)[\])]\s*$", str(label))
-    return normalise_unit(m.group(1)) if m else None
-
-
-# --- the mapping schema ------------------------------------------------------------------------
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class ChannelSpec(_Strict):
-    """One signal: its column (CSV) or channel name (MDF), unit, and sign.
-
-    ``column`` may list several names (e.g. the CSV header and the MDF channel name); the
-    first one the file has is used.
-    """
-
-    column: Union[str, list[str]] = Field(description="Column header (CSV) or channel name (MDF), or a "
-                                                      "list of candidate names.")
-    unit: Optional[str] = Field(None, description="Unit of the logged values; see UNITS.")
-    invert: bool = Field(False, description="Multiply by -1 (a logger on SAE axes).")
-
-    @field_validator("column")
-    @classmethod
-    def _names(cls, value):
-        names = [value] if isinstance(value, str) else list(value)
-        if not names or any(not str(n).strip() for n in names):
-            raise ValueError("column must be a non-empty name or a non-empty list of names")
-        return value
-
-    @property
-    def names(self):
-        return [self.column] if isinstance(self.column, str) else list(self.column)
-
-    @property
-    def label(self):
-        return repr(self.column) if isinstance(self.column, str) else " / ".join(repr(n) for n in self.column)
-
-
-class AccelChannelSpec(ChannelSpec):
-    roll_corrected: bool = Field(
-        False, description="The logger already removed the gravity part of body roll.")
-
-
-class Channels(_Strict):
-    time: Optional[ChannelSpec] = Field(None, description="Time column (CSV; MDF uses its master).")
-    handwheel: ChannelSpec
-    yaw_rate: ChannelSpec
-    lateral_acceleration: AccelChannelSpec
-    roll: Optional[ChannelSpec] = None
-    speed: Optional[ChannelSpec] = None
-    lateral_position: Optional[ChannelSpec] = None
-
-    @field_validator("*")
-    @classmethod
-    def _known_unit(cls, value, info):
-        if value is not None and value.unit is not None:
-            unit = normalise_unit(value.unit)
-            allowed = UNITS[info.field_name]
-            if unit not in allowed:
-                raise PydanticCustomError("unit", "{reason}", {
-                    "reason": f"unit {value.unit!r} is not one of {' | '.join(allowed)}"})
-            value = value.model_copy(update={"unit": unit})
-        return value
-
-
-class CsvOptions(_Strict):
-    delimiter: Optional[str] = Field(None, description="Field separator; null = detect.")
-    decimal: str = Field(".", min_length=1, max_length=1, description="Decimal mark.")
-    skip_rows: int = Field(0, ge=0, description="Lines before the header line.")
-    units_row: bool = Field(False, description="A line of units follows the header line.")
-    encoding: str = Field("utf-8", description="Text encoding.")
-
-
-class RunSpec(_Strict):
-    """What a file (matched by a glob on its name or path) holds; None = infer."""
-
-    file: str = Field(min_length=1, description="Glob on the file name or path, e.g. 'swd_*.csv'.")
-    kind: Optional[Literal["sis", "swd"]] = None
-    direction: Optional[Literal["ccw", "cw"]] = None
-    amplitude_deg: Optional[float] = Field(None, gt=0, description="Commanded SwD amplitude [deg].")
-
-
-class LogMapping(_Strict):
-    name: Optional[str] = None
-    description: Optional[str] = None
-    vehicle_mass_kg: Optional[float] = Field(
-        None, gt=0, description="GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg].")
-    channels: Channels
-    csv: CsvOptions = CsvOptions()
-    runs: list[RunSpec] = Field(default_factory=list)
-
-    def run_spec(self, path):
-        """The first ``runs`` entry whose glob matches ``path`` (its name or its path), or None."""
-        p = Path(path)
-        for spec in self.runs:
-            if fnmatch.fnmatch(p.name, spec.file) or fnmatch.fnmatch(p.as_posix(), spec.file):
-                return spec
-        return None
-
-
-def mapping_from_dict(data, source="<mapping>"):
-    """Validate a mapping given as a dict; ConfigError lists every problem with its key path."""
-    if not isinstance(data, dict):
-        raise ConfigError([(str(source), "", f"a mapping must be a YAML mapping, got {type(data).__name__}")])
-    try:
-        return LogMapping.model_validate(data)
-    except ValidationError as exc:
-        problems = []
-        for err in exc.errors():
-            loc = ".".join(str(x) for x in err["loc"])
-            msg = err["msg"]
-            if err["type"] == "extra_forbidden":
-                msg = "unknown key"
-            elif err["type"] == "missing":
-                msg = "required key missing"
-            elif err["type"] == "unit":
-                loc += ".unit"
-            problems.append((str(source), loc, msg.removeprefix("Value error, ")))
-        raise ConfigError(problems) from None
-
-
-def load_mapping(path):
-    """Read and validate a mapping YAML file (ConfigError on any problem)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError([(str(path), "", f"cannot read the mapping: {exc.strerror or exc}")]) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError([(str(path), "", f"not valid YAML: {exc}")]) from None
-    return mapping_from_dict(data, path)
-
-
-# --- the logged run ----------------------------------------------------------------------------
 class LogDataError(DataError):
     """A log file cannot be used; ``source`` is the file, ``problem`` what is wrong with it."""
 
@@ -283,14 +75,16 @@ class LoggedRun:
     def sample_rate_hz(self):
         return float(1.0 / np.median(np.diff(self.t_s)))
 
+    def channels(self):
+        """The logged channels (time first) and their SI arrays; a channel not logged is left out."""
+        values = {"time": self.t_s, "handwheel": self.handwheel_rad, "yaw_rate": self.yaw_rate_rad_s,
+                  "lateral_acceleration": self.ay_mps2, "roll": self.roll_rad, "speed": self.speed_mps,
+                  "lateral_position": self.lateral_position_m}
+        return {channel: x for channel, x in values.items() if x is not None}
+
     def frame(self):
         """The signals as a DataFrame with the bench's SI column names (time first)."""
-        cols = {"time_s": self.t_s, "handwheel_rad": self.handwheel_rad, "yaw_rate_rad_s": self.yaw_rate_rad_s,
-                "ay_mps2": self.ay_mps2}
-        for name, x in (("roll_rad", self.roll_rad), ("vx_mps", self.speed_mps), ("y_m", self.lateral_position_m)):
-            if x is not None:
-                cols[name] = x
-        return pd.DataFrame(cols)
+        return pd.DataFrame({CHANNEL_SIGNALS[channel]: x for channel, x in self.channels().items()})
 
 
 def _spans(mask):
@@ -416,7 +210,7 @@ def _columns_list(df, limit=12):
 def is_bench_timeseries(columns):
     """True if ``columns`` hold the bench's required SI time-series columns."""
     cols = set(columns)
-    return all(BENCH_COLUMNS[k] in cols for k in ("time",) + REQUIRED_CHANNELS)
+    return all(CHANNEL_SIGNALS[k] in cols for k in ("time",) + REQUIRED_CHANNELS)
 
 
 def read_csv_log(path, mapping):
@@ -462,9 +256,11 @@ def _from_frame(path, df, mapping, file_units):
 def read_bench_timeseries(path):
     """Read one of the bench's own time series (``timeseries/<procedure>/<run_id>.csv``).
 
-    Columns ``time_s, handwheel_rad, yaw_rate_rad_s, ay_mps2`` (SI) are required; ``roll_rad``,
-    ``vx_mps`` and ``y_m`` are used when present (``y_m`` as the lateral position). The
-    simulated ``ay_mps2`` is the CG's lateral acceleration, so no roll correction applies.
+    The columns are the signals of :data:`~ivdc_bench.measured.mapping.CHANNEL_SIGNALS` (names and
+    SI units of the signal table): time, handwheel, yaw rate and lateral acceleration are
+    required; roll, speed and lateral position are used when present (the CG's ``y_m`` as the
+    lateral position). The simulated lateral acceleration is the CG's, so no roll correction
+    applies.
     """
     path = Path(path)
     df, _ = _read_table(path, CsvOptions(delimiter=","))
@@ -473,16 +269,16 @@ def read_bench_timeseries(path):
 
 def _bench_from_frame(path, df):
     if not is_bench_timeseries(df.columns):
-        need = [BENCH_COLUMNS[k] for k in ("time",) + REQUIRED_CHANNELS]
+        need = [CHANNEL_SIGNALS[k] for k in ("time",) + REQUIRED_CHANNELS]
         missing = [c for c in need if c not in df.columns]
         raise LogDataError(path, f"not a bench time series and no mapping for its columns: missing "
                                  f"{', '.join(missing)} (columns are {_columns_list(df)}); give --mapping")
-    t = pd.to_numeric(df["time_s"], errors="coerce").to_numpy(float)
-    labels = {k: f"column {c!r}" for k, c in BENCH_COLUMNS.items() if c in df.columns}
+    t = pd.to_numeric(df[CHANNEL_SIGNALS["time"]], errors="coerce").to_numpy(float)
+    labels = {k: f"column {c!r}" for k, c in CHANNEL_SIGNALS.items() if c in df.columns}
     _check_time(path, t, labels["time"])
     signals = {}
     for name in REQUIRED_CHANNELS + OPTIONAL_CHANNELS:
-        col = BENCH_COLUMNS[name]
+        col = CHANNEL_SIGNALS[name]
         if col in df.columns:
             x = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
             _check_values(path, name, labels[name], x, t)
@@ -599,7 +395,8 @@ def expand_inputs(paths):
     out, seen = [], set()
     for p in paths:
         p = Path(p)
-        items = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in LOG_SUFFIXES) if p.is_dir() else [p]
+        items = ([p] if not p.is_dir() else
+                 sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in LOG_SUFFIXES))
         for q in items:
             key = q.resolve()
             if key not in seen:

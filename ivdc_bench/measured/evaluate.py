@@ -1,0 +1,360 @@
+"""Judge measured data: SIS and SwD runs read from track logs, the results a simulated run writes.
+
+``evaluate_logs`` is the lab procedure on recorded data:
+
+1. read every file (:mod:`ivdc_bench.measured.readers`: CSV through a mapping, ASAM MDF 3/4, the
+   bench's own time series); a file that cannot be read is listed with the problem, the others
+   go on;
+2. classify each run, SIS or SwD, its initial steer direction and amplitude, from the handwheel
+   signal unless the mapping's ``runs`` say so (:mod:`ivdc_bench.measured.classify`);
+3. SIS -> A: each run by the S7.6.1 regression at 0.3 g (fit window configurable), the final A
+   as the mean of the runs' |A| rounded to 0.1 deg; or A given (``a_deg``);
+4. each SwD run: its amplitude must be on the series of A (1.5A, 2.0A, ... to max(6.5A, 270 deg),
+   the 300 deg cap), else it is listed as "not in the series" and not judged; judged by
+   :func:`ivdc_bench.regulation.swd.evaluate_swd` (:mod:`ivdc_bench.measured.judge`);
+5. the verdict per series (direction) and overall (every judged run passes), written in the
+   layout of :func:`ivdc_bench.bench.run_bench`: ``manifest.json``, ``tables/sis.csv``,
+   ``tables/swd.csv`` (the columns of :mod:`ivdc_bench.tables`, vehicle "measured"),
+   ``tables/files.csv`` (every input file, its kind, status and message),
+   ``timeseries/{sis,swd}/<run_id>.csv`` (the processed channels, bench SI names), then
+   ``summary.json`` last and the report.
+
+Nothing is dropped silently: every file given is a row of the files table with status
+``judged``, ``error`` or ``not in the series`` and a message. The verdict covers the runs
+judged; a series that misses amplitudes is stated in the summary and the verdict text (a
+homologation needs the complete series), and so are files not judged.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .. import results
+from ..errors import ConfigError, DataError
+from ..provenance import Manifest
+from ..regulation import rules
+from ..regulation.rules import regulation_rules, swd_amplitude_series
+from ..tables import sis_summary, table_verdict
+from ..units import DEG
+from .classify import NotInSeries, check_signs, classify_run, direction_name, match_series
+from .judge import judge_sis_run, judge_swd_run
+from .mapping import LogMapping, load_mapping
+from .readers import LOG_SUFFIXES, LogDataError, expand_inputs, read_log
+
+STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
+DEFAULT_OUT_DIR = Path("reports") / "measured"
+
+
+def _run_id(path, taken):
+    base = re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(path).stem).strip("_") or "run"
+    rid, k = base, 2
+    while rid in taken:
+        rid, k = f"{base}_{k}", k + 1
+    taken.add(rid)
+    return rid
+
+
+def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
+    problems = []
+    if regulation not in rules.REGULATIONS:
+        problems.append(("--regulation", "",
+                         f"unknown regulation {regulation!r}: one of {', '.join(rules.REGULATIONS)}"))
+    lo, hi = (float(v) for v in fit_window_g)
+    if not (0.0 <= lo < rules.SIS_TARGET_G < hi):
+        problems.append(("--fit-window-g", "", f"the fit window [{lo:g}, {hi:g}] g must satisfy 0 <= low < "
+                                               f"{rules.SIS_TARGET_G:g} < high"))
+    if a_deg is not None and not (np.isfinite(a_deg) and 0.0 < a_deg):
+        problems.append(("--a-deg", "", f"A must be a positive angle, got {a_deg!r}"))
+    if vehicle_mass_kg is not None and not (np.isfinite(vehicle_mass_kg) and vehicle_mass_kg > 0.0):
+        problems.append(("--mass-kg", "", f"the vehicle mass must be > 0 kg, got {vehicle_mass_kg!r}"))
+    if problems:
+        raise ConfigError(problems)
+
+
+def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=None,
+                  fit_window_g=rules.SIS_REGRESSION_WINDOW_G, out_dir=DEFAULT_OUT_DIR, *, a_deg=None,
+                  render_report=True, progress=None):
+    """Evaluate measured SIS and SwD runs and write the results like a simulated run.
+
+    Parameters
+    ----------
+    paths : iterable of path-like
+        Log files (CSV, MDF 3/4, the bench's time series) or directories of them.
+    mapping : LogMapping, path-like or None
+        The column mapping (a YAML file or a validated
+        :class:`ivdc_bench.measured.mapping.LogMapping`); None reads the bench's own time series
+        only.
+    regulation : {"fmvss126", "unece-r13h"}
+        The criteria judged against (``ivdc_bench.regulation.rules.REGULATIONS``).
+    vehicle_mass_kg : float, optional
+        GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg]; default the mapping's
+        ``vehicle_mass_kg``; neither: the 1.83 m limit, noted.
+    fit_window_g : (float, float)
+        SIS regression window on |lateral acceleration| [g].
+    out_dir : path-like
+        Results directory (the layout of ``bench.run_bench``).
+    a_deg : float, optional
+        A [deg] to use instead of the SIS runs' (which are still evaluated and reported).
+    render_report : bool
+        Render ``report.html`` (``ivdc_bench.report.render.write_report``).
+    progress : callable(name, fraction), optional
+        Progress callback, as in ``bench.run_bench``.
+
+    Returns
+    -------
+    dict
+        The summary (also ``out_dir/summary.json``).
+
+    Raises
+    ------
+    ConfigError
+        An invalid mapping or argument, or no input files; nothing is written.
+    """
+    mapping_source = None if mapping is None or isinstance(mapping, LogMapping) else str(mapping)
+    if mapping_source is not None:
+        mapping = load_mapping(mapping)
+    if vehicle_mass_kg is None and mapping is not None:
+        vehicle_mass_kg = mapping.vehicle_mass_kg
+    _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg)
+    criteria = regulation_rules(regulation)
+    files = _input_files(paths)
+    run_dir = Path(out_dir)
+    manifest = _start(run_dir, {
+        "source": "measured", "inputs": [str(f) for f in files],
+        "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
+        "regulation": criteria.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
+        "fit_window_g": [float(v) for v in fit_window_g], "dt_s": None, "output_rate_hz": None,
+    })
+    entries, runs = _read_files(files, mapping, progress)
+    notes = []
+    t0 = time.perf_counter()
+    summary_sis, sis_rows = _judge_sis(entries, runs, fit_window_g, run_dir, notes)
+    if summary_sis is not None:
+        manifest.procedure_done("sis", t0)
+    a_used, a_source = _choose_a(a_deg, None if summary_sis is None else summary_sis["a_deg"], notes)
+    t0 = time.perf_counter()
+    swd_typed, swd_rows = _judge_swd(entries, runs, a_used, vehicle_mass_kg, criteria, run_dir)
+
+    summary = _summary_head(mapping, criteria, len(files), vehicle_mass_kg, notes)
+    if summary_sis is not None:
+        summary["sis"] = summary_sis
+        summary["tables"]["sis"] = sis_rows
+    if swd_rows:
+        results.write_table(run_dir, "swd", swd_rows)
+        summary["swd"] = _swd_summary(swd_typed, swd_rows, a_used, a_source, notes)
+        summary["tables"]["swd"] = swd_rows
+        manifest.procedure_done("swd", t0)
+    summary["files"] = entries
+    summary["tables"]["files"] = entries
+    results.write_table(run_dir, "files", entries)
+    summary["verdict"] = _verdict(summary, entries, criteria)
+    results.finish(run_dir, manifest.close(), summary)
+    if render_report:
+        from ..report.render import write_report  # matplotlib and jinja2 only when a report is wanted
+
+        write_report(run_dir)
+    return summary
+
+
+def _input_files(paths):
+    """The log files of ``paths`` (:func:`~ivdc_bench.measured.readers.expand_inputs`); ConfigError if none."""
+    paths = [paths] if isinstance(paths, (str, Path)) else list(paths)
+    files = expand_inputs(paths)
+    if not files:
+        raise ConfigError([(", ".join(str(p) for p in paths) or "DATA", "",
+                            f"no log files to evaluate ({', '.join(LOG_SUFFIXES)})")])
+    return files
+
+
+def _start(run_dir, facts):
+    """Create ``run_dir`` without a stale summary and open its manifest (status running)."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / results.SUMMARY).unlink(missing_ok=True)
+    return Manifest(run_dir, facts, optional_packages=("asammdf",))
+
+
+def _summary_head(mapping, criteria, n_files, vehicle_mass_kg, notes):
+    """The summary's name, description, regulation and vehicle; tables and notes to be filled."""
+    return {"name": (mapping.name if mapping is not None and mapping.name else "Measured data"),
+            "description": (mapping.description if mapping is not None and mapping.description else
+                            f"{criteria.title} evaluation of {n_files} measured file(s)"),
+            "regulation": criteria.key, "source": "measured", "criteria": criteria.to_dict(),
+            "vehicle": {"mass_kg": vehicle_mass_kg, "mass_basis": criteria.mass_basis}, "tables": {},
+            "notes": notes}
+
+
+def _read_files(files, mapping, progress):
+    """Read and classify every file: one entry per file (the files table) and, per file read,
+    ``(run, classification)``."""
+    entries, runs, taken = [], {}, set()
+    for i, path in enumerate(files):
+        if progress:
+            progress("read", i / len(files))
+        e = {"file": str(path), "format": None, "kind": None, "kind_source": None, "direction": None,
+             "amplitude_measured_deg": None, "amplitude_deg": None, "run_id": None, "status": STATUS_ERROR,
+             "passed": None, "a_deg": None, "message": "", "notes": ""}
+        entries.append(e)
+        try:
+            run = read_log(path, mapping)
+            e["format"] = run.format
+            spec = mapping.run_spec(path) if mapping is not None else None
+            cls = classify_run(run, spec)
+            e.update(kind=cls.kind, kind_source=cls.source, direction=direction_name(cls.direction),
+                     amplitude_measured_deg=cls.amplitude_measured_rad / DEG,
+                     amplitude_deg=None if cls.amplitude_given_rad is None else cls.amplitude_given_rad / DEG)
+            check_signs(run, cls.kind, cls.direction, cls.t_steer_start_s)
+        except LogDataError as exc:
+            e["message"] = exc.problem
+            continue
+        except DataError as exc:
+            e["message"] = str(exc)
+            continue
+        e["run_id"] = _run_id(path, taken)
+        runs[e["file"]] = (run, cls)
+    if progress:
+        progress("read", 1.0)
+    return entries, runs
+
+
+def _not_evaluable(e, kind, exc, cls):
+    hint = "".join(f" ({n})" for n in cls.notes)
+    e.update(status=STATUS_ERROR, message=f"{kind} not evaluable: {exc}{hint}", run_id=None)
+
+
+def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
+    """Judge the SIS runs and write their table and time series. Returns ``(summary, rows)``:
+    the SIS summary (None without a judged SIS run) and the table rows."""
+    rows, regression, threshold = [], [], []
+    for e in entries:
+        if e["file"] not in runs or e["kind"] != "sis":
+            continue
+        run, cls = runs[e["file"]]
+        try:
+            reg, typed, ts = judge_sis_run(run, cls, fit_window_g)
+        except DataError as exc:
+            _not_evaluable(e, "SIS", exc, cls)
+            continue
+        row = replace(typed, run_id=e["run_id"], file=e["file"]).table_row()
+        rows.append(row)
+        regression.append(reg)
+        threshold.append(typed.threshold)
+        results.write_timeseries(run_dir, "sis", e["run_id"], ts)
+        e.update(status=STATUS_JUDGED, a_deg=reg.a_abs_rad / DEG, direction=row["direction"],
+                 message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {rules.SIS_TARGET_G:g} g", notes=row["notes"])
+    if not rows:
+        return None, rows
+    n_ccw = sum(r["direction"] == "ccw" for r in rows)
+    n_cw = len(rows) - n_ccw
+    if (n_ccw, n_cw) != (rules.SIS_RUNS_PER_DIRECTION, rules.SIS_RUNS_PER_DIRECTION):
+        notes.append(f"S7.6.1 averages six SIS runs (three per direction); A is from {len(rows)} "
+                     f"({n_ccw} ccw, {n_cw} cw)")
+    speeds = [r["mean_speed_kph"] for r in rows if r["mean_speed_kph"] is not None]
+    rates = [r["steer_rate_deg_s"] for r in rows if np.isfinite(r["steer_rate_deg_s"])]
+    summary = sis_summary(regression, threshold, "regression",
+                          speed_kph=float(np.mean(speeds)) if speeds else None,
+                          steer_rate_deg_s=float(np.mean(rates)) if rates else None, controller="as tested",
+                          runs=len(rows), runs_ccw=n_ccw, runs_cw=n_cw,
+                          fit_window_g=[float(v) for v in fit_window_g], source="measured")
+    results.write_table(run_dir, "sis", rows)
+    return summary, rows
+
+
+def _choose_a(a_deg, a_from_sis, notes):
+    """A [deg] the SwD runs are judged with and where it comes from: given, else the SIS runs'."""
+    if a_deg is not None:
+        if a_from_sis is not None and abs(a_from_sis - float(a_deg)) > 0.05:
+            notes.append(f"A = {float(a_deg):g} deg as given (--a-deg); the SIS runs give {a_from_sis:.1f} deg")
+        return float(a_deg), "given"
+    if a_from_sis is not None:
+        return a_from_sis, "sis"
+    return None, None
+
+
+def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
+    """Judge the SwD runs on the series of A and write their time series. Returns the typed rows
+    and the table rows, ccw series first, by amplitude, then in the order of the files."""
+    judged = []
+    for e in entries:
+        if e["file"] not in runs or e["kind"] != "swd":
+            continue
+        run, cls = runs[e["file"]]
+        if a_deg is None:
+            e.update(status=STATUS_ERROR, run_id=None,
+                     message="not judged: A is unknown (no SIS run could be evaluated and --a-deg was not given)")
+            continue
+        a_rad = a_deg * DEG
+        amp = cls.amplitude_given_rad if cls.amplitude_given_rad is not None else cls.amplitude_measured_rad
+        try:
+            nominal, k = match_series(amp, a_rad)
+        except NotInSeries as exc:
+            e.update(status=STATUS_NOT_IN_SERIES, message=str(exc), run_id=None)
+            continue
+        e["amplitude_deg"] = nominal / DEG
+        try:
+            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key)
+        except DataError as exc:
+            _not_evaluable(e, "SwD", exc, cls)
+            continue
+        typed = replace(typed, run_id=e["run_id"], run=k)
+        row = typed.table_row()
+        judged.append((typed, row))
+        results.write_timeseries(run_dir, "swd", e["run_id"], ts)
+        e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
+                 message=(f"SwD {row['series']} {nominal / DEG:.1f} deg ({nominal / a_rad:.3g}A): "
+                          f"{'PASS' if ev.passed else 'FAIL'} (ratios {row['ratio_1_pct']:.1f} % / "
+                          f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m)"),
+                 notes=row["notes"])
+    order = {e["file"]: i for i, e in enumerate(entries)}
+    judged.sort(key=lambda tr: (0 if tr[1]["series"] == "ccw" else 1, tr[1]["amplitude_deg"], order[tr[1]["file"]]))
+    return [t for t, _ in judged], [r for _, r in judged]
+
+
+def _swd_summary(typed, rows, a_deg, a_source, notes):
+    """Verdicts per series and overall from the typed rows, coverage from the table rows [deg]."""
+    series = [float(a) for a in swd_amplitude_series(a_deg * DEG) / DEG]
+    by_dir, coverage = {}, {}
+    for d in ("ccw", "cw"):
+        sel = [r for r in rows if r["series"] == d]
+        done = {round(r["amplitude_deg"], 6) for r in sel}
+        missing = [a for a in series if round(a, 6) not in done]
+        coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
+                       "complete": not missing}
+        if sel:
+            by_dir[d] = table_verdict([t for t in typed if t.direction == (1 if d == "ccw" else -1)])
+    incomplete = [d for d in ("ccw", "cw") if not coverage[d]["complete"]]
+    if incomplete:
+        notes.append("incomplete series (a homologation runs every amplitude in both directions, S7.9.2-S7.9.4): "
+                     + "; ".join(f"{d} misses {len(coverage[d]['missing_amplitudes_deg'])} of {len(series)}"
+                                 for d in incomplete))
+    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series,
+            "verdicts": {"measured": table_verdict(typed)}, "series_verdicts": by_dir, "coverage": coverage}
+
+
+def _verdict(summary, entries, criteria):
+    n_files = len(entries)
+    not_judged = [e for e in entries if e["status"] != STATUS_JUDGED]
+    n_sis = sum(e["status"] == STATUS_JUDGED and e["kind"] == "sis" for e in entries)
+    extra = f"; {len(not_judged)} of {n_files} files not judged (tables/files.csv)" if not_judged else ""
+    swd = summary.get("swd")
+    if swd is None:
+        usable = n_sis > 0 and not not_judged
+        if usable:
+            text = (f"no sine-with-dwell run given: A = {summary['sis']['a_deg']:.1f} deg from {n_sis} SIS run(s) "
+                    f"({criteria.key})")
+        else:
+            text = f"NO VERDICT: no sine-with-dwell run could be judged ({criteria.key}){extra}"
+        return {"gated": False, "passed": None, "judged_vehicle": "measured", "text": text, "usable": usable,
+                "files_not_judged": len(not_judged)}
+    v = swd["verdicts"]["measured"]
+    passed = bool(v["passed"])
+    incomplete = [d for d, c in swd["coverage"].items() if not c["complete"]]
+    text = (f"{'PASS' if passed else 'FAIL'}: the measured vehicle {'passes' if passed else 'fails'} "
+            f"{v['n_passed']} of {v['n_runs']} sine-with-dwell runs ({criteria.key}){extra}"
+            + ("; incomplete series: " + ", ".join(incomplete) if incomplete else ""))
+    return {"gated": True, "passed": passed, "judged_vehicle": "measured", "text": text, "usable": True,
+            "files_not_judged": len(not_judged)}
