@@ -56,10 +56,15 @@ def _no_external_refs(html, soup):
 
 # ----------------------------------------------------------------------------- studies, end to end
 
+def _rendered(run_dir):
+    """The report of ``run_dir``: its HTML, the parsed page and the summary it was built from."""
+    html = render_report(run_dir)
+    return html, _soup(html), read_json(run_dir / "summary.json")
+
+
 @pytest.fixture(scope="module")
 def studies_report(studies_run_dir):
-    html = render_report(studies_run_dir)
-    return html, _soup(html), read_json(studies_run_dir / "summary.json")
+    return _rendered(studies_run_dir)
 
 
 @pytest.mark.slow
@@ -173,8 +178,7 @@ def test_missing_study_time_series_is_noted(studies_run_dir, tmp_path):
 
 @pytest.fixture(scope="module")
 def robustness_report(robustness_run_dir):
-    html = render_report(robustness_run_dir)
-    return html, _soup(html), read_json(robustness_run_dir / "summary.json")
+    return _rendered(robustness_run_dir)
 
 
 @pytest.mark.slow
