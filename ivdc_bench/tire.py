@@ -183,7 +183,7 @@ N_WORK = 10
 
 
 @kernel
-def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
+def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
     """Longitudinal and lateral forces of ``n`` tires [N] under combined slip, into ``fx_n``, ``fy_n``.
 
     Parameters
@@ -193,6 +193,8 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
     fz_n : (n,) vertical loads [N] (negative = wheel lifted, treated as 0)
     mu_road : road friction coefficient [-]
     t : the tire's parameter record (:func:`record`)
+    ky_scale : (n,) each tire's cornering stiffness relative to the record's curve [-] (the
+        vehicle's per-axle calibration; 1 for the tire as it is)
     fx_n, fy_n : (n,) out: forces in the wheel frame [N]; ``fy_n = -C_alpha*alpha`` for small
         slip (thesis eq. 3.3)
     work : (N_WORK, n) scratch
@@ -212,7 +214,7 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
         fz = max(fz_n[i], 0.0)
         d = peak_friction(fz, mu_road, t) * fz
         d_safe = max(d, 1e-6)
-        k_y = max(cornering_stiffness(fz, t), 1e-6)
+        k_y = max(ky_scale[i] * cornering_stiffness(fz, t), 1e-6)
         k_x = max(t.p_kx1 * fz, 1e-6)
         b_y = k_y / (t.c_y * d_safe)
         b_x = k_x / (t.c_x * d_safe)
@@ -244,12 +246,13 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, fx_n, fy_n, work):
             fy_n[i] = -mf_y / s * (alpha_rad[i] / work[_ALPHA_M, i])
 
 
-def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams):
+def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams, ky_scale=1.0):
     """:func:`tire_forces` over broadcast arrays, for tables, plots and tests: ``(fx_n, fy_n)``
-    shaped as the broadcast arguments [N]. ``mu_road`` a float."""
+    shaped as the broadcast arguments [N]. ``mu_road`` and ``ky_scale`` floats."""
     bk, ba, bf = np.broadcast_arrays(kappa, alpha_rad, fz_n)
     shape = bk.shape
     k, a, f = (np.array(v, dtype=float).ravel() for v in (bk, ba, bf))
     fx, fy = np.empty_like(k), np.empty_like(k)
-    tire_forces(k, a, f, float(mu_road), record(p)[0], fx, fy, np.empty((N_WORK, k.size)))
+    tire_forces(k, a, f, float(mu_road), record(p)[0], np.full(k.size, float(ky_scale)), fx, fy,
+                np.empty((N_WORK, k.size)))
     return fx.reshape(shape), fy.reshape(shape)

@@ -37,8 +37,9 @@ from ._jit import kernel
 from .actuators import brake_lag_factor
 from .load_transfer import wheel_loads
 from .records import memoised, record_array
+from .steering import compliance_steer
 from .tire import TireParams, longitudinal_slip_stiffness, tire_forces
-from .units import G
+from .units import DEG, G
 
 # State columns.
 VX, VY, R, PHI, PHI_DOT, W_FL, W_FR, W_RL, W_RR, X, Y, PSI = range(12)
@@ -47,13 +48,16 @@ N_STATES = 12
 STATE_NAMES = ("vx", "vy", "yaw_rate", "roll", "roll_rate", "omega_fl", "omega_fr",
                "omega_rl", "omega_rr", "x", "y", "heading")
 
-# Derived outputs of :func:`rhs` (what the recorder and the next step need), by index.
-D_AX, D_AY, D_BETA, D_BETA_RATE = 0, 1, 2, 3
-D_ALPHA, D_FZ, D_FY = 4, 8, 12      # + wheel index
-N_DERIVED = 16
+# Derived outputs of :func:`rhs` (what the recorder and the next step need), by index:
+# CG accelerations (total tire force over mass), body side slip and its rate, the body-fixed
+# accelerometer, the front axle's lateral force, the compliance and roll steer angle, and per
+# wheel the slip angle, load and lateral force.
+D_AX, D_AY, D_BETA, D_BETA_RATE, D_AY_SENSOR, D_FY_FRONT, D_COMPLIANCE_STEER = range(7)
+D_ALPHA, D_FZ, D_FY = 7, 11, 15      # + wheel index
+N_DERIVED = 19
 # Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
-W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_FX, W_FY = range(8)
-N_WHEEL_ROWS = 8
+W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
+N_WHEEL_ROWS = 9
 
 #: Below this speed [m/s] slips use it as denominator (low-speed guard of slip definitions).
 V_SLIP_FLOOR_MPS = 1.0
@@ -82,6 +86,10 @@ class VehicleParams(NamedTuple):
     steering_ratio: float
     rolling_resistance_coeff: float
     tire: TireParams
+    cornering_stiffness_scale_front: float   # the front tires' cornering stiffness x this [-]
+    cornering_stiffness_scale_rear: float    # the rear tires'
+    compliance_steer_rad_per_n: float        # front compliance steer per N of front lateral force
+    roll_steer_front_rad_per_rad: float      # front roll steer per rad of roll
     brake_time_constant_s: float
     brake_max_torque_nm: float
     max_power_w: float
@@ -119,7 +127,10 @@ def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
     Body fields: mass_kg, sprung_moment_kg_m (m_s h_s), sprung_moment_per_mass_m (m_s h_s / m),
     minv_RC (the inverse mass matrix, row R, column C, of :func:`mass_matrix_inverse`), lf_m,
     lr_m, half_track_m, wheel_radius_m, wheel_inertia_kgm2, rolling_resistance_coeff,
-    steering_ratio; brake: brake_lag_factor (per step of ``dt_s``), brake_max_torque_nm.
+    steering_ratio, ky_scale_front / ky_scale_rear (the axles' cornering-stiffness scales),
+    compliance_steer_rad_per_n, roll_steer_front_rad_per_rad, sprung_height_m (h_s, the sprung
+    mass's CG over the roll axis); brake: brake_lag_factor (per step of ``dt_s``),
+    brake_max_torque_nm.
     """
     hs = np.asarray(p.cg_height_m, float) - np.asarray(p.roll_axis_height_m, float)
     sprung_moment = np.asarray(p.sprung_mass_kg, float) * hs
@@ -131,6 +142,10 @@ def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
         "lf_m": p.lf_m, "lr_m": p.lr_m, "half_track_m": 0.5 * np.asarray(p.track_m, float),
         "wheel_radius_m": p.wheel_radius_m, "wheel_inertia_kgm2": p.wheel_inertia_kgm2,
         "rolling_resistance_coeff": p.rolling_resistance_coeff, "steering_ratio": p.steering_ratio,
+        "ky_scale_front": p.cornering_stiffness_scale_front, "ky_scale_rear": p.cornering_stiffness_scale_rear,
+        "compliance_steer_rad_per_n": p.compliance_steer_rad_per_n,
+        "roll_steer_front_rad_per_rad": p.roll_steer_front_rad_per_rad,
+        "sprung_height_m": hs,
         "brake_lag_factor": brake_lag_factor(dt_s, p.brake_time_constant_s),
         "brake_max_torque_nm": p.brake_max_torque_nm,
     }
@@ -146,32 +161,35 @@ def initial_state(n_runs: int, speed_mps, p: VehicleParams) -> np.ndarray:
 
 
 @kernel
-def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, ax_prev_mps2, ay_prev_mps2, p, t, dx, jac, out, ws,
-        tire_work):
+def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, prev, p, t, dx, jac, out, ws, tire_work):
     """Right-hand side of the 8-DOF model for one run (eqs. 3.4-3.8), written into ``dx``.
 
     Parameters
     ----------
     x : (N_STATES,) state, columns as the module constants
-    road_wheel_angle_rad : front road-wheel angle, both front wheels (AFS correction included;
-        thesis section 4.6, no Ackermann); the rear wheels are not steered
+    road_wheel_angle_rad : front road-wheel angle of the steering system, both front wheels
+        (AFS correction included; thesis section 4.6, no Ackermann); the tires see it changed
+        by compliance and roll steer (:mod:`ivdc_bench.steering`); the rear wheels are not steered
     brake_nm : (4,) brake torque at each wheel, >= 0 [N m]
     drive_total_nm : total drive torque [N m], split by the driver's wheel shares
     mu : road friction coefficient [-]
-    ax_prev_mps2, ay_prev_mps2 : body accelerations of the previous step [m/s^2], for the
-        quasi-static load transfer (the one-step lag breaks the algebraic loop)
+    prev : (N_DERIVED,) the derived outputs of the previous step: its CG accelerations for the
+        quasi-static load transfer and its front lateral force for the compliance steer (the
+        one-step lag breaks the algebraic loops)
     p, t : the plant record (:func:`record`) and the tire record (:func:`ivdc_bench.tire.record`)
     dx : (N_STATES,) out: time derivative of the state
     jac : (4,) out: an upper bound of d(omega_dot)/d(omega) of each wheel [1/s], used by the
         linearly implicit step that keeps the stiff wheel spin stable at any step size
-    out : (N_DERIVED,) out: a_x, a_y, beta, beta_dot, slip angles, loads, lateral tire forces
+    out : (N_DERIVED,) out: the derived outputs (``D_*``)
     ws, tire_work : scratch, ``(N_WHEEL_ROWS, 4)`` and ``(ivdc_bench.tire.N_WORK, 4)``
     """
     vx, vy, r = x[VX], x[VY], x[R]
     phi, phid = x[PHI], x[PHI_DOT]
     radius = p.wheel_radius_m
-    cos_f, sin_f = math.cos(road_wheel_angle_rad), math.sin(road_wheel_angle_rad)
-    wheel_loads(ax_prev_mps2, ay_prev_mps2, phi, phid, p, ws[W_FZ])
+    steer = compliance_steer(prev[D_FY_FRONT], phi, p.compliance_steer_rad_per_n, p.roll_steer_front_rad_per_rad)
+    delta_f = road_wheel_angle_rad + steer
+    cos_f, sin_f = math.cos(delta_f), math.sin(delta_f)
+    wheel_loads(prev[D_AX], prev[D_AY], phi, phid, p, ws[W_FZ])
     # Stage by stage over the four wheels (slips, then tire forces, then resultants): the same
     # equations, but consecutive library calls are independent and overlap in the CPU.
     for w in range(4):
@@ -187,7 +205,8 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, ax_prev_mps2, ay_
     for w in range(4):
         ws[W_ALPHA, w] = math.atan2(ws[W_VLAT, w], ws[W_VDEN, w])
         ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
-    tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_FX], ws[W_FY], tire_work)
+        ws[W_KY_SCALE, w] = p.ky_scale_front if w < 2 else p.ky_scale_rear
+    tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY], tire_work)
     sum_fx = 0.0
     sum_fy = 0.0
     sum_mz = 0.0
@@ -236,17 +255,34 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, ax_prev_mps2, ay_
     dx[Y] = vx * sin_psi + vy * cos_psi
     dx[PSI] = r
 
-    out[D_AX] = vx_dot - vy * r
-    out[D_AY] = vy_dot + vx * r
+    out[D_AX] = sum_fx / m                                    # CG accelerations: total force / mass
+    out[D_AY] = sum_fy / m
     out[D_BETA] = math.atan2(vy, vx)
     out[D_BETA_RATE] = (vx * vy_dot - vy * vx_dot) / max(vx * vx + vy * vy, 1e-6)
+    # A lateral accelerometer fixed to the body at the sprung mass's CG: its acceleration
+    # (v_y' + v_x r - h_s phi'') along the rolled body axis, plus the gravity the roll tilts into it.
+    out[D_AY_SENSOR] = (vy_dot + vx * r - p.sprung_height_m * phi_ddot) * math.cos(phi) + G * math.sin(phi)
+    out[D_FY_FRONT] = ws[W_FY, 0] + ws[W_FY, 1]
+    out[D_COMPLIANCE_STEER] = steer
 
 
 def params_from_config(v) -> VehicleParams:
     """Build :class:`VehicleParams` (SI) from a validated vehicle config model."""
-    from .tire import make_tire_params
+    from .load_transfer import static_axle_loads
+    from .tire import cornering_stiffness, make_tire_params
+    from .tire import record as tire_record
 
     t = v.tire
+    tire = make_tire_params(
+        t.nominal_load_n, t.cornering_stiffness_per_load, t.cornering_stiffness_load_shape,
+        t.lateral_shape_c, t.lateral_curvature_e, t.longitudinal_slip_stiffness_per_load,
+        t.longitudinal_shape_c, t.longitudinal_curvature_e, t.load_sensitivity, t.peak_friction_scale)
+    scale_f = scale_r = 1.0
+    if t.axle_cornering_stiffness_n_per_rad is not None:   # calibrated at each axle's static load
+        fz_f, fz_r = static_axle_loads(v)
+        rec = tire_record(tire)[0]
+        scale_f = t.axle_cornering_stiffness_n_per_rad[0] / cornering_stiffness(fz_f, rec)
+        scale_r = t.axle_cornering_stiffness_n_per_rad[1] / cornering_stiffness(fz_r, rec)
     return VehicleParams(
         mass_kg=v.mass_kg,
         sprung_mass_kg=v.sprung_mass_kg,
@@ -265,11 +301,11 @@ def params_from_config(v) -> VehicleParams:
         wheel_inertia_kgm2=v.wheel_inertia_kgm2,
         steering_ratio=v.steering_ratio,
         rolling_resistance_coeff=v.rolling_resistance_coeff,
-        tire=make_tire_params(
-            t.nominal_load_n, t.cornering_stiffness_per_load, t.cornering_stiffness_load_shape,
-            t.lateral_shape_c, t.lateral_curvature_e, t.longitudinal_slip_stiffness_per_load,
-            t.longitudinal_shape_c, t.longitudinal_curvature_e, t.load_sensitivity,
-            t.peak_friction_scale),
+        tire=tire,
+        cornering_stiffness_scale_front=scale_f,
+        cornering_stiffness_scale_rear=scale_r,
+        compliance_steer_rad_per_n=v.front_compliance_steer_deg_per_kn * DEG / 1000.0,
+        roll_steer_front_rad_per_rad=v.front_roll_steer_deg_per_deg,
         brake_time_constant_s=v.brake.time_constant_s,
         brake_max_torque_nm=v.brake.max_torque_nm,
         max_power_w=v.powertrain.max_power_w,

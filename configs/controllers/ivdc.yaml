@@ -15,16 +15,19 @@ model:                 # the controller's own bicycle model: what the ECU believ
   cornering_stiffness_rear_n_per_rad: 40000   # Appendix A Cr_avg (each tire)
   steering_ratio: 18.4      # Table 3.3 / Appendix A (1/18.4)
 afs:
+  extends: authority/production.yaml   # the AFS authority (angle, rate): production | thesis_ideal
   enabled: true
   distribution: fixed      # fixed (eq. 4.36 with the weights) | variable (eq. 5.2, w = (1 - chi, chi))
   weight_yaw: 0.9          # w1, section 4.7.3
   weight_side_slip: 0.1    # w2
-  max_angle_deg: 30.0      # AFS authority: largest corrective road-wheel angle (steer-by-wire assumption of the thesis; state it in the report)
-  max_rate_deg_s: 300.0    # AFS authority: largest corrective road-wheel rate
+  deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
+  anti_windup: true        # our choice: integrators hold while the AFS is saturated or idle (the thesis has none)
 dyc:
   enabled: true
   yaw_rate_threshold_deg_s: 5.0   # section 4.4.2: DYC acts only when | |r| - |r_des| | > 5 deg/s
   max_brake_torque_nm: 2000       # per wheel command limit
+  wheel_selection: moment_sign    # moment_sign (corrected) | appendix_c (the thesis's dfbrk: side from the steer sign)
+  front_lever: corrected          # corrected (each front wheel's own arm) | thesis (eqs. 4.32-4.33 for both)
 sign_function: exp      # sgn | sat | exp  (eq. 4.35)
 sign_function_b: 100    # section 4.7.1
 target_side_slip: steady_state   # steady_state (eq. 4.5) | zero (section 5.2 case 2)
@@ -32,3 +35,4 @@ rho:                    # adaptation gain rho(chi) of Fig. 4.5 (the thesis gives
   chi: [0.0, 0.6, 1.0]  # our reading of Fig. 4.5: AFS only well inside the stable region, blend to DYC only at the boundary
   rho: [1.0, 1.0, 0.0]
 rho_override: null      # null, or a constant in [0, 1] (section 5.4 sets rho = 1 for AFS-only and 0 for DYC-only)
+yaw_rate_target_filter_s: 0.0   # first-order filter on the desired yaw rate [s]; 0 = none, as the thesis

@@ -17,7 +17,9 @@ roll_damping_nms_per_rad: 4000    # our choice: roll damping ratio about 0.4
 roll_stiffness_front_fraction: 0.45  # our choice: see docs/model.md, load transfer — rear-biased lateral load transfer so the rear axle saturates first and the car can spin, the phenomenon the SwD test exists for
 wheel_radius_m: 0.285      # Table 3.1
 wheel_inertia_kgm2: 1.1    # our choice: wheel + tire + half shaft of a 16-inch wheel
-steering_ratio: 18.4       # Table 3.3 (mean of the four CarSim runs)
+steering_ratio: 18.4       # Table 3.3 (mean of the four CarSim runs): the kinematic ratio, compliance not included
+front_compliance_steer_deg_per_kn: 0.1775  # CALIBRATED (scripts/calibrate_plant.py) on A = 30.18 deg, the thesis's SIS with the controller off: CarSim's compliance, which the 8-DOF equations lack
+front_roll_steer_deg_per_deg: 0.0        # our choice: no roll steer (the calibration needs one parameter, and compliance steer is the larger effect)
 rolling_resistance_coeff: 0.010  # our choice: passenger-car tire on asphalt
 gvwr_kg: 1700              # our choice: gross vehicle weight rating for the FMVSS 126 displacement limit (<= 3500 kg either way)
 tire:
@@ -31,6 +33,7 @@ tire:
   longitudinal_curvature_e: 0.0  # our choice
   load_sensitivity: -0.10        # our choice: peak friction falls 10 % per Fz0 of extra load
   peak_friction_scale: 1.0       # our choice: tire peak friction = road mu x this
+  axle_cornering_stiffness_n_per_rad: [40000, 40000]  # Table 3.1 C_f = C_r: each axle's tires scaled to 40 kN/rad at the axle's static load
 brake:
   time_constant_s: 0.05      # our choice: hydraulic brake actuator lag
   max_torque_nm: 2500        # our choice: actuator limit per wheel (more than enough to lock a wheel)

@@ -106,6 +106,19 @@ class AfsConfig(ConfigModel):
     max_rate_deg_s: float = Field(
         300.0, gt=0, description="AFS authority: largest corrective road-wheel rate [deg/s]."
     )
+    deadband_deg_s: float = Field(
+        0.0,
+        ge=0,
+        le=90,
+        description="Understeer deadband of the AFS: while the car turns less than the target "
+        "(|r| < |r_des|) by less than this, the AFS does not correct, leaving the linear range to "
+        "the driver; oversteer is always corrected (not in the thesis: 0 = always on) [deg/s].",
+    )
+    anti_windup: bool = Field(
+        True,
+        description="Hold the AFS laws' integrators (yaw-angle error, ITSM integral) while the AFS "
+        "is saturated or idle in its deadband (not in the thesis, which has none).",
+    )
 
     @field_validator("weight_side_slip")
     @classmethod
@@ -133,6 +146,16 @@ class DycConfig(ConfigModel):
     )
     max_brake_torque_nm: float = Field(
         2000.0, gt=0, description="Command limit of the brake torque per wheel [N*m]."
+    )
+    wheel_selection: Literal["moment_sign", "appendix_c"] = Field(
+        "moment_sign",
+        description="Which side is braked: the sign of the requested yaw moment (corrected), or "
+        "the steer sign as Appendix C's dfbrk does (the thesis's, wrong at the SwD reversal).",
+    )
+    front_lever: Literal["corrected", "thesis"] = Field(
+        "corrected",
+        description="Lever arm of a braked front wheel: each wheel's own (corrected), or the "
+        "thesis's d/2 cos(delta) - l_f sin(delta) for both (eqs. 4.32-4.33, wrong in left turns).",
     )
 
 
@@ -201,6 +224,13 @@ class ControllerConfig(ConfigModel):
     )
     rho: RhoConfig = Field(
         default_factory=RhoConfig, description="Adaptation gain rho(chi) of Fig. 4.5."
+    )
+    yaw_rate_target_filter_s: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="Time constant of a first-order filter on the desired yaw rate (not in the "
+        "thesis: 0 = none) [s].",
     )
     rho_override: float | None = Field(
         None,

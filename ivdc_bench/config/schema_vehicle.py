@@ -5,6 +5,8 @@ Keys keep the YAML's units, named in the key (``mass_kg``, ``roll_stiffness_nm_p
 
 from __future__ import annotations
 
+from typing import Annotated
+
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .schema_base import ConfigModel, invalid
@@ -50,6 +52,13 @@ class TireConfig(ConfigModel):
     )
     peak_friction_scale: float = Field(
         gt=0, description="Tire peak friction as a multiple of the road's mu [-]."
+    )
+    axle_cornering_stiffness_n_per_rad: list[Annotated[float, Field(gt=0)]] | None = Field(
+        None,
+        min_length=2,
+        max_length=2,
+        description="[front, rear]: each axle's tires scaled so that their cornering stiffness at "
+        "the axle's static load is this, per tire [N/rad]; null = the curve as it is.",
     )
 
 
@@ -110,6 +119,20 @@ class VehicleConfig(ConfigModel):
     )
     steering_ratio: float = Field(
         gt=0, description="Handwheel angle per road-wheel angle [-]."
+    )
+    front_compliance_steer_deg_per_kn: float = Field(
+        0.0,
+        ge=0,
+        le=5,
+        description="Front wheels steered out of the turn per kN of front-axle lateral force "
+        "(compliance steer, understeer positive) [deg/kN].",
+    )
+    front_roll_steer_deg_per_deg: float = Field(
+        0.0,
+        ge=-0.5,
+        le=0.5,
+        description="Front wheels steered out of the turn per degree of body roll (roll steer, "
+        "understeer positive) [deg/deg].",
     )
     rolling_resistance_coeff: float = Field(
         ge=0, lt=1, description="Rolling resistance force per wheel load [-]."

@@ -23,7 +23,7 @@ from ..records import memoised, record_array
 from ..units import DEG
 from . import references as ref
 from . import sliding_mode as smc
-from .brake_allocation import brake_torques
+from .brake_allocation import FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
 
 
 class ControllerParams(NamedTuple):
@@ -72,6 +72,11 @@ class ControllerParams(NamedTuple):
     rho_override: np.ndarray     # (n,) nan = use rho(chi)
     zero_side_slip_target: bool
     mu_estimate: np.ndarray      # (n,) the friction the ECU assumes (bounds 4.6-4.7)
+    wheel_selection: str = "moment_sign"   # brake_allocation.WHEEL_SELECTIONS
+    front_lever: str = "corrected"         # brake_allocation.FRONT_LEVERS
+    afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
+    anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
+    yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -105,7 +110,10 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     ``variable_distribution`` 0/1), ``sign_kind`` (a code of
     :data:`ivdc_bench.controller.sliding_mode.SIGN_KINDS`), ``sign_b``, ``dyc_threshold_rad_s``,
     ``max_brake_torque_nm``, ``rho_override`` (nan: rho(chi)), ``zero_side_slip_target`` 0/1,
-    ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once).
+    ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once);
+    the variants ``wheel_selection`` and ``front_lever`` (codes of
+    :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1
+    and ``yaw_rate_target_filter_s``.
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -118,15 +126,22 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "variable_distribution": float(p.variable_distribution), "sign_kind": float(smc.sign_kind_code(p.sign_kind)),
         "sign_b": p.sign_b, "dyc_threshold_rad_s": p.dyc_threshold_rad_s, "max_brake_torque_nm": p.max_brake_torque_nm,
         "rho_override": p.rho_override, "zero_side_slip_target": float(p.zero_side_slip_target),
+        "wheel_selection": float(WHEEL_SELECTIONS[p.wheel_selection]), "front_lever": float(FRONT_LEVERS[p.front_lever]),
+        "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
+        "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s,
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
     }
     return record_array(fields, n)
 
 
 # The ECU's memory (a (N_MEMORY,) array per run).
-M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, N_MEMORY = range(6)
+M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, N_MEMORY = range(7)
 """side-slip estimate (eq. 4.2), yaw-angle error (integral of eq. 4.21), the integral of
-eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction."""
+eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction
+(written by the loop), the filtered desired yaw rate."""
+
+#: The AFS counts as saturated when its applied correction falls this far behind its command [rad].
+AFS_SATURATION_RAD = 1e-6
 
 # The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
 (O_AFS, O_BRAKE) = (0, 1)        # AFS correction command [rad]; brake commands LF..RR [N m] (4)
@@ -158,7 +173,7 @@ def afs_blend(delta_yaw_rad, delta_side_slip_rad, chi, variable, weight_yaw, wei
 
 @kernel
 def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c, rho_chi, rho_values, out,
-                    afs_due, dyc_acts, record_due):
+                    afs_acts, afs_due, dyc_acts, record_due):
     """Advance the ECU of one run by one period ``dt_s`` [s]: the wiring of chapter 4's kernels.
 
     Reads what a car measures (handwheel angle, yaw rate, lateral acceleration, speed) and
@@ -169,6 +184,13 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     output is recorded before the next period), the DYC law when it acts above its threshold
     or ``record_due``. Outputs not evaluated keep their last values: they act on nothing and
     are not recorded.
+
+    Beyond the thesis (config, stated in the report): an optional first-order filter on the
+    desired yaw rate; an AFS deadband for understeer (no correction while the car turns less
+    than the target, ``|r| < |r_des|``, by less than the deadband: the linear range of an
+    understeering car is left to the driver, while any oversteer is corrected); anti-windup (``afs_acts`` and the AFS
+    saturated, or idle in its deadband: its integrators, the yaw-angle error and the ITSM
+    integral, hold their values).
     """
     vx = max(vx_mps, ref.V_MIN_MPS)
     r = yaw_rate_rad_s
@@ -179,6 +201,9 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)
     beta = ref.side_slip_estimate(mem[M_BETA_EST], beta_dot, dt_s)
     r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr), ref.yaw_rate_bound(c.mu_estimate, vx))
+    if c.yaw_rate_target_filter_s > 0.0:
+        r_des = ref.first_order_filter(mem[M_R_DES_FILTERED], r_des, c.yaw_rate_target_filter_s, dt_s)
+    mem[M_R_DES_FILTERED] = r_des
     if c.zero_side_slip_target != 0.0:
         beta_des = 0.0                                               # section 5.2, case 2
     else:
@@ -193,9 +218,13 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     beta_err = beta - beta_des
     beta_err_dot = beta_dot - beta_des_dot
     yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
-    yaw_angle_err = mem[M_YAW_ANGLE_ERR] + yaw_err * dt_s
+    oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
+    afs_on = oversteer > 0.0 or abs(yaw_err) > c.afs_deadband_rad_s  # the deadband is for understeer only
+    saturated = afs_acts and abs(out[O_AFS] - mem[M_CORRECTION_PREV]) > AFS_SATURATION_RAD
+    hold = c.anti_windup != 0.0 and (saturated or not afs_on)
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
-    itsm_int = mem[M_ITSM] + integrand * dt_s                        # the ITSM integral, beta_err(0) = 0
+    yaw_angle_err = mem[M_YAW_ANGLE_ERR] + (0.0 if hold else yaw_err * dt_s)
+    itsm_int = mem[M_ITSM] + (0.0 if hold else integrand * dt_s)     # the ITSM integral, beta_err(0) = 0
     wheel_angle = delta_est + mem[M_CORRECTION_PREV]                 # mean front road-wheel angle
     mem[M_BETA_EST] = beta
     mem[M_YAW_ANGLE_ERR] = yaw_angle_err
@@ -203,7 +232,6 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     mem[M_BETA_DES_PREV] = beta_des
 
     s_b1 = smc.itsm_surface(beta_err, 0.0, itsm_int)
-    oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
     dyc_active = abs(oversteer) > c.dyc_threshold_rad_s              # section 4.4.2
     out[O_R_DES] = r_des
     out[O_BETA_DES] = beta_des
@@ -229,7 +257,7 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
         # The blend of the two road-wheel angles; the AFS adds the difference to the driver's.
         delta_w = afs_blend(delta_psi, delta_b, chi, c.variable_distribution != 0.0, c.weight_yaw, c.weight_side_slip)
-        out[O_AFS] = delta_w - delta_est
+        out[O_AFS] = delta_w - delta_est if afs_on else 0.0
         out[O_S_YAW] = s_psi
         out[O_M_AFS] = m_afs_star
         out[O_DELTA_YAW] = delta_psi
@@ -248,7 +276,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
         lf_t, rf_t, lr_t, rr_t = brake_torques(oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf,
-                                               c.wheel_radius_m, c.max_brake_torque_nm)
+                                               c.wheel_radius_m, c.max_brake_torque_nm, int(c.wheel_selection),
+                                               int(c.front_lever))
     else:
         lf_t = rf_t = lr_t = rr_t = 0.0
     out[O_BRAKE + 0] = lf_t
@@ -287,4 +316,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         rho_override=np.broadcast_to(np.asarray(rho_override, float), (n_runs,)).copy(),
         zero_side_slip_target=(c.target_side_slip == "zero"),
         mu_estimate=np.broadcast_to(np.asarray(mu_estimate, float), (n_runs,)).copy(),
+        wheel_selection=c.dyc.wheel_selection, front_lever=c.dyc.front_lever,
+        afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
+        yaw_rate_target_filter_s=c.yaw_rate_target_filter_s,
     )

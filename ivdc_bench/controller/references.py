@@ -44,6 +44,13 @@ def side_slip_estimate(side_slip_prev_rad, side_slip_rate_rad_s, dt_s):
 
 
 @kernel
+def first_order_filter(previous, value, time_constant_s, dt_s):
+    """A first-order low-pass filter's next output: ``y + (u - y) dt / (tau + dt)`` (backward
+    Euler of ``tau y' = u - y``, stable for any step)."""
+    return previous + (value - previous) * dt_s / (time_constant_s + dt_s)
+
+
+@kernel
 def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
     """Understeer coefficient [rad*s^2/m] ``k_u = m (l_r C_r - l_f C_f) / (2 L C_f C_r)`` (eq. 4.4).
 

@@ -75,9 +75,10 @@ def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg):
     direction = 1 if d == "ccw" else -1
     ev = error = disp_true = None
     try:
-        ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_mps2"],
+        # S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
+        ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_sensor_mps2"],
                           a_rad=a_deg * DEG, amplitude_rad=a * DEG, vehicle_mass_kg=ctx.gvwr_kg,
-                          direction=direction, regulation=ctx.regulation)
+                          direction=direction, regulation=ctx.regulation, roll_rad=run["roll_rad"])
         t_eval = ev.bos_s + LATERAL_DISPLACEMENT_TIME_S
         y_true = np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"])
         disp_true = float(y_true * float(direction))

@@ -12,8 +12,8 @@ independent), compiled as one numba function that calls the physics kernels of
    their limit and first-order lag; the commands of a subsystem that does not act are zero;
 4. the longitudinal driver: coast or speed hold;
 5. the plant's right-hand side; the step is recorded every ``every`` steps;
-6. a linearly implicit Euler step: explicit for the body, implicit (diagonal) for the stiff
-   wheel spins, so the step is stable at any speed;
+6. the integrator: second-order Adams-Bashforth for the body (one right-hand side a step),
+   linearly implicit Euler (diagonal) for the stiff wheel spins, stable at any speed;
 7. outcome bookkeeping: a run whose state turns non-finite is ``diverged``; one whose body
    side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes by more
    than the heading bound, is ``spin-out``; past the abort bound a run stops integrating (its
@@ -32,18 +32,22 @@ from .._jit import kernel
 from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
 from ..driver import drive_torque
+from ..steering import road_wheel_angle
 from ..tire import N_WORK as N_TIRE_WORK
 from .signals import INDEX
 
 # Float state of each run between calls (a row of ``kst``): plant state, ECU memory, brake
-# torques, applied AFS correction, last accelerations, event time, initial heading, and the
-# held ECU output (zero-order hold).
+# torques, applied AFS correction, event time, initial heading, the held ECU output
+# (zero-order hold), the plant's derived outputs and state derivative of the last step (the
+# one-step-lagged inputs of the next, and the second-order integrator's memory).
 K_MEM = veh.N_STATES
 K_BRAKE = K_MEM + ivdc.N_MEMORY
 K_CORR = K_BRAKE + 4
-K_AX, K_AY, K_EVENT_T, K_HEADING0 = K_CORR + 1, K_CORR + 2, K_CORR + 3, K_CORR + 4
+K_EVENT_T, K_HEADING0 = K_CORR + 1, K_CORR + 2
 K_OUT = K_HEADING0 + 1
-N_KSTATE = K_OUT + ivdc.N_OUTPUTS
+K_PREV = K_OUT + ivdc.N_OUTPUTS
+K_DX_PREV = K_PREV + veh.N_DERIVED
+N_KSTATE = K_DX_PREV + veh.N_STATES
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
@@ -53,6 +57,7 @@ CODE_OK, CODE_SPIN, CODE_DIVERGED = 0, 1, 2
 _HW, _DELTA, _CORR, _CMD = (INDEX[k] for k in ("handwheel_rad", "road_wheel_rad", "afs_correction_rad",
                                                "afs_command_rad"))
 _R, _R_DES, _AY, _AX = (INDEX[k] for k in ("yaw_rate_rad_s", "yaw_rate_des_rad_s", "ay_mps2", "ax_mps2"))
+_AY_SENSOR, _COMPLIANCE = INDEX["ay_sensor_mps2"], INDEX["compliance_steer_rad"]
 _VX, _VY, _BETA, _BETA_RATE = (INDEX[k] for k in ("vx_mps", "vy_mps", "side_slip_rad", "side_slip_rate_rad_s"))
 _ECU = tuple(INDEX[k] for k in (
     "side_slip_des_rad", "side_slip_est_rad", "side_slip_rate_est_rad_s", "chi", "rho", "s_yaw",
@@ -76,6 +81,8 @@ def record_step(rec, i, j, hw, delta, correction, x, out, der, brake, drive_tota
     rec[_R, i, j] = x[veh.R]
     rec[_R_DES, i, j] = out[ivdc.O_R_DES]
     rec[_AY, i, j] = der[veh.D_AY]
+    rec[_AY_SENSOR, i, j] = der[veh.D_AY_SENSOR]
+    rec[_COMPLIANCE, i, j] = der[veh.D_COMPLIANCE_STEER]
     rec[_AX, i, j] = der[veh.D_AX]
     rec[_VX, i, j] = x[veh.VX]
     rec[_VY, i, j] = x[veh.VY]
@@ -103,15 +110,19 @@ def _copy(src, dst):
 
 
 @kernel
-def integrate(x, dx, jac, dt, x_new):
-    """Linearly implicit Euler step into ``x_new``: explicit for the body, implicit diagonal for
-    the wheel spins (``jac`` their self-coupling bound). Returns False if a value is not finite."""
+def integrate(x, dx, dx_prev, first, jac, dt, x_new):
+    """One step into ``x_new``: the body by the second-order Adams-Bashforth formula
+    ``x + dt (3/2 f_n - 1/2 f_n-1)`` (explicit Euler on the ``first`` step), the stiff wheel
+    spins by the linearly implicit Euler step with their self-coupling bound ``jac``, stable at
+    any step size. One right-hand side a step. Returns False if a value is not finite."""
     finite = True
     for c in range(veh.N_STATES):
         if veh.W_FL <= c <= veh.W_RR:
             v = x[c] + dt * dx[c] / (1.0 - dt * jac[c - veh.W_FL])
-        else:
+        elif first:
             v = x[c] + dt * dx[c]
+        else:
+            v = x[c] + dt * (1.5 * dx[c] - 0.5 * dx_prev[c])
         x_new[c] = v
         if not math.isfinite(v):
             finite = False
@@ -125,8 +136,10 @@ class Scratch(NamedTuple):
     x: np.ndarray          # (N_STATES,) state
     x_new: np.ndarray      # (N_STATES,) state after the step
     dx: np.ndarray         # (N_STATES,) its derivative
+    dx_prev: np.ndarray    # (N_STATES,) the derivative of the step before
     jac: np.ndarray        # (4,) wheel-spin self-coupling bounds
     der: np.ndarray        # (N_DERIVED,) derived outputs of the plant
+    prev: np.ndarray       # (N_DERIVED,) those of the step before
     wheels: np.ndarray     # (N_WHEEL_ROWS, 4) per-wheel scratch of the plant
     tire_work: np.ndarray  # (N_TIRE_WORK, 4) scratch of the tire model
     brake: np.ndarray      # (4,) brake torques
@@ -136,9 +149,9 @@ class Scratch(NamedTuple):
 
 def scratch() -> Scratch:
     """Fresh working arrays for :func:`advance`."""
-    return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(4),
-                   np.empty(veh.N_DERIVED), np.empty((veh.N_WHEEL_ROWS, 4)), np.empty((N_TIRE_WORK, 4)),
-                   np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
+    return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES),
+                   np.empty(4), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED), np.empty((veh.N_WHEEL_ROWS, 4)),
+                   np.empty((N_TIRE_WORK, 4)), np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
 
 
 @kernel
@@ -160,7 +173,8 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
     heading_on = not math.isnan(limits.spin_heading_rad)
-    x, x_new, dx, jac, der, ws, tire_work = work.x, work.x_new, work.dx, work.jac, work.der, work.wheels, work.tire_work
+    x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
+    der, prev, ws, tire_work = work.der, work.prev, work.wheels, work.tire_work
     brake, mem, out = work.brake, work.mem, work.out
     for i in range(n):
         if ist[i, I_ALIVE] == 0:
@@ -169,8 +183,11 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
         _copy(kst[i, :K_MEM], x)
         _copy(kst[i, K_MEM:K_BRAKE], mem)
         _copy(kst[i, K_BRAKE:K_CORR], brake)
-        _copy(kst[i, K_OUT:], out)
-        correction, ax, ay = kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY]
+        _copy(kst[i, K_OUT:K_PREV], out)
+        _copy(kst[i, K_PREV:K_DX_PREV], prev)
+        _copy(kst[i, K_DX_PREV:], dx_prev)
+        correction = kst[i, K_CORR]
+        first = k0 == 0
         event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
         outcome = ist[i, I_OUTCOME]
         alive = True
@@ -186,8 +203,8 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
                 # An output is recorded before the next ECU period: evaluate what it shows.
                 record_due = next_rec < next_ctrl and next_rec <= n_steps
                 mem[ivdc.M_CORRECTION_PREV] = correction
-                ivdc.controller_step(mem, hwk, x[veh.R], ay, x[veh.VX], ctrl_dt, c, rho_chi, rho_values, out,
-                                     afs_acts or record_due, dyc_acts, record_due)
+                ivdc.controller_step(mem, hwk, x[veh.R], prev[veh.D_AY_SENSOR], x[veh.VX], ctrl_dt, c, rho_chi,
+                                     rho_values, out, afs_acts, afs_acts or record_due, dyc_acts, record_due)
             # Actuators (ivdc_bench.actuators): what acts is zero for a subsystem that does not.
             correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
                                       limits.afs_max_step_rad, limits.afs_max_angle_rad)
@@ -196,15 +213,17 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
                                           p.brake_lag_factor, p.brake_max_torque_nm)
             omega_mean = 0.25 * (x[veh.W_FL] + x[veh.W_FR] + x[veh.W_RL] + x[veh.W_RR])
             drive_total = drive_torque(x[veh.VX], run.target_speed_mps, omega_mean, p.wheel_radius_m, p)
-            delta = hwk / p.steering_ratio + correction
-            veh.rhs(x, delta, brake, drive_total, run.mu, ax, ay, p, t, dx, jac, der, ws, tire_work)
+            delta = road_wheel_angle(hwk, p.steering_ratio, correction)
+            veh.rhs(x, delta, brake, drive_total, run.mu, prev, p, t, dx, jac, der, ws, tire_work)
             if k == next_rec:
                 next_rec += every
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
             if k == n_steps:
                 break
-            finite = integrate(x, dx, jac, dt, x_new)
-            ax, ay = der[veh.D_AX], der[veh.D_AY]
+            finite = integrate(x, dx, dx_prev, first, jac, dt, x_new)
+            first = False
+            _copy(der, prev)
+            _copy(dx, dx_prev)
             tk = k * dt
             if not finite:
                 outcome = CODE_DIVERGED
@@ -225,8 +244,10 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
         _copy(x, kst[i, :K_MEM])
         _copy(mem, kst[i, K_MEM:K_BRAKE])
         _copy(brake, kst[i, K_BRAKE:K_CORR])
-        _copy(out, kst[i, K_OUT:])
-        kst[i, K_CORR], kst[i, K_AX], kst[i, K_AY] = correction, ax, ay
+        _copy(out, kst[i, K_OUT:K_PREV])
+        _copy(prev, kst[i, K_PREV:K_DX_PREV])
+        _copy(dx_prev, kst[i, K_DX_PREV:])
+        kst[i, K_CORR] = correction
         kst[i, K_EVENT_T] = event_t
         ist[i, I_OUTCOME] = outcome
         ist[i, I_ALIVE] = 1 if alive else 0
