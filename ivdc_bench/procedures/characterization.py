@@ -1,0 +1,80 @@
+"""The plant's open-loop characterization: the steady-state circle test (ISO 4138, constant radius).
+
+ISO 4138 measures steady-state cornering on a circle of constant radius at increasing speeds;
+the understeer gradient is the slope of the mean front road-wheel angle (handwheel over the
+steering ratio) against the lateral acceleration, ``K = d(delta_H / i_s) / d a_y``, beyond the
+Ackermann angle ``L / R`` that the constant radius keeps fixed [1]. The bench runs it without a
+driver model: for each speed ``v = sqrt(a_y R)`` it holds several constant handwheel angles
+(controller off, speed held), reads each run's steady yaw rate, and interpolates the handwheel
+angle at which the car turns on the circle, ``r = v / R``; a second pass refines the bracket.
+The gradient is the least-squares slope over the accelerations [deg/g].
+
+References
+----------
+[1] ISO 4138:2021, Passenger cars -- Steady-state circular driving behaviour -- Open-loop test
+    methods, constant-radius method.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import maneuvers
+from ..units import DEG, G
+from .context import BenchContext, make_batch, simulate
+
+#: Circle radius of the constant-radius method [m] (ISO 4138 recommends 100 m or more).
+CIRCLE_RADIUS_M = 100.0
+#: Lateral accelerations of the test points [g] (the linear range, below about 0.4 g).
+CIRCLE_AY_G = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35)
+#: Time to steady state of each constant-steer run, and the averaging window at its end [s].
+SETTLE_S, AVERAGE_S = 6.0, 1.0
+#: Handwheel angles of each pass around the estimate, as fractions of it.
+_SPREAD = np.linspace(0.6, 1.6, 6)
+
+
+def _steady_yaw_rates(ctx: BenchContext, speeds_mps, handwheel_rad):
+    """Steady yaw rate [rad/s] of every (speed, handwheel) pair, controller off, speed held."""
+    n = len(speeds_mps)
+    hw = maneuvers.Profile(maneuvers.constant_handwheel, {"angle_rad": handwheel_rad}, t_start_s=0.5, ramp_s=1.0)
+    batch, params = make_batch(ctx, hw, [f"circle_{i}" for i in range(n)], speed_mps=speeds_mps, hold_speed=True,
+                               mu=ctx.road_mu, afs=False, dyc=False, t_end_s=SETTLE_S)
+    resp = simulate(ctx, batch, params)
+    t = resp.signals["time_s"]
+    tail = t >= SETTLE_S - AVERAGE_S
+    r = resp.signals["yaw_rate_rad_s"][:, tail].mean(axis=1)
+    v = np.hypot(resp.signals["vx_mps"][:, tail], resp.signals["vy_mps"][:, tail]).mean(axis=1)
+    return r, v
+
+
+def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCLE_AY_G) -> dict:
+    """Run the constant-radius circle test; returns the points and the understeer gradient.
+
+    ``{"radius_m", "points": [{"ay_g", "speed_kph", "handwheel_deg", "road_wheel_deg"}],
+    "understeer_gradient_deg_per_g", "ackermann_deg"}``; the road-wheel angle is the handwheel
+    over the steering ratio (the kinematic angle, compliance steer included in the car's
+    response, as on a test track).
+    """
+    v = ctx.vehicle
+    ay = np.asarray(ay_g, float) * G
+    speeds = np.sqrt(ay * radius_m)
+    wheelbase = float(v.lf_m + v.lr_m)
+    ratio = float(v.steering_ratio)
+    estimate = ratio * (wheelbase / radius_m + 0.04 * DEG * ay)     # ~2.3 deg/g, refined below
+    lo, hi = estimate * _SPREAD[0], estimate * _SPREAD[-1]
+    for _ in range(2):
+        grid = np.linspace(lo, hi, len(_SPREAD)).T                     # (points, angles)
+        r, _ = _steady_yaw_rates(ctx, np.repeat(speeds, grid.shape[1]), grid.ravel())
+        r = r.reshape(grid.shape)
+        target = speeds / radius_m
+        found = np.array([np.interp(target[k], r[k], grid[k]) if np.all(np.diff(r[k]) > 0) else np.nan
+                          for k in range(len(speeds))])
+        width = 0.1 * found
+        lo, hi = found - width, found + width
+    road = found / ratio
+    ok = np.isfinite(road)
+    slope = float(np.polyfit(ay[ok], road[ok], 1)[0]) if ok.sum() >= 2 else float("nan")
+    return {"radius_m": radius_m, "ackermann_deg": wheelbase / radius_m / DEG,
+            "understeer_gradient_deg_per_g": slope * G / DEG,
+            "points": [{"ay_g": float(a / G), "speed_kph": float(s * 3.6), "handwheel_deg": float(h / DEG),
+                        "road_wheel_deg": float(d / DEG)} for a, s, h, d in zip(ay, speeds, found, road)]}
