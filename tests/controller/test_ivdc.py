@@ -28,7 +28,8 @@ def _step(controller_factory, hw, r, ay, vx, n_periods=1, afs_due=True, dyc=True
     mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
     chi, rho = np.asarray(params.rho_chi, float), np.asarray(params.rho_values, float)
     for _ in range(n_periods):
-        ivdc.controller_step(mem, hw, r, ay, vx, 1e-3, c, chi, rho, out, afs_due, dyc, True)
+        mem[ivdc.M_CORRECTION_PREV] = out[ivdc.O_AFS]       # an actuator that applies the command
+        ivdc.controller_step(mem, hw, r, ay, vx, 1e-3, c, chi, rho, out, afs_due, afs_due, dyc, True)
     return mem, out, c
 
 
@@ -52,7 +53,60 @@ def test_targets_and_bounds_on_a_constructed_state(controller_factory):
 def test_oversteer_in_a_left_turn_brakes_the_outer_front_wheel(controller_factory):
     """|r| well above |r_desired| (a spinning car) turning left: the DYC brakes RF (Appendix C)."""
     vx, hw = 22.0, 30 * DEG
-    _, out, _ = _step(controller_factory, hw, 1.0, 0.0, vx)      # 1 rad/s >> the bound 0.34 rad/s
+    # Two periods, so that the desired side slip's rate is that of a held steer (zero).
+    _, out, _ = _step(controller_factory, hw, 1.0, 0.0, vx, n_periods=2)   # 1 rad/s >> the bound 0.34 rad/s
     assert out[ivdc.O_DYC_ACTIVE] == 1.0
     brakes = out[ivdc.O_BRAKE:ivdc.O_BRAKE + 4]
     assert brakes[1] > 0 and brakes[0] == brakes[2] == brakes[3] == 0.0
+
+
+def _ecu(controller_factory, **changes):
+    params = controller_factory(1)._replace(**changes)
+    return (ivdc.record(params, 1)[0], np.asarray(params.rho_chi, float), np.asarray(params.rho_values, float))
+
+
+def test_anti_windup_holds_the_integrators_while_the_afs_is_saturated(controller_factory):
+    for anti_windup, moves in ((True, False), (False, True)):
+        c, chi, rho = _ecu(controller_factory, anti_windup=anti_windup, afs_deadband_rad_s=0.0)
+        mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
+        out[ivdc.O_AFS] = 0.2                        # the last command ...
+        mem[ivdc.M_CORRECTION_PREV] = 0.05           # ... of which the actuator applied only this
+        mem[ivdc.M_YAW_ANGLE_ERR] = 0.01
+        ivdc.controller_step(mem, 60 * DEG, 0.5, 5.0, 22.0, 1e-3, c, chi, rho, out, True, True, True, True)
+        assert (mem[ivdc.M_YAW_ANGLE_ERR] != 0.01) == moves
+
+
+def test_understeer_deadband_leaves_the_linear_range_but_corrects_oversteer(controller_factory):
+    c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=5 * DEG)
+    vx, hw = 22.0, 40 * DEG
+    delta = hw / c.steering_ratio
+    r_des = ref.desired_yaw_rate(delta, vx, c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad)
+    for r, acts in ((r_des - 3 * DEG, False), (r_des - 8 * DEG, True), (r_des + 1 * DEG, True)):
+        mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
+        ivdc.controller_step(mem, hw, r, vx * r, vx, 1e-3, c, chi, rho, out, True, True, False, True)
+        assert (out[ivdc.O_AFS] != 0.0) == acts, (r - r_des) / DEG
+
+
+def test_the_brakes_take_what_a_saturated_afs_cannot(controller_factory):
+    """AFS saturated with a clockwise correction short of its command: the DYC's moment gets the
+    shortfall's yaw moment 2 l_f C_f (delta_cmd - delta_applied), and brakes a right wheel."""
+    for residual in (True, False):
+        c, chi, rho = _ecu(controller_factory, afs_residual_to_dyc=residual, afs_deadband_rad_s=0.0)
+        mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
+        out[ivdc.O_AFS], mem[ivdc.M_CORRECTION_PREV] = -0.30, -0.17    # 7.4 deg short, clockwise
+        r_des = 0.3
+        ivdc.controller_step(mem, 100 * DEG, r_des + 0.02, 22.0 * r_des, 22.0, 1e-3, c, chi, rho, out,
+                             True, True, True, True)
+        right = out[ivdc.O_BRAKE + 1] + out[ivdc.O_BRAKE + 3]
+        assert (right > 0) == residual
+        if residual:
+            assert out[ivdc.O_M_DYC] < -0.5 * ivdc.afs_residual_moment(0.13, c.lf_m, c.cf_n_per_rad)
+
+
+def test_the_target_filter_is_a_first_order_lag(controller_factory):
+    tau, dt = 0.1, 1e-3
+    assert ref.first_order_filter(0.0, 1.0, tau, dt) == pytest.approx(dt / (tau + dt))
+    y = 0.0
+    for _ in range(100):                       # one time constant of steps
+        y = ref.first_order_filter(y, 1.0, tau, dt)
+    assert y == pytest.approx(1 - np.exp(-1), abs=0.01)
