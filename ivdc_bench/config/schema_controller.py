@@ -152,6 +152,11 @@ class DycConfig(ConfigModel):
         description="Which side is braked: the sign of the requested yaw moment (corrected), or "
         "the steer sign as Appendix C's dfbrk does (the thesis's, wrong at the SwD reversal).",
     )
+    afs_residual: bool = Field(
+        True,
+        description="While the AFS is saturated, the brakes take the yaw moment it cannot make "
+        "(not in the thesis, whose DYC controls side slip only).",
+    )
     front_lever: Literal["corrected", "thesis"] = Field(
         "corrected",
         description="Lever arm of a braked front wheel: each wheel's own (corrected), or the "

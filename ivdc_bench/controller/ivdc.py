@@ -77,6 +77,7 @@ class ControllerParams(NamedTuple):
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
     anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
+    afs_residual_to_dyc: bool = True       # the brakes take the yaw moment a saturated AFS cannot make
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -128,7 +129,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "rho_override": p.rho_override, "zero_side_slip_target": float(p.zero_side_slip_target),
         "wheel_selection": float(WHEEL_SELECTIONS[p.wheel_selection]), "front_lever": float(FRONT_LEVERS[p.front_lever]),
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
-        "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s,
+        "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
     }
     return record_array(fields, n)
@@ -162,6 +163,15 @@ def dyc_share(m_dyc_nm, rho):
 
 
 @kernel
+def afs_residual_moment(shortfall_rad, lf_m, cf_n_per_rad):
+    """The yaw moment a saturated AFS falls short of [N m]: its unapplied road-wheel correction
+    through the front axle of the linear bicycle, ``2 l_f C_f (delta_cmd - delta_applied)`` (the
+    steer term of eq. 4.24). Not in the thesis: the allocation the bench adds so the brakes take
+    over the yaw moment the steering cannot make."""
+    return 2.0 * lf_m * cf_n_per_rad * shortfall_rad
+
+
+@kernel
 def afs_blend(delta_yaw_rad, delta_side_slip_rad, chi, variable, weight_yaw, weight_side_slip):
     """The AFS's road-wheel angle from its two laws [rad]: fixed weights ``w1 delta_psi + w2
     delta_beta`` (eq. 4.36) or, with ``variable``, by the stability index ``(1 - chi)
@@ -190,7 +200,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     than the target, ``|r| < |r_des|``, by less than the deadband: the linear range of an
     understeering car is left to the driver, while any oversteer is corrected); anti-windup (``afs_acts`` and the AFS
     saturated, or idle in its deadband: its integrators, the yaw-angle error and the ITSM
-    integral, hold their values).
+    integral, hold their values); and while the AFS is saturated, the yaw moment it cannot make
+    (:func:`afs_residual_moment`) is added to the DYC's moment (``afs_residual_to_dyc``).
     """
     vx = max(vx_mps, ref.V_MIN_MPS)
     r = yaw_rate_rad_s
@@ -220,7 +231,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
     afs_on = oversteer > 0.0 or abs(yaw_err) > c.afs_deadband_rad_s  # the deadband is for understeer only
-    saturated = afs_acts and abs(out[O_AFS] - mem[M_CORRECTION_PREV]) > AFS_SATURATION_RAD
+    shortfall = out[O_AFS] - mem[M_CORRECTION_PREV]                 # what the AFS could not apply
+    saturated = afs_acts and abs(shortfall) > AFS_SATURATION_RAD
     hold = c.anti_windup != 0.0 and (saturated or not afs_on)
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
     yaw_angle_err = mem[M_YAW_ANGLE_ERR] + (0.0 if hold else yaw_err * dt_s)
@@ -263,6 +275,9 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_DELTA_YAW] = delta_psi
         out[O_DELTA_B] = delta_b
 
+    # The yaw moment a saturated AFS could not make goes to the brakes (when configured).
+    m_residual = afs_residual_moment(shortfall, lf, cf) if (saturated and c.afs_residual_to_dyc != 0.0) else 0.0
+    dyc_active = dyc_active or m_residual != 0.0
     if record_due or (dyc_acts and dyc_active):
         # DYC: the NFTSM side-slip yaw moment and its share for the brakes.
         e_pow, e_dot_pow = smc.nftsm_powers(beta_err, beta_err_dot, c.dyc_gamma1, c.dyc_gamma2)
@@ -271,7 +286,7 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
             beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2, c.dyc_k1, c.dyc_k2,
             smc.sign_substitute(beta_err_dot, kind, c.sign_b), smc.sign_substitute(s_b2, kind, c.sign_b),
             e_pow, e_dot_pow)
-        m_dyc_star = dyc_share(m_dyc, rho)
+        m_dyc_star = dyc_share(m_dyc, rho) + m_residual
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
@@ -318,5 +333,5 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         mu_estimate=np.broadcast_to(np.asarray(mu_estimate, float), (n_runs,)).copy(),
         wheel_selection=c.dyc.wheel_selection, front_lever=c.dyc.front_lever,
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
-        yaw_rate_target_filter_s=c.yaw_rate_target_filter_s,
+        yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
     )
