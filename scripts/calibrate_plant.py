@@ -29,30 +29,18 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from ivdc_bench.calibration import CALIBRATION_TARGETS, characterize  # noqa: E402
 from ivdc_bench.config import load_config  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config  # noqa: E402
-from ivdc_bench.procedures.sis import run_sis  # noqa: E402
-from ivdc_bench.procedures.swd import run_swd  # noqa: E402
 
-TARGET_A_DEG = 30.18                 # thesis section 5.1 (controller off, first crossing of 0.3 g)
-TARGET_PEAK_1_5A_DEG_S = -14.13      # Table 5.1, run 1 (no controller, 1.5A)
-TARGET_Y_1_5A_M = 1.092              # Table 5.1, run 1
+TARGET_A_DEG, TARGET_PEAK_1_5A_DEG_S, TARGET_Y_1_5A_M = (t[2] for t in CALIBRATION_TARGETS)
 
 
-def characterize(config, compliance_deg_per_kn, extra=()):
-    """The controller-off characterization at a compliance steer: (A_threshold, 1.5A peak, Y)."""
-    overrides = [f"vehicle.front_compliance_steer_deg_per_kn={compliance_deg_per_kn!r}",
-                 "controller.mode=observe", "procedures.sis.controller='off'",
-                 "procedures.sis.runs_per_direction=1", *extra]
-    cfg = load_config(config, overrides).config
-    ctx = context_from_config(cfg)
-    _, _, sis = run_sis(ctx, cfg.procedures.sis)
-    a = sis["a_threshold_deg"]
-    swd_cfg = cfg.procedures.swd.model_copy(update={"directions": ["ccw"], "fixed_amplitudes_deg": [1.5 * a],
-                                                    "vehicles": ["uncontrolled"]})
-    _, rows, _ = run_swd(ctx, swd_cfg, a, cfg.simulation.spin_heading_deg)
-    row = rows[0]
-    return a, row["peak_yaw_rate_deg_s"], row["displacement_m"]
+def _characterize(config, compliance_deg_per_kn):
+    """The controller-off characterization at a compliance steer: (A, 1.5A peak, Y)."""
+    cfg = load_config(config, [f"vehicle.front_compliance_steer_deg_per_kn={compliance_deg_per_kn!r}"]).config
+    char = characterize(context_from_config(cfg), cfg, circle=False)
+    return char["a_deg"], char["peak_1_5a_deg_s"], char["y_1_5a_m"]
 
 
 def main(argv=None):
@@ -62,19 +50,19 @@ def main(argv=None):
     parser.add_argument("--high", type=float, default=1.0)
     args = parser.parse_args(argv)
     lo, hi = args.low, args.high
-    a_lo, a_hi = characterize(args.config, lo)[0], characterize(args.config, hi)[0]
+    a_lo, a_hi = _characterize(args.config, lo)[0], _characterize(args.config, hi)[0]
     print(f"A at {lo:.4f} deg/kN: {a_lo:.3f} deg; at {hi:.4f} deg/kN: {a_hi:.3f} deg (target {TARGET_A_DEG})")
     if not (a_lo - TARGET_A_DEG) * (a_hi - TARGET_A_DEG) < 0:
         sys.exit("the bracket does not contain the target A: widen --low/--high")
     for _ in range(14):
         mid = 0.5 * (lo + hi)
-        a_mid = characterize(args.config, mid)[0]
+        a_mid = _characterize(args.config, mid)[0]
         if (a_mid - TARGET_A_DEG) * (a_lo - TARGET_A_DEG) > 0:
             lo, a_lo = mid, a_mid
         else:
             hi = mid
     c = round(0.5 * (lo + hi), 4)
-    a, peak, y = characterize(args.config, c)
+    a, peak, y = _characterize(args.config, c)
     print(f"calibrated front_compliance_steer_deg_per_kn: {c}")
     print(f"  A (controller off, thesis method): {a:.2f} deg   (target {TARGET_A_DEG}, "
           f"{a - TARGET_A_DEG:+.2f} deg)")

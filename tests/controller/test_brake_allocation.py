@@ -36,7 +36,12 @@ def test_no_braking_when_neither_over_nor_understeer():
 
 # --- The two errata, on constructed states -------------------------------------------------
 from ivdc_bench.controller.brake_allocation import (  # noqa: E402
-    LEVER_CORRECTED, LEVER_THESIS, SELECT_APPENDIX_C, SELECT_MOMENT_SIGN, front_lever_arm)
+    LEVER_CORRECTED,
+    LEVER_THESIS,
+    SELECT_APPENDIX_C,
+    SELECT_MOMENT_SIGN,
+    front_lever_arm,
+)
 
 
 def test_wheel_selection_at_the_swd_reversal():

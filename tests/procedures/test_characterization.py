@@ -32,7 +32,8 @@ def test_compliance_steer_adds_its_closed_form_gradient():
     m a_y l_r / L of the lateral force)."""
     c = 0.2
     base, cfg = _gradient(LINEAR)
-    more, _ = _gradient([o for o in LINEAR if "compliance" not in o] + [f"vehicle.front_compliance_steer_deg_per_kn={c}"])
+    with_c = [o for o in LINEAR if "compliance" not in o] + [f"vehicle.front_compliance_steer_deg_per_kn={c}"]
+    more, _ = _gradient(with_c)
     v = cfg.vehicle
     added = c / 1000.0 * v.mass_kg * G * v.lr_m / (v.lf_m + v.lr_m)
     got = more["understeer_gradient_deg_per_g"] - base["understeer_gradient_deg_per_g"]
