@@ -33,6 +33,8 @@ from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
 from .provenance import Manifest
+from .regulation import compliance
+from .regulation.rules import regulation_rules
 from .sim.executor import SerialExecutor
 
 
@@ -99,9 +101,20 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
     if swd_cfg is not None and sis_cfg is None and swd_cfg.amplitude_deg is None and not swd_cfg.fixed_amplitudes_deg:
         raise ConfigError([(str(loaded.source), "procedures.swd.amplitude_deg",
                             "the SwD series needs A: enable procedures.sis or give amplitude_deg")])
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / results.SUMMARY).unlink(missing_ok=True)
+    target = Path(run_dir)
+    with results.StagedRun(target) as stage:
+        summary = _run_staged(loaded, stage, progress, executor, sis_cfg, swd_cfg, dlc_cfg)
+        if render_report:
+            from .report.render import write_report  # matplotlib and jinja2 only when a report is wanted
+
+            write_report(stage, shown_as=target)
+    return summary
+
+
+def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) -> dict:
+    """The procedures of :func:`run_bench`, written into the staging directory ``run_dir``."""
+    cfg = loaded.config
+    procs = cfg.procedures
     manifest = Manifest(run_dir, {
         "config_source": str(loaded.source), "config_files": [str(f) for f in loaded.files],
         "config": loaded.resolved, "dt_s": cfg.simulation.dt_s,
@@ -126,7 +139,11 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         _write_procedure(run_dir, executor, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
         a_deg = sis["a_deg"]
-    if swd_cfg is not None:
+    a_missing = None
+    if swd_cfg is not None and a_deg is None and swd_cfg.amplitude_deg is None:
+        a_missing = summary["sis"]["reason"]
+        summary["notes"].append(f"the sine-with-dwell series was not run: A not reached ({a_missing})")
+    elif swd_cfg is not None:
         if swd_cfg.amplitude_deg is not None:
             a_deg = swd_cfg.amplitude_deg
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
@@ -150,39 +167,52 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         summary["robustness"] = result
         summary["tables"]["robustness"] = rows
 
-    summary["verdict"] = verdict(summary, swd_cfg)
+    summary["verdict"] = (verdict(summary, swd_cfg, cfg) if a_missing is None
+                          else a_not_reached_verdict(a_missing, swd_cfg))
     summary["calibration"] = calibration_checks(summary)
     results.finish(run_dir, manifest.close(), summary)
-    if render_report:
-        from .report.render import write_report  # matplotlib and jinja2 only when a report is wanted
-
-        write_report(run_dir)
     return summary
 
 
-def verdict(summary: dict, swd_cfg) -> dict:
-    """The FMVSS 126 verdict: the controlled vehicle passes every SwD run of both series.
+def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
+    """The verdict: PASS or FAIL of the controlled vehicle over every SwD run of both series, or
+    NOT COMPLIANT when the configured procedure is not the regulation's
+    (:func:`ivdc_bench.regulation.compliance.config_reasons` of ``cfg``; every reason named).
 
     ``gated`` is False when no gated procedure ran (no SwD, or ``swd.gate: false``); then the
-    CLI exits 0 whatever the outcome.
+    CLI exits 0 whatever the outcome. ``state`` is pass / fail / not-compliant / not-gated;
+    ``scope`` says which paragraphs the verdict judged and which not.
     """
+    reg = regulation_rules(summary["regulation"])
+    out_scope = compliance.scope(reg.title, summary.get("controller"))
     swd = summary.get("swd")
     if swd is None:
         rob = summary.get("robustness")
-        text = f"NOT GATED: {rob['text']}" if rob else "no FMVSS 126 sine-with-dwell series was run"
-        return {"gated": False, "passed": None, "text": text}
+        text = f"NOT GATED: {rob['text']}" if rob else f"no {reg.title} sine-with-dwell series was run"
+        return {"gated": False, "passed": None, "compliant": None, "state": "not-gated", "reasons": [],
+                "text": text, "scope": out_scope}
     v = swd["verdicts"]
     judged = "controlled" if "controlled" in v else next(iter(v))
     passed = bool(v[judged]["passed"])
     enabled = summary["controller"]["enabled"] and summary["controller"]["mode"] == "actuate"
     who = "controlled" if enabled else "uncontrolled (controller off)"
     n_pass, n_runs = v[judged]["n_passed"], v[judged]["n_runs"]
-    text = (f"PASS: the {who} vehicle passes {n_pass} of {n_runs} sine-with-dwell runs ({summary['regulation']})"
-            if passed else
-            f"FAIL: the {who} vehicle fails {n_runs - n_pass} of {n_runs} sine-with-dwell runs "
-            f"({summary['regulation']}; first failing: {v[judged]['first_failing_run_id']})")
-    return {"gated": bool(swd_cfg.gate), "passed": passed, "judged_vehicle": judged, "text": text,
-            "uncontrolled_passed": v.get("uncontrolled", {}).get("passed")}
+    runs = (f"the {who} vehicle passes {n_pass} of {n_runs} sine-with-dwell runs" if passed else
+            f"the {who} vehicle fails {n_runs - n_pass} of {n_runs} sine-with-dwell runs "
+            f"(first failing: {v[judged]['first_failing_run_id']})")
+    reasons = [] if cfg is None else compliance.config_reasons(cfg, swd.get("a_deg"), swd.get("amplitudes_deg") or [])
+    gated = bool(swd_cfg.gate)
+    return {"gated": gated, "passed": passed, "compliant": not reasons,
+            "state": compliance.verdict_state(gated, passed, reasons),
+            "reasons": [r.to_dict() for r in reasons], "judged_vehicle": judged,
+            "text": compliance.verdict_text(passed, runs, summary["regulation"], reasons),
+            "uncontrolled_passed": v.get("uncontrolled", {}).get("passed"), "scope": out_scope}
+
+
+def a_not_reached_verdict(reason: str, swd_cfg) -> dict:
+    """The verdict when the SIS gives no A: no SwD series could be run, the vehicle fails."""
+    return {"gated": bool(swd_cfg.gate), "passed": False, "judged_vehicle": None, "a_reached": False,
+            "text": f"FAIL: A not reached in the slowly increasing steer, no sine-with-dwell series run ({reason})"}
 
 
 def _controller_summary(cfg) -> dict:

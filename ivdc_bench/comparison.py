@@ -132,7 +132,7 @@ def calibration_checks(summary: dict) -> list[dict]:
     sis = summary.get("sis")
     if sis:
         a = sis.get("a_threshold_first_run_deg")
-        ours = f"{sis['a_deg']:.1f} deg"
+        ours = "not reached" if sis.get("a_deg") is None else f"{sis['a_deg']:.1f} deg"
         if a:
             ours += f" ({sis['method']}); thesis method {a:.2f} deg"
         out.append({"check": "SIS A of the same order as the thesis's 30.18 deg", "ours": ours,

@@ -61,9 +61,9 @@ def _run_id(path, taken):
 
 def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
     problems = []
-    if regulation not in rules.REGULATIONS:
+    if regulation not in rules.REGULATION_NAMES:
         problems.append(("--regulation", "",
-                         f"unknown regulation {regulation!r}: one of {', '.join(rules.REGULATIONS)}"))
+                         f"unknown regulation {regulation!r}: one of {', '.join(rules.REGULATION_NAMES)}"))
     lo, hi = (float(v) for v in fit_window_g)
     if not (0.0 <= lo < rules.SIS_TARGET_G < hi):
         problems.append(("--fit-window-g", "", f"the fit window [{lo:g}, {hi:g}] g must satisfy 0 <= low < "
@@ -123,7 +123,20 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg)
     criteria = regulation_rules(regulation)
     files = _input_files(paths)
-    run_dir = Path(out_dir)
+    target = Path(out_dir)
+    with results.StagedRun(target) as stage:
+        summary = _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg,
+                                   stage, progress)
+        if render_report:
+            from ..report.render import write_report  # matplotlib and jinja2 only when a report is wanted
+
+            write_report(stage, shown_as=target)
+    return summary
+
+
+def _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg, run_dir,
+                     progress):
+    """Steps 1-5 of :func:`evaluate_logs`, written into the staging directory ``run_dir``."""
     manifest = _start(run_dir, {
         "source": "measured", "inputs": [str(f) for f in files],
         "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
@@ -154,10 +167,6 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     results.write_table(run_dir, "files", entries)
     summary["verdict"] = _verdict(summary, entries, criteria)
     results.finish(run_dir, manifest.close(), summary)
-    if render_report:
-        from ..report.render import write_report  # matplotlib and jinja2 only when a report is wanted
-
-        write_report(run_dir)
     return summary
 
 
@@ -172,9 +181,7 @@ def _input_files(paths):
 
 
 def _start(run_dir, facts):
-    """Create ``run_dir`` without a stale summary and open its manifest (status running)."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / results.SUMMARY).unlink(missing_ok=True)
+    """Open the manifest (status running) of the fresh staging directory ``run_dir``."""
     return Manifest(run_dir, facts, optional_packages=("asammdf",))
 
 

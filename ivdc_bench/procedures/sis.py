@@ -4,6 +4,10 @@ Three runs counter-clockwise and three clockwise at 80 km/h held, handwheel ramp
 the vehicle as tested (ESC on by default, as the regulation runs every test). Each run's A by
 the regulation's regression at 0.3 g and by the thesis's first-crossing method; the final A is
 the mean of the six |A| by the configured method, rounded to 0.1 deg (S7.6.1).
+
+A car that cannot reach the target (0.3 g) in a run -- a low road friction, a low speed -- has no
+A: :func:`run_sis` returns that as an outcome (``a_deg`` None, ``a_reached`` False, the
+``reason``), which the bench reports as "A not reached" (a failed homologation, exit 1).
 """
 
 from __future__ import annotations
@@ -27,7 +31,23 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     """
     task = plan_sis(ctx, sis_cfg)
     response = ctx.executor.simulate_many([task], progress)[0]
-    return (response, *judge_sis(response, sis_cfg))
+    try:
+        return (response, *judge_sis(response, sis_cfg))
+    except ANotReached as exc:
+        # A physical outcome, not an error: the car cannot reach the target (low mu, low speed).
+        return response, exc.rows, {"a_deg": None, "a_reached": False, "reason": exc.reason,
+                                    "method": sis_cfg.method, "target_g": sis_cfg.target_g,
+                                    "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,
+                                    "controller": sis_cfg.controller, "runs": len(response.labels)}
+
+
+class ANotReached(DataError):
+    """No A: some SIS runs never reach the target lateral acceleration (``rows`` are the runs' rows)."""
+
+    def __init__(self, reason: str, rows: list):
+        super().__init__(f"SIS: A not reached: {reason}")
+        self.reason = reason
+        self.rows = rows
 
 
 def plan_sis(ctx: BenchContext, sis_cfg):
@@ -75,8 +95,10 @@ def judge_sis(response, sis_cfg):
                            notes=() if reg is None else reg.notes, error=error).table_row())
     chosen = regression if sis_cfg.method == "regression" else threshold
     if len(chosen) < len(labels):
-        raise DataError(f"SIS: A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "
-                        f"({'; '.join(r.get('error', '') for r in rows if r.get('error'))})")
+        errors = sorted({r["error"] for r in rows if r.get("error")})
+        raise ANotReached(f"A could not be determined in {len(labels) - len(chosen)} of {len(labels)} runs "
+                          f"(largest |a_y| {max(r['max_abs_ay_g'] or 0.0 for r in rows):.3f} g; "
+                          f"{'; '.join(errors)})", rows)
     result = sis_summary(regression, threshold, sis_cfg.method, speed_kph=sis_cfg.speed_kph,
                          steer_rate_deg_s=sis_cfg.steer_rate_deg_s, controller=sis_cfg.controller, runs=len(labels))
     return rows, result

@@ -42,10 +42,12 @@ def _environment() -> Environment:
                        undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
 
 
-def build_context(run_dir) -> dict:
+def build_context(run_dir, shown_as=None) -> dict:
     """Everything the template needs, from the results directory alone.
 
-    Raises :class:`~ivdc_bench.errors.ResultsError` for a missing or incomplete directory.
+    ``shown_as`` is the directory the report names as the results' (default ``run_dir``; the
+    bench renders in its staging directory, which then becomes ``shown_as``).
+    Raises :class:`~ivdc_bench.errors.ResultsError` for a missing, incomplete or damaged directory.
     """
     run_dir = Path(run_dir)
     manifest, summary = results.load_summary(run_dir)
@@ -62,7 +64,7 @@ def build_context(run_dir) -> dict:
         "robustness": robustness_section(summary),
         "model_card": model_card_section(summary),
         "measured": measured_section(summary),
-        "provenance": provenance_section(run_dir, manifest, summary, REPORT_NAME),
+        "provenance": provenance_section(run_dir, manifest, summary, REPORT_NAME, shown_as),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
         "rule": RULE_TEXT,
     }
@@ -70,20 +72,20 @@ def build_context(run_dir) -> dict:
     return ctx
 
 
-def render_report(run_dir) -> str:
+def render_report(run_dir, shown_as=None) -> str:
     """The report of ``run_dir`` as one self-contained HTML string."""
     env = _environment()
     css, _, _ = env.loader.get_source(env, "report.css")
-    ctx = build_context(run_dir)
+    ctx = build_context(run_dir, shown_as)
     return env.get_template("report.html.j2").render(css=Markup(css), **ctx)
 
 
-def write_report(run_dir, output: Optional[Path] = None) -> Path:
+def write_report(run_dir, output: Optional[Path] = None, shown_as=None) -> Path:
     """Render the report of ``run_dir`` and write it atomically; returns the file written.
 
-    ``output`` defaults to ``run_dir/report.html``.
+    ``output`` defaults to ``run_dir/report.html``; ``shown_as`` as in :func:`build_context`.
     """
     run_dir = Path(run_dir)
-    html = render_report(run_dir)
+    html = render_report(run_dir, shown_as)
     path = Path(output) if output is not None else run_dir / REPORT_NAME
     return results.write_atomic(path, html)

@@ -50,7 +50,7 @@ def _size(n: int) -> str:
     return f"{n} B"
 
 
-def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name: str) -> dict:
+def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name: str, shown_as=None) -> dict:
     """The run's facts, versions, resolved config and the files of ``run_dir`` but the report."""
     run = summary.get("run") or {}
     versions = manifest.get("versions") or run.get("versions") or {}
@@ -70,4 +70,4 @@ def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name
     ver_table = make_table("Versions", [("component", lambda r: r[0]), ("version", lambda r: r[1])],
                        list(versions.items()), cls="data kv", id="table-versions")
     return {"config_yaml": config_yaml, "run_table": run_table, "versions_table": ver_table,
-            "files": _files(run_dir, report_name), "run_dir": str(run_dir)}
+            "files": _files(run_dir, report_name), "run_dir": str(run_dir if shown_as is None else shown_as)}
