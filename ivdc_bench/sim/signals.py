@@ -21,7 +21,8 @@ class Signal(NamedTuple):
 SIGNALS = (
     Signal("time_s", "s", "time"),
     Signal("handwheel_rad", "rad", "handwheel angle (driver input)"),
-    Signal("road_wheel_rad", "rad", "front road-wheel angle of the steering: handwheel / steering ratio + AFS correction"),
+    Signal("road_wheel_rad", "rad",
+           "front road-wheel angle of the steering: handwheel / steering ratio + AFS correction"),
     Signal("compliance_steer_rad", "rad", "front wheel angle added by compliance and roll steer"),
     Signal("afs_correction_rad", "rad", "AFS road-wheel correction applied (after the actuator's limits)"),
     Signal("afs_command_rad", "rad", "AFS road-wheel correction commanded by the ECU"),
