@@ -2,8 +2,10 @@
 
 Each command is thin: parse, load the config, call the library, map errors to exit codes.
 
-Exit codes: 0 the controlled vehicle passes FMVSS 126 (or no gated procedure ran, or
-``--no-gate``); 1 it fails; 2 bad usage or an invalid config; 3 an internal error.
+Exit codes: 0 the controlled vehicle passes FMVSS 126 / UN R140 on the regulation's procedure
+(or no gated procedure ran, or ``--no-gate``); 1 it fails; 2 bad usage or an invalid config;
+3 an internal error; 4 NOT COMPLIANT: the procedure is not the regulation's (PASS or FAIL on a
+reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,17 @@ from . import __version__
 from .errors import ConfigError, IvdcBenchError, ResultsError
 
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+#: The procedure is not the regulation's: PASS or FAIL on a reduced procedure (the verdict names why).
+EXIT_NOT_COMPLIANT = 4
+
+
+def verdict_exit_code(v: dict, no_gate: bool) -> int:
+    """The exit code of a verdict dict (``state`` pass / fail / not-compliant / not-gated)."""
+    if not v.get("gated") or no_gate:
+        return EXIT_PASS
+    if v.get("compliant") is False or v.get("state") == "not-compliant":
+        return EXIT_NOT_COMPLIANT
+    return EXIT_FAIL if v.get("passed") is False else EXIT_PASS
 
 
 def _config_problems(exc: ConfigError):
@@ -77,7 +90,7 @@ class _Progress:
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ivdc-bench")
 def cli():
-    """ivdc-bench: FMVSS 126 / UN R13-H homologation bench for integrated vehicle dynamics
+    """ivdc-bench: FMVSS 126 / UN R140 homologation bench for integrated vehicle dynamics
     control (active front steering + differential-braking yaw-moment control).
 
     \b
@@ -86,8 +99,9 @@ def cli():
     ivdc-bench validate configs/fmvss126.yaml
     ivdc-bench evaluate logs/*.csv --mapping logs/mapping.yaml   judge measured track data
 
-    Exit codes: 0 pass (or nothing gated), 1 the controlled vehicle fails FMVSS 126,
-    2 bad usage or config, 3 internal error.
+    Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
+    FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
+    FAIL on a procedure that is not the regulation's; the verdict line names every reason).
     """
 
 
@@ -111,7 +125,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
-    code is the FMVSS 126 verdict of the controlled vehicle.
+    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant.
     """
     from .bench import run_bench
     from .config import load_config
@@ -143,9 +157,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
     click.echo(v["text"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
-    if v["gated"] and v["passed"] is False and not no_gate:
-        sys.exit(EXIT_FAIL)
-    sys.exit(EXIT_PASS)
+    sys.exit(verdict_exit_code(v, no_gate))
 
 
 @cli.command()
@@ -187,10 +199,12 @@ def validate(config, overrides):
 @click.argument("data", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--mapping", "mapping", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="YAML mapping of the logs' columns / MDF channels and units (none: the bench's own time series).")
-@click.option("--regulation", type=click.Choice(["fmvss126", "unece-r13h"]), default="fmvss126", show_default=True,
-              help="Criteria to judge by (same numbers; the displacement limit's mass split differs in name).")
+@click.option("--regulation", type=click.Choice(["fmvss126", "unece-r140", "unece-r13h"]), default="fmvss126",
+              show_default=True, help="Criteria to judge by: FMVSS 126 or UN R140 / GTR 8 (unece-r13h: the old "
+              "name of unece-r140); same numbers, the displacement limit's mass split differs in name.")
 @click.option("--mass-kg", "mass_kg", type=float, default=None,
-              help="GVWR (FMVSS 126) / maximum mass (UN R13-H) [kg]; default: the mapping's vehicle_mass_kg.")
+              help="GVWR (FMVSS 126) / maximum mass (UN R140) [kg]; default: the mapping's vehicle_mass_kg "
+              "(neither: the light-vehicle limit, stated as an assumption).")
 @click.option("--a-deg", "a_deg", type=float, default=None,
               help="Steering amplitude A [deg] instead of the SIS runs' (they are still evaluated).")
 @click.option("--fit-window-g", "fit_window_g", type=float, nargs=2, default=(0.1, 0.375), show_default=True,
@@ -206,7 +220,8 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     Each file's kind (SIS or SwD), direction and amplitude are inferred from the handwheel signal
     unless the mapping's runs: say so. SIS -> A, every SwD run judged by S7.11 / S5.2; results,
     tables (tables/files.csv lists every file and what happened to it) and the report are written
-    as by `run`. Exit codes: 0 pass, 1 fail, 2 bad usage / mapping or no usable file, 3 internal.
+    as by `run`. Exit codes: 0 pass, 1 fail, 2 bad usage / mapping or no usable file, 3 internal,
+    4 NOT COMPLIANT (incomplete series, too few SIS runs, speed out of band, files not judged).
     """
     from .measured.evaluate import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
 
@@ -226,9 +241,7 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
     if not v.get("usable", True):
         sys.exit(EXIT_USAGE)
-    if v["gated"] and v["passed"] is False and not no_gate:
-        sys.exit(EXIT_FAIL)
-    sys.exit(EXIT_PASS)
+    sys.exit(verdict_exit_code(v, no_gate))
 
 
 def main():

@@ -34,7 +34,7 @@ from typing import Literal
 
 from pydantic import Field, ValidationInfo, field_validator
 
-from ..regulation.rules import SPINOUT_HEADING_CHANGE_RAD
+from ..regulation.rules import SPINOUT_HEADING_CHANGE_RAD, regulation_key
 from ..units import rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, invalid
 from .schema_controller import ControllerConfig
@@ -131,8 +131,9 @@ class BenchConfig(ConfigModel):
     vehicle: VehicleConfig = Field(description="The plant.")
     controller: ControllerConfig = Field(description="The controller under test.")
     road: RoadConfig = Field(default_factory=RoadConfig, description="The road surface.")
-    regulation: Literal["fmvss126", "unece-r13h"] = Field(
-        "fmvss126", description="Regulation whose wording the verdict cites."
+    regulation: Literal["fmvss126", "unece-r140"] = Field(
+        "fmvss126", description="Regulation whose wording the verdict cites: fmvss126 or unece-r140 "
+        "(UN R140 / GTR 8; the old name unece-r13h is accepted and maps to unece-r140)."
     )
     simulation: SimulationConfig = Field(
         default_factory=SimulationConfig, description="Integration and spin-out settings."
@@ -141,3 +142,9 @@ class BenchConfig(ConfigModel):
         default_factory=ProceduresConfig, description="Procedures to run."
     )
     output: OutputConfig = Field(default_factory=OutputConfig, description="Output settings.")
+
+    @field_validator("regulation", mode="before")
+    @classmethod
+    def _regulation_alias(cls, value):
+        """UN R13-H's ESC provisions stand in UN R140 since 2017: the old name maps to it."""
+        return regulation_key(value) if isinstance(value, str) else value

@@ -1,4 +1,4 @@
-"""FMVSS 126 / UN R13-H (GTR 8) rules: every number of the regulation, the criteria records, the series.
+"""FMVSS 126 / UN R140 (GTR 8) rules: every number of the regulation, the criteria records, the series.
 
 This module is the only place the regulation's numbers are stated; each says its paragraph.
 Everything else (the processing, the evaluators, the config schema, the report) imports them.
@@ -73,19 +73,24 @@ LATERAL_DISPLACEMENT_LIMIT_HEAVY_M = 1.52
 #: GVWR separating the two displacement limits [kg] (S5.2.3: 3500 kg).
 GVWR_LIMIT_KG = 3500.0
 
-# --- UN R13-H Annex 9 / GTR No. 8 performance requirements ----------------------------------
-# GTR No. 8 (ECE/TRANS/180/Add.8, 2008) paragraph 5.2 and UN R13-H Annex 9 (whose ESC provisions
-# were transferred to UN R140, paragraph 5.2, in 2017) use the same criteria as FMVSS 126 S5.2;
-# the displacement limit is selected by the vehicle's maximum mass instead of its GVWR.
-#: Largest yaw rate at COS + 1.00 s, fraction of the first peak (GTR 8 5.2.1 / R13-H Annex 9: 35 per cent).
+# --- UN R140 / GTR No. 8 performance requirements -------------------------------------------
+# UN Regulation No. 140 (electronic stability control systems, 00 series, in force 31 January
+# 2017, adopted from ECE/TRANS/WP.29/2016/62) holds the ESC provisions extracted from UN R13-H
+# (formerly its Annex 9); GTR No. 8 (ECE/TRANS/180/Add.8, 2008) states the same test: section 5
+# performance requirements, section 6 test conditions, section 7 test procedure (both confirmed
+# with the search tool: globalautoregs.com, UN R140 texts; the GTR 8 table of contents). The
+# criteria are FMVSS 126 S5.2's; the displacement limit is selected by the vehicle's maximum mass
+# instead of its GVWR. The sub-paragraph numbers "5.2.1" to "5.2.3" below follow GTR 8's
+# section 5 and FMVSS 126 S5.2; they were NOT confirmed with the search tool for R140 or GTR 8.
+#: Largest yaw rate at COS + 1.00 s, fraction of the first peak (R140 / GTR 8 5.2.1, unconfirmed: 35 per cent).
 UNECE_YAW_RATIO_1_LIMIT = 0.35
-#: Largest yaw rate at COS + 1.75 s, fraction of the first peak (GTR 8 5.2.2 / R13-H Annex 9: 20 per cent).
+#: Largest yaw rate at COS + 1.75 s, fraction of the first peak (R140 / GTR 8 5.2.2, unconfirmed: 20 per cent).
 UNECE_YAW_RATIO_175_LIMIT = 0.20
-#: Smallest lateral displacement at BOS + 1.07 s, maximum mass <= 3500 kg [m] (GTR 8 5.2.3 / R13-H Annex 9).
+#: Smallest lateral displacement at BOS + 1.07 s, maximum mass <= 3500 kg [m] (R140 / GTR 8 5.2.3, unconfirmed).
 UNECE_LATERAL_DISPLACEMENT_LIMIT_LIGHT_M = 1.83
-#: Smallest lateral displacement at BOS + 1.07 s, maximum mass > 3500 kg [m] (GTR 8 5.2.3 / R13-H Annex 9).
+#: Smallest lateral displacement at BOS + 1.07 s, maximum mass > 3500 kg [m] (R140 / GTR 8 5.2.3, unconfirmed).
 UNECE_LATERAL_DISPLACEMENT_LIMIT_HEAVY_M = 1.52
-#: Maximum mass separating the two displacement limits [kg] (GTR 8 5.2.3 / R13-H Annex 9: 3,500 kg).
+#: Maximum mass separating the two displacement limits [kg] (R140 / GTR 8 5.2.3, unconfirmed: 3,500 kg).
 UNECE_MAXIMUM_MASS_LIMIT_KG = 3500.0
 #: Smallest amplitude, in units of A, of the runs judged for responsiveness (S5.2.3: 5A).
 RESPONSIVENESS_MIN_AMPLITUDE_FACTOR = 5.0
@@ -191,23 +196,34 @@ REGULATIONS = {
         displacement_limit_heavy_m=LATERAL_DISPLACEMENT_LIMIT_HEAVY_M,
         mass_limit_kg=GVWR_LIMIT_KG, mass_basis="GVWR",
         paragraphs=(("ratio_1", "S5.2.1"), ("ratio_175", "S5.2.2"), ("responsiveness", "S5.2.3"))),
-    "unece-r13h": Regulation(
-        key="unece-r13h", title="UN R13-H Annex 9 / GTR No. 8",
+    "unece-r140": Regulation(
+        key="unece-r140", title="UN R140 / GTR No. 8",
         yaw_ratio_1_limit=UNECE_YAW_RATIO_1_LIMIT, yaw_ratio_175_limit=UNECE_YAW_RATIO_175_LIMIT,
         displacement_limit_light_m=UNECE_LATERAL_DISPLACEMENT_LIMIT_LIGHT_M,
         displacement_limit_heavy_m=UNECE_LATERAL_DISPLACEMENT_LIMIT_HEAVY_M,
         mass_limit_kg=UNECE_MAXIMUM_MASS_LIMIT_KG, mass_basis="maximum mass",
-        paragraphs=(("ratio_1", "GTR 8 5.2.1 / R13-H Annex 9"), ("ratio_175", "GTR 8 5.2.2 / R13-H Annex 9"),
-                    ("responsiveness", "GTR 8 5.2.3 / R13-H Annex 9"))),
+        paragraphs=(("ratio_1", "R140 / GTR 8 5.2.1 (unconfirmed)"), ("ratio_175", "R140 / GTR 8 5.2.2 (unconfirmed)"),
+                    ("responsiveness", "R140 / GTR 8 5.2.3 (unconfirmed)"))),
 }
+
+#: Old names accepted for a regulation (configs written before R140): name -> key of ``REGULATIONS``.
+#: UN R13-H's ESC provisions stand in UN R140 since 2017.
+REGULATION_ALIASES = {"unece-r13h": "unece-r140"}
+#: Every name a config or ``--regulation`` accepts.
+REGULATION_NAMES = (*REGULATIONS, *REGULATION_ALIASES)
+
+
+def regulation_key(name):
+    """The key of ``REGULATIONS`` for ``name`` (an alias maps to its regulation; unknown names unchanged)."""
+    return REGULATION_ALIASES.get(name, name)
 
 
 def regulation_rules(regulation="fmvss126"):
-    """The :class:`Regulation` named ``regulation`` (a key of ``REGULATIONS``, or a Regulation)."""
+    """The :class:`Regulation` named ``regulation`` (a key of ``REGULATIONS`` or an alias, or a Regulation)."""
     if isinstance(regulation, Regulation):
         return regulation
     try:
-        return REGULATIONS[regulation]
+        return REGULATIONS[regulation_key(regulation)]
     except KeyError:
         raise DataError(f"unknown regulation {regulation!r}: one of {', '.join(REGULATIONS)}") from None
 

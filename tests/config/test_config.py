@@ -125,12 +125,17 @@ def test_fmvss126_is_the_thesis_setup():
     assert k.sign_function == "exp" and k.sign_function_b == 100
     assert (k.rho.chi, k.rho.rho) == ([0.0, 0.6, 1.0], [1.0, 1.0, 0.0])
     assert k.rho_override is None
+    # the corrected controller and the production AFS authority by default
+    assert (k.dyc.wheel_selection, k.dyc.front_lever, k.afs.anti_windup) == ("moment_sign", "corrected", True)
+    assert (k.afs.max_angle_deg, k.afs.max_rate_deg_s) == (10.0, 300.0)
+    assert v.tire.axle_cornering_stiffness_n_per_rad == [40000, 40000]
     names = {p.relative_to(CONFIGS).as_posix() for p in loaded.files}
     assert names == {
         "fmvss126.yaml",
         "vehicles/thesis_table31.yaml",
         "controllers/ivdc.yaml",
         "controllers/gains/appendix_a.yaml",
+        "controllers/authority/production.yaml",
     }
 
 
@@ -470,7 +475,7 @@ def test_unknown_key_in_an_extended_file_names_that_file(configs):
         ("road: 0.5\n", "road", ("mapping",)),
         ("vehicle: 5\n", "vehicle", ("mapping", "path")),
         ("procedures: {swd: {directions: ccw}}\n", "procedures.swd.directions", ("list",)),
-        ("regulation: ece\n", "regulation", ("'fmvss126'", "'unece-r13h'", "ece")),
+        ("regulation: ece\n", "regulation", ("'fmvss126'", "'unece-r140'", "ece")),
         ("procedures: {dlc: {cases: [none, esc]}}\n", "procedures.dlc.cases[1]", ("afs_dyc", "esc")),
         ("simulation: {dt_s: .nan}\n", "simulation.dt_s", ("finite",)),
     ],

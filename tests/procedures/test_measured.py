@@ -119,7 +119,7 @@ def by_file(summary):
 
 # --- the evaluator's additions for measured data ---------------------------------------------
 def test_regulations_roll_and_sample_rate_in_the_evaluator():
-    r13h, us = REGULATIONS["unece-r13h"], REGULATIONS["fmvss126"]
+    r13h, us = REGULATIONS["unece-r140"], REGULATIONS["fmvss126"]
     assert (r13h.yaw_ratio_1_limit, r13h.yaw_ratio_175_limit) == (0.35, 0.20) == (us.yaw_ratio_1_limit,
                                                                                   us.yaw_ratio_175_limit)
     assert (r13h.displacement_limit_light_m, r13h.displacement_limit_heavy_m, r13h.mass_limit_kg) == (1.83, 1.52, 3500)
@@ -132,7 +132,7 @@ def test_regulations_roll_and_sample_rate_in_the_evaluator():
     ay, roll = f["AccY[g]"].to_numpy() * G, f["Roll[deg]"].to_numpy() * DEG
     ev = evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
                          regulation="unece-r13h")
-    assert ev.regulation == "unece-r13h" and any("maximum mass not given" in n for n in ev.notes)
+    assert ev.regulation == "unece-r140" and any("maximum mass not given" in n for n in ev.notes)
     assert ev.lateral_displacement_m == pytest.approx(s.displacement(ev.bos_s), rel=0.01)
     heavy = evaluate_swd(t, hw, r, ay, a_rad=A_DEG * DEG, amplitude_rad=5 * A_DEG * DEG, roll_rad=roll,
                             regulation="unece-r13h", vehicle_mass_kg=3600.0)
@@ -340,7 +340,7 @@ def test_results_layout_like_a_simulated_run(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "complete" and manifest["source"] == "measured"
     disk = json.loads((out / "summary.json").read_text())
-    assert disk["source"] == "measured" and disk["regulation"] == "unece-r13h"
+    assert disk["source"] == "measured" and disk["regulation"] == "unece-r140"  # the old name maps to R140
     assert set(disk) >= {"name", "description", "regulation", "swd", "tables", "verdict", "files"}
     assert disk["verdict"]["gated"] is True and disk["verdict"]["judged_vehicle"] == "measured"
     assert disk["swd"]["verdicts"]["measured"]["n_runs"] == 2
