@@ -2,7 +2,7 @@
 # direction, two DLC cases on a shorter record.
 extends: fmvss126.yaml
 name: "Quick end-to-end check"
-description: "Reduced FMVSS 126 run for fast tests; not a homologation verdict."
+description: "PASS/FAIL on a reduced procedure (one SIS run per direction, one SwD series of two amplitudes) for fast tests; its verdict is NOT COMPLIANT, never an FMVSS 126 verdict."
 procedures:
   sis:
     runs_per_direction: 1

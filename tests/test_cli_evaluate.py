@@ -43,9 +43,10 @@ def test_sample_is_shipped_small_and_evaluates_to_pass(tmp_path):
     assert sum(p.stat().st_size for p in SAMPLE.iterdir()) < 1.5e6
     out = tmp_path / "out"
     res = invoke(*SAMPLE_CSV, "--mapping", MAPPING, "-o", out, "--no-report")
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 4, res.output      # two SIS runs, three SwD runs: not the regulation's procedure
     lines = res.stdout.splitlines()
-    assert lines[0].startswith("PASS: the measured vehicle passes 3 of 3 sine-with-dwell runs (fmvss126)")
+    assert lines[0].startswith("NOT COMPLIANT: PASS on a reduced procedure: the measured vehicle passes 3 of 3 "
+                               "sine-with-dwell runs; not the fmvss126 procedure: S7.6: 3 SIS runs")
     assert lines[1] == f"results: {out}"
     files = pd.read_csv(out / "tables" / "files.csv")
     assert len(files) == 5 and set(files["status"]) == {"judged"}
@@ -61,8 +62,8 @@ def test_sample_is_shipped_small_and_evaluates_to_pass(tmp_path):
 def test_sample_mdf_file_is_read(tmp_path):
     pytest.importorskip("asammdf")
     res = invoke(SAMPLE / "swd_cw_5A.mf4", *SAMPLE_CSV[:2], "--mapping", MAPPING, "-o", tmp_path, "--no-report", "-q")
-    assert res.exit_code == 0, res.output
-    assert res.stdout.startswith("PASS: the measured vehicle passes 1 of 1")
+    assert res.exit_code == 4, res.output
+    assert res.stdout.startswith("NOT COMPLIANT: PASS on a reduced procedure: the measured vehicle passes 1 of 1")
     files = pd.read_csv(tmp_path / "tables" / "files.csv").set_index("kind")
     assert files.loc["swd", "format"] == "mdf"
 
@@ -70,7 +71,7 @@ def test_sample_mdf_file_is_read(tmp_path):
 def test_sample_with_report(tmp_path):
     pytest.importorskip("ivdc_bench.report.render")
     res = invoke(*SAMPLE_CSV, "--mapping", MAPPING, "-o", tmp_path, "-q")
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 4, res.output
     assert (tmp_path / "report.html").stat().st_size > 10_000
     from bs4 import BeautifulSoup
 
@@ -82,12 +83,14 @@ def test_sample_with_report(tmp_path):
     assert soup.find(id="sis") is not None and soup.find(id="swd") is not None
 
 
-def test_fail_exits_1_and_no_gate_exits_0(synth):
+def test_fail_on_a_reduced_set_counts_the_failing_runs_exits_4_and_no_gate_exits_0(synth):
     args = [synth / "ok_2A.csv", synth / "ok_5A.csv", synth / "slow_4A.csv", "--mapping", synth / "map.yaml",
             "--a-deg", A_DEG, "--no-report", "-o", synth / "out"]
     res = invoke(*args)
-    assert res.exit_code == 1, res.output
-    assert res.stdout.startswith("FAIL: the measured vehicle fails 2 of 3 sine-with-dwell runs")
+    assert res.exit_code == 4, res.output
+    # one run fails: "fails 1 of 3" (it said "fails 2 of 3", counting the passing runs)
+    assert res.stdout.startswith("NOT COMPLIANT: FAIL on a reduced procedure: the measured vehicle fails 1 of 3 "
+                                 "sine-with-dwell runs")
     assert "ok " in res.stderr and "slow_4A.csv: judged: SwD ccw 80.0 deg (4A): FAIL" in res.stderr
     assert invoke(*args, "--no-gate").exit_code == 0
 
@@ -96,8 +99,8 @@ def test_regulation_and_mass_options(synth):
     out = synth / "out"
     res = invoke(synth / "ok_5A.csv", "--mapping", synth / "map.yaml", "--a-deg", A_DEG, "--regulation",
                  "unece-r13h", "--mass-kg", 3600, "--no-report", "-q", "-o", out)
-    assert res.exit_code == 0, res.output
-    assert "sine-with-dwell runs (unece-r13h)" in res.stdout
+    assert res.exit_code == 4, res.output          # one run: a reduced procedure
+    assert "not the unece-r140 procedure" in res.stdout      # the old name maps to UN R140
     row = pd.read_csv(out / "tables" / "swd.csv").iloc[0]
     assert row["displacement_limit_m"] == 1.52 and bool(row["responsiveness_applies"])
     assert invoke(synth / "ok_5A.csv", "--regulation", "ece").exit_code == 2

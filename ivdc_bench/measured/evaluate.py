@@ -37,7 +37,7 @@ import numpy as np
 from .. import results
 from ..errors import ConfigError, DataError
 from ..provenance import Manifest
-from ..regulation import rules
+from ..regulation import compliance, rules
 from ..regulation.rules import regulation_rules, swd_amplitude_series
 from ..tables import sis_summary, table_verdict
 from ..units import DEG
@@ -342,11 +342,37 @@ def _swd_summary(typed, rows, a_deg, a_source, notes):
             "verdicts": {"measured": table_verdict(typed)}, "series_verdicts": by_dir, "coverage": coverage}
 
 
+def _measured_reasons(summary, entries):
+    """Every rule of the regulation's procedure the measured set breaks
+    (:mod:`ivdc_bench.regulation.compliance`): SIS runs and speeds, SwD entry speeds, the series'
+    coverage, files not judged (each named)."""
+    sis, swd, tables = summary.get("sis") or {}, summary.get("swd") or {}, summary.get("tables", {})
+    reasons = [
+        compliance.sis_runs_reason(sis.get("runs_ccw", 0), sis.get("runs_cw", 0)),
+        compliance.speed_reason(compliance.SIS_SPEED, [r.get("mean_speed_kph") for r in tables.get("sis", [])],
+                                rules.SIS_SPEED_MPS, rules.SIS_SPEED_TOLERANCE_MPS),
+        compliance.speed_reason(compliance.SWD_SPEED, [r.get("entry_speed_kph") for r in tables.get("swd", [])],
+                                rules.SWD_SPEED_MPS, rules.SWD_SPEED_TOLERANCE_MPS),
+        compliance.series_reason(swd.get("a_deg"), {d: c["judged_amplitudes_deg"]
+                                                    for d, c in (swd.get("coverage") or {}).items()}),
+        compliance.files_reason(entries),
+    ]
+    return [r for r in reasons if r is not None]
+
+
 def _verdict(summary, entries, criteria):
+    """PASS / FAIL of the measured vehicle over its judged SwD runs, NOT COMPLIANT when the set is
+    not the regulation's procedure (every reason named), with the scope and the assumptions."""
     n_files = len(entries)
     not_judged = [e for e in entries if e["status"] != STATUS_JUDGED]
     n_sis = sum(e["status"] == STATUS_JUDGED and e["kind"] == "sis" for e in entries)
     extra = f"; {len(not_judged)} of {n_files} files not judged (tables/files.csv)" if not_judged else ""
+    mass = (summary.get("vehicle") or {}).get("mass_kg")
+    assumptions = [] if mass is not None else [
+        f"vehicle {criteria.mass_basis} not given (--mass-kg or the mapping's vehicle_mass_kg): assumed "
+        f"<= {criteria.mass_limit_kg:g} kg, displacement limit {criteria.displacement_limit_light_m:g} m"]
+    common = {"judged_vehicle": "measured", "files_not_judged": len(not_judged), "assumptions": assumptions,
+              "scope": compliance.scope(criteria.title, None)}
     swd = summary.get("swd")
     if swd is None:
         usable = n_sis > 0 and not not_judged
@@ -355,13 +381,15 @@ def _verdict(summary, entries, criteria):
                     f"({criteria.key})")
         else:
             text = f"NO VERDICT: no sine-with-dwell run could be judged ({criteria.key}){extra}"
-        return {"gated": False, "passed": None, "judged_vehicle": "measured", "text": text, "usable": usable,
-                "files_not_judged": len(not_judged)}
+        return {"gated": False, "passed": None, "compliant": None, "state": "not-gated", "reasons": [],
+                "text": text, "usable": usable, **common}
     v = swd["verdicts"]["measured"]
     passed = bool(v["passed"])
-    incomplete = [d for d, c in swd["coverage"].items() if not c["complete"]]
-    text = (f"{'PASS' if passed else 'FAIL'}: the measured vehicle {'passes' if passed else 'fails'} "
-            f"{v['n_passed']} of {v['n_runs']} sine-with-dwell runs ({criteria.key}){extra}"
-            + ("; incomplete series: " + ", ".join(incomplete) if incomplete else ""))
-    return {"gated": True, "passed": passed, "judged_vehicle": "measured", "text": text, "usable": True,
-            "files_not_judged": len(not_judged)}
+    n_fail = v["n_runs"] - v["n_passed"]
+    runs = (f"the measured vehicle passes {v['n_passed']} of {v['n_runs']} sine-with-dwell runs" if passed else
+            f"the measured vehicle fails {n_fail} of {v['n_runs']} sine-with-dwell runs "
+            f"(first failing: {v['first_failing_run_id']})")
+    reasons = _measured_reasons(summary, entries)
+    return {"gated": True, "passed": passed, "compliant": not reasons,
+            "state": compliance.verdict_state(True, passed, reasons), "reasons": [r.to_dict() for r in reasons],
+            "text": compliance.verdict_text(passed, runs, criteria.key, reasons), "usable": True, **common}

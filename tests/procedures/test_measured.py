@@ -192,7 +192,10 @@ def test_failing_run_fails_the_series(tmp_path):
     paths = good_series(tmp_path) + [write(tmp_path, "swd_ccw_4A.csv", SwdLog(4 * A_DEG, 1, decay_s=3.0).frame())]
     summary = evaluate(paths, tmp_path)
     v = summary["swd"]["verdicts"]["measured"]
-    assert summary["verdict"]["passed"] is False and summary["verdict"]["text"].startswith("FAIL")
+    # a reduced set (no SIS, two incomplete series): FAIL on a reduced procedure, one failing run counted
+    assert summary["verdict"]["passed"] is False and summary["verdict"]["state"] == "not-compliant"
+    assert summary["verdict"]["text"].startswith("NOT COMPLIANT: FAIL on a reduced procedure: the measured "
+                                                 "vehicle fails 1 of 3 sine-with-dwell runs")
     assert v["n_runs"] == 3 and v["n_failed"] == 1 and v["first_failing_run_id"] == "swd_ccw_4A"
     assert summary["swd"]["series_verdicts"]["ccw"]["passed"] is False
     assert summary["swd"]["series_verdicts"]["cw"]["passed"] is True
@@ -310,7 +313,10 @@ def test_bad_data_is_reported_and_the_others_judged(tmp_path, case):
     assert re.search(message, files["bad.csv"]["message"]), files["bad.csv"]["message"]
     assert files["swd_ccw_2A.csv"]["status"] == files["swd_cw_5A.csv"]["status"] == "judged"
     assert [r["run_id"] for r in summary["tables"]["swd"]] == ["swd_ccw_2A", "swd_cw_5A"]
-    assert summary["verdict"]["passed"] is True and "1 of 3 files not judged" in summary["verdict"]["text"]
+    v = summary["verdict"]
+    assert v["passed"] is True and v["state"] == "not-compliant"
+    broken = next(r for r in v["reasons"] if r["code"] == "files_not_judged")
+    assert "1 of 3 not judged" in broken["found"] and "bad.csv" in broken["found"]
     table = pd.read_csv(tmp_path / "out" / "tables" / "files.csv")
     assert len(table) == 3 and set(table["status"]) == {"judged", status}
 
