@@ -29,8 +29,8 @@ def quick_run(tmp_path_factory):
 @pytest.mark.slow
 def test_run_quick_passes_and_writes_everything(quick_run):
     res, out = quick_run
-    assert res.exit_code == 0, res.output
-    assert res.output.startswith("PASS")
+    assert res.exit_code == 4, res.output          # a reduced procedure: NOT COMPLIANT
+    assert res.output.startswith("NOT COMPLIANT: PASS on a reduced procedure")
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "complete" and manifest["dt_s"] == 0.001
     assert set(manifest["versions"]) >= {"ivdc_bench", "numpy", "python"}
@@ -56,12 +56,12 @@ def test_report_regenerates_from_disk(quick_run, tmp_path):
 
 
 @pytest.mark.slow
-def test_controller_off_fails_fmvss126_with_exit_1(tmp_path):
+def test_controller_off_fails_on_a_reduced_procedure_with_exit_4(tmp_path):
     args = ["run", QUICK, "-o", str(tmp_path / "off"), "--quiet", "--no-report",
             "--set", "controller.enabled=false", *SWD_ONLY]
     res = CliRunner().invoke(cli, args)
-    assert res.exit_code == 1, res.output
-    assert res.output.startswith("FAIL")
+    assert res.exit_code == 4, res.output
+    assert res.output.startswith("NOT COMPLIANT: FAIL on a reduced procedure")
     res = CliRunner().invoke(cli, args + ["--no-gate"])
     assert res.exit_code == 0, res.output
 
