@@ -27,17 +27,27 @@ def _ramp(angle_rad, t_ramp=1.0):
 
 @pytest.mark.parametrize("speed_kph", [40.0, 80.0, 120.0])
 def test_small_steer_yaw_rate_gain_matches_bicycle_eq_4_3(vehicle, controller_factory, speed_kph):
+    """Steady-state yaw rate and side slip of a small steer: the bicycle of eq. 4.3 with the
+    plant's axle cornering stiffnesses (calibrated to 40 kN/rad per tire at the static loads) and
+    its compliance steer, which adds c m l_r / L to the understeer coefficient."""
     hw = 8.0 * DEG
     res = _run(vehicle, controller_factory, _ramp(hw), speed_kph, 8.0)
     run = res.run(0)
     fz_f, fz_r = static_axle_loads(vehicle)
     t = tire.record(vehicle.tire)[0]
-    cf, cr = cornering_stiffness(fz_f, t), cornering_stiffness(fz_r, t)
+    cf = vehicle.cornering_stiffness_scale_front * cornering_stiffness(fz_f, t)
+    cr = vehicle.cornering_stiffness_scale_rear * cornering_stiffness(fz_r, t)
+    assert (cf, cr) == pytest.approx((40000.0, 40000.0))
     vx = run["vx_mps"][-1]
+    wheelbase = vehicle.lf_m + vehicle.lr_m
+    k_c = vehicle.compliance_steer_rad_per_n * vehicle.mass_kg * vehicle.lr_m / wheelbase   # [rad s^2/m]
     delta = hw / vehicle.steering_ratio
-    expected_r = desired_yaw_rate(delta, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
-    expected_beta = desired_side_slip(delta, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
+    r_bicycle = desired_yaw_rate(delta, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
+    expected_r = r_bicycle / (1.0 + k_c * vx * vx * r_bicycle / (vx * delta))      # the compliance's extra term
     assert run["yaw_rate_rad_s"][-1] == pytest.approx(expected_r, rel=0.02)
+    # the side slip of the bicycle at the steer the tires see (the compliance takes c F_yf off)
+    delta_eff = delta - vehicle.compliance_steer_rad_per_n * vehicle.mass_kg * vx * expected_r * vehicle.lr_m / wheelbase
+    expected_beta = desired_side_slip(delta_eff, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
     assert run["side_slip_rad"][-1] == pytest.approx(expected_beta, rel=0.05, abs=0.02 * DEG)
     assert run["ay_mps2"][-1] == pytest.approx(vx * run["yaw_rate_rad_s"][-1], rel=0.01)
 
@@ -48,11 +58,13 @@ def test_steering_ratio_is_handwheel_over_road_wheel(vehicle, controller_factory
     assert run["handwheel_rad"][-1] / run["road_wheel_rad"][-1] == pytest.approx(vehicle.steering_ratio)
 
 
-def _rhs(vehicle, x, delta=0.0, brake=(0.0, 0.0, 0.0, 0.0), drive=0.0, mu=0.9, ax=0.0, ay=0.0):
+def _rhs(vehicle, x, delta=0.0, brake=(0.0, 0.0, 0.0, 0.0), drive=0.0, mu=0.9, ax=0.0, ay=0.0, fy_front=0.0):
     """The plant's right-hand side at state ``x``: (dx, jac, derived outputs, wheel rows)."""
     dx, jac, out = np.empty(veh.N_STATES), np.empty(4), np.empty(veh.N_DERIVED)
     ws = np.empty((veh.N_WHEEL_ROWS, 4))
-    veh.rhs(x, delta, np.array(brake, float), drive, mu, ax, ay, veh.record(vehicle, 1, 1e-3)[0],
+    prev = np.zeros(veh.N_DERIVED)
+    prev[veh.D_AX], prev[veh.D_AY], prev[veh.D_FY_FRONT] = ax, ay, fy_front
+    veh.rhs(x, delta, np.array(brake, float), drive, mu, prev, veh.record(vehicle, 1, 1e-3)[0],
             tire.record(vehicle.tire)[0], dx, jac, out, ws, np.empty((tire.N_WORK, 4)))
     return dx, jac, out, ws
 
@@ -66,16 +78,28 @@ def test_free_rolling_keeps_slip_ratio_near_zero(vehicle):
     assert dx[veh.VY] == 0.0 and dx[veh.R] == 0.0 and np.all(dx[veh.WHEELS] < 0)
 
 
-def test_steady_state_yaw_moment_balance(vehicle):
-    """At a constant left-turn yaw rate with the bicycle's steer and side slip, the lateral
-    forces nearly balance m v_x r and the yaw moment is near zero (eqs. 3.4-3.5)."""
+def test_cg_acceleration_and_accelerometer_follow_eq_3_4(vehicle):
+    """The CG's lateral acceleration is the total lateral tire force over the mass; by eq. 3.4 it
+    is v_y' + v_x r - (m_s h_s / m) phi''. The body-fixed accelerometer at the sprung CG reads
+    (v_y' + v_x r - h_s phi'') cos(phi) + g sin(phi): more than the CG's in a left turn (roll)."""
     vx, r = 22.0, 0.1
     x = veh.initial_state(1, vx, vehicle)[0]
-    x[veh.R] = r
-    delta = (vehicle.lf_m + vehicle.lr_m) * r / vx     # kinematic steer; small residual moment
+    x[veh.R], x[veh.PHI] = r, 0.02
+    delta = (vehicle.lf_m + vehicle.lr_m) * r / vx
     dx, _, out, _ = _rhs(vehicle, x, delta=delta, ay=vx * r)
-    assert out[veh.D_AY] == pytest.approx(dx[veh.VY] + vx * r)
-    assert out[veh.D_BETA] == 0.0
+    hs = vehicle.cg_height_m - vehicle.roll_axis_height_m
+    m, ms = vehicle.mass_kg, vehicle.sprung_mass_kg
+    assert out[veh.D_AY] == pytest.approx(dx[veh.VY] + vx * r - ms * hs / m * dx[veh.PHI_DOT], rel=1e-9)
+    sensor = (dx[veh.VY] + vx * r - hs * dx[veh.PHI_DOT]) * np.cos(0.02) + G * np.sin(0.02)
+    assert out[veh.D_AY_SENSOR] == pytest.approx(sensor, rel=1e-12)
+    assert out[veh.D_AY_SENSOR] > out[veh.D_AY]
+
+
+def test_compliance_steer_turns_the_front_wheels_out_of_the_turn(vehicle):
+    x = veh.initial_state(1, 22.0, vehicle)[0]
+    prev = 2000.0                                   # N of front lateral force (left turn)
+    dx, _, out, _ = _rhs(vehicle, x, delta=0.03, fy_front=prev)
+    assert out[veh.D_COMPLIANCE_STEER] == pytest.approx(-vehicle.compliance_steer_rad_per_n * prev)
 
 
 def test_coast_down_without_steering_stays_straight(vehicle, controller_factory):

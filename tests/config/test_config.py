@@ -154,7 +154,7 @@ def test_fmvss126_writes_out_the_schema_defaults():
         assert set(loaded.resolved["procedures"][name]) == set(model.model_fields), name
 
 
-SOURCE = re.compile(r"Table \d\.\d|Appendix A|our choice|section \d", re.IGNORECASE)
+SOURCE = re.compile(r"Table \d\.\d|Appendix A|our choice|section \d|CALIBRATED", re.IGNORECASE)
 
 
 def _parameter_lines(text: str):
@@ -168,7 +168,7 @@ def _parameter_lines(text: str):
 def test_every_plant_parameter_says_where_it_comes_from():
     text = (CONFIGS / "vehicles" / "thesis_table31.yaml").read_text(encoding="utf-8")
     lines = list(_parameter_lines(text))
-    assert len(lines) == 34
+    assert len(lines) == 36
     for key, comment in lines:
         assert SOURCE.search(comment), f"{key}: {comment!r}"
 
