@@ -10,6 +10,8 @@ reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`).
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import time
 import traceback
@@ -18,9 +20,12 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .errors import ConfigError, IvdcBenchError, ResultsError
+from .errors import ConfigError, DataError, IvdcBenchError, ResultsError
+from .results import Interrupted
 
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+#: Ctrl-C (SIGINT); another terminating signal exits 128 + its number (SIGTERM 143), as a shell does.
+EXIT_INTERRUPTED = 130
 #: The procedure is not the regulation's: PASS or FAIL on a reduced procedure (the verdict names why).
 EXIT_NOT_COMPLIANT = 4
 
@@ -35,30 +40,110 @@ def verdict_exit_code(v: dict, no_gate: bool) -> int:
 
 
 def _config_problems(exc: ConfigError):
-    click.echo(f"error: invalid configuration ({len(exc.problems)} problem{'s' if len(exc.problems) != 1 else ''}):", err=True)
+    n = len(exc.problems)
+    click.echo(f"error: invalid configuration ({n} problem{'s' if n != 1 else ''}):", err=True)
     for f, k, m in exc.problems:
         click.echo(f"  {f}: {k}: {m}" if k else f"  {f}: {m}", err=True)
 
 
-def _guarded(progress, job):
-    """Run ``job()``; map its errors to exit codes (config 2, bench error 3, anything else 3)."""
+def _one_line(text) -> str:
+    """``text`` on one line (whitespace runs folded), at most 300 characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def _on_signal(signum, frame):
+    raise Interrupted(signum)
+
+
+def _install_signal_handlers():
+    """SIGTERM and SIGHUP (a CI timeout, a closed terminal) unwind like Ctrl-C: the executor's
+    workers are stopped and the run's manifest says ``interrupted``."""
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            try:
+                signal.signal(sig, _on_signal)
+            except ValueError:   # not the main thread (an embedding application): leave its handlers
+                pass
+
+
+def _debug_wanted(debug: bool) -> bool:
+    ctx = click.get_current_context(silent=True)
+    root = ctx.find_root() if ctx is not None else None
+    return bool(debug or (root is not None and (root.obj or {}).get("debug"))
+                or os.environ.get("IVDC_DEBUG", "") not in ("", "0"))
+
+
+def _classify(exc: BaseException) -> tuple[int, str | None]:
+    """Exit code and one-line message of a failure (None: the config problems are listed)."""
+    if isinstance(exc, ConfigError):
+        return EXIT_USAGE, None
+    if isinstance(exc, KeyboardInterrupt):
+        signum = getattr(exc, "signum", signal.SIGINT)
+        code = EXIT_INTERRUPTED if signum == signal.SIGINT else 128 + int(signum)
+        return code, f"interrupted ({signal.Signals(signum).name}); partial results are marked interrupted"
+    if isinstance(exc, (ResultsError, DataError)):
+        return EXIT_USAGE, f"error: {_one_line(exc)}"
+    if isinstance(exc, IvdcBenchError):
+        return EXIT_INTERNAL, f"error: {_one_line(exc)}"
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return EXIT_USAGE, f"error: {where}{_one_line(exc.strerror or exc)}"
+    if isinstance(exc, (MemoryError, RecursionError)):
+        return EXIT_INTERNAL, (f"internal error: {type(exc).__name__} (the input asks for more than this machine "
+                               "can do; run with --debug for the traceback)")
+    return EXIT_INTERNAL, (f"internal error: {type(exc).__name__}: {_one_line(exc)} "
+                           "(run with --debug for the traceback and please report it)")
+
+
+def _guarded(job, debug=False, progress=None, cleanup=()):
+    """Run ``job()`` at the CLI edge; every failure becomes one message and its exit code.
+
+    ConfigError 2 (one line per problem), ResultsError / DataError / OSError 2 (bad input, a
+    results folder, a file or address that cannot be used), KeyboardInterrupt 130 (a signal: 128
+    + its number), every other exception 3 (internal; MemoryError and RecursionError included).
+    The traceback is printed only with ``--debug``. ``cleanup`` callables run in any case (the
+    executor's pool is shut down even on a signal), after ``progress`` is closed.
+    """
+    debug = _debug_wanted(debug)
+    _install_signal_handlers()
     try:
-        out = job()
-    except ConfigError as exc:
+        return job()
+    except SystemExit:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - the CLI's last line of defence
+        code, message = _classify(exc)
+        _close(progress)
+        _run_cleanup(cleanup)
+        cleanup = ()
+        if debug:
+            traceback.print_exception(type(exc), exc, exc.__traceback__)
+        if message is None:
+            _config_problems(exc)
+        else:
+            click.echo(message, err=True)
+        sys.exit(code)
+    finally:
+        _close(progress)
+        _run_cleanup(cleanup)
+
+
+def _run_cleanup(cleanup):
+    for fn in cleanup:
+        try:
+            fn()
+        except Exception:  # noqa: BLE001 - cleanup after a failure must not mask it
+            pass
+
+
+def _close(progress):
+    if progress is not None:
         progress.close()
-        _config_problems(exc)
-        sys.exit(EXIT_USAGE)
-    except IvdcBenchError as exc:
-        progress.close()
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(EXIT_INTERNAL)
-    except Exception:  # noqa: BLE001 - the CLI's last line of defence maps to exit 3
-        progress.close()
-        traceback.print_exc()
-        click.echo("internal error: please report it with the traceback above", err=True)
-        sys.exit(EXIT_INTERNAL)
-    progress.close()
-    return out
+
+
+def _debug_option(fn):
+    return click.option("--debug", is_flag=True, help="Print the traceback of a failure (for a bug report).")(fn)
 
 
 class _Progress:
@@ -80,16 +165,20 @@ class _Progress:
             if not self.tty:
                 click.echo(f"  {name}: running", err=True)
         if self.tty:
-            click.echo(f"\r  {name}: {100 * fraction:5.1f} %  ({time.perf_counter() - self.t0:6.1f} s)", err=True, nl=False)
+            click.echo(f"\r  {name}: {100 * fraction:5.1f} %  ({time.perf_counter() - self.t0:6.1f} s)", err=True,
+                       nl=False)
 
     def close(self):
         if not self.quiet and self.tty and self.current is not None:
             click.echo("", err=True)
+        self.current = None
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ivdc-bench")
-def cli():
+@click.option("--debug", is_flag=True, help="Print the traceback of a failure (also an option of every command).")
+@click.pass_context
+def cli(ctx, debug):
     """ivdc-bench: FMVSS 126 / UN R140 homologation bench for integrated vehicle dynamics
     control (active front steering + differential-braking yaw-moment control).
 
@@ -102,7 +191,10 @@ def cli():
     Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
     FAIL on a procedure that is not the regulation's; the verdict line names every reason).
+    A failure is one line on stderr (--debug adds the traceback); Ctrl-C exits 130
+    (SIGTERM 143), leaving partial results marked interrupted.
     """
+    ctx.obj = {"debug": debug}
 
 
 @cli.command()
@@ -120,39 +212,33 @@ def cli():
               show_default=True, help="Run locally, or on a Dask distributed cluster.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Dask scheduler address (with --executor dask; default: a LocalCluster on this machine).")
-def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler):
+@click.option("--allow-outside", is_flag=True,
+              help="Let `extends:` read files outside the config's own folder and the shipped configs/.")
+@_debug_option
+def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler, allow_outside, debug):
     """Run every procedure of CONFIG and write results, tables and the report.
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
     code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant.
     """
-    from .bench import run_bench
-    from .config import load_config
-
-    try:
-        loaded = load_config(config, overrides)
-    except ConfigError as exc:
-        _config_problems(exc)
-        sys.exit(EXIT_USAGE)
-    run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
-                         else Path("reports") / Path(config).stem)
     progress = _Progress(quiet)
-    if not quiet:
-        click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
-    from .sim.executor import make_executor
+    executors = []
 
-    try:
-        executor = make_executor(executor_kind, jobs, scheduler)
-    except ImportError as exc:
-        click.echo(f"error: --executor {executor_kind} needs a package that is not installed ({exc}); "
-                   "install it with: pip install \".[dask]\"", err=True)
-        sys.exit(EXIT_USAGE)
-    try:
-        summary = _guarded(progress, lambda: run_bench(loaded, run_dir, progress=progress,
-                                                       render_report=not no_report, executor=executor))
-    finally:
-        executor.close()
+    def job():
+        from .bench import run_bench
+        from .config import load_config
+
+        loaded = load_config(config, overrides, allow_outside=allow_outside)
+        run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
+                             else Path("reports") / Path(config).stem)
+        if not quiet:
+            click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
+        executors.append(_start_executor(executor_kind, jobs, scheduler))
+        return run_dir, run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
+                                  executor=executors[0])
+
+    run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     v = summary["verdict"]
     click.echo(v["text"])
     if not quiet:
@@ -164,35 +250,51 @@ def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kin
 @click.argument("run_dir", type=click.Path(file_okay=False, path_type=Path))
 @click.option("-o", "--output", "output", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Report file (default: RUN_DIR/report.html).")
-def report(run_dir, output):
-    """Render the HTML report of RUN_DIR from the results on disk alone."""
-    try:
+@_debug_option
+def report(run_dir, output, debug):
+    """Render the HTML report of RUN_DIR from the results on disk alone.
+
+    RUN_DIR must hold a complete run (manifest status complete, a readable summary); an
+    interrupted, failed or damaged folder is refused with the file and the reason (exit 2).
+    """
+    def job():
         from .report.render import write_report
 
-        path = write_report(run_dir, output)
-    except ResultsError as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(EXIT_USAGE)
-    except Exception:  # noqa: BLE001
-        traceback.print_exc()
-        sys.exit(EXIT_INTERNAL)
-    click.echo(str(path))
+        return write_report(run_dir, output)
+
+    click.echo(str(_guarded(job, debug)))
 
 
 @cli.command()
 @click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a config key (repeatable).")
-def validate(config, overrides):
-    """Check CONFIG (and every file it extends) against the schema; list every problem."""
-    from .config import load_config
+@click.option("--kind", type=click.Choice(["bench", "vehicle", "controller"]), default=None,
+              help="What CONFIG is (default: detected from its keys): a bench config, or a vehicle or "
+                   "controller file alone.")
+@click.option("--allow-outside", is_flag=True,
+              help="Let `extends:` read files outside the config's own folder and the shipped configs/.")
+@_debug_option
+def validate(config, overrides, kind, allow_outside, debug):
+    """Check CONFIG (and every file it extends) against the schema; list every problem.
 
-    try:
-        loaded = load_config(config, overrides)
-    except ConfigError as exc:
-        _config_problems(exc)
-        sys.exit(EXIT_USAGE)
-    click.echo(f"{config}: valid ({len(loaded.files)} file{'s' if len(loaded.files) != 1 else ''}: "
-               + ", ".join(str(f) for f in loaded.files) + ")")
+    CONFIG is a bench config, or a vehicle or controller file alone (told by its keys or
+    --kind). A bench config is checked exactly as `run` checks it, including the bound on the
+    work and memory it asks for.
+    """
+    def job():
+        from .config import load_config, load_part, part_kind
+
+        what = kind or part_kind(config)
+        if what == "bench":
+            loaded = load_config(config, overrides, allow_outside=allow_outside)
+        else:
+            loaded = load_part(config, what, overrides, allow_outside=allow_outside)
+        return what, loaded
+
+    what, loaded = _guarded(job, debug)
+    n = len(loaded.files)
+    click.echo(f"{config}: valid{'' if what == 'bench' else ' ' + what + ' file'} "
+               f"({n} file{'s' if n != 1 else ''}: " + ", ".join(str(f) for f in loaded.files) + ")")
 
 
 @cli.command()
@@ -214,7 +316,8 @@ def validate(config, overrides):
 @click.option("--no-gate", is_flag=True, help="Exit 0 on a completed evaluation even if the vehicle fails.")
 @click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
 @click.option("-q", "--quiet", is_flag=True, help="Only the verdict line.")
-def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no_gate, no_report, quiet):
+@_debug_option
+def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no_gate, no_report, quiet, debug):
     """Judge measured SIS and SwD runs from DATA files (CSV, ASAM MDF 3/4, the bench's time series).
 
     Each file's kind (SIS or SwD), direction and amplitude are inferred from the handwheel signal
@@ -229,8 +332,8 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     progress = _Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: evaluate {len(data)} input(s) ({regulation}) -> {run_dir}", err=True)
-    summary = _guarded(progress, lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
-                                                        a_deg=a_deg, render_report=not no_report))
+    summary = _guarded(lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
+                                             a_deg=a_deg, render_report=not no_report), debug, progress)
     if not quiet:
         for e in summary["files"]:
             mark = "ok " if e["status"] == STATUS_JUDGED else "!! "
@@ -244,8 +347,39 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     sys.exit(verdict_exit_code(v, no_gate))
 
 
+def _start_executor(kind, jobs, scheduler):
+    """The executor of ``--executor``/``--jobs``/``--scheduler``; a missing package or a scheduler
+    that does not answer is a usage error (exit 2)."""
+    from .sim.executor import make_executor
+
+    if scheduler and kind != "dask":
+        raise click.UsageError("--scheduler needs --executor dask")
+    try:
+        return make_executor(kind, jobs, scheduler)
+    except ImportError as exc:
+        raise ResultsError(f"--executor {kind} needs a package that is not installed ({_one_line(exc)}); "
+                           "install it with: pip install \".[dask]\"") from None
+    except (OSError, TimeoutError, ValueError) as exc:
+        why = _one_line(exc) or type(exc).__name__
+        raise ResultsError(f"--scheduler {scheduler}: cannot connect ({why})") from None
+
+
 def main():
-    cli(prog_name="ivdc-bench")
+    """The console entry point: a signal or Ctrl-C outside a command still exits 128 + signal."""
+    _install_signal_handlers()
+    try:
+        code = cli.main(prog_name="ivdc-bench", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED if signum == signal.SIGINT else 128 + int(signum))
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

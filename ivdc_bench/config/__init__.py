@@ -6,7 +6,7 @@
 0.5
 """
 
-from ivdc_bench.config.loader import LoadedConfig, load_config
+from ivdc_bench.config.loader import LoadedConfig, load_config, load_part, part_kind
 from ivdc_bench.config.schema import BenchConfig, OutputConfig, RoadConfig, SimulationConfig
 from ivdc_bench.config.schema_controller import (
     AfsConfig,
@@ -24,6 +24,8 @@ from ivdc_bench.config.schema_vehicle import BrakeConfig, PowertrainConfig, Tire
 
 __all__ = [
     "load_config",
+    "load_part",
+    "part_kind",
     "LoadedConfig",
     "BenchConfig",
     "VehicleConfig",

@@ -1,0 +1,167 @@
+"""Physical ranges of every numeric key, and the bound on the work and memory a config asks for.
+
+The schema (``schema_*.py``) states what makes a value meaningless (``gt=0``, cross-field rules);
+this module states what no car, no test track and no machine running the bench can do. Both are
+checked by :func:`ivdc_bench.config.loader.load_config`, so ``validate`` refuses exactly what
+``run`` would refuse.
+
+* :data:`RANGES` -- a range per key name (the unit is in the name: ``_kph``, ``_deg``, ``_s``,
+  ``_kg`` ...), with a few keys of their own (the time step, the output rate the S7.11 filters
+  need, the run counts). A number under a name no rule names is only bounded by
+  :data:`ANY_NUMBER_LIMIT`.
+* :func:`work_estimate` -- run-steps and recorded bytes of the whole config (SIS, SwD series, DLC,
+  studies, robustness); :data:`MAX_RUN_STEPS` and :data:`MAX_RECORDED_BYTES` bound them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterator
+
+#: |x| of a number under a key no rule names (a gain, a shape factor).
+ANY_NUMBER_LIMIT = 1e9
+
+#: (lowest, highest) by exact dotted key (list indices removed), checked first.
+EXACT = {
+    "simulation.dt_s": (1e-5, 0.01),
+    "simulation.controller_period_s": (1e-5, 0.1),
+    # S7.11: the 12-pole phaseless filters and the zeroing need at least 50 Hz (regulation.rules).
+    "simulation.output_rate_hz": (50.0, 10_000.0),
+    "procedures.sis.runs_per_direction": (1, 20),
+    "procedures.robustness.sis_runs_per_direction": (1, 20),
+    "procedures.robustness.worst": (1, 1000),
+    "vehicle.steering_ratio": (1.0, 100.0),
+    "controller.model.steering_ratio": (1.0, 100.0),
+}
+
+#: (key-name suffix, lowest, highest, what): the first suffix that matches wins (longest first).
+SUFFIXES = [
+    ("_deg_per_kn", -10.0, 10.0, "a compliance steer"),
+    ("_deg_per_deg", -10.0, 10.0, "a roll steer"),
+    ("_nms_per_rad", -1e8, 1e8, "a damping"),
+    ("_nm_per_rad", -1e8, 1e8, "a stiffness"),
+    ("_n_per_rad", -1e8, 1e8, "a stiffness"),
+    ("_n_per_mps", -1e8, 1e8, "a gain"),
+    ("_deg_s", -3600.0, 3600.0, "an angular rate (10 turns a second)"),
+    ("_kgm2", -1e6, 1e6, "an inertia"),
+    ("_fraction", 0.0, 1.0, "a fraction"),
+    ("_kph", -300.0, 300.0, "a speed"),
+    ("_deg", -1080.0, 1080.0, "an angle (three handwheel turns)"),
+    ("_hz", -20.0, 20.0, "a steering frequency"),
+    ("_kg", -40_000.0, 40_000.0, "a mass"),
+    ("_nm", -1e6, 1e6, "a torque"),
+    ("_w", -5e6, 5e6, "a power"),
+    ("_g", -2.0, 2.0, "a lateral acceleration"),
+    ("_m", -50.0, 50.0, "a length"),
+    ("_n", -1e6, 1e6, "a force"),
+    ("_s", -600.0, 600.0, "a duration"),
+    ("mu", -1.5, 1.5, "a friction coefficient"),
+]
+
+#: Largest total of simulated run-steps (runs x steps) of one config: about an hour on one core.
+MAX_RUN_STEPS = 2e9
+#: Largest recorded time series of one config in memory and on disk [bytes] (runs x samples x signals).
+MAX_RECORDED_BYTES = 4 * 2**30
+#: A for the SwD series count when A is not known before the SIS runs [deg] (a small A: a long series).
+ASSUMED_SMALL_A_DEG = 10.0
+
+
+def _rule(path: str):
+    """(lowest, highest, what) of the dotted key ``path`` (list indices removed)."""
+    if path in EXACT:
+        lo, hi = EXACT[path]
+        return lo, hi, None
+    name = path.rsplit(".", 1)[-1]
+    for suffix, lo, hi, what in SUFFIXES:
+        if name.endswith(suffix):
+            return lo, hi, what
+    return -ANY_NUMBER_LIMIT, ANY_NUMBER_LIMIT, None
+
+
+def _leaves(value, keypath=()) -> Iterator[tuple[tuple, object]]:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _leaves(v, keypath + (k,))
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            yield from _leaves(v, keypath + (i,))
+    else:
+        yield keypath, value
+
+
+def _name(keypath) -> str:
+    return ".".join(str(p) for p in keypath if not isinstance(p, int))
+
+
+def range_problems(dumped: dict) -> list[tuple[tuple, str]]:
+    """``(key path, message)`` for every number of ``dumped`` (a validated config's
+    ``model_dump()``) outside its physical range."""
+    out = []
+    for keypath, value in _leaves(dumped):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        lo, hi, what = _rule(_name(keypath))
+        if not (lo <= value <= hi):
+            span = f"[{lo:g}, {hi:g}]" if lo > -hi else f"within +/- {hi:g}"
+            kind = f" ({what})" if what else ""
+            out.append((keypath, f"must be {span}{kind} (got {value:g})"))
+    return out
+
+
+def _swd_duration(c) -> float:
+    return c.settle_s + 1.0 / c.frequency_hz + c.dwell_s + c.post_steer_s
+
+
+def work_estimate(cfg) -> tuple[float, float, dict]:
+    """``(run_steps, recorded_bytes, runs by procedure)`` of a validated :class:`BenchConfig`."""
+    from ..sim.signals import SIGNALS
+
+    sim = cfg.simulation
+    p = cfg.procedures
+    runs: dict[str, tuple[int, float]] = {}   # procedure -> (runs, simulated seconds each)
+    sis_runs = 0
+    if p.sis is not None and p.sis.enabled:
+        sis_runs = 2 * p.sis.runs_per_direction
+        runs["sis"] = (sis_runs, p.sis.settle_s + p.sis.ramp_duration_s)
+    swd_amps = 0
+    if p.swd is not None and p.swd.enabled:
+        if p.swd.fixed_amplitudes_deg:
+            swd_amps = len(p.swd.fixed_amplitudes_deg)
+        else:
+            a = p.swd.amplitude_deg or ASSUMED_SMALL_A_DEG
+            swd_amps = max(1, int(math.floor((300.0 / a - 1.5) / 0.5)) + 1)
+        n = swd_amps * len(p.swd.directions) * len(p.swd.vehicles)
+        runs["swd"] = (n, _swd_duration(p.swd))
+    if p.dlc is not None and p.dlc.enabled:
+        runs["dlc"] = (len(p.dlc.cases), p.dlc.end_s)
+    st = p.studies
+    if st is not None:
+        for key in type(st).model_fields:
+            study = getattr(st, key)
+            if study is None or not getattr(study, "enabled", True):
+                continue
+            cases = getattr(study, "cases", None) or getattr(study, "weights_yaw", None) or (0, 0, 0, 0)
+            duration = getattr(study, "duration_s", None) or getattr(study, "end_s", None) or 10.0
+            runs[f"study {key}"] = (len(cases), float(duration))
+    rob = p.robustness
+    if rob is not None and rob.enabled and p.swd is not None:
+        per_sample = 2 * rob.sis_runs_per_direction + swd_amps * len(rob.directions)
+        runs["robustness"] = (rob.samples * per_sample, _swd_duration(p.swd))
+    steps = sum(n * t / sim.dt_s for n, t in runs.values())
+    recorded = sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in runs.values())
+    return steps, recorded, runs
+
+
+def work_problems(cfg) -> list[tuple[tuple, str]]:
+    """A problem when the config asks for more run-steps or recorded bytes than the bounds."""
+    steps, recorded, runs = work_estimate(cfg)
+    what = ", ".join(f"{k} {n} x {t:g} s" for k, (n, t) in runs.items())
+    out = []
+    if steps > MAX_RUN_STEPS:
+        out.append((("simulation", "dt_s"), f"the config asks for {steps:.3g} simulated steps ({what} at dt "
+                                            f"{cfg.simulation.dt_s:g} s), more than the bound {MAX_RUN_STEPS:.0e}"))
+    if recorded > MAX_RECORDED_BYTES:
+        out.append((("simulation", "output_rate_hz"),
+                    f"the config asks for {recorded / 2**30:.3g} GiB of recorded signals ({what} at "
+                    f"{cfg.simulation.output_rate_hz:g} Hz), more than the bound {MAX_RECORDED_BYTES / 2**30:g} GiB"))
+    return out
