@@ -32,7 +32,7 @@ from .procedures.robustness import run_robustness
 from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
-from .provenance import Manifest
+from .provenance import Manifest, run_provenance
 from .regulation import compliance
 from .regulation.rules import regulation_rules
 from .sim.executor import SerialExecutor
@@ -121,10 +121,12 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         "controller_period_s": cfg.simulation.controller_period_s,
         "output_rate_hz": cfg.simulation.output_rate_hz,
         "executor": executor.name, "jobs": executor.jobs, "kernels": "python (IVDC_NO_JIT)" if _jit.NO_JIT else "numba",
+        **run_provenance(cfg.model_dump(mode="json")),
     })
     ctx = context_from_config(cfg, executor=executor)
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
-               "controller": _controller_summary(cfg), "model_card": model_card(cfg),
+               "controller": _controller_summary(cfg), "test_conditions": run_conditions(cfg),
+               "model_card": model_card(cfg),
                "tables": {}, "notes": []}
 
     def step(name, fn):
@@ -224,4 +226,28 @@ def _controller_summary(cfg) -> dict:
             "afs_max_rate_deg_s": c.afs.max_rate_deg_s, "sign_function": c.sign_function,
             "sign_function_b": c.sign_function_b, "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s,
             "max_brake_torque_nm": c.dyc.max_brake_torque_nm, "rho_chi": list(c.rho.chi),
-            "rho": list(c.rho.rho), "target_side_slip": c.target_side_slip}
+            "rho": list(c.rho.rho), "target_side_slip": c.target_side_slip,
+            "wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
+            "afs_deadband_deg_s": c.afs.deadband_deg_s, "afs_anti_windup": c.afs.anti_windup,
+            "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s, "afs_residual": c.dyc.afs_residual}
+
+
+def run_conditions(cfg) -> dict:
+    """The conditions a verdict holds for, shown at the top of the report: speeds, road, mass and
+    load, gain set, actuator authority and the controller variant."""
+    procs, v, c = cfg.procedures, cfg.vehicle, cfg.controller
+    sis = procs.sis if procs.sis is not None and procs.sis.enabled else None
+    swd = procs.swd if procs.swd is not None and procs.swd.enabled else None
+    return {
+        "sis_speed_kph": None if sis is None else sis.speed_kph,
+        "sis_runs_per_direction": None if sis is None else sis.runs_per_direction,
+        "swd_speed_kph": None if swd is None else swd.speed_kph,
+        "swd_longitudinal": None if swd is None else swd.longitudinal,
+        "swd_directions": None if swd is None else list(swd.directions),
+        "road_mu": cfg.road.mu, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
+        "controller": "off" if not c.enabled else c.mode, "gain_set": c.gains.name,
+        "afs_max_angle_deg": c.afs.max_angle_deg, "afs_max_rate_deg_s": c.afs.max_rate_deg_s,
+        "variant": {"wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
+                    "deadband_deg_s": c.afs.deadband_deg_s, "anti_windup": c.afs.anti_windup,
+                    "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s, "afs_residual": c.dyc.afs_residual},
+    }

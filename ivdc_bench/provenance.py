@@ -10,8 +10,14 @@ every procedure and at the end. Times are UTC ISO 8601 to the second; wall times
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
 import importlib
+import json
+import os
 import platform
+import shlex
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -19,6 +25,11 @@ from . import __version__, results
 
 #: Packages whose versions every manifest lists (always installed with ivdc-bench).
 CORE_PACKAGES = ("numpy", "scipy", "pandas")
+#: Further packages that touch the numbers (compiled kernels, figures, config validation): listed,
+#: None when not installed.
+NUMERIC_PACKAGES = ("numba", "llvmlite", "matplotlib", "pydantic")
+#: The integrator of :mod:`ivdc_bench.sim.loop` (its docstring, item 6).
+INTEGRATOR = "Adams-Bashforth 2 body / linearly implicit Euler wheels"
 
 
 def utc_now() -> str:
@@ -33,12 +44,66 @@ def versions(optional: tuple[str, ...] = ()) -> dict:
     for name in CORE_PACKAGES:
         out[name] = importlib.import_module(name).__version__
     out["platform"] = platform.platform()
-    for name in optional:
+    for name in (*NUMERIC_PACKAGES, *optional):
         try:
             out[name] = importlib.import_module(name).__version__
         except ImportError:
             out[name] = None
     return out
+
+
+def source_revision() -> str:
+    """``git rev-parse HEAD`` of the repository the package was loaded from (``+dirty`` when its
+    tracked files differ), else "unknown" (an installed wheel, no git)."""
+    repo = Path(__file__).resolve().parents[1]
+    if not (repo / ".git").exists():
+        return "unknown"
+    try:
+        rev = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True,
+                             timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (rev + ("+dirty" if dirty else "")) if rev else "unknown"
+
+
+def machine() -> dict:
+    """The machine: architecture, processor, cores, OS."""
+    return {"machine": platform.machine(), "processor": platform.processor() or None,
+            "cpu_count": os.cpu_count(), "system": platform.system(), "release": platform.release()}
+
+
+def config_sha256(config: dict) -> str:
+    """SHA-256 of a resolved config as canonical JSON (sorted keys, no whitespace)."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def invocation() -> dict:
+    """The command line of this process and, under the ``ivdc-bench`` click command, its command
+    path, parameters and every ``--set`` override (as given, in order)."""
+    out = {"argv": " ".join(shlex.quote(a) for a in sys.argv), "command": None, "overrides": [], "options": {}}
+    try:
+        import click
+
+        ctx = click.get_current_context(silent=True)
+    except ImportError:
+        ctx = None
+    if ctx is not None:
+        out["command"] = ctx.command_path
+        out["options"] = {k: (list(map(str, v)) if isinstance(v, (list, tuple)) else
+                              (v if v is None or isinstance(v, (bool, int, float)) else str(v)))
+                          for k, v in ctx.params.items()}
+        out["overrides"] = [str(o) for o in ctx.params.get("overrides", ()) or ()]
+    return out
+
+
+def run_provenance(config_full: dict) -> dict:
+    """The provenance fields of a manifest: the invocation, the resolved config (defaults filled
+    in) and its SHA-256, the source revision, the machine and the integrator."""
+    return {"invocation": invocation(), "config_resolved": config_full, "config_sha256": config_sha256(config_full),
+            "source_revision": source_revision(), "machine": machine(), "integrator": INTEGRATOR}
 
 
 class Manifest:

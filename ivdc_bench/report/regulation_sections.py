@@ -14,17 +14,42 @@ from . import sis_figures, swd_figures
 from .building import DASH, Cell, fail_row, field, fmt, make_table, outcome_cell, pass_cell, read_series
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
 
+#: Banner label of each verdict state.
+_LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED"}
+
+
+def _state(v: dict) -> str:
+    if v.get("state") in _LABELS:
+        return v["state"]
+    gated, passed = bool(v.get("gated")), v.get("passed")
+    return "not-gated" if not gated or passed is None else ("pass" if passed else "fail")
+
+
+def _conditions(tc: dict) -> list:
+    """The test-conditions block: (item, value) rows."""
+    if not tc:
+        return []
+    var = tc.get("variant") or {}
+    return [
+        ("SIS", DASH if tc.get("sis_speed_kph") is None else
+         f"{fmt(tc['sis_speed_kph'])} km/h, {tc.get('sis_runs_per_direction')} run(s) per direction"),
+        ("SwD", DASH if tc.get("swd_speed_kph") is None else
+         f"{fmt(tc['swd_speed_kph'])} km/h, {tc.get('swd_longitudinal')}, "
+         f"series {', '.join(tc.get('swd_directions') or [])}"),
+        ("road", f"mu {fmt(tc.get('road_mu'))}"),
+        ("mass and load", f"test mass {fmt(tc.get('mass_kg'))} kg, GVWR {fmt(tc.get('gvwr_kg'))} kg"),
+        ("controller", f"{tc.get('controller')}; gain set {tc.get('gain_set')}"),
+        ("actuator authority", f"AFS max angle {fmt(tc.get('afs_max_angle_deg'))} deg, "
+                               f"max rate {fmt(tc.get('afs_max_rate_deg_s'))} deg/s"),
+        ("controller variant", ", ".join(f"{k} {v}" for k, v in var.items()) or DASH),
+    ]
+
 
 def verdict_section(summary: dict) -> dict:
     v = summary.get("verdict") or {}
     gated = bool(v.get("gated"))
-    passed = v.get("passed")
-    if gated and passed is True:
-        state, label = "pass", "PASS"
-    elif gated and passed is False:
-        state, label = "fail", "FAIL"
-    else:
-        state, label = "not-gated", "NOT GATED"
+    state = _state(v)
+    label = _LABELS[state]
     c = summary.get("controller") or {}
     baseline = None
     swd = summary.get("swd") or {}
@@ -40,6 +65,9 @@ def verdict_section(summary: dict) -> dict:
         "afs_angle": fmt(c.get("afs_max_angle_deg")), "afs_rate": fmt(c.get("afs_max_rate_deg_s")),
         "weights": f"w_yaw {fmt(c.get('weight_yaw'))}, w_side_slip {fmt(c.get('weight_side_slip'))}",
         "dyc_threshold": fmt(c.get("dyc_threshold_deg_s")), "max_brake": fmt(c.get("max_brake_torque_nm")),
+        "reasons": [r.get("text", "") for r in v.get("reasons") or []],
+        "assumptions": list(v.get("assumptions") or []), "scope": v.get("scope"),
+        "conditions": _conditions(summary.get("test_conditions") or {}),
     }
 
 

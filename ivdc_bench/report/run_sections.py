@@ -54,10 +54,19 @@ def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name
     """The run's facts, versions, resolved config and the files of ``run_dir`` but the report."""
     run = summary.get("run") or {}
     versions = manifest.get("versions") or run.get("versions") or {}
-    config_yaml = yaml.safe_dump(manifest.get("config") or {}, sort_keys=False, allow_unicode=True, width=110)
+    config_yaml = yaml.safe_dump(manifest.get("config_resolved") or manifest.get("config") or {}, sort_keys=False,
+                                 allow_unicode=True, width=110)
     procs = manifest.get("procedures") or {}
+    inv = manifest.get("invocation") or {}
+    mach = manifest.get("machine") or {}
     info = [
+        ("command line", inv.get("argv")), ("command", inv.get("command")),
+        ("overrides (--set)", "; ".join(inv.get("overrides") or []) or "none"),
         ("config", manifest.get("config_source")), ("config files", ", ".join(manifest.get("config_files") or [])),
+        ("config SHA-256", manifest.get("config_sha256")),
+        ("source revision", manifest.get("source_revision")),
+        ("machine", ", ".join(f"{k} {v}" for k, v in mach.items() if v is not None) or None),
+        ("integrator", manifest.get("integrator")),
         ("time step [s]", manifest.get("dt_s", run.get("dt_s"))),
         ("controller period [s]", manifest.get("controller_period_s")),
         ("output rate [Hz]", manifest.get("output_rate_hz")),
@@ -69,5 +78,6 @@ def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name
                        id="table-run")
     ver_table = make_table("Versions", [("component", lambda r: r[0]), ("version", lambda r: r[1])],
                        list(versions.items()), cls="data kv", id="table-versions")
-    return {"config_yaml": config_yaml, "run_table": run_table, "versions_table": ver_table,
+    return {"config_yaml": config_yaml, "overrides": list(inv.get("overrides") or []), "run_table": run_table,
+            "versions_table": ver_table,
             "files": _files(run_dir, report_name), "run_dir": str(run_dir if shown_as is None else shown_as)}
