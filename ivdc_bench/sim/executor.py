@@ -14,11 +14,19 @@ batch, settings) and returns :class:`ivdc_bench.sim.response.Response` objects.
 
 Failure policy: a run that diverges or spins is a result inside its Response; an exception in
 a chunk (a bug, not a physical outcome) is raised after the other chunks finish.
+
+Lifecycle: pool workers die with their parent -- each sets the parent-death signal (SIGKILL,
+``prctl(PR_SET_PDEATHSIG)`` on Linux) when it starts and ignores Ctrl-C, which the parent
+handles; :meth:`LocalExecutor.close` terminates the workers at once when the parent unwinds
+from an interrupt or an error (the CLI turns SIGTERM into one). A LocalCluster binds loopback
+only and starts no dashboard unless ``dashboard=True``.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable, NamedTuple, Optional, Sequence
 
@@ -105,6 +113,25 @@ def chunk_indices(n_runs: int, n_chunks: int):
     return [c for c in np.array_split(np.arange(n_runs), max(1, min(n_chunks, n_runs))) if c.size]
 
 
+#: prctl option of Linux: the signal a process gets when its parent dies.
+PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent_pid: int):
+    """Pool worker start: die with the parent (SIGKILL on its death, Linux), leave Ctrl-C to it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:   # the parent died before prctl took effect
+        os._exit(1)
+
+
 #: Below this many items :meth:`map` runs in the calling process.
 MIN_PARALLEL_ITEMS = 16
 
@@ -172,7 +199,8 @@ class LocalExecutor(_ChunkingExecutor):
 
     def _ensure_pool(self):
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs)
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_init,
+                                             initargs=(os.getpid(),))
         return self._pool
 
     def map(self, fn, items):
@@ -203,9 +231,23 @@ class LocalExecutor(_ChunkingExecutor):
         return self._assemble(tasks, plan, results)
 
     def close(self):
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        """Shut the pool down; after an interrupt or an error (an exception is being handled)
+        its workers are terminated instead of finishing their chunks."""
+        if self._pool is None:
+            return
+        pool, self._pool = self._pool, None
+        if sys.exc_info()[0] is None:
+            pool.shutdown()
+            return
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            if proc.is_alive():
+                proc.terminate()
+        for proc in processes:
+            proc.join(timeout=2.0)
+            if proc.is_alive():
+                proc.kill()
 
 
 class DaskExecutor(_ChunkingExecutor):
@@ -215,16 +257,22 @@ class DaskExecutor(_ChunkingExecutor):
     #: The function each chunk runs on a worker (a module-level, picklable callable).
     task_fn = staticmethod(run_task)
 
-    def __init__(self, scheduler: Optional[str] = None, jobs: Optional[int] = None, retries: int = 3):
+    #: Seconds to wait for a scheduler given by address.
+    connect_timeout_s = 10
+
+    def __init__(self, scheduler: Optional[str] = None, jobs: Optional[int] = None, retries: int = 3,
+                 dashboard: bool = False):
         from dask.distributed import Client, LocalCluster
 
         self._cluster = None
         if scheduler:
-            self.client = Client(scheduler)
+            if "://" not in scheduler and ":" not in scheduler:
+                raise ValueError(f"not a scheduler address (expected tcp://HOST:PORT): {scheduler!r}")
+            self.client = Client(scheduler, timeout=self.connect_timeout_s)
         else:
             n = max(1, jobs or os.cpu_count() or 1)
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         host="127.0.0.1", dashboard_address=None)
+                                         host="127.0.0.1", dashboard_address="127.0.0.1:0" if dashboard else None)
             self.client = Client(self._cluster)
         workers = len(self.client.scheduler_info().get("workers", {})) or 1
         self.jobs = max(1, jobs or workers)
