@@ -23,6 +23,7 @@ from typing import Callable, Optional
 import pandas as pd
 
 from . import _jit, results
+from .calibration import calibration_rows, characterize, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
 from .model_card import model_card
@@ -141,6 +142,13 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         _write_procedure(run_dir, executor, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
         a_deg = sis["a_deg"]
+        # The plant's characterization with the controller off: the calibration's evidence.
+        char = step("characterization", lambda p: characterize(ctx, cfg))
+        summary["characterization"] = char
+        summary["tables"]["calibration"] = calibration_rows(char)
+        results.write_table(run_dir, "calibration", summary["tables"]["calibration"])
+        if char["circle"] is not None:
+            results.write_table(run_dir, "circle_test", char["circle"]["points"])
     a_missing = None
     if swd_cfg is not None and a_deg is None and swd_cfg.amplitude_deg is None:
         a_missing = summary["sis"]["reason"]
@@ -172,6 +180,8 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     summary["verdict"] = (verdict(summary, swd_cfg, cfg) if a_missing is None
                           else a_not_reached_verdict(a_missing, swd_cfg))
     summary["calibration"] = calibration_checks(summary)
+    summary["tables"]["validation"] = validation_rows(summary)
+    results.write_table(run_dir, "validation", summary["tables"]["validation"])
     results.finish(run_dir, manifest.close(), summary)
     return summary
 

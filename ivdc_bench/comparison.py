@@ -154,6 +154,6 @@ def calibration_checks(summary: dict) -> list[dict]:
                         "ours": f"{last['amplitude_deg']:.1f} deg: ratio {ratio:.1f} %, {last['outcome']}",
                         "holds": (last.get("pass_ratio_1") is False)})
     out.append({"check": "steady-state steering ratio about 18.4 (Table 3.3)", "thesis": "18.1-18.7, mean 18.4",
-                "ours": "18.40 by construction: no steering compliance or kinematics is modelled",
+                "ours": "18.40 by construction: the kinematic ratio (compliance steer acts at the tires)",
                 "holds": True})
     return out

@@ -26,8 +26,22 @@ def model_card_section(summary: dict):
         [("check", field("check")), ("ours", field("ours")), ("thesis", field("thesis")),
          ("result", lambda r: holds_cell(r.get("holds")))],
         summary.get("calibration", []), id="table-calibration")
+    tables = summary.get("tables", {})
+    targets = make_table(
+        "Calibration: the targets tuned on (the thesis's characterization, controller off)",
+        [("target", field("target")), ("thesis", lambda r: Cell(fmt(r.get("thesis"), 4), "num")),
+         ("ours", lambda r: Cell(fmt(r.get("ours"), 4), "num")), ("tolerance", field("tolerance")),
+         ("result", lambda r: holds_cell(r.get("met")))],
+        tables.get("calibration", []), id="table-calibration-targets")
+    validation = make_table(
+        "Validation: the thesis's results, never tuned on (this run's controller and AFS authority)",
+        [("claim", field("claim")), ("thesis", lambda r: Cell(fmt(r.get("thesis"), 4), "num")),
+         ("ours", lambda r: Cell(fmt(r.get("ours"), 4), "num")), ("tolerance", field("tolerance")),
+         ("result", lambda r: holds_cell(r.get("met")))],
+        tables.get("validation", []), id="table-validation")
     return {"vehicle_name": card.get("vehicle_name"), "params": params, "notes": card.get("notes", []),
-            "calibration": calib}
+            "calibration": calib, "targets": targets if tables.get("calibration") else None,
+            "validation": validation if tables.get("validation") else None}
 
 
 def _files(run_dir: Path, report_name: str) -> list:
