@@ -44,9 +44,12 @@ from ..units import DEG
 from .classify import NotInSeries, check_signs, classify_run, direction_name, match_series
 from .judge import judge_sis_run, judge_swd_run
 from .mapping import LogMapping, load_mapping
+from .plausibility import ImplausibleData, check_alive
 from .readers import LOG_SUFFIXES, LogDataError, expand_inputs, read_log
 
 STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
+#: A file whose channels no car could have produced (:mod:`ivdc_bench.measured.plausibility`): never judged.
+STATUS_IMPLAUSIBLE = "implausible"
 DEFAULT_OUT_DIR = Path("reports") / "measured"
 
 
@@ -209,6 +212,7 @@ def _read_files(files, mapping, progress):
         try:
             run = read_log(path, mapping)
             e["format"] = run.format
+            check_alive(run)
             spec = mapping.run_spec(path) if mapping is not None else None
             cls = classify_run(run, spec)
             e.update(kind=cls.kind, kind_source=cls.source, direction=direction_name(cls.direction),
@@ -218,8 +222,14 @@ def _read_files(files, mapping, progress):
         except LogDataError as exc:
             e["message"] = exc.problem
             continue
+        except ImplausibleData as exc:
+            e.update(status=STATUS_IMPLAUSIBLE, message=f"implausible: {exc}")
+            continue
         except DataError as exc:
             e["message"] = str(exc)
+            continue
+        except Exception as exc:  # noqa: BLE001 - one file's failure never stops the others
+            e["message"] = f"cannot be evaluated: {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
             continue
         e["run_id"] = _run_id(path, taken)
         runs[e["file"]] = (run, cls)
@@ -230,7 +240,11 @@ def _read_files(files, mapping, progress):
 
 def _not_evaluable(e, kind, exc, cls):
     hint = "".join(f" ({n})" for n in cls.notes)
-    e.update(status=STATUS_ERROR, message=f"{kind} not evaluable: {exc}{hint}", run_id=None)
+    if isinstance(exc, ImplausibleData):
+        e.update(status=STATUS_IMPLAUSIBLE, message=f"implausible: {exc}", run_id=None)
+        return
+    what = str(exc) if isinstance(exc, DataError) else f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    e.update(status=STATUS_ERROR, message=f"{kind} not evaluable: {what}{hint}", run_id=None)
 
 
 def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
@@ -243,7 +257,7 @@ def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
         run, cls = runs[e["file"]]
         try:
             reg, typed, ts = judge_sis_run(run, cls, fit_window_g)
-        except DataError as exc:
+        except Exception as exc:  # noqa: BLE001 - DataError, or one file's failure that must not stop the others
             _not_evaluable(e, "SIS", exc, cls)
             continue
         row = replace(typed, run_id=e["run_id"], file=e["file"]).table_row()
@@ -304,7 +318,7 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
         e["amplitude_deg"] = nominal / DEG
         try:
             ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key)
-        except DataError as exc:
+        except Exception as exc:  # noqa: BLE001 - DataError, or one file's failure that must not stop the others
             _not_evaluable(e, "SwD", exc, cls)
             continue
         typed = replace(typed, run_id=e["run_id"], run=k)

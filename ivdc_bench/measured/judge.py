@@ -5,7 +5,8 @@ correction where a roll angle is logged (and the lateral acceleration is not alr
 the S7.6.1 regression; each row is the typed row of :mod:`ivdc_bench.tables` that ``run`` builds
 too, with the measured-only facts (file, fitted steer rate, mean and entry speed, measured
 amplitude). The written time series has the bench's column names (the signal table), plus the
-raw logged channels in SI.
+raw logged channels in SI. Every run passes the plausibility checks of
+:mod:`ivdc_bench.measured.plausibility` first: data no car made is never judged.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from ..signal_processing import interp_at
 from ..tables import SisRow, SwdRow, direction_name
 from ..units import mps2kph
 from .mapping import CHANNEL_SIGNALS, OPTIONAL_CHANNELS
+from .plausibility import check_run, check_swd_result
 
 
 def _roll_for(run):
@@ -70,8 +72,10 @@ def judge_sis_run(run, cls, window_g):
 
     Returns ``(regression, row, timeseries)``: the :class:`~ivdc_bench.regulation.sis.SisResult`,
     the :class:`~ivdc_bench.tables.SisRow` (no run id yet) and the processed channels as judged.
-    Raises :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated.
+    Raises :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated
+    (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels are not a car's).
     """
+    check_run(run)
     roll = _roll_for(run)
     reg = sis_amplitude_regression(run.t_s, run.handwheel_rad, run.ay_mps2, window_g=tuple(window_g),
                                    roll_rad=roll)
@@ -103,12 +107,16 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation):
     Returns ``(evaluation, row, timeseries)``: the
     :class:`~ivdc_bench.regulation.swd.SwdEvaluation`, the :class:`~ivdc_bench.tables.SwdRow` (no
     run id or index yet) and the processed channels as judged. Raises
-    :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated.
+    :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated
+    (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels or its
+    displacement are not a car's).
     """
+    check_run(run)
     ev = evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_rad,
                       amplitude_rad=nominal_rad, lateral_position_m=run.lateral_position_m,
                       vehicle_mass_kg=vehicle_mass_kg, direction=cls.direction_given, roll_rad=_roll_for(run),
                       regulation=regulation)
+    check_swd_result(ev)
     ts = _timeseries(run, (ev.zeroing_start_s, ev.zeroing_end_s))
     notes = list(cls.notes) + list(ev.notes) + list(run.notes)
     entry = _entry_speed(run, ev.bos_s, notes)

@@ -12,7 +12,10 @@ Every problem is reported with the file (and the mapping key or the column) it c
 
 from __future__ import annotations
 
+import codecs
 import csv
+import os
+import stat
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
@@ -167,22 +170,78 @@ def _to_si(name, spec, unit, x):
 
 
 # --- CSV ----------------------------------------------------------------------------------------
+#: Largest log file read [bytes] (a 30 s record of 100 channels at 1 kHz is about 30 MB).
+MAX_LOG_BYTES = 512 * 2**20
+
+
+def check_log_file(path):
+    """Refuse what is not a regular file of at most :data:`MAX_LOG_BYTES` (a FIFO or a device is
+    never opened)."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise LogDataError(path, "no such file" if isinstance(exc, FileNotFoundError)
+                           else f"cannot be read: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise LogDataError(path, "not a regular file (a directory, device, FIFO or socket)")
+    if st.st_size > MAX_LOG_BYTES:
+        raise LogDataError(path, f"larger than {MAX_LOG_BYTES // 2**20} MiB")
+    if st.st_size == 0:
+        raise LogDataError(path, "cannot be read as CSV: the file is empty")
+
+
+def _encoding(opts):
+    """The text encoding: a UTF-8 byte-order mark is dropped (``utf-8-sig``); an unknown name refused."""
+    name = opts.encoding.strip().lower().replace("_", "-")
+    try:
+        codecs.lookup(name)
+    except LookupError:
+        raise ValueError(f"unknown text encoding {opts.encoding!r} (csv.encoding)") from None
+    return "utf-8-sig" if name in ("utf-8", "utf8") else opts.encoding
+
+
+def _comment_lines(path, encoding, skip_rows):
+    """How many lines starting with ``#`` (or empty) follow the ``skip_rows`` skipped lines, before the header."""
+    n = 0
+    with open(path, encoding=encoding, errors="replace", newline="") as f:
+        for i, line in enumerate(f):
+            if i < skip_rows:
+                continue
+            if line.lstrip().startswith("#") or not line.strip():
+                n += 1
+                continue
+            break
+    return n
+
+
 def _read_table(path, opts):
     path = Path(path)
-    if not path.is_file():
-        raise LogDataError(path, "no such file")
+    check_log_file(path)
+    if opts.delimiter is not None and opts.delimiter == opts.decimal:
+        raise LogDataError(path, f"the decimal mark {opts.decimal!r} is also the field separator: set csv.delimiter "
+                                 "(e.g. ';' for decimal commas)")
     engine = "python" if opts.delimiter is None else "c"
     header = None
     try:
+        encoding = _encoding(opts)
+        skip = opts.skip_rows + _comment_lines(path, encoding, opts.skip_rows)
         if opts.units_row:
-            header = pd.read_csv(path, sep=opts.delimiter, engine=engine, skiprows=opts.skip_rows, nrows=1,
-                                 dtype=str, encoding=opts.encoding, skipinitialspace=True)
+            header = pd.read_csv(path, sep=opts.delimiter, engine=engine, skiprows=skip, nrows=1,
+                                 dtype=str, encoding=encoding, skipinitialspace=True)
         df = pd.read_csv(path, sep=opts.delimiter, engine=engine,
-                         skiprows=list(range(opts.skip_rows)) + ([opts.skip_rows + 1] if opts.units_row else []),
-                         decimal=opts.decimal, encoding=opts.encoding, skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, csv.Error) as exc:
-        raise LogDataError(path, f"cannot be read as CSV: {str(exc).strip().splitlines()[0]}") from None
+                         skiprows=list(range(skip)) + ([skip + 1] if opts.units_row else []),
+                         decimal=opts.decimal, encoding=encoding, skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, csv.Error,
+            OSError) as exc:
+        text = str(exc).strip().splitlines()
+        raise LogDataError(path, f"cannot be read as CSV: {text[0][:200] if text else type(exc).__name__}") from None
     df.columns = [str(c).strip() for c in df.columns]
+    if len(df) and not opts.units_row:
+        first = pd.to_numeric(df.iloc[0], errors="coerce")
+        if first.isna().all() and len(df) > 1 and not pd.to_numeric(df.iloc[1], errors="coerce").isna().all():
+            raise LogDataError(path, "the first line after the header is not numeric: a units row? "
+                                     "(set csv.units_row: true in the mapping)")
     file_units = {}
     if header is not None and len(header):
         file_units = {str(c).strip(): (None if pd.isna(u) else str(u).strip()) for c, u in header.iloc[0].items()}
@@ -374,6 +433,7 @@ def read_log(path, mapping=None):
     if suffix in MDF_SUFFIXES:
         if mapping is None:
             raise LogDataError(path, "an MDF file needs a mapping of its channel names (--mapping)")
+        check_log_file(path)
         return read_mdf_log(path, mapping)
     if suffix not in CSV_SUFFIXES:
         raise LogDataError(path, f"unknown file type {suffix or '(no suffix)'!r}: expected "
