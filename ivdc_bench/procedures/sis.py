@@ -36,6 +36,8 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     except ANotReached as exc:
         # A physical outcome, not an error: the car cannot reach the target (low mu, low speed).
         return response, exc.rows, {"a_deg": None, "a_reached": False, "reason": exc.reason,
+                                    "a_regression_deg": None, "a_threshold_deg": None,
+                                    "a_threshold_first_run_deg": None,
                                     "method": sis_cfg.method, "target_g": sis_cfg.target_g,
                                     "speed_kph": sis_cfg.speed_kph, "steer_rate_deg_s": sis_cfg.steer_rate_deg_s,
                                     "controller": sis_cfg.controller, "runs": len(response.labels)}

@@ -18,8 +18,9 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
         return empty_figure("no SIS runs")
     fig, axes = new_figure(8.0, 4.6)
     ax = axes[0, 0]
-    lo = num(rows["window_low_g"].iloc[0], SIS_REGRESSION_WINDOW_G[0])
-    hi = num(rows["window_high_g"].iloc[0], SIS_REGRESSION_WINDOW_G[1])
+    # A run whose regression failed (A not reached) has no fit window: the regulation's then.
+    lo = num(rows["window_low_g"].iloc[0] if "window_low_g" in rows else None, SIS_REGRESSION_WINDOW_G[0])
+    hi = num(rows["window_high_g"].iloc[0] if "window_high_g" in rows else None, SIS_REGRESSION_WINDOW_G[1])
     ax.axvspan(lo, hi, color="#0072B2", alpha=0.08, lw=0, label=f"fit window {lo:g}-{hi:g} g")
     ay_max = 0.0
     for r in rows.to_dict("records"):
