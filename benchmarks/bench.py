@@ -1,6 +1,6 @@
 """Speed and scale of the bench, printed: ``python -m benchmarks.bench [--quick]``.
 
-What it measures (the speed targets of docs/developing.md; every timing is the median of
+What it measures (every timing is the median of
 repeats, wall clock, one core unless said otherwise):
 
 1. the machine: cores, CPU, numpy and its BLAS (threadpoolctl), numba;

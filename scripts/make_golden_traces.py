@@ -23,7 +23,7 @@ from ivdc_bench.procedures.context import context_from_config, make_batch, task 
 from ivdc_bench.sim.executor import run_task  # noqa: E402
 from ivdc_bench.units import DEG, KPH  # noqa: E402
 
-#: Signals kept in a golden trace (SI names of ivdc_bench.simulation.SIGNALS).
+#: Signals kept in a golden trace (SI names of ivdc_bench.sim.signals.SIGNALS).
 GOLDEN_SIGNALS = ("handwheel_rad", "yaw_rate_rad_s", "yaw_rate_des_rad_s", "ay_mps2", "side_slip_rad",
                   "vx_mps", "y_m", "afs_correction_rad", "brake_lf_nm", "brake_rf_nm", "brake_lr_nm",
                   "brake_rr_nm", "fz_lf_n", "roll_rad")

@@ -153,9 +153,10 @@ class DycConfig(ConfigModel):
         "the steer sign as Appendix C's dfbrk does (the thesis's, wrong at the SwD reversal).",
     )
     afs_residual: bool = Field(
-        True,
-        description="While the AFS is saturated, the brakes take the yaw moment it cannot make "
-        "(not in the thesis, whose DYC controls side slip only).",
+        False,
+        description="While the AFS is saturated in angle, the brakes take the yaw moment it cannot "
+        "make (not in the thesis, whose DYC controls side slip only; off by default: it makes the "
+        "controlled peak yaw rate sensitive to the time step, see docs/model.md).",
     )
     front_lever: Literal["corrected", "thesis"] = Field(
         "corrected",

@@ -77,7 +77,8 @@ class ControllerParams(NamedTuple):
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
     anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
-    afs_residual_to_dyc: bool = True       # the brakes take the yaw moment a saturated AFS cannot make
+    afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
+    afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -131,6 +132,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "front_lever": float(FRONT_LEVERS[p.front_lever]),
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
+        "afs_max_angle_rad": p.afs_max_angle_rad,
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
     }
     return record_array(fields, n)
@@ -142,7 +144,7 @@ M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES
 eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction
 (written by the loop), the filtered desired yaw rate."""
 
-#: The AFS counts as saturated when its applied correction falls this far behind its command [rad].
+#: The AFS counts as saturated when its command exceeds its angle authority by this much [rad].
 AFS_SATURATION_RAD = 1e-6
 
 # The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
@@ -232,7 +234,9 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
     afs_on = oversteer > 0.0 or abs(yaw_err) > c.afs_deadband_rad_s  # the deadband is for understeer only
-    shortfall = out[O_AFS] - mem[M_CORRECTION_PREV]                 # what the AFS could not apply
+    # The AFS's angle saturation: the part of its last command beyond its authority. (Not the
+    # rate limit's lag, which depends on the step and passes within a few steps.)
+    shortfall = out[O_AFS] - min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
     saturated = afs_acts and abs(shortfall) > AFS_SATURATION_RAD
     hold = c.anti_windup != 0.0 and (saturated or not afs_on)
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
@@ -335,4 +339,5 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         wheel_selection=c.dyc.wheel_selection, front_lever=c.dyc.front_lever,
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
+        afs_max_angle_rad=c.afs.max_angle_deg * DEG,
     )

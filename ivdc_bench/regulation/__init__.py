@@ -78,8 +78,9 @@ Gaps in the regulation's words, and what we decided
   largest yaw-rate magnitude after the reversal is used and the notes say so.
 - Roll correction (S7.11.3): applied only when a roll channel exists (``roll_rad`` of
   ``swd.evaluate_swd`` and ``sis.sis_amplitude_regression``; ``processing.roll_correct_ay``), on the raw samples
-  before the 6 Hz filter; the simulated lateral acceleration is the true CG lateral acceleration
-  and needs none. Sensor placement correction is the data source's job.
+  before the 6 Hz filter; simulated runs are judged on the bench's body-fixed accelerometer
+  (``ay_sensor_mps2``) with its roll angle, as a test car is. Sensor placement correction is
+  the data source's job.
 - Sampling rate: the regulation names the filters but no sampling rate. A record sampled below
   ``MIN_SAMPLE_RATE_HZ`` (five times the 10 Hz handwheel cutoff) is refused (DataError): the
   12-pole filter's transition band would reach the Nyquist frequency, and BOS, COS and the

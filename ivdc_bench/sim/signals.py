@@ -45,7 +45,8 @@ SIGNALS = (
     Signal("s_side_slip_afs", "rad", "sliding surface of the AFS side-slip law (eq. 4.16)"),
     Signal("s_side_slip_dyc", "rad", "sliding surface of the DYC side-slip law (eq. 4.28)"),
     Signal("m_afs_nm", "N m", "AFS corrective yaw moment rho M_AFS (eq. 4.34)"),
-    Signal("m_dyc_nm", "N m", "DYC corrective yaw moment (1 - rho) M_DYC (eq. 4.34)"),
+    Signal("m_dyc_nm", "N m", "DYC corrective yaw moment (1 - rho) M_DYC (eq. 4.34), plus a saturated AFS's "
+           "shortfall when dyc.afs_residual is on"),
     Signal("delta_yaw_rad", "rad", "road-wheel angle of the yaw law (eq. 4.24)"),
     Signal("delta_side_slip_rad", "rad", "road-wheel angle of the side-slip law (eq. 4.18)"),
     Signal("dyc_active", "-", "1 when the DYC threshold is exceeded (section 4.4.2)"),
