@@ -27,21 +27,26 @@ def model_card_section(summary: dict):
          ("result", lambda r: holds_cell(r.get("holds")))],
         summary.get("calibration", []), id="table-calibration")
     tables = summary.get("tables", {})
-    targets = make_table(
-        "Calibration: the targets tuned on (the thesis's characterization, controller off)",
-        [("target", field("target")), ("thesis", lambda r: Cell(fmt(r.get("thesis"), 4), "num")),
-         ("ours", lambda r: Cell(fmt(r.get("ours"), 4), "num")), ("tolerance", field("tolerance")),
-         ("result", lambda r: holds_cell(r.get("met")))],
-        tables.get("calibration", []), id="table-calibration-targets")
-    validation = make_table(
-        "Validation: the thesis's results, never tuned on (this run's controller and AFS authority)",
-        [("claim", field("claim")), ("thesis", lambda r: Cell(fmt(r.get("thesis"), 4), "num")),
-         ("ours", lambda r: Cell(fmt(r.get("ours"), 4), "num")), ("tolerance", field("tolerance")),
-         ("result", lambda r: holds_cell(r.get("met")))],
-        tables.get("validation", []), id="table-validation")
+    targets = _thesis_beside_ours(
+        "Calibration: the targets tuned on (the thesis's characterization, controller off)", "target",
+        tables.get("calibration"), "table-calibration-targets")
+    validation = _thesis_beside_ours(
+        "Validation: the thesis's results, never tuned on (this run's controller and AFS authority)", "claim",
+        tables.get("validation"), "table-validation")
     return {"vehicle_name": card.get("vehicle_name"), "params": params, "notes": card.get("notes", []),
-            "calibration": calib, "targets": targets if tables.get("calibration") else None,
-            "validation": validation if tables.get("validation") else None}
+            "calibration": calib, "targets": targets, "validation": validation}
+
+
+def _thesis_beside_ours(title: str, what: str, rows, table_id: str):
+    """A table of ``rows`` (``what``, thesis, ours, tolerance, met), or None without rows."""
+    if not rows:
+        return None
+    return make_table(
+        title,
+        [(what, field(what)), ("thesis", lambda r: Cell(fmt(r.get("thesis"), 4), "num")),
+         ("ours", lambda r: Cell(fmt(r.get("ours"), 4), "num")), ("tolerance", field("tolerance")),
+         ("result", lambda r: holds_cell(r.get("met")))],
+        rows, id=table_id)
 
 
 def _files(run_dir: Path, report_name: str) -> list:
