@@ -8,6 +8,8 @@ are checks to report honestly, never targets: no parameter is tuned to them.
 from __future__ import annotations
 
 from . import thesis_values as tv
+from .findings import OUTCOME, SIGN, finding, less
+from .metrics import OUTCOME_NOT_SETTLED, SETTLE_CRITERION
 from .regulation.rules import SIS_TARGET_G, SWD_FIRST_AMPLITUDE_FACTOR, YAW_RATIO_1_LIMIT
 
 _FIRST = f"{SWD_FIRST_AMPLITUDE_FACTOR:g}A"   # the first run of a series, "1.5A" (S7.9.3)
@@ -16,6 +18,9 @@ TABLE_5_1_COLUMNS = ("peak_yaw_rate_deg_s", "yaw_rate_cos_1_deg_s", "yaw_rate_co
                      "displacement_m", "ratio_1_pct", "ratio_175_pct")
 TABLE_5_3_COLUMNS = ("rmse_yaw_rate_deg_s", "rmse_side_slip_deg", "rmse_side_slip_estimator_deg",
                      "rmse_side_slip_rate_estimator_deg_s", "mean_speed_kph", "max_abs_ay_g")
+#: Our DLC rows' extra columns in the Table 5.3 comparison: the spin time (the metrics are judged
+#: up to it) and the final lateral offset.
+DLC_EXTRA_COLUMNS = ("event_time_s", "judged_until_s", "final_lateral_position_m")
 
 
 def sis_comparison(sis: dict) -> list[dict]:
@@ -67,7 +72,8 @@ def swd_comparison(rows: list[dict]) -> list[dict]:
 
 
 def dlc_comparison(rows: list[dict]) -> list[dict]:
-    """Table 5.3: each case, thesis row then ours."""
+    """Table 5.3: each case, thesis row then ours (ours with the spin time, the end of the judged
+    samples and the final lateral offset)."""
     ours = {r["case"]: r for r in rows}
     out = []
     for t in tv.TABLE_5_3:
@@ -76,12 +82,15 @@ def dlc_comparison(rows: list[dict]) -> list[dict]:
         r = ours.get(t["case"])
         if r is not None:
             out.append({"source": "ivdc-bench", "case": r["case"], "afs_dyc": r["afs_dyc"],
-                        **{c: r[c] for c in TABLE_5_3_COLUMNS}, "outcome": r["outcome"]})
+                        **{c: r[c] for c in TABLE_5_3_COLUMNS}, "outcome": r["outcome"],
+                        **{c: r.get(c) for c in DLC_EXTRA_COLUMNS}})
     return out
 
 
 def dlc_findings(rows: list[dict]) -> list[dict]:
-    """Each of the thesis's DLC findings (``thesis_values.DLC_FINDINGS``): does it hold here?"""
+    """Each of the thesis's DLC findings (``thesis_values.DLC_FINDINGS``): does it hold here, by its
+    stated ``tolerance`` (:mod:`ivdc_bench.findings`)? A controlled case "stabilizes" only when its
+    outcome is "ok": no spin, and settled after the steer (``metrics.SETTLE_CRITERION``)."""
     by = {r["case"]: r for r in rows}
 
     def rm(case, key="rmse_yaw_rate_deg_s"):
@@ -98,31 +107,41 @@ def dlc_findings(rows: list[dict]) -> list[dict]:
     def side_slip(case):
         return rm(case, "rmse_side_slip_deg")
 
+    def state(case):
+        r = by[case]
+        why = f", {r['settle_reason']}" if r["outcome"] == OUTCOME_NOT_SETTLED and r.get("settle_reason") else ""
+        return (f"{case}: {r['outcome']} ({beta(case)}, final y {r['final_lateral_position_m']:.1f} m{why})")
+
+    def spun(case):
+        t = by[case].get("event_time_s")
+        return f", spin at {t:.2f} s (judged up to it)" if t is not None and t == t else ""
+
     checks = {
-        "none_spins": (("none",), lambda: by["none"]["outcome"] == "spin-out",
-                       lambda: f"no-controller outcome: {by['none']['outcome']}, {beta('none')}"),
-        "all_stabilize": (controlled,
+        "none_spins": (("none",), f"{OUTCOME}: spin-out", lambda: by["none"]["outcome"] == "spin-out",
+                       lambda: f"no-controller outcome: {state('none')}{spun('none')}"),
+        "all_stabilize": (controlled, f"{OUTCOME}: ok (no spin, settled: {SETTLE_CRITERION})",
                           lambda: all(by[c]["outcome"] == "ok" for c in controlled),
-                          lambda: ", ".join(f"{c}: {by[c]['outcome']} ({beta(c)})" for c in controlled)),
-        "afs_beats_dyc_on_yaw": (("afs", "dyc"), lambda: rm("afs") < rm("dyc"),
+                          lambda: "; ".join(state(c) for c in controlled)),
+        "afs_beats_dyc_on_yaw": (("afs", "dyc"), SIGN, lambda: less(rm("afs"), rm("dyc")),
                                  lambda: f"RMSE yaw rate AFS {rm('afs'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
         "afs_dyc_beats_dyc_on_yaw": (
-            ("afs_dyc", "dyc"), lambda: rm("afs_dyc") < rm("dyc"),
+            ("afs_dyc", "dyc"), SIGN, lambda: less(rm("afs_dyc"), rm("dyc")),
             lambda: f"RMSE yaw rate AFS+DYC {rm('afs_dyc'):.2f} vs DYC {rm('dyc'):.2f} deg/s"),
         "dyc_costs_speed": (
-            controlled, lambda: speed("dyc") < min(speed("afs"), speed("afs_dyc")),
-            lambda: "mean speed " + ", ".join(f"{c} {speed(c):.1f}" for c in controlled) + " km/h"),
+            controlled, SIGN, lambda: less(speed("dyc"), min(speed("afs"), speed("afs_dyc"))),
+            lambda: "mean ground speed " + ", ".join(f"{c} {speed(c):.1f}" for c in controlled) + " km/h"),
         "afs_dyc_beats_none_on_side_slip": (
-            ("afs_dyc", "none"), lambda: side_slip("afs_dyc") < side_slip("none"),
-            lambda: f"RMSE side slip AFS+DYC {side_slip('afs_dyc'):.2f} vs none {side_slip('none'):.2f} deg"),
+            ("afs_dyc", "none"), SIGN, lambda: less(side_slip("afs_dyc"), side_slip("none")),
+            lambda: f"RMSE side slip AFS+DYC {side_slip('afs_dyc'):.2f} vs none {side_slip('none'):.2f} deg"
+                    f"{spun('none')}"),
     }
     out = []
     for key, text in tv.DLC_FINDINGS:
-        needs, holds, evidence = checks[key]
+        needs, tolerance, holds, evidence = checks[key]
         if all(c in by for c in needs):
-            out.append({"finding": key, "thesis": text, "holds": bool(holds()), "ours": evidence()})
+            out.append({"finding": key, **finding(text, tolerance, holds(), evidence(), key="thesis")})
         else:
-            out.append({"finding": key, "thesis": text, "holds": None, "ours": "not run (case missing)"})
+            out.append({"finding": key, **finding(text, tolerance, None, "not run (case missing)", key="thesis")})
     return out
 
 

@@ -46,7 +46,8 @@ VEHICLE_SOURCES = {
     "powertrain.max_power_w": (150000, "thesis section 3.2: 150 kW engine"),
     "powertrain.max_wheel_torque_nm": (3000, "our choice: total wheel torque in low gear"),
     "powertrain.front_torque_fraction": (0.5, "our choice: AWD (the CarSim template has front and rear differentials)"),
-    "powertrain.speed_gain_n_per_mps": (4000, "our choice: driver's speed-hold gain"),
+    "powertrain.speed_gain_n_per_mps": (4000, "driver's speed-hold P gain [N/(m/s)], our choice: drive force per m/s "
+                                              "of speed error while a procedure holds its speed (DLC, studies)"),
 }
 
 #: Modelling choices the report states beside the parameters.

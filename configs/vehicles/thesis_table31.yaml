@@ -41,4 +41,4 @@ powertrain:
   max_power_w: 150000        # thesis section 3.2: 150 kW engine of the CarSim powertrain
   max_wheel_torque_nm: 3000  # our choice: total at the wheels in low gear
   front_torque_fraction: 0.5 # our choice: AWD (CarSim template has front and rear differentials, ratio 4.1)
-  speed_gain_n_per_mps: 4000 # our choice: driver's speed-hold P gain
+  speed_gain_n_per_mps: 4000 # driver's speed-hold P gain [N/(m/s)], our choice (holds 120 km/h in the DLC)

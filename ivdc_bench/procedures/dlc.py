@@ -7,6 +7,11 @@ section 5.4.1), ``dyc`` (DYC acts, rho fixed at 0 as in section 5.4.2), ``afs_dy
 from the stability index, eq. 4.34). A spin-out here is a body side slip beyond the configured
 bound only: an open-loop DLC with a yaw-limiting controller may end at a large heading change
 without skidding, and that is not a spin.
+
+A case that does not spin is "ok" only if the car settles after the steer
+(:func:`ivdc_bench.metrics.settling`: the yaw-rate oscillation decays and the side slip returns
+inside eq. 4.7's bound); otherwise its outcome is "not settled". A case that spins is judged up to
+the spin (RMSEs, mean ground speed, max a_y over the samples before ``event_time_s``).
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers
-from ..metrics import run_metrics
+from ..metrics import run_metrics, settled_outcome, settling
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, simulate
 
@@ -31,7 +36,8 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
     """Simulate the configured DLC cases in one batch.
 
     Returns ``(response, rows)``: the :class:`ivdc_bench.simulation.Response` and one Table
-    5.3-style row per case (RMSEs by eq. 4.37, mean speed, max a_y, outcome).
+    5.3-style row per case (RMSEs by eq. 4.37 and mean ground speed up to a spin event, max a_y,
+    the settling check, final lateral offset and heading, outcome).
     """
     cases = list(dlc_cfg.cases)
     amp = dlc_cfg.amplitude_deg * DEG
@@ -46,20 +52,24 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
         hold_speed=True, mu=mu, afs=[CASES[c][0] for c in cases], dyc=[CASES[c][1] for c in cases],
         t_end_s=dlc_cfg.end_s, rho_override=[CASES[c][2] for c in cases])
     response = simulate(ctx, batch, params, spin_heading_rad=None, progress=progress)
+    steer_end = float(maneuvers.dlc_end_of_steer(t0, lc, hold))
     rows = []
     for i, case in enumerate(cases):
         run = response.run(i)
         heading = run["heading_rad"]
+        event = float(response.event_time_s[i])
+        settle = settling(run, mu, steer_end)
         rows.append({
             "run_id": batch.labels[i], "case": case, "afs_dyc": CASES[case][3],
             "afs_actuated": bool(batch.actuate_afs[i]), "dyc_actuated": bool(batch.actuate_dyc[i]),
-            **run_metrics(run),
+            **run_metrics(run, until_s=event),
             "final_lateral_position_m": float(run["y_m"][-1]),
             "final_heading_deg": float(heading[-1] / DEG),
-            "outcome": response.outcome[i],
-            "event_time_s": float(response.event_time_s[i]),
+            "outcome": settled_outcome(response.outcome[i], settle),
+            "event_time_s": event,
+            **{k: v for k, v in settle.items() if k != "reason"}, "settle_reason": settle["reason"],
             "mu": float(mu), "amplitude_deg": float(dlc_cfg.amplitude_deg),
             "speed_kph": float(dlc_cfg.speed_kph),
-            "end_of_steer_s": float(maneuvers.dlc_end_of_steer(t0, lc, hold)),
+            "end_of_steer_s": steer_end,
         })
     return response, rows

@@ -15,8 +15,9 @@ from .. import maneuvers, tire
 from .. import thesis_values as tv
 from .._jit import elementwise
 from ..controller.references import bounded, desired_yaw_rate, yaw_rate_bound
+from ..findings import OUTCOME, SIGN, finding, less, within, within_pct
 from ..load_transfer import static_axle_loads
-from ..metrics import rmse, run_metrics
+from ..metrics import SETTLE_CRITERION, rmse, run_metrics, settled_outcome, settling
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch
 from .context import task as make_task
@@ -49,6 +50,10 @@ def _one(profile_fn, **kw):
 
 
 # --- Table 3.3 ----------------------------------------------------------------------------
+#: Tolerance of the steering ratio against the thesis's 18.4 [%] (its runs span 18.1-18.7, +/- 1.7 %).
+RATIO_PCT = 3.0
+
+
 def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
     """Steady-state handwheel / mean front road-wheel angle (eq. 3.9), the runs of Table 3.3.
 
@@ -76,10 +81,12 @@ def steering_ratio_study(ctx: BenchContext, cfg, progress=None):
                      "steering_ratio": ratio, "outcome": resp.outcome[0],
                      "max_abs_ay_g": run_metrics(run)["max_abs_ay_g"]})
     mean = float(np.mean([r["steering_ratio"] for r in rows]))
-    checks = [{"finding": "The steady-state steering ratio is about 18.4 in every run (Table 3.3: 18.1-18.7).",
-               "holds": all(abs(r["steering_ratio"] - 18.4) / 18.4 < 0.03 for r in rows),
-               "ours": f"mean {mean:.2f}; by construction: our plant has no steering compliance or kinematics, "
-                       "so the ratio is the configured 18.4 whatever the speed or load"}]
+    checks = [finding("The steady-state steering ratio is about 18.4 in every run (Table 3.3: 18.1-18.7).",
+                      f"every run {within_pct(RATIO_PCT)} of 18.4",
+                      all(within(r["steering_ratio"], 18.4, RATIO_PCT) for r in rows),
+                      f"mean {mean:.2f}, runs {min(r['steering_ratio'] for r in rows):.2f}-"
+                      f"{max(r['steering_ratio'] for r in rows):.2f}; the kinematic ratio (compliance steer "
+                      "acts at the tires), so the configured 18.4 whatever the speed or load")]
     return responses, rows, {"mean_ratio": mean, "checks": checks}
 
 
@@ -156,16 +163,17 @@ def cornering_stiffness_study(ctx: BenchContext, cfg, progress=None):
     by = {r["set"]: r["rmse_yaw_rate_deg_s"] for r in rows}
     best = min(by, key=by.get)
     checks = [
-        {"finding": "The literature set 40000/40000 N/rad predicts the yaw rate best (Table 3.4: 0.675 deg/s).",
-         "holds": best == "literature",
-         "ours": "RMSE " + ", ".join(f"{k} {v:.3f}" for k, v in by.items()) + f" deg/s; best: {best}"},
-        {"finding": "The static-event set predicts worst of the constant sets (Table 3.4: 4.27 deg/s).",
-         "holds": by["static"] >= max(by["literature"], by["mean"]),
-         "ours": f"static {by['static']:.3f} vs literature {by['literature']:.3f}, mean {by['mean']:.3f} deg/s"},
-        {"finding": "Live F/alpha is singular near zero slip (the thesis's run failed on it).",
-         "holds": rows[1]["singular_samples"] > 0,
-         "ours": f"{rows[1]['singular_samples']} samples with |alpha| < {cfg.min_slip_deg:g} deg; guarded here "
-                 f"(held at the last valid value), so the run reports: RMSE {by['live']:.3f} deg/s"},
+        finding("The literature set 40000/40000 N/rad predicts the yaw rate best (Table 3.4: 0.675 deg/s).",
+                "rank: lowest RMSE of the four sets", best == "literature",
+                "RMSE " + ", ".join(f"{k} {v:.3f}" for k, v in by.items()) + f" deg/s; best: {best}"),
+        finding("The static-event set predicts worst of the constant sets (Table 3.4: 4.27 deg/s).",
+                f"{SIGN}: static >= literature and mean",
+                not less(by["static"], max(by["literature"], by["mean"])),
+                f"static {by['static']:.3f} vs literature {by['literature']:.3f}, mean {by['mean']:.3f} deg/s"),
+        finding("Live F/alpha is singular near zero slip (the thesis's run failed on it).",
+                f"count: at least one sample with |alpha| < {cfg.min_slip_deg:g} deg", rows[1]["singular_samples"] > 0,
+                f"{rows[1]['singular_samples']} samples with |alpha| < {cfg.min_slip_deg:g} deg; guarded here "
+                f"(held at the last valid value), so the run reports: RMSE {by['live']:.3f} deg/s"),
     ]
     extra = {"time_s": run["time_s"], **{f"yaw_rate_ref_{k}_rad_s": r for k, r in refs.items()},
              "cf_live_n_per_rad": live[0], "cr_live_n_per_rad": live[1]}
@@ -195,32 +203,33 @@ def afs_weight_study(ctx: BenchContext, cfg, progress=None):
         label = resp.labels[0]
         responses[label] = resp
         coefficients = "Reference (no controller)" if w is None else f"{w:.1f}, {1 - w:.1f}"
-        rows.append({"run_id": label, "afs_coefficients": coefficients,
-                     "weight_yaw": w, "outcome": resp.outcome[0], **run_metrics(resp.run(0))})
+        rows.append({"run_id": label, "afs_coefficients": coefficients, "weight_yaw": w,
+                     **_judged(resp, ctx.road_mu, float(maneuvers.swd_cos_time(t0, cfg.frequency_hz, cfg.dwell_s)))})
     ctrl = [r for r in rows if r["weight_yaw"] is not None]
     ref = next((r for r in rows if r["weight_yaw"] is None), None)
     yaw = [r["rmse_yaw_rate_deg_s"] for r in ctrl]
     ss = [r["rmse_side_slip_deg"] for r in ctrl]
     checks = []
     if ref is not None:
-        checks.append({"finding": "Every controlled row beats the uncontrolled reference on yaw-rate RMSE.",
-                       "holds": all(y < ref["rmse_yaw_rate_deg_s"] for y in yaw),
-                       "ours": f"reference {ref['rmse_yaw_rate_deg_s']:.2f} deg/s, "
-                               f"controlled {min(yaw):.2f}-{max(yaw):.2f} deg/s"})
+        checks.append(finding("Every controlled row beats the uncontrolled reference on yaw-rate RMSE.", SIGN,
+                              all(less(y, ref["rmse_yaw_rate_deg_s"]) for y in yaw),
+                              f"reference {ref['rmse_yaw_rate_deg_s']:.2f} deg/s, "
+                              f"controlled {min(yaw):.2f}-{max(yaw):.2f} deg/s"))
     w_of = {r["weight_yaw"]: r for r in ctrl}
     if 0.0 in w_of and 1.0 in w_of:
-        checks.append({"finding": "Yaw-rate RMSE at w1 = 1 is below that at w1 = 0 (the yaw controller does its job).",
-                       "holds": w_of[1.0]["rmse_yaw_rate_deg_s"] < w_of[0.0]["rmse_yaw_rate_deg_s"],
-                       "ours": f"w1=1: {w_of[1.0]['rmse_yaw_rate_deg_s']:.2f}, "
-                               f"w1=0: {w_of[0.0]['rmse_yaw_rate_deg_s']:.2f} deg/s"})
+        checks.append(finding("Yaw-rate RMSE at w1 = 1 is below that at w1 = 0 (the yaw controller does its job).",
+                              SIGN, less(w_of[1.0]["rmse_yaw_rate_deg_s"], w_of[0.0]["rmse_yaw_rate_deg_s"]),
+                              f"w1=1: {w_of[1.0]['rmse_yaw_rate_deg_s']:.2f}, "
+                              f"w1=0: {w_of[0.0]['rmse_yaw_rate_deg_s']:.2f} deg/s"))
     order = np.argsort([r["weight_yaw"] for r in ctrl])
     yaw_sorted = np.asarray(yaw)[order]
-    checks.append({"finding": "Yaw-rate RMSE falls steadily as w1 grows (Table 4.2).",
-                   "holds": bool(np.all(np.diff(yaw_sorted) <= 0)),
-                   "ours": "by w1: " + ", ".join(f"{v:.2f}" for v in yaw_sorted) + " deg/s"})
-    checks.append({"finding": "Side-slip RMSE is lowest at w1 = 0 (side-slip control only).",
-                   "holds": bool(ctrl[int(np.argmin(ss))]["weight_yaw"] == min(r["weight_yaw"] for r in ctrl)),
-                   "ours": f"lowest at w1 = {ctrl[int(np.argmin(ss))]['weight_yaw']:.1f} ({min(ss):.2f} deg)"})
+    checks.append(finding("Yaw-rate RMSE falls steadily as w1 grows (Table 4.2).",
+                          f"{SIGN}: no step of w1 raises it", bool(np.all(np.diff(yaw_sorted) <= 0)),
+                          "by w1: " + ", ".join(f"{v:.2f}" for v in yaw_sorted) + " deg/s"))
+    checks.append(finding("Side-slip RMSE is lowest at w1 = 0 (side-slip control only).",
+                          "rank: lowest of the sweep",
+                          bool(ctrl[int(np.nanargmin(ss))]["weight_yaw"] == min(r["weight_yaw"] for r in ctrl)),
+                          f"lowest at w1 = {ctrl[int(np.nanargmin(ss))]['weight_yaw']:.1f} ({np.nanmin(ss):.2f} deg)"))
     return responses, rows, {"checks": checks}
 
 
@@ -229,11 +238,29 @@ def _dlc_hw(cfg):
     return _one(maneuvers.dlc_handwheel, amplitude_rad=cfg.amplitude_deg * DEG)
 
 
-def _dlc_row(label, case, resp):
+def _judged(resp, mu, steer_end_s):
+    """Outcome and metrics of a one-run response: judged up to a spin event, "not settled" when
+    an "ok" run does not settle after ``steer_end_s`` (:func:`ivdc_bench.metrics.settling`)."""
     run = resp.run(0)
-    return {"run_id": label, "case": case, "outcome": resp.outcome[0], **run_metrics(run),
+    event = float(resp.event_time_s[0])
+    settle = settling(run, mu, steer_end_s)
+    return {"outcome": settled_outcome(resp.outcome[0], settle), "event_time_s": event,
+            **run_metrics(run, until_s=event), "settled": settle["settled"], "settle_reason": settle["reason"],
+            "settle_max_abs_yaw_rate_deg_s": settle["settle_max_abs_yaw_rate_deg_s"],
+            "settle_max_abs_side_slip_deg": settle["settle_max_abs_side_slip_deg"]}
+
+
+def _dlc_row(label, case, resp, mu):
+    run = resp.run(0)
+    return {"run_id": label, "case": case, **_judged(resp, mu, float(maneuvers.dlc_end_of_steer())),
             "peak_lateral_position_m": float(np.max(np.abs(run["y_m"]))),
             "final_lateral_position_m": float(run["y_m"][-1])}
+
+
+#: Section 5.2: the steady-state target's peak lateral displacement ("almost 20 m") [m], and the
+#: factor by which the zero target's is smaller (0.4 m against 20 m; we ask for at least 5).
+LANE_CHANGE_PEAK_M = 20.0
+ZERO_TARGET_FACTOR = 5.0
 
 
 def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
@@ -251,19 +278,26 @@ def target_side_slip_study(ctx: BenchContext, cfg, progress=None):
     responses, rows = {}, []
     for (key, _), resp in zip(cases, _run(ctx, tasks, progress)):
         responses[resp.labels[0]] = resp
-        rows.append(_dlc_row(resp.labels[0], key, resp))
+        rows.append(_dlc_row(resp.labels[0], key, resp, mu))
     by = {r["case"]: r for r in rows}
     ss, zero = by["steady_state"], by["zero"]
+    ref_outcome = by.get("reference", {"outcome": "spin-out"})["outcome"]
     checks = [
-        {"finding": "With the steady-state target the car makes the lane changes (peak lateral displacement ~20 m); "
-                    "with a zero target it barely moves sideways (0.4 m).",
-         "holds": ss["peak_lateral_position_m"] > 5 * max(zero["peak_lateral_position_m"], 1e-3),
-         "ours": f"peak |y| steady state {ss['peak_lateral_position_m']:.2f} m, "
-                 f"zero {zero['peak_lateral_position_m']:.2f} m"},
-        {"finding": "Both targets keep the car out of a spin; the uncontrolled reference spins.",
-         "holds": (ss["outcome"] == "ok" and zero["outcome"] == "ok"
-                   and by.get("reference", {"outcome": "spin-out"})["outcome"] == "spin-out"),
-         "ours": ", ".join(f"{r['case']}: {r['outcome']}" for r in rows)},
+        finding(f"With the steady-state target the car makes the lane changes (peak lateral displacement "
+                f"~{LANE_CHANGE_PEAK_M:g} m).", within_pct(),
+                within(ss["peak_lateral_position_m"], LANE_CHANGE_PEAK_M),
+                f"peak |y| steady state {ss['peak_lateral_position_m']:.2f} m, "
+                f"final y {ss['final_lateral_position_m']:.2f} m"),
+        finding("With a zero target it barely moves sideways (0.4 m against ~20 m).",
+                f"factor: peak |y| below 1/{ZERO_TARGET_FACTOR:g} of the steady-state target's",
+                less(ZERO_TARGET_FACTOR * zero["peak_lateral_position_m"], ss["peak_lateral_position_m"]),
+                f"peak |y| zero {zero['peak_lateral_position_m']:.2f} m, "
+                f"steady state {ss['peak_lateral_position_m']:.2f} m"),
+        finding("Both targets keep the car out of a spin and it settles; the uncontrolled reference spins.",
+                f"{OUTCOME}: ok (settled: {SETTLE_CRITERION}) / spin-out",
+                ss["outcome"] == "ok" and zero["outcome"] == "ok" and ref_outcome == "spin-out",
+                ", ".join(f"{r['case']}: {r['outcome']}" + (f" ({r['settle_reason']})" if r["outcome"] == "not settled"
+                                                            else "") for r in rows)),
     ]
     return responses, rows, {"checks": checks, "mu": mu}
 
@@ -282,23 +316,26 @@ def afs_distribution_study(ctx: BenchContext, cfg, progress=None):
     for (key, dist), resp in zip(cases, _run(ctx, tasks, progress)):
         label = resp.labels[0]
         responses[label] = resp
-        row = _dlc_row(label, key, resp)
+        row = _dlc_row(label, key, resp, mu)
         row["afs_setting"] = {"fixed": f"{cfg.weight_yaw:.1f}, {1 - cfg.weight_yaw:.1f}", "variable": "1-chi, chi",
                               None: "Reference (no controller)"}[dist]
         rows.append(row)
     by = {r["case"]: r for r in rows}
     f, v = by["fixed"], by["variable"]
     checks = [
-        {"finding": "The fixed distribution tracks the yaw rate better than the variable one "
-                    "(Table 5.2: 0.355 vs 2.918 deg/s).",
-         "holds": f["rmse_yaw_rate_deg_s"] < v["rmse_yaw_rate_deg_s"],
-         "ours": f"fixed {f['rmse_yaw_rate_deg_s']:.3f} vs variable {v['rmse_yaw_rate_deg_s']:.3f} deg/s"},
-        {"finding": "The fixed distribution tracks the side slip better (5.00 vs 5.35 deg).",
-         "holds": f["rmse_side_slip_deg"] < v["rmse_side_slip_deg"],
-         "ours": f"fixed {f['rmse_side_slip_deg']:.3f} vs variable {v['rmse_side_slip_deg']:.3f} deg"},
-        {"finding": "The fixed distribution has the lower peak lateral acceleration (0.689 vs 0.781 g).",
-         "holds": f["max_abs_ay_g"] < v["max_abs_ay_g"],
-         "ours": f"fixed {f['max_abs_ay_g']:.3f} vs variable {v['max_abs_ay_g']:.3f} g"},
+        finding("The fixed distribution tracks the yaw rate better than the variable one "
+                "(Table 5.2: 0.355 vs 2.918 deg/s).", SIGN, less(f["rmse_yaw_rate_deg_s"], v["rmse_yaw_rate_deg_s"]),
+                f"fixed {f['rmse_yaw_rate_deg_s']:.3f} vs variable {v['rmse_yaw_rate_deg_s']:.3f} deg/s"),
+        finding("The fixed distribution tracks the side slip better (5.00 vs 5.35 deg).", SIGN,
+                less(f["rmse_side_slip_deg"], v["rmse_side_slip_deg"]),
+                f"fixed {f['rmse_side_slip_deg']:.3f} vs variable {v['rmse_side_slip_deg']:.3f} deg"),
+        finding("The fixed distribution has the lower peak lateral acceleration (0.689 vs 0.781 g).", SIGN,
+                less(f["max_abs_ay_g"], v["max_abs_ay_g"]),
+                f"fixed {f['max_abs_ay_g']:.3f} vs variable {v['max_abs_ay_g']:.3f} g"),
+        finding("Both distributions keep the car out of a spin and it settles.",
+                f"{OUTCOME}: ok (settled: {SETTLE_CRITERION})", f["outcome"] == "ok" and v["outcome"] == "ok",
+                ", ".join(f"{r['case']}: {r['outcome']}" + (f" ({r['settle_reason']})" if r["outcome"] == "not settled"
+                                                            else "") for r in (f, v))),
     ]
     return responses, rows, {"checks": checks, "mu": mu}
 

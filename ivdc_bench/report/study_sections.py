@@ -138,7 +138,7 @@ def studies_section(run_dir: Path, summary: dict, notes: list) -> list:
     out = []
     for key, study in (summary.get("studies") or {}).items():
         title = study.get("title") or key.replace("_", " ")
-        checks = [{"finding": c.get("finding", ""), "ours": c.get("ours", ""),
+        checks = [{"finding": c.get("finding", ""), "ours": c.get("ours", ""), "tolerance": c.get("tolerance"),
                    "holds": holds_cell(c.get("holds"))} for c in study.get("checks") or []]
         held = sum(c.get("holds") is True for c in study.get("checks") or [])
         svg = _study_figure(run_dir, key, study, notes)

@@ -21,7 +21,8 @@ def ctx(default_config):
 
 def _checks_are_complete(result):
     for c in result["checks"]:
-        assert set(c) >= {"finding", "holds", "ours"}
+        assert set(c) >= {"finding", "tolerance", "holds", "ours"}
+        assert c["tolerance"]
         assert c["holds"] in (True, False)
         assert c["ours"]
 

@@ -1,0 +1,109 @@
+"""Run metrics on constructed signals: judged up to a spin, ground speed, the settling check,
+and the findings' tolerances."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ivdc_bench import findings
+from ivdc_bench.metrics import (
+    OUTCOME_NOT_SETTLED,
+    SETTLED_YAW_RATE_DEG_S,
+    ground_speed,
+    run_metrics,
+    settled_outcome,
+    settling,
+)
+from ivdc_bench.units import DEG, KPH
+
+DT = 0.005
+
+
+def _signals(t_end=10.0, yaw=None, beta=None, vx=30.0, vy=0.0):
+    t = np.arange(0.0, t_end + DT / 2, DT)
+    z = np.zeros_like(t)
+    r = z if yaw is None else yaw(t)
+    b = z if beta is None else beta(t)
+    return {"time_s": t, "yaw_rate_rad_s": r, "yaw_rate_des_rad_s": z.copy(), "side_slip_rad": b,
+            "side_slip_des_rad": z.copy(), "side_slip_est_rad": b.copy(), "side_slip_rate_est_rad_s": z.copy(),
+            "side_slip_rate_rad_s": z.copy(), "vx_mps": z + vx if np.isscalar(vx) else vx(t),
+            "vy_mps": z + vy if np.isscalar(vy) else vy(t), "ay_mps2": z.copy()}
+
+
+def test_speed_is_the_ground_speed():
+    s = _signals(vx=30.0, vy=-40.0)
+    assert ground_speed(s) == pytest.approx(np.full_like(s["time_s"], 50.0))
+    assert run_metrics(s)["mean_speed_kph"] == pytest.approx(50.0 / KPH)
+
+
+def test_a_spinning_car_moving_backwards_keeps_its_speed():
+    # the body turns through 180 deg at a constant 30 m/s over ground: v_x goes to -30
+    def heading(t):
+        return np.clip((t - 2.0) / 2.0, 0.0, 1.0) * np.pi
+    s = _signals(vx=lambda t: 30.0 * np.cos(heading(t)), vy=lambda t: -30.0 * np.sin(heading(t)))
+    m = run_metrics(s)
+    assert m["mean_speed_kph"] == pytest.approx(30.0 / KPH)
+    assert np.mean(s["vx_mps"]) / KPH < 0.5 * m["mean_speed_kph"]       # the signed v_x's mean would not
+
+
+def test_metrics_are_judged_up_to_the_spin():
+    # a tracking error of 2 deg/s before 3 s and 50 deg/s after (the spin)
+    s = _signals(yaw=lambda t: np.where(t < 3.0, 2.0, 50.0) * DEG, vx=lambda t: np.where(t < 3.0, 30.0, 5.0))
+    m = run_metrics(s, until_s=3.0)
+    assert m["rmse_yaw_rate_deg_s"] == pytest.approx(2.0)
+    assert m["mean_speed_kph"] == pytest.approx(30.0 / KPH)
+    assert m["judged_until_s"] < 3.0 and m["judged_until_s"] == pytest.approx(3.0 - DT)
+    whole = run_metrics(s, until_s=float("nan"))
+    assert whole["judged_until_s"] == pytest.approx(10.0) and whole["rmse_yaw_rate_deg_s"] > 30.0
+    assert run_metrics(s)["rmse_yaw_rate_deg_s"] == pytest.approx(whole["rmse_yaw_rate_deg_s"])
+
+
+def test_a_car_that_settles():
+    # a decaying yaw oscillation after the steer and the side slip back near zero
+    decay = _signals(yaw=lambda t: 10.0 * DEG * np.exp(-(t - 7.2).clip(0) / 0.5) * np.sin(2 * np.pi * 1.5 * t),
+                     beta=lambda t: 3.0 * DEG * np.exp(-(t - 7.2).clip(0)))
+    s = settling(decay, mu=0.85, steer_end_s=7.22)
+    assert s["settled"] and s["reason"] == ""
+    assert s["side_slip_bound_deg"] == pytest.approx(math.degrees(math.atan(0.02 * 0.85 * 9.80665)))
+    assert settled_outcome("ok", s) == "ok"
+
+
+def test_an_oscillating_car_does_not_settle():
+    # the issue's case: +/- 50 deg/s of yaw to the end of the run
+    s = settling(_signals(yaw=lambda t: 50.0 * DEG * np.sin(2 * np.pi * t)), mu=0.85, steer_end_s=7.22)
+    assert not s["settled"]
+    assert "yaw rate" in s["reason"] and s["settle_max_abs_yaw_rate_deg_s"] == pytest.approx(50.0, rel=1e-3)
+    assert settled_outcome("ok", s) == OUTCOME_NOT_SETTLED
+    assert settled_outcome("spin-out", s) == "spin-out"            # a spin stays a spin
+    assert settled_outcome("diverged", s) == "diverged"
+
+
+def test_a_small_but_growing_oscillation_does_not_settle():
+    # within the bound, but growing: 0.5 -> 2.5 deg/s over the last two seconds
+    grow = _signals(yaw=lambda t: (0.5 + (t - 8.0).clip(0)) * DEG * np.sin(2 * np.pi * 2.0 * t))
+    s = settling(grow, mu=0.85)
+    assert s["settle_max_abs_yaw_rate_deg_s"] < SETTLED_YAW_RATE_DEG_S
+    assert not s["settled"] and "not decaying" in s["reason"]
+
+
+def test_a_side_slip_outside_its_bound_does_not_settle():
+    s = settling(_signals(beta=lambda t: np.full_like(t, 12.0 * DEG)), mu=0.85)
+    assert not s["settled"] and "side slip" in s["reason"] and "eq. 4.7" in s["reason"]
+    # on a mu 1.2 road the bound is 13.2 deg: the same car is inside it
+    assert settling(_signals(beta=lambda t: np.full_like(t, 12.0 * DEG)), mu=1.2)["settled"]
+
+
+def test_a_run_too_short_after_its_steer_does_not_settle():
+    s = settling(_signals(t_end=8.0), mu=0.85, steer_end_s=7.22)
+    assert not s["settled"] and "after the steer" in s["reason"]
+    assert not settling(_signals(t_end=1.0), mu=0.85)["settled"]
+
+
+def test_findings_tolerances():
+    assert findings.within(21.9, 20.0) and not findings.within(25.0, 20.0)       # 25 % off does not hold
+    assert findings.within(18.9, 18.4, 3.0) and not findings.within(19.1, 18.4, 3.0)
+    assert not findings.within(float("nan"), 20.0) and not findings.within(None, 20.0)
+    assert findings.less(1.0, 2.0) and not findings.less(2.0, 1.0) and not findings.less(float("nan"), 1.0)
+    f = findings.finding("text", findings.within_pct(), True, "ours")
+    assert f == {"finding": "text", "tolerance": "within 10 %", "holds": True, "ours": "ours"}
