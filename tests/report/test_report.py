@@ -121,6 +121,7 @@ def test_table_5_3_has_thesis_and_ours(quick_report):
     for li, f in zip(findings, summary["dlc"]["findings"]):
         tag = li.select_one(".tag").get_text(strip=True)
         assert tag == {True: "holds", False: "does not hold", None: "not checked"}[f["holds"]]
+        assert f["tolerance"] and f["tolerance"] in li.select_one(".tolerance").get_text(" ", strip=True)
 
 
 @pytest.mark.slow

@@ -105,6 +105,7 @@ def test_study_subsection(studies_report, key):
         assert li.select_one(".tag").get_text(strip=True) == HOLDS[check["holds"]]
         assert " ".join(check["finding"].split()) in _text(li)
         assert " ".join(check["ours"].split()) in _text(li.select_one(".ours"))
+        assert check["tolerance"] and " ".join(check["tolerance"].split()) in _text(li.select_one(".tolerance"))
     # one figure, an inline SVG with text
     svgs = sec.select("figure svg")
     assert len(svgs) == 1 and svgs[0].find("text") is not None
