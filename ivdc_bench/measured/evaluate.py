@@ -48,6 +48,9 @@ from .plausibility import ImplausibleData, check_alive
 from .readers import LOG_SUFFIXES, LogDataError, expand_inputs, read_log
 
 STATUS_JUDGED, STATUS_ERROR, STATUS_NOT_IN_SERIES = "judged", "error", "not in the series"
+#: The vehicles of a measured set, in table order: runs of the ``runs`` list's controller on /
+#: off configurations, or the one vehicle when no configuration is given.
+VEHICLE_ORDER = ("controlled", "uncontrolled", "measured")
 #: A file whose channels no car could have produced (:mod:`ivdc_bench.measured.plausibility`): never judged.
 STATUS_IMPLAUSIBLE = "implausible"
 DEFAULT_OUT_DIR = Path("reports") / "measured"
@@ -205,15 +208,20 @@ def _read_files(files, mapping, progress):
     for i, path in enumerate(files):
         if progress:
             progress("read", i / len(files))
-        e = {"file": str(path), "format": None, "kind": None, "kind_source": None, "direction": None,
+        e = {"file": str(path), "format": None, "layout": None, "vehicle": None, "vehicle_mass_kg": None,
+             "kind": None, "kind_source": None, "direction": None,
              "amplitude_measured_deg": None, "amplitude_deg": None, "run_id": None, "status": STATUS_ERROR,
              "passed": None, "a_deg": None, "message": "", "notes": ""}
         entries.append(e)
         try:
-            run = read_log(path, mapping)
+            spec = mapping.run_spec(path) if mapping is not None else None
+            if spec is not None:
+                e.update(vehicle=spec.vehicle, vehicle_mass_kg=spec.vehicle_mass_kg)
+            else:
+                e["vehicle"] = "measured"
+            run, e["layout"] = _read_with_layouts(path, mapping)
             e["format"] = run.format
             check_alive(run)
-            spec = mapping.run_spec(path) if mapping is not None else None
             cls = classify_run(run, spec)
             e.update(kind=cls.kind, kind_source=cls.source, direction=direction_name(cls.direction),
                      amplitude_measured_deg=cls.amplitude_measured_rad / DEG,
@@ -236,6 +244,26 @@ def _read_files(files, mapping, progress):
     if progress:
         progress("read", 1.0)
     return entries, runs
+
+
+def _read_with_layouts(path, mapping):
+    """Read ``path`` with the first of the mapping's layouts that fits it
+    (:meth:`~ivdc_bench.measured.mapping.LogMapping.candidates`): ``(run, layout name)``. When
+    none fits, the LogDataError names every layout tried and why it did not fit."""
+    if mapping is None:
+        return read_log(path, None), None
+    candidates = mapping.candidates(path)
+    if not candidates:
+        raise LogDataError(path, "no layout of the mapping is for this file (its file patterns do not match)")
+    problems = []
+    for name, single in candidates:
+        try:
+            return read_log(path, single), name
+        except LogDataError as exc:
+            if len(candidates) == 1 and name is None:
+                raise                                   # the single-layout mapping: its own message
+            problems.append(f"{name or 'channels'}: {exc.problem}")
+    raise LogDataError(path, "no layout of the mapping fits: " + "; ".join(problems))
 
 
 def _not_evaluable(e, kind, exc, cls):
@@ -316,44 +344,70 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
             e.update(status=STATUS_NOT_IN_SERIES, message=str(exc), run_id=None)
             continue
         e["amplitude_deg"] = nominal / DEG
+        mass = e.get("vehicle_mass_kg") or vehicle_mass_kg
         try:
-            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, vehicle_mass_kg, criteria.key)
+            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, mass, criteria.key)
         except Exception as exc:  # noqa: BLE001 - DataError, or one file's failure that must not stop the others
             _not_evaluable(e, "SwD", exc, cls)
             continue
-        typed = replace(typed, run_id=e["run_id"], run=k)
+        typed = replace(typed, run_id=e["run_id"], run=k, vehicle=e.get("vehicle") or "measured")
         row = typed.table_row()
         judged.append((typed, row))
         results.write_timeseries(run_dir, "swd", e["run_id"], ts)
         e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
-                 message=(f"SwD {row['series']} {nominal / DEG:.1f} deg ({nominal / a_rad:.3g}A): "
+                 message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {nominal / DEG:.1f} deg "
+                          f"({nominal / a_rad:.3g}A): "
                           f"{'PASS' if ev.passed else 'FAIL'} (ratios {row['ratio_1_pct']:.1f} % / "
                           f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m)"),
                  notes=row["notes"])
     order = {e["file"]: i for i, e in enumerate(entries)}
-    judged.sort(key=lambda tr: (0 if tr[1]["series"] == "ccw" else 1, tr[1]["amplitude_deg"], order[tr[1]["file"]]))
+    judged.sort(key=lambda tr: (VEHICLE_ORDER.index(tr[1]["vehicle"]), 0 if tr[1]["series"] == "ccw" else 1,
+                                tr[1]["amplitude_deg"], order[tr[1]["file"]]))
     return [t for t, _ in judged], [r for _, r in judged]
 
 
+def _vehicle_words(vehicle):
+    """``"controlled "`` / ``"uncontrolled "`` before a run's series, nothing for one vehicle."""
+    return "" if vehicle in (None, "measured") else f"{vehicle} "
+
+
+def gated_vehicle(vehicles):
+    """The vehicle the verdict gates on: the controlled one when there is one (the regulation's
+    ESC-equipped vehicle), else the one measured vehicle, else the uncontrolled one."""
+    return next(v for v in VEHICLE_ORDER if v in vehicles)
+
+
 def _swd_summary(typed, rows, a_deg, a_source, notes):
-    """Verdicts per series and overall from the typed rows, coverage from the table rows [deg]."""
+    """Verdicts per vehicle (a configuration of the ``runs`` list: controlled, uncontrolled, or
+    the one measured vehicle), per series and overall, from the typed rows; coverage from the
+    table rows [deg]. ``series_verdicts`` and ``coverage`` are the gated vehicle's
+    (:func:`gated_vehicle`); ``by_vehicle`` holds every vehicle's."""
     series = [float(a) for a in swd_amplitude_series(a_deg * DEG) / DEG]
-    by_dir, coverage = {}, {}
-    for d in ("ccw", "cw"):
-        sel = [r for r in rows if r["series"] == d]
-        done = {round(r["amplitude_deg"], 6) for r in sel}
-        missing = [a for a in series if round(a, 6) not in done]
-        coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
-                       "complete": not missing}
-        if sel:
-            by_dir[d] = table_verdict([t for t in typed if t.direction == (1 if d == "ccw" else -1)])
-    incomplete = [d for d in ("ccw", "cw") if not coverage[d]["complete"]]
-    if incomplete:
-        notes.append("incomplete series (a homologation runs every amplitude in both directions, S7.9.2-S7.9.4): "
-                     + "; ".join(f"{d} misses {len(coverage[d]['missing_amplitudes_deg'])} of {len(series)}"
-                                 for d in incomplete))
-    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series,
-            "verdicts": {"measured": table_verdict(typed)}, "series_verdicts": by_dir, "coverage": coverage}
+    vehicles = [v for v in VEHICLE_ORDER if any(t.vehicle == v for t in typed)]
+    verdicts, by_vehicle = {}, {}
+    for veh in vehicles:
+        mine = [t for t in typed if t.vehicle == veh]
+        by_dir, coverage = {}, {}
+        for d in ("ccw", "cw"):
+            sel = [r for r in rows if r["series"] == d and r["vehicle"] == veh]
+            done = {round(r["amplitude_deg"], 6) for r in sel}
+            missing = [a for a in series if round(a, 6) not in done]
+            coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
+                           "complete": not missing}
+            if sel:
+                by_dir[d] = table_verdict([t for t in mine if t.direction == (1 if d == "ccw" else -1)])
+        incomplete = [d for d in ("ccw", "cw") if not coverage[d]["complete"]]
+        if incomplete:
+            notes.append(f"incomplete series{'' if veh == 'measured' else ' of the ' + veh + ' vehicle'} "
+                         "(a homologation runs every amplitude in both directions, S7.9.2-S7.9.4): "
+                         + "; ".join(f"{d} misses {len(coverage[d]['missing_amplitudes_deg'])} of {len(series)}"
+                                     for d in incomplete))
+        verdicts[veh] = table_verdict(mine)
+        by_vehicle[veh] = {"series_verdicts": by_dir, "coverage": coverage}
+    gated = gated_vehicle(vehicles)
+    return {"a_deg": a_deg, "a_source": a_source, "amplitudes_deg": series, "verdicts": verdicts,
+            "gated_vehicle": gated, "series_verdicts": by_vehicle[gated]["series_verdicts"],
+            "coverage": by_vehicle[gated]["coverage"], "by_vehicle": by_vehicle}
 
 
 def _measured_reasons(summary, entries):
@@ -374,6 +428,14 @@ def _measured_reasons(summary, entries):
     return [r for r in reasons if r is not None]
 
 
+def _vehicle_runs_text(vehicle, v):
+    """"the controlled vehicle passes 38 of 38 sine-with-dwell runs" (or fails N of M, naming the first)."""
+    if v["passed"]:
+        return f"the {vehicle} vehicle passes {v['n_passed']} of {v['n_runs']} sine-with-dwell runs"
+    return (f"the {vehicle} vehicle fails {v['n_runs'] - v['n_passed']} of {v['n_runs']} sine-with-dwell runs "
+            f"(first failing: {v['first_failing_run_id']})")
+
+
 def _verdict(summary, entries, criteria):
     """PASS / FAIL of the measured vehicle over its judged SwD runs, NOT COMPLIANT when the set is
     not the regulation's procedure (every reason named), with the scope and the assumptions."""
@@ -382,12 +444,15 @@ def _verdict(summary, entries, criteria):
     n_sis = sum(e["status"] == STATUS_JUDGED and e["kind"] == "sis" for e in entries)
     extra = f"; {len(not_judged)} of {n_files} files not judged (tables/files.csv)" if not_judged else ""
     mass = (summary.get("vehicle") or {}).get("mass_kg")
-    assumptions = [] if mass is not None else [
-        f"vehicle {criteria.mass_basis} not given (--mass-kg or the mapping's vehicle_mass_kg): assumed "
+    swd_entries = [e for e in entries if e["status"] == STATUS_JUDGED and e["kind"] == "swd"]
+    no_mass = mass is None and (not swd_entries or any(e.get("vehicle_mass_kg") is None for e in swd_entries))
+    assumptions = [] if not no_mass else [
+        f"vehicle {criteria.mass_basis} not given (--mass-kg, the mapping's vehicle_mass_kg or a run's): assumed "
         f"<= {criteria.mass_limit_kg:g} kg, displacement limit {criteria.displacement_limit_light_m:g} m"]
-    common = {"judged_vehicle": "measured", "files_not_judged": len(not_judged), "assumptions": assumptions,
-              "scope": compliance.scope(criteria.title, None)}
     swd = summary.get("swd")
+    gated = (swd or {}).get("gated_vehicle", "measured")
+    common = {"judged_vehicle": gated, "files_not_judged": len(not_judged), "assumptions": assumptions,
+              "scope": compliance.scope(criteria.title, None)}
     if swd is None:
         usable = n_sis > 0 and not not_judged
         if usable:
@@ -397,12 +462,9 @@ def _verdict(summary, entries, criteria):
             text = f"NO VERDICT: no sine-with-dwell run could be judged ({criteria.key}){extra}"
         return {"gated": False, "passed": None, "compliant": None, "state": "not-gated", "reasons": [],
                 "text": text, "usable": usable, **common}
-    v = swd["verdicts"]["measured"]
+    v = swd["verdicts"][gated]
     passed = bool(v["passed"])
-    n_fail = v["n_runs"] - v["n_passed"]
-    runs = (f"the measured vehicle passes {v['n_passed']} of {v['n_runs']} sine-with-dwell runs" if passed else
-            f"the measured vehicle fails {n_fail} of {v['n_runs']} sine-with-dwell runs "
-            f"(first failing: {v['first_failing_run_id']})")
+    runs = "; ".join(_vehicle_runs_text(veh, swd["verdicts"][veh]) for veh in swd["verdicts"])
     reasons = _measured_reasons(summary, entries)
     return {"gated": True, "passed": passed, "compliant": not reasons,
             "state": compliance.verdict_state(True, passed, reasons), "reasons": [r.to_dict() for r in reasons],

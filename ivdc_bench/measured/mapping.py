@@ -17,6 +17,24 @@ A mapping (YAML, validated by :class:`LogMapping`, unknown keys rejected)::
       - {file: "sis_*.csv", kind: sis}   #   inferred from the handwheel signal
       - {file: "swd_cw_270.csv", kind: swd, direction: cw, amplitude_deg: 270}
 
+A mapping may instead (or as well) describe several file layouts, each with its own channels,
+units and CSV options; a file is read with the first layout whose ``file`` glob matches it (when
+given) and whose mapped columns the file has (the top-level ``channels``, when given, is the last
+layout tried)::
+
+    layouts:
+      - name: "logger A"
+        file: "a_*.csv"                  # optional: only files matching this glob
+        channels: {handwheel: {column: SWA, unit: deg}, ...}
+      - name: "logger B"                 # matched by its column set: the file has every column
+        channels: {handwheel: {column: Lenkwinkel, unit: rad}, ...}
+        csv: {delimiter: ";", decimal: ","}
+
+A ``runs`` entry may also give per-file ``units`` (channel -> unit, overriding the layout's),
+the ``controller`` configuration the run was driven in (``on`` / ``off``: runs of different
+configurations are judged as separate vehicles, "controlled" and "uncontrolled") and the
+``vehicle_mass_kg`` of that run.
+
 ``column`` may be a list of names (e.g. ``["SWA[deg]", "SWA"]``: the CSV header and the MDF
 channel name); the first one the file has is used. ``unit`` may be left out when the column
 header carries it in brackets (``"SWA[deg]"``), when the CSV has a units row, or when the MDF
@@ -40,7 +58,7 @@ from typing import Literal, Optional, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from .. import units
@@ -171,6 +189,15 @@ class CsvOptions(_Strict):
     encoding: str = Field("utf-8", description="Text encoding.")
 
 
+def _glob_matches(path, pattern) -> bool:
+    p = Path(path)
+    return fnmatch.fnmatch(p.name, pattern) or fnmatch.fnmatch(p.as_posix(), pattern)
+
+
+#: The vehicle a run's ``controller`` configuration is judged as (None: one vehicle, "measured").
+CONFIGURATION_VEHICLES = {True: "controlled", False: "uncontrolled", None: "measured"}
+
+
 class RunSpec(_Strict):
     """What a file (matched by a glob on its name or path) holds; None = infer."""
 
@@ -178,6 +205,41 @@ class RunSpec(_Strict):
     kind: Optional[Literal["sis", "swd"]] = None
     direction: Optional[Literal["ccw", "cw"]] = None
     amplitude_deg: Optional[float] = Field(None, gt=0, description="Commanded SwD amplitude [deg].")
+    units: dict[str, str] = Field(default_factory=dict,
+                                  description="Per-file units: channel -> unit, overriding the layout's.")
+    controller: Optional[bool] = Field(None, description="The ESC configuration of the run: on (controlled) or "
+                                                         "off (uncontrolled); judged as separate vehicles.")
+    vehicle_mass_kg: Optional[float] = Field(None, gt=0, description="The run's vehicle mass [kg].")
+
+    @field_validator("units")
+    @classmethod
+    def _units(cls, value):
+        out = {}
+        for channel, unit in value.items():
+            if channel not in UNITS:
+                raise PydanticCustomError("unit", "{reason}", {
+                    "reason": f"unknown channel {channel!r} in units: one of {', '.join(UNITS)}"})
+            u = normalise_unit(unit)
+            if u not in UNITS[channel]:
+                raise PydanticCustomError("unit", "{reason}", {
+                    "reason": f"unit {unit!r} of {channel} is not one of {' | '.join(UNITS[channel])}"})
+            out[channel] = u
+        return out
+
+    @property
+    def vehicle(self) -> str:
+        """The vehicle the run is judged as: "controlled", "uncontrolled" or "measured"."""
+        return CONFIGURATION_VEHICLES[self.controller]
+
+
+class Layout(_Strict):
+    """One file layout: its channels, units and CSV options, and which files it is for."""
+
+    name: Optional[str] = Field(None, description="Shown in the files table.")
+    file: Optional[str] = Field(None, min_length=1, description="Glob on the file name or path; null = any file "
+                                                                 "that has the layout's columns.")
+    channels: Channels
+    csv: CsvOptions = CsvOptions()
 
 
 class LogMapping(_Strict):
@@ -185,17 +247,42 @@ class LogMapping(_Strict):
     description: Optional[str] = None
     vehicle_mass_kg: Optional[float] = Field(
         None, gt=0, description="GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg].")
-    channels: Channels
+    channels: Optional[Channels] = None
     csv: CsvOptions = CsvOptions()
+    layouts: list[Layout] = Field(default_factory=list)
     runs: list[RunSpec] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _some_channels(self):
+        if self.channels is None and not self.layouts:
+            raise ValueError("channels or layouts: a mapping needs at least one layout of channels")
+        return self
 
     def run_spec(self, path):
         """The first ``runs`` entry whose glob matches ``path`` (its name or its path), or None."""
-        p = Path(path)
         for spec in self.runs:
-            if fnmatch.fnmatch(p.name, spec.file) or fnmatch.fnmatch(p.as_posix(), spec.file):
+            if _glob_matches(path, spec.file):
                 return spec
         return None
+
+    def candidates(self, path):
+        """The single-layout mappings to read ``path`` with, in order: ``(layout name, mapping)``
+        for each layout whose ``file`` glob matches (or has none), then the top-level channels;
+        the run's per-file ``units`` applied. The file is read with the first that fits its
+        columns."""
+        spec = self.run_spec(path)
+        found = [(lay.name or f"layouts[{i}]", lay.channels, lay.csv) for i, lay in enumerate(self.layouts)
+                 if lay.file is None or _glob_matches(path, lay.file)]
+        if self.channels is not None:
+            found.append((None, self.channels, self.csv))
+        out = []
+        for name, channels, csv in found:
+            if spec is not None and spec.units:
+                channels = channels.model_copy(update={
+                    ch: getattr(channels, ch).model_copy(update={"unit": unit})
+                    for ch, unit in spec.units.items() if getattr(channels, ch) is not None})
+            out.append((name, self.model_copy(update={"channels": channels, "csv": csv, "layouts": []})))
+        return out
 
 
 def mapping_from_dict(data, source="<mapping>"):

@@ -461,3 +461,75 @@ def test_round_trip_mdf4(simulated):
     _verdict_matches(summary, result)
     _compare(summary["tables"]["swd"], rows)
     assert all(r["entry_speed_kph"] == pytest.approx(80.0, abs=1.0) for r in summary["tables"]["swd"])
+
+
+# --- several layouts, per-file units, configurations as separate vehicles -------------------
+def _renamed(frame):
+    """Logger B: other column names, handwheel in rad, a_y in m/s^2, time in s, no roll."""
+    return pd.DataFrame({"t": frame["Time[ms]"] / 1e3, "steer": frame["SWA[deg]"] * DEG,
+                         "r": frame["YawRate[deg/s]"], "ay": frame["AccY[g]"] * G})
+
+
+LAYOUTS = {"layouts": [
+    {"name": "logger A", "file": "a_*.csv", "channels": MAPPING.channels.model_dump(exclude_none=True)},
+    {"name": "logger B", "channels": {"time": {"column": "t", "unit": "s"},
+                                      "handwheel": {"column": "steer", "unit": "deg"},
+                                      "yaw_rate": {"column": "r", "unit": "deg/s"},
+                                      "lateral_acceleration": {"column": "ay", "unit": "m/s^2"}}},
+], "runs": [{"file": "b_*.csv", "units": {"handwheel": "rad"}}]}
+
+
+def test_layouts_by_file_pattern_and_column_set_with_per_file_units(tmp_path):
+    paths = [write(tmp_path, "a_swd_2A.csv", SwdLog(2 * A_DEG, 1).frame(seed=1)),
+             write(tmp_path, "b_swd_5A.csv", _renamed(SwdLog(5 * A_DEG, -1).frame(seed=2, roll=False)))]
+    summary = evaluate(paths, tmp_path, mapping=mapping_from_dict(LAYOUTS))
+    files = by_file(summary)
+    assert files["a_swd_2A.csv"]["layout"] == "logger A", files["a_swd_2A.csv"]["message"]
+    assert files["b_swd_5A.csv"]["layout"] == "logger B", files["b_swd_5A.csv"]["message"]
+    assert all(e["status"] == "judged" for e in summary["files"]), [e["message"] for e in summary["files"]]
+    rows = {r["run_id"]: r for r in summary["tables"]["swd"]}
+    # the per-file unit (rad) makes the amplitude right: 5A = 100 deg, not 100 rad
+    assert rows["b_swd_5A"]["amplitude_deg"] == pytest.approx(5 * A_DEG)
+    single = evaluate([paths[0]], tmp_path / "single")             # the single-layout format still reads
+    assert single["tables"]["swd"][0]["amplitude_deg"] == pytest.approx(2 * A_DEG)
+
+
+def test_a_file_no_layout_fits_names_every_layout(tmp_path):
+    bad = write(tmp_path, "c_swd.csv", _renamed(SwdLog(2 * A_DEG, 1).frame(seed=1)).rename(columns={"r": "yaw"}))
+    (e,) = evaluate([bad], tmp_path, mapping=mapping_from_dict(LAYOUTS))["files"]
+    assert e["status"] == "error" and "no layout of the mapping fits" in e["message"]
+    assert "logger B" in e["message"] and "logger A" not in e["message"]   # logger A is only for a_*.csv
+
+
+def test_layouts_or_channels_required():
+    from ivdc_bench.errors import ConfigError
+    with pytest.raises(ConfigError, match="channels or layouts"):
+        mapping_from_dict({"name": "nothing mapped"})
+    with pytest.raises(ConfigError, match="not one of"):
+        mapping_from_dict({**LAYOUTS, "runs": [{"file": "*", "units": {"handwheel": "furlong"}}]})
+
+
+def test_configurations_are_judged_as_separate_vehicles(tmp_path):
+    paths = [write(tmp_path, "on_ccw_2A.csv", SwdLog(2 * A_DEG, 1).frame(seed=1)),
+             write(tmp_path, "on_cw_5A.csv", SwdLog(5 * A_DEG, -1).frame(seed=2)),
+             write(tmp_path, "off_ccw_4A.csv", SwdLog(4 * A_DEG, 1, decay_s=3.0).frame(seed=3))]
+    mapping = mapping_from_dict({**MAPPING.model_dump(exclude_none=True), "runs": [
+        {"file": "on_*", "controller": "on", "vehicle_mass_kg": 1700},
+        {"file": "off_*", "controller": "off", "vehicle_mass_kg": 1650}]})
+    summary = evaluate(paths, tmp_path, mapping=mapping)
+    swd, v = summary["swd"], summary["verdict"]
+    assert set(swd["verdicts"]) == {"controlled", "uncontrolled"}
+    assert swd["verdicts"]["controlled"]["passed"] is True and swd["verdicts"]["controlled"]["n_runs"] == 2
+    assert swd["verdicts"]["uncontrolled"]["passed"] is False and swd["verdicts"]["uncontrolled"]["n_runs"] == 1
+    # the controlled vehicle is gated; the verdict says which vehicle passes and which fails
+    assert swd["gated_vehicle"] == "controlled" and v["judged_vehicle"] == "controlled" and v["passed"] is True
+    assert "the controlled vehicle passes 2 of 2" in v["text"]
+    assert "the uncontrolled vehicle fails 1 of 1" in v["text"]
+    assert v["assumptions"] == []                                    # every run's mass given
+    assert [(r["vehicle"], r["run_id"]) for r in summary["tables"]["swd"]] == [
+        ("controlled", "on_ccw_2A"), ("controlled", "on_cw_5A"), ("uncontrolled", "off_ccw_4A")]
+    assert set(swd["by_vehicle"]) == {"controlled", "uncontrolled"}
+    assert swd["by_vehicle"]["uncontrolled"]["coverage"]["cw"]["judged_amplitudes_deg"] == []
+    # the same logs without configurations are one vehicle, pooled
+    pooled = evaluate(paths, tmp_path / "pooled")
+    assert set(pooled["swd"]["verdicts"]) == {"measured"} and pooled["verdict"]["passed"] is False
