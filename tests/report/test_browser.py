@@ -78,7 +78,7 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     source = BeautifulSoup(page["html"], "html.parser")
     banner = dom.select_one("#verdict .banner")
     assert banner is not None
-    assert banner.select_one(".banner-label").get_text(strip=True) in ("PASS", "FAIL")
+    assert banner.select_one(".banner-label").get_text(strip=True) in ("PASS", "FAIL", "NOT COMPLIANT")
     assert [s["id"] for s in dom.select("main > section")] == [s["id"] for s in source.select("main > section")]
     assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "model-card",
                                                                 "provenance"]

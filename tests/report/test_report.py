@@ -71,8 +71,9 @@ def test_verdict_banner_matches_summary(quick_report):
     label = banner.select_one(".banner-label").get_text(strip=True)
     verdict = summary["verdict"]
     assert verdict["gated"] is True
-    assert label == ("PASS" if verdict["passed"] else "FAIL")
-    assert ("banner-pass" if verdict["passed"] else "banner-fail") in banner["class"]
+    # the quick config is a reduced procedure: NOT COMPLIANT, whatever its runs gave
+    assert verdict["state"] == "not-compliant" and not verdict["compliant"] and verdict["reasons"]
+    assert label == "NOT COMPLIANT" and "banner-not-compliant" in banner["class"]
     assert verdict["text"] in banner.get_text(" ", strip=True)
     text = " ".join(soup.find(id="verdict").get_text(" ", strip=True).split())
     c = summary["controller"]
