@@ -81,9 +81,9 @@ def _logged(run, rng, jitter_ms=0.0):
     """One simulated run as a logger records it (logged units, offsets, noise, body-fixed ay)."""
     t = np.asarray(run["time_s"])
     roll = np.asarray(run["roll_rad"])
-    ay_body = np.asarray(run["ay_mps2"]) * np.cos(roll) + G * np.sin(roll)
     clean = {"SWA[deg]": run["handwheel_rad"] / DEG, "YawRate[deg/s]": run["yaw_rate_rad_s"] / DEG,
-             "AccY[g]": ay_body / G, "Roll[deg]": roll / DEG, "Speed[km/h]": run["vx_mps"] / KPH}
+             "AccY[g]": np.asarray(run["ay_sensor_mps2"]) / G, "Roll[deg]": roll / DEG,
+             "Speed[km/h]": run["vx_mps"] / KPH}
     t_ms = LOGGER_T0_MS + 1e3 * t
     if jitter_ms:
         t_ms = t_ms + rng.uniform(-jitter_ms, jitter_ms, t.size)

@@ -153,4 +153,5 @@ def test_make_sample_log_regenerates_an_equivalent_sample(tmp_path):
     fresh = sorted(str(p) for p in tmp_path.glob("*.csv"))
     assert [Path(p).name for p in fresh] == [Path(p).name for p in SAMPLE_CSV]
     res = invoke(*fresh, "--mapping", tmp_path / "mapping.yaml", "-o", tmp_path / "out", "--no-report", "-q")
-    assert res.exit_code == 0 and res.stdout.startswith("PASS: the measured vehicle passes 3 of 3")
+    assert res.exit_code == 4, res.output      # two SIS runs, three SwD runs: a reduced procedure
+    assert res.stdout.startswith("NOT COMPLIANT: PASS on a reduced procedure: the measured vehicle passes 3 of 3")
