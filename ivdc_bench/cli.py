@@ -110,7 +110,7 @@ def _guarded(job, debug=False, progress=None, cleanup=()):
     _install_signal_handlers()
     try:
         return job()
-    except SystemExit:
+    except (SystemExit, click.ClickException):   # click reports its usage errors itself (exit 2)
         raise
     except BaseException as exc:  # noqa: BLE001 - the CLI's last line of defence
         code, message = _classify(exc)

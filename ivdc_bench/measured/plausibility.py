@@ -13,10 +13,11 @@ wrong unit gives):
 * a channel that is all zero (a dead channel) or does not vary while the handwheel does (a stuck
   sensor): peak-to-peak below :data:`STUCK_PTP` in the channel's SI unit;
 * |yaw rate| above :data:`MAX_YAW_RATE_DEG_S`, |lateral acceleration| above :data:`MAX_AY_G`;
-* the kinematics of a turning car, a_y ~ v r, over the steady parts of the run (samples whose
-  |yaw rate| is at least a third of its peak, before the peak of |a_y| is passed by much): the
-  median ratio |a_y| / (v |r|) outside [1 / :data:`KINEMATIC_RATIO_LIMIT`,
-  :data:`KINEMATIC_RATIO_LIMIT`] is a unit mismatch (a_y logged in m/s^2 but mapped as g reads
+* the kinematics of a turning car, a_y ~ v r, over the steady parts of the run (the first steer,
+  up to :data:`FIRST_LOBE_MARGIN_S` after the handwheel's first peak, before a spin can start;
+  samples whose |yaw rate| is at least a third of its peak there): the median ratio
+  |a_y| / (v |r|) outside [1 / :data:`KINEMATIC_RATIO_LIMIT`, :data:`KINEMATIC_RATIO_LIMIT`] is a
+  unit mismatch (a_y logged in m/s^2 but mapped as g reads
   9.8; a yaw rate in rad/s mapped as deg/s reads 57);
 * a lateral displacement at BOS + 1.07 s beyond :data:`MAX_DISPLACEMENT_M`.
 """
@@ -35,8 +36,10 @@ MAX_YAW_RATE_DEG_S = 150.0
 MAX_AY_G = 2.0
 #: Lateral displacement at BOS + 1.07 s no car covers at 80 km/h [m] (the limit is 1.83 m).
 MAX_DISPLACEMENT_M = 10.0
-#: a_y / (v r) beyond this factor either way is a unit mismatch.
-KINEMATIC_RATIO_LIMIT = 3.0
+#: a_y / (v r) beyond this factor either way is a unit mismatch (g for m/s^2 is 9.8, deg/s for rad/s 57).
+KINEMATIC_RATIO_LIMIT = 5.0
+#: The kinematic check's window ends this long after the first steer reaches its peak [s].
+FIRST_LOBE_MARGIN_S = 0.3
 #: Peak-to-peak below which a channel does not vary, in its SI unit (rad, rad/s, m/s^2).
 STUCK_PTP = {"handwheel": 0.5 * DEG, "yaw rate": 0.2 * DEG, "lateral acceleration": 0.02 * G}
 #: Fallback speed for the kinematic check when no speed channel is logged [m/s].
@@ -99,14 +102,29 @@ def _in_unit(name, value):
     return f"{value / DEG:.3g} deg"
 
 
+def _first_lobe(t, hw):
+    """Samples up to FIRST_LOBE_MARGIN_S after the handwheel first comes within 10 % of its peak
+    (the whole ramp of a SIS run)."""
+    a = np.abs(np.nan_to_num(hw))
+    peak = float(np.max(a)) if a.size else 0.0
+    if peak <= 0.0:
+        return np.zeros(a.shape, bool)
+    first = int(np.argmax(a >= 0.9 * peak))
+    within = np.flatnonzero(a[first:] < 0.5 * peak)
+    end = first + (int(within[0]) if within.size else a.size - first)
+    t_end = t[min(end, a.size - 1)] + FIRST_LOBE_MARGIN_S
+    return t <= t_end
+
+
 def kinematic_ratio(run):
-    """Median |a_y| / (v |r|) over the samples whose |yaw rate| is at least a third of its peak
-    and |a_y| above 0.05 g; None when there are fewer than 10 such samples or v is unknown."""
+    """Median |a_y| / (v |r|) over the first steer's samples whose |yaw rate| is at least a third
+    of its peak there and |a_y| above 0.05 g; None when there are fewer than 10 such samples."""
     r = np.asarray(run.yaw_rate_rad_s, dtype=float)
     ay = np.asarray(run.ay_mps2, dtype=float)
     v = (np.asarray(run.speed_mps, dtype=float) if run.speed_mps is not None
          else np.full_like(r, NOMINAL_SPEED_MPS))
-    ok = np.isfinite(r) & np.isfinite(ay) & np.isfinite(v) & (v > 1.0)
+    ok = (np.isfinite(r) & np.isfinite(ay) & np.isfinite(v) & (v > 1.0)
+          & _first_lobe(np.asarray(run.t_s, dtype=float), np.asarray(run.handwheel_rad, dtype=float)))
     if not np.any(ok):
         return None
     peak = float(np.max(np.abs(r[ok])))
