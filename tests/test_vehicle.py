@@ -46,7 +46,8 @@ def test_small_steer_yaw_rate_gain_matches_bicycle_eq_4_3(vehicle, controller_fa
     expected_r = r_bicycle / (1.0 + k_c * vx * vx * r_bicycle / (vx * delta))      # the compliance's extra term
     assert run["yaw_rate_rad_s"][-1] == pytest.approx(expected_r, rel=0.02)
     # the side slip of the bicycle at the steer the tires see (the compliance takes c F_yf off)
-    delta_eff = delta - vehicle.compliance_steer_rad_per_n * vehicle.mass_kg * vx * expected_r * vehicle.lr_m / wheelbase
+    front_force = vehicle.mass_kg * vx * expected_r * vehicle.lr_m / wheelbase
+    delta_eff = delta - vehicle.compliance_steer_rad_per_n * front_force
     expected_beta = desired_side_slip(delta_eff, vx, vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, cf, cr)
     assert run["side_slip_rad"][-1] == pytest.approx(expected_beta, rel=0.05, abs=0.02 * DEG)
     assert run["ay_mps2"][-1] == pytest.approx(vx * run["yaw_rate_rad_s"][-1], rel=0.01)
