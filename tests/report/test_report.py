@@ -80,7 +80,8 @@ def test_verdict_banner_matches_summary(quick_report):
     assert c["name"] in text and c["gains"] in text and c["mode"] in text
     assert f"max angle {fmt(c['afs_max_angle_deg'])} deg" in text
     assert f"max rate {fmt(c['afs_max_rate_deg_s'])} deg/s" in text
-    assert "steer-by-wire assumption of the thesis" in text
+    # the report says which authority ran: the quick config has the default production actuator
+    assert c["afs_max_rate_deg_s"] < 1000 and "a production superimposed-steering actuator" in text
 
 
 @pytest.mark.slow
