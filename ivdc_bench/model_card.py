@@ -28,7 +28,10 @@ VEHICLE_SOURCES = {
                                             "(docs/model.md, load transfer)"),
     "wheel_radius_m": (0.285, "Table 3.1"),
     "wheel_inertia_kgm2": (1.1, "our choice: wheel, tire and half shaft of a 16-inch wheel"),
-    "steering_ratio": (18.4, "Table 3.3 (mean of four CarSim runs)"),
+    "steering_ratio": (18.4, "Table 3.3 (mean of four CarSim runs), the kinematic ratio"),
+    "front_compliance_steer_deg_per_kn": (0.1775, "CALIBRATED on A = 30.18 deg, the thesis's SIS with the controller "
+                                                  "off (scripts/calibrate_plant.py): CarSim's compliance"),
+    "front_roll_steer_deg_per_deg": (0.0, "our choice: no roll steer (one parameter for one target)"),
     "rolling_resistance_coeff": (0.010, "our choice: passenger-car tire on asphalt"),
     "gvwr_kg": (1700, f"our choice: GVWR for the FMVSS 126 displacement limit (<= {GVWR_LIMIT_KG:g} kg)"),
     "tire.nominal_load_n": (3200, "our choice: Fz0, about the mean static wheel load"),
@@ -41,6 +44,8 @@ VEHICLE_SOURCES = {
     "tire.longitudinal_curvature_e": (0.0, "our choice"),
     "tire.load_sensitivity": (-0.10, "our choice: peak friction -10 % per Fz0 of extra load"),
     "tire.peak_friction_scale": (1.0, "our choice: tire peak friction = road mu"),
+    "tire.axle_cornering_stiffness_n_per_rad": ([40000, 40000], "Table 3.1 C_f = C_r: each axle's tires give 40 kN/rad "
+                                                                "at its static load (front, rear)"),
     "brake.time_constant_s": (0.05, "our choice: hydraulic brake actuator lag"),
     "brake.max_torque_nm": (2500, "our choice: actuator limit per wheel"),
     "powertrain.max_power_w": (150000, "thesis section 3.2: 150 kW engine"),
@@ -58,14 +63,18 @@ MODEL_NOTES = (
     "combined slip by normalised slips.",
     "Lateral load transfer split by roll-stiffness distribution (elastic), roll-axis height (geometric) "
     "and unsprung masses; longitudinal transfer m h a_x / L.",
-    "Steering: handwheel / 18.4 plus the AFS correction, applied to both front wheels "
-    "(no Ackermann, no compliance): the Table 3.3 ratio is exact by construction.",
-    "Brake actuator: first-order lag; drive: coast, or hold speed with a P driver limited by 150 kW; "
-    "aero off (as the thesis).",
-    "Integration: fixed step, explicit Euler for the body, linearly implicit for the wheel spins.",
-    "Differences from the thesis's CarSim D-class SUV: no suspension kinematics or compliance, "
-    "no steering system model, no engine braking or gearbox, different tire "
-    "(the thesis's CarSim table is not published).",
+    "Steering: handwheel / 18.4 plus the AFS correction, applied to both front wheels (no Ackermann): "
+    "the Table 3.3 ratio is the kinematic one; the tires see it changed by a front compliance steer "
+    "(per kN of front lateral force) and roll steer, both understeer.",
+    "Lateral acceleration: the CG's is the total lateral tire force over the mass; a body-fixed, "
+    "roll-tilted accelerometer is what the controller and the S7.11 evaluation read (roll-corrected).",
+    "Brake actuator: first-order lag and torque limit; drive: coast, or hold speed with a P driver "
+    "limited by 150 kW; aero off (as the thesis).",
+    "Integration: fixed step, second-order Adams-Bashforth for the body, linearly implicit Euler for "
+    "the wheel spins.",
+    "Differences from the thesis's CarSim D-class SUV: no suspension kinematics (compliance and roll "
+    "steer stand in for CarSim's suspension compliance), no steering system dynamics, no engine braking "
+    "or gearbox, different tire (the thesis's CarSim table is not published).",
 )
 
 
@@ -80,7 +89,10 @@ def model_card(cfg) -> dict:
     rows = []
     for key, (default, source) in VEHICLE_SOURCES.items():
         value = _get(cfg.vehicle, key)
-        changed = abs(float(value) - float(default)) > 1e-12 * max(1.0, abs(float(default)))
+        if isinstance(default, list) or isinstance(value, list) or value is None:
+            changed = value != default
+        else:
+            changed = abs(float(value) - float(default)) > 1e-12 * max(1.0, abs(float(default)))
         rows.append({"parameter": key, "value": value,
                      "source": f"set by this run's configuration (default {default}: {source})" if changed else source})
     return {"vehicle_name": cfg.vehicle.name, "parameters": rows, "notes": list(MODEL_NOTES)}

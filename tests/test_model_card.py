@@ -13,7 +13,7 @@ VEHICLE_YAML = REPO / "configs" / "vehicles" / "thesis_table31.yaml"
 
 def test_defaults_are_the_shipped_vehicle(default_config):
     for key, (default, _) in VEHICLE_SOURCES.items():
-        assert float(_get(default_config.vehicle, key)) == pytest.approx(float(default)), key
+        assert _get(default_config.vehicle, key) == pytest.approx(default), key
 
 
 def test_every_source_names_the_thesis_or_our_choice_like_the_yaml_comment():
@@ -22,8 +22,9 @@ def test_every_source_names_the_thesis_or_our_choice_like_the_yaml_comment():
         leaf = key.split(".")[-1]
         line = next(ln for ln in text.splitlines() if ln.strip().startswith(f"{leaf}:"))
         comment = line.split("#", 1)[1].strip().lower()
-        kind = "our choice" if comment.startswith("our choice") else "thesis"
-        assert (source.lower().startswith("our choice")) == (kind == "our choice"), (key, comment, source)
+        kind = next((k for k in ("our choice", "calibrated") if comment.startswith(k)), "thesis")
+        assert next((k for k in ("our choice", "calibrated") if source.lower().startswith(k)), "thesis") == kind, (
+            key, comment, source)
 
 
 def test_a_changed_value_is_not_credited_to_the_thesis():
