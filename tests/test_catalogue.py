@@ -758,7 +758,7 @@ def _alive(pid):
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux's")
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(QUICK), "-o", str(out), "-j", "2", "--no-report",
@@ -778,11 +778,16 @@ def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig):
         time.sleep(0.1)
     assert not any(_alive(c) for c in children)
     assert complete_dirs(tmp_path) == set()
-    if sig == signal.SIGTERM:
-        assert proc.returncode == 128 + signal.SIGTERM
+    if sig != signal.SIGKILL:
+        assert proc.returncode == (130 if sig == signal.SIGINT else 128 + signal.SIGTERM)
         stage = next(tmp_path.glob("out.staging-*"))
         assert json.loads((stage / "manifest.json").read_text())["status"] == "interrupted"
         assert "Traceback" not in proc.stderr.read().decode()
+    # A re-run into the same folder completes normally (the quick config: NOT COMPLIANT, exit 4).
+    again = subprocess.run([sys.executable, "-m", "ivdc_bench.cli", "run", str(QUICK), "-o", str(out), "-j", "1",
+                            "--no-report", "-q"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 4, again.stderr[-2000:]
+    assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
 
 
 # --------------------------------------------------------------------------------------------
