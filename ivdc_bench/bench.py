@@ -178,7 +178,7 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         summary["tables"]["robustness"] = rows
 
     summary["verdict"] = (verdict(summary, swd_cfg, cfg) if a_missing is None
-                          else a_not_reached_verdict(a_missing, swd_cfg))
+                          else a_not_reached_verdict(a_missing, swd_cfg, summary))
     summary["calibration"] = calibration_checks(summary)
     summary["tables"]["validation"] = validation_rows(summary)
     results.write_table(run_dir, "validation", summary["tables"]["validation"])
@@ -221,9 +221,14 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
             "uncontrolled_passed": v.get("uncontrolled", {}).get("passed"), "scope": out_scope}
 
 
-def a_not_reached_verdict(reason: str, swd_cfg) -> dict:
-    """The verdict when the SIS gives no A: no SwD series could be run, the vehicle fails."""
-    return {"gated": bool(swd_cfg.gate), "passed": False, "judged_vehicle": None, "a_reached": False,
+def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:
+    """The verdict when the SIS gives no A: no SwD series could be run, the vehicle fails (the
+    same keys as :func:`verdict`'s, with its scope)."""
+    reg = regulation_rules(summary["regulation"])
+    gated = bool(swd_cfg.gate)
+    return {"gated": gated, "passed": False, "compliant": True,
+            "state": compliance.verdict_state(gated, False, []), "reasons": [], "judged_vehicle": None,
+            "a_reached": False, "scope": compliance.scope(reg.title, summary.get("controller")),
             "text": f"FAIL: A not reached in the slowly increasing steer, no sine-with-dwell series run ({reason})"}
 
 

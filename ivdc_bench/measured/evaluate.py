@@ -95,10 +95,10 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         The column mapping (a YAML file or a validated
         :class:`ivdc_bench.measured.mapping.LogMapping`); None reads the bench's own time series
         only.
-    regulation : {"fmvss126", "unece-r13h"}
+    regulation : {"fmvss126", "unece-r140"} ("unece-r13h" an alias of "unece-r140")
         The criteria judged against (``ivdc_bench.regulation.rules.REGULATIONS``).
     vehicle_mass_kg : float, optional
-        GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg]; default the mapping's
+        GVWR (FMVSS 126) or maximum mass (UN R140) [kg]; default the mapping's
         ``vehicle_mass_kg``; neither: the 1.83 m limit, noted.
     fit_window_g : (float, float)
         SIS regression window on |lateral acceleration| [g].

@@ -3,7 +3,7 @@
 A mapping (YAML, validated by :class:`LogMapping`, unknown keys rejected)::
 
     name: "Track day 2024-05-14"         # optional, shown in the report
-    vehicle_mass_kg: 1850                # optional: GVWR (FMVSS 126) / maximum mass (UN R13-H)
+    vehicle_mass_kg: 1850                # optional: GVWR (FMVSS 126) / maximum mass (UN R140)
     channels:
       time:                 {column: "Time[ms]", unit: ms}       # s | ms | us (CSV only)
       handwheel:            {column: "SWA[deg]", unit: deg}      # deg | rad
@@ -246,7 +246,7 @@ class LogMapping(_Strict):
     name: Optional[str] = None
     description: Optional[str] = None
     vehicle_mass_kg: Optional[float] = Field(
-        None, gt=0, description="GVWR (FMVSS 126) or maximum mass (UN R13-H) [kg].")
+        None, gt=0, description="GVWR (FMVSS 126) or maximum mass (UN R140) [kg].")
     channels: Optional[Channels] = None
     csv: CsvOptions = CsvOptions()
     layouts: list[Layout] = Field(default_factory=list)
