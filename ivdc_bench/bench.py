@@ -134,6 +134,8 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         t0 = time.perf_counter()
         out = fn((lambda f: progress(name, f)) if progress else None)
         manifest.procedure_done(name, t0)
+        if progress is not None and hasattr(progress, "done"):
+            progress.done(name, time.perf_counter() - t0, procedure_line(name, out))
         return out
 
     a_deg = None
@@ -184,6 +186,29 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     results.write_table(run_dir, "validation", summary["tables"]["validation"])
     results.finish(run_dir, manifest.close(), summary)
     return summary
+
+
+def procedure_line(name: str, out) -> str:
+    """The key figure of a finished procedure, for the console: A and its runs, the series'
+    counts, the DLC outcomes, the characterization's A and understeer gradient."""
+    if name == "sis":
+        rows, sis = out[1], out[2]
+        a = sis.get("a_deg")
+        return f"A = {a:.1f} deg from {len(rows)} runs" if a is not None else f"A not reached ({sis.get('reason')})"
+    if name == "characterization":
+        k = (out.get("circle") or {}).get("understeer_gradient_deg_per_g")
+        a = out.get("a_deg")
+        return (f"controller off: A = {a:.2f} deg" if a is not None else "controller off: A not reached") + (
+            f", understeer gradient {k:.2f} deg/g" if k is not None else "")
+    if name == "swd":
+        verdicts = out[2]["verdicts"]
+        return "; ".join(f"{veh} passes {v['n_passed']} of {v['n_runs']}" for veh, v in verdicts.items())
+    if name == "dlc":
+        rows = out[1]
+        return ", ".join(f"{r['case']} {r['outcome']}" for r in rows)
+    if name == "robustness":
+        return str(out[1].get("text", ""))
+    return ""
 
 
 def verdict(summary: dict, swd_cfg, cfg=None) -> dict:

@@ -137,6 +137,15 @@ def _run_cleanup(cleanup):
             pass
 
 
+def _first_compile() -> bool:
+    """True when the compiled loop has no cache on this machine yet (its first run compiles)."""
+    from . import _jit
+
+    if _jit.NO_JIT:
+        return False
+    return not any(_jit.cache_dir().rglob("loop.advance*.nbi"))
+
+
 def _close(progress):
     if progress is not None:
         progress.close()
@@ -147,17 +156,25 @@ def _debug_option(fn):
 
 
 class _Progress:
-    """One status line on stderr per procedure (a TTY gets an updating line)."""
+    """Progress on stderr: a TTY gets an updating line per procedure; off a terminal (a CI log)
+    one line when a procedure starts and one when it ends, with its key figure and its time.
+    The first use of the compiled loop on a machine says that it compiles, and how long it took."""
 
     def __init__(self, quiet):
         self.quiet = quiet
         self.current = None
         self.t0 = time.perf_counter()
         self.tty = sys.stderr.isatty()
+        self.compiling = not quiet and _first_compile()
+        self.announced = False
 
     def __call__(self, name, fraction):
         if self.quiet:
             return
+        if self.compiling and not self.announced:
+            self.announced = True
+            click.echo("  compiling the simulation loop (first use on this machine, about 15 s; cached after)",
+                       err=True)
         if name != self.current:
             if self.current is not None and self.tty:
                 click.echo("", err=True)
@@ -167,6 +184,18 @@ class _Progress:
         if self.tty:
             click.echo(f"\r  {name}: {100 * fraction:5.1f} %  ({time.perf_counter() - self.t0:6.1f} s)", err=True,
                        nl=False)
+
+    def done(self, name, seconds, line):
+        """A procedure finished in ``seconds`` with its key figure ``line``."""
+        if self.quiet:
+            return
+        if self.tty and self.current == name:
+            click.echo("", err=True)
+        self.current = None
+        if self.compiling:
+            self.compiling = False
+            click.echo(f"  compiled the simulation loop ({time.perf_counter() - self.t0:.1f} s)", err=True)
+        click.echo(f"  {name}: done in {seconds:.1f} s" + (f": {line}" if line else ""), err=True)
 
     def close(self):
         if not self.quiet and self.tty and self.current is not None:
