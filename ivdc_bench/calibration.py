@@ -18,6 +18,7 @@ for the understeer gradient (:mod:`ivdc_bench.procedures.characterization`).
 from __future__ import annotations
 
 from . import thesis_values as tv
+from .comparison import pick_row
 from .procedures.characterization import circle_test
 from .procedures.sis import run_sis
 from .procedures.swd import run_swd
@@ -74,11 +75,6 @@ def calibration_rows(char: dict) -> list[dict]:
     return rows
 
 
-def _row(table, vehicle, pick):
-    rows = [r for r in table if r.get("vehicle") == vehicle and r.get("series") == "ccw"]
-    return (rows[0] if pick == "first" else rows[-1]) if rows else None
-
-
 def validation_rows(summary: dict) -> list[dict]:
     """The validation table (nothing tuned on these): the thesis's Table 5.1 and 5.3 claims
     beside ours, each with the tolerance it is checked to."""
@@ -91,8 +87,8 @@ def validation_rows(summary: dict) -> list[dict]:
         out.append({"claim": claim, "thesis": thesis, "ours": ours, "tolerance": tolerance,
                     "met": None if ours is None else bool(met)})
 
-    top, first = _row(swd, "controlled", "last"), _row(swd, "controlled", "first")
-    unc_top, unc_first = _row(swd, "uncontrolled", "last"), _row(swd, "uncontrolled", "first")
+    top, first = pick_row(swd, "controlled", last=True), pick_row(swd, "controlled")
+    unc_top, unc_first = pick_row(swd, "uncontrolled", last=True), pick_row(swd, "uncontrolled")
     if top:
         p, y = top["peak_yaw_rate_deg_s"], top["displacement_m"]
         add(f"controlled {top['amplitude_deg']:.0f} deg: peak yaw rate [deg/s]", t51[3]["peak_yaw_rate_deg_s"], p,

@@ -35,7 +35,8 @@ def sis_comparison(sis: dict) -> list[dict]:
     ]
 
 
-def _pick(rows, vehicle, amplitude=None, last=False):
+def pick_row(rows, vehicle, amplitude=None, last=False):
+    """The ccw series' row of ``vehicle``: the first, the last, or the one at ``amplitude`` [deg]."""
     sel = [r for r in rows if r["vehicle"] == vehicle and r["series"] == "ccw"]
     if not sel:
         return None
@@ -61,8 +62,8 @@ def swd_comparison(rows: list[dict]) -> list[dict]:
         out.append({"source": "thesis", "case": f"{_FIRST if first else format(t['amplitude_deg'], 'g') + ' deg'}, "
                                                 f"{t['ivdc']}",
                     "amplitude_deg": t["amplitude_deg"], **{c: t[c] for c in TABLE_5_1_COLUMNS}})
-        ours = _pick(rows, vehicle, last=False) if first else (
-            _pick(rows, vehicle, amplitude=t["amplitude_deg"]) or _pick(rows, vehicle, last=True))
+        ours = pick_row(rows, vehicle, last=False) if first else (
+            pick_row(rows, vehicle, amplitude=t["amplitude_deg"]) or pick_row(rows, vehicle, last=True))
         if ours is not None:
             out.append({"source": "ivdc-bench", "case": f"{_FIRST if first else 'largest'}, {t['ivdc']}",
                         "amplitude_deg": ours["amplitude_deg"],
@@ -158,8 +159,8 @@ def calibration_checks(summary: dict) -> list[dict]:
                     "thesis": "30.18 deg", "holds": bool(a and 0.5 <= a / tv.SIS_A_DEG <= 2.0)})
     swd = summary.get("tables", {}).get("swd")
     if swd:
-        first = _pick(swd, "uncontrolled")
-        last = _pick(swd, "uncontrolled", last=True)
+        first = pick_row(swd, "uncontrolled")
+        last = pick_row(swd, "uncontrolled", last=True)
         if first:
             ratio = first.get("ratio_1_pct", float("nan"))
             out.append({"check": f"without a controller, SwD at {_FIRST} passes", "thesis": "passes (ratio 0.38 %)",
