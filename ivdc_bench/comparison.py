@@ -10,7 +10,7 @@ from __future__ import annotations
 from . import thesis_values as tv
 from .findings import OUTCOME, SIGN, finding, less
 from .metrics import OUTCOME_NOT_SETTLED, SETTLE_CRITERION
-from .regulation.rules import SIS_TARGET_G, SWD_FIRST_AMPLITUDE_FACTOR, YAW_RATIO_1_LIMIT
+from .regulation.rules import SIS_TARGET_G, SWD_FIRST_AMPLITUDE_FACTOR
 
 _FIRST = f"{SWD_FIRST_AMPLITUDE_FACTOR:g}A"   # the first run of a series, "1.5A" (S7.9.3)
 
@@ -147,33 +147,8 @@ def dlc_findings(rows: list[dict]) -> list[dict]:
 
 
 def calibration_checks(summary: dict) -> list[dict]:
-    """The calibration checks of the default plant (docs/model.md), ours beside the thesis."""
-    out = []
-    sis = summary.get("sis")
-    if sis:
-        a = sis.get("a_threshold_first_run_deg")
-        ours = "not reached" if sis.get("a_deg") is None else f"{sis['a_deg']:.1f} deg"
-        if a:
-            ours += f" ({sis['method']}); thesis method {a:.2f} deg"
-        out.append({"check": "SIS A of the same order as the thesis's 30.18 deg", "ours": ours,
-                    "thesis": "30.18 deg", "holds": bool(a and 0.5 <= a / tv.SIS_A_DEG <= 2.0)})
-    swd = summary.get("tables", {}).get("swd")
-    if swd:
-        first = pick_row(swd, "uncontrolled")
-        last = pick_row(swd, "uncontrolled", last=True)
-        if first:
-            ratio = first.get("ratio_1_pct", float("nan"))
-            out.append({"check": f"without a controller, SwD at {_FIRST} passes", "thesis": "passes (ratio 0.38 %)",
-                        "ours": f"{first['amplitude_deg']:.1f} deg: ratio {ratio:.2f} %, {first['outcome']}",
-                        "holds": bool(first.get("passed"))})
-        if last:
-            ratio = last.get("ratio_1_pct", float("nan"))
-            out.append({"check": "without a controller, the largest amplitudes spin "
-                                 f"(fail {100 * YAW_RATIO_1_LIMIT:g} %)",
-                        "thesis": "270 deg: ratio 98.35 %, spins",
-                        "ours": f"{last['amplitude_deg']:.1f} deg: ratio {ratio:.1f} %, {last['outcome']}",
-                        "holds": (last.get("pass_ratio_1") is False)})
-    out.append({"check": "steady-state steering ratio about 18.4 (Table 3.3)", "thesis": "18.1-18.7, mean 18.4",
-                "ours": "18.40 by construction: the kinematic ratio (compliance steer acts at the tires)",
-                "holds": True})
-    return out
+    """The plant's construction checks that neither the calibration targets nor the validation
+    claims (:mod:`ivdc_bench.calibration`) cover: the steady-state steering ratio of Table 3.3."""
+    return [{"check": "steady-state steering ratio about 18.4 (Table 3.3)", "thesis": "18.1-18.7, mean 18.4",
+             "ours": "18.40 by construction: the kinematic ratio (compliance steer acts at the tires)",
+             "holds": True}]

@@ -1,5 +1,5 @@
 """The report's sections about the run itself: the model card (every plant parameter and its
-source, the calibration checks) and the provenance (config, versions, times, files)."""
+source, the calibration targets, the validation claims, the construction check) and the provenance (config, versions, times, files)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def model_card_section(summary: dict):
         card.get("parameters", []), id="table-model-card",
         row_class=lambda r: "row-changed" if str(r.get("source", "")).startswith("set by") else "")
     calib = make_table(
-        "Calibration checks of the plant (docs/model.md): ours beside the thesis's",
+        "Construction check of the plant (docs/model.md): ours beside the thesis's",
         [("check", field("check")), ("ours", field("ours")), ("thesis", field("thesis")),
          ("result", lambda r: holds_cell(r.get("holds")))],
         summary.get("calibration", []), id="table-calibration")
