@@ -1,5 +1,6 @@
 """The report's sections about the run itself: the model card (every plant parameter and its
-source, the calibration targets, the validation claims, the construction check) and the provenance (config, versions, times, files)."""
+source, the calibration targets, the validation claims, the construction check) and the
+provenance (config, versions, times, files)."""
 
 from __future__ import annotations
 
