@@ -5,12 +5,16 @@ independent), compiled as one numba function that calls the physics kernels of
 :mod:`ivdc_bench.tire`, :mod:`ivdc_bench.vehicle`, :mod:`ivdc_bench.driver`,
 :mod:`ivdc_bench.actuators` and :mod:`ivdc_bench.controller.ivdc`. Each step, in this order:
 
-1. the handwheel angle of the step (tabulated by the caller from the maneuver);
+1. the handwheel angle of the step: tabulated by the caller from the maneuver (open loop), or,
+   for a run with ``closed_loop`` set, the preview path follower's
+   (:func:`ivdc_bench.driver.preview_handwheel` through the human limits of
+   :func:`ivdc_bench.driver.human_handwheel`) from the car's position and heading on ``path``;
 2. the ECU, every ``ctrl_every`` steps (zero-order hold between), reads the sensors
    (handwheel, yaw rate, lateral acceleration, speed) and computes its commands;
 3. the actuators: AFS correction through its rate and angle limits, brake torques through
    their limit and first-order lag; the commands of a subsystem that does not act are zero;
-4. the longitudinal driver: coast or speed hold;
+4. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
+   the run's ``release_x_m``);
 5. the plant's right-hand side; the step is recorded every ``every`` steps;
 6. the integrator: second-order Adams-Bashforth for the body (one right-hand side a step),
    linearly implicit Euler (diagonal) for the stiff wheel spins, stable at any speed;
@@ -31,20 +35,22 @@ from .. import vehicle as veh
 from .._jit import kernel
 from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
-from ..driver import drive_torque
+from ..driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
 from ..steering import road_wheel_angle
 from ..tire import N_WORK as N_TIRE_WORK
 from .signals import INDEX
 
 # Float state of each run between calls (a row of ``kst``): plant state, ECU memory, brake
-# torques, applied AFS correction, event time, initial heading, the held ECU output
+# torques, applied AFS correction, event time, initial heading, the closed-loop driver's
+# handwheel and path index, the held ECU output
 # (zero-order hold), the plant's derived outputs and state derivative of the last step (the
 # one-step-lagged inputs of the next, and the second-order integrator's memory).
 K_MEM = veh.N_STATES
 K_BRAKE = K_MEM + ivdc.N_MEMORY
 K_CORR = K_BRAKE + 4
 K_EVENT_T, K_HEADING0 = K_CORR + 1, K_CORR + 2
-K_OUT = K_HEADING0 + 1
+K_DRIVER_HW, K_PATH_I = K_HEADING0 + 1, K_HEADING0 + 2
+K_OUT = K_PATH_I + 1
 K_PREV = K_OUT + ivdc.N_OUTPUTS
 K_DX_PREV = K_PREV + veh.N_DERIVED
 N_KSTATE = K_DX_PREV + veh.N_STATES
@@ -155,12 +161,15 @@ def scratch() -> Scratch:
 
 
 @kernel
-def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rho_chi, rho_values, limits,
-            kst, ist, rec, work):
+def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ctrl, rho_chi, rho_values,
+            limits, kst, ist, rec, work):
     """Steps ``k0 .. k1-1`` of every live run of a batch (see the module docstring).
 
-    ``hw[k - k0, i]`` handwheel angle of run ``i`` at step ``k`` [rad]; ``runs`` the per-run
-    record (mu, target_speed_mps, actuate_afs, actuate_dyc); ``plant``, ``tires``, ``ctrl``
+    ``hw[k - k0, i]`` handwheel angle of run ``i`` at step ``k`` [rad] (open-loop runs);
+    ``path`` (2, m) the closed-loop runs' path, x and y [m] at equal arc-length spacing
+    ``path_ds_m``; ``runs`` the per-run record (mu, target_speed_mps, release_x_m, actuate_afs,
+    actuate_dyc, closed_loop, path_ds_m and the preview driver's
+    :func:`ivdc_bench.driver.path_fields`); ``plant``, ``tires``, ``ctrl``
     the parameter records (:func:`ivdc_bench.vehicle.record`, :func:`ivdc_bench.tire.record`,
     :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
@@ -187,6 +196,8 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
         _copy(kst[i, K_PREV:K_DX_PREV], prev)
         _copy(kst[i, K_DX_PREV:], dx_prev)
         correction = kst[i, K_CORR]
+        closed_loop = run.closed_loop != 0.0
+        driver_hw, path_i = kst[i, K_DRIVER_HW], int(kst[i, K_PATH_I])
         first = k0 == 0
         event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
         outcome = ist[i, I_OUTCOME]
@@ -197,7 +208,15 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
         next_ctrl = (k0 + ctrl_every - 1) // ctrl_every * ctrl_every
         next_rec = (k0 + every - 1) // every * every
         for k in range(k0, k1):
-            hwk = hw[k - k0, i]
+            if closed_loop:
+                path_i = path_nearest(path, path_i, x[veh.X], x[veh.Y])
+                s_m = path_arc_position(path, run.path_ds_m, path_i, x[veh.X], x[veh.Y])
+                aim = preview_handwheel(path, run.path_ds_m, s_m, x[veh.X], x[veh.Y], x[veh.PSI], x[veh.VX], run)
+                driver_hw = human_handwheel(driver_hw, aim, run.driver_lag_factor, run.driver_max_step_rad,
+                                            run.driver_max_angle_rad)
+                hwk = driver_hw
+            else:
+                hwk = hw[k - k0, i]
             if k == next_ctrl:
                 next_ctrl += ctrl_every
                 # An output is recorded before the next ECU period: evaluate what it shows.
@@ -212,7 +231,8 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
                 brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc,
                                           p.brake_lag_factor, p.brake_max_torque_nm)
             omega_mean = 0.25 * (x[veh.W_FL] + x[veh.W_FR] + x[veh.W_RL] + x[veh.W_RR])
-            drive_total = drive_torque(x[veh.VX], run.target_speed_mps, omega_mean, p.wheel_radius_m, p)
+            target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
+            drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
             veh.rhs(x, delta, brake, drive_total, run.mu, prev, p, t, dx, jac, der, ws, tire_work)
             if k == next_rec:
@@ -248,6 +268,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, runs, plant, tires, ctrl, rh
         _copy(prev, kst[i, K_PREV:K_DX_PREV])
         _copy(dx_prev, kst[i, K_DX_PREV:])
         kst[i, K_CORR] = correction
+        kst[i, K_DRIVER_HW], kst[i, K_PATH_I] = driver_hw, path_i
         kst[i, K_EVENT_T] = event_t
         ist[i, I_OUTCOME] = outcome
         ist[i, I_ALIVE] = 1 if alive else 0

@@ -13,19 +13,44 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from .. import tire
+from .. import driver, tire
 from .. import vehicle as veh
 from .._jit import NO_JIT
 from ..controller import ivdc
+from ..driver import path_fields
 from ..records import record_array
 from . import loop
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
 
+#: The preview driver's fields of the loop's per-run record (zero for open-loop runs).
+_DRIVER_FIELDS = ("preview_time_s", "min_preview_m", "driver_gain", "driver_understeer_rad_per_mps2",
+                  "driver_wheelbase_m", "driver_steering_ratio", "driver_lag_factor", "driver_max_step_rad",
+                  "driver_max_angle_rad")
+
 #: Work (runs x steps) per loop call when a progress callback is given: a few calls a second,
 #: and the call overhead stays far below 1 %. Never fewer than :data:`MIN_CHUNK_STEPS` steps.
 CHUNK_WORK = 200_000
 MIN_CHUNK_STEPS = 500
+
+
+class PathFollowing(NamedTuple):
+    """The closed-loop lateral driver of a batch (:mod:`ivdc_bench.driver`, preview path follower).
+
+    path : (2, m) x and y of the path [m] (ground axes), points at equal arc-length spacing
+    ds_m : that spacing [m]
+    driver : the driver's parameters (fields of :func:`ivdc_bench.driver.path_fields`' ``driver``)
+    release_x_m : (n,) ground x past which the driver releases the throttle (coasts) [m];
+        inf = holds the target speed throughout
+    initial_x_m, initial_y_m : start of the CG [m] (heading 0, along x)
+    """
+
+    path: np.ndarray
+    ds_m: float
+    driver: object
+    release_x_m: np.ndarray
+    initial_x_m: float = 0.0
+    initial_y_m: float = 0.0
 
 
 class Batch(NamedTuple):
@@ -40,6 +65,8 @@ class Batch(NamedTuple):
     actuate_afs, actuate_dyc : (n,) bool, whether the controller's commands act
     t_end_s : length of every run [s]
     labels : one string per run (kept with the results)
+    path_following : the closed-loop lateral driver (then ``handwheel`` is not read); None =
+        the handwheel of ``handwheel`` (open loop)
     """
 
     handwheel: Callable[[float], np.ndarray]
@@ -50,6 +77,7 @@ class Batch(NamedTuple):
     actuate_dyc: np.ndarray
     t_end_s: float
     labels: tuple
+    path_following: Optional[PathFollowing] = None
 
 
 class Settings(NamedTuple):
@@ -91,9 +119,18 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     plant = veh.record(vehicle, n, dt)
     tires = tire.record(vehicle.tire, n)
     ctrl = ivdc.record(controller, n)
+    follow = batch.path_following
+    if follow is None:   # open loop: the driver's fields are never read
+        path, lateral = np.zeros((2, 2)), {"closed_loop": 0.0, "release_x_m": np.inf, "path_ds_m": 1.0,
+                                           **{k: 0.0 for k in _DRIVER_FIELDS}}
+    else:
+        path = np.ascontiguousarray(follow.path, dtype=float)
+        lateral = {"closed_loop": 1.0, "release_x_m": np.asarray(follow.release_x_m, float),
+                   "path_ds_m": float(follow.ds_m),
+                   **path_fields(follow.driver, dt, vehicle.lf_m + vehicle.lr_m, vehicle.steering_ratio)}
     runs = record_array({"mu": batch.mu, "target_speed_mps": batch.target_speed_mps,
                          "actuate_afs": np.asarray(batch.actuate_afs, float),
-                         "actuate_dyc": np.asarray(batch.actuate_dyc, float)}, n)
+                         "actuate_dyc": np.asarray(batch.actuate_dyc, float), **lateral}, n)
     limits = record_array({
         "dt_s": dt, "afs_max_step_rad": settings.afs_max_rate_rad_s * dt,
         "afs_max_angle_rad": settings.afs_max_angle_rad, "spin_side_slip_rad": settings.spin_side_slip_rad,
@@ -108,6 +145,9 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     kst = np.zeros((n, loop.N_KSTATE))
     kst[:, :veh.N_STATES] = veh.initial_state(n, batch.initial_speed_mps, vehicle)
     kst[:, loop.K_EVENT_T] = np.nan
+    if follow is not None:
+        kst[:, veh.X], kst[:, veh.Y] = follow.initial_x_m, follow.initial_y_m
+        kst[:, loop.K_PATH_I] = driver.path_nearest(path, 0, follow.initial_x_m, follow.initial_y_m)
     kst[:, loop.K_HEADING0] = kst[:, veh.PSI]
     ist = np.zeros((n, loop.N_ISTATE), np.int64)
     ist[:, loop.I_ALIVE] = 1
@@ -120,8 +160,10 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     k0 = 0
     while k0 < total:
         k1 = min(total, k0 + chunk)
-        loop.advance(k0, k1, n_steps, every, ctrl_every, _handwheel_table(batch.handwheel, k0, k1, dt, n),
-                     runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
+        table = (np.zeros((k1 - k0, n)) if follow is not None
+                 else _handwheel_table(batch.handwheel, k0, k1, dt, n))
+        loop.advance(k0, k1, n_steps, every, ctrl_every, table, path, runs, plant, tires, ctrl, rho_chi, rho_values,
+                     limits, kst, ist, rec, work)
         k0 = k1
         if progress is not None:
             progress(min(k0, n_steps) / n_steps if n_steps else 1.0)
