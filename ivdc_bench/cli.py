@@ -1,4 +1,4 @@
-"""The command line: ``ivdc-bench run | report | validate | evaluate``.
+"""The command line: ``ivdc-bench run | report | validate | evaluate | compare``.
 
 Each command is thin: parse, load the config, call the library, map errors to exit codes.
 
@@ -216,6 +216,7 @@ def cli(ctx, debug):
     ivdc-bench report reports/fmvss126/      re-render the HTML report from results on disk
     ivdc-bench validate configs/fmvss126.yaml
     ivdc-bench evaluate logs/*.csv --mapping logs/mapping.yaml   judge measured track data
+    ivdc-bench compare reports/main reports/branch   exit 1 if branch regresses past a tolerance
 
     Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
@@ -374,6 +375,42 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     if not v.get("usable", True):
         sys.exit(EXIT_USAGE)
     sys.exit(verdict_exit_code(v, no_gate))
+
+
+@cli.command()
+@click.argument("run_a", type=click.Path(file_okay=False, path_type=Path))
+@click.argument("run_b", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--tolerances", "tolerances", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="YAML of per-metric tolerances (metric: {abs: X, rel: Y, worse: higher|lower|change|none}).")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for comparison.csv and comparison.html (default: reports/compare/).")
+@click.option("-q", "--quiet", is_flag=True, help="Only the outcome line.")
+@_debug_option
+def compare(run_a, run_b, tolerances, output, quiet, debug):
+    """Compare the results RUN_B with the reference RUN_A, run by run and metric by metric.
+
+    Every per-run metric (peak yaw rate, both ratios, displacement, A, the DLC RMSEs, brake
+    energy and AFS angle) side by side with its difference, into comparison.csv and
+    comparison.html. Exit codes: 0 no metric of RUN_B is worse than RUN_A's beyond its
+    tolerance, 1 a regression (a metric past its tolerance, a run that now fails or spins, a
+    run missing, the verdict from pass to fail), 2 a folder that is not a complete run or a bad
+    tolerances file.
+    """
+    from .compare import compare_runs, describe, headline, load_tolerances, write_comparison
+
+    out_dir = output or Path("reports") / "compare"
+
+    def job():
+        result = compare_runs(run_a, run_b, load_tolerances(tolerances))
+        return result, write_comparison(result, out_dir)
+
+    result, (csv, html) = _guarded(job, debug)
+    if not quiet:
+        for ln in result["regressions"]:
+            click.echo(f"  !! {describe(ln)} ({ln.status})", err=True)
+        click.echo(f"comparison: {csv}  {html}", err=True)
+    click.echo(headline(result))
+    sys.exit(EXIT_FAIL if result["regressions"] else EXIT_PASS)
 
 
 def _start_executor(kind, jobs, scheduler):
