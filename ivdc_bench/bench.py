@@ -20,8 +20,6 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-import pandas as pd
-
 from . import _jit, results
 from .calibration import calibration_rows, characterize, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
@@ -39,40 +37,43 @@ from .regulation.rules import regulation_rules
 from .sim.executor import SerialExecutor
 
 
-def _write_one(item):
-    run_dir, procedure, label, signals = item
-    results.write_timeseries(run_dir, procedure, label, pd.DataFrame(signals))
+def _runs(response) -> dict:
+    """Every run of ``response`` by its label (the valid part of each), for the time-series file."""
+    return {label: response.run(i) for i, label in enumerate(response.labels)}
 
 
-def _write_runs(run_dir, procedure, response, executor):
-    """Write every run's time series (formatting dominates: spread over the executor)."""
-    executor.map(_write_one, [(str(run_dir), procedure, label, response.run(i))
-                              for i, label in enumerate(response.labels)])
+def _write_runs(run_dir, procedure, runs: dict, csv: bool = False):
+    """Write a procedure's time series once (``timeseries/<procedure>.parquet``), and as CSV per
+    run when the config asks for it (``output.timeseries_csv``)."""
+    results.write_procedure_timeseries(run_dir, procedure, runs)
+    if csv:
+        results.export_csv(run_dir, [procedure])
 
 
-def _write_procedure(run_dir, executor, summary, name, response, rows, thesis_rows):
+def _write_procedure(run_dir, csv, summary, name, response, rows, thesis_rows):
     """One procedure's time series, its table and the thesis's table beside it: on disk, in the summary."""
-    _write_runs(run_dir, name, response, executor)
+    _write_runs(run_dir, name, _runs(response), csv)
     results.write_table(run_dir, name, rows)
     summary["tables"][name] = rows
     summary["tables"][f"{name}_thesis"] = thesis_rows
     results.write_table(run_dir, f"{name}_thesis", thesis_rows)
 
 
-def _run_studies(ctx, studies_cfg, run_dir, executor, step) -> dict:
+def _run_studies(ctx, studies_cfg, run_dir, csv, step) -> dict:
     """Run the enabled thesis studies (``step(name, fn)`` times each one), write their tables and
-    time series; return their summaries by study key."""
-    out = {}
+    time series (all studies' runs in one file, ``timeseries/studies.parquet``); return their
+    summaries by study key."""
+    out, series = {}, {}
     for key, (fn, thesis_rows, title) in STUDIES.items():
         study_cfg = getattr(studies_cfg, key)
         if study_cfg is None or not study_cfg.enabled:
             continue
         responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
         for resp in responses.values():
-            _write_runs(run_dir, "studies", resp, executor)
+            series.update(_runs(resp))
         extra = result.pop("extra_signals", None)
         if extra is not None:
-            results.write_timeseries(run_dir, "studies", f"{key}_references", pd.DataFrame(extra))
+            series[f"{key}_references"] = extra
         results.write_table(run_dir, f"study_{key}", rows)
         results.write_table(run_dir, f"study_{key}_thesis", thesis_rows)
         checks = result["checks"]
@@ -83,6 +84,8 @@ def _run_studies(ctx, studies_cfg, run_dir, executor, step) -> dict:
                            + ("" if held == len(checks) else "; not: " + " / ".join(
                                c["finding"].rstrip(".") for c in checks if c["holds"] is not True))),
         }
+    if series:
+        _write_runs(run_dir, "studies", series, csv)
     return out
 
 
@@ -125,6 +128,7 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         **run_provenance(cfg.model_dump(mode="json")),
     })
     ctx = context_from_config(cfg, executor=executor)
+    csv = cfg.output.timeseries_csv
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
                "controller": _controller_summary(cfg), "test_conditions": run_conditions(cfg),
                "model_card": model_card(cfg),
@@ -141,7 +145,7 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     a_deg = None
     if sis_cfg is not None:
         resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
-        _write_procedure(run_dir, executor, summary, "sis", resp, rows, sis_comparison(sis))
+        _write_procedure(run_dir, csv, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
         a_deg = sis["a_deg"]
         # The plant's characterization with the controller off: the calibration's evidence.
@@ -159,17 +163,17 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         if swd_cfg.amplitude_deg is not None:
             a_deg = swd_cfg.amplitude_deg
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
-        _write_procedure(run_dir, executor, summary, "swd", resp, rows, swd_comparison(rows))
+        _write_procedure(run_dir, csv, summary, "swd", resp, rows, swd_comparison(rows))
         summary["swd"] = swd
     if dlc_cfg is not None:
         resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
-        _write_procedure(run_dir, executor, summary, "dlc", resp, rows, dlc_comparison(rows))
+        _write_procedure(run_dir, csv, summary, "dlc", resp, rows, dlc_comparison(rows))
         summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
 
     if procs.studies is not None:
-        summary["studies"] = _run_studies(ctx, procs.studies, run_dir, executor, step)
+        summary["studies"] = _run_studies(ctx, procs.studies, run_dir, csv, step)
 
     rob_cfg = procs.robustness
     if rob_cfg is not None and rob_cfg.enabled:

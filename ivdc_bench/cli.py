@@ -1,4 +1,4 @@
-"""The command line: ``ivdc-bench run | report | validate | evaluate | compare``.
+"""The command line: ``ivdc-bench run | report | validate | evaluate | compare | export``.
 
 Each command is thin: parse, load the config, call the library, map errors to exit codes.
 
@@ -217,6 +217,7 @@ def cli(ctx, debug):
     ivdc-bench validate configs/fmvss126.yaml
     ivdc-bench evaluate logs/*.csv --mapping logs/mapping.yaml   judge measured track data
     ivdc-bench compare reports/main reports/branch   exit 1 if branch regresses past a tolerance
+    ivdc-bench export reports/fmvss126/      the time series as CSV, one file per run
 
     Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
@@ -293,6 +294,30 @@ def report(run_dir, output, debug):
         return write_report(run_dir, output)
 
     click.echo(str(_guarded(job, debug)))
+
+
+@cli.command()
+@click.argument("run_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--procedure", "procedures", multiple=True, metavar="NAME",
+              help="Only this procedure's time series (sis, swd, dlc, studies; repeatable; default: all).")
+@_debug_option
+def export(run_dir, procedures, debug):
+    """Write the time series of RUN_DIR as CSV, RUN_DIR/timeseries/<procedure>/<run_id>.csv.
+
+    Results keep every procedure's runs in one Parquet file (timeseries/<procedure>.parquet);
+    this writes each run as its own CSV (time first, SI column names, 7 significant digits),
+    the form `evaluate` and spreadsheet tools read. RUN_DIR must hold a complete run.
+    """
+    def job():
+        from . import results
+
+        results.load_summary(run_dir)
+        return results.export_csv(run_dir, procedures or None)
+
+    written = _guarded(job, debug)
+    folders = sorted({str(p.parent) for p in written})
+    click.echo(f"{len(written)} CSV file{'s' if len(written) != 1 else ''} written"
+               + (f" in {', '.join(folders)}" if folders else " (no time series in the results)"))
 
 
 @cli.command()

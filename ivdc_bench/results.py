@@ -6,7 +6,11 @@ Layout of a results directory::
                              resolved config, versions, time step, start and end time, notes
     summary.json             verdict and every table (written last: its presence = complete)
     tables/<name>.csv        every table, one CSV each (units in the column names)
-    timeseries/<procedure>/<run_id>.csv   every run's recorded signals, time first, SI names
+    timeseries/<procedure>.parquet   every run of a procedure, long form: a ``run`` column, then
+                             time and the signals (SI names); units and each run's rows and
+                             columns in the schema metadata (:func:`write_procedure_timeseries`)
+    timeseries/<procedure>/<run_id>.csv   the same runs as CSV, only on request
+                             (``output.timeseries_csv: true`` or ``ivdc-bench export RUN_DIR``)
     report.html              the report (rendered from the files above)
 
 Every file is written atomically (temporary file in the same directory, then ``os.replace``).
@@ -21,6 +25,7 @@ the same target starts). ``report`` (:func:`load_summary`) reads only a ``comple
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -28,9 +33,9 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
-import pandas as pd
 
 from .errors import ResultsError
 
@@ -98,26 +103,195 @@ def read_json(path: Path):
 
 def write_table(run_dir: Path, name: str, rows: list[dict]) -> Path:
     """Write a table (list of row dicts) as ``tables/<name>.csv``."""
+    import pandas as pd
+
     return write_atomic(Path(run_dir) / "tables" / f"{name}.csv", pd.DataFrame(rows).to_csv(index=False))
 
 
-def write_timeseries(run_dir: Path, procedure: str, run_id: str, frame: pd.DataFrame) -> Path:
-    """Write one run's signals as ``timeseries/<procedure>/<run_id>.csv`` (7 significant digits).
+# --------------------------------------------------------------------------------------------
+# Time series: one Parquet file per procedure (long form), CSV per run on request
+# --------------------------------------------------------------------------------------------
 
-    Formatted with ``numpy.savetxt`` (4x faster than ``DataFrame.to_csv`` with a float format;
-    a default run writes about a hundred of these).
+TIMESERIES_DIR = "timeseries"
+#: The column of a procedure's time-series file that names the run of each row.
+RUN_COLUMN = "run"
+#: Key of the bench's own entry in the Parquet schema metadata (JSON: units, runs).
+METADATA_KEY = b"ivdc_bench"
+TIMESERIES_FORMAT = "ivdc-bench timeseries 1"
+
+
+def timeseries_path(run_dir: Path, procedure: str) -> Path:
+    """The time-series file of ``procedure``: ``timeseries/<procedure>.parquet``."""
+    return Path(run_dir) / TIMESERIES_DIR / f"{procedure}.parquet"
+
+
+def _unit_of(name: str) -> str:
+    from .sim.signals import SIGNALS
+
+    units = {s.name: s.unit for s in SIGNALS}
+    return units.get(name, "")
+
+
+def write_procedure_timeseries(run_dir: Path, procedure: str, runs: Mapping[str, Mapping],
+                               units: Mapping[str, str] | None = None) -> Path:
+    """Write every run of ``procedure`` once, as ``timeseries/<procedure>.parquet``.
+
+    ``runs`` maps a run id to its signals (a DataFrame or a mapping of name -> 1-D array, time
+    first), in the order they are to be stored. The file is long form: a ``run`` column
+    (dictionary-encoded), then the union of the runs' columns as float64 (a column a run does not
+    have is null in its rows). The schema metadata (key ``ivdc_bench``, JSON) holds each signal's
+    unit (the signal table's, or ``units``) and, per run, its row range and its own columns, so
+    :func:`read_timeseries` gives back each run exactly as written. Snappy-compressed; no
+    dictionary encoding of the float columns (it costs more than it saves on signals).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    columns: list[str] = []
+    meta_runs, arrays = [], []
+    start = 0
+    for run_id, signals in runs.items():
+        names = [str(c) for c in signals.keys()]
+        data = {n: np.asarray(signals[n], dtype=np.float64).reshape(-1) for n in names}
+        n_rows = len(data[names[0]]) if names else 0
+        if any(len(v) != n_rows for v in data.values()):
+            raise ValueError(f"{procedure}/{run_id}: signals of different lengths")
+        for n in names:
+            if n not in columns:
+                columns.append(n)
+        meta_runs.append({"id": str(run_id), "rows": [start, start + n_rows], "columns": names})
+        arrays.append((n_rows, data))
+        start += n_rows
+    if RUN_COLUMN in columns:
+        raise ValueError(f"{procedure}: a signal may not be called {RUN_COLUMN!r}")
+    counts = np.array([n for n, _ in arrays], dtype=np.int64)
+    run_index = pa.array(np.repeat(np.arange(len(arrays), dtype=np.int32), counts))
+    cols = [pa.DictionaryArray.from_arrays(run_index, pa.array([r["id"] for r in meta_runs], pa.string()))]
+    for name in columns:
+        parts = [d[name] if name in d else np.full(n, np.nan) for n, d in arrays]
+        values = np.concatenate(parts) if parts else np.zeros(0)
+        missing = None
+        if any(name not in d for _, d in arrays):
+            missing = np.concatenate([np.full(n, name not in d) for n, d in arrays])
+        cols.append(pa.array(values, pa.float64(), mask=missing))
+    unit_map = {n: (units or {}).get(n) or _unit_of(n) for n in columns}
+    meta = {"format": TIMESERIES_FORMAT, "procedure": procedure, "units": unit_map, "runs": meta_runs}
+    table = pa.table(cols, names=[RUN_COLUMN] + columns)
+    table = table.replace_schema_metadata({METADATA_KEY: json.dumps(meta).encode()})
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, compression="snappy", use_dictionary=[RUN_COLUMN], write_statistics=False)
+    return write_atomic(timeseries_path(run_dir, procedure), sink.getvalue().to_pybytes())
+
+
+class _TimeseriesFile:
+    """A procedure's time-series file as read (kept while the file is unchanged)."""
+
+    def __init__(self, path: Path):
+        import pyarrow.parquet as pq
+
+        try:
+            self.table = pq.read_table(path, memory_map=True)
+            raw = (self.table.schema.metadata or {}).get(METADATA_KEY)
+            meta = json.loads(raw) if raw is not None else None
+        except (OSError, ValueError) as exc:   # pyarrow's errors derive from these
+            raise ResultsError(f"{path}: damaged time series: {' '.join(str(exc).split())[:160]}") from None
+        if not isinstance(meta, dict) or not isinstance(meta.get("runs"), list):
+            raise ResultsError(f"{path}: not a bench time-series file (no {METADATA_KEY.decode()} metadata)")
+        self.units = dict(meta.get("units") or {})
+        self.runs = {r["id"]: r for r in meta["runs"]}
+
+
+@functools.lru_cache(maxsize=2)
+def _open_timeseries(path: str, mtime_ns: int, size: int) -> _TimeseriesFile:
+    return _TimeseriesFile(Path(path))
+
+
+def _timeseries_file(run_dir: Path, procedure: str) -> _TimeseriesFile | None:
+    path = timeseries_path(run_dir, procedure)
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return _open_timeseries(str(path), st.st_mtime_ns, st.st_size)
+
+
+def timeseries_run_ids(run_dir: Path, procedure: str) -> list[str]:
+    """The run ids of ``procedure``'s time series, in their stored order ([] when there are none)."""
+    f = _timeseries_file(run_dir, procedure)
+    if f is not None:
+        return list(f.runs)
+    d = Path(run_dir) / TIMESERIES_DIR / procedure
+    return sorted(p.stem for p in d.glob("*.csv")) if d.is_dir() else []
+
+
+def timeseries_units(run_dir: Path, procedure: str) -> dict:
+    """Unit of each signal of ``procedure``'s time series (SI; "-" dimensionless)."""
+    f = _timeseries_file(run_dir, procedure)
+    return dict(f.units) if f is not None else {}
+
+
+def timeseries_procedures(run_dir: Path) -> list[str]:
+    """The procedures with time series in ``run_dir`` (Parquet files, or CSV folders of older results)."""
+    d = Path(run_dir) / TIMESERIES_DIR
+    if not d.is_dir():
+        return []
+    return sorted({p.stem for p in d.glob("*.parquet")} | {p.name for p in d.iterdir() if p.is_dir()})
+
+
+def read_procedure_timeseries(run_dir: Path, procedure: str):
+    """Every run of ``procedure`` as one long-form DataFrame (``run`` column first), as stored."""
+    f = _timeseries_file(run_dir, procedure)
+    if f is None:
+        raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series missing")
+    return f.table.to_pandas()
+
+
+def read_timeseries(run_dir: Path, procedure: str, run_id: str):
+    """One run's signals as a DataFrame (time first, SI names), exactly as written.
+
+    From ``timeseries/<procedure>.parquet``; results written before that format (or exported)
+    are read from ``timeseries/<procedure>/<run_id>.csv``. :class:`ResultsError` naming the file
+    when the run is not there or the file is damaged.
+    """
+    f = _timeseries_file(run_dir, procedure)
+    if f is not None:
+        entry = f.runs.get(run_id)
+        if entry is None:
+            raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series of run {run_id!r} missing")
+        start, stop = entry["rows"]
+        return f.table.slice(start, stop - start).select(entry["columns"]).to_pandas()
+    path = Path(run_dir) / TIMESERIES_DIR / procedure / f"{run_id}.csv"
+    if not path.is_file():
+        raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series missing")
+    import pandas as pd
+
+    return pd.read_csv(path)
+
+
+def write_timeseries(run_dir: Path, procedure: str, run_id: str, frame) -> Path:
+    """Write one run's signals as CSV, ``timeseries/<procedure>/<run_id>.csv`` (7 significant digits).
+
+    The CSV form, on request (:func:`export_csv`); formatted with ``numpy.savetxt`` (4x faster
+    than ``DataFrame.to_csv`` with a float format).
     """
     buf = io.StringIO()
     buf.write(",".join(frame.columns) + "\n")
     np.savetxt(buf, frame.to_numpy(dtype=float), fmt="%.7g", delimiter=",")
-    return write_atomic(Path(run_dir) / "timeseries" / procedure / f"{run_id}.csv", buf.getvalue())
+    return write_atomic(Path(run_dir) / TIMESERIES_DIR / procedure / f"{run_id}.csv", buf.getvalue())
 
 
-def read_timeseries(run_dir: Path, procedure: str, run_id: str) -> pd.DataFrame:
-    path = Path(run_dir) / "timeseries" / procedure / f"{run_id}.csv"
-    if not path.is_file():
-        raise ResultsError(f"{path}: time series missing")
-    return pd.read_csv(path)
+def export_csv(run_dir: Path, procedures=None) -> list[Path]:
+    """Write every run of the Parquet time series of ``run_dir`` (or of ``procedures``) as CSV,
+    ``timeseries/<procedure>/<run_id>.csv``; returns the files written."""
+    run_dir = Path(run_dir)
+    chosen = [p for p in timeseries_procedures(run_dir) if timeseries_path(run_dir, p).is_file()]
+    if procedures is not None:
+        chosen = [p for p in chosen if p in set(procedures)]
+    out = []
+    for proc in chosen:
+        for run_id in timeseries_run_ids(run_dir, proc):
+            out.append(write_timeseries(run_dir, proc, run_id, read_timeseries(run_dir, proc, run_id)))
+    return out
 
 
 def finish(run_dir: Path, manifest: dict, summary: dict) -> None:

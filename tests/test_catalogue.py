@@ -664,7 +664,7 @@ def test_two_runs_into_one_folder_do_not_mix(tmp_path):
     assert (out / "tables" / "sis.csv").exists()
     evaluate_logs([GOOD], MAPPING, out_dir=out, render_report=False, a_deg=22.5)
     assert not (out / "tables" / "sis.csv").exists()
-    assert not (out / "timeseries" / "sis").exists()
+    assert not (out / "timeseries" / "sis.parquet").exists()
     assert not list(tmp_path.glob("out.staging-*")) and not results.lock_path(out).exists()
 
 
@@ -755,7 +755,7 @@ def test_a_dlc_only_run_into_a_full_run_folder_leaves_no_swd(tmp_path):
     assert (out / "tables" / "swd.csv").exists()
     res = invoke(base + ["--set", "procedures.sis=null", "--set", "procedures.swd=null"], tmp_path)
     assert res.exit_code == 0, res.output
-    assert not (out / "tables" / "swd.csv").exists() and not (out / "timeseries" / "swd").exists()
+    assert not (out / "tables" / "swd.csv").exists() and not (out / "timeseries" / "swd.parquet").exists()
 
 
 # --------------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from ivdc_bench.cli import cli
+from ivdc_bench.results import read_timeseries, timeseries_units
 
 REPO = Path(__file__).resolve().parents[1]
 QUICK = str(REPO / "configs" / "quick.yaml")
@@ -40,8 +41,10 @@ def test_run_quick_passes_and_writes_everything(quick_run):
         assert (out / "tables" / f"{table}.csv").is_file(), table
     swd = pd.read_csv(out / "tables" / "swd.csv")
     assert len(swd) == 4 and set(swd["vehicle"]) == {"controlled", "uncontrolled"}
-    ts = pd.read_csv(out / "timeseries" / "swd" / "swd_controlled_ccw_02.csv")
+    assert sorted(p.name for p in (out / "timeseries").iterdir()) == ["dlc.parquet", "sis.parquet", "swd.parquet"]
+    ts = read_timeseries(out, "swd", "swd_controlled_ccw_02")
     assert ts.columns[0] == "time_s" and {"yaw_rate_rad_s", "ay_mps2", "handwheel_rad"} <= set(ts.columns)
+    assert timeseries_units(out, "swd")["yaw_rate_rad_s"] == "rad/s"
     assert (out / "report.html").is_file()
     assert not list(out.rglob("*.tmp"))
 

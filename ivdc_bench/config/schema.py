@@ -121,6 +121,10 @@ class OutputConfig(ConfigModel):
     directory: str | None = Field(
         None, min_length=1, description="Results directory; null = decided by the CLI."
     )
+    timeseries_csv: bool = Field(
+        False, description="Also write every run's time series as CSV, timeseries/<procedure>/<run_id>.csv "
+        "(the Parquet file per procedure is always written; `ivdc-bench export` makes the CSV later)."
+    )
 
 
 class BenchConfig(ConfigModel):

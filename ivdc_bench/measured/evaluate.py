@@ -16,7 +16,7 @@
    layout of :func:`ivdc_bench.bench.run_bench`: ``manifest.json``, ``tables/sis.csv``,
    ``tables/swd.csv`` (the columns of :mod:`ivdc_bench.tables`, vehicle "measured"),
    ``tables/files.csv`` (every input file, its kind, status and message),
-   ``timeseries/{sis,swd}/<run_id>.csv`` (the processed channels, bench SI names), then
+   ``timeseries/{sis,swd}.parquet`` (the processed channels of every run, bench SI names), then
    ``summary.json`` last and the report.
 
 Nothing is dropped silently: every file given is a row of the files table with status
@@ -278,7 +278,7 @@ def _not_evaluable(e, kind, exc, cls):
 def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
     """Judge the SIS runs and write their table and time series. Returns ``(summary, rows)``:
     the SIS summary (None without a judged SIS run) and the table rows."""
-    rows, regression, threshold = [], [], []
+    rows, regression, threshold, series = [], [], [], {}
     for e in entries:
         if e["file"] not in runs or e["kind"] != "sis":
             continue
@@ -292,9 +292,11 @@ def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
         rows.append(row)
         regression.append(reg)
         threshold.append(typed.threshold)
-        results.write_timeseries(run_dir, "sis", e["run_id"], ts)
+        series[e["run_id"]] = ts
         e.update(status=STATUS_JUDGED, a_deg=reg.a_abs_rad / DEG, direction=row["direction"],
                  message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {rules.SIS_TARGET_G:g} g", notes=row["notes"])
+    if series:
+        results.write_procedure_timeseries(run_dir, "sis", series)
     if not rows:
         return None, rows
     n_ccw = sum(r["direction"] == "ccw" for r in rows)
@@ -327,7 +329,7 @@ def _choose_a(a_deg, a_from_sis, notes):
 def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
     """Judge the SwD runs on the series of A and write their time series. Returns the typed rows
     and the table rows, ccw series first, by amplitude, then in the order of the files."""
-    judged = []
+    judged, series = [], {}
     for e in entries:
         if e["file"] not in runs or e["kind"] != "swd":
             continue
@@ -353,13 +355,15 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
         typed = replace(typed, run_id=e["run_id"], run=k, vehicle=e.get("vehicle") or "measured")
         row = typed.table_row()
         judged.append((typed, row))
-        results.write_timeseries(run_dir, "swd", e["run_id"], ts)
+        series[e["run_id"]] = ts
         e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
                  message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {nominal / DEG:.1f} deg "
                           f"({nominal / a_rad:.3g}A): "
                           f"{'PASS' if ev.passed else 'FAIL'} (ratios {row['ratio_1_pct']:.1f} % / "
                           f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m)"),
                  notes=row["notes"])
+    if series:
+        results.write_procedure_timeseries(run_dir, "swd", series)
     order = {e["file"]: i for i, e in enumerate(entries)}
     judged.sort(key=lambda tr: (VEHICLE_ORDER.index(tr[1]["vehicle"]), 0 if tr[1]["series"] == "ccw" else 1,
                                 tr[1]["amplitude_deg"], order[tr[1]["file"]]))

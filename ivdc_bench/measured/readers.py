@@ -313,7 +313,8 @@ def _from_frame(path, df, mapping, file_units):
 
 
 def read_bench_timeseries(path):
-    """Read one of the bench's own time series (``timeseries/<procedure>/<run_id>.csv``).
+    """Read one of the bench's own time series as CSV (``timeseries/<procedure>/<run_id>.csv``,
+    written by ``ivdc-bench export`` or ``output.timeseries_csv``).
 
     The columns are the signals of :data:`~ivdc_bench.measured.mapping.CHANNEL_SIGNALS` (names and
     SI units of the signal table): time, handwheel, yaw rate and lateral acceleration are
@@ -435,6 +436,9 @@ def read_log(path, mapping=None):
             raise LogDataError(path, "an MDF file needs a mapping of its channel names (--mapping)")
         check_log_file(path)
         return read_mdf_log(path, mapping)
+    if suffix == ".parquet":
+        raise LogDataError(path, "a bench time-series file (every run of a procedure): write its runs as CSV "
+                                 "with `ivdc-bench export RUN_DIR` and evaluate timeseries/<procedure>/")
     if suffix not in CSV_SUFFIXES:
         raise LogDataError(path, f"unknown file type {suffix or '(no suffix)'!r}: expected "
                                  f"{', '.join(LOG_SUFFIXES)}")

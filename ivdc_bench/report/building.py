@@ -105,7 +105,8 @@ def fail_row(row) -> str:
 
 
 def read_series(run_dir: Path, procedure: str, run_id: str, notes: list) -> Optional[pd.DataFrame]:
-    """The time series ``timeseries/<procedure>/<run_id>.csv``, or None with the problem added to ``notes``."""
+    """Run ``run_id`` of ``procedure``'s time series (:func:`ivdc_bench.results.read_timeseries`), or None
+    with the problem added to ``notes``."""
     try:
         return results.read_timeseries(run_dir, procedure, run_id)
     except ResultsError as e:

@@ -354,7 +354,7 @@ def test_results_layout_like_a_simulated_run(tmp_path):
     swd = pd.read_csv(out / "tables" / "swd.csv")
     assert set(swd["vehicle"]) == {"measured"}
     assert (swd.loc[swd["responsiveness_applies"], "displacement_limit_m"] == 1.52).all()
-    ts = pd.read_csv(out / "timeseries" / "swd" / "swd_cw_5A.csv")
+    ts = results.read_timeseries(out, "swd", "swd_cw_5A")
     assert ts.columns[0] == "time_s" and {"handwheel_rad", "yaw_rate_rad_s", "ay_mps2", "roll_rad"} <= set(ts.columns)
     # the time series are the processed channels: zeroed (offsets gone), so the peak marks line up
     row = swd.set_index("run_id").loc["swd_cw_5A"]

@@ -238,7 +238,7 @@ def test_missing_sections_are_omitted(quick_run_dir, tmp_path):
 @pytest.mark.slow
 def test_missing_time_series_is_noted_not_fatal(quick_run_dir, tmp_path):
     run_dir = _copy(quick_run_dir, tmp_path)
-    victim = next((run_dir / "timeseries" / "swd").glob("*.csv"))
+    victim = run_dir / "timeseries" / "swd.parquet"
     victim.unlink()
     soup = _soup(render_report(run_dir))
     assert victim.name in soup.select_one("#verdict ul.notes").get_text()

@@ -17,7 +17,13 @@ from ivdc_bench.report import robustness_figures, study_figures
 from ivdc_bench.report.building import fmt
 from ivdc_bench.report.render import render_report
 from ivdc_bench.report.study_sections import merged_keys, study_table
-from ivdc_bench.results import read_json, write_json
+from ivdc_bench.results import (
+    read_json,
+    read_timeseries,
+    timeseries_run_ids,
+    write_json,
+    write_procedure_timeseries,
+)
 
 STUDY_KEYS = ["steering_ratio", "cornering_stiffness", "afs_weights", "target_side_slip", "afs_distribution"]
 HOLDS = {True: "holds", False: "does not hold", None: "not checked"}
@@ -167,10 +173,11 @@ def test_absent_studies_are_omitted(studies_run_dir, tmp_path):
 @pytest.mark.slow
 def test_missing_study_time_series_is_noted(studies_run_dir, tmp_path):
     run_dir = _copy(studies_run_dir, tmp_path)
-    victim = run_dir / "timeseries" / "studies" / "cornering_stiffness_references.csv"
-    victim.unlink()
+    kept = {r: read_timeseries(run_dir, "studies", r) for r in timeseries_run_ids(run_dir, "studies")
+            if r != "cornering_stiffness_references"}
+    write_procedure_timeseries(run_dir, "studies", kept)
     soup = _soup(render_report(run_dir))
-    assert victim.name in soup.select_one("#verdict ul.notes").get_text()
+    assert "cornering_stiffness_references" in soup.select_one("#verdict ul.notes").get_text()
     # the plant's yaw rate is still drawn, without the references
     assert soup.select_one("#study-cornering_stiffness figure svg") is not None
 
@@ -238,7 +245,7 @@ def test_robustness_section_absent_without_the_study(robustness_run_dir, tmp_pat
 def test_every_section_in_order(quick_run_dir, studies_run_dir, robustness_run_dir, tmp_path):
     """A run with everything: the studies and the robustness study after the DLC, before the model card."""
     run_dir = _copy(quick_run_dir, tmp_path)
-    shutil.copytree(studies_run_dir / "timeseries" / "studies", run_dir / "timeseries" / "studies")
+    shutil.copy(studies_run_dir / "timeseries" / "studies.parquet", run_dir / "timeseries" / "studies.parquet")
     summary = read_json(run_dir / "summary.json")
     summary["studies"] = read_json(studies_run_dir / "summary.json")["studies"]
     rob = read_json(robustness_run_dir / "summary.json")
