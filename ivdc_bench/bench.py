@@ -263,7 +263,8 @@ def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:
 
 def _controller_summary(cfg) -> dict:
     c = cfg.controller
-    return {"name": c.name, "enabled": c.enabled, "mode": c.mode, "gains": c.gains.name,
+    return {"name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
+            "fmu": (c.fmu or {}).get("path"), "gains": _gain_set(c),
             "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
             "afs_distribution": c.afs.distribution, "weight_yaw": c.afs.weight_yaw,
             "weight_side_slip": c.afs.weight_side_slip, "afs_max_angle_deg": c.afs.max_angle_deg,
@@ -274,6 +275,15 @@ def _controller_summary(cfg) -> dict:
             "wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
             "afs_deadband_deg_s": c.afs.deadband_deg_s, "afs_anti_windup": c.afs.anti_windup,
             "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s, "afs_residual": c.dyc.afs_residual}
+
+
+def _gain_set(c) -> str:
+    """The IVDC's gain set, or what runs instead of the IVDC (a Python class, an FMU)."""
+    if c.type == "python":
+        return f"none (Python controller {c.class_})"
+    if c.type == "fmu":
+        return f"none (FMU controller {(c.fmu or {}).get('path')})"
+    return c.gains.name
 
 
 def run_conditions(cfg) -> dict:
@@ -289,7 +299,8 @@ def run_conditions(cfg) -> dict:
         "swd_longitudinal": None if swd is None else swd.longitudinal,
         "swd_directions": None if swd is None else list(swd.directions),
         "road_mu": cfg.road.mu, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
-        "controller": "off" if not c.enabled else c.mode, "gain_set": c.gains.name,
+        "controller": "off" if not c.enabled else (c.mode if c.type == "ivdc" else f"{c.mode}: {c.name}"),
+        "gain_set": _gain_set(c),
         "afs_max_angle_deg": c.afs.max_angle_deg, "afs_max_rate_deg_s": c.afs.max_rate_deg_s,
         "variant": {"wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
                     "deadband_deg_s": c.afs.deadband_deg_s, "anti_windup": c.afs.anti_windup,

@@ -20,7 +20,7 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .errors import ConfigError, DataError, IvdcBenchError, ResultsError
+from .errors import ConfigError, ControllerError, DataError, IvdcBenchError, ResultsError
 from .results import Interrupted
 
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
@@ -83,7 +83,7 @@ def _classify(exc: BaseException) -> tuple[int, str | None]:
         signum = getattr(exc, "signum", signal.SIGINT)
         code = EXIT_INTERRUPTED if signum == signal.SIGINT else 128 + int(signum)
         return code, f"interrupted ({signal.Signals(signum).name}); partial results are marked interrupted"
-    if isinstance(exc, (ResultsError, DataError)):
+    if isinstance(exc, (ResultsError, DataError, ControllerError)):
         return EXIT_USAGE, f"error: {_one_line(exc)}"
     if isinstance(exc, IvdcBenchError):
         return EXIT_INTERNAL, f"error: {_one_line(exc)}"

@@ -24,3 +24,7 @@ class DataError(IvdcBenchError, ValueError):
 
 class ResultsError(IvdcBenchError, OSError):
     """A results directory is missing or incomplete."""
+
+
+class ControllerError(IvdcBenchError, RuntimeError):
+    """A controller under test (a Python class, an FMU) cannot be loaded or raised at a step."""

@@ -5,7 +5,7 @@ Gain sets, the controller's own bicycle model, AFS and DYC settings and rho(chi)
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator
 
@@ -200,11 +200,63 @@ class RhoConfig(ConfigModel):
 
 
 class ControllerConfig(ConfigModel):
-    """The IVDC controller (thesis chapter 4): AFS + DYC integrated by rho(chi)."""
+    """The controller under test: the IVDC (thesis chapter 4, AFS + DYC integrated by rho(chi)),
+    compiled; or a controller of the interface (:mod:`ivdc_bench.controller.interface`): a Python
+    class or an FMU. The AFS and brake authority (``afs.max_angle_deg``, ``afs.max_rate_deg_s``,
+    the plant's brake limit) and ``enabled``, ``mode``, ``afs.enabled``, ``dyc.enabled`` apply
+    to every type; the IVDC's gains and settings are read by the IVDC only."""
 
+    type: Literal["ivdc", "python", "fmu"] = Field(
+        "ivdc",
+        description="ivdc: the built-in IVDC (compiled); python: the class named by `class`; "
+        "fmu: the FMI 2.0 co-simulation FMU of `fmu` (through FMPy).",
+    )
+    class_: str | None = Field(
+        None,
+        alias="class",
+        validate_default=True,
+        description="type python: the controller class, 'package.module:Class' or "
+        "'path/to/file.py:Class' (relative to the working directory), built as Class(**params).",
+    )
+    params: dict[str, Any] = Field(
+        default_factory=dict, description="type python: the keyword arguments of the class."
+    )
+    fmu: dict[str, Any] | None = Field(
+        None,
+        validate_default=True,
+        description="type fmu: the FMU and the mapping of its variables to the interface's "
+        "signals (ivdc_bench.controller.fmu.FmuControllerConfig).",
+    )
     name: str = Field(
         "controller", min_length=1, description="Controller name shown in the report."
     )
+
+    @field_validator("class_")
+    @classmethod
+    def _class_loads(cls, value, info: ValidationInfo):
+        if info.data.get("type") != "python":
+            if value is not None:
+                raise invalid("is read with type: python only", ("type",))
+            return value
+        if value is None:
+            raise invalid("type: python needs class: 'package.module:Class' or 'file.py:Class'", ("type",))
+        from ..controller.interface import load_class
+
+        try:
+            load_class(value)
+        except Exception as exc:  # noqa: BLE001 - any failure to import the user's class is this problem
+            raise invalid(f"cannot load the controller class {value!r}: {type(exc).__name__}: "
+                          f"{' '.join(str(exc).split())[:200]}") from None
+        return value
+
+    @field_validator("fmu")
+    @classmethod
+    def _fmu_for_fmu(cls, value, info: ValidationInfo):
+        if info.data.get("type") == "fmu" and value is None:
+            raise invalid("type: fmu needs fmu: {path: ..., inputs: ..., outputs: ...}", ("type",))
+        if info.data.get("type") != "fmu" and value is not None:
+            raise invalid("is read with type: fmu only", ("type",))
+        return value
     enabled: bool = Field(True, description="false = no controller at all (the bare car).")
     mode: Literal["actuate", "observe"] = Field(
         "actuate",
@@ -245,3 +297,4 @@ class ControllerConfig(ConfigModel):
         description="null, or a constant rho in [0, 1] used instead of rho(chi) "
         "(section 5.4: 1 = AFS only, 0 = DYC only) [-].",
     )
+

@@ -10,7 +10,9 @@ independent), compiled as one numba function that calls the physics kernels of
    (:func:`ivdc_bench.driver.preview_handwheel` through the human limits of
    :func:`ivdc_bench.driver.human_handwheel`) from the car's position and heading on ``path``;
 2. the ECU, every ``ctrl_every`` steps (zero-order hold between), reads the sensors
-   (handwheel, yaw rate, lateral acceleration, speed) and computes its commands;
+   (handwheel, yaw rate, lateral acceleration, speed) and computes its commands (another
+   controller, :mod:`ivdc_bench.controller.interface`, is stepped by the caller between
+   chunks of one ECU period, and its commands are held the same way);
 3. the actuators: AFS correction through its rate and angle limits, brake torques through
    their limit and first-order lag; the commands of a subsystem that does not act are zero;
 4. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
@@ -57,7 +59,7 @@ N_KSTATE = K_DX_PREV + veh.N_STATES
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
-CODE_OK, CODE_SPIN, CODE_DIVERGED = 0, 1, 2
+CODE_OK, CODE_SPIN, CODE_DIVERGED, CODE_CONTROLLER_ERROR = 0, 1, 2, 3
 
 # Rows of the record (ivdc_bench.sim.signals), resolved once: numba reads them as constants.
 _HW, _DELTA, _CORR, _CMD = (INDEX[k] for k in ("handwheel_rad", "road_wheel_rad", "afs_correction_rad",
@@ -173,8 +175,10 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     the parameter records (:func:`ivdc_bench.vehicle.record`, :func:`ivdc_bench.tire.record`,
     :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
-    abort_side_slip_rad); ``kst`` / ``ist`` the float / integer state of every run (rows
-    ``K_*`` / ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample);
+    abort_side_slip_rad, external_ecu: 1 when the controller is not the compiled IVDC, whose
+    commands the caller writes into ``kst[:, K_OUT:]`` before each ECU period); ``kst`` /
+    ``ist`` the float / integer state of every run (rows ``K_*`` / ``I_*``, passed in and out
+    between chunks); ``rec`` (signal, run, sample);
     ``work`` the :class:`Scratch` arrays.
     """
     n = kst.shape[0]
@@ -182,6 +186,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
     heading_on = not math.isnan(limits.spin_heading_rad)
+    external = limits.external_ecu != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
     der, prev, ws, tire_work = work.der, work.prev, work.wheels, work.tire_work
     brake, mem, out = work.brake, work.mem, work.out
@@ -217,7 +222,9 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 hwk = driver_hw
             else:
                 hwk = hw[k - k0, i]
-            if k == next_ctrl:
+            if k == next_ctrl and external:
+                next_ctrl += ctrl_every      # the caller wrote this period's commands into ``out``
+            elif k == next_ctrl:
                 next_ctrl += ctrl_every
                 # An output is recorded before the next ECU period: evaluate what it shows.
                 record_due = next_rec < next_ctrl and next_rec <= n_steps

@@ -9,9 +9,10 @@ import numpy as np
 from .signals import NAMES
 
 #: Outcomes of a run: it ran to the end, its car spun (side slip or heading beyond the
-#: bounds), or its state turned non-finite. An outcome is a result, never an exception.
-OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED = "ok", "spin-out", "diverged"
-OUTCOMES = (OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED)
+#: bounds), its state turned non-finite, or its controller (an FMU, ivdc_bench.controller.interface)
+#: failed at a step. An outcome is a result, never an exception.
+OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR = "ok", "spin-out", "diverged", "controller-error"
+OUTCOMES = (OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR)
 
 
 class Response(NamedTuple):

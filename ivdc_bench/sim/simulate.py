@@ -17,7 +17,9 @@ from .. import driver, tire
 from .. import vehicle as veh
 from .._jit import NO_JIT
 from ..controller import ivdc
+from ..controller.interface import Measurements, check_commands
 from ..driver import path_fields
+from ..errors import ControllerError
 from ..records import record_array
 from . import loop
 from .response import OUTCOMES, Response
@@ -91,6 +93,9 @@ class Settings(NamedTuple):
     spin_side_slip_rad: float = np.deg2rad(30.0)
     spin_heading_rad: Optional[float] = None     # None = heading criterion off (DLC)
     abort_side_slip_rad: float = np.deg2rad(120.0)
+    #: None = the compiled IVDC; else a spec whose ``make()`` builds a controller of
+    #: :mod:`ivdc_bench.controller.interface` (a Python class, an FMU), stepped every ECU period.
+    external_controller: Optional[object] = None
 
 
 def _handwheel_table(fn, k0: int, k1: int, dt: float, n: int) -> np.ndarray:
@@ -101,6 +106,43 @@ def _handwheel_table(fn, k0: int, k1: int, dt: float, n: int) -> np.ndarray:
         return np.ascontiguousarray(np.broadcast_to(table, (len(t), n)))
     except (TypeError, ValueError):   # a profile written for a scalar time: call it per step
         return np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(fn(tk), float), (n,)) for tk in t]))
+
+
+def _advance_external(controller, spec, k0, k1, dt, n_steps, every, ctrl_every, table, closed_loop, state):
+    """Steps ``k0 .. k1-1`` with a controller of :mod:`ivdc_bench.controller.interface`: at each
+    ECU period it reads the measurements from the runs' state, its commands go into the held
+    output ``kst[:, K_OUT:]``, and the compiled loop advances the plant to the next period.
+    (A closed-loop driver's handwheel is the one of the step before: the driver's own step
+    runs inside the loop.)"""
+    kst, ist = state[8], state[9]
+    n = kst.shape[0]
+    who = getattr(spec, "label", type(controller).__name__)
+    ka = k0
+    while ka < k1:
+        kb = min(k1, (ka // ctrl_every + 1) * ctrl_every)
+        if ka % ctrl_every == 0:
+            hw = kst[:, loop.K_DRIVER_HW].copy() if closed_loop else table[ka - k0].copy()
+            m = Measurements(ka * dt, hw, kst[:, veh.R].copy(), kst[:, loop.K_PREV + veh.D_AY_SENSOR].copy(),
+                             kst[:, veh.VX].copy(), kst[:, veh.W_FL:veh.W_RR + 1].copy(),
+                             kst[:, loop.K_CORR].copy())
+            try:
+                cmd = check_commands(controller.step(m), n, who)
+            except (TypeError, ValueError, ArithmeticError, LookupError, AttributeError, RuntimeError) as exc:
+                raise ControllerError(f"controller {who} failed at t = {ka * dt:.3f} s: "
+                                      f"{type(exc).__name__}: {exc}") from exc
+            out = kst[:, loop.K_OUT:loop.K_PREV]
+            out[:, ivdc.O_AFS] = cmd.afs_correction_rad
+            out[:, ivdc.O_BRAKE:ivdc.O_BRAKE + 4] = np.maximum(cmd.brake_torque_nm, 0.0)
+            if cmd.yaw_rate_des_rad_s is not None:
+                out[:, ivdc.O_R_DES] = cmd.yaw_rate_des_rad_s
+            if cmd.failed is not None:
+                dead = cmd.failed & (ist[:, loop.I_ALIVE] != 0)
+                ist[dead, loop.I_ALIVE] = 0
+                ist[dead, loop.I_OUTCOME] = loop.CODE_CONTROLLER_ERROR
+                ist[dead, loop.I_N_VALID] = max(1, (ka + every - 1) // every)
+                kst[dead, loop.K_EVENT_T] = ka * dt
+        loop.advance(ka, kb, n_steps, every, ctrl_every, table[ka - k0:kb - k0], *state)
+        ka = kb
 
 
 def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batch: Batch,
@@ -135,7 +177,8 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         "dt_s": dt, "afs_max_step_rad": settings.afs_max_rate_rad_s * dt,
         "afs_max_angle_rad": settings.afs_max_angle_rad, "spin_side_slip_rad": settings.spin_side_slip_rad,
         "spin_heading_rad": np.nan if settings.spin_heading_rad is None else settings.spin_heading_rad,
-        "abort_side_slip_rad": settings.abort_side_slip_rad}, 1)
+        "abort_side_slip_rad": settings.abort_side_slip_rad,
+        "external_ecu": float(settings.external_controller is not None)}, 1)
     if not NO_JIT:   # the compiled loop reads plain structured arrays (numba types them fastest)
         plant, tires, ctrl, runs = (a.view(np.ndarray) for a in (plant, tires, ctrl, runs))
         limits = limits.view(np.ndarray)
@@ -157,13 +200,21 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     work = loop.scratch()
     total = n_steps + 1
     chunk = total if progress is None else max(MIN_CHUNK_STEPS, CHUNK_WORK // max(n, 1))
+    external = None
+    if settings.external_controller is not None:
+        external = settings.external_controller.make()
+        external.reset(n, dt * ctrl_every)
     k0 = 0
     while k0 < total:
         k1 = min(total, k0 + chunk)
         table = (np.zeros((k1 - k0, n)) if follow is not None
                  else _handwheel_table(batch.handwheel, k0, k1, dt, n))
-        loop.advance(k0, k1, n_steps, every, ctrl_every, table, path, runs, plant, tires, ctrl, rho_chi, rho_values,
-                     limits, kst, ist, rec, work)
+        state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
+        if external is None:
+            loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
+        else:
+            _advance_external(external, settings.external_controller, k0, k1, dt, n_steps, every, ctrl_every,
+                              table, follow is not None, state)
         k0 = k1
         if progress is not None:
             progress(min(k0, n_steps) / n_steps if n_steps else 1.0)

@@ -1,0 +1,59 @@
+"""The IVDC behind the controller interface: the compiled ECU step, called from Python.
+
+:class:`IvdcController` steps :func:`ivdc_bench.controller.ivdc.controller_step` (the same
+kernel the loop calls) once per run and ECU period from the interface's measurements
+(:mod:`ivdc_bench.controller.interface`). It is the reference of the interface: as a Python
+controller (``controller: {type: python, class: "ivdc_bench.controller.ivdc_interface:IvdcController"}``)
+or wrapped in an FMU it must give the compiled path's commands, so the tests can show that the
+interface, the Python path and the FMU path lose nothing. It always acts (``afs_acts`` and
+``dyc_acts``): compare it with the compiled path on runs whose controller acts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from . import ivdc
+from .interface import Commands, Measurements
+
+#: The shipped IVDC settings (the default ``config``), from the repository's configs/.
+DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "controllers" / "ivdc.yaml"
+
+
+class IvdcController:
+    """The IVDC as a controller of the interface.
+
+    config : a controller YAML file (default: the shipped ``configs/controllers/ivdc.yaml``)
+    mu_estimate : the road friction the ECU assumes (the bounds of eqs. 4.6-4.7) [-]
+    """
+
+    def __init__(self, config: Optional[str] = None, mu_estimate: float = 0.9):
+        from ..config import load_part
+
+        part = load_part(Path(config) if config else DEFAULT_CONFIG, "controller")
+        self._cfg = part.config
+        self.mu_estimate = float(mu_estimate)
+        self._n = 0
+
+    def reset(self, n_runs: int, period_s: float) -> None:
+        self._n = n_runs
+        self.period_s = float(period_s)
+        params = ivdc.params_from_config(self._cfg, self.mu_estimate, np.nan, n_runs)
+        self._rec = ivdc.record(params, n_runs).view(np.ndarray)
+        self._rho_chi = np.ascontiguousarray(params.rho_chi, dtype=float)
+        self._rho_values = np.ascontiguousarray(params.rho_values, dtype=float)
+        self._mem = np.zeros((n_runs, ivdc.N_MEMORY))
+        self._out = np.zeros((n_runs, ivdc.N_OUTPUTS))
+
+    def step(self, m: Measurements) -> Commands:
+        for i in range(self._n):
+            mem, out = self._mem[i], self._out[i]
+            mem[ivdc.M_CORRECTION_PREV] = m.afs_angle_rad[i]
+            ivdc.controller_step(mem, m.handwheel_rad[i], m.yaw_rate_rad_s[i], m.ay_mps2[i], m.vx_mps[i],
+                                 self.period_s, self._rec[i], self._rho_chi, self._rho_values, out,
+                                 True, True, True, True)
+        return Commands(self._out[:, ivdc.O_AFS].copy(), self._out[:, ivdc.O_BRAKE:ivdc.O_BRAKE + 4].copy(),
+                        self._out[:, ivdc.O_R_DES].copy())
