@@ -11,7 +11,8 @@ plant stays compiled between calls):
   measurements are what a car measures; the commands are zero-order held until the next
   period, then pass the actuators (AFS rate and angle limits, brake lag and limit). A run whose
   controller fails (``Commands.failed``) stops there, its outcome ``controller-error``; the
-  other runs go on.
+  other runs go on;
+* ``close()`` (optional): called once when the simulation ends.
 
 Batch first: every field is an ``(n,)`` (wheels ``(n, 4)``) array, SI, ISO 8855 signs (yaw rate
 and steering positive to the left; the accelerometer's lateral acceleration positive to the

@@ -204,22 +204,26 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     if settings.external_controller is not None:
         external = settings.external_controller.make()
         external.reset(n, dt * ctrl_every)
-    k0 = 0
-    while k0 < total:
-        k1 = min(total, k0 + chunk)
-        table = (np.zeros((k1 - k0, n)) if follow is not None
-                 else _handwheel_table(batch.handwheel, k0, k1, dt, n))
-        state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
-        if external is None:
-            loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
-        else:
-            _advance_external(external, settings.external_controller, k0, k1, dt, n_steps, every, ctrl_every,
-                              table, follow is not None, state)
-        k0 = k1
-        if progress is not None:
-            progress(min(k0, n_steps) / n_steps if n_steps else 1.0)
-        if not ist[:, loop.I_ALIVE].any():
-            break
+    try:
+        k0 = 0
+        while k0 < total:
+            k1 = min(total, k0 + chunk)
+            table = (np.zeros((k1 - k0, n)) if follow is not None
+                     else _handwheel_table(batch.handwheel, k0, k1, dt, n))
+            state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
+            if external is None:
+                loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
+            else:
+                _advance_external(external, settings.external_controller, k0, k1, dt, n_steps, every, ctrl_every,
+                                  table, follow is not None, state)
+            k0 = k1
+            if progress is not None:
+                progress(min(k0, n_steps) / n_steps if n_steps else 1.0)
+            if not ist[:, loop.I_ALIVE].any():
+                break
+    finally:
+        if external is not None and callable(getattr(external, "close", None)):
+            external.close()
 
     signals = {"time_s": np.arange(n_out) * every * dt}
     for s, name in enumerate(NAMES[1:]):

@@ -14,6 +14,7 @@ from ivdc_bench.controller.interface import Commands, Measurements, PythonContro
 from ivdc_bench.errors import ConfigError, ControllerError
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.swd import plan_swd
+from ivdc_bench.results import read_timeseries
 from ivdc_bench.sim import simulate as sim
 from ivdc_bench.units import DEG
 
@@ -173,8 +174,8 @@ def test_example_pi_controller_runs_from_yaml(tmp_path, monkeypatch):
     assert summary["test_conditions"]["gain_set"].startswith("none (Python controller")
     swd = pd.read_csv(out / "tables" / "swd.csv")
     assert set(swd["vehicle"]) == {"controlled", "uncontrolled"} and swd[swd["vehicle"] == "controlled"]["passed"].all()
-    ts = pd.read_csv(out / "timeseries" / "swd" / "swd_controlled_ccw_02.csv")
+    ts = read_timeseries(out, "swd", "swd_controlled_ccw_02")
     assert ts[["brake_lf_nm", "brake_rf_nm", "brake_lr_nm", "brake_rr_nm"]].to_numpy().max() > 100.0
-    unc = pd.read_csv(out / "timeseries" / "swd" / "swd_uncontrolled_ccw_02.csv")
+    unc = read_timeseries(out, "swd", "swd_uncontrolled_ccw_02")
     assert unc[["brake_lf_nm", "brake_rf_nm", "brake_lr_nm", "brake_rr_nm"]].to_numpy().max() == 0.0
     assert not ts["afs_correction_rad"].any()
