@@ -256,6 +256,12 @@ class ControllerConfig(ConfigModel):
             raise invalid("type: fmu needs fmu: {path: ..., inputs: ..., outputs: ...}", ("type",))
         if info.data.get("type") != "fmu" and value is not None:
             raise invalid("is read with type: fmu only", ("type",))
+        if value is not None:
+            from ..controller.fmu import check_fmu
+
+            problems, _ = check_fmu(value)
+            if problems:
+                raise invalid("; ".join(f"{k}: {m}" for k, m in problems))
         return value
     enabled: bool = Field(True, description="false = no controller at all (the bare car).")
     mode: Literal["actuate", "observe"] = Field(
