@@ -50,6 +50,7 @@ def fmt(value: Any, digits: int = 4) -> str:
 class Cell(NamedTuple):
     text: str
     cls: str = ""
+    link: str = ""        #: a link of the cell (a run's row to the run explorer: ``#run=<key>``)
 
 
 class Table(NamedTuple):
@@ -83,16 +84,24 @@ def outcome_cell(value) -> Cell:
     return Cell(text, "ok" if text == "ok" else "fail")
 
 
-def make_table(caption, columns, rows, *, cls="data", id="", row_class=None) -> Table:
-    """``columns``: (header, function row -> Cell | value)."""
+def make_table(caption, columns, rows, *, cls="data", id="", row_class=None, row_link=None) -> Table:
+    """``columns``: (header, function row -> Cell | value); ``row_link``: row -> the first
+    cell's link (or "")."""
     body = []
     for r in rows:
         cells = []
         for _, get in columns:
             v = get(r)
             cells.append(v if isinstance(v, Cell) else cell(v))
+        if row_link is not None and cells and (link := row_link(r)):
+            cells[0] = cells[0]._replace(link=link)
         body.append((row_class(r) if row_class else "", cells))
     return Table(caption, [h for h, _ in columns], body, cls, id)
+
+
+def explorer_link(procedure: str):
+    """``row -> "#run=<procedure>/<run_id>"``: a table row's link to its run in the run explorer."""
+    return lambda r: f"#run={procedure}/{r['run_id']}" if r.get("run_id") else ""
 
 
 def field(key):

@@ -9,7 +9,7 @@ from markupsafe import Markup
 
 from ..metrics import SETTLE_CRITERION
 from . import dlc_figures
-from .building import field, fmt, holds_cell, make_table, outcome_cell, read_series
+from .building import explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
 
 
 def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -38,7 +38,7 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          ("end |yaw rate| max [deg/s]", field("settle_max_abs_yaw_rate_deg_s")),
          ("end |side slip| max [deg]", field("settle_max_abs_side_slip_deg")),
          ("not settled because", lambda r: r.get("settle_reason") or None)],
-        rows, id="table-dlc")
+        rows, id="table-dlc", row_link=explorer_link("dlc"))
     findings = [{"thesis": f.get("thesis", f.get("finding")), "ours": f.get("ours", ""),
                  "tolerance": f.get("tolerance"), "holds": holds_cell(f.get("holds"))}
                 for f in dlc.get("findings", [])]

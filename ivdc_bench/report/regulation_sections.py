@@ -11,7 +11,18 @@ from markupsafe import Markup
 from .. import thesis_values as tv
 from ..regulation import rules
 from . import sis_figures, swd_figures
-from .building import DASH, Cell, fail_row, field, fmt, make_table, outcome_cell, pass_cell, read_series
+from .building import (
+    DASH,
+    Cell,
+    explorer_link,
+    fail_row,
+    field,
+    fmt,
+    make_table,
+    outcome_cell,
+    pass_cell,
+    read_series,
+)
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
 
 #: Banner label of each verdict state.
@@ -93,7 +104,7 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          (f"A, first crossing of {RULE_TEXT['target_g']} g [deg]", field("a_threshold_deg")),
          (f"t at {RULE_TEXT['target_g']} g [s]", field("t_threshold_s")),
          ("notes", field("notes"))],
-        rows, id="table-sis")
+        rows, id="table-sis", row_link=explorer_link("sis"))
     runs = {r["run_id"]: ts for r in rows if (ts := read_series(run_dir, "sis", r["run_id"], notes)) is not None}
     measured = summary.get("source") == "measured"
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
@@ -179,7 +190,7 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         caption = (f"Sine with dwell, {title}: both series (Table 5.1 layout); "
                    f"{v.get('n_passed', DASH)} of {v.get('n_runs', DASH)} runs pass")
         table = make_table(caption, _SWD_COLUMNS, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
-                           row_class=fail_row)
+                           row_class=fail_row, row_link=explorer_link("swd"))
         run_notes = [(r["run_id"], r["notes"]) for r in vrows if r.get("notes")]
         vehicles.append({"name": vehicle, "title": title, "table": table, "verdict": v, "notes": run_notes,
                          "passed": v.get("passed")})

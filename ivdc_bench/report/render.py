@@ -3,9 +3,9 @@
 ``render_report(run_dir)`` reads ``manifest.json`` and ``summary.json``
 (:mod:`ivdc_bench.results`), builds every section's tables and figures from them and the time
 series the figures need (:func:`build_context`), and renders ``templates/report.html.j2`` into
-one self-contained HTML page: the CSS is inlined, every figure is an inline SVG, and the page
-loads no remote resource. ``write_report`` writes it atomically (default
-``run_dir/report.html``).
+one self-contained HTML page: the CSS is inlined, every static figure is an inline SVG, the run
+explorer's data and script (uPlot and ours) are inline, and the page loads no remote resource.
+``write_report`` writes it atomically (default ``run_dir/report.html``).
 
 Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only the SVGs the
 report's figure modules generate and the package's own stylesheet are marked safe.
@@ -13,12 +13,14 @@ report's figure modules generate and the package's own stylesheet are marked saf
 Sections (each an ``id``): ``verdict``, ``sis``, ``swd`` (:mod:`~ivdc_bench.report.regulation_sections`),
 ``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``studies`` (one sub-section ``study-<key>`` per
 study of the thesis that ran; :mod:`~ivdc_bench.report.study_sections`), ``robustness``
-(:mod:`~ivdc_bench.report.robustness_section`), ``model-card``, ``provenance``
+(:mod:`~ivdc_bench.report.robustness_section`), ``explorer`` (every run's time histories, drawn in the
+browser by the inlined uPlot; :mod:`~ivdc_bench.report.explorer`), ``model-card``, ``provenance``
 (:mod:`~ivdc_bench.report.run_sections`). A procedure that did not run has no section.
 """
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 from typing import Optional
 
@@ -27,6 +29,7 @@ from markupsafe import Markup
 
 from .. import results
 from .dlc_section import dlc_section
+from .explorer import explorer_section
 from .labels import RULE_TEXT
 from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
 from .robustness_section import robustness_section
@@ -62,6 +65,7 @@ def build_context(run_dir, shown_as=None) -> dict:
         "dlc": dlc_section(run_dir, summary, notes),
         "studies": studies_section(run_dir, summary, notes),
         "robustness": robustness_section(summary),
+        "explorer": explorer_section(run_dir, summary, notes),
         "model_card": model_card_section(summary),
         "measured": measured_section(summary),
         "provenance": provenance_section(run_dir, manifest, summary, REPORT_NAME, shown_as),
@@ -72,12 +76,29 @@ def build_context(run_dir, shown_as=None) -> dict:
     return ctx
 
 
+def _vendored(name: str) -> str:
+    """A file of the inlined chart library (``vendor/uplot``: uPlot, MIT)."""
+    return resources.files("ivdc_bench.report").joinpath("vendor", "uplot", name).read_text(encoding="utf-8")
+
+
+def _explorer_assets(env) -> tuple[Markup, Markup]:
+    """The run explorer's stylesheet and script: uPlot's, then ours (inlined into the page)."""
+    own_js, _, _ = env.loader.get_source(env, "explorer.js")
+    own_css, _, _ = env.loader.get_source(env, "explorer.css")
+    js = _vendored("uPlot.iife.min.js") + "\n" + own_js
+    if "</script" in js.lower():      # pragma: no cover - a library update that would end the element
+        raise ValueError("the explorer's script contains '</script'")
+    return Markup(_vendored("uPlot.min.css") + "\n" + own_css), Markup(js)
+
+
 def render_report(run_dir, shown_as=None) -> str:
     """The report of ``run_dir`` as one self-contained HTML string."""
     env = _environment()
     css, _, _ = env.loader.get_source(env, "report.css")
     ctx = build_context(run_dir, shown_as)
-    return env.get_template("report.html.j2").render(css=Markup(css), **ctx)
+    explorer_css, explorer_js = _explorer_assets(env) if ctx["explorer"] else ("", "")
+    return env.get_template("report.html.j2").render(css=Markup(css), explorer_css=explorer_css,
+                                                     explorer_js=explorer_js, **ctx)
 
 
 def write_report(run_dir, output: Optional[Path] = None, shown_as=None) -> Path:

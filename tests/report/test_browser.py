@@ -1,5 +1,8 @@
 """The report of the quick run in a real browser: headless Chromium loads it, lays it out,
-screenshots it and prints it to PDF, and the page requests nothing over the network.
+screenshots it and prints it to PDF, and the page requests nothing over the network. The run
+explorer is opened on a run other than the default by its deep link (``#run=...&zoom=t0,t1``),
+its traces are drawn (the AFS correction, the four brake torques), the time axes zoomed, and the
+page prints to PDF with that run.
 
 Skipped when no Chromium is installed (``apt-get install chromium``; .ci/run installs it).
 """
@@ -10,9 +13,11 @@ import shutil
 import struct
 import subprocess
 
+import numpy as np
 import pytest
 from bs4 import BeautifulSoup
 
+from ivdc_bench.report.explorer import decode_run
 from ivdc_bench.report.render import write_report
 
 pytestmark = pytest.mark.slow
@@ -46,11 +51,15 @@ class Browser:
     def __init__(self, exe, tmp_path):
         self.exe, self.tmp, self.n = exe, tmp_path, 0
 
-    def run(self, url, *extra, window=None):
+    def run(self, url, *extra, window=None, wait_ms=None):
+        """``wait_ms``: virtual time the page gets before the dump, screenshot or print (the
+        explorer decodes and draws asynchronously)."""
         self.n += 1
         args = [self.exe, *FLAGS, f"--user-data-dir={self.tmp / f'profile-{self.n}'}"]
         if window:
             args.append(f"--window-size={window}")
+        if wait_ms:
+            args.append(f"--virtual-time-budget={int(wait_ms)}")
         proc = subprocess.run([*args, *extra, url], capture_output=True, timeout=TIMEOUT_S)
         return proc
 
@@ -80,17 +89,21 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     assert banner is not None
     assert banner.select_one(".banner-label").get_text(strip=True) in ("PASS", "FAIL", "NOT COMPLIANT")
     assert [s["id"] for s in dom.select("main > section")] == [s["id"] for s in source.select("main > section")]
-    assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "model-card",
-                                                                "provenance"]
-    tables = dom.find_all("table")
-    assert len(tables) == len(source.find_all("table")) >= 10
-    assert [t.get("id") for t in tables] == [t.get("id") for t in source.find_all("table")]
-    for t, s in zip(tables, source.find_all("table")):
+    assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "explorer",
+                                                                "model-card", "provenance"]
+
+    def report_tables(soup):          # the explorer's charts add their legends as tables
+        return [t for t in soup.find_all("table") if not t.find_parent(id="explorer-charts")]
+
+    tables = report_tables(dom)
+    assert len(tables) == len(report_tables(source)) >= 10
+    assert [t.get("id") for t in tables] == [t.get("id") for t in report_tables(source)]
+    for t, s in zip(tables, report_tables(source)):
         assert len(t.select("tbody tr")) == len(s.select("tbody tr")), t.get("id")
     svgs = dom.find_all("svg")
     assert len(svgs) == len(source.find_all("svg")) >= 13
     assert all(svg.find("text") is not None for svg in svgs)
-    assert dom.find("script") is None
+    assert all(s.get("src") is None for s in dom.find_all("script"))
 
 
 def _urls_in_html(html):
@@ -179,3 +192,103 @@ def test_print_to_pdf(page):
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
     assert pdf.is_file() and pdf.read_bytes()[:5] == b"%PDF-"
     assert _pdf_pages(pdf) >= 5
+
+
+# ----------------------------------------------------------------------------- the run explorer
+
+WHEELS = ("lf", "rf", "lr", "rr")
+#: Virtual time for the explorer to decode and draw a run [ms].
+EXPLORER_WAIT_MS = 20_000
+
+
+def _explorer_doc(page):
+    return json.loads(BeautifulSoup(page["html"], "html.parser").find("script", id="explorer-data").string)
+
+
+@pytest.fixture(scope="module")
+def deep_link(page):
+    """A run other than the default in which the controller steers and brakes, overlaid with the
+    same manoeuvre without the controller, zoomed."""
+    doc = _explorer_doc(page)
+
+    def acts(r):
+        d = decode_run(r)
+        return ("afs" in d and np.nanmax(np.abs(d["afs"])) > 0.1
+                and max(np.nanmax(d[f"brake_{w}"]) for w in WHEELS) > 10.0)
+
+    run = next(r for r in doc["runs"] if r["key"] != doc["default"] and acts(r))
+    other = next(r for r in doc["runs"] if r["procedure"] == run["procedure"] and r["key"] != run["key"]
+                 and not acts(r))
+    zoom = (1.2, 3.6)
+    return {"run": run["key"], "compare": other["key"], "zoom": zoom, "default": doc["default"],
+            "data": decode_run(run),
+            "url": f"{page['url']}#run={run['key']}&compare={other['key']}&zoom={zoom[0]},{zoom[1]}"}
+
+
+@pytest.fixture(scope="module")
+def explorer_dom(page, deep_link):
+    net = page["tmp"] / "explorer-net.json"
+    proc = page["browser"].run(deep_link["url"], f"--log-net-log={net}", "--dump-dom", wait_ms=EXPLORER_WAIT_MS)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    return BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser").find(id="explorer"), net
+
+
+def test_explorer_draws_the_selected_run_with_the_controllers_actions(explorer_dom, deep_link):
+    ex, _ = explorer_dom
+    assert ex["data-state"] == "drawn", ex.select_one(".explorer-status").get_text()
+    assert ex["data-run"] == deep_link["run"] != deep_link["default"]
+    assert ex["data-compare"] == deep_link["compare"]
+    drawn = json.loads(ex["data-series"])
+    assert {"handwheel", "road-wheel", "yaw-rate", "side-slip", "brakes", "slip-angles", "friction-use",
+            "lateral-acceleration", "speed"} <= set(drawn)
+    series = {p: {s[0]: s[1:] for s in v} for p, v in drawn.items()}
+    n = series["handwheel"]["handwheel angle"][0]
+    assert n > 500
+    data = deep_link["data"]
+    assert n == len(data["t"])
+    # what the page drew is the run's data (count, min, max of each trace)
+    afs = series["road-wheel"]["AFS correction applied"]
+    assert afs == pytest.approx([n, np.nanmin(data["afs"]), np.nanmax(data["afs"])], abs=1e-6)
+    assert any(k.startswith("AFS authority") for k in series["road-wheel"])
+    brakes = series["brakes"]
+    assert set(brakes) == {"left front", "right front", "left rear", "right rear"}
+    for w, name in zip(WHEELS, ("left front", "right front", "left rear", "right rear")):
+        assert brakes[name] == pytest.approx([n, np.nanmin(data[f"brake_{w}"]), np.nanmax(data[f"brake_{w}"])],
+                                             abs=1e-6)
+    assert "desired yaw rate (eqs. 4.3, 4.6)" in series["yaw-rate"]
+    assert "side slip estimated by the ECU (eq. 4.2)" in series["side-slip"]
+    # zoomed to the deep link's window on every panel's shared time axis
+    assert tuple(float(v) for v in ex["data-zoom"].split(",")) == pytest.approx(deep_link["zoom"], abs=1e-3)
+    assert ex.select_one("#explorer-run option[selected]") is not None
+    assert deep_link["run"].split("/")[1] in ex.select_one("#explorer-title").get_text()
+    assert len(ex.select("#explorer-charts canvas")) >= len(drawn)
+
+
+def test_explorer_page_loads_no_remote_resource(explorer_dom):
+    _, net = explorer_dom
+    remote = [u for u in _page_requests(net) if re.match(r"(https?|wss?|ftp):", u, re.I)]
+    assert remote == []
+
+
+def test_explorer_dlc_run_has_its_phase_plane(page):
+    doc = _explorer_doc(page)
+    dlc = next(r["key"] for r in doc["runs"] if r["procedure"] == "dlc")
+    proc = page["browser"].run(f"{page['url']}#run={dlc}", "--dump-dom", wait_ms=EXPLORER_WAIT_MS)
+    ex = BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser").find(id="explorer")
+    assert ex["data-state"] == "drawn" and ex["data-run"] == dlc
+    drawn = json.loads(ex["data-series"])
+    assert drawn["phase-plane"][0][0] == "trajectory" and drawn["phase-plane"][0][1] > 500
+
+
+def _pdf_images(path):
+    return len(re.findall(rb"/Subtype\s*/Image", path.read_bytes()))
+
+
+def test_explorer_prints_the_selected_run_to_pdf(page, deep_link):
+    pdf = page["tmp"] / "explorer.pdf"
+    proc = page["browser"].run(deep_link["url"], f"--print-to-pdf={pdf}", "--no-pdf-header-footer",
+                               wait_ms=EXPLORER_WAIT_MS)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+    # the explorer's nine charts print as images (the static figures are vector SVG)
+    assert _pdf_images(pdf) >= 9

@@ -21,7 +21,7 @@ from ivdc_bench.report.regulation_sections import selected_runs
 from ivdc_bench.report.render import render_report, write_report
 from ivdc_bench.results import read_json, write_json
 
-SECTION_IDS = ["verdict", "sis", "swd", "dlc", "model-card", "provenance"]
+SECTION_IDS = ["verdict", "sis", "swd", "dlc", "explorer", "model-card", "provenance"]
 N_DLC_FIGURES = 6
 
 
@@ -145,8 +145,11 @@ def test_figures_are_inline_svg(quick_report):
 def test_page_is_self_contained(quick_report):
     html, soup, _ = quick_report
     assert _external_refs(soup) == []
-    for name in ("script", "link", "img", "iframe", "object", "embed"):
+    for name in ("link", "img", "iframe", "object", "embed"):
         assert soup.find(name) is None, name
+    scripts = soup.find_all("script")        # the run explorer's data and code, inline
+    assert [s.get("type") for s in scripts] == ["application/json", None]
+    assert all(s.get("src") is None for s in scripts)
     style = " ".join(s.get_text() for s in soup.find_all("style"))
     assert "url(" not in style.replace("url(#", "") and "@import" not in style
     assert "@media print" in style
@@ -195,7 +198,7 @@ def test_names_from_the_config_are_escaped(quick_run_dir, tmp_path):
     _edit_summary(run_dir, lambda s: s.update(name=f"Bench {evil}", description=f"d {evil}"))
     html = render_report(run_dir)
     soup = _soup(html)
-    assert soup.find("script") is None
+    assert len(soup.find_all("script")) == 2          # only the run explorer's data and code
     assert evil not in html
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert evil in soup.find("h1").get_text()
@@ -228,7 +231,7 @@ def test_missing_sections_are_omitted(quick_run_dir, tmp_path):
 
     _edit_summary(run_dir, dlc_only)
     soup = _soup(render_report(run_dir))
-    assert [s["id"] for s in soup.find_all("section")] == ["verdict", "dlc", "model-card", "provenance"]
+    assert [s["id"] for s in soup.find_all("section")] == ["verdict", "dlc", "explorer", "model-card", "provenance"]
     banner = soup.select_one("#verdict .banner")
     assert "banner-not-gated" in banner["class"]
     assert banner.select_one(".banner-label").get_text(strip=True) == "NOT GATED"

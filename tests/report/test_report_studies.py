@@ -54,8 +54,9 @@ def _no_external_refs(html, soup):
             v = tag.get(attr)
             assert not (v and re.match(r"\s*(https?:)?//", v, re.I)), (tag.name, attr, v)
     assert not re.search(r"url\(\s*['\"]?(https?:)?//", html, re.I)
-    for name in ("script", "link", "img", "iframe", "object", "embed"):
+    for name in ("link", "img", "iframe", "object", "embed"):
         assert soup.find(name) is None, name
+    assert all(s.get("src") is None for s in soup.find_all("script"))     # the run explorer's, inline
     ids = [t["id"] for t in soup.find_all(id=True)]
     assert len(ids) == len(set(ids))
 
@@ -77,7 +78,7 @@ def studies_report(studies_run_dir):
 def test_studies_section_order(studies_report):
     _, soup, summary = studies_report
     assert list(summary["studies"]) == STUDY_KEYS
-    assert [s["id"] for s in soup.select("main > section")] == ["verdict", "studies", "model-card", "provenance"]
+    assert [s["id"] for s in soup.select("main > section")] == ["verdict", "studies", "explorer", "model-card", "provenance"]
     subs = [s["id"] for s in soup.select("section#studies > section.study")]
     assert subs == [f"study-{k}" for k in STUDY_KEYS]
     toc = [a["href"] for a in soup.select("header nav.toc a")]
@@ -254,9 +255,9 @@ def test_every_section_in_order(quick_run_dir, studies_run_dir, robustness_run_d
     write_json(run_dir / "summary.json", summary)
     soup = _soup(render_report(run_dir))
     assert [s["id"] for s in soup.select("main > section")] == [
-        "verdict", "sis", "swd", "dlc", "studies", "robustness", "model-card", "provenance"]
+        "verdict", "sis", "swd", "dlc", "studies", "robustness", "explorer", "model-card", "provenance"]
     assert [a["href"] for a in soup.select("header nav.toc > a")] == [
-        "#verdict", "#sis", "#swd", "#dlc", "#studies", "#robustness", "#model-card", "#provenance"]
+        "#verdict", "#sis", "#swd", "#dlc", "#studies", "#robustness", "#explorer", "#model-card", "#provenance"]
     assert len(soup.select("#studies figure svg")) == len(STUDY_KEYS)
     assert len(soup.select("#robustness figure svg")) == 2
     assert soup.select_one("#verdict ul.notes li.warn") is None      # every time series found

@@ -1,0 +1,307 @@
+"""The run explorer: every run's time histories, drawn in the browser from data embedded in the report.
+
+The report embeds, for every run of every procedure that has a time series on disk (SIS, SwD,
+DLC, the studies), the channels an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel
+angle with the driver's and the AFS's parts, yaw rate with its target and bound, side slip with
+its target, bound and the ECU's estimate, the four brake torques, the tire slip angles, the
+lateral friction use per axle, speed, lateral acceleration) and the run's instants (BOS, COS and
+the evaluation instants of S5.2). The page draws them with uPlot (``vendor/uplot``, MIT, inlined
+with the report's own ``templates/explorer.js``), so the report stays one offline file.
+
+Encoding (compact, and cheap for the Python side): a run's channels in display units, at most
+:data:`MAX_SAMPLES` samples (a longer record is thinned by a stride; a default run keeps every
+200 Hz sample, so brake switching stays visible), each channel quantized to 16 bits over its own
+range (:func:`quantize`: a step of range / 65534, far below what a screen resolves; NaN has its
+own code), delta-coded and deflated (zlib, decompressed in the browser by ``DecompressionStream``),
+then base64. :func:`decode_run` is the Python twin of the page's decoder, used by the tests.
+
+The deep link ``report.html#run=<procedure>/<run_id>&compare=<procedure>/<run_id>&zoom=<t0>,<t1>``
+opens the explorer on a run, overlays a second one and zooms the time axes; each table row of a
+run links to it.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import zlib
+from pathlib import Path
+from typing import NamedTuple, Optional
+
+import numpy as np
+from markupsafe import Markup
+
+from .. import results
+from ..controller.references import STABILITY_B1, STABILITY_B2, side_slip_bound, yaw_rate_bound
+from ..errors import ResultsError
+from ..regulation import rules
+from ..units import DEG, mps2kph, mps22g, rad2deg
+
+#: Most samples per embedded run (a longer record is thinned by a stride).
+MAX_SAMPLES = 4000
+#: Quantization: codes 0 .. NAN_CODE - 1 span a channel's range; NAN_CODE stands for NaN.
+NAN_CODE = 65535
+#: Procedures of the explorer, in the page's order; each a results folder of time series.
+PROCEDURES = (("swd", "Sine with dwell"), ("sis", "Slowly increasing steer"), ("dlc", "Double lane change"),
+              ("studies", "Studies"))
+
+
+class Channel(NamedTuple):
+    key: str            #: name in the page
+    label: str          #: legend text (unit in the panel's axis)
+    unit: str           #: display unit
+
+
+#: The embedded channels in display units, computed by :func:`channels` from the SI time series.
+CHANNELS = (
+    Channel("t", "time", "s"),
+    Channel("hw", "handwheel angle", "deg"),
+    Channel("rw", "road-wheel angle", "deg"),
+    Channel("drv", "driver part (handwheel / steering ratio)", "deg"),
+    Channel("afs", "AFS correction applied", "deg"),
+    Channel("afs_cmd", "AFS correction commanded", "deg"),
+    Channel("r", "yaw rate", "deg/s"),
+    Channel("r_des", "desired yaw rate (eqs. 4.3, 4.6)", "deg/s"),
+    Channel("r_bound", "yaw-rate bound 0.85 \u03bc g / v\u2093 (eq. 4.6)", "deg/s"),
+    Channel("beta", "side slip", "deg"),
+    Channel("beta_des", "desired side slip (eqs. 4.5, 4.7)", "deg"),
+    Channel("beta_est", "side slip estimated by the ECU (eq. 4.2)", "deg"),
+    Channel("beta_rate", "side-slip rate", "deg/s"),
+    Channel("brake_lf", "left front", "N m"),
+    Channel("brake_rf", "right front", "N m"),
+    Channel("brake_lr", "left rear", "N m"),
+    Channel("brake_rr", "right rear", "N m"),
+    Channel("alpha_lf", "left front", "deg"),
+    Channel("alpha_rf", "right front", "deg"),
+    Channel("alpha_lr", "left rear", "deg"),
+    Channel("alpha_rr", "right rear", "deg"),
+    Channel("mu_front", "front axle", "-"),
+    Channel("mu_rear", "rear axle", "-"),
+    Channel("speed", "speed", "km/h"),
+    Channel("ay", "lateral acceleration", "g"),
+)
+
+
+def _kernel_on_arrays(fn):
+    """A kernel applied to arrays: its plain-Python body (numba's dispatcher keeps it as
+    ``py_func``), so the equation stays the one the loop uses."""
+    return getattr(fn, "py_func", fn)
+
+
+def channels(ts, mu: float) -> dict:
+    """The explorer's channels (display units) of one SI time series ``ts`` (a DataFrame).
+
+    A channel whose source columns are missing (a measured log has no tire forces) is left out.
+    ``mu`` is the road's friction coefficient, for the yaw-rate bound and the friction use.
+    """
+    cols = set(ts.columns)
+
+    def col(name):
+        return ts[name].to_numpy(float)
+
+    out = {"t": col("time_s")}
+    deg = {"hw": "handwheel_rad", "rw": "road_wheel_rad", "afs": "afs_correction_rad", "afs_cmd": "afs_command_rad",
+           "beta": "side_slip_rad", "beta_des": "side_slip_des_rad", "beta_est": "side_slip_est_rad",
+           "alpha_lf": "slip_angle_lf_rad", "alpha_rf": "slip_angle_rf_rad", "alpha_lr": "slip_angle_lr_rad",
+           "alpha_rr": "slip_angle_rr_rad"}
+    rate = {"r": "yaw_rate_rad_s", "r_des": "yaw_rate_des_rad_s", "beta_rate": "side_slip_rate_rad_s"}
+    for key, name in {**deg, **rate}.items():
+        if name in cols:
+            out[key] = rad2deg(col(name))
+    if {"road_wheel_rad", "afs_correction_rad"} <= cols:
+        out["drv"] = rad2deg(col("road_wheel_rad") - col("afs_correction_rad"))
+    for wheel in ("lf", "rf", "lr", "rr"):
+        if f"brake_{wheel}_nm" in cols:
+            out[f"brake_{wheel}"] = col(f"brake_{wheel}_nm")
+    mu_ok = mu is not None and math.isfinite(mu) and mu > 0.0
+    for axle, (left, right) in (("front", ("lf", "rf")), ("rear", ("lr", "rr"))):
+        need = {f"fy_{left}_n", f"fy_{right}_n", f"fz_{left}_n", f"fz_{right}_n"}
+        if mu_ok and need <= cols:
+            fz = col(f"fz_{left}_n") + col(f"fz_{right}_n")
+            fy = np.abs(col(f"fy_{left}_n")) + np.abs(col(f"fy_{right}_n"))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out[f"mu_{axle}"] = np.where(fz > 0.0, fy / (mu * fz), np.nan)
+    if "vx_mps" in cols:
+        vx = col("vx_mps")
+        out["speed"] = mps2kph(vx)
+        if mu_ok and "r_des" in out:
+            out["r_bound"] = rad2deg(_kernel_on_arrays(yaw_rate_bound)(mu, vx))
+    for name in ("ay_mps2", "ay_sensor_mps2"):
+        if name in cols:
+            out["ay"] = mps22g(col(name))
+            break
+    return out
+
+
+def quantize(x: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """``x`` as 16-bit codes: ``(codes, offset, step)`` with ``x ~ offset + code * step``; NaN -> NAN_CODE."""
+    x = np.asarray(x, dtype=float)
+    finite = np.isfinite(x)
+    if not finite.any():
+        return np.full(x.shape, NAN_CODE, np.uint16), 0.0, 1.0
+    lo, hi = float(x[finite].min()), float(x[finite].max())
+    step = (hi - lo) / (NAN_CODE - 1) if hi > lo else 1.0
+    codes = np.full(x.shape, NAN_CODE, np.uint16)
+    codes[finite] = np.clip(np.rint((x[finite] - lo) / step), 0, NAN_CODE - 1).astype(np.uint16)
+    return codes, lo, step
+
+
+def encode_run(data: dict) -> dict:
+    """One run's channels (``{key: array}``, equal lengths) as the page's record: ``n``,
+    ``keys``, per-key ``offset`` and ``step``, and ``blob``: base64 of the deflated, delta-coded
+    16-bit codes, channel after channel."""
+    keys = [c.key for c in CHANNELS if c.key in data]
+    n = len(data["t"])
+    stride = max(1, math.ceil(n / MAX_SAMPLES))
+    parts, offsets, steps = [], [], []
+    for k in keys:
+        codes, off, step = quantize(np.asarray(data[k], float)[::stride])
+        parts.append(np.diff(codes, prepend=np.uint16(0)).astype("<u2"))   # mod 2^16
+        offsets.append(off)
+        steps.append(step)
+    raw = np.concatenate(parts).tobytes() if parts else b""
+    return {"n": int(len(range(0, n, stride))), "stride": stride, "keys": keys, "offset": offsets, "step": steps,
+            "blob": base64.b64encode(zlib.compress(raw, 6)).decode("ascii")}
+
+
+def decode_run(rec: dict) -> dict:
+    """The channels of an encoded run (:func:`encode_run`), as the page decodes them."""
+    raw = np.frombuffer(zlib.decompress(base64.b64decode(rec["blob"])), dtype="<u2")
+    n = rec["n"]
+    out = {}
+    for i, k in enumerate(rec["keys"]):
+        codes = np.cumsum(raw[i * n:(i + 1) * n], dtype=np.uint64) % 65536
+        x = rec["offset"][i] + codes.astype(float) * rec["step"][i]
+        x[codes == NAN_CODE] = np.nan
+        out[k] = x
+    return out
+
+
+def _num(v) -> Optional[float]:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _marks(row: dict) -> list:
+    """The instants to mark on the time axes: BOS, COS and the S5.2 evaluation instants."""
+    bos, cos = _num(row.get("bos_s")), _num(row.get("cos_s"))
+    marks = []
+    if bos is not None:
+        marks += [["BOS", bos], [f"BOS + {rules.LATERAL_DISPLACEMENT_TIME_S:.2f} s",
+                                 bos + rules.LATERAL_DISPLACEMENT_TIME_S]]
+    if cos is not None:
+        marks += [["COS", cos], [f"COS + {rules.YAW_RATIO_1_DELAY_S:.2f} s", cos + rules.YAW_RATIO_1_DELAY_S],
+                  [f"COS + {rules.YAW_RATIO_175_DELAY_S:.2f} s", cos + rules.YAW_RATIO_175_DELAY_S]]
+    t_peak = _num(row.get("t_peak_s"))
+    if t_peak is not None:
+        marks.append(["yaw-rate peak", t_peak])
+    end = _num(row.get("judged_until_s"))
+    if end is not None and row.get("outcome") not in (None, "ok"):
+        marks.append([f"{row.get('outcome')}", end])
+    return marks
+
+
+def _title(procedure: str, row: dict) -> str:
+    """A run's one-line description for the run list."""
+    rid = row["run_id"]
+    amp = _num(row.get("amplitude_deg"))
+    bits = []
+    if procedure == "swd":
+        bits.append(f"{row.get('vehicle')}, {row.get('series')}")
+        if amp is not None:
+            bits.append(f"{amp:.2f} deg")
+        bits.append({True: "pass", False: "fail"}.get(row.get("passed"), "not judged"))
+    elif procedure == "sis":
+        bits.append(str(row.get("direction", "")))
+    elif procedure == "dlc":
+        bits.append(f"case {row.get('case')}")
+    outcome = row.get("outcome")
+    if outcome and outcome != "ok":
+        bits.append(str(outcome))
+    return f"{rid}: " + ", ".join(b for b in bits if b)
+
+
+def _rows(summary: dict) -> list:
+    """(procedure, row) of every run with a run id in the summary's tables, in the page's order."""
+    tables = summary.get("tables") or {}
+    out = []
+    for proc, _ in PROCEDURES:
+        if proc == "studies":
+            for study in (summary.get("studies") or {}).values():
+                out += [(proc, r) for r in study.get("rows") or [] if isinstance(r, dict) and r.get("run_id")]
+        else:
+            out += [(proc, r) for r in tables.get(proc) or [] if isinstance(r, dict) and r.get("run_id")]
+    return out
+
+
+def default_run(runs: list) -> Optional[str]:
+    """The run the explorer opens on: the first failing controlled SwD run, else the controlled
+    SwD run of the largest amplitude (first series), else the first run."""
+    swd = [r for r in runs if r["procedure"] == "swd"]
+    controlled = [r for r in swd if r.get("vehicle") == "controlled"] or swd
+    failing = [r for r in controlled if r.get("passed") is False]
+    if failing:
+        return failing[0]["key"]
+    if controlled:
+        first_series = controlled[0].get("series")
+        same = [r for r in controlled if r.get("series") == first_series]
+        return max(same, key=lambda r: r.get("amplitude") or 0.0)["key"]
+    return runs[0]["key"] if runs else None
+
+
+def run_key(procedure: str, run_id: str) -> str:
+    """The explorer's name of a run (its deep link ``#run=<key>``)."""
+    return f"{procedure}/{run_id}"
+
+
+def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
+    """The explorer's embedded data (a JSON document for the page) and its run list; None when
+    no run has a time series."""
+    tc = summary.get("test_conditions") or {}
+    road_mu = _num(tc.get("road_mu"))
+    dlc_mu = _num((summary.get("dlc") or {}).get("mu"))
+    controller = summary.get("controller") or {}
+    runs, seen = [], set()
+    for proc, row in _rows(summary):
+        key = run_key(proc, row["run_id"])
+        if key in seen:
+            continue
+        try:
+            ts = results.read_timeseries(run_dir, proc, row["run_id"])
+        except ResultsError as e:
+            if proc != "studies":           # a study's row may name a case, not a recorded run
+                notes.append(f"run explorer: {e}")
+            continue
+        seen.add(key)
+        mu = _num(row.get("mu")) or (dlc_mu if proc == "dlc" else None) or road_mu
+        data = channels(ts, mu if mu is not None else float("nan"))
+        rec = encode_run(data)
+        rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(proc, row),
+                    "marks": _marks(row), "vehicle": row.get("vehicle"), "series": row.get("series"),
+                    "amplitude": _num(row.get("amplitude_deg")), "passed": row.get("passed"),
+                    "beta_bound": None if mu is None else float(side_slip_bound(mu)) / DEG})
+        runs.append(rec)
+    if not runs:
+        return None
+    doc = {
+        "runs": runs,
+        "channels": {c.key: {"label": c.label, "unit": c.unit} for c in CHANNELS},
+        "procedures": dict(PROCEDURES),
+        "afs_limit_deg": _num(controller.get("afs_max_angle_deg")) if controller.get("afs_enabled", True) else None,
+        "stable_region": {"b1": STABILITY_B1, "b2": STABILITY_B2},
+        "default": default_run(runs),
+    }
+    return {"data": embed_json(doc), "runs": [{"key": r["key"], "title": r["title"], "procedure": r["procedure"]}
+                                              for r in runs],
+            "groups": [(p, title) for p, title in PROCEDURES if any(r["procedure"] == p for r in runs)],
+            "default": doc["default"], "n_runs": len(runs), "max_samples": MAX_SAMPLES}
+
+
+def embed_json(obj) -> Markup:
+    """``obj`` as JSON safe inside a ``<script type="application/json">`` element."""
+    text = json.dumps(obj, separators=(",", ":"), allow_nan=False)
+    return Markup(text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))

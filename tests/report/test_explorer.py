@@ -1,0 +1,121 @@
+"""The run explorer's data: channels from a time series, the compact encoding and its decoder, and
+what the quick run's report embeds (every run, table rows linking to their runs)."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from bs4 import BeautifulSoup
+
+from ivdc_bench import results
+from ivdc_bench.report import explorer
+from ivdc_bench.report.render import render_report
+from ivdc_bench.units import DEG
+
+
+def _series(n=400, dt=0.005):
+    t = np.arange(n) * dt
+    hw = 2.0 * np.sin(2 * np.pi * 0.7 * t)
+    afs = np.where(t > 1.0, 0.05, 0.0)
+    cols = {"time_s": t, "handwheel_rad": hw, "road_wheel_rad": hw / 18.4 + afs, "afs_correction_rad": afs,
+            "yaw_rate_rad_s": 0.3 * np.sin(t), "yaw_rate_des_rad_s": 0.3 * np.sin(t), "vx_mps": np.full(n, 20.0),
+            "side_slip_rad": 0.01 * t, "side_slip_rate_rad_s": np.full(n, 0.01), "ay_mps2": np.full(n, 4.905)}
+    for w, fy, fz in (("lf", 3000.0, 5000.0), ("rf", -1000.0, 3000.0), ("lr", 0.0, 4000.0), ("rr", 0.0, 4000.0)):
+        cols[f"fy_{w}_n"], cols[f"fz_{w}_n"] = np.full(n, fy), np.full(n, fz)
+        cols[f"brake_{w}_nm"] = np.where(np.arange(n) % 3 == 0, 800.0, 0.0)   # switching every few samples
+    return pd.DataFrame(cols)
+
+
+def test_channels_in_display_units_with_the_driver_and_afs_parts():
+    ts = _series()
+    ch = explorer.channels(ts, mu=0.8)
+    assert np.allclose(ch["hw"], ts["handwheel_rad"] / DEG)
+    assert np.allclose(ch["drv"] + ch["afs"], ch["rw"])
+    assert np.allclose(ch["drv"], ts["handwheel_rad"] / 18.4 / DEG)
+    # (|3000| + |-1000|) / (0.8 (5000 + 3000)) = 0.625; rear: no lateral force
+    assert np.allclose(ch["mu_front"], 0.625) and np.allclose(ch["mu_rear"], 0.0)
+    assert np.allclose(ch["r_bound"], 0.85 * 0.8 * 9.80665 / 20.0 / DEG, rtol=1e-3)
+    assert np.allclose(ch["ay"], 0.5, rtol=1e-3) and np.allclose(ch["speed"], 72.0)
+    assert "alpha_lf" not in ch and "beta_est" not in ch          # columns the series does not have
+
+
+def test_a_measured_log_without_tire_forces_has_no_friction_use():
+    ts = _series().drop(columns=[c for c in _series().columns if c.startswith(("fy_", "fz_"))])
+    ch = explorer.channels(ts, mu=0.9)
+    assert "mu_front" not in ch and "hw" in ch
+
+
+def test_encoding_round_trip_within_one_quantization_step_and_nan_kept():
+    ch = explorer.channels(_series(), mu=0.8)
+    ch["beta"] = ch["beta"].copy()
+    ch["beta"][[5, 6, 300]] = np.nan
+    rec = explorer.encode_run(ch)
+    back = explorer.decode_run(rec)
+    assert rec["n"] == len(ch["t"]) and rec["stride"] == 1
+    for i, k in enumerate(rec["keys"]):
+        x, y = np.asarray(ch[k], float), back[k]
+        assert np.array_equal(np.isnan(x), np.isnan(y)), k
+        ok = np.isfinite(x)
+        assert np.max(np.abs(x[ok] - y[ok])) <= 0.5 * rec["step"][i] + 1e-12, k
+    # the brakes switch every third sample: every switch survives
+    assert np.array_equal(back["brake_lf"] > 400.0, np.asarray(ch["brake_lf"]) > 400.0)
+    raw = 2 * len(rec["keys"]) * rec["n"]
+    assert len(rec["blob"]) < raw            # delta coding + deflate: smaller than the raw 16-bit codes
+
+
+def test_a_long_record_is_thinned_to_the_sample_budget():
+    ts = _series(n=2 * explorer.MAX_SAMPLES + 10)
+    rec = explorer.encode_run(explorer.channels(ts, mu=0.9))
+    assert rec["stride"] == 3 and rec["n"] <= explorer.MAX_SAMPLES
+    assert np.allclose(explorer.decode_run(rec)["t"], ts["time_s"].to_numpy()[::3], atol=rec["step"][0])
+
+
+def test_quantize_constant_and_all_nan_channels():
+    codes, off, step = explorer.quantize(np.full(5, 3.5))
+    assert np.all(codes == 0) and off == 3.5
+    codes, _, _ = explorer.quantize(np.full(4, np.nan))
+    assert np.all(codes == explorer.NAN_CODE)
+
+
+def test_default_run_is_the_first_failing_controlled_run_else_the_largest_amplitude():
+    runs = [{"key": "swd/a", "procedure": "swd", "vehicle": "controlled", "series": "ccw", "amplitude": 45.0,
+             "passed": True},
+            {"key": "swd/b", "procedure": "swd", "vehicle": "controlled", "series": "ccw", "amplitude": 270.0,
+             "passed": True},
+            {"key": "swd/c", "procedure": "swd", "vehicle": "uncontrolled", "series": "ccw", "amplitude": 270.0,
+             "passed": False}]
+    assert explorer.default_run(runs) == "swd/b"
+    runs[0]["passed"] = False
+    assert explorer.default_run(runs) == "swd/a"
+    assert explorer.default_run([{"key": "dlc/x", "procedure": "dlc"}]) == "dlc/x"
+    assert explorer.default_run([]) is None
+
+
+def test_embedded_json_cannot_end_its_script_element():
+    text = str(explorer.embed_json({"name": "</script><b>&"}))
+    assert "<" not in text and ">" not in text and json.loads(text)["name"] == "</script><b>&"
+
+
+@pytest.mark.slow
+def test_the_quick_report_embeds_every_run_and_links_each_table_row(quick_run_dir):
+    soup = BeautifulSoup(render_report(quick_run_dir), "html.parser")
+    doc = json.loads(soup.find("script", id="explorer-data").string)
+    summary = results.read_json(quick_run_dir / "summary.json")
+    on_disk = {f"{p.parent.name}/{p.stem}" for p in (quick_run_dir / "timeseries").glob("*/*.csv")}
+    expected = {f"{proc}/{r['run_id']}" for proc in ("sis", "swd", "dlc") for r in summary["tables"][proc]}
+    keys = [r["key"] for r in doc["runs"]]
+    assert set(keys) == expected and expected <= on_disk and len(keys) == len(set(keys))
+    assert doc["default"] in keys
+    options = [o["value"] for o in soup.select("#explorer-run option")]
+    assert options == keys
+    assert soup.select_one("#explorer-run option[selected]")["value"] == doc["default"]
+    links = {a["href"] for a in soup.select("#swd table a, #sis table a, #dlc table a")}
+    assert links == {f"#run={k}" for k in keys}
+    swd = next(r for r in doc["runs"] if r["procedure"] == "swd")
+    marks = [m[0] for m in swd["marks"]]
+    assert marks[:2] == ["BOS", "BOS + 1.07 s"] and "COS + 1.75 s" in marks
+    ts = results.read_timeseries(quick_run_dir, "swd", swd["run_id"])
+    back = explorer.decode_run(swd)
+    assert np.allclose(back["afs"], ts["afs_correction_rad"] / DEG, atol=swd["step"][swd["keys"].index("afs")])
+    assert {"brake_lf", "brake_rf", "brake_lr", "brake_rr", "alpha_lf", "mu_front", "beta_est"} <= set(swd["keys"])
