@@ -78,7 +78,8 @@ def studies_report(studies_run_dir):
 def test_studies_section_order(studies_report):
     _, soup, summary = studies_report
     assert list(summary["studies"]) == STUDY_KEYS
-    assert [s["id"] for s in soup.select("main > section")] == ["verdict", "studies", "explorer", "model-card", "provenance"]
+    assert [s["id"] for s in soup.select("main > section")] == [
+        "verdict", "studies", "explorer", "model-card", "provenance"]
     subs = [s["id"] for s in soup.select("section#studies > section.study")]
     assert subs == [f"study-{k}" for k in STUDY_KEYS]
     toc = [a["href"] for a in soup.select("header nav.toc a")]
