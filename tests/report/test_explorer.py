@@ -102,7 +102,8 @@ def test_the_quick_report_embeds_every_run_and_links_each_table_row(quick_run_di
     soup = BeautifulSoup(render_report(quick_run_dir), "html.parser")
     doc = json.loads(soup.find("script", id="explorer-data").string)
     summary = results.read_json(quick_run_dir / "summary.json")
-    on_disk = {f"{p.parent.name}/{p.stem}" for p in (quick_run_dir / "timeseries").glob("*/*.csv")}
+    on_disk = {f"{proc}/{rid}" for proc in results.timeseries_procedures(quick_run_dir)
+               for rid in results.timeseries_run_ids(quick_run_dir, proc)}
     expected = {f"{proc}/{r['run_id']}" for proc in ("sis", "swd", "dlc") for r in summary["tables"][proc]}
     keys = [r["key"] for r in doc["runs"]]
     assert set(keys) == expected and expected <= on_disk and len(keys) == len(set(keys))
