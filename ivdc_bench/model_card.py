@@ -53,6 +53,9 @@ VEHICLE_SOURCES = {
     "powertrain.front_torque_fraction": (0.5, "our choice: AWD (the CarSim template has front and rear differentials)"),
     "powertrain.speed_gain_n_per_mps": (4000, "driver's speed-hold P gain [N/(m/s)], our choice: drive force per m/s "
                                               "of speed error while a procedure holds its speed (DLC, studies)"),
+    "body.width_m": (1.75, "our choice: a mid-size car on the 1.4376 m track (sets the ISO 3888 lane widths)"),
+    "body.length_m": (4.60, "our choice: a mid-size (D-class) car"),
+    "body.front_overhang_m": (0.90, "our choice: bumper ahead of the front axle (rear overhang 1.04 m)"),
 }
 
 #: Modelling choices the report states beside the parameters.

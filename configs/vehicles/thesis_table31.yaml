@@ -42,3 +42,7 @@ powertrain:
   max_wheel_torque_nm: 3000  # our choice: total at the wheels in low gear
   front_torque_fraction: 0.5 # our choice: AWD (CarSim template has front and rear differentials, ratio 4.1)
   speed_gain_n_per_mps: 4000 # driver's speed-hold P gain [N/(m/s)], our choice (holds 120 km/h in the DLC)
+body:                        # the outline the cone checks of the ISO 3888 lane changes test (not in the thesis)
+  width_m: 1.75              # our choice: a mid-size car on a 1.4376 m track (ISO 3888 lane widths scale with it)
+  length_m: 4.60             # our choice: a mid-size (D-class) car
+  front_overhang_m: 0.90     # our choice: bumper 0.90 m ahead of the front axle (rear overhang 1.04 m)

@@ -84,6 +84,17 @@ class PowertrainConfig(ConfigModel):
     )
 
 
+class BodyConfig(ConfigModel):
+    """The body's outline seen from above, a rectangle: what the cone checks of the closed-loop
+    lane changes test (ISO 3888-1/-2 lane widths are multiples of the vehicle width)."""
+
+    width_m: float = Field(1.75, gt=0, description="Overall width W, without mirrors [m].")
+    length_m: float = Field(4.60, gt=0, description="Overall length [m].")
+    front_overhang_m: float = Field(
+        0.90, ge=0, description="Front bumper ahead of the front axle [m]."
+    )
+
+
 class VehicleConfig(ConfigModel):
     """The 8-DOF plant (Table 3.1 plus documented choices for what the thesis does not give)."""
 
@@ -146,6 +157,9 @@ class VehicleConfig(ConfigModel):
     tire: TireConfig = Field(description="Tire model parameters (all four tires).")
     brake: BrakeConfig = Field(description="Brake actuator parameters.")
     powertrain: PowertrainConfig = Field(description="Powertrain and speed-hold parameters.")
+    body: BodyConfig = Field(
+        default_factory=BodyConfig, description="Outline of the body for the cone checks."
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -164,3 +178,14 @@ class VehicleConfig(ConfigModel):
     @classmethod
     def _roll_axis_below_cg(cls, value: float, info: ValidationInfo) -> float:
         return _below_sibling(value, info, "cg_height_m")
+
+    @model_validator(mode="after")
+    def _outline_holds_the_wheelbase(self):
+        """The body reaches past both axles: front overhang + wheelbase < length."""
+        wheelbase = self.lf_m + self.lr_m
+        if self.body.front_overhang_m + wheelbase >= self.body.length_m:
+            raise invalid(f"body.length_m ({self.body.length_m:g}) must exceed body.front_overhang_m + lf_m + lr_m "
+                          f"({self.body.front_overhang_m + wheelbase:g})", ("body.front_overhang_m", "lf_m", "lr_m"))
+        if self.body.width_m < self.track_m:
+            raise invalid(f"body.width_m ({self.body.width_m:g}) must be >= track_m ({self.track_m:g})", ("track_m",))
+        return self

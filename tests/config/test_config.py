@@ -168,7 +168,7 @@ def _parameter_lines(text: str):
 def test_every_plant_parameter_says_where_it_comes_from():
     text = (CONFIGS / "vehicles" / "thesis_table31.yaml").read_text(encoding="utf-8")
     lines = list(_parameter_lines(text))
-    assert len(lines) == 36
+    assert len(lines) == 39
     for key, comment in lines:
         assert SOURCE.search(comment), f"{key}: {comment!r}"
 
