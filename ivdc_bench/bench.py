@@ -6,7 +6,9 @@ double lane changes:
 1. slowly increasing steer -> A (:mod:`ivdc_bench.procedures.sis`);
 2. the whole sine-with-dwell series, both directions, with and without the controller
    (:mod:`ivdc_bench.procedures.swd`);
-3. the double-lane-change cases of Table 5.3 (:mod:`ivdc_bench.procedures.dlc`);
+3. the double-lane-change cases of Table 5.3 (:mod:`ivdc_bench.procedures.dlc`), and the
+   closed-loop ISO 3888 lane changes' entry-speed ladders
+   (:mod:`ivdc_bench.procedures.lane_change`);
 4. the verdict, the comparison with the thesis's published values, the report.
 
 Each procedure's tables and time series are written as soon as it is done (a sweep
@@ -27,6 +29,7 @@ from .errors import ConfigError
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
+from .procedures.lane_change import run_lane_change
 from .procedures.robustness import run_robustness
 from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
@@ -172,6 +175,16 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
 
+    lc_cfg = procs.lane_change
+    if lc_cfg is not None and lc_cfg.enabled:
+        keep, rows, ladders, lc = step("lane_change", lambda p: run_lane_change(ctx, lc_cfg, cfg.vehicle.body, p))
+        executor.map(_write_one, [(str(run_dir), "lane_change", resp.labels[i], resp.run(i)) for resp, i in keep])
+        results.write_table(run_dir, "lane_change_runs", rows)
+        results.write_table(run_dir, "lane_change", ladders)
+        summary["tables"]["lane_change_runs"] = rows
+        summary["tables"]["lane_change"] = ladders
+        summary["lane_change"] = lc
+
     if procs.studies is not None:
         summary["studies"] = _run_studies(ctx, procs.studies, run_dir, csv, step)
 
@@ -212,6 +225,9 @@ def procedure_line(name: str, out) -> str:
         return ", ".join(f"{r['case']} {r['outcome']}" for r in rows)
     if name == "robustness":
         return str(out[1].get("text", ""))
+    if name == "lane_change":
+        return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
+            "highest_passed_kph"] is not None else "none passed") for r in out[2])
     return ""
 
 

@@ -25,6 +25,7 @@ from ..regulation.rules import (
 )
 from ..units import mps2kph, rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, Direction, invalid, unique_entries
+from .schema_lane_change import LaneChangeConfig
 from .schema_studies import RobustnessConfig, StudiesConfig
 
 # The regulation's numbers (ivdc_bench.regulation.rules) in the config's units (deg, km/h).
@@ -195,5 +196,8 @@ class ProceduresConfig(ConfigModel):
     sis: SisConfig | None = Field(None, description="Slowly increasing steer; null = not run.")
     swd: SwdConfig | None = Field(None, description="Sine with dwell; null = not run.")
     dlc: DlcConfig | None = Field(None, description="Double lane change; null = not run.")
+    lane_change: LaneChangeConfig | None = Field(
+        None, description="Closed-loop lane change (ISO 3888-1/-2 track, preview driver); null = not run."
+    )
     studies: StudiesConfig | None = Field(None, description="The thesis's studies; null = none.")
     robustness: RobustnessConfig | None = Field(None, description="Monte-Carlo robustness; null = not run.")

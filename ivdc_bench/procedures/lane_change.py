@@ -1,0 +1,196 @@
+"""Closed-loop lane changes: a driver steers through an ISO 3888-1 or ISO 3888-2 cone track,
+and the result is the highest entry speed at which the car gets through.
+
+For each controller case (the thesis DLC's :data:`ivdc_bench.procedures.dlc.CASES`: none =
+observe only, AFS, DYC, AFS + DYC = the IVDC) and each road mu, an entry-speed ladder: from
+``ladder.start_kph`` up by ``ladder.step_kph`` until ``ladder.stop_after_failures`` consecutive
+runs fail; the result is the highest speed passed (None when none passed). A run starts on the
+entry lane's centre line ``run_up_m`` before the entry gate at its entry speed, with the preview
+driver (:mod:`ivdc_bench.driver`) steering along the track's path
+(:func:`ivdc_bench.tracks.centre_path`), the throttle held, or released at the entry gate
+(``speed_mode: release``, ISO 3888-2); it ends ``run_out_m`` past the exit gate. Checks:
+:func:`ivdc_bench.lane_checks.lane_change_checks` (passes: no cone struck, no spin, exit reached).
+
+The ladder's speeds are simulated a few at a time, each speed one batch of every (case, mu) run;
+every run is independent, so the results do not depend on how the speeds are grouped.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import lane_checks, tracks
+from ..driver import PathDriverParams
+from ..metrics import run_metrics
+from ..sim.simulate import PathFollowing
+from ..units import DEG, KPH, G
+from .context import BenchContext, make_batch, task
+from .dlc import CASES
+
+#: Entry speeds simulated per round of the ladder (the ladders stop between rounds).
+SPEEDS_PER_ROUND = 4
+#: Each run lasts this many times the time to cover run-up, track and run-out at the entry
+#: speed (a released throttle slows the car).
+DURATION_MARGIN = 1.3
+
+
+def no_handwheel(t):
+    """The open-loop handwheel a closed-loop batch does not read (zero; picklable)."""
+    return 0.0 * np.asarray(t, float)
+
+
+def driver_params(driver_cfg) -> PathDriverParams:
+    """The preview driver's parameters, SI, from the config's ``driver`` section."""
+    d = driver_cfg
+    return PathDriverParams(preview_time_s=d.preview_time_s, min_preview_m=d.min_preview_m, gain=d.gain,
+                            understeer_rad_per_mps2=d.understeer_gradient_deg_per_g * DEG / G, lag_s=d.lag_s,
+                            max_rate_rad_s=d.max_rate_deg_s * DEG, max_angle_rad=d.max_angle_deg * DEG)
+
+
+def _round_progress(progress, done: float, width: float):
+    """The progress callback of one round: ``done`` of the ladder before it, ``width`` its share."""
+    return lambda f: progress(min(1.0, done + f * width))
+
+
+def ladder_speeds_kph(ladder_cfg) -> list:
+    """The ladder's entry speeds [km/h], ``start`` to ``max`` by ``step``."""
+    n = int(math.floor((ladder_cfg.max_kph - ladder_cfg.start_kph) / ladder_cfg.step_kph + 1e-9)) + 1
+    return [round(ladder_cfg.start_kph + k * ladder_cfg.step_kph, 6) for k in range(n)]
+
+
+def ladder_result(speeds_kph, passed, stop_after: int) -> dict:
+    """The ladder's verdict from its runs in speed order: ``highest_passed_kph`` (the highest
+    speed passed before ``stop_after`` consecutive failures; None if none), ``stopped_at_kph``
+    (the speed of the last of those failures; None if the ladder ran out of speeds), and
+    ``n_runs`` (the runs that count: up to the stop)."""
+    best, fails = None, 0
+    for k, (v, ok) in enumerate(zip(speeds_kph, passed)):
+        if ok:
+            best, fails = v, 0
+        else:
+            fails += 1
+            if fails >= stop_after:
+                return {"highest_passed_kph": best, "stopped_at_kph": v, "n_runs": k + 1}
+    return {"highest_passed_kph": best, "stopped_at_kph": None, "n_runs": len(speeds_kph)}
+
+
+def _label(case: str, mu: float, speed_kph: float) -> str:
+    return f"{case}_mu{mu:g}_{speed_kph:g}kph"
+
+
+def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
+    """Run the ladders of a ``procedures.lane_change`` config on the context's car.
+
+    Returns ``(responses, rows, ladders, summary)``: the responses of the runs worth keeping as
+    time series (per ladder the highest passed speed and the first failure above it), one row
+    per run that counts (speed, case, mu, the checks and the RMSE columns), one row per ladder
+    (its result and, at its highest passed speed, the Table 5.3 columns), and the track and
+    procedure as plain data.
+    """
+    track = tracks.track_from_config(lc_cfg.track, body_cfg.width_m)
+    veh = ctx.vehicle
+    lf = float(np.mean(veh.lf_m))
+    points = lane_checks.outline(body_cfg.length_m, body_cfg.width_m, body_cfg.front_overhang_m, lf)
+    start_x = -lc_cfg.run_up_m
+    until_x = track.length_m + lc_cfg.run_out_m
+    path = tracks.centre_path(track, start_x, until_x, lc_cfg.driver.line_clearance_m)
+    driver = driver_params(lc_cfg.driver)
+    cases, mus = list(lc_cfg.cases), [float(m) for m in lc_cfg.mu]
+    combos = [(c, m) for c in cases for m in mus]
+    speeds = ladder_speeds_kph(lc_cfg.ladder)
+    stop_after = lc_cfg.ladder.stop_after_failures
+    release_x = 0.0 if lc_cfg.speed_mode == "release" else np.inf
+
+    runs = {}        # (case, mu) -> list of (speed, row, response, index)
+    active = set(combos)
+    k = 0
+    while active and k < len(speeds):
+        block = speeds[k:k + SPEEDS_PER_ROUND]
+        tasks, plans = [], []
+        for v in block:
+            todo = [cm for cm in combos if cm in active]
+            labels = [_label(c, m, v) for c, m in todo]
+            t_end = DURATION_MARGIN * (lc_cfg.run_up_m + until_x) / (v * KPH)
+            batch, params = make_batch(
+                ctx, no_handwheel, labels, speed_mps=v * KPH, hold_speed=True, mu=[m for _, m in todo],
+                afs=[CASES[c][0] for c, _ in todo], dyc=[CASES[c][1] for c, _ in todo], t_end_s=t_end,
+                rho_override=[CASES[c][2] for c, _ in todo])
+            batch = batch._replace(path_following=PathFollowing(
+                path, tracks.PATH_SPACING_M, driver, np.full(len(todo), release_x), start_x, 0.0))
+            tasks.append(task(ctx, batch, params, spin_heading_rad=None))
+            plans.append((v, todo))
+        sub = None if progress is None else _round_progress(progress, k / len(speeds), len(block) / len(speeds))
+        responses = ctx.executor.simulate_many(tasks, sub)
+        for (v, todo), resp in zip(plans, responses):
+            for i, (c, m) in enumerate(todo):
+                runs.setdefault((c, m), []).append((v, _row(resp, i, c, m, v, track, points, path, until_x), resp, i))
+        for cm in list(active):
+            seq = runs[cm]
+            if ladder_result([s for s, *_ in seq], [r["passed"] for _, r, *_ in seq], stop_after)["stopped_at_kph"] \
+                    is not None:
+                active.discard(cm)
+        k += len(block)
+
+    rows, ladders, keep = [], [], []
+    for c, m in combos:
+        seq = runs.get((c, m), [])
+        res = ladder_result([s for s, *_ in seq], [r["passed"] for _, r, *_ in seq], stop_after)
+        seq = seq[:res["n_runs"]]
+        rows += [r for _, r, _, _ in seq]
+        best = next((r for s, r, _, _ in seq if s == res["highest_passed_kph"]), None)
+        first_fail = next((r for s, r, _, _ in seq if not r["passed"] and (
+            res["highest_passed_kph"] is None or s > res["highest_passed_kph"])), None)
+        for r in (best, first_fail):
+            if r is not None:
+                _, _, resp, i = next(x for x in seq if x[1] is r)
+                keep.append((resp, i))
+        ladders.append({
+            "case": c, "afs_dyc": CASES[c][3], "mu": m, **res,
+            "first_failure_kph": None if first_fail is None else first_fail["speed_kph"],
+            "first_failure": "" if first_fail is None else _why(first_fail),
+            "best_run_id": None if best is None else best["run_id"],
+            "failure_run_id": None if first_fail is None else first_fail["run_id"],
+            **{key: (None if best is None else best[key]) for key in TABLE_COLUMNS},
+        })
+    summary = {"track": tracks.track_summary(track), "speed_mode": lc_cfg.speed_mode,
+               "run_up_m": lc_cfg.run_up_m, "run_out_m": lc_cfg.run_out_m, "cases": cases, "mu": mus,
+               "ladder": lc_cfg.ladder.model_dump(), "driver": lc_cfg.driver.model_dump(),
+               "body": body_cfg.model_dump(), "outline": points.tolist(),
+               "path": path[:, ::10].tolist()}
+    return keep, rows, ladders, summary
+
+
+#: The columns of a ladder's row taken from its highest passed run (Table 5.3's RMSEs and more).
+TABLE_COLUMNS = ("rmse_yaw_rate_deg_s", "rmse_side_slip_deg", "rmse_side_slip_estimator_deg",
+                 "rmse_side_slip_rate_estimator_deg_s", "mean_speed_kph", "max_abs_ay_g", "peak_side_slip_deg",
+                 "peak_yaw_rate_deg_s", "rms_path_error_m", "max_path_error_m", "exit_speed_kph")
+
+
+def _why(row) -> str:
+    """Why a run failed, in words."""
+    parts = []
+    if row["spin"]:
+        parts.append(f"spin ({row['outcome']})")
+    if row["cone_strikes"]:
+        parts.append(f"cone struck in {row['struck_lanes']} ({row['max_excursion_m'] * 100:.0f} cm out)")
+    if not row["reached_exit"] and not row["spin"]:
+        parts.append("exit gate not reached")
+    return "; ".join(parts)
+
+
+def _row(resp, i, case, mu, speed_kph, track, points, path, until_x) -> dict:
+    run = resp.run(i)
+    outcome = resp.outcome[i]
+    checks = lane_checks.lane_change_checks(run, track, points, path, until_x, outcome)
+    x = np.asarray(run["x_m"], float)
+    on = (x >= 0.0) & (x <= until_x)
+    if not on.any():   # never reached the entry gate: judge what there is
+        on = np.ones(x.shape, bool)
+    judged = {name: (v[on] if np.ndim(v) and len(v) == len(x) else v) for name, v in run.items()}
+    event = float(resp.event_time_s[i])
+    return {"run_id": resp.labels[i], "case": case, "afs_dyc": CASES[case][3], "mu": mu,
+            "speed_kph": float(speed_kph), "outcome": outcome, "event_time_s": event,
+            **checks, **{k: v for k, v in run_metrics(judged, until_s=event).items()
+                         if k not in ("judged_until_s", "max_abs_side_slip_deg")}}
