@@ -75,8 +75,9 @@ def path_error(x_m, y_m, path) -> np.ndarray:
 
 def lane_change_checks(run: dict, track, points, path, until_x_m: float, outcome: str) -> dict:
     """The checks of one run (recorded signals, SI) over the samples from the entry gate to
-    ``until_x_m`` (cone strikes over the whole record): cone strikes, peaks, path error, spin,
-    ``passed``. Table units (deg, deg/s, km/h, m)."""
+    ``until_x_m`` (cone strikes over the whole record): cone strikes, each lane's excursion
+    (``excursion_lane<k>_m``, the k-th coned lane's :func:`lane_excursion`), peaks, path error,
+    spin, ``passed``. Table units (deg, deg/s, km/h, m)."""
     x, y, psi = (np.asarray(run[k], float) for k in ("x_m", "y_m", "heading_rad"))
     strikes = cone_strikes(x, y, psi, points, track.lanes)
     on = (x >= 0.0) & (x <= until_x_m)
@@ -90,6 +91,7 @@ def lane_change_checks(run: dict, track, points, path, until_x_m: float, outcome
         "cone_strikes": len(struck), "struck_lanes": ", ".join(struck),
         "max_excursion_m": float(max((s["excursion_m"] for s in strikes if np.isfinite(s["excursion_m"])),
                                      default=float("nan"))),
+        **{f"excursion_lane{k + 1}_m": st["excursion_m"] for k, st in enumerate(strikes)},
         "spin": spun, "reached_exit": reached_exit,
         "peak_side_slip_deg": float(np.nanmax(np.abs(np.asarray(run["side_slip_rad"])[on])) / DEG) if on.any()
         else float("nan"),

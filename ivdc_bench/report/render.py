@@ -31,6 +31,7 @@ from .. import results
 from .dlc_section import dlc_section
 from .explorer import explorer_section
 from .labels import RULE_TEXT
+from .lane_change_section import lane_change_section
 from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
 from .robustness_section import robustness_section
 from .run_sections import model_card_section, provenance_section
@@ -63,6 +64,7 @@ def build_context(run_dir, shown_as=None) -> dict:
         "sis": sis_section(run_dir, summary, notes),
         "swd": swd_section(run_dir, summary, notes),
         "dlc": dlc_section(run_dir, summary, notes),
+        "lane_change": lane_change_section(run_dir, summary, notes),
         "studies": studies_section(run_dir, summary, notes),
         "robustness": robustness_section(summary),
         "explorer": explorer_section(run_dir, summary, notes),

@@ -2,7 +2,8 @@
 
 ``quick_run_dir``: the quick FMVSS 126 run (SIS, SwD, DLC); ``studies_run_dir``: the five
 studies of ``configs/thesis.yaml`` on reduced records; ``robustness_run_dir``: the
-robustness study with three samples. None renders a report.
+robustness study with three samples; ``lane_change_run_dir``: a short ISO 3888-2 ladder. None
+renders a report.
 """
 
 from pathlib import Path
@@ -13,6 +14,7 @@ REPO = Path(__file__).resolve().parents[2]
 QUICK_CONFIG = REPO / "configs" / "quick.yaml"
 THESIS_CONFIG = REPO / "configs" / "thesis.yaml"
 ROBUSTNESS_CONFIG = REPO / "configs" / "studies" / "robustness.yaml"
+LANE_CHANGE_CONFIG = REPO / "configs" / "iso3888_2.yaml"
 
 #: configs/thesis.yaml with only its studies, on shorter records (~10 s).
 STUDIES_OVERRIDES = [
@@ -23,6 +25,9 @@ STUDIES_OVERRIDES = [
     "procedures.studies.target_side_slip.end_s=8",
     "procedures.studies.afs_distribution.end_s=8",
 ]
+#: configs/iso3888_2.yaml with a short ladder: two cases, both roads, 40 km/h up by 6 km/h (~10 s).
+LANE_CHANGE_OVERRIDES = ["procedures.lane_change.cases=[none,afs_dyc]", "procedures.lane_change.ladder.start_kph=40",
+                         "procedures.lane_change.ladder.step_kph=6"]
 #: configs/studies/robustness.yaml with three samples (~10 s).
 ROBUSTNESS_OVERRIDES = ["procedures.robustness.samples=3"]
 
@@ -51,3 +56,9 @@ def studies_run_dir(tmp_path_factory):
 def robustness_run_dir(tmp_path_factory):
     """The robustness study with three plant samples (no report rendered)."""
     return _run(ROBUSTNESS_CONFIG, ROBUSTNESS_OVERRIDES, tmp_path_factory.mktemp("robustness_run"))
+
+
+@pytest.fixture(scope="session")
+def lane_change_run_dir(tmp_path_factory):
+    """A short ISO 3888-2 entry-speed ladder (no report rendered)."""
+    return _run(LANE_CHANGE_CONFIG, LANE_CHANGE_OVERRIDES, tmp_path_factory.mktemp("lane_change_run"))

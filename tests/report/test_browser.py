@@ -106,6 +106,28 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     assert all(s.get("src") is None for s in dom.find_all("script"))
 
 
+def test_lane_change_report_shows_the_track_and_the_ladder_table(lane_change_run_dir, tmp_path, chromium):
+    """The closed-loop lane change's report, laid out by Chromium: its section with the track
+    figure (cones, trajectories, outlines) and the ladder table, one row per case and road."""
+    path = write_report(lane_change_run_dir, tmp_path / "report.html")
+    proc = Browser(chromium, tmp_path).run(path.as_uri(), "--dump-dom")
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    dom = BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser")
+    section = dom.select_one("main > section#lane-change")
+    assert section is not None
+    assert "ISO 3888-2" in section.find("h2").get_text()
+    ladder = section.select_one("table#table-lane-change-ladder")
+    headers = [th.get_text(strip=True) for th in ladder.select("thead th")]
+    assert "highest passed [km/h]" in headers and "RMSE yaw rate [deg/s]" in headers
+    cases = [tr.find_all("td")[0].get_text(strip=True) for tr in ladder.select("tbody tr")]
+    assert sorted(cases) == ["afs_dyc", "afs_dyc", "none", "none"]
+    captions = [f.find("figcaption").get_text() for f in section.find_all("figure")]
+    assert any("track from above" in c for c in captions)
+    track_svg = section.find_all("figure")[0].find("svg")
+    assert track_svg is not None and "cones" in track_svg.get_text()
+    assert dom.select_one('nav a[href="#lane-change"]') is not None
+
+
 def _urls_in_html(html):
     attrs = re.findall(r'\b(?:src|href|xlink:href|poster|data|action)\s*=\s*["\']?\s*([^"\'\s>]+)', html, re.I)
     css = re.findall(r"url\(\s*['\"]?([^'\")]+)", html, re.I)
