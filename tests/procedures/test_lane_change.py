@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from ivdc_bench import results
 from ivdc_bench.cli import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import ConfigError
@@ -46,7 +47,7 @@ def test_run_writes_the_ladder_tables_and_the_kept_runs(tmp_path):
         assert fails[-2:] == [1, 1] or mine["speed_kph"].iloc[-1] == 64
         passed = mine[mine["passed"]]["speed_kph"]
         assert (lad["highest_passed_kph"] == passed.max()) if len(passed) else pd.isna(lad["highest_passed_kph"])
-        assert (out / "timeseries" / "lane_change" / f"{lad['best_run_id']}.csv").is_file()
+        assert len(results.read_timeseries(out, "lane_change", lad["best_run_id"])) > 100
     summary = json.loads((out / "summary.json").read_text())
     assert summary["lane_change"]["track"]["length_m"] == pytest.approx(61.0)
     assert summary["verdict"]["gated"] is False
