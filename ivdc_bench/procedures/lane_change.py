@@ -174,7 +174,7 @@ def _why(row) -> str:
     if row["spin"]:
         parts.append(f"spin ({row['outcome']})")
     if row["cone_strikes"]:
-        parts.append(f"cone struck in {row['struck_lanes']} ({row['max_excursion_m'] * 100:.0f} cm out)")
+        parts.append(f"cone struck in {row['struck_lanes']} ({row['max_excursion_m'] * 100:.1f} cm out)")
     if not row["reached_exit"] and not row["spin"]:
         parts.append("exit gate not reached")
     return "; ".join(parts)

@@ -16,6 +16,16 @@ def _passed_cell(row) -> Cell:
     return Cell("pass", "pass") if row.get("passed") else Cell("fail", "fail")
 
 
+def _speed(ladder_row) -> str:
+    v = ladder_row.get("highest_passed_kph")
+    return "no speed of the ladder" if v is None else f"{fmt(v)} km/h"
+
+
+def _failure(ladder_row) -> str:
+    v = ladder_row.get("first_failure_kph")
+    return "none up to the ladder's top" if v is None else f"{fmt(v)} km/h, {ladder_row.get('first_failure')}"
+
+
 def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     lc = summary.get("lane_change")
     if not lc:
@@ -66,6 +76,15 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
          lane_change_figures.lane_change_over_distance(lc, kept)),
     ]
     d = lc["driver"]
+    by = {(r["case"], r["mu"]): r for r in ladders}
+    comparisons = []
+    for mu in lc.get("mu", []):
+        off, ivdc = by.get(("none", mu)), by.get(("afs_dyc", mu))
+        if off is None or ivdc is None:
+            continue
+        comparisons.append(
+            f"mu {fmt(mu)}: the IVDC car gets through at {_speed(ivdc)}, the car with the controller off at "
+            f"{_speed(off)}; the IVDC's first failure: {_failure(ivdc)}; the uncontrolled car's: {_failure(off)}")
     return {"track_name": track["name"], "length": fmt(track["length_m"]), "width": fmt(track["vehicle_width_m"]),
             "lanes": [{"name": ln["name"], "width": fmt(ln["width_m"]),
                        "x": f"{fmt(ln['x_start_m'])}-{fmt(ln['x_end_m'])}", "right": fmt(ln["right_m"]),
@@ -73,5 +92,5 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
             "speed_mode": lc["speed_mode"], "driver": {k: fmt(v) for k, v in d.items()},
             "ladder_text": f"{fmt(lc['ladder']['start_kph'])} km/h up by {fmt(lc['ladder']['step_kph'])} km/h "
                            f"(at most {fmt(lc['ladder']['max_kph'])} km/h)",
-            "ladder": ladder, "runs": runs_table,
+            "ladder": ladder, "runs": runs_table, "comparisons": comparisons,
             "figures": [{"caption": c, "svg": Markup(s)} for c, s in figs]}

@@ -25,3 +25,13 @@ def test_ladder_table_shows_the_highest_passed_speed(lane_change_run_dir):
     shown = [tr.find_all("td")[col].get_text(strip=True) for tr in table.select("tbody tr")]
     ladders = pd.read_csv(lane_change_run_dir / "tables" / "lane_change.csv")
     assert shown == [f"{v:g}" if pd.notna(v) else "\u2014" for v in ladders["highest_passed_kph"]]
+
+
+def test_the_ivdc_and_the_uncontrolled_car_side_by_side(lane_change_run_dir):
+    """One line per road: the IVDC's (afs_dyc) highest passed speed beside the controller-off car's."""
+    lines = build_context(lane_change_run_dir)["lane_change"]["comparisons"]
+    ladders = pd.read_csv(lane_change_run_dir / "tables" / "lane_change.csv")
+    assert len(lines) == ladders["mu"].nunique() == 2
+    for line, mu in zip(lines, sorted(ladders["mu"].unique(), reverse=True)):
+        ivdc = ladders[(ladders["case"] == "afs_dyc") & (ladders["mu"] == mu)]["highest_passed_kph"].iloc[0]
+        assert line.startswith(f"mu {mu:g}: the IVDC car gets through at {ivdc:g} km/h")
