@@ -315,6 +315,7 @@ def run_conditions(cfg) -> dict:
         "swd_longitudinal": None if swd is None else swd.longitudinal,
         "swd_directions": None if swd is None else list(swd.directions),
         "road_mu": cfg.road.mu, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
+        "plant": "built-in 8-DOF model" if cfg.plant.type == "builtin" else f"FMU {cfg.plant.fmu.get('path')}",
         "controller": "off" if not c.enabled else (c.mode if c.type == "ivdc" else f"{c.mode}: {c.name}"),
         "gain_set": _gain_set(c),
         "afs_max_angle_deg": c.afs.max_angle_deg, "afs_max_rate_deg_s": c.afs.max_rate_deg_s,

@@ -30,7 +30,7 @@ thesis's studies, robustness), on the base model and shared checks of ``schema_b
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator
 
@@ -127,6 +127,34 @@ class OutputConfig(ConfigModel):
     )
 
 
+class PlantConfig(ConfigModel):
+    """Which plant runs: the built-in 8-DOF model of ``vehicle`` (compiled), or an FMU."""
+
+    type: Literal["builtin", "fmu"] = Field(
+        "builtin", description="builtin: the 8-DOF model of `vehicle`; fmu: the FMI 2.0 co-simulation FMU of `fmu`."
+    )
+    fmu: dict[str, Any] | None = Field(
+        None, validate_default=True,
+        description="type fmu: the FMU and the mapping of its variables to the plant interface's signals "
+        "(path, inputs, outputs, parameters, run_parameters; ivdc_bench.sim.fmu_plant).",
+    )
+
+    @field_validator("fmu")
+    @classmethod
+    def _fmu_checked(cls, value, info):
+        if info.data.get("type") == "fmu" and value is None:
+            raise invalid("type: fmu needs fmu: {path: ..., inputs: ..., outputs: ...}", ("type",))
+        if info.data.get("type") != "fmu" and value is not None:
+            raise invalid("is read with type: fmu only", ("type",))
+        if value is not None:
+            from ..sim.fmu_plant import check_plant_fmu
+
+            problems, _ = check_plant_fmu(value)
+            if problems:
+                raise invalid("; ".join(f"{k}: {m}" for k, m in problems))
+        return value
+
+
 class BenchConfig(ConfigModel):
     """A bench run: the vehicle, its controller, the road and the procedures."""
 
@@ -134,6 +162,10 @@ class BenchConfig(ConfigModel):
     description: str = Field("", description="Free text shown in the report.")
     vehicle: VehicleConfig = Field(description="The plant.")
     controller: ControllerConfig = Field(description="The controller under test.")
+    plant: PlantConfig = Field(
+        default_factory=PlantConfig, description="The plant: the built-in model of `vehicle`, or an FMU "
+        "(`vehicle` still gives the mass, the steering ratio, the wheel radius, the brakes and the driver)."
+    )
     road: RoadConfig = Field(default_factory=RoadConfig, description="The road surface.")
     regulation: Literal["fmvss126", "unece-r140"] = Field(
         "fmvss126", description="Regulation whose wording the verdict cites: fmvss126 or unece-r140 "

@@ -59,7 +59,7 @@ UNITS = {
 def si_unit(signal: str) -> str:
     """The SI unit (a key of :data:`UNITS`) of an interface or plant signal, from its name's suffix."""
     for suffix, unit in (("_rad_s", "rad/s"), ("_mps2", "m/s2"), ("_mps", "m/s"), ("_nm", "N.m"), ("_rad", "rad"),
-                         ("_m", "m"), ("_n", "N")):
+                         ("_m", "m"), ("_n", "N")):  # the longest suffix of a unit first
         if signal.endswith(suffix):
             return unit
     return "1"
@@ -89,7 +89,7 @@ def _model_description(path: Path):
 
 
 def check_fmu(cfg: dict, interface_inputs=INPUTS, interface_outputs=OUTPUTS, what: str = "controller",
-              need_co_simulation: bool = True):
+              need_co_simulation: bool = True, run_parameter_names: tuple = ()):
     """Check a mapping ``cfg`` (the ``fmu:`` mapping of the YAML) against its FMU.
 
     Returns ``(problems, spec_parts)``: ``problems`` a list of ``(key, message)``; when empty,
@@ -97,9 +97,9 @@ def check_fmu(cfg: dict, interface_inputs=INPUTS, interface_outputs=OUTPUTS, wha
     (``inputs``, ``outputs``: :class:`Channel` tuples; ``parameters``: ``(reference, value)``).
     """
     problems = []
-    unknown = sorted(set(cfg) - {"path", "inputs", "outputs", "parameters"})
-    for k in unknown:
-        problems.append((k, "unknown key (expected path, inputs, outputs, parameters)"))
+    keys = {"path", "inputs", "outputs", "parameters"} | ({"run_parameters"} if run_parameter_names else set())
+    for k in sorted(set(cfg) - keys):
+        problems.append((k, f"unknown key (expected {', '.join(sorted(keys))})"))
     path_s = cfg.get("path")
     if not isinstance(path_s, str) or not path_s:
         return problems + [("path", "the FMU file is required (a path relative to the working directory)")], None
@@ -136,8 +136,8 @@ def check_fmu(cfg: dict, interface_inputs=INPUTS, interface_outputs=OUTPUTS, wha
                              + (f" (did you mean {close[0]!r}?)" if close else "")))
             return None
         if v.causality not in causalities:
-            problems.append((f"{key}.variable", f"{name!r} has causality {v.causality!r}; an {what} "
-                             f"{section[:-1]} must be {' or '.join(causalities)}"))
+            problems.append((f"{key}.variable", f"{name!r} has causality {v.causality!r}; a {what}'s "
+                             f"{section[:-1].replace('_', ' ')} must be {' or '.join(causalities)}"))
             return None
         if v.type != "Real":
             problems.append((f"{key}.variable", f"{name!r} is {v.type}; the bench exchanges Real variables"))
@@ -161,8 +161,10 @@ def check_fmu(cfg: dict, interface_inputs=INPUTS, interface_outputs=OUTPUTS, wha
         return Channel(signal, name, v.valueReference, sign * UNITS[unit][1])
 
     channels = {}
-    for section, allowed, causalities in (("inputs", interface_inputs, ("input",)),
-                                          ("outputs", interface_outputs, ("output",))):
+    sections = [("inputs", interface_inputs, ("input",)), ("outputs", interface_outputs, ("output",))]
+    if run_parameter_names:
+        sections.append(("run_parameters", run_parameter_names, ("parameter",)))
+    for section, allowed, causalities in sections:
         mapping = cfg.get(section) or {}
         if not isinstance(mapping, dict):
             problems.append((section, "must be a mapping of signals to FMU variables"))
@@ -195,9 +197,12 @@ def check_fmu(cfg: dict, interface_inputs=INPUTS, interface_outputs=OUTPUTS, wha
             params.append((v.valueReference, float(value)))
     if problems:
         return problems, None
-    return [], {"path": str(path.resolve()), "guid": md.guid, "model_identifier": md.coSimulation.modelIdentifier
-                if md.coSimulation is not None else None, "inputs": channels["inputs"],
-                "outputs": channels["outputs"], "parameters": tuple(params)}
+    parts = {"path": str(path.resolve()), "guid": md.guid, "model_identifier": md.coSimulation.modelIdentifier
+             if md.coSimulation is not None else None, "inputs": channels["inputs"],
+             "outputs": channels["outputs"], "parameters": tuple(params)}
+    if run_parameter_names:
+        parts["run_parameters"] = channels["run_parameters"]
+    return [], parts
 
 
 class FmuControllerSpec(NamedTuple):
@@ -242,6 +247,11 @@ class FmuInstances:
         self.messages = []
 
     def start(self, n: int, start_time_s: float = 0.0):
+        self.start_runs(n, [()] * n, start_time_s)
+
+    def start_runs(self, n: int, run_parameters, start_time_s: float = 0.0):
+        """``n`` fresh instances; instance ``i`` gets the shared parameters, then
+        ``run_parameters[i]`` (``(reference, value)`` pairs), before its initialization."""
         from fmpy.fmi2 import FMU2Slave
 
         self.close_instances()
@@ -252,8 +262,9 @@ class FmuInstances:
                           instanceName=f"run{i}")
             s.instantiate()
             s.setupExperiment(startTime=start_time_s)
-            if self._parameters:
-                s.setReal([r for r, _ in self._parameters], [v for _, v in self._parameters])
+            values = list(self._parameters) + list(run_parameters[i])
+            if values:
+                s.setReal([r for r, _ in values], [v for _, v in values])
             s.enterInitializationMode()
             s.exitInitializationMode()
             self.slaves.append(s)

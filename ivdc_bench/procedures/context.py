@@ -15,6 +15,7 @@ from ..controller.interface import spec_from_config
 from ..controller.ivdc import params_from_config as controller_params
 from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
+from ..sim.fmu_plant import plant_spec_from_config
 from ..units import DEG
 from ..vehicle import VehicleParams
 from ..vehicle import params_from_config as vehicle_params
@@ -41,7 +42,8 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         dt_s=s.dt_s, controller_period_s=s.controller_period_s, output_rate_hz=s.output_rate_hz,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
-        abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=spec_from_config(c))
+        abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=spec_from_config(c),
+        plant=plant_spec_from_config(cfg.plant))
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,

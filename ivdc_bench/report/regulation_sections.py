@@ -49,6 +49,7 @@ def _conditions(tc: dict) -> list:
          f"series {', '.join(tc.get('swd_directions') or [])}"),
         ("road", f"mu {fmt(tc.get('road_mu'))}"),
         ("mass and load", f"test mass {fmt(tc.get('mass_kg'))} kg, GVWR {fmt(tc.get('gvwr_kg'))} kg"),
+        ("plant", tc.get("plant") or "built-in 8-DOF model"),
         ("controller", f"{tc.get('controller')}; gain set {tc.get('gain_set')}"),
         ("actuator authority", f"AFS max angle {fmt(tc.get('afs_max_angle_deg'))} deg, "
                                f"max rate {fmt(tc.get('afs_max_rate_deg_s'))} deg/s"),

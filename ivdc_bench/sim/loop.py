@@ -59,7 +59,7 @@ N_KSTATE = K_DX_PREV + veh.N_STATES
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
-CODE_OK, CODE_SPIN, CODE_DIVERGED, CODE_CONTROLLER_ERROR = 0, 1, 2, 3
+CODE_OK, CODE_SPIN, CODE_DIVERGED, CODE_CONTROLLER_ERROR, CODE_PLANT_ERROR = 0, 1, 2, 3, 4
 
 # Rows of the record (ivdc_bench.sim.signals), resolved once: numba reads them as constants.
 _HW, _DELTA, _CORR, _CMD = (INDEX[k] for k in ("handwheel_rad", "road_wheel_rad", "afs_correction_rad",

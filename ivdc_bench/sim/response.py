@@ -9,10 +9,11 @@ import numpy as np
 from .signals import NAMES
 
 #: Outcomes of a run: it ran to the end, its car spun (side slip or heading beyond the
-#: bounds), its state turned non-finite, or its controller (an FMU, ivdc_bench.controller.interface)
-#: failed at a step. An outcome is a result, never an exception.
-OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR = "ok", "spin-out", "diverged", "controller-error"
-OUTCOMES = (OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR)
+#: bounds), its state turned non-finite, its controller (an FMU, ivdc_bench.controller.interface)
+#: or its plant FMU (ivdc_bench.sim.fmu_plant) failed at a step. An outcome is a result, never an exception.
+OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED = "ok", "spin-out", "diverged"
+OUTCOME_CONTROLLER_ERROR, OUTCOME_PLANT_ERROR = "controller-error", "plant-error"
+OUTCOMES = (OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR, OUTCOME_PLANT_ERROR)
 
 
 class Response(NamedTuple):

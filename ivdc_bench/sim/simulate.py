@@ -96,6 +96,9 @@ class Settings(NamedTuple):
     #: None = the compiled IVDC; else a spec whose ``make()`` builds a controller of
     #: :mod:`ivdc_bench.controller.interface` (a Python class, an FMU), stepped every ECU period.
     external_controller: Optional[object] = None
+    #: None = the built-in 8-DOF plant (compiled); else a plant FMU
+    #: (:class:`ivdc_bench.sim.fmu_plant.FmuPlantSpec`).
+    plant: Optional[object] = None
 
 
 def _handwheel_table(fn, k0: int, k1: int, dt: float, n: int) -> np.ndarray:
@@ -151,6 +154,10 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
 
     ``progress(fraction)`` is called between chunks of steps when given.
     """
+    if settings.plant is not None:
+        from .fmu_plant import simulate_fmu_plant
+
+        return simulate_fmu_plant(vehicle, controller, batch, settings, progress)
     dt = settings.dt_s
     n = len(batch.labels)
     n_steps = int(round(batch.t_end_s / dt))

@@ -1,0 +1,350 @@
+"""A plant FMU (FMI 2.0 co-simulation, through FMPy) in place of the built-in 8-DOF model.
+
+The plant interface: what the bench sends a plant each step and what it reads back.
+
+* inputs (:data:`PLANT_INPUTS`): the front road-wheel angle (handwheel / steering ratio + AFS
+  correction) or the handwheel angle with the AFS correction apart, the four brake torques
+  after the bench's brake actuators, the drive torque of the bench's longitudinal driver;
+* outputs (:data:`PLANT_OUTPUTS`): yaw rate, lateral acceleration of the CG and speed are
+  required; the accelerometer's lateral acceleration (default: the CG's), lateral velocity
+  (default 0), position and heading (default: integrated by the bench from the speeds and the
+  yaw rate), roll (default 0: the S7.11 roll correction then does nothing), side slip (default
+  atan(v_y / v_x)), wheel speeds (default v_x / R_w) are read when mapped;
+* run parameters (``run_parameters``): the initial speed and the road's mu of each run, set as
+  the FMU's parameters before its initialization.
+
+Selected in YAML with ``plant: {type: fmu, fmu: {path, inputs, outputs, parameters,
+run_parameters}}`` (the mapping as for a controller FMU, :mod:`ivdc_bench.controller.fmu`).
+The procedures, criteria and report run unchanged: :func:`simulate_fmu_plant` returns the same
+:class:`~ivdc_bench.sim.response.Response` as the compiled loop (the signals the plant does not
+give are NaN). The step, per run, in the compiled loop's order (:mod:`ivdc_bench.sim.loop`):
+handwheel -> ECU (the compiled IVDC's kernel, or the configured controller, every ECU period)
+-> actuators -> driver -> record -> ``doStep(t, dt)`` -> outcome. The FMU's outputs after a
+step are its state at the step's end with the step's inputs held, so the ECU and the record see
+the plant one input step later than in the compiled loop (the tests state the tolerance). A run
+whose FMU fails at a step ends with the outcome ``plant-error``; the other runs go on. Model
+exchange plants (the bench integrating the FMU's derivatives) are not supported: a plant FMU
+must be co-simulation. Open-loop maneuvers only (no closed-loop path driver).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import vehicle as veh
+from ..actuators import afs_actuator, brake_actuator
+from ..controller import ivdc
+from ..controller.fmu import FmuInstances, check_fmu
+from ..controller.interface import WHEELS, Commands, Measurements, check_commands
+from ..driver import drive_torque
+from ..errors import ControllerError
+from ..steering import road_wheel_angle
+from . import loop
+from .response import OUTCOMES, Response
+from .signals import N_RECORDED, NAMES
+
+PLANT_INPUTS = ("road_wheel_rad", "handwheel_rad", "afs_correction_rad", *(f"brake_{w}_nm" for w in WHEELS),
+                "drive_torque_nm")
+PLANT_OUTPUTS = ("yaw_rate_rad_s", "ay_mps2", "ay_sensor_mps2", "vx_mps", "vy_mps", "x_m", "y_m", "heading_rad",
+                 "roll_rad", "side_slip_rad", *(f"wheel_speed_{w}_rad_s" for w in WHEELS))
+REQUIRED_OUTPUTS = ("yaw_rate_rad_s", "ay_mps2", "vx_mps")
+RUN_PARAMETERS = ("initial_speed_mps", "mu")
+
+
+def check_plant_fmu(cfg: dict):
+    """``(problems, parts)`` of a plant FMU mapping (:func:`ivdc_bench.controller.fmu.check_fmu`),
+    with the plant's own rules: the required outputs, one way of steering, the run parameters."""
+    problems, parts = check_fmu(cfg, interface_inputs=PLANT_INPUTS, interface_outputs=PLANT_OUTPUTS, what="plant",
+                                run_parameter_names=RUN_PARAMETERS)
+    outs, ins = cfg.get("outputs") or {}, cfg.get("inputs") or {}
+    if isinstance(outs, dict):
+        problems += [(f"outputs.{name}", "a plant FMU must give it (the evaluation reads it)")
+                     for name in REQUIRED_OUTPUTS if name not in outs]
+    if isinstance(ins, dict):
+        if "road_wheel_rad" not in ins and "handwheel_rad" not in ins:
+            problems.append(("inputs", "map road_wheel_rad (or handwheel_rad): the plant must be steered"))
+        if "road_wheel_rad" in ins and ("handwheel_rad" in ins or "afs_correction_rad" in ins):
+            problems.append(("inputs", "road_wheel_rad holds the handwheel and the AFS correction; map either it "
+                                       "or handwheel_rad and afs_correction_rad"))
+    return (problems, None) if problems else ([], parts)
+
+
+class FmuPlantSpec(NamedTuple):
+    """A checked plant FMU (picklable)."""
+
+    path: str
+    guid: str
+    model_identifier: str
+    inputs: tuple
+    outputs: tuple
+    parameters: tuple
+    run_parameters: tuple
+
+    @property
+    def label(self) -> str:
+        from pathlib import Path
+
+        return f"plant FMU {Path(self.path).name}"
+
+
+def plant_spec_from_config(plant_cfg):
+    """The spec of a validated ``plant:`` config (None: the built-in plant); the FMU is checked again."""
+    if plant_cfg is None or plant_cfg.type == "builtin":
+        return None
+    problems, parts = check_plant_fmu(plant_cfg.fmu)
+    if problems:
+        raise ControllerError("; ".join(f"plant.fmu.{k}: {m}" for k, m in problems))
+    return FmuPlantSpec(**parts)
+
+
+class _CompiledIvdc:
+    """The compiled IVDC's kernel per run, stepped from Python (the plant is an FMU)."""
+
+    def __init__(self, controller_params, runs, n):
+        self.rec = ivdc.record(controller_params, n).view(np.ndarray)
+        self.rho_chi = np.ascontiguousarray(controller_params.rho_chi, float)
+        self.rho_values = np.ascontiguousarray(controller_params.rho_values, float)
+        self.mem = np.zeros((n, ivdc.N_MEMORY))
+        self.out = np.zeros((n, ivdc.N_OUTPUTS))
+        self.afs_acts = np.asarray(runs["actuate_afs"], bool)
+        self.dyc_acts = np.asarray(runs["actuate_dyc"], bool)
+
+    def step(self, m: Measurements, period_s: float):
+        for i in range(len(self.mem)):
+            self.mem[i, ivdc.M_CORRECTION_PREV] = m.afs_angle_rad[i]
+            ivdc.controller_step(self.mem[i], m.handwheel_rad[i], m.yaw_rate_rad_s[i], m.ay_mps2[i], m.vx_mps[i],
+                                 period_s, self.rec[i], self.rho_chi, self.rho_values, self.out[i],
+                                 bool(self.afs_acts[i]), True, bool(self.dyc_acts[i]), True)
+
+
+def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> Response:
+    """:func:`ivdc_bench.sim.simulate.simulate` with the plant FMU ``settings.plant`` (module docstring)."""
+    from .simulate import _handwheel_table
+
+    spec: FmuPlantSpec = settings.plant
+    if batch.path_following is not None:
+        raise ControllerError("a plant FMU runs open-loop maneuvers only (no closed-loop path driver)")
+    dt = settings.dt_s
+    n = len(batch.labels)
+    n_steps = int(round(batch.t_end_s / dt))
+    every = max(1, int(round(1.0 / (settings.output_rate_hz * dt))))
+    ctrl_every = 1 if settings.controller_period_s is None else max(1, int(round(settings.controller_period_s / dt)))
+    n_out = n_steps // every + 1
+    plant = veh.record(vehicle, n, dt).view(np.ndarray)
+    lag, brake_max, radius, ratio = (np.array(plant[f], float) for f in ("brake_lag_factor", "brake_max_torque_nm",
+                                                                        "wheel_radius_m", "steering_ratio"))
+    coast = np.isnan(np.asarray(batch.target_speed_mps, float))
+    act_afs = np.asarray(batch.actuate_afs, float)
+    act_dyc = np.asarray(batch.actuate_dyc, float)
+    runs = {"actuate_afs": act_afs, "actuate_dyc": act_dyc}
+    external = None
+    if settings.external_controller is not None:
+        external = settings.external_controller.make()
+        external.reset(n, dt * ctrl_every)
+        who = settings.external_controller.label
+    else:
+        compiled = _CompiledIvdc(controller, runs, n)
+    out = np.zeros((n, ivdc.N_OUTPUTS))
+    rec = np.full((N_RECORDED, n, n_out), np.nan)
+    n_valid = np.full(n, n_out, np.int64)
+    outcome = np.zeros(n, np.int64)
+    event_t = np.full(n, np.nan)
+    alive = np.ones(n, bool)
+    max_step = settings.afs_max_rate_rad_s * dt
+    heading_on = settings.spin_heading_rad is not None
+
+    fmu = FmuInstances(spec.path, spec.guid, spec.model_identifier, spec.parameters, spec.label)
+    try:
+        fmu.start_runs(n, [[(c.reference, v / c.scale) for c, v in
+                            ((c, _run_value(c.signal, batch, i)) for c in spec.run_parameters)] for i in range(n)])
+        out_refs = [c.reference for c in spec.outputs]
+        in_refs = [c.reference for c in spec.inputs]
+        y = np.full((n, len(PLANT_OUTPUTS)), np.nan)
+        for i in range(n):
+            _read(fmu, i, out_refs, spec, y)
+        pos = _Positions(y, n)
+        heading0 = pos.heading().copy()
+        correction = np.zeros(n)
+        brake = np.zeros((n, 4))
+        x = np.zeros(veh.N_STATES)
+        der = np.full(veh.N_DERIVED, np.nan)
+        chunk = max(1, 2000 // max(n, 1)) * 100
+        for k0 in range(0, n_steps + 1, chunk):
+            k1 = min(n_steps + 1, k0 + chunk)
+            table = _handwheel_table(batch.handwheel, k0, k1, dt, n)
+            for k in range(k0, k1):
+                hw = table[k - k0]
+                sig = _Signals(y, pos, vehicle)
+                if k % ctrl_every == 0:
+                    m = Measurements(k * dt, hw.copy(), sig.get("yaw_rate_rad_s"), sig.get("ay_sensor_mps2"),
+                                     sig.get("vx_mps"), sig.wheel_speeds(), correction.copy())
+                    if external is None:
+                        compiled.step(m, dt * ctrl_every)
+                        out[:] = compiled.out
+                    else:
+                        try:
+                            cmd = check_commands(external.step(m), n, who)
+                        except (TypeError, ValueError, ArithmeticError, LookupError, AttributeError,
+                                RuntimeError) as exc:
+                            raise ControllerError(f"controller {who} failed at t = {k * dt:.3f} s: "
+                                                  f"{type(exc).__name__}: {exc}") from exc
+                        _write_commands(out, cmd)
+                        if cmd.failed is not None:
+                            _end(cmd.failed & alive, loop.CODE_CONTROLLER_ERROR, k, dt, every, alive, outcome,
+                                 event_t, n_valid)
+                vx_all, omega_all = sig.get("vx_mps"), sig.wheel_speeds().mean(axis=1)
+                for i in np.flatnonzero(alive):
+                    correction[i] = afs_actuator(correction[i], out[i, ivdc.O_AFS] * act_afs[i], max_step,
+                                                 settings.afs_max_angle_rad)
+                    for w in range(4):
+                        brake[i, w] = brake_actuator(brake[i, w], out[i, ivdc.O_BRAKE + w] * act_dyc[i],
+                                                     lag[i], brake_max[i])
+                    # coasting (nan target) needs no call: the driver's torque is then 0
+                    drive = 0.0 if coast[i] else drive_torque(vx_all[i], batch.target_speed_mps[i], omega_all[i],
+                                                               radius[i], plant[i])
+                    delta = road_wheel_angle(hw[i], ratio[i], correction[i])
+                    if k % every == 0:
+                        sig.state(i, x, der)
+                        loop.record_step(rec, i, k // every, hw[i], delta, correction[i], x, out[i], der, brake[i],
+                                         drive)
+                    if k == n_steps:
+                        continue
+                    u = {"road_wheel_rad": delta, "handwheel_rad": hw[i], "afs_correction_rad": correction[i],
+                         "drive_torque_nm": drive, **{f"brake_{w}_nm": brake[i, j] for j, w in enumerate(WHEELS)}}
+                    try:
+                        fmu.slaves[i].setReal(in_refs, [u[c.signal] / c.scale for c in spec.inputs])
+                        fmu.slaves[i].doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+                        _read(fmu, i, out_refs, spec, y)
+                    except Exception as exc:  # noqa: BLE001 - a plant failing at a step is that run's outcome
+                        fmu.fail(i, exc)
+                        _end(np.arange(n) == i, loop.CODE_PLANT_ERROR, k, dt, every, alive, outcome, event_t, n_valid)
+                        continue
+                    pos.advance(i, y, dt)
+                    _outcome(i, y, pos, heading0, heading_on, settings, k, dt, every, alive, outcome, event_t,
+                             n_valid)
+            if progress is not None:
+                progress(min(k1, n_steps) / n_steps if n_steps else 1.0)
+            if not alive.any():
+                break
+    finally:
+        fmu.close()
+        if external is not None and callable(getattr(external, "close", None)):
+            external.close()
+    signals = {"time_s": np.arange(n_out) * every * dt}
+    for s, name in enumerate(NAMES[1:]):
+        signals[name] = rec[s]
+    return Response(signals, n_valid, tuple(OUTCOMES[c] for c in outcome), event_t, tuple(batch.labels))
+
+
+def _run_value(name, batch, i):
+    return float(batch.initial_speed_mps[i]) if name == "initial_speed_mps" else float(batch.mu[i])
+
+
+_COL = {name: k for k, name in enumerate(PLANT_OUTPUTS)}
+
+
+def _read(fmu, i, refs, spec, y):
+    values = fmu.slaves[i].getReal(refs)
+    for c, v in zip(spec.outputs, values):
+        y[i, _COL[c.signal]] = c.scale * v
+
+
+def _write_commands(out, cmd: Commands):
+    out[:, ivdc.O_AFS] = cmd.afs_correction_rad
+    out[:, ivdc.O_BRAKE:ivdc.O_BRAKE + 4] = np.maximum(cmd.brake_torque_nm, 0.0)
+    if cmd.yaw_rate_des_rad_s is not None:
+        out[:, ivdc.O_R_DES] = cmd.yaw_rate_des_rad_s
+
+
+class _Positions:
+    """Position and heading: the FMU's when it gives them, else integrated by the bench."""
+
+    def __init__(self, y, n):
+        self.own = {k: np.isnan(y[:, _COL[k]]).all() for k in ("x_m", "y_m", "heading_rad")}
+        self.xy = np.zeros((n, 3))       # x, y, heading
+        for j, k in enumerate(("x_m", "y_m", "heading_rad")):
+            if not self.own[k]:
+                self.xy[:, j] = y[:, _COL[k]]
+
+    def heading(self):
+        return self.xy[:, 2]
+
+    def advance(self, i, y, dt):
+        vx, vy, r = y[i, _COL["vx_mps"]], y[i, _COL["vy_mps"]], y[i, _COL["yaw_rate_rad_s"]]
+        vy = 0.0 if math.isnan(vy) else vy
+        psi = self.xy[i, 2]
+        own_x, own_y, own_psi = self.own["x_m"], self.own["y_m"], self.own["heading_rad"]
+        self.xy[i, 0] = self.xy[i, 0] + dt * (vx * math.cos(psi) - vy * math.sin(psi)) if own_x else y[i, _COL["x_m"]]
+        self.xy[i, 1] = self.xy[i, 1] + dt * (vx * math.sin(psi) + vy * math.cos(psi)) if own_y else y[i, _COL["y_m"]]
+        self.xy[i, 2] = psi + dt * r if own_psi else y[i, _COL["heading_rad"]]
+
+
+class _Signals:
+    """The plant's signals at the current step, with the defaults of the module docstring."""
+
+    def __init__(self, y, pos, vehicle):
+        self.y, self.pos, self.radius = y, pos, np.broadcast_to(np.asarray(vehicle.wheel_radius_m, float), (len(y),))
+
+    def get(self, name):
+        v = self.y[:, _COL[name]].copy()
+        if name == "ay_sensor_mps2":
+            v = np.where(np.isnan(v), self.y[:, _COL["ay_mps2"]], v)
+        if name == "vy_mps":
+            v = np.where(np.isnan(v), 0.0, v)
+        return v
+
+    def wheel_speeds(self):
+        w = self.y[:, [_COL[f"wheel_speed_{w}_rad_s"] for w in WHEELS]]
+        rolling = (self.y[:, _COL["vx_mps"]] / self.radius)[:, None]
+        return np.where(np.isnan(w), rolling, w)
+
+    def state(self, i, x, der):
+        """Run ``i``'s signals in the layout of the built-in plant's state and derived outputs
+        (what :func:`ivdc_bench.sim.loop.record_step` records)."""
+        y = self.y[i]
+        vx, vy = y[_COL["vx_mps"]], self.get("vy_mps")[i]
+        x[:] = np.nan
+        x[veh.VX], x[veh.VY], x[veh.R] = vx, vy, y[_COL["yaw_rate_rad_s"]]
+        roll = y[_COL["roll_rad"]]
+        x[veh.PHI] = 0.0 if math.isnan(roll) else roll      # no roll given: no roll correction (S7.11.3)
+        x[veh.X], x[veh.Y], x[veh.PSI] = self.pos.xy[i]
+        x[veh.W_FL:veh.W_RR + 1] = self.wheel_speeds()[i]
+        der[:] = np.nan
+        der[veh.D_AY] = y[_COL["ay_mps2"]]
+        der[veh.D_AY_SENSOR] = self.get("ay_sensor_mps2")[i]
+        beta = y[_COL["side_slip_rad"]]
+        der[veh.D_BETA] = math.atan2(vy, vx) if math.isnan(beta) else beta
+
+
+def _end(mask, code, k, dt, every, alive, outcome, event_t, n_valid):
+    """End the runs of ``mask`` at step ``k`` with outcome ``code``."""
+    mask = mask & alive
+    alive[mask] = False
+    outcome[mask] = code
+    event_t[mask] = k * dt
+    n_valid[mask] = k // every + 1
+
+
+def _outcome(i, y, pos, heading0, heading_on, settings, k, dt, every, alive, outcome, event_t, n_valid):
+    """The compiled loop's outcome rules (:mod:`ivdc_bench.sim.loop`) on run ``i`` after a step."""
+    vx, vy = y[i, _COL["vx_mps"]], y[i, _COL["vy_mps"]]
+    vy = 0.0 if math.isnan(vy) else vy
+    beta = y[i, _COL["side_slip_rad"]]
+    beta = abs(math.atan2(vy, vx) if math.isnan(beta) else beta)
+    finite = all(math.isfinite(v) for v in (vx, vy, y[i, _COL["yaw_rate_rad_s"]], y[i, _COL["ay_mps2"]]))
+    if not finite:
+        if outcome[i] == loop.CODE_OK or math.isnan(event_t[i]):
+            event_t[i] = k * dt
+        outcome[i] = loop.CODE_DIVERGED
+    spun = beta > settings.spin_side_slip_rad
+    if heading_on:
+        spun = spun or abs(pos.xy[i, 2] - heading0[i]) > settings.spin_heading_rad
+    if finite and spun and outcome[i] == loop.CODE_OK:
+        outcome[i] = loop.CODE_SPIN
+        event_t[i] = k * dt
+    if not finite or beta > settings.abort_side_slip_rad:
+        alive[i] = False
+        n_valid[i] = k // every + 1
