@@ -366,13 +366,18 @@ def validate(config, overrides, kind, allow_outside, debug):
               help="Steering amplitude A [deg] instead of the SIS runs' (they are still evaluated).")
 @click.option("--fit-window-g", "fit_window_g", type=float, nargs=2, default=(0.1, 0.375), show_default=True,
               metavar="LOW HIGH", help="SIS regression window on |lateral acceleration| [g].")
+@click.option("--displacement", type=click.Choice(["integrated", "position"]), default="integrated",
+              show_default=True, help="SwD lateral displacement judged: the double integral of the lateral "
+              "acceleration (S7.11.9, as `run` judges), or a logged lateral-position channel (corrected for its "
+              "lateral velocity at BOS); the other is reported beside it.")
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Results directory (default: reports/measured/).")
 @click.option("--no-gate", is_flag=True, help="Exit 0 on a completed evaluation even if the vehicle fails.")
 @click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
 @click.option("-q", "--quiet", is_flag=True, help="Only the verdict line.")
 @_debug_option
-def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no_gate, no_report, quiet, debug):
+def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, displacement, output, no_gate, no_report, quiet,
+             debug):
     """Judge measured SIS and SwD runs from DATA files (CSV, ASAM MDF 3/4, the bench's time series).
 
     Each file's kind (SIS or SwD), direction and amplitude are inferred from the handwheel signal
@@ -388,7 +393,8 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, output, no
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: evaluate {len(data)} input(s) ({regulation}) -> {run_dir}", err=True)
     summary = _guarded(lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
-                                             a_deg=a_deg, render_report=not no_report), debug, progress)
+                                             a_deg=a_deg, render_report=not no_report, displacement=displacement),
+                       debug, progress)
     if not quiet:
         for e in summary["files"]:
             mark = "ok " if e["status"] == STATUS_JUDGED else "!! "

@@ -42,7 +42,7 @@ from ..regulation.rules import regulation_rules, swd_amplitude_series
 from ..tables import sis_summary, table_verdict
 from ..units import DEG
 from .classify import NotInSeries, check_signs, classify_run, direction_name, match_series
-from .judge import judge_sis_run, judge_swd_run
+from .judge import DISPLACEMENT_SOURCES, judge_sis_run, judge_swd_run
 from .mapping import LogMapping, load_mapping
 from .plausibility import ImplausibleData, check_alive
 from .readers import LOG_SUFFIXES, LogDataError, expand_inputs, read_log
@@ -84,7 +84,7 @@ def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
 
 def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=None,
                   fit_window_g=rules.SIS_REGRESSION_WINDOW_G, out_dir=DEFAULT_OUT_DIR, *, a_deg=None,
-                  render_report=True, progress=None):
+                  render_report=True, progress=None, displacement="integrated"):
     """Evaluate measured SIS and SwD runs and write the results like a simulated run.
 
     Parameters
@@ -110,6 +110,10 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
         Render ``report.html`` (``ivdc_bench.report.render.write_report``).
     progress : callable(name, fraction), optional
         Progress callback, as in ``bench.run_bench``.
+    displacement : {"integrated", "position"}
+        The SwD displacement judged: the double integral of the lateral acceleration (S7.11.9,
+        as ``run`` judges), or a logged lateral-position channel (corrected for its lateral
+        velocity at BOS); the other is reported beside it (``judge.judge_swd_run``).
 
     Returns
     -------
@@ -127,12 +131,15 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
     if vehicle_mass_kg is None and mapping is not None:
         vehicle_mass_kg = mapping.vehicle_mass_kg
     _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg)
+    if displacement not in DISPLACEMENT_SOURCES:
+        raise ConfigError([("--displacement", "", f"must be one of {', '.join(DISPLACEMENT_SOURCES)}, "
+                                                  f"got {displacement!r}")])
     criteria = regulation_rules(regulation)
     files = _input_files(paths)
     target = Path(out_dir)
     with results.StagedRun(target) as stage:
         summary = _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg,
-                                   stage, progress)
+                                   stage, progress, displacement)
         if render_report:
             from ..report.render import write_report  # matplotlib and jinja2 only when a report is wanted
 
@@ -141,13 +148,14 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
 
 
 def _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg, run_dir,
-                     progress):
+                     progress, displacement="integrated"):
     """Steps 1-5 of :func:`evaluate_logs`, written into the staging directory ``run_dir``."""
     manifest = _start(run_dir, {
         "source": "measured", "inputs": [str(f) for f in files],
         "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
         "regulation": criteria.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
-        "fit_window_g": [float(v) for v in fit_window_g], "dt_s": None, "output_rate_hz": None,
+        "fit_window_g": [float(v) for v in fit_window_g], "displacement": displacement, "dt_s": None,
+        "output_rate_hz": None,
     })
     entries, runs = _read_files(files, mapping, progress)
     notes = []
@@ -157,7 +165,7 @@ def _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, 
         manifest.procedure_done("sis", t0)
     a_used, a_source = _choose_a(a_deg, None if summary_sis is None else summary_sis["a_deg"], notes)
     t0 = time.perf_counter()
-    swd_typed, swd_rows = _judge_swd(entries, runs, a_used, vehicle_mass_kg, criteria, run_dir)
+    swd_typed, swd_rows = _judge_swd(entries, runs, a_used, vehicle_mass_kg, criteria, run_dir, displacement)
 
     summary = _summary_head(mapping, criteria, len(files), vehicle_mass_kg, notes)
     if summary_sis is not None:
@@ -326,7 +334,7 @@ def _choose_a(a_deg, a_from_sis, notes):
     return None, None
 
 
-def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
+def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displacement="integrated"):
     """Judge the SwD runs on the series of A and write their time series. Returns the typed rows
     and the table rows, ccw series first, by amplitude, then in the order of the files."""
     judged, series = [], {}
@@ -348,7 +356,7 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
         e["amplitude_deg"] = nominal / DEG
         mass = e.get("vehicle_mass_kg") or vehicle_mass_kg
         try:
-            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, mass, criteria.key)
+            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, mass, criteria.key, displacement)
         except Exception as exc:  # noqa: BLE001 - DataError, or one file's failure that must not stop the others
             _not_evaluable(e, "SwD", exc, cls)
             continue
@@ -360,7 +368,8 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
                  message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {nominal / DEG:.1f} deg "
                           f"({nominal / a_rad:.3g}A): "
                           f"{'PASS' if ev.passed else 'FAIL'} (ratios {row['ratio_1_pct']:.1f} % / "
-                          f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m)"),
+                          f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m, "
+                          f"{_DISPLACEMENT_WORDS[ev.displacement_source]})"),
                  notes=row["notes"])
     if series:
         results.write_procedure_timeseries(run_dir, "swd", series)
@@ -368,6 +377,10 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir):
     judged.sort(key=lambda tr: (VEHICLE_ORDER.index(tr[1]["vehicle"]), 0 if tr[1]["series"] == "ccw" else 1,
                                 tr[1]["amplitude_deg"], order[tr[1]["file"]]))
     return [t for t, _ in judged], [r for _, r in judged]
+
+
+#: How the console and the files table name a displacement's source.
+_DISPLACEMENT_WORDS = {"integrated": "integrated", "position": "from the position channel"}
 
 
 def _vehicle_words(vehicle):

@@ -18,7 +18,7 @@ from scipy.integrate import cumulative_trapezoid
 from ..regulation import rules
 from ..regulation.processing import processed_signals, roll_correct_ay
 from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
-from ..regulation.swd import evaluate_swd
+from ..regulation.swd import evaluate_swd, position_displacement
 from ..signal_processing import interp_at
 from ..tables import SisRow, SwdRow, direction_name
 from ..units import mps2kph
@@ -101,8 +101,19 @@ def judge_sis_run(run, cls, window_g):
     return reg, row, ts
 
 
-def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation):
+#: How ``evaluate`` takes a SwD run's lateral displacement: the regulation's double integral of the
+#: lateral acceleration (S7.11.9, as ``run`` does), or the logged lateral-position channel.
+DISPLACEMENT_SOURCES = ("integrated", "position")
+
+
+def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, displacement="integrated"):
     """One SwD run judged at the series amplitude ``nominal_rad`` with A = ``a_rad`` [rad].
+
+    ``displacement`` (:data:`DISPLACEMENT_SOURCES`): "integrated" judges the double integral of
+    the lateral acceleration (S7.11.9), and a logged lateral position is reported beside it (the
+    row's ``displacement_true_m``, corrected for its lateral velocity at BOS, the difference
+    noted); "position" judges the position channel (so corrected), or the integral, noted, when
+    the run has none.
 
     Returns ``(evaluation, row, timeseries)``: the
     :class:`~ivdc_bench.regulation.swd.SwdEvaluation`, the :class:`~ivdc_bench.tables.SwdRow` (no
@@ -111,14 +122,20 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation):
     (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels or its
     displacement are not a car's).
     """
+    if displacement not in DISPLACEMENT_SOURCES:
+        raise ValueError(f"displacement must be one of {DISPLACEMENT_SOURCES}, got {displacement!r}")
     check_run(run)
+    use_position = displacement == "position" and run.lateral_position_m is not None
     ev = evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_rad,
-                      amplitude_rad=nominal_rad, lateral_position_m=run.lateral_position_m,
+                      amplitude_rad=nominal_rad, lateral_position_m=run.lateral_position_m if use_position else None,
                       vehicle_mass_kg=vehicle_mass_kg, direction=cls.direction_given, roll_rad=_roll_for(run),
                       regulation=regulation)
     check_swd_result(ev)
     ts = _timeseries(run, (ev.zeroing_start_s, ev.zeroing_end_s))
     notes = list(cls.notes) + list(ev.notes) + list(run.notes)
+    if displacement == "position" and not use_position:
+        notes.append("no lateral-position channel: the displacement is the double integral of the lateral "
+                     "acceleration (S7.11.9)")
     entry = _entry_speed(run, ev.bos_s, notes)
     t = _column(ts, "time")
     heading = cumulative_trapezoid(_column(ts, "yaw_rate"), t, initial=0.0)
@@ -126,9 +143,12 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation):
     spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > rules.SPINOUT_HEADING_CHANGE_RAD)
     disp_true = None
     if run.lateral_position_m is not None:
-        y = run.lateral_position_m
-        disp_true = float(ev.direction * (interp_at(run.t_s, y, ev.bos_s + rules.LATERAL_DISPLACEMENT_TIME_S)
-                                          - interp_at(run.t_s, y, ev.bos_s)))
+        disp_true, v0 = position_displacement(run.t_s, run.lateral_position_m, ev.bos_s, ev.direction)
+        if not use_position:
+            notes.append(f"displacement by double integration of the lateral acceleration (S7.11.9); the "
+                         f"lateral-position channel gives {disp_true:.3f} m (less its lateral velocity at BOS, "
+                         f"{v0:+.3f} m/s, times {rules.LATERAL_DISPLACEMENT_TIME_S:g} s), "
+                         f"{100 * (disp_true - ev.lateral_displacement_m):+.1f} cm")
     row = SwdRow(run_id=None, vehicle="measured", direction=ev.direction, run=None, amplitude_rad=nominal_rad,
                  a_rad=a_rad, controller_actuates=None, outcome="spin-out" if spin else "ok", event_time_s=None,
                  evaluation=ev, displacement_true_m=disp_true, final_heading_rad=float(heading[-1]),

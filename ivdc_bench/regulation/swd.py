@@ -23,9 +23,12 @@ Its steps:
    after the reversal (prominence >= ``YAW_PEAK_MIN_PROMINENCE_RAD_S``); without one (a spin),
    the largest yaw-rate magnitude after the reversal, noted. Yaw rates at COS + 1.00 s and
    COS + 1.75 s interpolated; ratios r(T) / r_peak (signed).
-7. Lateral displacement at BOS + 1.07 s (S7.11.9, S5.2.3): from ``lateral_position_m`` (its
-   change since BOS) if given, else the double integral of the zeroed, filtered lateral
-   acceleration from BOS; positive in the initial steer direction. Judged only when
+7. Lateral displacement at BOS + 1.07 s (S7.11.9, S5.2.3): the double integral of the zeroed,
+   filtered lateral acceleration from BOS (lateral velocity and displacement zero at BOS), or,
+   when ``lateral_position_m`` is given, the position's change since BOS less its lateral
+   velocity at BOS times 1.07 s (:func:`position_displacement`: the integration zeroes that
+   velocity, so must the position); positive in the initial steer direction;
+   ``displacement_source`` says which. Judged only when
    ``amplitude_rad >= 5 a_rad`` (relative tolerance 1e-9): >= 1.83 m for
    ``vehicle_mass_kg <= 3500`` (or not given), else >= 1.52 m. The limits are those of
    ``regulation`` (``REGULATIONS``; FMVSS 126 and UN R13-H / GTR 8 share the numbers).
@@ -78,7 +81,9 @@ class SwdEvaluation:
     direction. ``pass_responsiveness`` is None when the criterion does not apply (amplitude < 5A).
     ``t_reversal_s`` is the handwheel sign change between the lobes; ``zeroing_start_s`` /
     ``zeroing_end_s`` the zeroing range used, ``zeroing_fallback`` True when it is the static
-    pre-steer window rather than the literal S7.11.5 range.
+    pre-steer window rather than the literal S7.11.5 range. ``displacement_source`` is
+    "integrated" (S7.11.9: the double integral of the lateral acceleration) or "position" (the
+    lateral-position channel, corrected for its lateral velocity at BOS).
     """
 
     amplitude_rad: float
@@ -104,6 +109,7 @@ class SwdEvaluation:
     zeroing_fallback: bool
     notes: tuple = ()
     regulation: str = "fmvss126"
+    displacement_source: str = "integrated"
 
     def to_dict(self):
         """Plain python scalars (SI), None for a criterion that does not apply, list of notes."""
@@ -174,13 +180,13 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
     ev = steer_events(t, direction * hw_z, z1)
     yaw = _yaw_rate_checks(t, r_z, direction, ev, notes)
     _note_spinout(t, r_z, ev, notes)
-    disp = _lateral_displacement(t, ay_z, y_pos, direction, ev.bos_s, notes)
+    disp, source = _lateral_displacement(t, ay_z, y_pos, direction, ev.bos_s, notes)
     crit = _criteria(rules, yaw, disp, abs(float(amplitude_rad)), a_rad, vehicle_mass_kg, notes)
     return SwdEvaluation(
         amplitude_rad=abs(float(amplitude_rad)), direction=int(direction), bos_s=ev.bos_s, cos_s=ev.cos_s,
         **yaw, lateral_displacement_m=float(disp), **crit, t_reversal_s=ev.t_reversal_s,
         zeroing_start_s=float(z0), zeroing_end_s=float(z1), zeroing_fallback=bool(fallback),
-        notes=tuple(notes), regulation=rules.key,
+        notes=tuple(notes), regulation=rules.key, displacement_source=source,
     )
 
 
@@ -249,13 +255,41 @@ def _note_spinout(t, r_z, ev, notes):
 
 def _lateral_displacement(t, ay_z, y_pos, direction, bos, notes):
     """Lateral displacement at BOS + 1.07 s [m] (S7.11.9), positive in the initial steer
-    direction: from the lateral-position channel when given (noted), else the double integral
-    of the zeroed lateral acceleration from BOS."""
-    t_disp = bos + LATERAL_DISPLACEMENT_TIME_S
+    direction, and its source: the double integral of the zeroed lateral acceleration from BOS
+    ("integrated"), or the lateral-position channel corrected for its lateral velocity at BOS
+    ("position", noted with that velocity)."""
     if y_pos is not None:
-        notes.append("lateral displacement from the lateral-position channel")
-        return direction * (interp_at(t, y_pos, t_disp) - interp_at(t, y_pos, bos))
-    return direction * interp_at(t, double_integrate(t, ay_z, bos), t_disp)
+        disp, v0 = position_displacement(t, y_pos, bos, direction)
+        notes.append(f"lateral displacement from the lateral-position channel, less its lateral velocity at BOS "
+                     f"({v0:+.3f} m/s) times {LATERAL_DISPLACEMENT_TIME_S:g} s, as the integration zeroes it")
+        return disp, "position"
+    return direction * interp_at(t, double_integrate(t, ay_z, bos), bos + LATERAL_DISPLACEMENT_TIME_S), "integrated"
+
+
+#: Window before BOS in which a position's lateral velocity at BOS is fitted [s].
+POSITION_VELOCITY_WINDOW_S = 0.2
+
+
+def position_displacement(t_s, y_m, bos_s, direction=1):
+    """Lateral displacement at BOS + 1.07 s from a lateral-position record [m], as the S7.11.9
+    integration gives it: the position's change since BOS less ``v0 * 1.07 s``, where ``v0`` is
+    the position's lateral velocity at BOS (the integration starts with zero lateral velocity
+    there): the slope at BOS of a quadratic fitted over the 0.2 s before BOS (least squares, so a
+    noisy channel's velocity is not a difference of two samples; before BOS, so the steer's
+    response does not bias it).
+
+    Returns ``(displacement_m, v0_mps)``; the displacement is positive in ``direction`` (+1 left).
+    """
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(y_m, dtype=float)
+    before = (t >= bos_s - POSITION_VELOCITY_WINDOW_S) & (t <= bos_s)
+    if np.count_nonzero(before) >= 4:
+        v0 = float(np.polyfit(t[before] - bos_s, y[before], 2)[1])
+    else:                   # a coarse record: the slope of the last two samples up to BOS
+        i = int(np.clip(np.searchsorted(t, bos_s), 1, len(t) - 1))
+        v0 = float((y[i] - y[i - 1]) / (t[i] - t[i - 1]))
+    change = interp_at(t, y, bos_s + LATERAL_DISPLACEMENT_TIME_S) - interp_at(t, y, bos_s)
+    return float(direction * (change - v0 * LATERAL_DISPLACEMENT_TIME_S)), v0
 
 
 def _criteria(rules, yaw, disp, amplitude, a_rad, vehicle_mass_kg, notes):

@@ -180,3 +180,35 @@ def test_series_verdict():
     assert ok["passed"] is True and ok["first_failing_run"] is None
     with pytest.raises(DataError):
         series_verdict([])
+
+
+def test_position_displacement_removes_the_lateral_velocity_at_bos():
+    """A car drifting sideways at 0.2 m/s before BOS, then accelerating at 2 m/s^2: the position
+    gives the integral's displacement, 0.5 * 2 * 1.07^2, once the drift is removed."""
+    from ivdc_bench.regulation.swd import position_displacement
+
+    t = np.arange(0.0, 4.0, 0.005)
+    bos, v0, a = 1.0, 0.2, 2.0
+    y = 0.3 + v0 * (t - bos) + np.where(t > bos, 0.5 * a * (t - bos) ** 2, 0.0)
+    disp, v_fit = position_displacement(t, y, bos, direction=1)
+    assert v_fit == pytest.approx(v0, abs=1e-6)
+    assert disp == pytest.approx(0.5 * a * 1.07 ** 2, abs=1e-6)
+    # the clockwise series: positive in the initial steer direction
+    disp_cw, _ = position_displacement(t, -y, bos, direction=-1)
+    assert disp_cw == pytest.approx(disp, abs=1e-12)
+    # noise on the channel (a GNSS logger, 2 cm): the fitted velocity, not a two-sample difference
+    rng = np.random.default_rng(1)
+    disp_noisy, v_noisy = position_displacement(t, y + rng.normal(0.0, 0.02, t.size), bos)
+    assert v_noisy == pytest.approx(v0, abs=0.15) and disp_noisy == pytest.approx(disp, abs=0.2)
+
+
+def test_swd_position_channel_is_corrected_and_named():
+    s = Synth(100.0, 1)
+    t, hw, r, ay = s.record()
+    drift = 0.05 * t                        # a lateral velocity before BOS that the integral does not see
+    kw = dict(a_rad=20 * DEG, amplitude_rad=100 * DEG)
+    ev = evaluate_swd(t, hw, r, 0.0 * ay, lateral_position_m=s.y(t) + drift, **kw)
+    assert ev.displacement_source == "position"
+    assert ev.lateral_displacement_m == pytest.approx(abs(s.displacement()), rel=0.01)
+    assert any("less its lateral velocity at BOS (+0.050 m/s)" in n for n in ev.notes)
+    assert evaluate_swd(t, hw, r, ay, **kw).displacement_source == "integrated"
