@@ -16,7 +16,10 @@ repeats, wall clock, one core unless said otherwise):
    the HTML report) with where its time goes;
 7. the halving-dt check of a controlled 270 deg run (peak yaw rate, ratios at 1 ms vs 0.5 ms);
 8. the same SwD maneuver on the multi-body model of ``commonroad-vehicle-models`` (optional:
-   ``pip install ".[benchmark]"``), integrated with scipy's ``solve_ivp``, as a wall-time ratio.
+   ``pip install ".[benchmark]"``), integrated with scipy's ``solve_ivp``, as a wall-time ratio;
+9. the wall time of one controlled SwD run with each kind of controller and plant under test:
+   the compiled IVDC, the example Python PI controller, the PI as a controller FMU, the IVDC on
+   a plant FMU of the 8-DOF model (FMUs built with pythonfmu, ``pip install ".[test]"``).
 
 ``--quick`` makes every size small (CI runs it in well under a minute to keep it from rotting).
 Nothing here asserts a speed.
@@ -381,20 +384,73 @@ def commonroad(swd, quick, single_rows):
               f"-> wall-time ratio {ours_rtf / (t_end / wall):.0f} : 1 for the same simulated time")
 
 
+def under_test(swd, quick):
+    _header("Controllers and plants under test: wall time of one controlled SwD run (270 deg, dt 1 ms)")
+    from ivdc_bench.controller.fmu import fmu_spec_from_config
+    from ivdc_bench.controller.interface import PythonControllerSpec
+    from ivdc_bench.sim.fmu_plant import plant_spec_from_config
+
+    t_end = 2.0 if quick else swd.t_cos + SWD_POST_STEER_S
+    batch, params = swd.batch(1, True, t_end=t_end)
+    pi_file = REPO / "examples" / "controllers" / "pi_yaw_rate.py"
+    cases = [("compiled IVDC, ECU every step", {}, None),
+             ("compiled IVDC, ECU 10 ms", {"controller_period_s": 0.01}, None),
+             ("Python PI controller, ECU 10 ms", {"controller_period_s": 0.01,
+                                                  "external_controller": PythonControllerSpec(
+                                                      f"{pi_file}:PiYawRateController", ())}, None)]
+    try:
+        from pythonfmu.builder import FmuBuilder
+
+        from ivdc_bench.config import load_config
+        from tests.sim.test_fmu_plant import MAPPING, PLANT_FMU
+
+        build = Path(tempfile.mkdtemp(prefix="ivdc-bench-fmus-"))
+        pi_fmu = FmuBuilder.build_FMU(REPO / "examples" / "controllers" / "pi_yaw_rate_fmu.py", dest=build,
+                                      project_files={pi_file})
+        pi_map = load_config(REPO / "examples" / "controllers" / "pi_yaw_rate_fmu.yaml").config.controller.fmu
+        cases.append(("PI controller FMU, ECU 10 ms", {"controller_period_s": 0.01, "external_controller":
+                                                       fmu_spec_from_config({**pi_map, "path": str(pi_fmu)})}, None))
+        script = build / "plant_8dof.py"
+        script.write_text(PLANT_FMU.format(repo=str(REPO),
+                                           vehicle=str(REPO / "configs" / "vehicles" / "thesis_table31.yaml")))
+        plant_fmu = FmuBuilder.build_FMU(script, dest=build)
+
+        class _Plant:
+            type, fmu = "fmu", {"path": str(plant_fmu), **MAPPING}
+
+        cases.append(("compiled IVDC on the 8-DOF plant FMU, ECU every step",
+                      {"plant": plant_spec_from_config(_Plant)}, None))
+    except ImportError as exc:
+        print(f"(FMU cases skipped: {exc}; pip install \".[test]\")")
+    repeats = 3 if quick else 5
+    base = None
+    for name, kw, _ in cases:
+        swd.run(batch, params, **kw)
+        med, best = _median_time(lambda: swd.run(batch, params, **kw), 1 if "FMU" in name else repeats)
+        base = base or med
+        print(f"{name:55s} {med * 1e3:10.1f} ms   {t_end / med:8.1f}x real time   {med / base:7.1f}x the first")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small sizes (CI: well under a minute)")
+    parser.add_argument("--under-test", action="store_true",
+                        help="only the machine and section 9 (controllers and plants under test)")
     args = parser.parse_args(argv)
     t_start = time.perf_counter()
     print(f"ivdc-bench benchmarks{' (--quick)' if args.quick else ''}")
     machine()
     swd = Swd()
+    if args.under_test:
+        under_test(swd, args.quick)
+        return
     compilation(swd, args.quick)
     single = single_run(swd, args.quick)
     peak = throughput(swd, args.quick)
     scaling(swd, args.quick, peak)
     halving_dt(swd)
     commonroad(swd, args.quick, single)
+    under_test(swd, args.quick)
     end_to_end(args.quick)
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.1f} s")
 
