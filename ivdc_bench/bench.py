@@ -178,7 +178,7 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     lc_cfg = procs.lane_change
     if lc_cfg is not None and lc_cfg.enabled:
         keep, rows, ladders, lc = step("lane_change", lambda p: run_lane_change(ctx, lc_cfg, cfg.vehicle.body, p))
-        _write_runs(run_dir, "lane_change", {resp.labels[i]: resp.run(i) for resp, i in keep}, csv)
+        _write_runs(run_dir, "lane_change", dict(keep), csv)
         results.write_table(run_dir, "lane_change_runs", rows)
         results.write_table(run_dir, "lane_change", ladders)
         summary["tables"]["lane_change_runs"] = rows

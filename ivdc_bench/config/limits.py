@@ -32,6 +32,8 @@ EXACT = {
     "procedures.robustness.worst": (1, 1000),
     "vehicle.steering_ratio": (1.0, 100.0),
     "controller.model.steering_ratio": (1.0, 100.0),
+    # an understeer gradient, not a lateral acceleration (the "_g" suffix's rule)
+    "procedures.lane_change.driver.understeer_gradient_deg_per_g": (0.0, 20.0),
 }
 
 #: (key-name suffix, lowest, highest, what): the first suffix that matches wins (longest first).
@@ -147,6 +149,13 @@ def work_estimate(cfg) -> tuple[float, float, dict]:
     if rob is not None and rob.enabled and p.swd is not None:
         per_sample = 2 * rob.sis_runs_per_direction + swd_amps * len(rob.directions)
         runs["robustness"] = (rob.samples * per_sample, _swd_duration(p.swd))
+    lc = p.lane_change
+    if lc is not None and lc.enabled:
+        lad = lc.ladder
+        n_speeds = int(math.floor((lad.max_kph - lad.start_kph) / lad.step_kph + 1e-9)) + 1
+        length = lc.run_up_m + sum(sec.length_m for sec in lc.track.sections) + 2.0 * lc.run_out_m
+        # every speed of every ladder at most, each run as long as the slowest's (an upper bound)
+        runs["lane_change"] = (n_speeds * len(lc.cases) * len(lc.mu), 1.3 * length / (lad.start_kph / 3.6))
     steps = sum(n * t / sim.dt_s for n, t in runs.values())
     recorded = sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in runs.values())
     return steps, recorded, runs

@@ -83,8 +83,9 @@ def _label(case: str, mu: float, speed_kph: float) -> str:
 def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
     """Run the ladders of a ``procedures.lane_change`` config on the context's car.
 
-    Returns ``(responses, rows, ladders, summary)``: the responses of the runs worth keeping as
-    time series (per ladder the highest passed speed and the first failure above it), one row
+    Returns ``(kept, rows, ladders, summary)``: ``(run_id, signals)`` of the runs worth keeping
+    as time series (per ladder the highest passed speed and the first failure above it; only
+    these are held in memory while the ladders climb), one row
     per run that counts (speed, case, mu, the checks and the RMSE columns), one row per ladder
     (its result and, at its highest passed speed, the Table 5.3 columns), and the track and
     procedure as plain data.
@@ -103,49 +104,50 @@ def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
     stop_after = lc_cfg.ladder.stop_after_failures
     release_x = 0.0 if lc_cfg.speed_mode == "release" else np.inf
 
-    runs = {}        # (case, mu) -> list of (speed, row, response, index)
-    active = set(combos)
+    rows_of = {cm: [] for cm in combos}     # (case, mu) -> its rows up to its stop, in speed order
+    kept = {cm: {} for cm in combos}        # (case, mu) -> {"best" | "failure": (row, signals)}
+    fails = {cm: 0 for cm in combos}
+    active = list(combos)
     k = 0
     while active and k < len(speeds):
         block = speeds[k:k + SPEEDS_PER_ROUND]
-        tasks, plans = [], []
+        tasks = []
         for v in block:
-            todo = [cm for cm in combos if cm in active]
-            labels = [_label(c, m, v) for c, m in todo]
+            labels = [_label(c, m, v) for c, m in active]
             t_end = DURATION_MARGIN * (lc_cfg.run_up_m + until_x) / (v * KPH)
             batch, params = make_batch(
-                ctx, no_handwheel, labels, speed_mps=v * KPH, hold_speed=True, mu=[m for _, m in todo],
-                afs=[CASES[c][0] for c, _ in todo], dyc=[CASES[c][1] for c, _ in todo], t_end_s=t_end,
-                rho_override=[CASES[c][2] for c, _ in todo])
+                ctx, no_handwheel, labels, speed_mps=v * KPH, hold_speed=True, mu=[m for _, m in active],
+                afs=[CASES[c][0] for c, _ in active], dyc=[CASES[c][1] for c, _ in active], t_end_s=t_end,
+                rho_override=[CASES[c][2] for c, _ in active])
             batch = batch._replace(path_following=PathFollowing(
-                path, tracks.PATH_SPACING_M, driver, np.full(len(todo), release_x), start_x, 0.0))
+                path, tracks.PATH_SPACING_M, driver, np.full(len(active), release_x), start_x, 0.0))
             tasks.append(task(ctx, batch, params, spin_heading_rad=None))
-            plans.append((v, todo))
         sub = None if progress is None else _round_progress(progress, k / len(speeds), len(block) / len(speeds))
         responses = ctx.executor.simulate_many(tasks, sub)
-        for (v, todo), resp in zip(plans, responses):
-            for i, (c, m) in enumerate(todo):
-                runs.setdefault((c, m), []).append((v, _row(resp, i, c, m, v, track, points, path, until_x), resp, i))
-        for cm in list(active):
-            seq = runs[cm]
-            if ladder_result([s for s, *_ in seq], [r["passed"] for _, r, *_ in seq], stop_after)["stopped_at_kph"] \
-                    is not None:
-                active.discard(cm)
+        planned = list(active)
+        for v, resp in zip(block, responses):
+            for i, cm in enumerate(planned):
+                if fails[cm] >= stop_after:      # stopped earlier in this round: the run does not count
+                    continue
+                row = _row(resp, i, cm[0], cm[1], v, track, points, path, until_x)
+                rows_of[cm].append(row)
+                if row["passed"]:
+                    fails[cm] = 0
+                    kept[cm] = {"best": (row, resp.run(i))}
+                else:
+                    fails[cm] += 1
+                    kept[cm].setdefault("failure", (row, resp.run(i)))
+        active = [cm for cm in active if fails[cm] < stop_after]
         k += len(block)
 
     rows, ladders, keep = [], [], []
     for c, m in combos:
-        seq = runs.get((c, m), [])
-        res = ladder_result([s for s, *_ in seq], [r["passed"] for _, r, *_ in seq], stop_after)
-        seq = seq[:res["n_runs"]]
-        rows += [r for _, r, _, _ in seq]
-        best = next((r for s, r, _, _ in seq if s == res["highest_passed_kph"]), None)
-        first_fail = next((r for s, r, _, _ in seq if not r["passed"] and (
-            res["highest_passed_kph"] is None or s > res["highest_passed_kph"])), None)
-        for r in (best, first_fail):
-            if r is not None:
-                _, _, resp, i = next(x for x in seq if x[1] is r)
-                keep.append((resp, i))
+        seq = rows_of[(c, m)]
+        res = ladder_result([r["speed_kph"] for r in seq], [r["passed"] for r in seq], stop_after)
+        rows += seq
+        best, first_fail = (kept[(c, m)].get(kind, (None, None)) for kind in ("best", "failure"))
+        keep += [(r["run_id"], signals) for r, signals in (best, first_fail) if r is not None]
+        best, first_fail = best[0], first_fail[0]
         ladders.append({
             "case": c, "afs_dyc": CASES[c][3], "mu": m, **res,
             "first_failure_kph": None if first_fail is None else first_fail["speed_kph"],

@@ -72,6 +72,8 @@ def test_halving_the_time_step_keeps_the_highest_passed_speed():
      "first section"),
     ("procedures.lane_change.ladder.max_kph=10", "procedures.lane_change.ladder.max_kph", "start_kph"),
     ("procedures.lane_change.speed_mode=brake", "procedures.lane_change.speed_mode", ""),
+    ("procedures.lane_change.driver.understeer_gradient_deg_per_g=30",
+     "procedures.lane_change.driver.understeer_gradient_deg_per_g", "[0, 20]"),
 ])
 def test_bad_lane_change_configs_are_one_line_errors(override, key, words):
     with pytest.raises(ConfigError) as info:
