@@ -59,6 +59,23 @@ N_DERIVED = 19
 W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
 N_WHEEL_ROWS = 9
 
+
+@kernel
+def extrapolate_lagged(prev, prev2, lagged):
+    """The inputs of the plant's algebraic loops for this step, into ``lagged``.
+
+    The quasi-static load transfer needs the CG accelerations and the compliance steer the
+    front axle's lateral force, both outputs of the same step. The loops are broken by taking
+    them from the steps before, extrapolated linearly, ``u_n = 2 u_(n-1) - u_(n-2)``: second-order
+    accurate like the integrator (a plain one-step lag is first order and made the whole step
+    first order). Stable for the loops' gains: the compliance-steer loop's is at most the
+    compliance times the front axle's cornering stiffness (about 0.25 on the default car), the
+    load transfer's smaller. ``prev`` / ``prev2`` are the ``D_*`` outputs of the last two steps.
+    """
+    lagged[D_AX] = 2.0 * prev[D_AX] - prev2[D_AX]
+    lagged[D_AY] = 2.0 * prev[D_AY] - prev2[D_AY]
+    lagged[D_FY_FRONT] = 2.0 * prev[D_FY_FRONT] - prev2[D_FY_FRONT]
+
 #: Below this speed [m/s] slips use it as denominator (low-speed guard of slip definitions).
 V_SLIP_FLOOR_MPS = 1.0
 #: Wheel speed [rad/s] over which rolling-resistance and brake torques reach full value.
@@ -161,7 +178,7 @@ def initial_state(n_runs: int, speed_mps, p: VehicleParams) -> np.ndarray:
 
 
 @kernel
-def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, prev, p, t, dx, jac, out, ws, tire_work):
+def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx, jac, out, ws, tire_work):
     """Right-hand side of the 8-DOF model for one run (eqs. 3.4-3.8), written into ``dx``.
 
     Parameters
@@ -173,9 +190,9 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, prev, p, t, dx, j
     brake_nm : (4,) brake torque at each wheel, >= 0 [N m]
     drive_total_nm : total drive torque [N m], split by the driver's wheel shares
     mu : road friction coefficient [-]
-    prev : (N_DERIVED,) the derived outputs of the previous step: its CG accelerations for the
-        quasi-static load transfer and its front lateral force for the compliance steer (the
-        one-step lag breaks the algebraic loops)
+    lagged : (N_DERIVED,) the inputs of the algebraic loops (:func:`extrapolate_lagged`): the CG
+        accelerations for the quasi-static load transfer (``D_AX``, ``D_AY``) and the front
+        axle's lateral force for the compliance steer (``D_FY_FRONT``)
     p, t : the plant record (:func:`record`) and the tire record (:func:`ivdc_bench.tire.record`)
     dx : (N_STATES,) out: time derivative of the state
     jac : (4,) out: an upper bound of d(omega_dot)/d(omega) of each wheel [1/s], used by the
@@ -186,10 +203,10 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, prev, p, t, dx, j
     vx, vy, r = x[VX], x[VY], x[R]
     phi, phid = x[PHI], x[PHI_DOT]
     radius = p.wheel_radius_m
-    steer = compliance_steer(prev[D_FY_FRONT], phi, p.compliance_steer_rad_per_n, p.roll_steer_front_rad_per_rad)
+    steer = compliance_steer(lagged[D_FY_FRONT], phi, p.compliance_steer_rad_per_n, p.roll_steer_front_rad_per_rad)
     delta_f = road_wheel_angle_rad + steer
     cos_f, sin_f = math.cos(delta_f), math.sin(delta_f)
-    wheel_loads(prev[D_AX], prev[D_AY], phi, phid, p, ws[W_FZ])
+    wheel_loads(lagged[D_AX], lagged[D_AY], phi, phid, p, ws[W_FZ])
     # Stage by stage over the four wheels (slips, then tire forces, then resultants): the same
     # equations, but consecutive library calls are independent and overlap in the CPU.
     for w in range(4):

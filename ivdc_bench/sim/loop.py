@@ -18,8 +18,10 @@ independent), compiled as one numba function that calls the physics kernels of
 4. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
    the run's ``release_x_m``);
 5. the plant's right-hand side; the step is recorded every ``every`` steps;
-6. the integrator: second-order Adams-Bashforth for the body (one right-hand side a step),
-   linearly implicit Euler (diagonal) for the stiff wheel spins, stable at any speed;
+6. the integrator, second order throughout with one right-hand side a step: Adams-Bashforth
+   for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
+   any speed; the plant's algebraic loops take their inputs extrapolated from the last two
+   steps (:func:`ivdc_bench.vehicle.extrapolate_lagged`);
 7. outcome bookkeeping: a run whose state turns non-finite is ``diverged``; one whose body
    side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes by more
    than the heading bound, is ``spin-out``; past the abort bound a run stops integrating (its
@@ -46,7 +48,8 @@ from .signals import INDEX
 # torques, applied AFS correction, event time, initial heading, the closed-loop driver's
 # handwheel and path index, the held ECU output
 # (zero-order hold), the plant's derived outputs and state derivative of the last step (the
-# one-step-lagged inputs of the next, and the second-order integrator's memory).
+# lagged inputs of the next, and the second-order integrator's memory), the derived outputs
+# of the step before that and the wheel spins of the last step (the BDF2's memory).
 K_MEM = veh.N_STATES
 K_BRAKE = K_MEM + ivdc.N_MEMORY
 K_CORR = K_BRAKE + 4
@@ -55,7 +58,9 @@ K_DRIVER_HW, K_PATH_I = K_HEADING0 + 1, K_HEADING0 + 2
 K_OUT = K_PATH_I + 1
 K_PREV = K_OUT + ivdc.N_OUTPUTS
 K_DX_PREV = K_PREV + veh.N_DERIVED
-N_KSTATE = K_DX_PREV + veh.N_STATES
+K_PREV2 = K_DX_PREV + veh.N_STATES
+K_W_PREV = K_PREV2 + veh.N_DERIVED
+N_KSTATE = K_W_PREV + 4
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
@@ -118,15 +123,27 @@ def _copy(src, dst):
 
 
 @kernel
-def integrate(x, dx, dx_prev, first, jac, dt, x_new):
-    """One step into ``x_new``: the body by the second-order Adams-Bashforth formula
-    ``x + dt (3/2 f_n - 1/2 f_n-1)`` (explicit Euler on the ``first`` step), the stiff wheel
-    spins by the linearly implicit Euler step with their self-coupling bound ``jac``, stable at
-    any step size. One right-hand side a step. Returns False if a value is not finite."""
+def integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new):
+    """One step into ``x_new``, second order, one right-hand side a step.
+
+    The body: the Adams-Bashforth formula ``x + dt (3/2 f_n - 1/2 f_n-1)``. The stiff wheel
+    spins: the semi-implicit BDF2 with the wheel's self-coupling bound ``J = jac`` taken
+    implicitly and the rest ``N = f - J omega`` extrapolated,
+    ``(3 w_n+1 - 4 w_n + w_n-1) / (2 dt) = J w_n+1 + 2 N_n - N_n-1``: second order for any
+    ``J`` and stable at any step size (a wheel far stiffer than the step follows its
+    equilibrium). ``w_prev`` the wheel spins of the step before [rad/s]. The ``first`` step is
+    explicit Euler for the body and the linearly implicit Euler step for the wheels. Returns
+    False if a value is not finite."""
     finite = True
     for c in range(veh.N_STATES):
         if veh.W_FL <= c <= veh.W_RR:
-            v = x[c] + dt * dx[c] / (1.0 - dt * jac[c - veh.W_FL])
+            j = jac[c - veh.W_FL]
+            if first:
+                v = x[c] + dt * dx[c] / (1.0 - dt * j)
+            else:
+                w_old = w_prev[c - veh.W_FL]
+                v = (4.0 * x[c] - w_old + 2.0 * dt * (2.0 * dx[c] - dx_prev[c] - j * (2.0 * x[c] - w_old))) \
+                    / (3.0 - 2.0 * dt * j)
         elif first:
             v = x[c] + dt * dx[c]
         else:
@@ -148,6 +165,9 @@ class Scratch(NamedTuple):
     jac: np.ndarray        # (4,) wheel-spin self-coupling bounds
     der: np.ndarray        # (N_DERIVED,) derived outputs of the plant
     prev: np.ndarray       # (N_DERIVED,) those of the step before
+    prev2: np.ndarray      # (N_DERIVED,) those of the step before that
+    lagged: np.ndarray     # (N_DERIVED,) the algebraic loops' inputs of this step
+    w_prev: np.ndarray     # (4,) wheel spins of the step before
     wheels: np.ndarray     # (N_WHEEL_ROWS, 4) per-wheel scratch of the plant
     tire_work: np.ndarray  # (N_TIRE_WORK, 4) scratch of the tire model
     brake: np.ndarray      # (4,) brake torques
@@ -158,7 +178,8 @@ class Scratch(NamedTuple):
 def scratch() -> Scratch:
     """Fresh working arrays for :func:`advance`."""
     return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES),
-                   np.empty(4), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED), np.empty((veh.N_WHEEL_ROWS, 4)),
+                   np.empty(4), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED),
+                   np.empty(veh.N_DERIVED), np.empty(4), np.empty((veh.N_WHEEL_ROWS, 4)),
                    np.empty((N_TIRE_WORK, 4)), np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
 
 
@@ -189,6 +210,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     external = limits.external_ecu != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
     der, prev, ws, tire_work = work.der, work.prev, work.wheels, work.tire_work
+    prev2, lagged, w_prev = work.prev2, work.lagged, work.w_prev
     brake, mem, out = work.brake, work.mem, work.out
     for i in range(n):
         if ist[i, I_ALIVE] == 0:
@@ -199,7 +221,9 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         _copy(kst[i, K_BRAKE:K_CORR], brake)
         _copy(kst[i, K_OUT:K_PREV], out)
         _copy(kst[i, K_PREV:K_DX_PREV], prev)
-        _copy(kst[i, K_DX_PREV:], dx_prev)
+        _copy(kst[i, K_DX_PREV:K_PREV2], dx_prev)
+        _copy(kst[i, K_PREV2:K_W_PREV], prev2)
+        _copy(kst[i, K_W_PREV:], w_prev)
         correction = kst[i, K_CORR]
         closed_loop = run.closed_loop != 0.0
         driver_hw, path_i = kst[i, K_DRIVER_HW], int(kst[i, K_PATH_I])
@@ -241,15 +265,19 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
             drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
-            veh.rhs(x, delta, brake, drive_total, run.mu, prev, p, t, dx, jac, der, ws, tire_work)
+            veh.extrapolate_lagged(prev, prev2, lagged)
+            veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws, tire_work)
             if k == next_rec:
                 next_rec += every
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
             if k == n_steps:
                 break
-            finite = integrate(x, dx, dx_prev, first, jac, dt, x_new)
+            finite = integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)
             first = False
+            _copy(prev, prev2)
             _copy(der, prev)
+            for w in range(4):
+                w_prev[w] = x[veh.W_FL + w]
             _copy(dx, dx_prev)
             tk = k * dt
             if not finite:
@@ -273,7 +301,9 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         _copy(brake, kst[i, K_BRAKE:K_CORR])
         _copy(out, kst[i, K_OUT:K_PREV])
         _copy(prev, kst[i, K_PREV:K_DX_PREV])
-        _copy(dx_prev, kst[i, K_DX_PREV:])
+        _copy(dx_prev, kst[i, K_DX_PREV:K_PREV2])
+        _copy(prev2, kst[i, K_PREV2:K_W_PREV])
+        _copy(w_prev, kst[i, K_W_PREV:])
         kst[i, K_CORR] = correction
         kst[i, K_DRIVER_HW], kst[i, K_PATH_I] = driver_hw, path_i
         kst[i, K_EVENT_T] = event_t
