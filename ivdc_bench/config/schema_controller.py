@@ -114,6 +114,12 @@ class AfsConfig(ConfigModel):
         "(|r| < |r_des|) by less than this, the AFS does not correct, leaving the linear range to "
         "the driver; oversteer is always corrected (not in the thesis: 0 = always on) [deg/s].",
     )
+    engagement_ramp_deg_s: float = Field(
+        0.0, ge=0,
+        description="Width of the AFS's fade-in [deg/s]: over the first this much of oversteer and "
+        "the first this much of understeer beyond the deadband, so its command is continuous in "
+        "the yaw-rate error instead of switching at |r| = |r_des| (0 = a switch; not in the thesis).",
+    )
     anti_windup: bool = Field(
         True,
         description="Hold the AFS laws' integrators (yaw-angle error, ITSM integral) while the AFS "

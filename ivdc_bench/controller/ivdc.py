@@ -75,6 +75,7 @@ class ControllerParams(NamedTuple):
     wheel_selection: str = "moment_sign"   # brake_allocation.WHEEL_SELECTIONS
     front_lever: str = "corrected"         # brake_allocation.FRONT_LEVERS
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
+    afs_engagement_ramp_rad_s: float = 0.0  # width of the AFS's fade in and out at its deadband's edges (0: a switch)
     anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
@@ -131,6 +132,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "wheel_selection": float(WHEEL_SELECTIONS[p.wheel_selection]),
         "front_lever": float(FRONT_LEVERS[p.front_lever]),
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
+        "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "afs_max_angle_rad": p.afs_max_angle_rad,
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
@@ -172,6 +174,23 @@ def afs_residual_moment(shortfall_rad, lf_m, cf_n_per_rad):
     steer term of eq. 4.24). Not in the thesis: the allocation the bench adds so the brakes take
     over the yaw moment the steering cannot make."""
     return 2.0 * lf_m * cf_n_per_rad * shortfall_rad
+
+
+@kernel
+def afs_engagement(oversteer_rad_s, deadband_rad_s, ramp_rad_s):
+    """How much of its correction the AFS applies, in [0, 1] (not in the thesis: the bench's
+    understeer deadband). ``oversteer_rad_s`` is ``|r| - |r_des|``. The AFS corrects oversteer,
+    and understeer only beyond ``deadband_rad_s``: the linear range of an understeering car is
+    left to the driver (and A, measured with the controller on, is the car's). With
+    ``ramp_rad_s`` > 0 it fades in over the first ``ramp_rad_s`` of oversteer and over the
+    ``ramp_rad_s`` past the deadband, so its command is continuous in the yaw-rate error
+    (a switch chatters at ``|r| = |r_des|``); with 0 it switches."""
+    if oversteer_rad_s > 0.0:
+        return 1.0 if ramp_rad_s <= 0.0 else min(1.0, oversteer_rad_s / ramp_rad_s)
+    beyond = -oversteer_rad_s - deadband_rad_s
+    if beyond <= 0.0:
+        return 0.0
+    return 1.0 if ramp_rad_s <= 0.0 else min(1.0, beyond / ramp_rad_s)
 
 
 @kernel
@@ -233,7 +252,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     beta_err_dot = beta_dot - beta_des_dot
     yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
-    afs_on = oversteer > 0.0 or abs(yaw_err) > c.afs_deadband_rad_s  # the deadband is for understeer only
+    engagement = afs_engagement(oversteer, c.afs_deadband_rad_s, c.afs_engagement_ramp_rad_s)
+    afs_on = engagement > 0.0
     # The AFS's angle saturation: the part of its last command beyond its authority. (Not the
     # rate limit's lag, which depends on the step and passes within a few steps.)
     shortfall = out[O_AFS] - min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
@@ -274,7 +294,7 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
         # The blend of the two road-wheel angles; the AFS adds the difference to the driver's.
         delta_w = afs_blend(delta_psi, delta_b, chi, c.variable_distribution != 0.0, c.weight_yaw, c.weight_side_slip)
-        out[O_AFS] = delta_w - delta_est if afs_on else 0.0
+        out[O_AFS] = (delta_w - delta_est) * engagement
         out[O_S_YAW] = s_psi
         out[O_M_AFS] = m_afs_star
         out[O_DELTA_YAW] = delta_psi
@@ -338,6 +358,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         mu_estimate=np.broadcast_to(np.asarray(mu_estimate, float), (n_runs,)).copy(),
         wheel_selection=c.dyc.wheel_selection, front_lever=c.dyc.front_lever,
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
+        afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG,
     )
