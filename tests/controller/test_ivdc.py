@@ -8,6 +8,11 @@ from ivdc_bench.controller import references as ref
 from ivdc_bench.units import DEG
 
 
+#: The constructed states are one ECU period from rest: the desired yaw rate unfiltered (the
+#: default controller filters it, and a filter starting from zero would hide the target).
+UNFILTERED = {"yaw_rate_target_filter_s": 0.0}
+
+
 def test_side_slip_estimate_is_forward_euler_of_eq_4_1():
     assert ref.side_slip_estimate(0.01, 0.2, 1e-3) == pytest.approx(0.0102)
 
@@ -23,7 +28,7 @@ def test_afs_blend_fixed_eq_4_36_and_variable_eq_5_2():
 
 
 def _step(controller_factory, hw, r, ay, vx, n_periods=1, afs_due=True, dyc=True):
-    params = controller_factory(1)
+    params = controller_factory(1)._replace(**UNFILTERED)
     c = ivdc.record(params, 1)[0]
     mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
     chi, rho = np.asarray(params.rho_chi, float), np.asarray(params.rho_values, float)
@@ -61,7 +66,7 @@ def test_oversteer_in_a_left_turn_brakes_the_outer_front_wheel(controller_factor
 
 
 def _ecu(controller_factory, **changes):
-    params = controller_factory(1)._replace(**changes)
+    params = controller_factory(1)._replace(**{**UNFILTERED, **changes})
     return (ivdc.record(params, 1)[0], np.asarray(params.rho_chi, float), np.asarray(params.rho_values, float))
 
 
@@ -85,6 +90,25 @@ def test_understeer_deadband_leaves_the_linear_range_but_corrects_oversteer(cont
         mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
         ivdc.controller_step(mem, hw, r, vx * r, vx, 1e-3, c, chi, rho, out, True, True, False, True)
         assert (out[ivdc.O_AFS] != 0.0) == acts, (r - r_des) / DEG
+
+
+def test_afs_engagement_switches_or_fades_in_at_the_deadband_edges():
+    db, w = 5 * DEG, 1.5 * DEG
+    # The switch (w = 0): oversteer always, understeer only beyond the deadband.
+    assert ivdc.afs_engagement(0.1 * DEG, db, 0.0) == 1.0
+    assert ivdc.afs_engagement(-4.9 * DEG, db, 0.0) == 0.0
+    assert ivdc.afs_engagement(-5.1 * DEG, db, 0.0) == 1.0
+    # The fade-in: linear over w of oversteer and over w past the deadband, nothing in between.
+    assert ivdc.afs_engagement(0.75 * DEG, db, w) == pytest.approx(0.5)
+    assert ivdc.afs_engagement(2.0 * DEG, db, w) == 1.0
+    assert ivdc.afs_engagement(0.0, db, w) == 0.0
+    assert ivdc.afs_engagement(-3.0 * DEG, db, w) == 0.0
+    assert ivdc.afs_engagement(-5.75 * DEG, db, w) == pytest.approx(0.5)
+    assert ivdc.afs_engagement(-7.0 * DEG, db, w) == 1.0
+    # Continuous in the yaw-rate error: no step anywhere on a fine sweep.
+    u = np.linspace(-10, 5, 30001) * DEG
+    e = np.array([ivdc.afs_engagement(x, db, w) for x in u])
+    assert np.max(np.abs(np.diff(e))) < 2 * (u[1] - u[0]) / w
 
 
 def test_the_brakes_take_what_a_saturated_afs_cannot(controller_factory):
