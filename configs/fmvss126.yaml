@@ -14,7 +14,7 @@ road:
 regulation: fmvss126       # fmvss126 | unece-r13h (same numbers; GTR 8)
 simulation:
   dt_s: 0.001              # fixed integration step
-  controller_period_s: null   # null = the controller runs every step
+  controller_period_s: 0.001  # our choice: the ECU runs at 1 kHz (zero-order hold between); halving dt_s leaves it so
   output_rate_hz: 200      # recorded time series (S7.11 filters run on these)
   spin_side_slip_deg: 30   # docs/model.md, run outcomes: body side slip beyond this = the car skids (spun out)
   spin_heading_deg: 90     # docs/model.md, run outcomes: SwD heading change beyond 90 deg = spin (NHTSA spin-out studies)

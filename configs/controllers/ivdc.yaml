@@ -1,9 +1,12 @@
-# The thesis's integrated vehicle dynamics controller (chapter 4). The gains live in gains/;
-# the bicycle model below is the controller's belief about the car (Appendix A), not the plant.
-name: "IVDC (thesis chapter 4): AFS (ITSM side slip + NFTSM yaw) + DYC (NFTSM side slip)"
+# The thesis's integrated vehicle dynamics controller (chapter 4) with a production AFS
+# actuator and the gain set tuned for it: the bench's default, because it is what a car can
+# have. The gains live in gains/; the bicycle model below is the controller's belief about the
+# car (Appendix A), not the plant. ivdc_thesis.yaml is the thesis's own setting (Appendix A
+# gains, ideal steer-by-wire) for the reproduction.
+name: "IVDC (thesis chapter 4), production actuator: AFS (ITSM side slip + NFTSM yaw) + DYC (NFTSM side slip)"
 enabled: true
 mode: actuate          # actuate | observe (compute everything, actuate nothing: the thesis's reference rows)
-gains: gains/appendix_a.yaml   # the setup file the thesis actually ran (Appendix A); gains/table_4_1.yaml is the other set
+gains: gains/production.yaml   # tuned for the production actuator (scripts/tune_production_gains.py); gains/appendix_a.yaml is the setup file the thesis ran
 model:                 # the controller's own bicycle model: what the ECU believes, not the plant
   mass_kg: 1300        # Appendix A m_u
   lf_m: 1.2247         # Appendix A
@@ -21,18 +24,19 @@ afs:
   weight_yaw: 0.9          # w1, section 4.7.3
   weight_side_slip: 0.1    # w2
   deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
+  engagement_ramp_deg_s: 1.0   # tuned with the gains: the AFS fades in over 1 deg/s of oversteer and past the deadband (no switch to chatter)
   anti_windup: true        # our choice: integrators hold while the AFS is saturated or idle (the thesis has none)
 dyc:
   enabled: true
-  yaw_rate_threshold_deg_s: 5.0   # section 4.4.2: DYC acts only when | |r| - |r_des| | > 5 deg/s
+  yaw_rate_threshold_deg_s: 4.19  # tuned with the gains; section 4.4.2 (the thesis: 5 deg/s): DYC acts only when | |r| - |r_des| | exceeds it
   max_brake_torque_nm: 2000       # per wheel command limit
   wheel_selection: moment_sign    # moment_sign (corrected) | appendix_c (the thesis's dfbrk: side from the steer sign)
   front_lever: corrected          # corrected (each front wheel's own arm) | thesis (eqs. 4.32-4.33 for both)
 sign_function: exp      # sgn | sat | exp  (eq. 4.35)
 sign_function_b: 100    # section 4.7.1
-target_side_slip: steady_state   # steady_state (eq. 4.5) | zero (section 5.2 case 2)
+target_side_slip: zero   # tuned with the gains: zero (section 5.2 case 2) | steady_state (eq. 4.5, the thesis's default)
 rho:                    # adaptation gain rho(chi) of Fig. 4.5 (the thesis gives only the figure): piecewise linear
   chi: [0.0, 0.6, 1.0]  # our reading of Fig. 4.5: AFS only well inside the stable region, blend to DYC only at the boundary
   rho: [1.0, 1.0, 0.0]
 rho_override: null      # null, or a constant in [0, 1] (section 5.4 sets rho = 1 for AFS-only and 0 for DYC-only)
-yaw_rate_target_filter_s: 0.0   # first-order filter on the desired yaw rate [s]; 0 = none, as the thesis
+yaw_rate_target_filter_s: 0.02   # tuned with the gains: first-order filter on the desired yaw rate [s]; 0 = none, as the thesis

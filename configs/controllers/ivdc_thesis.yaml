@@ -1,0 +1,15 @@
+# The thesis's own controller setting, for the reproduction: Appendix A's gains (the setup file
+# the thesis ran), the ideal steer-by-wire AFS authority of section 4.6, the steady-state side
+# slip target (eq. 4.5), the DYC threshold of section 4.4.2 and no desired-yaw-rate filter, as
+# the thesis. The bench's corrections stay on: the brake lever, the wheel selection, the
+# anti-windup, the understeer deadband and its fade-in (without which the AFS chatters at
+# |r| = |r_des| and the runs depend on the step).
+extends: ivdc.yaml
+name: "IVDC (thesis chapter 4), thesis setting: Appendix A gains, ideal steer-by-wire"
+gains: gains/appendix_a.yaml
+afs:
+  extends: authority/thesis_ideal.yaml
+target_side_slip: steady_state
+dyc:
+  yaw_rate_threshold_deg_s: 5.0   # section 4.4.2
+yaw_rate_target_filter_s: 0.0
