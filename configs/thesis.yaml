@@ -1,7 +1,8 @@
 # The complete reproduction of the thesis in one command: FMVSS 126 (SIS, SwD sweep), the DLC
-# cases of Table 5.3, and the five studies (Tables 3.3, 3.4, 4.2, 5.2, section 5.2).
+# cases of Table 5.3, and the five studies (Tables 3.3, 3.4, 4.2, 5.2, section 5.2), all with
+# the thesis's controller setting (thesis_ideal.yaml: Appendix A gains, ideal steer-by-wire).
 #   ivdc-bench run configs/thesis.yaml
-extends: fmvss126.yaml
+extends: thesis_ideal.yaml
 name: "Thesis reproduction (FMVSS 126, DLC, five studies)"
 procedures:
   studies:

@@ -19,6 +19,9 @@ SMALL = ["--set", "procedures.sis=null", "--set", "procedures.swd.amplitude_deg=
          "--set", "procedures.swd.fixed_amplitudes_deg=[270]", "--set", "procedures.swd.directions=[ccw]",
          "--set", "procedures.swd.vehicles=[controlled]", "--set", "procedures.dlc.cases=[afs_dyc]",
          "--no-report", "--no-gate", "-q"]
+# Both runs on the thesis's controller setting: Appendix A's gains against Table 4.1's.
+THESIS = ["--set", f"controller={REPO / 'configs' / 'controllers' / 'ivdc_thesis.yaml'}"]
+SMALL = SMALL + THESIS
 TABLE_4_1 = ["--set", f"controller.gains={REPO / 'configs' / 'controllers' / 'gains' / 'table_4_1.yaml'}"]
 
 
@@ -120,9 +123,9 @@ def test_compare_two_gain_sets_lists_differences_and_gates(two_runs, tmp_path):
     assert len(changed) > 0
     dlc = table[(table["procedure"] == "dlc") & (table["metric"] == "rmse_yaw_rate_deg_s")].iloc[0]
     assert dlc["difference"] == pytest.approx(float(dlc["b"]) - float(dlc["a"])) and dlc["difference"] != 0
-    # With the default tolerances, Table 4.1's gains track the lane change's yaw rate worse.
+    # With the default tolerances, Table 4.1's gains do the lane change worse (its brake energy).
     assert res.exit_code == 1, res.output
-    assert "dlc dlc_afs_dyc rmse_yaw_rate_deg_s" in res.output
+    assert "dlc dlc_afs_dyc " in res.output and "(regression)" in res.output
     # A tolerance no change can meet gates; one no change can exceed passes.
     tight, loose = tmp_path / "tight.yaml", tmp_path / "loose.yaml"
     tight.write_text("rmse_yaw_rate_deg_s: {abs: 0, rel: 0, worse: change}\n")

@@ -119,7 +119,11 @@ def test_fmvss126_is_the_thesis_setup():
     assert v.powertrain.max_power_w == 150000
     k = c.controller
     assert k.enabled and k.mode == "actuate"
-    assert k.gains.afs_yaw.gamma2 == 1.285 and k.gains.dyc_side_slip.gamma2 == 1.01  # Appendix A
+    assert k.gains.afs_yaw.gamma2 == 1.285 and k.gains.dyc_side_slip.gamma2 == 1.01  # Appendix A's exponents
+    assert (k.gains.afs_yaw.alpha, k.gains.dyc_side_slip.k1) == (4.95, 4.36)         # tuned for the production AFS
+    assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (4.19, 0.02, "zero")
+    assert (k.afs.deadband_deg_s, k.afs.engagement_ramp_deg_s) == (5.0, 1.0)
+    assert c.simulation.controller_period_s == 0.001
     assert k.model.cornering_stiffness_front_n_per_rad == 40000
     assert (k.afs.weight_yaw, k.afs.weight_side_slip) == (0.9, 0.1)
     assert k.sign_function == "exp" and k.sign_function_b == 100
@@ -134,17 +138,27 @@ def test_fmvss126_is_the_thesis_setup():
         "fmvss126.yaml",
         "vehicles/thesis_table31.yaml",
         "controllers/ivdc.yaml",
-        "controllers/gains/appendix_a.yaml",
+        "controllers/gains/production.yaml",
         "controllers/authority/production.yaml",
     }
+
+
+def test_thesis_ideal_is_the_thesis_controller_setting():
+    k = load_config(CONFIGS / "thesis_ideal.yaml").config.controller
+    assert (k.afs.max_angle_deg, k.afs.max_rate_deg_s) == (30.0, 1000.0)
+    assert (k.gains.afs_yaw.alpha, k.gains.afs_yaw.k2, k.gains.dyc_side_slip.k1) == (2.1, 1.5, 1.6)   # Appendix A
+    assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (5.0, 0.0,
+                                                                                               "steady_state")
 
 
 def test_fmvss126_writes_out_the_schema_defaults():
     loaded = load_config(CONFIGS / "fmvss126.yaml")
     c = loaded.config
-    # the shipped config lets a spinning run go on (null) where the schema's default stops at 120
-    assert c.simulation.max_side_slip_abort_deg is None
-    assert c.simulation.model_copy(update={"max_side_slip_abort_deg": 120.0}) == SimulationConfig()
+    # the shipped config lets a spinning run go on (null) where the schema's default stops at 120,
+    # and fixes the ECU's period at 1 ms (the schema's null: every step, whatever dt_s)
+    assert c.simulation.max_side_slip_abort_deg is None and c.simulation.controller_period_s == 0.001
+    assert c.simulation.model_copy(update={"max_side_slip_abort_deg": 120.0,
+                                           "controller_period_s": None}) == SimulationConfig()
     assert c.procedures.sis == SisConfig()
     assert c.procedures.swd == SwdConfig()
     assert c.procedures.dlc == DlcConfig()
@@ -215,6 +229,8 @@ def test_studies_change_only_their_keys():
     no_ctrl = load_config(CONFIGS / "studies/no_controller.yaml").config
     assert _differences(base, no_ctrl) == {"name", "controller.enabled", "procedures.dlc.enabled"}
     assert no_ctrl.controller.enabled is False
+    # Table 4.1 against Appendix A: both on the thesis's setting
+    base = load_config(CONFIGS / "thesis_ideal.yaml").config
     table = load_config(CONFIGS / "studies/table_4_1_gains.yaml")
     assert _differences(base, table.config) == {
         "name",
@@ -598,9 +614,9 @@ def test_yaml_syntax_error_gives_line_and_column(configs):
 
 
 def test_syntax_error_in_an_extended_file_names_that_file(configs):
-    write(configs / "controllers" / "gains" / "appendix_a.yaml", "afs_yaw: {alpha: 2.1\n")
+    write(configs / "controllers" / "gains" / "production.yaml", "afs_yaw: {alpha: 2.1\n")
     file, key, message = the_problem(configs / "fmvss126.yaml")
-    assert Path(file).name == "appendix_a.yaml" and "line" in message and "column" in message
+    assert Path(file).name == "production.yaml" and "line" in message and "column" in message
 
 
 def test_a_binary_file_is_not_yaml(tmp_path):
