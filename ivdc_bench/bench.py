@@ -320,6 +320,8 @@ def run_conditions(cfg) -> dict:
         "gain_set": _gain_set(c),
         "afs_max_angle_deg": c.afs.max_angle_deg, "afs_max_rate_deg_s": c.afs.max_rate_deg_s,
         "variant": {"wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
-                    "deadband_deg_s": c.afs.deadband_deg_s, "anti_windup": c.afs.anti_windup,
-                    "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s, "afs_residual": c.dyc.afs_residual},
+                    "deadband_deg_s": c.afs.deadband_deg_s, "engagement_ramp_deg_s": c.afs.engagement_ramp_deg_s,
+                    "anti_windup": c.afs.anti_windup, "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s,
+                    "target_side_slip": c.target_side_slip,
+                    "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s, "afs_residual": c.dyc.afs_residual},
     }
