@@ -87,13 +87,14 @@ def path_fields(driver: PathDriverParams, dt_s: float, wheelbase_m, steering_rat
 
     preview_time_s [s], min_preview_m [m], driver_gain [-], driver_understeer_rad_per_mps2
     [rad/(m/s^2)], driver_wheelbase_m [m], driver_steering_ratio [-], driver_lag_factor
-    (``dt / max(dt, lag)``) [-], driver_max_step_rad (the rate limit times dt) [rad],
+    (``1 - exp(-dt / lag)``, the lag's exact step for a target held over the step; 1 without a
+    lag) [-], driver_max_step_rad (the rate limit times dt) [rad],
     driver_max_angle_rad [rad].
     """
     return {"preview_time_s": driver.preview_time_s, "min_preview_m": driver.min_preview_m,
             "driver_gain": driver.gain, "driver_understeer_rad_per_mps2": driver.understeer_rad_per_mps2,
             "driver_wheelbase_m": wheelbase_m, "driver_steering_ratio": steering_ratio,
-            "driver_lag_factor": dt_s / max(dt_s, driver.lag_s),
+            "driver_lag_factor": 1.0 - math.exp(-dt_s / driver.lag_s) if driver.lag_s > 0 else 1.0,
             "driver_max_step_rad": driver.max_rate_rad_s * dt_s, "driver_max_angle_rad": driver.max_angle_rad}
 
 
@@ -162,7 +163,7 @@ def preview_handwheel(path, ds_m, s_m, x_m, y_m, psi_rad, vx_mps, d):
 @kernel
 def human_handwheel(hw_rad, target_rad, lag_factor, max_step_rad, max_angle_rad):
     """The next handwheel angle [rad]: a first-order lag toward ``target_rad`` (``lag_factor`` =
-    dt / lag), at most ``max_step_rad`` a step, within +/- ``max_angle_rad``."""
+    1 - exp(-dt / lag), its exact step), at most ``max_step_rad`` a step, within +/- ``max_angle_rad``."""
     step = lag_factor * (target_rad - hw_rad)
     step = min(max(step, -max_step_rad), max_step_rad)
     return min(max(hw_rad + step, -max_angle_rad), max_angle_rad)
