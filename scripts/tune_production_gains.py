@@ -154,7 +154,8 @@ def main(argv=None):
         objective, passed, worst, change, effort, _, a_deg = score(
             args.config, [_override(*kv) for kv in cand.items()])
         results.append((objective, k, cand))
-        print(f"{k:3d} J={objective:.4f} A={a_deg or float('nan'):.2f} pass={passed} worst={worst:.3f} dt={change:.2f}% effort={effort:.2f} "
+        print(f"{k:3d} J={objective:.4f} A={a_deg or float('nan'):.2f} pass={passed} worst={worst:.3f} "
+              f"dt={change:.2f}% effort={effort:.2f} "
               + " ".join(f"{key.split('.')[-1]}={v if isinstance(v, str) else round(v, 4)}" for key, v in cand.items()),
               flush=True)
     results.sort(key=lambda r: r[0])

@@ -11,7 +11,7 @@ from ivdc_bench.procedures.context import context_from_config, make_batch, simul
 from ivdc_bench.procedures.swd import run_swd
 from ivdc_bench.sim.loop import integrate
 from ivdc_bench.units import DEG, KPH
-from ivdc_bench.vehicle import N_STATES, W_FL, extrapolate_lagged, D_AX, D_AY, D_FY_FRONT, N_DERIVED
+from ivdc_bench.vehicle import D_AX, D_AY, D_FY_FRONT, N_DERIVED, N_STATES, W_FL, extrapolate_lagged
 
 
 def _uncontrolled_swd(cfg, dt, amplitude_deg):

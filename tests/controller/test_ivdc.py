@@ -7,7 +7,6 @@ from ivdc_bench.controller import ivdc
 from ivdc_bench.controller import references as ref
 from ivdc_bench.units import DEG
 
-
 #: The constructed states are one ECU period from rest: the desired yaw rate unfiltered (the
 #: default controller filters it, and a filter starting from zero would hide the target).
 UNFILTERED = {"yaw_rate_target_filter_s": 0.0}
