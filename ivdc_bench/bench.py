@@ -114,7 +114,12 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
         if render_report:
             from .report.render import write_report  # matplotlib and jinja2 only when a report is wanted
 
+            t0 = time.perf_counter()
+            if hasattr(progress, "report"):
+                progress.report(True)
             write_report(stage, shown_as=target)
+            if hasattr(progress, "report"):
+                progress.report(False, time.perf_counter() - t0)
     return summary
 
 
@@ -139,10 +144,15 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
 
     def step(name, fn):
         t0 = time.perf_counter()
-        out = fn((lambda f: progress(name, f)) if progress else None)
+        if progress is not None and hasattr(progress, "runs"):
+            executor.runs_observer = lambda n: progress.runs(name, n)
+        try:
+            out = fn((lambda f: progress(name, f)) if progress else None)
+        finally:
+            executor.runs_observer = None
         manifest.procedure_done(name, t0)
         if progress is not None and hasattr(progress, "done"):
-            progress.done(name, time.perf_counter() - t0, procedure_line(name, out))
+            progress.done(name, time.perf_counter() - t0, procedure_line(name, out), procedure_run_lines(out))
         return out
 
     a_deg = None
@@ -229,6 +239,36 @@ def procedure_line(name: str, out) -> str:
         return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
             "highest_passed_kph"] is not None else "none passed") for r in out[2])
     return ""
+
+
+def _num(v, spec: str, unit: str = "") -> str:
+    return "\u2014" if v is None else f"{v:{spec}}{unit}"
+
+
+def procedure_run_lines(out) -> list:
+    """One console line per run of a finished procedure (``-v``): its id, amplitude or case and
+    outcome, and the figures it is judged by (SIS: A; SwD: verdict, ratios, displacement)."""
+    rows = out[1] if isinstance(out, tuple) and len(out) > 1 and isinstance(out[1], list) else []
+    lines = []
+    for r in rows:
+        if not isinstance(r, dict) or not r.get("run_id"):
+            continue
+        outcome = r.get("outcome") or ""
+        if "a_regression_deg" in r:
+            text = (f"A = {_num(r.get('a_regression_deg'), '.2f', ' deg')}, "
+                    f"max |a_y| {_num(r.get('max_abs_ay_g'), '.3f', ' g')}")
+        elif "ratio_1_pct" in r or "pass_ratio_1" in r:
+            verdict = {True: "pass", False: "fail"}.get(r.get("passed"), "not judged")
+            text = (f"{r.get('vehicle')}, {_num(r.get('amplitude_deg'), '.2f', ' deg')}: {verdict}, ratios "
+                    f"{_num(r.get('ratio_1_pct'), '.1f', ' %')} / {_num(r.get('ratio_175_pct'), '.1f', ' %')}, "
+                    f"Y {_num(r.get('displacement_m'), '.3f', ' m')}")
+        elif "rmse_yaw_rate_deg_s" in r:
+            text = (f"{r.get('case', '')}: RMSE yaw rate {_num(r.get('rmse_yaw_rate_deg_s'), '.2f', ' deg/s')}, "
+                    f"max |side slip| {_num(r.get('max_abs_side_slip_deg'), '.2f', ' deg')}")
+        else:
+            text = ""
+        lines.append(f"{r['run_id']}: " + ", ".join(x for x in (text, outcome) if x))
+    return lines
 
 
 def verdict(summary: dict, swd_cfg, cfg=None) -> dict:

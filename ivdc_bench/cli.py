@@ -138,12 +138,22 @@ def _run_cleanup(cleanup):
 
 
 def _first_compile() -> bool:
-    """True when the compiled loop has no cache on this machine yet (its first run compiles)."""
+    """True when the compiled loop has no cache for this source yet (its first run compiles).
+
+    numba keeps one cache folder per source file (``loop.advance._cache._cache_path``); another
+    checkout's cache does not count. Without that attribute (another numba), any cached loop does.
+    """
     from . import _jit
 
     if _jit.NO_JIT:
         return False
-    return not any(_jit.cache_dir().rglob("loop.advance*.nbi"))
+    try:
+        from .sim import loop
+
+        folder = Path(loop.advance._cache._cache_path)
+    except (AttributeError, ImportError):
+        return not any(_jit.cache_dir().rglob("loop.advance*.nbi"))
+    return not any(folder.glob("loop.advance*.nbi"))
 
 
 def _close(progress):
@@ -156,50 +166,103 @@ def _debug_option(fn):
 
 
 class _Progress:
-    """Progress on stderr: a TTY gets an updating line per procedure; off a terminal (a CI log)
-    one line when a procedure starts and one when it ends, with its key figure and its time.
-    The first use of the compiled loop on a machine says that it compiles, and how long it took."""
+    """Progress on stderr.
 
-    def __init__(self, quiet):
-        self.quiet = quiet
+    On a terminal a progress bar per procedure (tqdm: runs done of the procedure's runs, rate,
+    ETA); off a terminal (a CI log) one line when a procedure starts, with its number of runs,
+    and one when it ends, with its key figure and its time; a line when the compiled loop is
+    compiled (first use of this source on a machine) and when that is done, and a line when the
+    report is rendered. ``quiet``: nothing; ``verbose``: a line per run after each procedure.
+    Runs of a batch advance together, so "runs done" counts run-equivalents of work.
+    """
+
+    def __init__(self, quiet, verbose=False, stream=None):
+        self.quiet, self.verbose = quiet, verbose and not quiet
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = self.stream.isatty()
         self.current = None
+        self.total = 0          # runs of the current procedure announced so far
+        self.bar = None
         self.t0 = time.perf_counter()
-        self.tty = sys.stderr.isatty()
         self.compiling = not quiet and _first_compile()
         self.announced = False
+        self.started = None     # the procedure whose start line is printed (off a terminal)
+
+    def _echo(self, text):
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            click.echo(text, file=self.stream)
+
+    def _start(self, name):
+        self._finish_bar()
+        self.current, self.total = name, 0
+
+    def runs(self, name, n):
+        """``n`` more runs of procedure ``name`` are about to be simulated."""
+        if self.quiet:
+            return
+        if name != self.current:
+            self._start(name)
+        self.total += int(n)
+        if self.bar is not None:
+            self.bar.total = self.total
+            self.bar.refresh()
 
     def __call__(self, name, fraction):
         if self.quiet:
             return
         if self.compiling and not self.announced:
             self.announced = True
-            click.echo("  compiling the simulation loop (first use on this machine, about 15 s; cached after)",
-                       err=True)
+            self._echo("  compiling the simulation loop (first use of this source on this machine, about 15 s; "
+                       "cached after)")
         if name != self.current:
-            if self.current is not None and self.tty:
-                click.echo("", err=True)
-            self.current = name
-            if not self.tty:
-                click.echo(f"  {name}: running", err=True)
-        if self.tty:
-            click.echo(f"\r  {name}: {100 * fraction:5.1f} %  ({time.perf_counter() - self.t0:6.1f} s)", err=True,
-                       nl=False)
+            self._start(name)
+        if not self.tty:
+            if self.started != name:
+                self.started = name
+                self._echo(f"  {name}: running" + (f", {self.total} runs" if self.total else ""))
+            return
+        if self.bar is None:
+            from tqdm import tqdm
 
-    def done(self, name, seconds, line):
-        """A procedure finished in ``seconds`` with its key figure ``line``."""
+            self.bar = tqdm(total=self.total or 100, desc=f"  {name}", unit=" runs" if self.total else "%",
+                            file=self.stream, leave=False, dynamic_ncols=True,
+                            bar_format="{desc}: {n:.0f}/{total:.0f}{unit} |{bar}| {rate_fmt} ETA {remaining}")
+        target = fraction * (self.total or 100)
+        if target > self.bar.n:
+            self.bar.update(target - self.bar.n)
+
+    def done(self, name, seconds, line, run_lines=()):
+        """A procedure finished in ``seconds`` with its key figure ``line`` (and, verbose, a line per run)."""
         if self.quiet:
             return
-        if self.tty and self.current == name:
-            click.echo("", err=True)
-        self.current = None
+        self._finish_bar()
+        n = self.total if self.current == name else 0
+        self.current, self.total = None, 0
         if self.compiling:
             self.compiling = False
-            click.echo(f"  compiled the simulation loop ({time.perf_counter() - self.t0:.1f} s)", err=True)
-        click.echo(f"  {name}: done in {seconds:.1f} s" + (f": {line}" if line else ""), err=True)
+            self._echo(f"  compiled the simulation loop ({time.perf_counter() - self.t0:.1f} s)")
+        runs = f", {n} run{'' if n == 1 else 's'}" if n else ""
+        self._echo(f"  {name}: done in {seconds:.1f} s{runs}" + (f": {line}" if line else ""))
+        if self.verbose:
+            for text in run_lines:
+                self._echo(f"    {text}")
+
+    def report(self, started: bool, seconds=None):
+        """The report is being rendered (``started``), or was, in ``seconds``."""
+        if self.quiet:
+            return
+        self._finish_bar()
+        self._echo("  report: rendering" if started else f"  report: done in {seconds:.1f} s")
+
+    def _finish_bar(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
     def close(self):
-        if not self.quiet and self.tty and self.current is not None:
-            click.echo("", err=True)
+        self._finish_bar()
         self.current = None
 
 
@@ -237,6 +300,7 @@ def cli(ctx, debug):
 @click.option("--no-gate", is_flag=True, help="Exit 0 on a completed run even if FMVSS 126 fails.")
 @click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress display; only the verdict line.")
+@click.option("-v", "--verbose", is_flag=True, help="A line per run after each procedure.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes for independent runs (default: all cores; 1 = this process).")
 @click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default="local",
@@ -246,14 +310,15 @@ def cli(ctx, debug):
 @click.option("--allow-outside", is_flag=True,
               help="Let `extends:` read files outside the config's own folder and the shipped configs/.")
 @_debug_option
-def run(config, output, overrides, no_gate, no_report, quiet, jobs, executor_kind, scheduler, allow_outside, debug):
+def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, executor_kind, scheduler, allow_outside,
+        debug):
     """Run every procedure of CONFIG and write results, tables and the report.
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
     code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant.
     """
-    progress = _Progress(quiet)
+    progress = _Progress(quiet, verbose)
     executors = []
 
     def job():

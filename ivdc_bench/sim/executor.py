@@ -136,17 +136,27 @@ def _worker_init(parent_pid: int):
 MIN_PARALLEL_ITEMS = 16
 
 
+def announce_runs(executor, tasks) -> None:
+    """Tell ``executor.runs_observer`` (a callable, or None) how many runs ``tasks`` hold, before
+    they are simulated: the console's progress counts runs with it."""
+    observer = getattr(executor, "runs_observer", None)
+    if observer is not None:
+        observer(sum(t.n_runs for t in tasks))
+
+
 class SerialExecutor:
     """Everything in this process."""
 
     jobs = 1
     name = "serial"
+    runs_observer = None
 
     def map(self, fn, items):
         """``[fn(item) for item in items]`` (the executors' generic parallel map)."""
         return [fn(item) for item in items]
 
     def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
+        announce_runs(self, tasks)
         out = []
         for k, task in enumerate(tasks):
             sub = None if progress is None else (lambda f, k=k: progress((k + f) / len(tasks)))
@@ -161,6 +171,7 @@ class _ChunkingExecutor:
     """Shared logic: split every task into chunks, submit them all, merge in order."""
 
     jobs = 1
+    runs_observer = None
 
     def _plan(self, tasks):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
@@ -212,6 +223,7 @@ class LocalExecutor(_ChunkingExecutor):
         return list(self._ensure_pool().map(fn, items, chunksize=chunk))
 
     def simulate_many(self, tasks, progress=None):
+        announce_runs(self, tasks)
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
             return SerialExecutor().simulate_many(tasks, progress)
@@ -286,6 +298,7 @@ class DaskExecutor(_ChunkingExecutor):
     def simulate_many(self, tasks, progress=None):
         from dask.distributed import as_completed as dask_completed
 
+        announce_runs(self, tasks)
         plan = self._plan(tasks)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
         futures = self.client.map(self.task_fn, subtasks, retries=self.retries, pure=False)
