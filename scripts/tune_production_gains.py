@@ -22,6 +22,7 @@ printed as they are scored; the best goes into ``configs/controllers/gains/produ
 by hand, with the command and the seed that found it.
 
     python scripts/tune_production_gains.py [--samples 48] [--seed 7]
+    python scripts/tune_production_gains.py --score-only [--config configs/fmvss126.yaml]
 """
 
 from __future__ import annotations
@@ -141,8 +142,16 @@ def main(argv=None):
     parser.add_argument("--config", default=str(REPO / "configs" / "fmvss126.yaml"))
     parser.add_argument("--samples", type=int, default=48)
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--score-only", action="store_true",
+                        help="score the config as it is (its A, every run passed, worst peak over the eq. 4.6 "
+                             "bound, the largest change at half the step, the intervention) and stop")
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
+    if args.score_only:
+        objective, passed, worst, change, effort, _, a_deg = score(args.config, [])
+        print(f"{Path(args.config).name}: J={objective:.4f} A={a_deg:.2f} deg, every run passes: {passed}, "
+              f"worst peak / eq. 4.6 bound {worst:.3f}, largest change at dt/2 {change:.2f} %, effort {effort:.2f}")
+        return None
     appendix_a = [f"controller.gains={REPO / 'configs' / 'controllers' / 'gains' / 'appendix_a.yaml'}"]
     objective, passed, worst, change, effort, _, a_deg = score(args.config, appendix_a)
     print(f"Appendix A gains: J={objective:.4f} A={a_deg:.2f} pass={passed} worst={worst:.3f} dt={change:.2f}% "

@@ -1,5 +1,6 @@
-"""Fidelity over the default sweep: the two SwD series mirror each other, and the CG's lateral
-acceleration never exceeds what the road's friction allows."""
+"""Fidelity over the default sweep: the two SwD series mirror each other, the CG's lateral
+acceleration never exceeds what the road's friction allows, and the default (production)
+controller passes every run with its peaks near its own yaw-rate bound."""
 
 import numpy as np
 import pytest
@@ -18,6 +19,18 @@ def sweep(default_config):
     ctx = context_from_config(cfg)
     resp, rows, _ = run_swd(ctx, cfg.procedures.swd, A_DEG, cfg.simulation.spin_heading_deg)
     return ctx, cfg, resp, rows
+
+
+@pytest.mark.slow
+def test_production_controller_passes_every_run_within_a_quarter_over_its_bound(sweep):
+    """Every controlled run of both series passes S5.2, and no peak yaw rate exceeds the bound of
+    eq. 4.6 (0.85 mu g / v_x, taken at the entry speed, its smallest) by more than 25 %."""
+    ctx, cfg, _, rows = sweep
+    bound_deg_s = np.degrees(0.85 * cfg.road.mu * G / (cfg.procedures.swd.speed_kph / 3.6))
+    controlled = [r for r in rows if r["vehicle"] == "controlled"]
+    assert len(controlled) == 32 and all(r["passed"] for r in controlled)
+    worst = max(abs(r["peak_yaw_rate_deg_s"]) for r in controlled)
+    assert worst <= 1.25 * bound_deg_s, (worst, bound_deg_s)
 
 
 @pytest.mark.slow
