@@ -187,8 +187,7 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
                     else:
                         try:
                             cmd = check_commands(external.step(m), n, who)
-                        except (TypeError, ValueError, ArithmeticError, LookupError, AttributeError,
-                                RuntimeError) as exc:
+                        except Exception as exc:  # noqa: BLE001 - any failure of the user's controller
                             raise ControllerError(f"controller {who} failed at t = {k * dt:.3f} s: "
                                                   f"{type(exc).__name__}: {exc}") from exc
                         _write_commands(out, cmd)

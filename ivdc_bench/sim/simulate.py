@@ -130,7 +130,7 @@ def _advance_external(controller, spec, k0, k1, dt, n_steps, every, ctrl_every, 
                              kst[:, loop.K_CORR].copy())
             try:
                 cmd = check_commands(controller.step(m), n, who)
-            except (TypeError, ValueError, ArithmeticError, LookupError, AttributeError, RuntimeError) as exc:
+            except Exception as exc:  # noqa: BLE001 - any failure of the user's controller is this error
                 raise ControllerError(f"controller {who} failed at t = {ka * dt:.3f} s: "
                                       f"{type(exc).__name__}: {exc}") from exc
             out = kst[:, loop.K_OUT:loop.K_PREV]
