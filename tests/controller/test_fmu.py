@@ -5,7 +5,7 @@ step ends that run only.
 
 Stated tolerance: the FMU's variables carry the bench's signals in a car's units (deg, deg/s, g,
 km/h), so the conversions round at 1e-16; the SwD metrics of FMU and compiled runs agree within
-1e-6 of their size (measured: 1e-14 at most).
+1e-6 of their size (measured: 2e-8 at most, on a ratio near zero).
 """
 
 import zipfile

@@ -7,8 +7,8 @@ that run only.
 Stated tolerance: an FMU's outputs after a step are the state at its end with the inputs held,
 so the ECU reads the lateral acceleration one input step (1 ms) later than in the compiled
 loop, and the record shows it one step on; the SwD metrics agree within the peak yaw rate's 1 %,
-the ratios' 0.1 percentage points and the displacement's 0.01 m (measured with the IVDC: 0.5 %,
-0.003 percentage points, 0.0015 m).
+the ratios' 0.1 percentage points and the displacement's 0.01 m (measured with the IVDC: 0.1 %,
+0.001 percentage points, 0.004 m).
 """
 
 from pathlib import Path
@@ -69,12 +69,17 @@ class Plant8Dof(Fmi2Slave):
         self._w = loop.scratch()
         self._x = veh.initial_state(1, self.v0, p)[0]
         self._prev = np.zeros(veh.N_DERIVED)
+        self._prev2 = np.zeros(veh.N_DERIVED)
         self._dx_prev = np.zeros(veh.N_STATES)
+        self._w_prev = np.zeros(4)
         self._first = True
 
-    def _rhs(self, x, prev, dx, der):
+    def _rhs(self, x, dx, der):
+        """The right-hand side with the algebraic loops' inputs extrapolated from the last two steps."""
         w, u = self._w, np.array([self.t_fl, self.t_fr, self.t_rl, self.t_rr])
-        self._veh.rhs(x, self.delta_deg * math.pi / 180.0, u, self.t_drive, self.mu, prev, self._p, self._t, dx,
+        lagged = np.zeros(self._veh.N_DERIVED)
+        self._veh.extrapolate_lagged(self._prev, self._prev2, lagged)
+        self._veh.rhs(x, self.delta_deg * math.pi / 180.0, u, self.t_drive, self.mu, lagged, self._p, self._t, dx,
                       w.jac, der, w.wheels, w.tire_work)
 
     def _outputs(self, x, der):
@@ -87,20 +92,23 @@ class Plant8Dof(Fmi2Slave):
     def exit_initialization_mode(self):
         self._start(1e-3)
         der, dx = np.zeros(self._veh.N_DERIVED), np.zeros(self._veh.N_STATES)
-        self._rhs(self._x, self._prev, dx, der)
+        self._rhs(self._x, dx, der)
         self._outputs(self._x, der)
 
     def do_step(self, t, dt):
+        """One step of the bench's integrator (ivdc_bench.sim.loop.integrate), as the loop takes it."""
         if t >= self.fail_after_s:
             return False
         veh, w = self._veh, self._w
         dx, der, x_new = np.zeros(veh.N_STATES), np.zeros(veh.N_DERIVED), np.zeros(veh.N_STATES)
-        self._rhs(self._x, self._prev, dx, der)
-        self._loop.integrate(self._x, dx, self._dx_prev, self._first, w.jac, dt, x_new)
+        self._rhs(self._x, dx, der)
+        self._loop.integrate(self._x, dx, self._dx_prev, self._w_prev, self._first, w.jac, dt, x_new)
         self._first = False
-        self._x, self._prev, self._dx_prev = x_new, der, dx
+        self._prev2, self._prev = self._prev, der
+        self._w_prev = self._x[veh.W_FL:veh.W_RR + 1].copy()
+        self._dx_prev, self._x = dx, x_new
         out_der = np.zeros(veh.N_DERIVED)
-        self._rhs(self._x, self._prev, np.zeros(veh.N_STATES), out_der)   # outputs at the step's end
+        self._rhs(self._x, np.zeros(veh.N_STATES), out_der)   # outputs at the step's end, inputs held
         self._outputs(self._x, out_der)
         return True
 '''
