@@ -13,7 +13,9 @@ repeats, wall clock, one core unless said otherwise):
 5. how the cost grows with the simulated time and the batch size, the cost of the progress
    callback's chunked kernel calls, and the peak memory of the largest batch;
 6. the default config end to end (``run_bench`` of ``configs/fmvss126.yaml``, without and with
-   the HTML report) with where its time goes;
+   the HTML report) with where its time goes, and the same run as the CLI does it in a fresh
+   process, by phase (imports, config, simulation, evaluation, writing, figures, template);
+   ``--phases`` prints only that, ``--tree DIR`` measures another checkout's code (an A/B pair);
 7. the halving-dt check of a controlled 270 deg run (peak yaw rate, ratios at 1 ms vs 0.5 ms);
 8. the same SwD maneuver on the multi-body model of ``commonroad-vehicle-models`` (optional:
    ``pip install ".[benchmark]"``), integrated with scipy's ``solve_ivp``, as a wall-time ratio;
@@ -301,6 +303,91 @@ def end_to_end(quick):
         print(f"   {k:48s} {v:7.2f} s  {100 * v / total:5.1f} %")
 
 
+# A default run as the CLI runs it, in a fresh process, with each phase's wall time: the phase
+# functions are wrapped where the code calls them (module attributes), so the same snippet
+# measures an older checkout too (it wraps what exists there).
+PHASES_CODE = r"""
+import json, sys, tempfile, time
+T0 = time.perf_counter()
+acc = {}
+def wrap(mod, name, phase):
+    fn = getattr(mod, name, None)
+    if fn is None:
+        return
+    def timed(*a, **k):
+        t = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            dt = time.perf_counter() - t
+            acc[phase] = acc.get(phase, 0.0) + dt
+            if phase == "simulation" and "first simulate call" not in acc:
+                acc["first simulate call"] = dt
+    setattr(mod, name, timed)
+import ivdc_bench.cli
+from ivdc_bench import bench, results
+from ivdc_bench.config import load_config
+from ivdc_bench.sim import simulate as sim_module
+T1 = time.perf_counter()
+loaded = load_config(sys.argv[1])
+T2 = time.perf_counter()
+wrap(sim_module, "simulate", "simulation")
+for name in ("write_procedure_timeseries", "write_timeseries", "write_table", "write_json", "export_csv"):
+    wrap(results, name, "writing")
+render = sys.argv[2] == "1"
+if render:
+    import pkgutil, importlib, jinja2
+    import ivdc_bench.report as rep
+    for m in pkgutil.iter_modules(rep.__path__):
+        mod = importlib.import_module(f"ivdc_bench.report.{m.name}")
+        if hasattr(mod, "render_svg") and m.name != "plotting":
+            wrap(mod, "render_svg", "figures")
+    from ivdc_bench.report import render as render_mod
+    wrap(jinja2.environment.Template, "render", "template")
+    wrap(render_mod, "write_report", "report (all)")
+T3 = time.perf_counter()
+with tempfile.TemporaryDirectory() as d:
+    bench.run_bench(loaded, d + "/out", render_report=render)
+T4 = time.perf_counter()
+out = {"imports": T1 - T0, "config": T2 - T1, "report imports": T3 - T2, "run_bench": T4 - T3, **acc}
+print(json.dumps(out))
+"""
+
+
+def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
+    """Wall time of each phase of a default run in a fresh process, on the code of ``tree``."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    out = subprocess.run([sys.executable, "-c", PHASES_CODE, str(config), "1" if render else "0"], env=env,
+                         cwd=tree, capture_output=True, text=True)
+    if out.returncode != 0:
+        print(f"phase breakdown of {tree} failed: {out.stderr.strip().splitlines()[-1] if out.stderr else ''}")
+        return None
+    p = json.loads(out.stdout.strip().splitlines()[-1])
+    bench_other = p["run_bench"] - p.get("simulation", 0.0) - p.get("writing", 0.0) - p.get("report (all)", 0.0)
+    report = p.get("report (all)", 0.0)
+    return {"imports": p["imports"] + p["report imports"], "config": p["config"],
+            "simulation": p.get("simulation", 0.0), "  of it the first call (numba cache load)":
+            p.get("first simulate call", 0.0), "evaluation and the rest of run_bench": bench_other,
+            "writing results": p.get("writing", 0.0), "report figures": p.get("figures", 0.0),
+            "report template": p.get("template", 0.0),
+            "report: reading results, tables": max(report - p.get("figures", 0.0) - p.get("template", 0.0), 0.0),
+            "total (fresh process)": p["imports"] + p["report imports"] + p["config"] + p["run_bench"]}
+
+
+def phases(quick, trees):
+    config = QUICK_CONFIG if quick else DEFAULT_CONFIG
+    for render in (False, True):
+        _header(f"Phases of `run {config.relative_to(REPO)}`{'' if render else ' --no-report'} in a fresh process "
+                f"(wall s; warm numba cache)")
+        cols = [(str(t), phase_breakdown(config, t, render)) for t in trees]
+        cols = [(t, c) for t, c in cols if c is not None]
+        if not cols:
+            continue
+        print(f"{'phase':44s}" + "".join(f"{Path(t).name:>14s}" for t, _ in cols))
+        for key in cols[0][1]:
+            print(f"{key:44s}" + "".join(f"{c.get(key, float('nan')):14.3f}" for _, c in cols))
+
+
 def _time_groups(stats):
     """Own time of a cProfile run grouped into the bench's areas."""
     groups = {}
@@ -436,7 +523,15 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="small sizes (CI: well under a minute)")
     parser.add_argument("--under-test", action="store_true",
                         help="only the machine and section 9 (controllers and plants under test)")
+    parser.add_argument("--phases", action="store_true",
+                        help="only the phase breakdown of the default run (fresh processes)")
+    parser.add_argument("--tree", action="append", type=Path, default=None, metavar="DIR",
+                        help="measure the phases on this checkout's code too (repeatable; an A/B pair)")
     args = parser.parse_args(argv)
+    trees = [REPO] + [t.resolve() for t in (args.tree or [])]
+    if args.phases:
+        phases(args.quick, trees)
+        return
     t_start = time.perf_counter()
     print(f"ivdc-bench benchmarks{' (--quick)' if args.quick else ''}")
     machine()
@@ -452,6 +547,7 @@ def main(argv=None):
     commonroad(swd, args.quick, single)
     under_test(swd, args.quick)
     end_to_end(args.quick)
+    phases(args.quick, trees)
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.1f} s")
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
-import importlib
+import importlib.metadata
 import json
 import os
 import platform
@@ -24,7 +24,7 @@ from pathlib import Path
 from . import __version__, results
 
 #: Packages whose versions every manifest lists (always installed with ivdc-bench).
-CORE_PACKAGES = ("numpy", "scipy", "pandas")
+CORE_PACKAGES = ("numpy", "scipy", "pandas", "pyarrow")
 #: Further packages that touch the numbers (compiled kernels, figures, config validation): listed,
 #: None when not installed.
 NUMERIC_PACKAGES = ("numba", "llvmlite", "matplotlib", "pydantic")
@@ -39,15 +39,19 @@ def utc_now() -> str:
 
 def versions(optional: tuple[str, ...] = ()) -> dict:
     """Versions of ivdc-bench, python, the core packages and the ``optional`` ones (None when
-    not installed), and the platform string."""
+    not installed), and the platform string.
+
+    Read from the installed distributions' metadata, not by importing the packages: a manifest
+    must not cost a second of imports (matplotlib, pandas) that the command does not use.
+    """
     out = {"ivdc_bench": __version__, "python": platform.python_version()}
     for name in CORE_PACKAGES:
-        out[name] = importlib.import_module(name).__version__
+        out[name] = importlib.metadata.version(name)
     out["platform"] = platform.platform()
     for name in (*NUMERIC_PACKAGES, *optional):
         try:
-            out[name] = importlib.import_module(name).__version__
-        except ImportError:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
             out[name] = None
     return out
 

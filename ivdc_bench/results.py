@@ -102,10 +102,48 @@ def read_json(path: Path):
 
 
 def write_table(run_dir: Path, name: str, rows: list[dict]) -> Path:
-    """Write a table (list of row dicts) as ``tables/<name>.csv``."""
-    import pandas as pd
+    """Write a table (list of row dicts) as ``tables/<name>.csv`` (:func:`table_csv`)."""
+    return write_atomic(Path(run_dir) / "tables" / f"{name}.csv", table_csv(rows))
 
-    return write_atomic(Path(run_dir) / "tables" / f"{name}.csv", pd.DataFrame(rows).to_csv(index=False))
+
+def _is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
+def _is_float(v) -> bool:
+    return isinstance(v, (float, np.floating))
+
+
+def _column_cells(values: list) -> list[str]:
+    """The CSV cells of one column, as ``pandas.DataFrame(rows).to_csv(index=False)`` writes them:
+    pandas' dtype of the column decides (numbers with a gap or a float are float64: ``3.0``, the
+    gap empty; booleans without a gap are ``True``/``False``; anything else as ``str``, a gap empty)."""
+    present = [v for v in values if v is not None and not (_is_float(v) and math.isnan(v))]
+    gap = len(present) < len(values)
+    numeric = bool(present) and all(_is_int(v) or _is_float(v) for v in present)
+    if numeric and (gap or any(_is_float(v) for v in present)) or (not present and values):
+        return ["" if v is None or math.isnan(float(v)) else repr(float(v)) for v in values]
+    return ["" if v is None or (_is_float(v) and math.isnan(v)) else str(v) for v in values]
+
+
+def table_csv(rows: list[dict]) -> str:
+    """A table (list of row dicts; columns in the order they first appear) as CSV text, the same
+    text as ``pandas.DataFrame(rows).to_csv(index=False)`` (tests compare them), without
+    importing pandas."""
+    import csv
+
+    columns: dict = {}
+    for r in rows:
+        for k in r:
+            columns.setdefault(k, None)
+    cells = [_column_cells([r.get(k) for r in rows]) for k in columns]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    if not columns:
+        return "\n" if not rows else "\n" * (len(rows) + 1)
+    writer.writerow([str(k) for k in columns])
+    writer.writerows(zip(*cells))
+    return buf.getvalue()
 
 
 # --------------------------------------------------------------------------------------------
@@ -165,15 +203,16 @@ def write_procedure_timeseries(run_dir: Path, procedure: str, runs: Mapping[str,
     if RUN_COLUMN in columns:
         raise ValueError(f"{procedure}: a signal may not be called {RUN_COLUMN!r}")
     counts = np.array([n for n, _ in arrays], dtype=np.int64)
-    run_index = pa.array(np.repeat(np.arange(len(arrays), dtype=np.int32), counts))
-    cols = [pa.DictionaryArray.from_arrays(run_index, pa.array([r["id"] for r in meta_runs], pa.string()))]
+    run_index = _arrow(pa.int32(), np.repeat(np.arange(len(arrays), dtype=np.int32), counts))
+    ids = [r["id"] for r in meta_runs]
+    cols = [pa.DictionaryArray.from_arrays(run_index, _arrow_strings(ids))]
     for name in columns:
         parts = [d[name] if name in d else np.full(n, np.nan) for n, d in arrays]
         values = np.concatenate(parts) if parts else np.zeros(0)
         missing = None
         if any(name not in d for _, d in arrays):
             missing = np.concatenate([np.full(n, name not in d) for n, d in arrays])
-        cols.append(pa.array(values, pa.float64(), mask=missing))
+        cols.append(_arrow(pa.float64(), values, missing))
     unit_map = {n: (units or {}).get(n) or _unit_of(n) for n in columns}
     meta = {"format": TIMESERIES_FORMAT, "procedure": procedure, "units": unit_map, "runs": meta_runs}
     table = pa.table(cols, names=[RUN_COLUMN] + columns)
@@ -181,6 +220,28 @@ def write_procedure_timeseries(run_dir: Path, procedure: str, runs: Mapping[str,
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink, compression="snappy", use_dictionary=[RUN_COLUMN], write_statistics=False)
     return write_atomic(timeseries_path(run_dir, procedure), sink.getvalue().to_pybytes())
+
+
+def _arrow(kind, values: np.ndarray, missing: np.ndarray | None = None):
+    """An Arrow array over ``values`` (null where ``missing``), built from its buffers: unlike
+    ``pyarrow.array`` it does not import pandas to inspect a numpy array."""
+    import pyarrow as pa
+
+    values = np.ascontiguousarray(values)
+    validity = None
+    if missing is not None and missing.any():
+        validity = pa.py_buffer(np.packbits(~missing, bitorder="little"))
+    return pa.Array.from_buffers(kind, len(values), [validity, pa.py_buffer(values)])
+
+
+def _arrow_strings(texts: list[str]):
+    """An Arrow string array of ``texts`` from its buffers (offsets and UTF-8 bytes)."""
+    import pyarrow as pa
+
+    data = [t.encode() for t in texts]
+    offsets = np.zeros(len(data) + 1, dtype=np.int32)
+    offsets[1:] = np.cumsum([len(b) for b in data], dtype=np.int64)
+    return pa.Array.from_buffers(pa.string(), len(data), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(data))])
 
 
 class _TimeseriesFile:

@@ -8,10 +8,11 @@ unit they came in. Multi-channel arrays are processed along the last axis (time 
 import functools
 
 import numpy as np
-from scipy import signal
-from scipy.integrate import cumulative_trapezoid
 
 from ivdc_bench.errors import DataError
+
+# scipy is imported where it is used (the filters, the integrals): a command that judges nothing
+# never pays for it.
 
 #: Relative spread of the sample intervals below which a time base counts as uniform [-].
 UNIFORM_DT_RTOL = 1e-6
@@ -48,6 +49,8 @@ def sample_rate(t):
 @functools.lru_cache(maxsize=64)
 def _butter_sos(order, cutoff_hz, fs_hz):
     """Second-order sections of a Butterworth low-pass (designed once per order/cutoff/rate)."""
+    from scipy import signal
+
     sos = signal.butter(order, cutoff_hz, btype="low", fs=fs_hz, output="sos")
     return sos
 
@@ -103,6 +106,8 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
             f"record too short for the phaseless filter: {n} samples, the forward-backward pass "
             f"pads {padlen} samples and needs more than that"
         )
+    from scipy import signal
+
     return signal.sosfiltfilt(sos, x, axis=-1)
 
 
@@ -269,6 +274,8 @@ def double_integrate(t, a, t0):
     numpy.ndarray, shape (n,)
         Displacement [m].
     """
+    from scipy.integrate import cumulative_trapezoid
+
     t = _as_time(t)
     a = np.asarray(a, dtype=float)
     if a.shape != t.shape:

@@ -14,5 +14,6 @@ def test_benchmark_quick_runs_and_prints_its_sections():
     res = subprocess.run([sys.executable, "-m", "benchmarks.bench", "--quick"], cwd=REPO,
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
-    for section in ("Machine", "real-time factor", "throughput", "Halving the time step", "under test", "End to end"):
+    for section in ("Machine", "real-time factor", "throughput", "Halving the time step", "under test", "End to end",
+                    "in a fresh process (wall s"):
         assert section in res.stdout, section

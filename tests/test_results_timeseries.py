@@ -132,3 +132,26 @@ def test_evaluating_the_exported_csv_gives_the_run_s_verdicts(quick_with_csv, tm
 def test_export_refuses_an_incomplete_folder(tmp_path):
     res = CliRunner().invoke(cli, ["export", str(tmp_path)])
     assert res.exit_code == 2 and "not a results directory" in res.output
+
+
+TABLE_CASES = [
+    [], [{}], [{}, {}], [{"a": 1}, {"a": None}], [{"a": True}, {"a": None}], [{"a": True}, {"a": False}],
+    [{"a": 1}, {"b": "x"}], [{"a": 1, "b": 2.5}, {"a": 2, "b": float("nan")}], [{"a": "x,y"}, {"a": 'q"'}],
+    [{"a": ""}], [{"a": "", "b": ""}], [{"a": 1}, {"a": "s"}], [{"a": True}, {"a": 1}], [{"a": [1, 2]}],
+    [{"a": float("inf")}, {"a": -0.0}], [{"a": np.float64(0.1)}, {"a": np.int64(3)}], [{"a": None}, {"a": None}],
+    [{"a": 1e-300, "b": 123456789012345678}], [{"a": "line\nbreak"}], [{"a": np.bool_(True)}],
+]
+
+
+@pytest.mark.parametrize("rows", TABLE_CASES)
+def test_tables_are_written_as_pandas_writes_them(rows):
+    """Tables are written without pandas, to the same text as ``DataFrame(rows).to_csv``."""
+    assert results.table_csv(rows) == pd.DataFrame(rows).to_csv(index=False)
+
+
+@pytest.mark.slow
+def test_every_table_of_a_run_is_the_pandas_text(quick_with_csv):
+    summary = json.loads((quick_with_csv / "summary.json").read_text())
+    for name, rows in summary["tables"].items():
+        assert results.table_csv(rows) == pd.DataFrame(rows).to_csv(index=False), name
+        assert (quick_with_csv / "tables" / f"{name}.csv").read_text() == results.table_csv(rows), name

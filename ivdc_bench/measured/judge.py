@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import cumulative_trapezoid
 
 from ..regulation import rules
 from ..regulation.processing import processed_signals, roll_correct_ay
@@ -138,6 +137,8 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dis
                      "acceleration (S7.11.9)")
     entry = _entry_speed(run, ev.bos_s, notes)
     t = _column(ts, "time")
+    from scipy.integrate import cumulative_trapezoid
+
     heading = cumulative_trapezoid(_column(ts, "yaw_rate"), t, initial=0.0)
     after = t >= ev.bos_s
     spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > rules.SPINOUT_HEADING_CHANGE_RAD)

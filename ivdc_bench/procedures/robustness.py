@@ -14,7 +14,6 @@ about the roll axis (m h_s^2); the yaw inertia about the CG is unchanged.
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import beta as beta_dist
 
 from ..config.schema_procedures import SisConfig, SwdConfig
 from ..vehicle import params_from_config as vehicle_params
@@ -53,6 +52,8 @@ def sample_vehicle(vehicle_cfg, s: dict):
 def clopper_pearson(k: int, n: int, level: float):
     """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n."""
     a = 1.0 - level
+    from scipy.stats import beta as beta_dist  # here, not at import: only a study's interval needs it
+
     lo = 0.0 if k == 0 else float(beta_dist.ppf(a / 2, k, n - k + 1))
     hi = 1.0 if k == n else float(beta_dist.ppf(1 - a / 2, k + 1, n - k))
     return lo, hi

@@ -40,8 +40,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
-from scipy.signal import find_peaks
 
 from ivdc_bench.errors import DataError
 from ivdc_bench.signal_processing import double_integrate, interp_at
@@ -225,6 +223,8 @@ def _yaw_rate_checks(t, r_z, direction, ev, notes):
             f"record too short: it ends at {t[-1]:.3f} s, before COS + {YAW_RATIO_175_DELAY_S:g} s = "
             f"{t175:.3f} s (S5.2.2)"
         )
+    from scipy.signal import find_peaks  # scipy where it is used: importing the package judges nothing
+
     i_rev = ev.i_reversal
     peaks, _ = find_peaks(-direction * r_z[i_rev:], height=0.0, prominence=YAW_PEAK_MIN_PROMINENCE_RAD_S)
     if peaks.size:
@@ -244,6 +244,8 @@ def _yaw_rate_checks(t, r_z, direction, ev, notes):
 
 def _note_spinout(t, r_z, ev, notes):
     """Note a heading change after BOS beyond 90 deg (NHTSA's research definition, not a criterion)."""
+    from scipy.integrate import cumulative_trapezoid
+
     heading = cumulative_trapezoid(r_z, t, initial=0.0)
     heading -= interp_at(t, heading, ev.bos_s)
     if np.max(np.abs(heading[ev.i_bos:])) > SPINOUT_HEADING_CHANGE_RAD:
