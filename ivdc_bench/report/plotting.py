@@ -46,7 +46,16 @@ _RC = {
     "lines.linewidth": 1.3,
     "axes.spines.top": False,
     "axes.spines.right": False,
+    # A title at a fixed height above its axes (a number here, not None): matplotlib then does not
+    # measure every tick label of the figure to move the title clear of them on each draw.
+    "axes.titley": 1.0,
 }
+
+#: Axis labels at fixed offsets from their axes [pt] (no measuring of the tick labels at each draw):
+#: the x label below the tick labels (tick 3.5 + pad 3.5 + a 9 pt label line), the y label near
+#: the left edge of the margin or gap before the axes, leaving that width to the tick labels.
+XLABEL_OFFSET_PT = 19.0
+YLABEL_EDGE_PT = 3.0
 
 #: Colours beyond a figure's own palette (Okabe-Ito, colour-blind safe).
 _EXTRA_COLOURS = ("#E69F00", "#56B4E9", "#F0E442", "#000000", "#999999")
@@ -105,7 +114,25 @@ def new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1
     axes = fig.subplots(nrows, ncols, squeeze=False,
                         gridspec_kw=margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap),
                         **kw)
+    for i, ax in enumerate(axes.ravel()):
+        fixed_label_positions(ax, (left if i % ncols == 0 else wgap) * 72.0)
     return fig, axes
+
+
+def fixed_label_positions(ax, room_left_pt: float) -> None:
+    """Place the axis labels of ``ax`` at fixed offsets (:data:`XLABEL_OFFSET_PT`, the y label
+    :data:`YLABEL_EDGE_PT` inside the ``room_left_pt`` before the axes), so that drawing does not
+    measure the tick labels of every axes to place them (matplotlib's automatic label position,
+    most of a figure's drawing time)."""
+    from matplotlib.transforms import ScaledTranslation
+
+    fig = ax.get_figure()
+    down = ScaledTranslation(0.0, -XLABEL_OFFSET_PT / 72.0, fig.dpi_scale_trans)
+    ax.xaxis.set_label_coords(0.5, 0.0, transform=ax.transAxes + down)
+    ax.xaxis.label.set_verticalalignment("top")
+    left = ScaledTranslation(-(room_left_pt - YLABEL_EDGE_PT) / 72.0, 0.0, fig.dpi_scale_trans)
+    ax.yaxis.set_label_coords(0.0, 0.5, transform=ax.transAxes + left)
+    ax.yaxis.label.set_verticalalignment("top")
 
 
 _ID_RE = re.compile(r'\bid="([^"]+)"')
