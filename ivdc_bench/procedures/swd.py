@@ -16,7 +16,7 @@ from .. import maneuvers
 from ..errors import DataError
 from ..metrics import rmse
 from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
-from ..regulation.swd import evaluate_swd
+from ..regulation.swd import evaluate_swd, evaluate_swd_batch
 from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch
@@ -62,23 +62,51 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
     amps = plan_amplitudes(swd_cfg, a_deg)
     t_cos = float(maneuvers.swd_cos_time(swd_cfg.settle_s, swd_cfg.frequency_hz, swd_cfg.dwell_s))
     labels = response.labels
-    rows = [_judge_run(ctx, response, i, label, plan[i], a_deg) for i, label in enumerate(labels)]
+    evaluations = _evaluate_runs(ctx, response, plan, a_deg)
+    rows = [_judge_run(ctx, response, i, label, plan[i], a_deg, evaluations[i]) for i, label in enumerate(labels)]
     verdicts = {veh: table_verdict([r for r in rows if r.vehicle == veh]) for veh in swd_cfg.vehicles}
     rows = [r.table_row() for r in rows]
     return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}
 
 
-def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg):
-    """The :class:`ivdc_bench.tables.SwdRow` of simulated run ``i`` (S7.11, S5.2)."""
+def _evaluate_runs(ctx: BenchContext, response, plan, a_deg) -> list:
+    """S7.11 and S5.2 of every run (:func:`~ivdc_bench.regulation.swd.evaluate_swd_batch` over the
+    runs of equal length at once): per run its evaluation or the DataError judging it raised.
+
+    S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
+    """
+    out = [None] * response.n_runs
+    sig = response.signals
+    for n in np.unique(response.n_valid):
+        idx = np.flatnonzero(response.n_valid == n)
+        n = int(n)
+        evs = evaluate_swd_batch(
+            sig["time_s"][:n], sig["handwheel_rad"][idx, :n], sig["yaw_rate_rad_s"][idx, :n],
+            sig["ay_sensor_mps2"][idx, :n], roll_rad=sig["roll_rad"][idx, :n], a_rad=a_deg * DEG,
+            amplitudes_rad=[plan[i][3] * DEG for i in idx], directions=[1 if plan[i][1] == "ccw" else -1 for i in idx],
+            vehicle_mass_kg=ctx.gvwr_kg, regulation=ctx.regulation)
+        for i, ev in zip(idx, evs):
+            out[i] = ev
+    return out
+
+
+def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg, evaluation=None):
+    """The :class:`ivdc_bench.tables.SwdRow` of simulated run ``i`` (S7.11, S5.2); ``evaluation``
+    is its result of :func:`_evaluate_runs` (an evaluation or a DataError; None: judged here)."""
     veh, d, k, a = planned
     run = response.run(i)
     direction = 1 if d == "ccw" else -1
     ev = error = disp_true = None
     try:
-        # S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
-        ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_sensor_mps2"],
-                          a_rad=a_deg * DEG, amplitude_rad=a * DEG, vehicle_mass_kg=ctx.gvwr_kg,
-                          direction=direction, regulation=ctx.regulation, roll_rad=run["roll_rad"])
+        if evaluation is None:
+            # S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
+            ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_sensor_mps2"],
+                              a_rad=a_deg * DEG, amplitude_rad=a * DEG, vehicle_mass_kg=ctx.gvwr_kg,
+                              direction=direction, regulation=ctx.regulation, roll_rad=run["roll_rad"])
+        elif isinstance(evaluation, DataError):
+            raise evaluation
+        else:
+            ev = evaluation
         t_eval = ev.bos_s + LATERAL_DISPLACEMENT_TIME_S
         y_true = np.interp(t_eval, run["time_s"], run["y_m"]) - np.interp(ev.bos_s, run["time_s"], run["y_m"])
         disp_true = float(y_true * float(direction))

@@ -42,10 +42,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ivdc_bench.errors import DataError
-from ivdc_bench.signal_processing import double_integrate, interp_at
+from ivdc_bench.signal_processing import double_integrate, interp_at, is_uniform, sample_rate
 from ivdc_bench.units import DEG
 
 from .processing import (
+    check_sample_rate,
     filter_channels,
     first_peak_time,
     pre_steer,
@@ -53,6 +54,7 @@ from .processing import (
     roll_corrected,
     steer_events,
     swd_zeroing_range,
+    validate_channels,
     window_mean,
 )
 from .rules import (
@@ -173,6 +175,65 @@ def evaluate_swd(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitud
         notes,
     )
     hw_f, r_f, ay_f = filter_channels(fs, hw, r, roll_corrected(ay, roll, notes))
+    return _judge_filtered(t, fs, hw_f, r_f, ay_f, y_pos, notes, rules, a_rad, amplitude_rad, vehicle_mass_kg,
+                           direction)
+
+
+def evaluate_swd_batch(t_s, handwheel_rad, yaw_rate_rad_s, ay_mps2, *, a_rad, amplitudes_rad, directions,
+                       vehicle_mass_kg=None, roll_rad=None, regulation="fmvss126"):
+    """:func:`evaluate_swd` of every run of a batch on one time base, the S7.11 filters over all
+    runs at once (one forward-backward pass per channel over a (runs, samples) array instead of
+    one per run); the events and criteria then per run. The results are those of
+    :func:`evaluate_swd` run by run, bit for bit (the filter treats every row alike; tested).
+
+    ``handwheel_rad``, ``yaw_rate_rad_s``, ``ay_mps2`` and ``roll_rad`` are (n_runs, n) arrays on
+    the time base ``t_s`` (n,); ``amplitudes_rad`` and ``directions`` one value per run. A run
+    that cannot be judged in the batch (a non-finite sample, an irregular time base) goes
+    through :func:`evaluate_swd` alone. Returns one entry per run: its :class:`SwdEvaluation`,
+    or the :class:`~ivdc_bench.errors.DataError` that judging it raised.
+    """
+    rules = regulation_rules(regulation)
+    hw, r, ay = (np.asarray(x, dtype=float) for x in (handwheel_rad, yaw_rate_rad_s, ay_mps2))
+    roll = None if roll_rad is None else np.asarray(roll_rad, dtype=float)
+    n_runs = hw.shape[0]
+    out: list = [None] * n_runs
+    t = np.asarray(t_s, dtype=float)
+    stacked = [x for x in (hw, r, ay, roll) if x is not None]
+    finite = np.all([np.isfinite(x).all(axis=1) for x in stacked], axis=0)
+    batch = np.flatnonzero(finite)
+    filtered = None
+    try:
+        t, _ = validate_channels(t, [])
+        if batch.size and is_uniform(t):
+            fs = sample_rate(t)
+            check_sample_rate(fs)
+            notes0 = []
+            ay_b = roll_corrected(ay[batch], None if roll is None else roll[batch], notes0)
+            filtered = filter_channels(fs, hw[batch], r[batch], ay_b)
+    except DataError:
+        filtered = None          # every run alone below, each with its own error
+    if filtered is not None:
+        hw_f, r_f, ay_f = filtered
+        for j, i in enumerate(batch):
+            try:
+                out[i] = _judge_filtered(t, fs, hw_f[j], r_f[j], ay_f[j], None, list(notes0), rules,
+                                         _checked_a(a_rad, directions[i]), amplitudes_rad[i], vehicle_mass_kg,
+                                         directions[i])
+            except DataError as exc:
+                out[i] = exc
+    for i in np.flatnonzero(np.array([o is None for o in out], dtype=bool)):
+        try:
+            out[i] = evaluate_swd(t_s, hw[i], r[i], ay[i], a_rad=a_rad, amplitude_rad=amplitudes_rad[i],
+                                  vehicle_mass_kg=vehicle_mass_kg, direction=directions[i],
+                                  roll_rad=None if roll is None else roll[i], regulation=regulation)
+        except DataError as exc:
+            out[i] = exc
+    return out
+
+
+def _judge_filtered(t, fs, hw_f, r_f, ay_f, y_pos, notes, rules, a_rad, amplitude_rad, vehicle_mass_kg, direction):
+    """The steps of :func:`evaluate_swd` after the S7.11 filters: zeroing, BOS / COS, the yaw-rate
+    peak and ratios, the displacement and the criteria."""
     direction, (z0, z1, fallback) = _direction_and_zeroing(t, hw_f, fs, direction, notes)
     hw_z, r_z, ay_z = (x - window_mean(t, x, z0, z1) for x in (hw_f, r_f, ay_f))
     ev = steer_events(t, direction * hw_z, z1)

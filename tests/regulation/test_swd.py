@@ -212,3 +212,35 @@ def test_swd_position_channel_is_corrected_and_named():
     assert ev.lateral_displacement_m == pytest.approx(abs(s.displacement()), rel=0.01)
     assert any("less its lateral velocity at BOS (+0.050 m/s)" in n for n in ev.notes)
     assert evaluate_swd(t, hw, r, ay, **kw).displacement_source == "integrated"
+
+
+def test_batch_evaluation_is_the_run_by_run_evaluation_bit_for_bit():
+    """All runs of a batch filtered at once give exactly the per-run results, each run's own
+    errors included (a non-finite run, a record too short for its amplitude's series)."""
+    from ivdc_bench.regulation.swd import evaluate_swd_batch
+
+    t = np.arange(0.0, 6.0, 0.005)
+    runs = [ClosedFormSwd(a, d, decay_s=dec) for a, d, dec in
+            ((45.0, 1, 0.3), (112.5, -1, 0.6), (270.0, 1, 1.5), (30.0, -1, 0.4), (200.0, 1, 0.5))]
+    hw = np.stack([s.hw(t) for s in runs])
+    r = np.stack([s.r(t) for s in runs])
+    ay = np.stack([s.ay(t) for s in runs])
+    roll = 0.01 * np.sin(t)[None, :] * np.arange(1, 6)[:, None]
+    r[3, 700] = np.nan                                  # a diverged run: its own error
+    amps = [s.a for s in runs]
+    dirs = [s.d for s in runs]
+    batch = evaluate_swd_batch(t, hw, r, ay, a_rad=22.5 * DEG, amplitudes_rad=amps, directions=dirs,
+                               roll_rad=roll, vehicle_mass_kg=2000.0)
+    for i in range(len(runs)):
+        try:
+            alone = evaluate_swd(t, hw[i], r[i], ay[i], a_rad=22.5 * DEG, amplitude_rad=amps[i], direction=dirs[i],
+                                 roll_rad=roll[i], vehicle_mass_kg=2000.0)
+        except DataError as exc:
+            assert isinstance(batch[i], DataError) and str(batch[i]) == str(exc)
+            continue
+        assert batch[i] == alone                        # every field, notes included, exactly
+    assert isinstance(batch[3], DataError) and "non-finite" in str(batch[3])
+    # a time base too short for the filters: every run gets the error it gets alone
+    short = evaluate_swd_batch(t[:20], hw[:, :20], r[:, :20], ay[:, :20], a_rad=22.5 * DEG, amplitudes_rad=amps,
+                               directions=dirs)
+    assert all(isinstance(e, DataError) for e in short)
