@@ -4,8 +4,11 @@ Each sample is a vehicle drawn (seeded, uniformly) from the configured ranges of
 payload, plant tire cornering stiffness and peak friction, and CG height, while the controller
 keeps its nominal parameters (its bicycle model, gains and the nominal road mu it assumes).
 Every sample gets what the regulation gives a vehicle: its own SIS (A of the vehicle as
-tested) and the whole controlled SwD series; it passes when every run passes. All samples'
-SIS runs are simulated together, then all their SwD series, on the bench's executor.
+tested) and the whole controlled SwD series; it passes when every run passes. The samples are
+split into small jobs that the bench's executor runs where its simulations run (this process,
+the local cores, a Dask cluster): each job simulates its samples' SIS runs together, then their
+SwD series, judges them and returns one row per sample, so only rows travel back and the
+client's memory does not grow with the records of a block.
 
 Payload sits at the CG: it adds to the total and the sprung mass and to the roll inertia
 about the roll axis (m h_s^2); the yaw inertia about the CG is unchanged.
@@ -16,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.schema_procedures import SisConfig, SwdConfig
+from ..sim.executor import SerialExecutor
 from ..vehicle import params_from_config as vehicle_params
 from .context import BenchContext
 from .sis import judge_sis, plan_sis
@@ -24,6 +28,8 @@ from .swd import judge_swd, plan_swd
 #: Samples per block (per executor job; at least BLOCK_MIN_SAMPLES): results are kept per block.
 BLOCK_SAMPLES_PER_JOB = 8
 BLOCK_MIN_SAMPLES = 8
+#: Samples one worker job simulates and judges (it returns their rows, never their records).
+SAMPLES_PER_JOB = 2
 
 #: Sampled quantities: (config key, column name in the samples table).
 PARAMETERS = ("mu", "payload_kg", "cornering_stiffness_scale", "peak_friction_scale", "cg_height_offset_m")
@@ -72,13 +78,18 @@ def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=
                 "amplitude_deg": None, "fixed_amplitudes_deg": None})
     samples = draw_samples(cfg)
     block = max(BLOCK_MIN_SAMPLES, BLOCK_SAMPLES_PER_JOB * getattr(ctx.executor, "jobs", 1))
+    executor = ctx.executor
+    worker_ctx = ctx._replace(executor=SerialExecutor())   # inside a job everything runs where it is
     rows = []
     for b0 in range(0, len(samples), block):
         part = samples[b0:b0 + block]
         size = len(part)
         sub = None if progress is None else (
             lambda f, b0=b0, k=size: progress((b0 + f * k) / len(samples)))
-        rows.extend(_run_block(ctx, part, bench_cfg, sis_cfg, swd_cfg, sub))
+        jobs = [(worker_ctx, part[j:j + SAMPLES_PER_JOB], bench_cfg, sis_cfg, swd_cfg)
+                for j in range(0, size, SAMPLES_PER_JOB)]
+        for job_rows in executor.run_many(judge_samples, jobs, sub):
+            rows.extend(job_rows)
         if on_partial is not None:
             on_partial(rows)
     n_pass = sum(r["passed"] for r in rows)
@@ -95,8 +106,16 @@ def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=
     return rows, result
 
 
+def judge_samples(job) -> list[dict]:
+    """One worker job: simulate and judge its samples (``(ctx, samples, bench_cfg, sis_cfg,
+    swd_cfg)``) and return their rows; the time series stay on the worker and are dropped, so
+    a study's memory is that of a job, not of its sample count."""
+    ctx, samples, bench_cfg, sis_cfg, swd_cfg = job
+    return _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, None)
+
+
 def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
-    """Simulate and judge one block of samples: their SIS runs together, then their SwD series."""
+    """Simulate and judge a few samples: their SIS runs together, then their SwD series."""
     ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
                          gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
             for s in samples]

@@ -155,6 +155,17 @@ class SerialExecutor:
         """``[fn(item) for item in items]`` (the executors' generic parallel map)."""
         return [fn(item) for item in items]
 
+    def run_many(self, fn, jobs, progress: Optional[Callable[[float], None]] = None) -> list:
+        """``[fn(job) for job in jobs]`` where the simulations run (here: this process), in order;
+        ``progress(fraction of jobs done)``. For work that simulates and judges on the worker and
+        returns small results (rows), not records."""
+        out = []
+        for k, job in enumerate(jobs):
+            out.append(fn(job))
+            if progress is not None:
+                progress((k + 1) / len(jobs))
+        return out
+
     def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
         announce_runs(self, tasks)
         out = []
@@ -221,6 +232,26 @@ class LocalExecutor(_ChunkingExecutor):
             return [fn(item) for item in items]
         chunk = max(1, len(items) // (4 * self.jobs))
         return list(self._ensure_pool().map(fn, items, chunksize=chunk))
+
+    def run_many(self, fn, jobs, progress=None) -> list:
+        """:meth:`SerialExecutor.run_many` over the local pool (``fn`` module-level, jobs
+        picklable); an exception of a job is raised after the others finish."""
+        jobs = list(jobs)
+        if self.jobs == 1 or len(jobs) < 2:
+            return SerialExecutor().run_many(fn, jobs, progress)
+        pool = self._ensure_pool()
+        futures = {pool.submit(fn, job): k for k, job in enumerate(jobs)}
+        out, errors = [None] * len(jobs), []
+        for done, fut in enumerate(as_completed(futures), start=1):
+            try:
+                out[futures[fut]] = fut.result()
+            except Exception as exc:  # noqa: BLE001 - re-raised after the others finish
+                errors.append(exc)
+            if progress is not None:
+                progress(done / len(jobs))
+        if errors:
+            raise errors[0]
+        return out
 
     def simulate_many(self, tasks, progress=None):
         announce_runs(self, tasks)
@@ -294,6 +325,21 @@ class DaskExecutor(_ChunkingExecutor):
         """``[fn(item) for item in items]`` in this process: the bench maps file writes, whose
         files belong on this machine, not on a (possibly remote) worker's disk."""
         return [fn(item) for item in items]
+
+    def run_many(self, fn, jobs, progress=None) -> list:
+        """:meth:`SerialExecutor.run_many` on the cluster's workers (each job retried on a lost
+        worker); only each job's result travels back to the client."""
+        from dask.distributed import as_completed as dask_completed
+
+        jobs = list(jobs)
+        futures = self.client.map(fn, jobs, retries=self.retries, pure=False)
+        order = {f.key: k for k, f in enumerate(futures)}
+        out = [None] * len(jobs)
+        for done, fut in enumerate(dask_completed(futures), start=1):
+            out[order[fut.key]] = fut.result()
+            if progress is not None:
+                progress(done / len(jobs))
+        return out
 
     def simulate_many(self, tasks, progress=None):
         from dask.distributed import as_completed as dask_completed
