@@ -374,12 +374,65 @@ def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
             "total (fresh process)": p["imports"] + p["report imports"] + p["config"] + p["run_bench"]}
 
 
+def _tree_rss_kib(pid: int) -> int:
+    """Resident memory of process ``pid`` and all its descendants [KiB] (Linux /proc)."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/status") as f:
+                total += next((int(line.split()[1]) for line in f if line.startswith("VmRSS:")), 0)
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children") as f:
+                    todo.extend(int(c) for c in f.read().split())
+        except (OSError, ValueError):
+            continue
+    return total
+
+
+def robustness_scale(samples: int, trees, jobs: int = 2):
+    """A robustness study of ``samples`` samples as the CLI runs it (``-j jobs``, no report): wall
+    and CPU time (this process's children: the CLI and its workers), CPU per sample, and the peak
+    resident memory of the CLI and its workers together (sampled every 0.1 s)."""
+    import threading
+
+    _header(f"Robustness study, {samples} samples, -j {jobs}, no report (CPU of the CLI and its workers)")
+    for tree in trees:
+        config = Path(tree) / "configs" / "studies" / "robustness.yaml"   # each checkout's own config
+        with tempfile.TemporaryDirectory() as d:
+            cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(config), "-o", f"{d}/out", "-q", "--no-report",
+                   "-j", str(jobs), "--set", f"procedures.robustness.samples={samples}"]
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(cmd, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)),
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            peak = [0]
+
+            def watch():
+                while proc.poll() is None:
+                    peak[0] = max(peak[0], _tree_rss_kib(proc.pid))
+                    time.sleep(0.1)
+
+            watcher = threading.Thread(target=watch, daemon=True)
+            watcher.start()
+            out, err = proc.communicate()
+            wall = time.perf_counter() - t0
+            watcher.join()
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            line = out.strip().splitlines()[-1] if out.strip() else err.strip()[-200:]
+            print(f"{Path(tree).name:10s} wall {wall:8.1f} s   CPU {cpu:8.1f} s   "
+                  f"CPU per sample {cpu / samples:6.3f} s   peak memory (CLI + workers) {peak[0] / 1024:8.1f} MiB   "
+                  f"exit {proc.returncode}")
+            print(f"           {line}")
+
+
 def phases(quick, trees):
     config = QUICK_CONFIG if quick else DEFAULT_CONFIG
     for render in (False, True):
         _header(f"Phases of `run {config.relative_to(REPO)}`{'' if render else ' --no-report'} in a fresh process "
                 f"(wall s; warm numba cache)")
-        cols = [(str(t), phase_breakdown(config, t, render)) for t in trees]
+        cols = [(str(t), phase_breakdown(Path(t) / config.relative_to(REPO), t, render)) for t in trees]
         cols = [(t, c) for t, c in cols if c is not None]
         if not cols:
             continue
@@ -527,8 +580,13 @@ def main(argv=None):
                         help="only the phase breakdown of the default run (fresh processes)")
     parser.add_argument("--tree", action="append", type=Path, default=None, metavar="DIR",
                         help="measure the phases on this checkout's code too (repeatable; an A/B pair)")
+    parser.add_argument("--robustness", type=int, default=None, metavar="N",
+                        help="only a robustness study of N samples: CPU per sample, peak memory")
     args = parser.parse_args(argv)
     trees = [REPO] + [t.resolve() for t in (args.tree or [])]
+    if args.robustness:
+        robustness_scale(args.robustness, trees)
+        return
     if args.phases:
         phases(args.quick, trees)
         return
