@@ -11,6 +11,7 @@ values, :class:`Table` objects and inline SVG figures.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any, NamedTuple, Optional
 
@@ -45,6 +46,63 @@ def fmt(value: Any, digits: int = 4) -> str:
         return ", ".join(fmt(v, digits) for v in value)
     text = str(value)
     return text if text else DASH
+
+
+#: Decimals of a steering amplitude in the report [deg]: the series is 0.5A steps of an A rounded
+#: to 0.1 deg, so 0.01 deg shows every amplitude exactly (4.5 x 22.5 = 101.25).
+AMPLITUDE_DECIMALS = 2
+
+
+def fixed(value: Any, decimals: int) -> str:
+    """A number with ``decimals`` decimals (None/NaN as an em dash); a minus sign, not a hyphen."""
+    if value is None or isinstance(value, bool):
+        return fmt(value)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return fmt(value)
+    if not math.isfinite(x):
+        return DASH
+    text = f"{x:.{decimals}f}"
+    if float(text) == 0.0:
+        text = text.lstrip("-")                    # no "-0.00"
+    return text.replace("-", "\u2212")
+
+
+def amplitude_text(value: Any) -> str:
+    """A steering amplitude [deg] to 0.01 deg (``101.25``)."""
+    return fixed(value, AMPLITUDE_DECIMALS)
+
+
+def amplitude_cell(value: Any) -> "Cell":
+    return Cell(amplitude_text(value), "num")
+
+
+#: Units as a table header prints them (inside the header's brackets).
+_UNIT_SYMBOLS = (("deg/s", "\u00b0/s"), ("deg/g", "\u00b0/g"), ("deg", "\u00b0"), ("m/s^2", "m/s\u00b2"),
+                 ("N m", "N\u00b7m"))
+
+
+def typeset(header: str) -> str:
+    """A table header with its bracketed unit typeset: ``[deg/s]`` -> ``[°/s]``, ``[m/s^2]`` -> ``[m/s²]``."""
+    def unit(m):
+        u = m.group(1)
+        for ascii_, symbol in _UNIT_SYMBOLS:
+            u = re.sub(rf"(?<![A-Za-z]){re.escape(ascii_)}(?![A-Za-z])", symbol, u)
+        return f"[{u}]"
+
+    return re.sub(r"\[([^\]]+)\]", unit, header)
+
+
+def column_decimals(values, digits: int = 4) -> int:
+    """Decimals that give the largest magnitude of ``values`` ``digits`` significant digits, for
+    every value of a column alike (at most 6; 0 for an all-empty column)."""
+    finite = [abs(float(v)) for v in values
+              if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(float(v))]
+    largest = max(finite, default=0.0)
+    if largest == 0.0:
+        return 0 if not finite else digits - 1
+    return int(min(6, max(0, digits - 1 - math.floor(math.log10(largest)))))
 
 
 class Cell(NamedTuple):
@@ -84,19 +142,30 @@ def outcome_cell(value) -> Cell:
     return Cell(text, "ok" if text == "ok" else "fail")
 
 
-def make_table(caption, columns, rows, *, cls="data", id="", row_class=None, row_link=None) -> Table:
+def make_table(caption, columns, rows, *, cls="data", id="", row_class=None, row_link=None,
+               column_digits=None) -> Table:
     """``columns``: (header, function row -> Cell | value); ``row_link``: row -> the first
-    cell's link (or "")."""
+    cell's link (or ""). ``column_digits``: each column of plain floats gets one number of
+    decimals, the one that gives its largest value that many significant digits
+    (:func:`column_decimals`), so a column reads alike; None: each value its own 4 digits."""
+    rows = list(rows)
+    raw = [[get(r) for _, get in columns] for r in rows]
+    decimals = ([column_decimals([vals[j] for vals in raw if isinstance(vals[j], float)], column_digits)
+                 for j in range(len(columns))] if column_digits else None)
     body = []
-    for r in rows:
+    for r, vals in zip(rows, raw):
         cells = []
-        for _, get in columns:
-            v = get(r)
-            cells.append(v if isinstance(v, Cell) else cell(v))
+        for j, v in enumerate(vals):
+            if isinstance(v, Cell):
+                cells.append(v)
+            elif decimals is not None and isinstance(v, float):
+                cells.append(Cell(fixed(v, decimals[j]), "num"))
+            else:
+                cells.append(cell(v))
         if row_link is not None and cells and (link := row_link(r)):
             cells[0] = cells[0]._replace(link=link)
         body.append((row_class(r) if row_class else "", cells))
-    return Table(caption, [h for h, _ in columns], body, cls, id)
+    return Table(caption, [typeset(h) for h, _ in columns], body, cls, id)
 
 
 def explorer_link(procedure: str):

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..controller.references import side_slip_bound, stable_region_boundary
 from ..sim.signals import DESCRIPTIONS
-from .labels import axis_label, display_values
+from .labels import axis_label, case_title, display_values
 from .plotting import (
     break_wraps,
     case_axes,
@@ -30,9 +30,8 @@ _WHEEL_STYLES = (("brake_lf_nm", "left front", "#0072B2", "-"), ("brake_rf_nm", 
 
 def _case_title(case, row):
     row = row or {}
-    label = row.get("afs_dyc") or case
     outcome = row.get("outcome")
-    return safe_text(f"{case} ({label})" + (f": {outcome}" if outcome else ""))
+    return safe_text(f"{case_title(case)} ({case})" + (f": {outcome}" if outcome else ""))
 
 
 def _draw_dlc_yaw(cases, rows):

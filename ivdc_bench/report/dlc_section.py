@@ -10,6 +10,7 @@ from markupsafe import Markup
 from ..metrics import SETTLE_CRITERION
 from . import dlc_figures
 from .building import explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
+from .labels import actuators_title
 
 
 def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -21,7 +22,8 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     thesis = make_table(
         "Table 5.3 beside ours: RMSE by eq. 4.37, mean ground speed and max lateral acceleration over the run, "
         "up to the spin where the run spins",
-        [("source", field("source")), ("case", field("case")), ("AFS / DYC", field("afs_dyc")),
+        [("source", field("source")), ("case", field("case")),
+         ("AFS / DYC", lambda r: actuators_title(r.get("afs_dyc"))),
          ("RMSE yaw rate [deg/s]", field("rmse_yaw_rate_deg_s")), ("RMSE side slip [deg]", field("rmse_side_slip_deg")),
          ("RMSE side-slip estimator [deg]", field("rmse_side_slip_estimator_deg")),
          ("RMSE side-slip-rate estimator [deg/s]", field("rmse_side_slip_rate_estimator_deg_s")),

@@ -213,7 +213,7 @@ def _title(procedure: str, row: dict) -> str:
     if procedure == "swd":
         bits.append(f"{row.get('vehicle')}, {row.get('series')}")
         if amp is not None:
-            bits.append(f"{amp:.2f} deg")
+            bits.append(f"{amp:.2f}\u00b0")
         bits.append({True: "pass", False: "fail"}.get(row.get("passed"), "not judged"))
     elif procedure == "sis":
         bits.append(str(row.get("direction", "")))

@@ -72,3 +72,21 @@ RULE_TEXT = {
     "responsiveness_factor": f"{rules.RESPONSIVENESS_MIN_AMPLITUDE_FACTOR:g}",
     "displacement_light_m": f"{DISPLACEMENT_LIMIT_M:g}",
 }
+
+
+#: How the report names the DLC cases and their actuators (the tables on disk keep the thesis's
+#: labels: case ``none``, actuators ``None``).
+CASE_TITLES = {"none": "no controller", "afs": "AFS only", "dyc": "DYC only", "afs_dyc": "AFS + DYC"}
+ACTUATOR_TITLES = {"None": "neither", "AFS, DYC": "AFS and DYC"}
+
+
+def case_title(case) -> str:
+    """``"none"`` -> ``"no controller"``; an unknown case as it is."""
+    return CASE_TITLES.get(str(case), str(case))
+
+
+def actuators_title(label) -> str:
+    """The thesis's Table 5.3 actuator label as the report shows it (``"None"`` -> ``"neither"``)."""
+    if label is None:
+        return "\u2014"
+    return ACTUATOR_TITLES.get(str(label), str(label))

@@ -14,6 +14,8 @@ from . import sis_figures, swd_figures
 from .building import (
     DASH,
     Cell,
+    amplitude_cell,
+    amplitude_text,
     explorer_link,
     fail_row,
     field,
@@ -117,15 +119,19 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
 
 #: The S5.2 quantities of a SwD run, in our table and beside the thesis's.
 _CRITERIA_COLUMNS = [
-    ("peak yaw rate [deg/s]", field("peak_yaw_rate_deg_s")),
-    (f"r(COS+{T_1}) [deg/s]", field("yaw_rate_cos_1_deg_s")),
-    (f"r(COS+{T_175}) [deg/s]", field("yaw_rate_cos_175_deg_s")),
-    (f"Y(BOS+{T_DISP}) [m]", field("displacement_m")),
+    ("peak yaw rate \u03c8\u0307 [deg/s]", field("peak_yaw_rate_deg_s")),
+    (f"\u03c8\u0307(COS + {T_1} s) [deg/s]", field("yaw_rate_cos_1_deg_s")),
+    (f"\u03c8\u0307(COS + {T_175} s) [deg/s]", field("yaw_rate_cos_175_deg_s")),
+    (f"Y(BOS + {T_DISP} s) [m]", field("displacement_m")),
     (f"ratio {T_1} [%]", field("ratio_1_pct")), (f"ratio {T_175} [%]", field("ratio_175_pct")),
 ]
 
+#: Significant digits of the SwD tables' numeric columns (one number of decimals per column).
+SWD_DIGITS = 4
+
 _SWD_COLUMNS = [
-    ("run", field("run")), ("series", field("series")), ("amplitude [deg]", field("amplitude_deg")),
+    ("run", field("run")), ("series", field("series")),
+    ("amplitude [deg]", lambda r: amplitude_cell(r.get("amplitude_deg"))),
     ("amplitude / A", lambda r: Cell(fmt(r.get("amplitude_over_a"), 3), "num")),
     *_CRITERIA_COLUMNS,
     (f"ratio {T_1} \u2264 {RULE_TEXT['ratio_1_pct']} %", lambda r: pass_cell(r.get("pass_ratio_1"))),
@@ -191,17 +197,18 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         caption = (f"Sine with dwell, {title}: both series (Table 5.1 layout); "
                    f"{v.get('n_passed', DASH)} of {v.get('n_runs', DASH)} runs pass")
         table = make_table(caption, _SWD_COLUMNS, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
-                           row_class=fail_row, row_link=explorer_link("swd"))
+                           row_class=fail_row, row_link=explorer_link("swd"), column_digits=SWD_DIGITS)
         run_notes = [(r["run_id"], r["notes"]) for r in vrows if r.get("notes")]
         vehicles.append({"name": vehicle, "title": title, "table": table, "verdict": v, "notes": run_notes,
                          "passed": v.get("passed")})
     thesis = make_table(
         "Table 5.1 beside ours: the thesis's 1.5A and 270 deg runs (counter-clockwise series)",
-        [("source", field("source")), ("case", field("case")), ("amplitude [deg]", field("amplitude_deg")),
-         *_CRITERIA_COLUMNS,
+        [("source", field("source")), ("case", field("case")),
+         ("amplitude [deg]", lambda r: amplitude_cell(r.get("amplitude_deg"))), *_CRITERIA_COLUMNS,
          ("run verdict", lambda r: pass_cell(r.get("passed")) if r.get("source") != "thesis" else Cell(DASH, "na")),
          ("outcome", lambda r: outcome_cell(r.get("outcome")))],
-        tables.get("swd_thesis", []), id="table-swd-thesis", row_class=lambda r: f"src-{r.get('source')}")
+        tables.get("swd_thesis", []), id="table-swd-thesis", row_class=lambda r: f"src-{r.get('source')}",
+        column_digits=SWD_DIGITS)
     by_id = {r["run_id"]: r for r in rows}
     histories = []
     for rid in selected_runs(rows, verdicts):
@@ -210,14 +217,15 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         if ts is None:
             continue
         histories.append({"run_id": rid, "vehicle": r.get("vehicle"), "series": r.get("series"),
-                          "amplitude": fmt(r.get("amplitude_deg")), "passed": r.get("passed"),
+                          "amplitude": amplitude_text(r.get("amplitude_deg")), "passed": r.get("passed"),
                           "figure": Markup(swd_figures.swd_time_history(ts, r, a_deg))})
     limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
                  DISPLACEMENT_LIMIT_M)
     return {"swd": swd, "a": fmt(a_deg),
             "five_a": fmt(rules.RESPONSIVENESS_MIN_AMPLITUDE_FACTOR * a_deg if a_deg is not None else None),
             "n_amplitudes": len(swd.get("amplitudes_deg") or []),
-            "amplitudes": fmt(swd.get("amplitudes_deg") or []), "vehicles": vehicles, "thesis_table": thesis,
+            "amplitudes": ", ".join(amplitude_text(a) for a in swd.get("amplitudes_deg") or []),
+            "vehicles": vehicles, "thesis_table": thesis,
             "ratio_figure": Markup(swd_figures.swd_ratios(rows)),
             "displacement_figure": Markup(swd_figures.swd_displacement(rows, a_deg)),
             "histories": histories, "displacement_limit": fmt(limit)}
@@ -232,7 +240,7 @@ def measured_section(summary: dict):
         "Input files: kind, status and message of every file",
         [("file", field("file")), ("format", field("format")), ("kind", field("kind")),
          ("direction", field("direction")),
-         ("amplitude [deg]", lambda r: Cell(fmt(r.get("amplitude_deg") or r.get("amplitude_measured_deg")), "num")),
+         ("amplitude [deg]", lambda r: amplitude_cell(r.get("amplitude_deg") or r.get("amplitude_measured_deg"))),
          ("status", field("status")), ("message", field("message")), ("notes", field("notes"))],
         files, id="table-files",
         row_class=lambda r: "" if r.get("status") == "judged" else "row-changed")

@@ -205,7 +205,7 @@ def _draw_swd_run(ts, row, a_deg):
         ratio = amp / a
     verdict = "PASS" if row.get("passed") is True else ("FAIL" if row.get("passed") is False else "not judged")
     outcome = str(row.get("outcome", ""))
-    title = f"{row.get('run_id', '')}: {row.get('vehicle', '')}, {row.get('series', '')}, amplitude {amp:.4g} deg"
+    title = f"{row.get('run_id', '')}: {row.get('vehicle', '')}, {row.get('series', '')}, amplitude {amp:.2f} deg"
     if math.isfinite(ratio):
         title += f" ({ratio:.3g}A)"
     title += f": {verdict}" + (f" ({outcome})" if outcome and outcome != "ok" else "")

@@ -118,7 +118,7 @@ def test_lane_change_report_shows_the_track_and_the_ladder_table(lane_change_run
     assert "ISO 3888-2" in section.find("h2").get_text()
     ladder = section.select_one("table#table-lane-change-ladder")
     headers = [th.get_text(strip=True) for th in ladder.select("thead th")]
-    assert "highest passed [km/h]" in headers and "RMSE yaw rate [deg/s]" in headers
+    assert "highest passed [km/h]" in headers and "RMSE yaw rate [°/s]" in headers
     cases = [tr.find_all("td")[0].get_text(strip=True) for tr in ladder.select("tbody tr")]
     assert sorted(cases) == ["afs_dyc", "afs_dyc", "none", "none"]
     captions = [f.find("figcaption").get_text() for f in section.find_all("figure")]

@@ -358,3 +358,28 @@ def test_summary_fixture_layout_is_what_the_report_reads(tmp_path):
         render_report(tmp_path)
     with pytest.raises(ResultsError):
         render_report(tmp_path / "nonexistent")
+
+
+def test_numbers_and_units_as_an_engineer_writes_them():
+    from ivdc_bench.report.building import Cell, amplitude_text, column_decimals, fixed, make_table, typeset
+
+    assert amplitude_text(101.25) == "101.25" and amplitude_text(67.5) == "67.50" and amplitude_text(None) == "\u2014"
+    assert fixed(-1.5, 2) == "\u22121.50" and fixed(-0.001, 2) == "0.00" and fixed(float("nan"), 2) == "\u2014"
+    assert column_decimals([1.164, 2.486, 3.501]) == 3 and column_decimals([-13.57, -45.2]) == 2
+    assert typeset("peak yaw rate [deg/s]") == "peak yaw rate [\u00b0/s]"
+    assert typeset("slope [deg/g]") == "slope [\u00b0/g]"
+    assert typeset("a [m/s^2]") == "a [m/s\u00b2]" and typeset("max |a_y| [g]") == "max |a_y| [g]"
+    t = make_table("c", [("Y [m]", lambda r: r["y"]), ("k", lambda r: Cell("x"))], [{"y": 1.16443}, {"y": 3.5}],
+                   column_digits=4)
+    assert [row[1][0].text for row in t.rows] == ["1.164", "3.500"]     # one number of decimals per column
+
+
+@pytest.mark.slow
+def test_no_none_and_amplitudes_to_the_hundredth(quick_report):
+    html, soup, summary = quick_report
+    text = re.sub(r"<script.*?</script>", "", html, flags=re.S)
+    assert "(None)" not in text and ">None<" not in text
+    cells = [tr.find_all("td")[2].get_text(strip=True) for tr in soup.select("table.swd-runs tbody tr")]
+    assert sorted(cells) == sorted(f"{r['amplitude_deg']:.2f}" for r in summary["tables"]["swd"])
+    dlc_thesis = soup.find("table", id="table-dlc-thesis")
+    assert "neither" in dlc_thesis.get_text() and "no controller (none)" in soup.find(id="dlc").get_text(" ")

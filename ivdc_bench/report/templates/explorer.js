@@ -67,22 +67,22 @@
   function panels(rec) {
     var afs = doc.afs_limit_deg, bb = rec.beta_bound;
     return [
-      { id: "handwheel", title: "Handwheel angle", unit: "deg", series: [["hw", C.black]] },
-      { id: "road-wheel", title: "Road-wheel angle: driver part + AFS correction", unit: "deg", series: [
+      { id: "handwheel", title: "Handwheel angle", unit: "\u00b0", series: [["hw", C.black]] },
+      { id: "road-wheel", title: "Road-wheel angle: driver part + AFS correction", unit: "\u00b0", series: [
         ["rw", C.black], ["drv", C.blue], ["afs", C.vermilion], ["afs_cmd", C.orange, [4, 3]],
-        afs ? ["AFS authority +" + afs + " deg", function (d, n) { return constant(n, afs); }, C.red, [2, 3], "drv"] : null,
-        afs ? ["AFS authority \u2212" + afs + " deg", function (d, n) { return constant(n, -afs); }, C.red, [2, 3], "drv"] : null] },
-      { id: "yaw-rate", title: "Yaw rate \u03c8\u0307", unit: "deg/s", series: [
+        afs ? ["AFS authority +" + afs + "\u00b0", function (d, n) { return constant(n, afs); }, C.red, [2, 3], "drv"] : null,
+        afs ? ["AFS authority \u2212" + afs + "\u00b0", function (d, n) { return constant(n, -afs); }, C.red, [2, 3], "drv"] : null] },
+      { id: "yaw-rate", title: "Yaw rate \u03c8\u0307", unit: "\u00b0/s", series: [
         ["r", C.blue], ["r_des", C.orange, [5, 3]],
         ["+ bound (eq. 4.6)", function (d) { return d.r_bound; }, C.grey, [2, 3], "r_bound"],
         ["\u2212 bound", function (d) { return d.r_bound ? negate(d.r_bound) : null; }, C.grey, [2, 3], "r_bound"]] },
-      { id: "side-slip", title: "Side slip \u03b2", unit: "deg", series: [
+      { id: "side-slip", title: "Side slip \u03b2", unit: "\u00b0", series: [
         ["beta", C.blue], ["beta_est", C.green, [4, 3]], ["beta_des", C.orange, [5, 3]],
-        bb ? ["bound \u00b1" + bb.toFixed(2) + " deg (eq. 4.7)", function (d, n) { return constant(n, bb); }, C.grey, [2, 3], "beta"] : null,
+        bb ? ["bound \u00b1" + bb.toFixed(2) + "\u00b0 (eq. 4.7)", function (d, n) { return constant(n, bb); }, C.grey, [2, 3], "beta"] : null,
         bb ? ["\u2212 bound", function (d, n) { return constant(n, -bb); }, C.grey, [2, 3], "beta"] : null] },
-      { id: "brakes", title: "Brake torques", unit: "N m", series: [
+      { id: "brakes", title: "Brake torques", unit: "N\u00b7m", series: [
         ["brake_lf", C.blue], ["brake_rf", C.vermilion], ["brake_lr", C.sky], ["brake_rr", C.purple]] },
-      { id: "slip-angles", title: "Tire slip angles \u03b1", unit: "deg", series: [
+      { id: "slip-angles", title: "Tire slip angles \u03b1", unit: "\u00b0", series: [
         ["alpha_lf", C.blue], ["alpha_rf", C.vermilion], ["alpha_lr", C.sky], ["alpha_rr", C.purple]] },
       { id: "friction-use", title: "Lateral friction use per axle (|F\u1d67,l| + |F\u1d67,r|) / (\u03bc (F\u1d69,l + F\u1d69,r))",
         unit: "\u2013", series: [["mu_front", C.blue], ["mu_rear", C.vermilion],
@@ -206,7 +206,7 @@
     div.className = "explorer-panel";
     div.id = "explorer-panel-phase-plane";
     var h = document.createElement("h4");
-    h.textContent = "Phase plane \u03b2 [deg] vs \u03b2\u0307 [deg/s], stable region |\u03b2\u0307/" + sr.b2 + " + " +
+    h.textContent = "Phase plane \u03b2 [\u00b0] vs \u03b2\u0307 [\u00b0/s], stable region |\u03b2\u0307/" + sr.b2 + " + " +
       sr.b1 + "\u03b2/" + sr.b2 + "| < 1 (eq. 4.8)";
     div.appendChild(h);
     var cv = document.createElement("canvas");
@@ -257,9 +257,9 @@
       ctx.fillText((f * xmax).toFixed(1), X(f * xmax), H - B + 14);
       ctx.textAlign = "right"; ctx.fillText((f * ymax).toFixed(0), L - 4, Y(f * ymax) + 4); ctx.textAlign = "center";
     });
-    ctx.fillText("side slip \u03b2 [deg]", (L + W - R) / 2, H - 4);
+    ctx.fillText("side slip \u03b2 [\u00b0]", (L + W - R) / 2, H - 4);
     ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2);
-    ctx.fillText("side-slip rate \u03b2\u0307 [deg/s]", 0, 0); ctx.restore();
+    ctx.fillText("side-slip rate \u03b2\u0307 [\u00b0/s]", 0, 0); ctx.restore();
     return [["trajectory", counts[0]]].concat(counts.length > 1 ? [["compared run", counts[1]]] : []);
   }
 
