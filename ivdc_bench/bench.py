@@ -242,7 +242,11 @@ def procedure_line(name: str, out) -> str:
 
 
 def _num(v, spec: str, unit: str = "") -> str:
-    return "\u2014" if v is None else f"{v:{spec}}{unit}"
+    """``v`` formatted by ``spec`` with ``unit``; None as an em dash, no "-0.0"."""
+    if v is None:
+        return "\u2014"
+    text = f"{v:{spec}}"
+    return (text.lstrip("-") if float(text) == 0.0 else text) + unit
 
 
 def procedure_run_lines(out) -> list:
