@@ -143,7 +143,9 @@ def test_ivdc_fmu_gives_the_compiled_verdict_and_metrics(fmus):
 
 def test_example_pi_fmu_equals_its_python_twin(fmus):
     ctx, cfg, task, plan = _task()
-    pi = load_config(EXAMPLES / "pi_yaw_rate_fmu.yaml").config.controller.fmu
+    # the example's mapping, its FMU path (build/, made by the README's command) pointed at the one built here
+    pi = load_config(EXAMPLES / "pi_yaw_rate_fmu.yaml",
+                     [f"controller.fmu.path={fmus['pi']}"]).config.controller.fmu
     spec = fmu_spec_from_config({**pi, "path": str(fmus["pi"])})
     py = PythonControllerSpec(f"{EXAMPLES / 'pi_yaw_rate.py'}:PiYawRateController", ())
     rows_p = judge_swd(ctx, _run(task, py), plan, cfg.procedures.swd, 30.2)[0]
