@@ -260,6 +260,20 @@ class _TimeseriesFile:
             raise ResultsError(f"{path}: not a bench time-series file (no {METADATA_KEY.decode()} metadata)")
         self.units = dict(meta.get("units") or {})
         self.runs = {r["id"]: r for r in meta["runs"]}
+        self._columns: dict = {}
+
+    def column(self, name: str) -> np.ndarray:
+        """The whole column ``name`` as a float array (null as NaN), converted once."""
+        if name not in self._columns:
+            self._columns[name] = self.table.column(name).to_numpy(zero_copy_only=False)
+        return self._columns[name]
+
+    def run_frame(self, entry: dict):
+        """One run's rows and columns as a DataFrame (numpy slices: no Arrow-to-pandas per run)."""
+        import pandas as pd
+
+        start, stop = entry["rows"]
+        return pd.DataFrame({c: self.column(c)[start:stop] for c in entry["columns"]}, columns=entry["columns"])
 
 
 @functools.lru_cache(maxsize=2)
@@ -319,8 +333,7 @@ def read_timeseries(run_dir: Path, procedure: str, run_id: str):
         entry = f.runs.get(run_id)
         if entry is None:
             raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series of run {run_id!r} missing")
-        start, stop = entry["rows"]
-        return f.table.slice(start, stop - start).select(entry["columns"]).to_pandas()
+        return f.run_frame(entry)
     path = Path(run_dir) / TIMESERIES_DIR / procedure / f"{run_id}.csv"
     if not path.is_file():
         raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series missing")
