@@ -547,7 +547,9 @@ def under_test(swd, quick):
         build = Path(tempfile.mkdtemp(prefix="ivdc-bench-fmus-"))
         pi_fmu = FmuBuilder.build_FMU(REPO / "examples" / "controllers" / "pi_yaw_rate_fmu.py", dest=build,
                                       project_files={pi_file})
-        pi_map = load_config(REPO / "examples" / "controllers" / "pi_yaw_rate_fmu.yaml").config.controller.fmu
+        # the example's mapping, its FMU path (build/, made by the README's command) pointed at the one built here
+        pi_map = load_config(REPO / "examples" / "controllers" / "pi_yaw_rate_fmu.yaml",
+                             [f"controller.fmu.path={pi_fmu}"]).config.controller.fmu
         cases.append(("PI controller FMU, ECU 10 ms", {"controller_period_s": 0.01, "external_controller":
                                                        fmu_spec_from_config({**pi_map, "path": str(pi_fmu)})}, None))
         script = build / "plant_8dof.py"
