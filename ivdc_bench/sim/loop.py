@@ -60,7 +60,8 @@ K_PREV = K_OUT + ivdc.N_OUTPUTS
 K_DX_PREV = K_PREV + veh.N_DERIVED
 K_PREV2 = K_DX_PREV + veh.N_STATES
 K_W_PREV = K_PREV2 + veh.N_DERIVED
-N_KSTATE = K_W_PREV + 4
+K_AY_HELD = K_W_PREV + 4     # the accelerometer reading the ECU took at its last period
+N_KSTATE = K_AY_HELD + 1
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
@@ -223,10 +224,12 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         _copy(kst[i, K_PREV:K_DX_PREV], prev)
         _copy(kst[i, K_DX_PREV:K_PREV2], dx_prev)
         _copy(kst[i, K_PREV2:K_W_PREV], prev2)
-        _copy(kst[i, K_W_PREV:], w_prev)
+        _copy(kst[i, K_W_PREV:K_AY_HELD], w_prev)
         correction = kst[i, K_CORR]
         closed_loop = run.closed_loop != 0.0
         driver_hw, path_i = kst[i, K_DRIVER_HW], int(kst[i, K_PATH_I])
+        ay_held = kst[i, K_AY_HELD]
+        ecu_tick = False
         first = k0 == 0
         event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
         outcome = ist[i, I_OUTCOME]
@@ -248,12 +251,14 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 hwk = hw[k - k0, i]
             if k == next_ctrl and external:
                 next_ctrl += ctrl_every      # the caller wrote this period's commands into ``out``
+                ecu_tick = True
             elif k == next_ctrl:
                 next_ctrl += ctrl_every
+                ecu_tick = True
                 # An output is recorded before the next ECU period: evaluate what it shows.
                 record_due = next_rec < next_ctrl and next_rec <= n_steps
                 mem[ivdc.M_CORRECTION_PREV] = correction
-                ivdc.controller_step(mem, hwk, x[veh.R], prev[veh.D_AY_SENSOR], x[veh.VX], ctrl_dt, c, rho_chi,
+                ivdc.controller_step(mem, hwk, x[veh.R], ay_held, x[veh.VX], ctrl_dt, c, rho_chi,
                                      rho_values, out, afs_acts, afs_acts or record_due, dyc_acts, record_due)
             # Actuators (ivdc_bench.actuators): what acts is zero for a subsystem that does not.
             correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
@@ -267,6 +272,11 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
             veh.extrapolate_lagged(prev, prev2, lagged)
             veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws, tire_work)
+            if ecu_tick:
+                # The accelerometer as the ECU samples it: this period's reading, used at the next
+                # (one ECU period of latency, whatever the integration step).
+                ay_held = der[veh.D_AY_SENSOR]
+                ecu_tick = False
             if k == next_rec:
                 next_rec += every
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
@@ -303,9 +313,10 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         _copy(prev, kst[i, K_PREV:K_DX_PREV])
         _copy(dx_prev, kst[i, K_DX_PREV:K_PREV2])
         _copy(prev2, kst[i, K_PREV2:K_W_PREV])
-        _copy(w_prev, kst[i, K_W_PREV:])
+        _copy(w_prev, kst[i, K_W_PREV:K_AY_HELD])
         kst[i, K_CORR] = correction
         kst[i, K_DRIVER_HW], kst[i, K_PATH_I] = driver_hw, path_i
+        kst[i, K_AY_HELD] = ay_held
         kst[i, K_EVENT_T] = event_t
         ist[i, I_OUTCOME] = outcome
         ist[i, I_ALIVE] = 1 if alive else 0

@@ -125,7 +125,7 @@ def _advance_external(controller, spec, k0, k1, dt, n_steps, every, ctrl_every, 
         kb = min(k1, (ka // ctrl_every + 1) * ctrl_every)
         if ka % ctrl_every == 0:
             hw = kst[:, loop.K_DRIVER_HW].copy() if closed_loop else table[ka - k0].copy()
-            m = Measurements(ka * dt, hw, kst[:, veh.R].copy(), kst[:, loop.K_PREV + veh.D_AY_SENSOR].copy(),
+            m = Measurements(ka * dt, hw, kst[:, veh.R].copy(), kst[:, loop.K_AY_HELD].copy(),
                              kst[:, veh.VX].copy(), kst[:, veh.W_FL:veh.W_RR + 1].copy(),
                              kst[:, loop.K_CORR].copy())
             try:
