@@ -159,15 +159,3 @@ def check_commands(cmd: Commands, n: int, who: str) -> Commands:
         raise TypeError(f"{who}: step() must return Commands(afs_correction_rad (n,), brake_torque_nm (n, 4)) "
                         f"for n = {n} runs ({exc})") from None
     return Commands(afs, brake, r_des, failed)
-
-
-def spec_from_config(c):
-    """The spec of the controller config ``c`` for :class:`ivdc_bench.sim.simulate.Settings`'s
-    ``external_controller``: None for the compiled IVDC (or no controller at all)."""
-    if not c.enabled or c.type == "ivdc":
-        return None
-    if c.type == "python":
-        return PythonControllerSpec(c.class_, tuple(c.params.items()))
-    from .fmu import fmu_spec_from_config
-
-    return fmu_spec_from_config(c.fmu)

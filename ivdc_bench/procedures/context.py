@@ -11,7 +11,8 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from ..controller.interface import spec_from_config
+from ..controller.fmu import fmu_spec_from_config
+from ..controller.interface import PythonControllerSpec
 from ..controller.ivdc import params_from_config as controller_params
 from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
@@ -34,6 +35,17 @@ class BenchContext(NamedTuple):
     regulation: str = "fmvss126"          # whose thresholds judge the runs
 
 
+def controller_spec(c):
+    """The spec of the controller config ``c`` for :class:`ivdc_bench.sim.simulate.Settings`'s
+    ``external_controller``: None for the compiled IVDC (or no controller at all), else a Python
+    class's or an FMU's (:mod:`ivdc_bench.controller.interface`, :mod:`ivdc_bench.controller.fmu`)."""
+    if not c.enabled or c.type == "ivdc":
+        return None
+    if c.type == "python":
+        return PythonControllerSpec(c.class_, tuple(c.params.items()))
+    return fmu_spec_from_config(c.fmu)
+
+
 def context_from_config(cfg, executor=None) -> BenchContext:
     """The :class:`BenchContext` of a validated :class:`BenchConfig`."""
     s, c = cfg.simulation, cfg.controller
@@ -42,7 +54,7 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         dt_s=s.dt_s, controller_period_s=s.controller_period_s, output_rate_hz=s.output_rate_hz,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
-        abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=spec_from_config(c),
+        abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=controller_spec(c),
         plant=plant_spec_from_config(cfg.plant))
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,

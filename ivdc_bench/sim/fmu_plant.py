@@ -43,6 +43,7 @@ from ..driver import drive_torque
 from ..errors import ControllerError
 from ..steering import road_wheel_angle
 from . import loop
+from .handwheel import handwheel_table
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
 
@@ -122,7 +123,6 @@ class _CompiledIvdc:
 
 def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> Response:
     """:func:`ivdc_bench.sim.simulate.simulate` with the plant FMU ``settings.plant`` (module docstring)."""
-    from .simulate import _handwheel_table
 
     spec: FmuPlantSpec = settings.plant
     if batch.path_following is not None:
@@ -174,7 +174,7 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
         chunk = max(1, 2000 // max(n, 1)) * 100
         for k0 in range(0, n_steps + 1, chunk):
             k1 = min(n_steps + 1, k0 + chunk)
-            table = _handwheel_table(batch.handwheel, k0, k1, dt, n)
+            table = handwheel_table(batch.handwheel, k0, k1, dt, n)
             for k in range(k0, k1):
                 hw = table[k - k0]
                 sig = _Signals(y, pos, vehicle)

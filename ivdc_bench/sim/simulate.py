@@ -22,6 +22,7 @@ from ..driver import path_fields
 from ..errors import ControllerError
 from ..records import record_array
 from . import loop
+from .handwheel import handwheel_table
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
 
@@ -99,16 +100,6 @@ class Settings(NamedTuple):
     #: None = the built-in 8-DOF plant (compiled); else a plant FMU
     #: (:class:`ivdc_bench.sim.fmu_plant.FmuPlantSpec`).
     plant: Optional[object] = None
-
-
-def _handwheel_table(fn, k0: int, k1: int, dt: float, n: int) -> np.ndarray:
-    """Handwheel angles of steps ``k0 .. k1-1`` of every run, ``(k1 - k0, n)`` [rad]."""
-    t = np.arange(k0, k1) * dt
-    try:
-        table = np.asarray(fn(t[:, None]), dtype=float)
-        return np.ascontiguousarray(np.broadcast_to(table, (len(t), n)))
-    except (TypeError, ValueError):   # a profile written for a scalar time: call it per step
-        return np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(fn(tk), float), (n,)) for tk in t]))
 
 
 def _advance_external(controller, spec, k0, k1, dt, n_steps, every, ctrl_every, table, closed_loop, state):
@@ -216,7 +207,7 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         while k0 < total:
             k1 = min(total, k0 + chunk)
             table = (np.zeros((k1 - k0, n)) if follow is not None
-                     else _handwheel_table(batch.handwheel, k0, k1, dt, n))
+                     else handwheel_table(batch.handwheel, k0, k1, dt, n))
             state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
             if external is None:
                 loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
