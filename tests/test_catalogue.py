@@ -792,7 +792,9 @@ def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig):
     assert children, "the sweep did not start its pool"
     time.sleep(0.5)
     proc.send_signal(sig)
-    proc.wait(timeout=20)
+    # Python acts on a signal between bytecodes: one that lands in a long C call (the first run's
+    # numba compilation of the loop, 20-30 s on a loaded machine) is handled when it returns.
+    proc.wait(timeout=120)
     deadline = time.monotonic() + 5
     while time.monotonic() < deadline and any(_alive(c) for c in children):
         time.sleep(0.1)
