@@ -783,7 +783,10 @@ def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(QUICK), "-o", str(out), "-j", "2", "--no-report",
            "--set", "procedures.sis.runs_per_direction=20", "--set", "procedures.sis.ramp_duration_s=20"]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    # As from a terminal: Ctrl-C not ignored, whatever an earlier test left in this process's
+    # signal dispositions (an ignored SIGINT is inherited, and Python then keeps ignoring it).
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     children = []
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not children and proc.poll() is None:
