@@ -132,6 +132,23 @@ def _worker_init(parent_pid: int):
         os._exit(1)
 
 
+def _gather(pool, fn, jobs, progress=None) -> list:
+    """``[fn(job) for job in jobs]`` on a pool, in order; ``progress(fraction)`` as jobs finish; an
+    exception of a job is raised after the others finish."""
+    futures = {pool.submit(fn, job): k for k, job in enumerate(jobs)}
+    out, errors = [None] * len(jobs), []
+    for done, fut in enumerate(as_completed(futures), start=1):
+        try:
+            out[futures[fut]] = fut.result()
+        except Exception as exc:  # noqa: BLE001 - re-raised after the others finish
+            errors.append(exc)
+        if progress is not None:
+            progress(done / len(jobs))
+    if errors:
+        raise errors[0]
+    return out
+
+
 #: Below this many items :meth:`map` runs in the calling process.
 MIN_PARALLEL_ITEMS = 16
 
@@ -239,38 +256,15 @@ class LocalExecutor(_ChunkingExecutor):
         jobs = list(jobs)
         if self.jobs == 1 or len(jobs) < 2:
             return SerialExecutor().run_many(fn, jobs, progress)
-        pool = self._ensure_pool()
-        futures = {pool.submit(fn, job): k for k, job in enumerate(jobs)}
-        out, errors = [None] * len(jobs), []
-        for done, fut in enumerate(as_completed(futures), start=1):
-            try:
-                out[futures[fut]] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - re-raised after the others finish
-                errors.append(exc)
-            if progress is not None:
-                progress(done / len(jobs))
-        if errors:
-            raise errors[0]
-        return out
+        return _gather(self._ensure_pool(), fn, jobs, progress)
 
     def simulate_many(self, tasks, progress=None):
         announce_runs(self, tasks)
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
             return SerialExecutor().simulate_many(tasks, progress)
-        pool = self._ensure_pool()
-        futures = {pool.submit(run_task, self._subtask(tasks, t_i, idx)): k for k, (t_i, idx) in enumerate(plan)}
-        results = [None] * len(plan)
-        errors = []
-        for done, fut in enumerate(as_completed(futures), start=1):
-            try:
-                results[futures[fut]] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - re-raised after the others finish
-                errors.append(exc)
-            if progress is not None:
-                progress(done / len(plan))
-        if errors:
-            raise errors[0]
+        results = _gather(self._ensure_pool(), run_task, [self._subtask(tasks, t_i, idx) for t_i, idx in plan],
+                          progress)
         return self._assemble(tasks, plan, results)
 
     def close(self):

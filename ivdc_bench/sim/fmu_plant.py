@@ -43,7 +43,7 @@ from ..driver import drive_torque
 from ..errors import ControllerError
 from ..steering import road_wheel_angle
 from . import loop
-from .handwheel import handwheel_table
+from .handwheel import handwheel_table, step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
 
@@ -127,12 +127,8 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
     spec: FmuPlantSpec = settings.plant
     if batch.path_following is not None:
         raise ControllerError("a plant FMU runs open-loop maneuvers only (no closed-loop path driver)")
-    dt = settings.dt_s
     n = len(batch.labels)
-    n_steps = int(round(batch.t_end_s / dt))
-    every = max(1, int(round(1.0 / (settings.output_rate_hz * dt))))
-    ctrl_every = 1 if settings.controller_period_s is None else max(1, int(round(settings.controller_period_s / dt)))
-    n_out = n_steps // every + 1
+    dt, n_steps, every, ctrl_every, n_out = step_counts(batch.t_end_s, settings)
     plant = veh.record(vehicle, n, dt).view(np.ndarray)
     lag, brake_max, radius, ratio = (np.array(plant[f], float) for f in ("brake_lag_factor", "brake_max_torque_nm",
                                                                         "wheel_radius_m", "steering_ratio"))

@@ -22,7 +22,7 @@ from ..driver import path_fields
 from ..errors import ControllerError
 from ..records import record_array
 from . import loop
-from .handwheel import handwheel_table
+from .handwheel import handwheel_table, step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
 
@@ -149,12 +149,8 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         from .fmu_plant import simulate_fmu_plant
 
         return simulate_fmu_plant(vehicle, controller, batch, settings, progress)
-    dt = settings.dt_s
     n = len(batch.labels)
-    n_steps = int(round(batch.t_end_s / dt))
-    every = max(1, int(round(1.0 / (settings.output_rate_hz * dt))))
-    ctrl_every = 1 if settings.controller_period_s is None else max(1, int(round(settings.controller_period_s / dt)))
-    n_out = n_steps // every + 1
+    dt, n_steps, every, ctrl_every, n_out = step_counts(batch.t_end_s, settings)
 
     plant = veh.record(vehicle, n, dt)
     tires = tire.record(vehicle.tire, n)
