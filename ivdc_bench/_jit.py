@@ -33,7 +33,7 @@ NO_JIT = os.environ.get("IVDC_NO_JIT", "").strip() not in ("", "0")
 KERNEL_MODULES = (
     "_jit.py", "tire.py", "load_transfer.py", "vehicle.py", "steering.py", "driver.py", "actuators.py",
     "controller/references.py", "controller/sliding_mode.py", "controller/brake_allocation.py",
-    "controller/ivdc.py", "sim/signals.py", "sim/loop.py",
+    "controller/ivdc.py", "sim/signals.py", "sim/loop.py", "signal_processing.py",
 )
 
 #: Kernels allocate nothing (the loop's working arrays come from its caller): compiled without

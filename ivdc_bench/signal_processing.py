@@ -6,13 +6,16 @@ unit they came in. Multi-channel arrays are processed along the last axis (time 
 """
 
 import functools
+import math
 
 import numpy as np
 
+from ivdc_bench._jit import kernel
 from ivdc_bench.errors import DataError
 
-# scipy is imported where it is used (the filters, the integrals): a command that judges nothing
-# never pays for it.
+# No scipy here: importing scipy.signal (and with it scipy.stats) costs more than a whole default
+# run judges; the filter design, the forward-backward pass, the peak search and the cumulative
+# integral are a few lines each, and the tests compare every one with scipy's.
 
 #: Relative spread of the sample intervals below which a time base counts as uniform [-].
 UNIFORM_DT_RTOL = 1e-6
@@ -47,12 +50,93 @@ def sample_rate(t):
 
 
 @functools.lru_cache(maxsize=64)
-def _butter_sos(order, cutoff_hz, fs_hz):
-    """Second-order sections of a Butterworth low-pass (designed once per order/cutoff/rate)."""
-    from scipy import signal
+def butterworth_lowpass_sos(order, cutoff_hz, fs_hz):
+    """Second-order sections of a digital Butterworth low-pass of ``order`` [-], cutoff [Hz], rate [Hz].
 
-    sos = signal.butter(order, cutoff_hz, btype="low", fs=fs_hz, output="sos")
+    The analog prototype's poles ``s_k = w_a exp(j pi (2k + order + 1) / (2 order))``, on a circle
+    of the prewarped cutoff ``w_a = 2 fs tan(pi fc / fs)`` [rad/s], map to the z-plane by the
+    bilinear transform ``z = (2 fs + s) / (2 fs - s)``; every zero lands at z = -1. Conjugate
+    pole pairs make second-order sections ``[b0, b1, b2, 1, a1, a2]`` (an odd order adds one
+    first-order section with ``b2 = a2 = 0``), ordered from the pole farthest from the unit circle
+    to the nearest, each scaled to unit gain at DC. The design ``scipy.signal.butter(order, fc,
+    fs=fs, output="sos")`` makes, to rounding (tests/test_signal_processing.py compares them);
+    written here because importing scipy.signal costs a second that a run does not need.
+    Returns a read-only array of shape (ceil(order / 2), 6).
+    """
+    order = int(order)
+    w_a = 2.0 * fs_hz * math.tan(math.pi * cutoff_hz / fs_hz)
+    fs2 = 2.0 * fs_hz
+    m = np.arange(-order + 1, order, 2)
+    s_poles = -w_a * np.exp(1j * math.pi * m / (2.0 * order))
+    z_poles = (fs2 + s_poles) / (fs2 - s_poles)
+    upper = z_poles[z_poles.imag > 0.0]
+    real = z_poles[np.abs(z_poles.imag) <= 1e-12 * np.abs(z_poles)].real
+    sections = []
+    for p in real:                                      # odd order: the one real pole, farthest out
+        a = np.array([1.0, -p, 0.0])
+        sections.append(np.concatenate([np.array([1.0, 1.0, 0.0]) * (a.sum() / 2.0), a]))
+    for p in upper[np.argsort(-np.abs(1.0 - np.abs(upper)))]:
+        a = np.array([1.0, -2.0 * p.real, p.real * p.real + p.imag * p.imag])
+        sections.append(np.concatenate([np.array([1.0, 2.0, 1.0]) * (a.sum() / 4.0), a]))
+    sos = np.array(sections)
+    sos.setflags(write=False)
     return sos
+
+
+def _sos_steady_state(sos):
+    """Initial states of each section's transposed direct form II for a unit step held since
+    forever (``scipy.signal.sosfilt_zi``): ``z0 = g - b0``, ``z1 = b2 - a2 g`` with ``g`` the
+    section's DC gain, times the DC gain of the sections before it. Shape (sections, 2)."""
+    zi = np.empty((sos.shape[0], 2))
+    scale = 1.0
+    for s, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+        g = (b0 + b1 + b2) / (1.0 + a1 + a2)
+        zi[s] = scale * (g - b0), scale * (b2 - a2 * g)
+        scale *= g
+    return zi
+
+
+@kernel
+def sos_filter_rows(sos, zi, x, y, z, backward):
+    """Run the cascade ``sos`` over each row of ``x`` into ``y`` (shape (rows, n)), forward or
+    (``backward`` true) from the last sample to the first, transposed direct form II per
+    section; each row's states start at ``zi`` times its first sample in the pass's direction
+    (the steady state of a step at that level). ``z`` (sections, 2) is working space."""
+    n_rows, n = x.shape
+    n_sec = sos.shape[0]
+    for i in range(n_rows):
+        x0 = x[i, n - 1] if backward else x[i, 0]
+        for s in range(n_sec):
+            z[s, 0] = zi[s, 0] * x0
+            z[s, 1] = zi[s, 1] * x0
+        for m in range(n):
+            j = n - 1 - m if backward else m
+            v = x[i, j]
+            for s in range(n_sec):
+                out = sos[s, 0] * v + z[s, 0]
+                z[s, 0] = sos[s, 1] * v - sos[s, 4] * out + z[s, 1]
+                z[s, 1] = sos[s, 2] * v - sos[s, 5] * out
+                v = out
+            y[i, j] = v
+
+
+def forward_backward(sos, x, padlen):
+    """The zero-phase forward-backward pass of ``sos`` over the last axis of ``x`` with an odd
+    extension of ``padlen`` samples at each end (``scipy.signal.sosfiltfilt``'s default edge
+    handling: a constant or a straight line passes unchanged)."""
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    flat = x.reshape(-1, shape[-1])
+    ext = np.concatenate((2.0 * flat[:, :1] - flat[:, padlen:0:-1], flat,
+                          2.0 * flat[:, -1:] - flat[:, -2:-(padlen + 2):-1]), axis=1)
+    sos = np.ascontiguousarray(sos, dtype=float)
+    zi = _sos_steady_state(sos)
+    work = np.empty((sos.shape[0], 2))
+    fwd = np.empty_like(ext)
+    sos_filter_rows(sos, zi, ext, fwd, work, False)
+    both = np.empty_like(ext)
+    sos_filter_rows(sos, zi, fwd, both, work, True)
+    return both[:, padlen:padlen + shape[-1]].reshape(shape)
 
 
 def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
@@ -60,7 +144,7 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
 
     The regulation's "12-pole phaseless Butterworth filter" is a Butterworth low-pass of order
     ``poles / 2`` (6 for 12 poles) run forward and then backward over the record
-    (``scipy.signal.sosfiltfilt``): the two passes cancel each other's phase, and the magnitude
+    (:func:`forward_backward`, as ``scipy.signal.sosfiltfilt``): the two passes cancel each other's phase, and the magnitude
     response is the square of the single pass, so the combined filter has ``poles`` poles and zero
     phase. Its gain at the cutoff is 0.5 (-6 dB). Edges are handled by sosfiltfilt's odd
     extension, which leaves a constant offset untouched.
@@ -98,7 +182,7 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
             f"filter cutoff {cutoff_hz:g} Hz must lie between 0 and the Nyquist frequency "
             f"{nyquist:g} Hz of a {fs_hz:g} Hz record"
         )
-    sos = _butter_sos(int(poles) // 2, cutoff_hz, fs_hz).copy()
+    sos = butterworth_lowpass_sos(int(poles) // 2, cutoff_hz, fs_hz)
     padlen = 3 * (2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum())))
     n = x.shape[-1] if x.ndim else 0
     if n <= padlen:
@@ -106,9 +190,7 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
             f"record too short for the phaseless filter: {n} samples, the forward-backward pass "
             f"pads {padlen} samples and needs more than that"
         )
-    from scipy import signal
-
-    return signal.sosfiltfilt(sos, x, axis=-1)
+    return forward_backward(sos, x, padlen)
 
 
 def running_average(x, fs_hz, window_s, centered=True):
@@ -274,8 +356,6 @@ def double_integrate(t, a, t0):
     numpy.ndarray, shape (n,)
         Displacement [m].
     """
-    from scipy.integrate import cumulative_trapezoid
-
     t = _as_time(t)
     a = np.asarray(a, dtype=float)
     if a.shape != t.shape:
@@ -290,8 +370,55 @@ def double_integrate(t, a, t0):
         aa = np.insert(a, k, np.interp(t0, t, a))
     else:
         tt, aa = t, a
-    v = cumulative_trapezoid(aa, tt, initial=0.0)
+    v = cumulative_trapezoid(aa, tt)
     v -= v[k]
-    y = cumulative_trapezoid(v, tt, initial=0.0)
+    y = cumulative_trapezoid(v, tt)
     y -= y[k]
     return np.delete(y, k) if inserted else y
+
+
+def cumulative_trapezoid(y, t):
+    """Running trapezoidal integral of ``y(t)`` from ``t[0]`` along the last axis, starting at 0
+    (``scipy.integrate.cumulative_trapezoid(y, t, initial=0)``, the same arithmetic)."""
+    y = np.asarray(y, dtype=float)
+    d = np.diff(np.asarray(t, dtype=float))
+    res = np.cumsum(d * (y[..., 1:] + y[..., :-1]) / 2.0, axis=-1)
+    return np.concatenate((np.zeros(y.shape[:-1] + (1,)), res), axis=-1)
+
+
+def first_prominent_peak(x, min_height, min_prominence):
+    """Index of the first local maximum of ``x`` (1-D) at least ``min_height`` high and at least
+    ``min_prominence`` prominent, or -1: the first peak ``scipy.signal.find_peaks(x,
+    height=min_height, prominence=min_prominence)`` returns.
+
+    A local maximum is a sample, or the middle (left of centre for an even count) of a run of
+    equal samples, with lower neighbours on both sides; the end samples never are. Its
+    prominence is its height above the higher of the two lowest points between it and the
+    nearest higher sample (or the record's end) on either side.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    rises = np.flatnonzero(x[1:-1] > x[:-2]) + 1 if n >= 3 else np.empty(0, dtype=int)
+    done_to = 0
+    for i in rises:
+        if i < done_to:
+            continue
+        ahead = i + 1
+        while ahead < n - 1 and x[ahead] == x[i]:
+            ahead += 1
+        done_to = ahead
+        if not x[ahead] < x[i]:
+            continue
+        peak = (i + ahead - 1) // 2
+        top = x[peak]
+        if not top >= min_height:
+            continue
+        left = x[:i + 1][::-1]
+        higher = np.flatnonzero(left > top)
+        left_min = left[:higher[0] if higher.size else left.size].min()
+        right = x[peak:]
+        higher = np.flatnonzero(right > top)
+        right_min = right[:higher[0] if higher.size else right.size].min()
+        if top - max(left_min, right_min) >= min_prominence:
+            return int(peak)
+    return -1

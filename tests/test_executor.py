@@ -47,9 +47,47 @@ def test_chunk_indices():
     assert len(ex.chunk_indices(2, 8)) == 2
 
 
+def test_strided_chunks_interleave_the_runs():
+    assert [c.tolist() for c in ex.chunk_indices(7, 3, strided=True)] == [[0, 3, 6], [1, 4], [2, 5]]
+
+
+def test_local_threads_equal_serial(swd_task, serial, monkeypatch):
+    monkeypatch.setattr(ex, "MIN_THREADED_RUN_STEPS", 0)
+    local = ex.LocalExecutor(jobs=2)
+    try:
+        fractions = []
+        out = local.simulate_many([swd_task, swd_task], fractions.append)
+        assert local._pool is None            # the compiled loop ran in threads, no process started
+    finally:
+        local.close()
+    _same(out[0], serial)
+    _same(out[1], serial)
+    assert fractions[-1] == 1.0 and fractions == sorted(fractions)
+
+
+def test_a_stopped_threaded_run_ends_at_its_next_kernel_call(swd_task, monkeypatch):
+    """Ctrl-C during a threaded batch: the chunks still running stop between two kernel calls
+    instead of finishing the batch (what a cancelled long study needs)."""
+    monkeypatch.setattr(ex, "MIN_THREADED_RUN_STEPS", 0)
+    local = ex.LocalExecutor(jobs=2)
+    calls = []
+
+    def interrupt(fraction):
+        calls.append(fraction)
+        raise KeyboardInterrupt
+
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            local.simulate_many([swd_task], interrupt)
+        assert local._stop.is_set()
+    finally:
+        local.close()
+    assert len(calls) == 1
+
+
 def test_local_processes_equal_serial(swd_task, serial, monkeypatch):
     monkeypatch.setattr(ex, "MIN_PARALLEL_RUN_STEPS", 0)
-    pool = ex.LocalExecutor(jobs=2)
+    pool = ex.LocalExecutor(jobs=2, threads=False)
     try:
         fractions = []
         out = pool.simulate_many([swd_task, swd_task], fractions.append)

@@ -173,3 +173,87 @@ def test_double_integrate_sine_against_closed_form():
 def test_double_integrate_rejects_start_outside_record():
     with pytest.raises(DataError, match="outside the record"):
         double_integrate([0.0, 1.0, 2.0], [0.0, 0.0, 0.0], 3.0)
+
+
+# --- The scipy-free filter, peak search and integral against scipy's (the references) ---------
+
+@pytest.mark.parametrize("order", [1, 2, 3, 6, 8])
+@pytest.mark.parametrize("cutoff_hz, fs_hz", [(6.0, 200.0), (2.0, 1000.0), (10.0, 200.0), (0.5, 100.0)])
+def test_butterworth_design_has_the_frequency_response_of_scipys(order, cutoff_hz, fs_hz):
+    signal = pytest.importorskip("scipy.signal")
+    from ivdc_bench.signal_processing import butterworth_lowpass_sos
+
+    ours = butterworth_lowpass_sos(order, cutoff_hz, fs_hz)
+    ref = signal.butter(order, cutoff_hz, fs=fs_hz, output="sos")
+    assert ours.shape == ref.shape
+    _, h_ours = signal.sosfreqz(ours, worN=512, fs=fs_hz)
+    _, h_ref = signal.sosfreqz(ref, worN=512, fs=fs_hz)
+    np.testing.assert_allclose(h_ours, h_ref, rtol=1e-10, atol=1e-13)
+    assert abs(h_ours[0]) == pytest.approx(1.0, abs=1e-12)        # unit gain at DC
+
+
+@pytest.mark.parametrize("poles", [2, 4, 6, 12])
+def test_phaseless_filter_matches_scipys_sosfiltfilt(poles):
+    signal = pytest.importorskip("scipy.signal")
+    rng = np.random.default_rng(poles)
+    x = rng.normal(size=(3, 4, 700)).cumsum(axis=-1)       # leading channel axes, time last
+    y = butterworth_zero_phase(x, FS, 6.0, poles=poles)
+    ref = signal.sosfiltfilt(signal.butter(poles // 2, 6.0, fs=FS, output="sos"), x, axis=-1)
+    assert y.shape == x.shape
+    np.testing.assert_allclose(y, ref, rtol=0.0, atol=1e-12 * np.max(np.abs(ref)))
+
+
+def test_cumulative_trapezoid_is_scipys_on_an_irregular_grid():
+    integrate = pytest.importorskip("scipy.integrate")
+    from ivdc_bench.signal_processing import cumulative_trapezoid
+
+    rng = np.random.default_rng(3)
+    t = np.sort(rng.uniform(0.0, 5.0, 300))
+    y = rng.normal(size=(2, 300))
+    np.testing.assert_array_equal(cumulative_trapezoid(y, t), integrate.cumulative_trapezoid(y, t, initial=0.0))
+    # closed form: the integral of 2 t from 0 is t^2 (the trapezoid rule is exact for a line)
+    tt = np.linspace(0.0, 2.0, 41)
+    np.testing.assert_allclose(cumulative_trapezoid(2.0 * tt, tt), tt ** 2, atol=1e-14)
+
+
+def test_first_prominent_peak_is_the_first_peak_scipys_find_peaks_returns():
+    signal = pytest.importorskip("scipy.signal")
+    from ivdc_bench.signal_processing import first_prominent_peak
+
+    rng = np.random.default_rng(11)
+    for k in range(3000):
+        n = int(rng.integers(3, 60))
+        # small integers make plateaus and ties, the hard cases; normals the ordinary ones
+        x = rng.normal(size=n) if k % 3 == 0 else rng.integers(-3, 4, size=n).astype(float)
+        height = float(rng.choice([0.0, -1.0, 0.5]))
+        prominence = float(rng.choice([0.0, 0.5, 1.0, 2.0]))
+        peaks, _ = signal.find_peaks(x, height=height, prominence=prominence)
+        assert first_prominent_peak(x, height, prominence) == (int(peaks[0]) if peaks.size else -1), (x, height,
+                                                                                                      prominence)
+
+
+def test_first_prominent_peak_known_answers():
+    from ivdc_bench.signal_processing import first_prominent_peak
+
+    x = np.array([0.0, 1.0, 0.9, 3.0, 3.0, 3.0, 0.0])   # a small bump, then a plateau of three
+    assert first_prominent_peak(x, 0.0, 0.5) == 4          # the bump (prominence 0.1) is too small
+    assert first_prominent_peak(x, 0.0, 0.05) == 1
+    assert first_prominent_peak(x, 5.0, 0.0) == -1         # nothing that high
+    assert first_prominent_peak(np.array([3.0, 2.0, 1.0]), 0.0, 0.0) == -1   # an end sample is no peak
+
+
+def test_run_judging_imports_no_scipy():
+    """Judging a run needs no scipy: importing scipy.signal alone costs more than the default run
+    judges (the filters, the peak search and the integrals are ours)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\n"
+            "from ivdc_bench.regulation import swd, sis, processing\n"
+            "from ivdc_bench.signal_processing import butterworth_zero_phase, double_integrate\n"
+            "t = np.arange(0, 5, 0.005); butterworth_zero_phase(np.sin(t), 200.0, 6.0)\n"
+            "double_integrate(t, np.sin(t), 1.0)\n"
+            "print(sorted(m for m in sys.modules if m.startswith(('scipy.signal', 'scipy.stats', 'scipy.integrate'))))\n")
+    # (numba itself imports scipy.linalg when it starts, to find a BLAS: not ours to avoid)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out

@@ -18,7 +18,7 @@ from ..regulation import rules
 from ..regulation.processing import processed_signals, roll_correct_ay
 from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
 from ..regulation.swd import evaluate_swd, position_displacement
-from ..signal_processing import interp_at
+from ..signal_processing import cumulative_trapezoid, interp_at
 from ..tables import SisRow, SwdRow, direction_name
 from ..units import mps2kph
 from .mapping import CHANNEL_SIGNALS, OPTIONAL_CHANNELS
@@ -137,9 +137,7 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dis
                      "acceleration (S7.11.9)")
     entry = _entry_speed(run, ev.bos_s, notes)
     t = _column(ts, "time")
-    from scipy.integrate import cumulative_trapezoid
-
-    heading = cumulative_trapezoid(_column(ts, "yaw_rate"), t, initial=0.0)
+    heading = cumulative_trapezoid(_column(ts, "yaw_rate"), t)
     after = t >= ev.bos_s
     spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > rules.SPINOUT_HEADING_CHANGE_RAD)
     disp_true = None

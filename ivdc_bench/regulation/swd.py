@@ -42,7 +42,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ivdc_bench.errors import DataError
-from ivdc_bench.signal_processing import double_integrate, interp_at, is_uniform, sample_rate
+from ivdc_bench.signal_processing import (
+    cumulative_trapezoid,
+    double_integrate,
+    first_prominent_peak,
+    interp_at,
+    is_uniform,
+    sample_rate,
+)
 from ivdc_bench.units import DEG
 
 from .processing import (
@@ -284,12 +291,10 @@ def _yaw_rate_checks(t, r_z, direction, ev, notes):
             f"record too short: it ends at {t[-1]:.3f} s, before COS + {YAW_RATIO_175_DELAY_S:g} s = "
             f"{t175:.3f} s (S5.2.2)"
         )
-    from scipy.signal import find_peaks  # scipy where it is used: importing the package judges nothing
-
     i_rev = ev.i_reversal
-    peaks, _ = find_peaks(-direction * r_z[i_rev:], height=0.0, prominence=YAW_PEAK_MIN_PROMINENCE_RAD_S)
-    if peaks.size:
-        i_pk = i_rev + int(peaks[0])
+    first = first_prominent_peak(-direction * r_z[i_rev:], 0.0, YAW_PEAK_MIN_PROMINENCE_RAD_S)
+    if first >= 0:
+        i_pk = i_rev + first
     else:
         i_pk = i_rev + int(np.argmax(np.abs(r_z[i_rev:])))
         notes.append(
@@ -305,9 +310,7 @@ def _yaw_rate_checks(t, r_z, direction, ev, notes):
 
 def _note_spinout(t, r_z, ev, notes):
     """Note a heading change after BOS beyond 90 deg (NHTSA's research definition, not a criterion)."""
-    from scipy.integrate import cumulative_trapezoid
-
-    heading = cumulative_trapezoid(r_z, t, initial=0.0)
+    heading = cumulative_trapezoid(r_z, t)
     heading -= interp_at(t, heading, ev.bos_s)
     if np.max(np.abs(heading[ev.i_bos:])) > SPINOUT_HEADING_CHANGE_RAD:
         notes.append(

@@ -6,8 +6,11 @@ numbers as one process. An executor takes :class:`Task` objects (plant, controll
 batch, settings) and returns :class:`ivdc_bench.sim.response.Response` objects.
 
 * :class:`SerialExecutor` -- this process (``--jobs 1``).
-* :class:`LocalExecutor` -- a process pool on the local cores (``--jobs N``, default all cores).
-  Work that is too small to pay for the processes runs in this process.
+* :class:`LocalExecutor` -- the local cores (``--jobs N``, default all cores). Simulations of the
+  compiled loop run in threads of this process: the loop releases the GIL (numba ``nogil``), so
+  the chunks of a batch run side by side with no process to start, no numba to load again and
+  no record to pickle back. Work that runs Python between steps (a Python or FMU controller, a
+  plant FMU) and :meth:`run_many`'s simulate-and-judge jobs use a process pool.
 * :class:`DaskExecutor` -- ``dask.distributed`` (``--executor dask [--scheduler ADDRESS]``; a
   LocalCluster when no address is given). A worker that dies mid-sweep loses nothing: finished
   chunks are kept by the client and the lost ones are recomputed (``retries``).
@@ -27,7 +30,8 @@ from __future__ import annotations
 import os
 import signal
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import threading
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
 from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
@@ -38,6 +42,8 @@ from .response import Response
 
 #: Below this many run-steps a task runs in the calling process (process start-up dominates).
 MIN_PARALLEL_RUN_STEPS = 200_000
+#: Below this many run-steps a task of the compiled loop is not split over threads.
+MIN_THREADED_RUN_STEPS = 20_000
 
 
 class Task(NamedTuple):
@@ -60,6 +66,28 @@ class Task(NamedTuple):
 def run_task(task: Task) -> Response:
     """Simulate one task (module-level so that process pools and Dask can pickle it)."""
     return sim.simulate(task.vehicle, task.controller, task.batch, task.settings)
+
+
+class _Stopped(Exception):
+    """A threaded chunk stopped between two of its kernel calls (the run is being cancelled)."""
+
+
+def _run_task_in_thread(task: Task, done: list, slot: int, stop: threading.Event) -> Response:
+    """:func:`run_task` in a worker thread: the loop is called in chunks, after each the fraction
+    done goes to ``done[slot]`` and a set ``stop`` ends the task (a cancelled run does not wait
+    for the rest of a long batch)."""
+    def step(fraction):
+        done[slot] = fraction
+        if stop.is_set():
+            raise _Stopped
+
+    return sim.simulate(task.vehicle, task.controller, task.batch, task.settings, step)
+
+
+def compiled_only(tasks) -> bool:
+    """True when every task runs in the compiled loop alone (no Python or FMU controller, no
+    plant FMU): such tasks run in threads, their kernel calls releasing the GIL."""
+    return all(t.settings.plant is None and t.settings.external_controller is None for t in tasks)
 
 
 def _take(value, index, n):
@@ -108,9 +136,14 @@ def merge_responses(parts: Sequence[Response], indices: Sequence[np.ndarray], n:
     return Response(signals, n_valid, tuple(outcome), event, tuple(labels))
 
 
-def chunk_indices(n_runs: int, n_chunks: int):
-    """Split ``range(n_runs)`` into at most ``n_chunks`` contiguous, nearly equal chunks."""
-    return [c for c in np.array_split(np.arange(n_runs), max(1, min(n_chunks, n_runs))) if c.size]
+def chunk_indices(n_runs: int, n_chunks: int, strided: bool = False):
+    """Split ``range(n_runs)`` into at most ``n_chunks`` nearly equal chunks: contiguous, or
+    (``strided``) every ``n_chunks``-th run, so that chunks of a sweep ordered by amplitude get
+    the same mix of cheap and costly runs."""
+    n_chunks = max(1, min(n_chunks, n_runs))
+    if strided:
+        return [np.arange(k, n_runs, n_chunks) for k in range(n_chunks)]
+    return [c for c in np.array_split(np.arange(n_runs), n_chunks) if c.size]
 
 
 #: prctl option of Linux: the signal a process gets when its parent dies.
@@ -201,15 +234,15 @@ class _ChunkingExecutor:
     jobs = 1
     runs_observer = None
 
-    def _plan(self, tasks):
+    def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
         for t_i, task in enumerate(tasks):
             splittable = isinstance(task.batch.handwheel, Profile)
             if not splittable:
                 plan.append((t_i, None))
                 continue
-            n_chunks = self.jobs if task.run_steps >= MIN_PARALLEL_RUN_STEPS else 1
-            for idx in chunk_indices(task.n_runs, n_chunks):
+            n_chunks = self.jobs if task.run_steps >= min_run_steps else 1
+            for idx in chunk_indices(task.n_runs, n_chunks, strided):
                 plan.append((t_i, idx))
         return plan
 
@@ -228,13 +261,20 @@ class _ChunkingExecutor:
 
 
 class LocalExecutor(_ChunkingExecutor):
-    """A pool of worker processes on the local cores (created on first use, reused)."""
+    """The local cores: threads for the compiled loop, a pool of worker processes for the rest
+    (each created on first use, reused)."""
 
     name = "local"
 
-    def __init__(self, jobs: Optional[int] = None):
+    #: Seconds between two progress reports of threaded chunks.
+    progress_interval_s = 0.1
+
+    def __init__(self, jobs: Optional[int] = None, threads: bool = True):
         self.jobs = max(1, jobs or os.cpu_count() or 1)
+        self.threads = threads     # False: the compiled loop's chunks go to the process pool too
         self._pool = None
+        self._threads = None
+        self._stop = threading.Event()
 
     def _ensure_pool(self):
         if self._pool is None:
@@ -259,6 +299,8 @@ class LocalExecutor(_ChunkingExecutor):
         return _gather(self._ensure_pool(), fn, jobs, progress)
 
     def simulate_many(self, tasks, progress=None):
+        if self.jobs > 1 and self.threads and compiled_only(tasks):
+            return self._simulate_threaded(tasks, progress)
         announce_runs(self, tasks)
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
@@ -267,9 +309,45 @@ class LocalExecutor(_ChunkingExecutor):
                           progress)
         return self._assemble(tasks, plan, results)
 
+    def _simulate_threaded(self, tasks, progress):
+        """Every chunk of ``tasks`` on a thread of this process; ``progress`` gets the run-steps
+        done so far (weighted by each chunk's share) from the calling thread every
+        :attr:`progress_interval_s`."""
+        announce_runs(self, tasks)
+        plan = self._plan(tasks, MIN_THREADED_RUN_STEPS, strided=True)
+        subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
+        if self._threads is None:
+            self._threads = ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="ivdc-sim")
+        total = sum(t.run_steps for t in subtasks) or 1.0
+        weights = [t.run_steps / total for t in subtasks]
+        done = [0.0] * len(subtasks)
+        self._stop.clear()
+        futures = [self._threads.submit(_run_task_in_thread, t, done, k, self._stop) for k, t in enumerate(subtasks)]
+        pending = set(futures)
+        try:
+            while pending:
+                finished, pending = wait(pending, timeout=self.progress_interval_s, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    done[futures.index(fut)] = 1.0
+                if progress is not None:
+                    progress(min(1.0, sum(w * f for w, f in zip(weights, done))))
+        except BaseException:
+            self._stop.set()      # the chunks still running end at their next kernel call
+            raise
+        errors = [fut.exception() for fut in futures if fut.exception() is not None]
+        if errors:
+            raise errors[0]
+        return self._assemble(tasks, plan, [fut.result() for fut in futures])
+
     def close(self):
-        """Shut the pool down; after an interrupt or an error (an exception is being handled)
-        its workers are terminated instead of finishing their chunks."""
+        """Shut the pools down; after an interrupt or an error (an exception is being handled)
+        the threads stop at their next kernel call and the worker processes are terminated
+        instead of finishing their chunks."""
+        if self._threads is not None:
+            threads, self._threads = self._threads, None
+            if sys.exc_info()[0] is not None:
+                self._stop.set()
+            threads.shutdown(wait=True, cancel_futures=True)
         if self._pool is None:
             return
         pool, self._pool = self._pool, None
