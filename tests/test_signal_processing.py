@@ -253,7 +253,8 @@ def test_run_judging_imports_no_scipy():
             "from ivdc_bench.signal_processing import butterworth_zero_phase, double_integrate\n"
             "t = np.arange(0, 5, 0.005); butterworth_zero_phase(np.sin(t), 200.0, 6.0)\n"
             "double_integrate(t, np.sin(t), 1.0)\n"
-            "print(sorted(m for m in sys.modules if m.startswith(('scipy.signal', 'scipy.stats', 'scipy.integrate'))))\n")
+            "heavy = ('scipy.signal', 'scipy.stats', 'scipy.integrate')\n"
+            "print(sorted(m for m in sys.modules if m.startswith(heavy)))\n")
     # (numba itself imports scipy.linalg when it starts, to find a BLAS: not ours to avoid)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out
