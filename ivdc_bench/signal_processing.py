@@ -145,9 +145,9 @@ def butterworth_zero_phase(x, fs_hz, cutoff_hz, poles=12):
     The regulation's "12-pole phaseless Butterworth filter" is a Butterworth low-pass of order
     ``poles / 2`` (6 for 12 poles) run forward and then backward over the record
     (:func:`forward_backward`, as ``scipy.signal.sosfiltfilt``): the two passes cancel each
-    other's phase, and the magnitude response is the square of the single pass, so the combined filter has ``poles`` poles and zero
-    phase. Its gain at the cutoff is 0.5 (-6 dB). Edges are handled by an odd
-    extension, which leaves a constant offset untouched.
+    other's phase, and the magnitude response is the square of the single pass, so the combined
+    filter has ``poles`` poles and zero phase. Its gain at the cutoff is 0.5 (-6 dB). Edges are
+    handled by an odd extension, which leaves a constant offset untouched.
 
     Parameters
     ----------
