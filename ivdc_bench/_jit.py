@@ -87,6 +87,13 @@ def _njit(fn, options):
         _numba_config.CACHE_DIR = saved
 
 
+def plain(fn):
+    """The plain-Python body of a kernel (numba's dispatcher keeps it as ``py_func``): the same
+    equation for a few scalars or arrays outside the loop (tables, figures), without starting
+    numba's compiler for them (a second on the first compiled call of a process)."""
+    return getattr(fn, "py_func", fn)
+
+
 def elementwise(fn, *args):
     """A scalar kernel applied element by element over broadcast arguments (for records,
     tables and plots outside the loop): a float array of the broadcast shape."""

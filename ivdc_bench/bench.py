@@ -117,7 +117,7 @@ def run_bench(loaded, run_dir: Path, progress: Optional[Callable[[str, float], N
             t0 = time.perf_counter()
             if hasattr(progress, "report"):
                 progress.report(True)
-            write_report(stage, shown_as=target)
+            write_report(stage, shown_as=target, workers=None if executor.name == "local" else 1)
             if hasattr(progress, "report"):
                 progress.report(False, time.perf_counter() - t0)
     return summary

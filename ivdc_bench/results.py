@@ -268,6 +268,11 @@ class _TimeseriesFile:
             self._columns[name] = self.table.column(name).to_numpy(zero_copy_only=False)
         return self._columns[name]
 
+    def run_columns(self, entry: dict) -> dict:
+        """One run's columns as a dict of float arrays (views of the file's columns)."""
+        start, stop = entry["rows"]
+        return {c: self.column(c)[start:stop] for c in entry["columns"]}
+
     def run_frame(self, entry: dict):
         """One run's rows and columns as a DataFrame (numpy slices: no Arrow-to-pandas per run)."""
         import pandas as pd
@@ -319,6 +324,17 @@ def read_procedure_timeseries(run_dir: Path, procedure: str):
     if f is None:
         raise ResultsError(f"{timeseries_path(run_dir, procedure)}: time series missing")
     return f.table.to_pandas()
+
+
+def read_timeseries_columns(run_dir: Path, procedure: str, run_id: str) -> dict:
+    """One run's signals as a dict of float arrays (time first, SI names): what
+    :func:`read_timeseries` gives, without building a DataFrame (the report's explorer reads
+    every run, and a DataFrame of 50 columns costs more than the arrays it holds)."""
+    f = _timeseries_file(run_dir, procedure)
+    if f is not None and run_id in f.runs:
+        return f.run_columns(f.runs[run_id])
+    ts = read_timeseries(run_dir, procedure, run_id)
+    return {c: ts[c].to_numpy(float) for c in ts.columns}
 
 
 def read_timeseries(run_dir: Path, procedure: str, run_id: str):

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from .._jit import plain
 from ..controller.references import side_slip_bound, stable_region_boundary
 from ..sim.signals import DESCRIPTIONS
 from .labels import axis_label, case_title, display_values
@@ -46,7 +47,7 @@ def _draw_dlc_yaw(cases, rows):
         ax.set_title(_case_title(case, rows.get(case)))
         ax.set_ylabel(axis_label("yaw_rate_rad_s"))
         ax.set_xlabel(axis_label("time_s"))
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(loc="upper right", fontsize=7)
     finish()
     fig.suptitle("DLC: yaw rate vs desired yaw rate")
     return fig
@@ -64,7 +65,7 @@ def _draw_dlc_side_slip(cases, rows, mu):
     if not cases:
         return empty_figure("no DLC runs")
     fig, flat, finish = case_axes(cases)
-    bound = float(np.rad2deg(side_slip_bound(mu))) if mu is not None and math.isfinite(num(mu)) else None
+    bound = float(np.rad2deg(plain(side_slip_bound)(mu))) if mu is not None and math.isfinite(num(mu)) else None
     for i, (ax, (case, ts)) in enumerate(zip(flat, cases.items())):
         cols = [display_values(ts, "side_slip_rad")]
         has_des = "side_slip_des_rad" in ts
@@ -82,7 +83,7 @@ def _draw_dlc_side_slip(cases, rows, mu):
         ax.set_title(_case_title(case, rows.get(case)))
         ax.set_ylabel(axis_label("side_slip_rad", "side slip"))
         ax.set_xlabel(axis_label("time_s"))
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(loc="upper right", fontsize=7)
     finish()
     fig.suptitle(safe_text(f"DLC: body side slip with the bounds of eq. 4.7 (mu = {num(mu):.3g})"))
     return fig
@@ -104,7 +105,7 @@ def _draw_dlc_phase(cases, rows):
         bmax = max(8.0, float(np.max(np.abs(b[finite]))) * 1.1 if finite.any() else 8.0)
         bdmax = max(40.0, float(np.max(np.abs(bd[finite]))) * 1.1 if finite.any() else 40.0)
         grid = np.linspace(-bmax, bmax, 200)
-        upper, lower = (np.rad2deg(v) for v in stable_region_boundary(np.deg2rad(grid)))
+        upper, lower = (np.rad2deg(v) for v in plain(stable_region_boundary)(np.deg2rad(grid)))
         ax.fill_between(grid, lower, upper, color="#009E73", alpha=0.10, lw=0, label="stable region (eq. 4.8)")
         ax.plot(grid, upper, color="#009E73", lw=1.0)
         ax.plot(grid, lower, color="#009E73", lw=1.0)
@@ -143,7 +144,7 @@ def _draw_dlc_trajectory(cases, rows):
     ax.set_xlabel(axis_label("x_m", "x (global)"))
     ax.set_ylabel(axis_label("y_m", "y (global)"))
     ax.set_title("DLC: trajectory of the CG (end marked)")
-    ax.legend(loc="best")
+    ax.legend(loc="upper right")
     return fig
 
 
@@ -192,7 +193,7 @@ def _draw_dlc_afs(cases, rows, max_angle_deg):
         ax.set_title(_case_title(case, rows.get(case)))
         ax.set_ylabel(axis_label("afs_correction_rad", "AFS correction") + " (road wheel)")
         ax.set_xlabel(axis_label("time_s"))
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(loc="upper right", fontsize=7)
     finish()
     fig.suptitle("DLC: AFS road-wheel angle correction")
     return fig

@@ -5,12 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from markupsafe import Markup
-
 from ..metrics import SETTLE_CRITERION
 from . import dlc_figures
 from .building import explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
 from .labels import actuators_title
+from .plotting import svg_markup
 
 
 def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -62,4 +61,4 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     return {"dlc": dlc, "thesis_table": thesis, "table": ours, "findings": findings,
             "amplitude": fmt(dlc.get("amplitude_deg")), "speed": fmt(dlc.get("speed_kph")), "mu": fmt(mu),
             "settle_criterion": SETTLE_CRITERION,
-            "figures": [{"caption": c, "svg": Markup(s)} for c, s in figs]}
+            "figures": [{"caption": c, "svg": svg_markup(s)} for c, s in figs]}

@@ -33,6 +33,7 @@ import numpy as np
 from markupsafe import Markup
 
 from .. import results
+from .._jit import plain
 from ..controller.references import STABILITY_B1, STABILITY_B2, side_slip_bound, yaw_rate_bound
 from ..errors import ResultsError
 from ..regulation import rules
@@ -83,22 +84,17 @@ CHANNELS = (
 )
 
 
-def _kernel_on_arrays(fn):
-    """A kernel applied to arrays: its plain-Python body (numba's dispatcher keeps it as
-    ``py_func``), so the equation stays the one the loop uses."""
-    return getattr(fn, "py_func", fn)
-
-
 def channels(ts, mu: float) -> dict:
-    """The explorer's channels (display units) of one SI time series ``ts`` (a DataFrame).
+    """The explorer's channels (display units) of one SI time series ``ts`` (a DataFrame, or a
+    mapping of column name to array).
 
     A channel whose source columns are missing (a measured log has no tire forces) is left out.
     ``mu`` is the road's friction coefficient, for the yaw-rate bound and the friction use.
     """
-    cols = set(ts.columns)
+    cols = set(ts.columns if hasattr(ts, "columns") else ts)
 
     def col(name):
-        return ts[name].to_numpy(float)
+        return np.asarray(ts[name], dtype=float)
 
     out = {"t": col("time_s")}
     deg = {"hw": "handwheel_rad", "rw": "road_wheel_rad", "afs": "afs_correction_rad", "afs_cmd": "afs_command_rad",
@@ -126,7 +122,7 @@ def channels(ts, mu: float) -> dict:
         vx = col("vx_mps")
         out["speed"] = mps2kph(vx)
         if mu_ok and "r_des" in out:
-            out["r_bound"] = rad2deg(_kernel_on_arrays(yaw_rate_bound)(mu, vx))
+            out["r_bound"] = rad2deg(plain(yaw_rate_bound)(mu, vx))
     for name in ("ay_mps2", "ay_sensor_mps2"):
         if name in cols:
             out["ay"] = mps22g(col(name))
@@ -271,7 +267,7 @@ def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict
         if key in seen:
             continue
         try:
-            ts = results.read_timeseries(run_dir, proc, row["run_id"])
+            ts = results.read_timeseries_columns(run_dir, proc, row["run_id"])
         except ResultsError as e:
             if proc != "studies":           # a study's row may name a case, not a recorded run
                 notes.append(f"run explorer: {e}")
@@ -283,7 +279,7 @@ def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict
         rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(proc, row),
                     "marks": _marks(row), "vehicle": row.get("vehicle"), "series": row.get("series"),
                     "amplitude": _num(row.get("amplitude_deg")), "passed": row.get("passed"),
-                    "beta_bound": None if mu is None else float(side_slip_bound(mu)) / DEG})
+                    "beta_bound": None if mu is None else float(plain(side_slip_bound)(mu)) / DEG})
         runs.append(rec)
     if not runs:
         return None

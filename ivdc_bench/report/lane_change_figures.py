@@ -95,7 +95,7 @@ def _draw_over_distance(lc, runs):
             if c == 0:
                 ax.set_ylabel(axis_label(name), fontsize=8)
         axes[0, c].set_title(f"highest passed runs, mu = {mu:g}")
-        axes[0, c].legend(loc="best", fontsize=6.5)
+        axes[0, c].legend(loc="upper right", fontsize=6.5)
         axes[-1, c].set_xlabel("x from the entry gate [m]")
     return fig
 

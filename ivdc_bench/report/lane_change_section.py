@@ -6,10 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from markupsafe import Markup
-
 from . import lane_change_figures
 from .building import Cell, field, fmt, make_table, read_series
+from .plotting import svg_markup
 
 
 def _passed_cell(row) -> Cell:
@@ -93,4 +92,4 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
             "ladder_text": f"{fmt(lc['ladder']['start_kph'])} km/h up by {fmt(lc['ladder']['step_kph'])} km/h "
                            f"(at most {fmt(lc['ladder']['max_kph'])} km/h)",
             "ladder": ladder, "runs": runs_table, "comparisons": comparisons,
-            "figures": [{"caption": c, "svg": Markup(s)} for c, s in figs]}
+            "figures": [{"caption": c, "svg": svg_markup(s)} for c, s in figs]}

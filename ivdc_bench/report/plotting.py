@@ -21,7 +21,11 @@ from __future__ import annotations
 
 import io
 import math
+import multiprocessing
+import os
 import re
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 
 import matplotlib
 import numpy as np
@@ -160,16 +164,77 @@ def to_svg(fig: Figure, key: str) -> str:
     return svg.strip() + "\n"
 
 
-def render_svg(draw, key: str, *args, **kwargs) -> str:
-    """Draw with the report's style and return the SVG.
+def _render(draw, key: str, args, kwargs) -> str:
+    with matplotlib.rc_context({**_RC, "svg.hashsalt": key}):
+        fig = draw(*args, **kwargs)
+        return to_svg(fig, key)
+
+
+class PendingSvg:
+    """A figure being drawn in a worker process (:func:`figure_pool`): its SVG when the page
+    is rendered (``__html__``, which Jinja2 and markupsafe take as markup)."""
+
+    def __init__(self, future):
+        self._future = future
+
+    def __html__(self) -> str:
+        return self._future.result()
+
+    def __str__(self) -> str:
+        return self.__html__()
+
+
+#: The worker processes drawing the figures while :func:`figure_pool` is open (else None).
+_POOL = None
+
+
+def render_svg(draw, key: str, *args, **kwargs):
+    """Draw with the report's style and return the SVG (or, inside :func:`figure_pool`, a
+    :class:`PendingSvg` of it, drawn by a worker process meanwhile).
 
     ``key`` names the figure: it prefixes the SVG's ids and salts matplotlib's hashed ids, so
     the output is deterministic (a report can be diffed) and unique per figure of a page.
     """
     key = "fig-" + re.sub(r"[^A-Za-z0-9_-]+", "-", key)
-    with matplotlib.rc_context({**_RC, "svg.hashsalt": key}):
-        fig = draw(*args, **kwargs)
-        return to_svg(fig, key)
+    if _POOL is not None:
+        return PendingSvg(_POOL.submit(_render, draw, key, args, kwargs))
+    return _render(draw, key, args, kwargs)
+
+
+def svg_markup(svg):
+    """A figure for the template: its SVG as markup, a pending one as it is (resolved when the
+    page is rendered)."""
+    from markupsafe import Markup
+
+    return svg if isinstance(svg, PendingSvg) else Markup(svg)
+
+
+def _figure_worker():
+    import gc
+
+    gc.disable()        # as in the report process (render.py): collections cost a third of the drawing
+
+
+@contextmanager
+def figure_pool(workers=None):
+    """Within the block, figures are drawn by ``workers`` processes (default: the cores) forked
+    from this one, while this process reads and encodes the rest of the report; matplotlib is
+    single-threaded (a figure costs about a third of a second), so processes, not threads. No
+    pool with one worker or where ``fork`` is not available (the figures are then drawn here,
+    as before); the results are the same SVGs either way."""
+    global _POOL
+    workers = os.cpu_count() or 1 if workers is None else int(workers)
+    if workers < 2 or _POOL is not None or "fork" not in multiprocessing.get_all_start_methods():
+        yield
+        return
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_figure_worker)
+    _POOL = pool
+    try:
+        yield
+    finally:
+        _POOL = None
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def frame(table) -> pd.DataFrame:

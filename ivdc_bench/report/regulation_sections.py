@@ -6,8 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Iterable, Optional
 
-from markupsafe import Markup
-
 from .. import thesis_values as tv
 from ..regulation import rules
 from . import sis_figures, swd_figures
@@ -26,6 +24,7 @@ from .building import (
     read_series,
 )
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
+from .plotting import svg_markup
 
 #: Banner label of each verdict state.
 _LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED"}
@@ -113,7 +112,7 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
     return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,
             "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
-            "thesis_table": thesis, "table": per_run, "figure": Markup(svg),
+            "thesis_table": thesis, "table": per_run, "figure": svg_markup(svg),
             "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
 
 
@@ -156,20 +155,18 @@ def _ordered(values: Iterable) -> list:
 
 
 def selected_runs(rows: list, verdicts: dict) -> list:
-    """Per-run time histories: per vehicle and series the first run and the largest amplitude,
-    plus the first failing run of each vehicle."""
+    """The runs drawn as static time histories: per vehicle the largest amplitude of its first
+    series (the mirrored series looks the same) and its first failing run. Every other run is
+    one click away in the run explorer, which draws it in the browser at no cost to the
+    report's rendering (a static figure costs about a third of a second)."""
     chosen = []
     for vehicle in _ordered(r.get("vehicle") for r in rows):
         vrows = [r for r in rows if r.get("vehicle") == vehicle]
-        for series in _ordered(r.get("series") for r in vrows):
-            srows = sorted((r for r in vrows if r.get("series") == series), key=lambda r: (r.get("run") or 0))
-            if not srows:
-                continue
-            first = srows[0]
+        series = _ordered(r.get("series") for r in vrows)
+        srows = [r for r in vrows if r.get("series") == series[0]] if series else []
+        if srows:
             largest = max(srows, key=lambda r: (r.get("amplitude_deg") or 0.0, r.get("run") or 0))
-            for r in (first, largest):
-                if r["run_id"] not in chosen:
-                    chosen.append(r["run_id"])
+            chosen.append(largest["run_id"])
         failing = (verdicts.get(vehicle) or {}).get("first_failing_run_id")
         if failing is None:
             failing = next((r["run_id"] for r in vrows if r.get("passed") is False), None)
@@ -218,7 +215,7 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
             continue
         histories.append({"run_id": rid, "vehicle": r.get("vehicle"), "series": r.get("series"),
                           "amplitude": amplitude_text(r.get("amplitude_deg")), "passed": r.get("passed"),
-                          "figure": Markup(swd_figures.swd_time_history(ts, r, a_deg))})
+                          "figure": svg_markup(swd_figures.swd_time_history(ts, r, a_deg))})
     limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
                  DISPLACEMENT_LIMIT_M)
     return {"swd": swd, "a": fmt(a_deg),
@@ -226,8 +223,8 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
             "n_amplitudes": len(swd.get("amplitudes_deg") or []),
             "amplitudes": ", ".join(amplitude_text(a) for a in swd.get("amplitudes_deg") or []),
             "vehicles": vehicles, "thesis_table": thesis,
-            "ratio_figure": Markup(swd_figures.swd_ratios(rows)),
-            "displacement_figure": Markup(swd_figures.swd_displacement(rows, a_deg)),
+            "ratio_figure": svg_markup(swd_figures.swd_ratios(rows)),
+            "displacement_figure": svg_markup(swd_figures.swd_displacement(rows, a_deg)),
             "histories": histories, "displacement_limit": fmt(limit)}
 
 

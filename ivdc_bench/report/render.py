@@ -20,6 +20,8 @@ browser by the inlined uPlot; :mod:`~ivdc_bench.report.explorer`), ``model-card`
 
 from __future__ import annotations
 
+import gc
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 from typing import Optional
@@ -32,6 +34,7 @@ from .dlc_section import dlc_section
 from .explorer import explorer_section
 from .labels import RULE_TEXT
 from .lane_change_section import lane_change_section
+from .plotting import figure_pool
 from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
 from .robustness_section import robustness_section
 from .run_sections import model_card_section, provenance_section
@@ -93,22 +96,43 @@ def _explorer_assets(env) -> tuple[Markup, Markup]:
     return Markup(_vendored("uPlot.min.css") + "\n" + own_css), Markup(js)
 
 
-def render_report(run_dir, shown_as=None) -> str:
-    """The report of ``run_dir`` as one self-contained HTML string."""
+@contextmanager
+def _no_cyclic_gc():
+    """Python's cyclic garbage collector off while the report is built: matplotlib makes tens of
+    thousands of small objects a figure, and every collection then walks the time series held
+    in memory too (a third of the rendering time, measured); the objects are freed by reference
+    counting anyway, and what is cyclic is collected when the collector is back on."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
+
+
+def render_report(run_dir, shown_as=None, workers=None) -> str:
+    """The report of ``run_dir`` as one self-contained HTML string.
+
+    ``workers`` processes draw the static figures meanwhile (:func:`~ivdc_bench.report.plotting.figure_pool`;
+    default the cores, 1 draws them in this process); the page is the same either way.
+    """
     env = _environment()
     css, _, _ = env.loader.get_source(env, "report.css")
-    ctx = build_context(run_dir, shown_as)
-    explorer_css, explorer_js = _explorer_assets(env) if ctx["explorer"] else ("", "")
-    return env.get_template("report.html.j2").render(css=Markup(css), explorer_css=explorer_css,
-                                                     explorer_js=explorer_js, **ctx)
+    with _no_cyclic_gc(), figure_pool(workers):
+        ctx = build_context(run_dir, shown_as)
+        explorer_css, explorer_js = _explorer_assets(env) if ctx["explorer"] else ("", "")
+        return env.get_template("report.html.j2").render(css=Markup(css), explorer_css=explorer_css,
+                                                         explorer_js=explorer_js, **ctx)
 
 
-def write_report(run_dir, output: Optional[Path] = None, shown_as=None) -> Path:
+def write_report(run_dir, output: Optional[Path] = None, shown_as=None, workers=None) -> Path:
     """Render the report of ``run_dir`` and write it atomically; returns the file written.
 
-    ``output`` defaults to ``run_dir/report.html``; ``shown_as`` as in :func:`build_context`.
+    ``output`` defaults to ``run_dir/report.html``; ``shown_as`` as in :func:`build_context`,
+    ``workers`` as in :func:`render_report`.
     """
     run_dir = Path(run_dir)
-    html = render_report(run_dir, shown_as)
+    html = render_report(run_dir, shown_as, workers)
     path = Path(output) if output is not None else run_dir / REPORT_NAME
     return results.write_atomic(path, html)

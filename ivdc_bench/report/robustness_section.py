@@ -6,11 +6,10 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from markupsafe import Markup
-
 from . import robustness_figures
 from .building import DASH, Cell, fail_row, field, fmt, make_table, pass_cell
 from .labels import T_1, T_175, T_DISP
+from .plotting import svg_markup
 
 ROBUSTNESS_PARAMETERS = {
     "mu": "road mu (plant only; the controller keeps the nominal mu)", "payload_kg": "payload at the CG [kg]",
@@ -71,5 +70,5 @@ def robustness_section(summary: dict) -> Optional[dict]:
             "seed": fmt(rob.get("seed")),
             "ranges_table": range_table, "worst_table": worst, "samples_table": full,
             "n_failed": sum(r.get("passed") is False for r in rows),
-            "hist_figure": Markup(robustness_figures.robustness_histograms(rows)),
-            "util_figure": Markup(robustness_figures.robustness_utilisation(rows, ranges, worst_ids))}
+            "hist_figure": svg_markup(robustness_figures.robustness_histograms(rows)),
+            "util_figure": svg_markup(robustness_figures.robustness_utilisation(rows, ranges, worst_ids))}

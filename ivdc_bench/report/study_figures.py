@@ -229,11 +229,11 @@ def _draw_study_cases(cases, rows, title):
         ax.set_xlabel(axis_label("time_s"))
         if i % cols == 0:
             ax.set_ylabel(axis_label("yaw_rate_rad_s"))
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(loc="upper right", fontsize=7)
     ax_traj.set_xlabel(axis_label("x_m", "x (global)"))
     ax_traj.set_ylabel(axis_label("y_m", "y (global)"))
     ax_traj.set_title("Trajectory of the CG (end marked)")
-    ax_traj.legend(loc="best")
+    ax_traj.legend(loc="upper right")
     fig.suptitle(safe_text(title))
     return fig
 

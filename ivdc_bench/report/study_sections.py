@@ -6,10 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from markupsafe import Markup
-
 from . import study_figures
 from .building import DASH, Cell, Table, fmt, holds_cell, make_table, outcome_cell, read_series
+from .plotting import svg_markup
 
 _RMSE_COLUMNS = [("RMSE yaw rate [deg/s]", "rmse_yaw_rate_deg_s"), ("RMSE side slip [deg]", "rmse_side_slip_deg"),
                  ("RMSE side-slip estimator [deg]", "rmse_side_slip_estimator_deg"),
@@ -151,5 +150,5 @@ def studies_section(run_dir: Path, summary: dict, notes: list) -> list:
                     "table": study_table(key, title, study.get("thesis") or [], study.get("rows") or []),
                     "conclusion": study.get("conclusion") or f"{held} of {len(checks)} of the thesis's findings hold",
                     "all_hold": held == len(checks), "checks": checks, "facts": facts,
-                    "figure": Markup(svg) if svg else None, "caption": _STUDY_FIGURE_CAPTIONS.get(key, "")})
+                    "figure": svg_markup(svg) if svg else None, "caption": _STUDY_FIGURE_CAPTIONS.get(key, "")})
     return out

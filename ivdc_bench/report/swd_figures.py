@@ -197,7 +197,7 @@ def _draw_swd_run(ts, row, a_deg):
     ax_r.set_ylabel(axis_label("yaw_rate_rad_s"))
     ax_ay.set_ylabel(axis_label("ay_mps2", "lateral acc."))
     ax_ay.set_xlabel(axis_label("time_s"))
-    ax_r.legend(loc="best", fontsize=7, ncols=2)
+    ax_r.legend(loc="upper right", fontsize=7, ncols=2)
     amp = num(row.get("amplitude_deg"))
     a = num(a_deg)
     ratio = num(row.get("amplitude_over_a"))

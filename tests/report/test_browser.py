@@ -101,7 +101,7 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     for t, s in zip(tables, report_tables(source)):
         assert len(t.select("tbody tr")) == len(s.select("tbody tr")), t.get("id")
     svgs = dom.find_all("svg")
-    assert len(svgs) == len(source.find_all("svg")) >= 13
+    assert len(svgs) == len(source.find_all("svg")) >= 10   # SIS, 2 SwD sweeps, >= 1 SwD run, 6 DLC
     assert all(svg.find("text") is not None for svg in svgs)
     assert all(s.get("src") is None for s in dom.find_all("script"))
 

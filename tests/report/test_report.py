@@ -131,10 +131,11 @@ def test_figures_are_inline_svg(quick_report):
     html, soup, summary = quick_report
     selected = selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])
     expected = 1 + 2 + len(selected) + N_DLC_FIGURES
-    # quick.yaml: one SwD series, two amplitudes per vehicle -> four time histories
-    assert len(selected) == 4
+    # quick.yaml: one SwD series, two amplitudes per vehicle -> the larger of each, and the
+    # uncontrolled vehicle's first failing run if it fails one
+    assert len(selected) in (2, 3)
     svgs = soup.find_all("svg")
-    assert len(svgs) >= expected == 13
+    assert len(svgs) >= expected
     assert "<?xml" not in html and "<!DOCTYPE svg" not in html
     assert all(svg.find("text") is not None for svg in svgs)  # svg.fonttype none: text stays text
     ids = [t["id"] for t in soup.find_all(id=True)]
@@ -192,6 +193,25 @@ def test_write_report_default_and_explicit_path(quick_run_dir, tmp_path):
 
 
 @pytest.mark.slow
+def test_figures_drawn_by_worker_processes_make_the_same_page(quick_run_dir):
+    """The figure pool (figures drawn in forked workers while the rest is read) changes nothing:
+    the page is byte for byte the one drawn in this process."""
+    assert render_report(quick_run_dir, workers=2) == render_report(quick_run_dir, workers=1)
+
+
+def test_a_figure_that_fails_in_a_worker_raises_as_it_would_here():
+    def broken():                                    # a local function cannot even be pickled
+        raise RuntimeError("no figure")
+
+    with plotting.figure_pool(2):
+        pending = plotting.render_svg(broken, "broken")
+        assert isinstance(pending, plotting.PendingSvg)
+        with pytest.raises(Exception):
+            str(pending)
+    with pytest.raises(RuntimeError, match="no figure"):
+        plotting.render_svg(broken, "broken")
+
+
 def test_names_from_the_config_are_escaped(quick_run_dir, tmp_path):
     run_dir = _copy(quick_run_dir, tmp_path)
     evil = "<script>alert(1)</script>"
@@ -276,9 +296,7 @@ def test_selected_runs():
     verdicts = {"controlled": {"first_failing_run_id": None},
                 "uncontrolled": {"first_failing_run_id": "swd_uncontrolled_ccw_03"}}
     chosen = selected_runs(rows, verdicts)
-    assert chosen == ["swd_controlled_ccw_01", "swd_controlled_ccw_04", "swd_controlled_cw_01", "swd_controlled_cw_04",
-                      "swd_uncontrolled_ccw_01", "swd_uncontrolled_ccw_03", "swd_uncontrolled_ccw_04",
-                      "swd_uncontrolled_cw_01", "swd_uncontrolled_cw_04"]
+    assert chosen == ["swd_controlled_ccw_04", "swd_uncontrolled_ccw_03", "swd_uncontrolled_ccw_04"]
     # without the verdict's id, the first failing row of the vehicle is taken
     assert "swd_uncontrolled_ccw_03" in selected_runs(rows, {})
 
