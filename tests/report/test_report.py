@@ -199,17 +199,18 @@ def test_figures_drawn_by_worker_processes_make_the_same_page(quick_run_dir):
     assert render_report(quick_run_dir, workers=2) == render_report(quick_run_dir, workers=1)
 
 
-def test_a_figure_that_fails_in_a_worker_raises_as_it_would_here():
-    def broken():                                    # a local function cannot even be pickled
-        raise RuntimeError("no figure")
+def _broken_figure():
+    raise RuntimeError("no figure")
 
+
+def test_a_figure_that_fails_in_a_worker_raises_as_it_would_here():
     with plotting.figure_pool(2):
-        pending = plotting.render_svg(broken, "broken")
+        pending = plotting.render_svg(_broken_figure, "broken")
         assert isinstance(pending, plotting.PendingSvg)
-        with pytest.raises(Exception):
+        with pytest.raises(RuntimeError, match="no figure"):
             str(pending)
     with pytest.raises(RuntimeError, match="no figure"):
-        plotting.render_svg(broken, "broken")
+        plotting.render_svg(_broken_figure, "broken")
 
 
 def test_names_from_the_config_are_escaped(quick_run_dir, tmp_path):
