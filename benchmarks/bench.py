@@ -319,19 +319,29 @@ def wrap(mod, name, phase):
         try:
             return fn(*a, **k)
         finally:
-            dt = time.perf_counter() - t
-            acc[phase] = acc.get(phase, 0.0) + dt
-            if phase == "simulation" and "first simulate call" not in acc:
-                acc["first simulate call"] = dt
+            acc[phase] = acc.get(phase, 0.0) + time.perf_counter() - t
+    setattr(mod, name, timed)
+def first_call(mod, name, phase):
+    fn = getattr(mod, name)
+    def timed(*a, **k):
+        t = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            acc.setdefault(phase, time.perf_counter() - t)
     setattr(mod, name, timed)
 import ivdc_bench.cli
 from ivdc_bench import bench, results
 from ivdc_bench.config import load_config
-from ivdc_bench.sim import simulate as sim_module
+from ivdc_bench.sim import executor as executor_module, simulate as sim_module
 T1 = time.perf_counter()
 loaded = load_config(sys.argv[1])
 T2 = time.perf_counter()
-wrap(sim_module, "simulate", "simulation")
+# the simulation's wall time where the bench waits for it (threads or worker processes run it)
+for cls in ("SerialExecutor", "LocalExecutor", "DaskExecutor"):
+    if hasattr(executor_module, cls):
+        wrap(getattr(executor_module, cls), "simulate_many", "simulation")
+first_call(sim_module, "simulate", "first simulate call")
 for name in ("write_procedure_timeseries", "write_timeseries", "write_table", "write_json", "export_csv"):
     wrap(results, name, "writing")
 render = sys.argv[2] == "1"
@@ -345,9 +355,18 @@ if render:
     from ivdc_bench.report import render as render_mod
     wrap(jinja2.environment.Template, "render", "template")
     wrap(render_mod, "write_report", "report (all)")
+try:            # where the CLI runs it by default (older trees: a process pool)
+    from ivdc_bench.sim.executor import make_executor
+    executor = make_executor("local")
+except ImportError:
+    executor = None
 T3 = time.perf_counter()
 with tempfile.TemporaryDirectory() as d:
-    bench.run_bench(loaded, d + "/out", render_report=render)
+    try:
+        bench.run_bench(loaded, d + "/out", render_report=render, executor=executor)
+    finally:
+        if executor is not None:
+            executor.close()
 T4 = time.perf_counter()
 out = {"imports": T1 - T0, "config": T2 - T1, "report imports": T3 - T2, "run_bench": T4 - T3, **acc}
 print(json.dumps(out))
@@ -369,7 +388,7 @@ def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
             "simulation": p.get("simulation", 0.0), "  of it the first call (numba cache load)":
             p.get("first simulate call", 0.0), "evaluation and the rest of run_bench": bench_other,
             "writing results": p.get("writing", 0.0), "report figures": p.get("figures", 0.0),
-            "report template": p.get("template", 0.0),
+            "report template (and figures from workers)": p.get("template", 0.0),
             "report: reading results, tables": max(report - p.get("figures", 0.0) - p.get("template", 0.0), 0.0),
             "total (fresh process)": p["imports"] + p["report imports"] + p["config"] + p["run_bench"]}
 

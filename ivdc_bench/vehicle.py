@@ -53,8 +53,8 @@ STATE_NAMES = ("vx", "vy", "yaw_rate", "roll", "roll_rate", "omega_fl", "omega_f
 # accelerometer, the front axle's lateral force, the compliance and roll steer angle, and per
 # wheel the slip angle, load and lateral force.
 D_AX, D_AY, D_BETA, D_BETA_RATE, D_AY_SENSOR, D_FY_FRONT, D_COMPLIANCE_STEER = range(7)
-D_ALPHA, D_FZ, D_FY = 7, 11, 15      # + wheel index
-N_DERIVED = 19
+D_ALPHA, D_FZ, D_FY, D_FX = 7, 11, 15, 19      # + wheel index
+N_DERIVED = 23
 # Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
 W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
 N_WHEEL_ROWS = 9
@@ -249,6 +249,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         out[D_ALPHA + w] = ws[W_ALPHA, w]
         out[D_FZ + w] = fz
         out[D_FY + w] = fy_w
+        out[D_FX + w] = fx_w
 
     m = p.mass_kg
     # Eqs. 3.4, 3.5, 3.7 solved together for (v_y_dot, r_dot, phi_ddot).

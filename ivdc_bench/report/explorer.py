@@ -4,8 +4,9 @@ The report embeds, for every run of every procedure that has a time series on di
 DLC, the studies), the channels an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel
 angle with the driver's and the AFS's parts, yaw rate with its target and bound, side slip with
 its target, bound and the ECU's estimate, the four brake torques, the tire slip angles, the
-lateral friction use per axle, speed, lateral acceleration) and the run's instants (BOS, COS and
-the evaluation instants of S5.2). The page draws them with uPlot (``vendor/uplot``, MIT, inlined
+friction use per axle (the tires' forces in the road plane, longitudinal and lateral, over
+mu Fz), speed, lateral acceleration) and the run's instants (BOS, COS and the evaluation instants
+of S5.2). The page draws them with uPlot (``vendor/uplot``, MIT, inlined
 with the report's own ``templates/explorer.js``), so the report stays one offline file.
 
 Encoding (compact, and cheap for the Python side): a run's channels in display units, at most
@@ -115,9 +116,13 @@ def channels(ts, mu: float) -> dict:
         need = {f"fy_{left}_n", f"fy_{right}_n", f"fz_{left}_n", f"fz_{right}_n"}
         if mu_ok and need <= cols:
             fz = col(f"fz_{left}_n") + col(f"fz_{right}_n")
-            fy = np.abs(col(f"fy_{left}_n")) + np.abs(col(f"fy_{right}_n"))
+            if {f"fx_{left}_n", f"fx_{right}_n"} <= cols:     # the force in the road plane, both directions
+                used = np.hypot(col(f"fx_{left}_n"), col(f"fy_{left}_n")) + np.hypot(col(f"fx_{right}_n"),
+                                                                                   col(f"fy_{right}_n"))
+            else:                                              # results without longitudinal forces
+                used = np.abs(col(f"fy_{left}_n")) + np.abs(col(f"fy_{right}_n"))
             with np.errstate(divide="ignore", invalid="ignore"):
-                out[f"mu_{axle}"] = np.where(fz > 0.0, fy / (mu * fz), np.nan)
+                out[f"mu_{axle}"] = np.where(fz > 0.0, used / (mu * fz), np.nan)
     if "vx_mps" in cols:
         vx = col("vx_mps")
         out["speed"] = mps2kph(vx)

@@ -82,7 +82,7 @@ _ECU_OUT = (ivdc.O_BETA_DES, ivdc.O_BETA_EST, ivdc.O_BETA_RATE_EST, ivdc.O_CHI, 
             ivdc.O_DYC_ACTIVE)
 _BRAKE = INDEX["brake_lf_nm"]          # then RF, LR, RR
 _DRIVE, _X, _Y, _PSI, _PHI = (INDEX[k] for k in ("drive_torque_nm", "x_m", "y_m", "heading_rad", "roll_rad"))
-_FZ, _ALPHA, _FY = INDEX["fz_lf_n"], INDEX["slip_angle_lf_rad"], INDEX["fy_lf_n"]   # then RF, LR, RR
+_FZ, _ALPHA, _FY, _FX = (INDEX[k] for k in ("fz_lf_n", "slip_angle_lf_rad", "fy_lf_n", "fx_lf_n"))  # then RF, LR, RR
 
 
 @kernel
@@ -114,6 +114,7 @@ def record_step(rec, i, j, hw, delta, correction, x, out, der, brake, drive_tota
         rec[_FZ + w, i, j] = der[veh.D_FZ + w]
         rec[_ALPHA + w, i, j] = der[veh.D_ALPHA + w]
         rec[_FY + w, i, j] = der[veh.D_FY + w]
+        rec[_FX + w, i, j] = der[veh.D_FX + w]
 
 
 @kernel

@@ -71,6 +71,10 @@ SIGNALS = (
     Signal("fy_rf_n", "N", "lateral tire force (wheel frame), right front"),
     Signal("fy_lr_n", "N", "lateral tire force (wheel frame), left rear"),
     Signal("fy_rr_n", "N", "lateral tire force (wheel frame), right rear"),
+    Signal("fx_lf_n", "N", "longitudinal tire force (wheel frame), left front"),
+    Signal("fx_rf_n", "N", "longitudinal tire force (wheel frame), right front"),
+    Signal("fx_lr_n", "N", "longitudinal tire force (wheel frame), left rear"),
+    Signal("fx_rr_n", "N", "longitudinal tire force (wheel frame), right rear"),
 )
 
 #: Column names, time first.

@@ -40,6 +40,14 @@ def test_channels_in_display_units_with_the_driver_and_afs_parts():
     assert "alpha_lf" not in ch and "beta_est" not in ch          # columns the series does not have
 
 
+def test_friction_use_counts_the_longitudinal_force_when_it_is_recorded():
+    ts = _series()
+    ts["fx_lf_n"], ts["fx_rf_n"], ts["fx_lr_n"], ts["fx_rr_n"] = 4000.0, 0.0, -3000.0, 0.0   # braking at LF
+    ch = explorer.channels(ts, mu=0.8)
+    # front: (hypot(4000, 3000) + |-1000|) / (0.8 (5000 + 3000)) = 6000 / 6400; rear: 3000 / 6400
+    assert np.allclose(ch["mu_front"], 6000.0 / 6400.0) and np.allclose(ch["mu_rear"], 3000.0 / 6400.0)
+
+
 def test_a_measured_log_without_tire_forces_has_no_friction_use():
     ts = _series().drop(columns=[c for c in _series().columns if c.startswith(("fy_", "fz_"))])
     ch = explorer.channels(ts, mu=0.9)

@@ -84,7 +84,7 @@
         ["brake_lf", C.blue], ["brake_rf", C.vermilion], ["brake_lr", C.sky], ["brake_rr", C.purple]] },
       { id: "slip-angles", title: "Tire slip angles \u03b1", unit: "\u00b0", series: [
         ["alpha_lf", C.blue], ["alpha_rf", C.vermilion], ["alpha_lr", C.sky], ["alpha_rr", C.purple]] },
-      { id: "friction-use", title: "Lateral friction use per axle (|F\u1d67,l| + |F\u1d67,r|) / (\u03bc (F\u1d69,l + F\u1d69,r))",
+      { id: "friction-use", title: "Friction use per axle (|F\u2097| + |F\u1d63|) / (\u03bc (F\u1d69,\u2097 + F\u1d69,\u1d63)), |F| = \u221a(F\u2093\u00b2 + F\u1d67\u00b2) of each tire",
         unit: "\u2013", series: [["mu_front", C.blue], ["mu_rear", C.vermilion],
         ["saturation (1)", function (d, n) { return constant(n, 1); }, C.grey, [2, 3], "mu_front"]] },
       { id: "lateral-acceleration", title: "Lateral acceleration a\u1d67", unit: "g", series: [["ay", C.green]] },
