@@ -69,6 +69,27 @@ def fixed(value: Any, decimals: int) -> str:
     return text.replace("-", "\u2212")
 
 
+def significant(value: Any, digits: int = 4) -> str:
+    """A number with ``digits`` significant digits, trailing zeros kept (``1.570``, ``25.10``,
+    ``1648``), so the values of a column all show the same precision; a whole number as it is
+    (a set value: ``52`` km/h of a speed ladder), None/NaN as an em dash, a minus sign, not a
+    hyphen, and no exponent from 10**digits up."""
+    if value is None or isinstance(value, (bool, int)):
+        return fmt(value)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return fmt(value)
+    if not math.isfinite(x):
+        return DASH
+    if x == 0.0:
+        return "0"
+    if x.is_integer() and abs(x) < 1e15:
+        return f"{x:.0f}".replace("-", "\u2212")
+    text = f"{x:.0f}" if abs(x) >= 10 ** (digits - 1) else f"{x:#.{digits}g}".rstrip(".")
+    return text.replace("-", "\u2212")
+
+
 def amplitude_text(value: Any) -> str:
     """A steering amplitude [deg] to 0.01 deg (``101.25``)."""
     return fixed(value, AMPLITUDE_DECIMALS)
@@ -142,12 +163,20 @@ def outcome_cell(value) -> Cell:
     return Cell(text, "ok" if text == "ok" else "fail")
 
 
+#: Significant digits of every number of a table's columns (:func:`significant`: trailing zeros
+#: kept, so a column shows one precision); the SwD run tables, whose columns span little, give
+#: a column one number of decimals instead (``column_digits``).
+TABLE_DIGITS = 4
+
+
 def make_table(caption, columns, rows, *, cls="data", id="", row_class=None, row_link=None,
-               column_digits=None) -> Table:
+               column_digits=None, significant_digits=None) -> Table:
     """``columns``: (header, function row -> Cell | value); ``row_link``: row -> the first
     cell's link (or ""). ``column_digits``: each column of plain floats gets one number of
     decimals, the one that gives its largest value that many significant digits
-    (:func:`column_decimals`), so a column reads alike; None: each value its own 4 digits."""
+    (:func:`column_decimals`), so a column reads alike; ``significant_digits``: every plain float
+    that many significant digits, trailing zeros kept (:func:`significant`); neither: each value
+    its own 4 digits, trailing zeros dropped (key-value tables)."""
     rows = list(rows)
     raw = [[get(r) for _, get in columns] for r in rows]
     decimals = ([column_decimals([vals[j] for vals in raw if isinstance(vals[j], float)], column_digits)
@@ -160,6 +189,8 @@ def make_table(caption, columns, rows, *, cls="data", id="", row_class=None, row
                 cells.append(v)
             elif decimals is not None and isinstance(v, float):
                 cells.append(Cell(fixed(v, decimals[j]), "num"))
+            elif significant_digits and isinstance(v, float):
+                cells.append(Cell(significant(v, significant_digits), "num"))
             else:
                 cells.append(cell(v))
         if row_link is not None and cells and (link := row_link(r)):

@@ -7,7 +7,7 @@ from typing import Optional
 
 from ..metrics import SETTLE_CRITERION
 from . import dlc_figures
-from .building import explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
+from .building import TABLE_DIGITS, explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
 from .labels import actuators_title
 from .plotting import svg_markup
 
@@ -29,7 +29,8 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          ("mean speed [km/h]", field("mean_speed_kph")), ("max |a_y| [g]", field("max_abs_ay_g")),
          ("outcome", lambda r: outcome_cell(r.get("outcome"))), ("spin at [s]", field("event_time_s")),
          ("final y [m]", field("final_lateral_position_m"))],
-        tables.get("dlc_thesis", []), id="table-dlc-thesis", row_class=lambda r: f"src-{r.get('source')}")
+        tables.get("dlc_thesis", []), id="table-dlc-thesis",
+        significant_digits=TABLE_DIGITS, row_class=lambda r: f"src-{r.get('source')}")
     ours = make_table(
         "DLC runs on our plant: outcome and end state",
         [("run", field("run_id")), ("case", field("case")), ("AFS acts", field("afs_actuated")),
@@ -39,7 +40,7 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          ("end |yaw rate| max [deg/s]", field("settle_max_abs_yaw_rate_deg_s")),
          ("end |side slip| max [deg]", field("settle_max_abs_side_slip_deg")),
          ("not settled because", lambda r: r.get("settle_reason") or None)],
-        rows, id="table-dlc", row_link=explorer_link("dlc"))
+        rows, id="table-dlc", significant_digits=TABLE_DIGITS, row_link=explorer_link("dlc"))
     findings = [{"thesis": f.get("thesis", f.get("finding")), "ours": f.get("ours", ""),
                  "tolerance": f.get("tolerance"), "holds": holds_cell(f.get("holds"))}
                 for f in dlc.get("findings", [])]

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import lane_change_figures
-from .building import Cell, field, fmt, make_table, read_series
+from .building import TABLE_DIGITS, Cell, field, fmt, make_table, read_series
 from .plotting import svg_markup
 
 
@@ -45,7 +45,7 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
          ("peak |side slip| [deg]", field("peak_side_slip_deg")),
          ("peak |yaw rate| [deg/s]", field("peak_yaw_rate_deg_s")),
          ("RMS path error [m]", field("rms_path_error_m"))],
-        ladders, id="table-lane-change-ladder")
+        ladders, id="table-lane-change-ladder", significant_digits=TABLE_DIGITS)
     runs_table = make_table(
         "Every run of the ladders",
         [("run", field("run_id")), ("case", field("case")), ("mu", field("mu")), ("entry [km/h]", field("speed_kph")),
@@ -55,7 +55,7 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
          ("peak |yaw rate| [deg/s]", field("peak_yaw_rate_deg_s")),
          ("RMS path error [m]", field("rms_path_error_m")), ("max path error [m]", field("max_path_error_m")),
          ("exit speed [km/h]", field("exit_speed_kph"))],
-        rows, id="table-lane-change-runs")
+        rows, id="table-lane-change-runs", significant_digits=TABLE_DIGITS)
     by_id = {r["run_id"]: r for r in rows}
     kept = {}
     for lad in ladders:

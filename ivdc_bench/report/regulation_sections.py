@@ -11,6 +11,7 @@ from ..regulation import rules
 from . import sis_figures, swd_figures
 from .building import (
     DASH,
+    TABLE_DIGITS,
     Cell,
     amplitude_cell,
     amplitude_text,
@@ -92,7 +93,8 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     thesis = make_table(
         "A by the regulation's method and by the thesis's, beside the thesis's published A",
         [("quantity", field("quantity")), ("source", field("source")), ("A [deg]", field("a_deg"))],
-        tables.get("sis_thesis", []), id="table-sis-thesis", row_class=lambda r: f"src-{r.get('source')}")
+        tables.get("sis_thesis", []), id="table-sis-thesis",
+        significant_digits=TABLE_DIGITS, row_class=lambda r: f"src-{r.get('source')}")
     rows = tables.get("sis", [])
     per_run = make_table(
         f"SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at "
@@ -106,7 +108,7 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          (f"A, first crossing of {RULE_TEXT['target_g']} g [deg]", field("a_threshold_deg")),
          (f"t at {RULE_TEXT['target_g']} g [s]", field("t_threshold_s")),
          ("notes", field("notes"))],
-        rows, id="table-sis", row_link=explorer_link("sis"))
+        rows, id="table-sis", significant_digits=TABLE_DIGITS, row_link=explorer_link("sis"))
     runs = {r["run_id"]: ts for r in rows if (ts := read_series(run_dir, "sis", r["run_id"], notes)) is not None}
     measured = summary.get("source") == "measured"
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)

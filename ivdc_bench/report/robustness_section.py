@@ -7,7 +7,7 @@ import math
 from typing import Optional
 
 from . import robustness_figures
-from .building import DASH, Cell, fail_row, field, fmt, make_table, pass_cell
+from .building import DASH, TABLE_DIGITS, Cell, fail_row, field, fmt, make_table, pass_cell
 from .labels import T_1, T_175, T_DISP
 from .plotting import svg_markup
 
@@ -61,9 +61,9 @@ def robustness_section(summary: dict) -> Optional[dict]:
     worst_ids = [i for i in rob.get("worst_samples") or [] if i in by_id]
     worst = make_table(f"The {len(worst_ids)} worst samples (highest utilisation first): their parameters and "
                        "results", _ROBUSTNESS_COLUMNS, [by_id[i] for i in worst_ids], id="table-robustness-worst",
-                       row_class=fail_row, cls="data robustness")
+                       significant_digits=TABLE_DIGITS, row_class=fail_row, cls="data robustness")
     full = make_table(f"All {len(rows)} samples", _ROBUSTNESS_COLUMNS, rows, id="table-robustness-samples",
-                      row_class=fail_row, cls="data robustness")
+                      significant_digits=TABLE_DIGITS, row_class=fail_row, cls="data robustness")
     return {"rob": rob, "state": state, "label": f"{fmt(k)} / {fmt(n)}", "text": rob.get("text", ""),
             "pass_rate": _pct(rob.get("pass_rate")), "ci_lo": _pct(ci[0]), "ci_hi": _pct(ci[1]),
             "confidence": f"{100.0 * _num(rob.get('confidence')):g} %" if _num(rob.get("confidence")) else DASH,

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import study_figures
-from .building import DASH, Cell, Table, fmt, holds_cell, make_table, outcome_cell, read_series
+from .building import DASH, TABLE_DIGITS, Cell, Table, fmt, holds_cell, make_table, outcome_cell, read_series
 from .plotting import svg_markup
 
 _RMSE_COLUMNS = [("RMSE yaw rate [deg/s]", "rmse_yaw_rate_deg_s"), ("RMSE side slip [deg]", "rmse_side_slip_deg"),
@@ -105,7 +105,7 @@ def study_table(key: str, title: str, thesis: list, ours: list) -> Table:
     if any(r.get("run_id") for r in ours):
         cols.append(("run", lambda sr: Cell(sr[1].get("run_id") or DASH, "" if sr[1].get("run_id") else "na")))
     return make_table(f"{title}: the thesis's rows and ours in the same layout", cols, rows, id=f"table-study-{key}",
-                  row_class=lambda sr: f"src-{sr[0]}", cls="data study")
+                      significant_digits=TABLE_DIGITS, row_class=lambda sr: f"src-{sr[0]}", cls="data study")
 
 
 def _study_figure(run_dir: Path, key: str, study: dict, notes: list) -> Optional[str]:

@@ -288,6 +288,14 @@ def _row(vehicle, series, run, amp, passed=True):
             "amplitude_deg": amp, "passed": passed}
 
 
+def test_significant_keeps_one_precision_down_a_column():
+    from ivdc_bench.report.building import significant
+
+    col = [significant(v) for v in (1648.3, 24.71, 1.565, 0.5713, -34.59, 52.0, float("nan"), None, 0.0)]
+    assert col == ["1648", "24.71", "1.565", "0.5713", "\u221234.59", "52", "\u2014", "\u2014", "0"]
+    assert significant(1.57) == "1.570" and significant(0.1, 3) == "0.100"
+
+
 def test_selected_runs():
     rows = []
     for vehicle in ("controlled", "uncontrolled"):

@@ -14,7 +14,7 @@ import pytest
 from bs4 import BeautifulSoup
 
 from ivdc_bench.report import robustness_figures, study_figures
-from ivdc_bench.report.building import fmt
+from ivdc_bench.report.building import TABLE_DIGITS, fmt, significant
 from ivdc_bench.report.render import render_report
 from ivdc_bench.report.study_sections import merged_keys, study_table
 from ivdc_bench.results import (
@@ -130,8 +130,8 @@ def test_study_tables_pair_thesis_and_ours(studies_report):
     ours = summary["studies"]["steering_ratio"]["rows"]
     thesis = summary["studies"]["steering_ratio"]["thesis"]
     assert [r[0] for r in rows] == ["thesis", "ivdc-bench"] * len(thesis)
-    assert [r[col] for r in rows[0::2]] == [fmt(t["steering_ratio"]) for t in thesis]
-    assert [r[col] for r in rows[1::2]] == [fmt(o["steering_ratio"]) for o in ours]
+    assert [r[col] for r in rows[0::2]] == [significant(t["steering_ratio"], TABLE_DIGITS) for t in thesis]
+    assert [r[col] for r in rows[1::2]] == [significant(o["steering_ratio"], TABLE_DIGITS) for o in ours]
     # AFS weights (w1 = 0 and 1 only): all the thesis's rows, ours right after the matching one
     rows = _body_rows(soup.find("table", id="table-study-afs_weights"))
     coeff = [(r[0], r[1]) for r in rows]
@@ -215,9 +215,9 @@ def test_robustness_section_matches_summary(robustness_report):
     header = [th.get_text(strip=True) for th in sec.select("#table-robustness-worst thead th")]
     for r in worst:
         s = by_id[int(r[0])]
-        assert r[header.index("mu")] == fmt(s["mu"])
-        assert r[header.index("payload [kg]")] == fmt(s["payload_kg"])
-        assert r[header.index("utilisation")] == fmt(s["utilisation"])
+        assert r[header.index("mu")] == significant(s["mu"], TABLE_DIGITS)
+        assert r[header.index("payload [kg]")] == significant(s["payload_kg"], TABLE_DIGITS)
+        assert r[header.index("utilisation")] == significant(s["utilisation"], TABLE_DIGITS)
         assert r[header.index("runs passed")] == f"{s['runs_passed']} of {s['runs']}"
         assert r[header.index("verdict")] == ("pass" if s["passed"] else "fail")
     # every sample, in a collapsible block
@@ -284,7 +284,7 @@ def test_study_table_layout_and_unknown_study():
     assert list(zip(sources, cases)) == [("thesis", "a"), ("thesis", "b"), ("ivdc-bench", "b"), ("ivdc-bench", "c")]
     assert [rc for rc, _ in t.rows] == ["src-thesis", "src-thesis", "src-ivdc-bench", "src-ivdc-bench"]
     values = [cells[t.headers.index("value")].text for _, cells in t.rows]
-    assert values == ["1", "2", "2.5", "\u2014"]
+    assert values == ["1", "2", "2.500", "\u2014"]   # 4 significant digits a number, whole numbers as they are
     # a study without run ids has no run column
     assert study_table("cornering_stiffness", "C", [{"set": "static"}], [{"set": "static"}]).headers[-1] != "run"
 
