@@ -779,20 +779,36 @@ def _alive(pid):
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux's")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
-def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig):
+@pytest.mark.parametrize("where", ["threads", "processes"])
+def test_killing_run_leaves_no_live_child_and_nothing_complete(tmp_path, sig, where):
+    """Killed mid-sweep: the compiled loop's chunks run in threads of the CLI's process (no child
+    to leave behind; the chunks stop at their next kernel call), the robustness study's
+    simulate-and-judge jobs in worker processes (which must die with it)."""
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(QUICK), "-o", str(out), "-j", "2", "--no-report",
-           "--set", "procedures.sis.runs_per_direction=20", "--set", "procedures.sis.ramp_duration_s=20"]
+    if where == "threads":
+        # 40 SIS runs of 61.5 s: about 2.5 M run-steps, seconds of simulation on two threads
+        cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(QUICK), "-o", str(out), "-j", "2", "--no-report",
+               "--set", "procedures.sis.runs_per_direction=20", "--set", "procedures.sis.ramp_duration_s=60"]
+    else:
+        cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(REPO / "configs" / "studies" / "robustness.yaml"),
+               "-o", str(out), "-j", "2", "--no-report", "--set", "procedures.robustness.samples=400"]
     # As from a terminal: Ctrl-C not ignored, whatever an earlier test left in this process's
     # signal dispositions (an ignored SIGINT is inherited, and Python then keeps ignoring it).
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     children = []
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not children and proc.poll() is None:
-        time.sleep(0.2)
+    deadline = time.monotonic() + 180
+    if where == "threads":          # running: its staging folder exists and the sweep is under way
+        while time.monotonic() < deadline and proc.poll() is None and not list(tmp_path.glob("out.staging-*")):
+            time.sleep(0.2)
+        time.sleep(1.0)
+        assert proc.poll() is None, "the sweep ended before it could be stopped"
         children = _children(proc.pid)
-    assert children, "the sweep did not start its pool"
+    else:
+        while time.monotonic() < deadline and not children and proc.poll() is None:
+            time.sleep(0.2)
+            children = _children(proc.pid)
+        assert children, "the study did not start its pool"
     time.sleep(0.5)
     proc.send_signal(sig)
     # Python acts on a signal between bytecodes: one that lands in a long C call (the first run's
