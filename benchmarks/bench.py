@@ -23,6 +23,9 @@ repeats, wall clock, one core unless said otherwise):
    the compiled IVDC, the example Python PI controller, the PI as a controller FMU, the IVDC on
    a plant FMU of the 8-DOF model (FMUs built with pythonfmu, ``pip install ".[test]"``).
 
+``--robustness N`` runs only the robustness study of N samples (CPU per sample, peak memory), and
+``--dask N`` only that study on local worker processes beside an already-started Dask cluster.
+
 ``--quick`` makes every size small (CI runs it in well under a minute to keep it from rotting).
 Nothing here asserts a speed.
 """
@@ -219,7 +222,29 @@ def throughput(swd, quick):
         print(f"compiled {n:5d} runs x {batch.t_end_s:4.2f} s: {med:8.3f} s wall   {n / med:9.1f} runs/s   "
               f"{med / (n * steps) * 1e9:6.0f} ns per run-step")
         peak = (n, batch, params)
+    threads_vs_one_core(swd, quick)
     return peak
+
+
+def threads_vs_one_core(swd, quick):
+    """The same batch on one core (this thread) and on the CLI's local executor (threads of this
+    process over every core, the loop releasing the GIL): wall time and the ratio."""
+    from ivdc_bench.sim.executor import LocalExecutor, SerialExecutor, Task
+
+    jobs = os.cpu_count() or 1
+    n = 50 if quick else 200
+    amps = np.linspace(45.0, 300.0, n)
+    batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, amplitudes_deg=amps)
+    task = Task(swd.ctx.vehicle, params, batch, swd.settings())
+    local = LocalExecutor(jobs)
+    try:
+        local.simulate_many([task])
+        one, _ = _median_time(lambda: SerialExecutor().simulate_many([task]), 1 if quick else 3)
+        many, _ = _median_time(lambda: local.simulate_many([task]), 1 if quick else 3)
+    finally:
+        local.close()
+    print(f"the same {n} runs on one core {one:7.3f} s, on {jobs} threads (the CLI's local executor) "
+          f"{many:7.3f} s: {one / many:4.2f}x")
 
 
 def scaling(swd, quick, peak):
@@ -446,6 +471,45 @@ def robustness_scale(samples: int, trees, jobs: int = 2):
             print(f"           {line}")
 
 
+def dask_vs_local(samples: int, repeats: int = 3, jobs: int = 2):
+    """The robustness study of ``samples`` samples as the CLI runs it (no report), on local worker
+    processes (``-j jobs``) and on an already-started Dask cluster of ``jobs`` single-threaded
+    worker processes (``--executor dask --scheduler ADDRESS``): the same work, each simulating
+    and judging its chunk and returning rows. The cluster is started, and both are run once,
+    before the timed runs, which alternate (local, dask, local, ...); medians of wall time."""
+    from dask.distributed import LocalCluster
+
+    _header(f"Dask on a started cluster vs local processes: robustness study, {samples} samples, "
+            f"{jobs} workers, no report (wall s)")
+    config = REPO / "configs" / "studies" / "robustness.yaml"
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None)
+    try:
+        address = cluster.scheduler_address
+        kinds = {"local processes": ["-j", str(jobs)],
+                 "Dask, started cluster": ["--executor", "dask", "--scheduler", address]}
+        times = {k: [] for k in kinds}
+        for rep in range(repeats + 1):
+            for kind, extra in kinds.items():
+                with tempfile.TemporaryDirectory() as d:
+                    cmd = [sys.executable, "-m", "ivdc_bench.cli", "run", str(config), "-o", f"{d}/out", "-q",
+                           "--no-report", "--set", f"procedures.robustness.samples={samples}", *extra]
+                    t0 = time.perf_counter()
+                    out = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+                    wall = time.perf_counter() - t0
+                if out.returncode not in (0, 1, 4):
+                    print(f"{kind}: exit {out.returncode}: {out.stderr.strip()[-300:]}")
+                    return
+                if rep:                      # the first round warms both (caches, the cluster's workers)
+                    times[kind].append(wall)
+        base = float(np.median(times["local processes"]))
+        for kind, ts in times.items():
+            med = float(np.median(ts))
+            print(f"{kind:24s} median {med:7.2f} s  (min {min(ts):.2f}, max {max(ts):.2f})   {med / base:5.3f}x local")
+    finally:
+        cluster.close()
+
+
 def phases(quick, trees):
     config = QUICK_CONFIG if quick else DEFAULT_CONFIG
     for render in (False, True):
@@ -603,8 +667,14 @@ def main(argv=None):
                         help="measure the phases on this checkout's code too (repeatable; an A/B pair)")
     parser.add_argument("--robustness", type=int, default=None, metavar="N",
                         help="only a robustness study of N samples: CPU per sample, peak memory")
+    parser.add_argument("--dask", type=int, default=None, metavar="N",
+                        help="only the robustness study of N samples on local processes and on a started Dask "
+                             "cluster (pip install \".[dask]\")")
     args = parser.parse_args(argv)
     trees = [REPO] + [t.resolve() for t in (args.tree or [])]
+    if args.dask:
+        dask_vs_local(args.dask)
+        return
     if args.robustness:
         robustness_scale(args.robustness, trees)
         return
