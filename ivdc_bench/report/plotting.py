@@ -32,9 +32,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 #: Largest number of points drawn per line.
 MAX_POINTS = 1000
+#: At most this many intervals between major ticks on an axis (matplotlib's default is up to
+#: nine): each tick is two lines, two texts and a grid line to create and draw, most of a
+#: figure's drawing time; five read as well on the report's small panels.
+MAX_TICKS = 5
 
 _RC = {
     "svg.fonttype": "none",
@@ -120,6 +125,8 @@ def new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1
                         **kw)
     for i, ax in enumerate(axes.ravel()):
         fixed_label_positions(ax, (left if i % ncols == 0 else wgap) * 72.0)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(MaxNLocator(nbins=MAX_TICKS, steps=[1, 2, 2.5, 5, 10]))
     return fig, axes
 
 
