@@ -226,13 +226,13 @@ def throughput(swd, quick):
     return peak
 
 
-def threads_vs_one_core(swd, quick):
-    """The same batch on one core (this thread) and on the CLI's local executor (threads of this
-    process over every core, the loop releasing the GIL): wall time and the ratio."""
+def threads_vs_one_core(swd, quick, n=None):
+    """The same batch of ``n`` SwD runs on one core (this thread) and on the CLI's local executor
+    (threads of this process over every core, the loop releasing the GIL): wall time and ratio."""
     from ivdc_bench.sim.executor import LocalExecutor, SerialExecutor, Task
 
     jobs = os.cpu_count() or 1
-    n = 50 if quick else 200
+    n = n or (50 if quick else 200)
     amps = np.linspace(45.0, 300.0, n)
     batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, amplitudes_deg=amps)
     task = Task(swd.ctx.vehicle, params, batch, swd.settings())
