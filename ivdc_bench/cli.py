@@ -10,6 +10,7 @@ reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`).
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -526,6 +527,15 @@ def _start_executor(kind, jobs, scheduler):
         raise ResultsError(f"--scheduler {scheduler}: cannot connect ({why})") from None
 
 
+def _no_final_collection():
+    """Leave Python's cyclic garbage collector out of the process's exit: everything is written
+    and closed by then, and the collections of the interpreter's teardown walk every object of
+    the run (numba's and the arrays'), a tenth of a default run's wall time (measured). atexit
+    handlers and the teardown itself still run."""
+    gc.disable()
+    gc.freeze()
+
+
 def main():
     """The console entry point: a signal or Ctrl-C outside a command still exits 128 + signal."""
     _install_signal_handlers()
@@ -541,6 +551,8 @@ def main():
         signum = getattr(exc, "signum", signal.SIGINT)
         click.echo("interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED if signum == signal.SIGINT else 128 + int(signum))
+    finally:
+        _no_final_collection()
     sys.exit(code if isinstance(code, int) else 0)
 
 

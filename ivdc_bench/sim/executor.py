@@ -151,8 +151,12 @@ PR_SET_PDEATHSIG = 1
 
 
 def _worker_init(parent_pid: int):
-    """Pool worker start: die with the parent (SIGKILL on its death, Linux), leave Ctrl-C to it."""
+    """Pool worker start: die with the parent (SIGKILL on its death, Linux), leave Ctrl-C to it,
+    and end quietly when the parent terminates it (SIGTERM back to the default action: a worker
+    forked from the CLI inherits its handler, which would raise KeyboardInterrupt and print a
+    traceback from the worker while the parent stops)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         import ctypes
 
