@@ -53,16 +53,23 @@ def fmt(value: Any, digits: int = 4) -> str:
 AMPLITUDE_DECIMALS = 2
 
 
-def fixed(value: Any, decimals: int) -> str:
-    """A number with ``decimals`` decimals (None/NaN as an em dash); a minus sign, not a hyphen."""
-    if value is None or isinstance(value, bool):
-        return fmt(value)
+def _number(value: Any, ints_as_text: bool = False):
+    """``(float, None)`` for a finite number, else ``(None, text)``: :func:`fmt`'s text of a
+    non-number (None, a boolean, a string; an int too with ``ints_as_text``), an em dash for NaN."""
+    if value is None or isinstance(value, bool) or (ints_as_text and isinstance(value, int)):
+        return None, fmt(value)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        return fmt(value)
-    if not math.isfinite(x):
-        return DASH
+        return None, fmt(value)
+    return (x, None) if math.isfinite(x) else (None, DASH)
+
+
+def fixed(value: Any, decimals: int) -> str:
+    """A number with ``decimals`` decimals (None/NaN as an em dash); a minus sign, not a hyphen."""
+    x, text = _number(value)
+    if x is None:
+        return text
     text = f"{x:.{decimals}f}"
     if float(text) == 0.0:
         text = text.lstrip("-")                    # no "-0.00"
@@ -74,14 +81,9 @@ def significant(value: Any, digits: int = 4) -> str:
     ``1648``), so the values of a column all show the same precision; a whole number as it is
     (a set value: ``52`` km/h of a speed ladder), None/NaN as an em dash, a minus sign, not a
     hyphen, and no exponent from 10**digits up."""
-    if value is None or isinstance(value, (bool, int)):
-        return fmt(value)
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        return fmt(value)
-    if not math.isfinite(x):
-        return DASH
+    x, text = _number(value, ints_as_text=True)
+    if x is None:
+        return text
     if x == 0.0:
         return "0"
     if x.is_integer() and abs(x) < 1e15:

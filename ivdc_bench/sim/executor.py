@@ -418,19 +418,10 @@ class DaskExecutor(_ChunkingExecutor):
         return out
 
     def simulate_many(self, tasks, progress=None):
-        from dask.distributed import as_completed as dask_completed
-
         announce_runs(self, tasks)
         plan = self._plan(tasks)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
-        futures = self.client.map(self.task_fn, subtasks, retries=self.retries, pure=False)
-        order = {f.key: k for k, f in enumerate(futures)}
-        results = [None] * len(plan)
-        for done, fut in enumerate(dask_completed(futures), start=1):
-            results[order[fut.key]] = fut.result()
-            if progress is not None:
-                progress(done / len(plan))
-        return self._assemble(tasks, plan, results)
+        return self._assemble(tasks, plan, self.run_many(self.task_fn, subtasks, progress))
 
     def close(self):
         self.client.close()
