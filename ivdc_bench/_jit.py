@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 #: True when kernels run as plain Python (``IVDC_NO_JIT`` set to anything but "" or "0").
@@ -66,6 +67,32 @@ else:
     from numba.core import config as _numba_config
 
     _CACHE_DIR = None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir())
+
+
+def _array_math_without_blas() -> None:
+    """Import numba's array-math registry with SciPy's BLAS hidden from it.
+
+    Numba loads that registry on the first compiled call of a process (a cached one too), and
+    at its import it imports ``scipy.linalg.cython_blas`` only to decide whether ``np.convolve``
+    and ``np.correlate`` take their inner products from BLAS: all of ``scipy.linalg``, 0.4 s of
+    a default run's start. No kernel calls those (or any BLAS), so the registry is imported here
+    with that module hidden (its plain loop is used); ``np.dot`` and ``np.linalg`` in other numba
+    code still work, since they import SciPy themselves when they are typed. A process that has
+    already imported the registry or SciPy's BLAS is left as it is.
+    """
+    blas = "scipy.linalg.cython_blas"
+    if "numba.np.arraymath" in sys.modules or blas in sys.modules:
+        return
+    sys.modules[blas] = None          # ``import scipy.linalg.cython_blas`` raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if sys.modules.get(blas, False) is None:
+            del sys.modules[blas]
+
+
+if not NO_JIT:
+    _array_math_without_blas()
 
 
 def kernel(fn):

@@ -244,7 +244,8 @@ def test_first_prominent_peak_known_answers():
 
 def test_run_judging_imports_no_scipy():
     """Judging a run needs no scipy: importing scipy.signal alone costs more than the default run
-    judges (the filters, the peak search and the integrals are ours)."""
+    judges (the filters, the peak search and the integrals are ours), and numba's start (its
+    first compiled call, here the filter's) no longer pulls in scipy.linalg for a BLAS."""
     import subprocess
     import sys
 
@@ -253,8 +254,24 @@ def test_run_judging_imports_no_scipy():
             "from ivdc_bench.signal_processing import butterworth_zero_phase, double_integrate\n"
             "t = np.arange(0, 5, 0.005); butterworth_zero_phase(np.sin(t), 200.0, 6.0)\n"
             "double_integrate(t, np.sin(t), 1.0)\n"
-            "heavy = ('scipy.signal', 'scipy.stats', 'scipy.integrate')\n"
+            "heavy = ('scipy.signal', 'scipy.stats', 'scipy.integrate', 'scipy.linalg')\n"
             "print(sorted(m for m in sys.modules if m.startswith(heavy)))\n")
-    # (numba itself imports scipy.linalg when it starts, to find a BLAS: not ours to avoid)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_numba_code_beside_the_kernels_keeps_blas():
+    """Hiding SciPy's BLAS while numba's array-math registry loads (``_jit``) leaves other numba
+    code its linear algebra: ``np.dot`` and ``np.linalg.solve`` compile and agree with numpy."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, numba\n"
+            "import ivdc_bench.tire, ivdc_bench._jit as j\n"
+            "f = numba.njit(lambda a, b: (np.dot(a, b), np.linalg.solve(a, b)))\n"
+            "a = np.array([[2.0, 1.0], [1.0, 3.0]]); b = np.array([1.0, 2.0])\n"
+            "d, x = f(a, b)\n"
+            "assert np.allclose(d, a @ b) and np.allclose(x, np.linalg.solve(a, b))\n"
+            "print('no-jit' if j.NO_JIT else 'ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() in ("ok", "no-jit"), out
