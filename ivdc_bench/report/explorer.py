@@ -135,16 +135,24 @@ def channels(ts, mu: float) -> dict:
     return out
 
 
-def quantize(x: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """``x`` as 16-bit codes: ``(codes, offset, step)`` with ``x ~ offset + code * step``; NaN -> NAN_CODE."""
+def quantize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each row of ``x`` (channels x samples, or one channel) as 16-bit codes over that row's own
+    range: ``(codes, offset, step)`` with ``x ~ offset + code * step`` row by row; NaN and inf ->
+    NAN_CODE, a row with nothing finite gets offset 0 and step 1. One pass over all rows."""
     x = np.asarray(x, dtype=float)
-    finite = np.isfinite(x)
-    if not finite.any():
-        return np.full(x.shape, NAN_CODE, np.uint16), 0.0, 1.0
-    lo, hi = float(x[finite].min()), float(x[finite].max())
-    step = (hi - lo) / (NAN_CODE - 1) if hi > lo else 1.0
-    codes = np.full(x.shape, NAN_CODE, np.uint16)
-    codes[finite] = np.clip(np.rint((x[finite] - lo) / step), 0, NAN_CODE - 1).astype(np.uint16)
+    rows = np.atleast_2d(x)
+    finite = np.isfinite(rows)
+    lo = np.where(finite, rows, np.inf).min(axis=1)
+    hi = np.where(finite, rows, -np.inf).max(axis=1)
+    some = finite.any(axis=1)
+    lo = np.where(some, lo, 0.0)
+    span = np.where(some, hi - lo, 0.0)
+    step = np.where(span > 0.0, span / (NAN_CODE - 1), 1.0)
+    with np.errstate(invalid="ignore"):
+        scaled = np.rint((rows - lo[:, None]) / step[:, None])
+    codes = np.where(finite, np.clip(np.nan_to_num(scaled), 0, NAN_CODE - 1), NAN_CODE).astype(np.uint16)
+    if x.ndim < 2:
+        return codes[0], lo[0], step[0]
     return codes, lo, step
 
 
@@ -155,15 +163,16 @@ def encode_run(data: dict) -> dict:
     keys = [c.key for c in CHANNELS if c.key in data]
     n = len(data["t"])
     stride = max(1, math.ceil(n / MAX_SAMPLES))
-    parts, offsets, steps = [], [], []
-    for k in keys:
-        codes, off, step = quantize(np.asarray(data[k], float)[::stride])
-        parts.append(np.diff(codes, prepend=np.uint16(0)).astype("<u2"))   # mod 2^16
-        offsets.append(off)
-        steps.append(step)
-    raw = np.concatenate(parts).tobytes() if parts else b""
-    return {"n": int(len(range(0, n, stride))), "stride": stride, "keys": keys, "offset": offsets, "step": steps,
-            "blob": base64.b64encode(zlib.compress(raw, 6)).decode("ascii")}
+    m = len(range(0, n, stride))
+    if keys:
+        codes, offsets, steps = quantize(np.stack([np.asarray(data[k], float)[::stride] for k in keys]))
+        deltas = np.diff(codes, axis=1, prepend=np.zeros((len(keys), 1), np.uint16))   # mod 2^16
+        raw = deltas.astype("<u2").tobytes()
+    else:
+        offsets = steps = np.zeros(0)
+        raw = b""
+    return {"n": int(m), "stride": stride, "keys": keys, "offset": [float(v) for v in offsets],
+            "step": [float(v) for v in steps], "blob": base64.b64encode(zlib.compress(raw, 6)).decode("ascii")}
 
 
 def decode_run(rec: dict) -> dict:

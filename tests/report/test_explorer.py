@@ -86,6 +86,20 @@ def test_quantize_constant_and_all_nan_channels():
     assert np.all(codes == explorer.NAN_CODE)
 
 
+def test_quantize_rows_each_over_their_own_range():
+    """All channels quantized at once give each row what it gets alone; inf is coded as NaN."""
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(4, 50)) * np.array([[1.0], [1e3], [1e-6], [0.0]]) + np.array([[0.0], [5.0], [-2.0], [7.0]])
+    x[1, 7], x[2, 9] = np.nan, np.inf
+    codes, off, step = explorer.quantize(x)
+    for i in range(4):
+        c1, o1, s1 = explorer.quantize(x[i])
+        assert np.array_equal(codes[i], c1) and off[i] == o1 and step[i] == s1
+    ok = np.isfinite(x[0])
+    assert codes[0].min() == 0 and codes[0].max() == explorer.NAN_CODE - 1 and ok.all()
+    assert codes[1, 7] == codes[2, 9] == explorer.NAN_CODE and np.all(codes[3] == 0) and off[3] == 7.0
+
+
 def test_default_run_is_the_first_failing_controlled_run_else_the_largest_amplitude():
     runs = [{"key": "swd/a", "procedure": "swd", "vehicle": "controlled", "series": "ccw", "amplitude": 45.0,
              "passed": True},
