@@ -27,6 +27,8 @@ import os
 import sys
 from pathlib import Path
 
+from .cache_location import cache_root
+
 #: True when kernels run as plain Python (``IVDC_NO_JIT`` set to anything but "" or "0").
 NO_JIT = os.environ.get("IVDC_NO_JIT", "").strip() not in ("", "0")
 
@@ -54,9 +56,7 @@ def source_hash() -> str:
 
 def cache_dir() -> Path:
     """Where the compiled kernels of this source tree are cached."""
-    base = os.environ.get("IVDC_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "ivdc-bench")
-    return Path(base) / f"numba-{source_hash()}"
+    return cache_root() / f"numba-{source_hash()}"
 
 
 if NO_JIT:

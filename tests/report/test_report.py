@@ -199,6 +199,24 @@ def test_figures_drawn_by_worker_processes_make_the_same_page(quick_run_dir):
     assert render_report(quick_run_dir, workers=2) == render_report(quick_run_dir, workers=1)
 
 
+@pytest.mark.slow
+def test_compiled_templates_are_cached_and_change_nothing(quick_run_dir, tmp_path, monkeypatch):
+    """The report's templates are compiled once into the cache (``templates/`` under
+    ``IVDC_CACHE_DIR``); a page from the cache, from a damaged cache entry and with a cache that
+    cannot be made is the same page."""
+    monkeypatch.setenv("IVDC_CACHE_DIR", str(tmp_path / "cache"))
+    first = render_report(quick_run_dir, workers=1)
+    cached = list((tmp_path / "cache" / "templates").glob("ivdc-bench-*.jinja"))
+    assert cached
+    assert render_report(quick_run_dir, workers=1) == first
+    for path in cached:
+        path.write_bytes(path.read_bytes()[:40])          # truncated: compiled afresh
+    assert render_report(quick_run_dir, workers=1) == first
+    (tmp_path / "blocked").write_text("a file where the cache directory would go")
+    monkeypatch.setenv("IVDC_CACHE_DIR", str(tmp_path / "blocked"))
+    assert render_report(quick_run_dir, workers=1) == first
+
+
 def _broken_figure():
     raise RuntimeError("no figure")
 
