@@ -4,7 +4,9 @@ The plant, driver, actuator and controller equations are small scalar functions,
 once. :func:`kernel` compiles them with numba (the default); with the environment variable
 ``IVDC_NO_JIT=1`` set before :mod:`ivdc_bench` is imported, it returns them unchanged, so the
 same source runs as plain Python: the debugging path (breakpoints, coverage) and the reference
-of the compiled-vs-uncompiled tests. This is how pvlib's ``spa.py`` does it.
+of the compiled-vs-uncompiled tests. This is how pvlib's ``spa.py`` does it. numba itself is
+imported with the first compiled kernel; a process that only evaluates a few kernels outside the
+loop (the report's bounds) calls :func:`plain_kernels` first and never imports it.
 
 Numba options: ``cache=True`` (compiled once per machine and source; see below),
 ``_nrt=False`` (no reference counting: kernels allocate nothing), ``error_model="numpy"``
@@ -59,14 +61,34 @@ def cache_dir() -> Path:
     return cache_root() / f"numba-{source_hash()}"
 
 
-if NO_JIT:
-    numba = None
-    _CACHE_DIR = None
-else:
-    import numba
-    from numba.core import config as _numba_config
+#: numba, imported when the first kernel is compiled (None until then, and under plain kernels).
+numba = None
+#: True once a kernel has been defined: from then on the process's choice is fixed.
+_DEFINED = False
 
-    _CACHE_DIR = None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir())
+
+def plain_kernels() -> bool:
+    """Run this process's kernels as plain Python (as under ``IVDC_NO_JIT``), if none is defined yet.
+
+    For a process that only evaluates a few bounds outside the loop (``ivdc-bench report``): it
+    then never imports numba (half a second). Called after a kernel module was imported, it
+    changes nothing, so a kernel never changes its kind. Returns whether kernels are plain now.
+    """
+    global NO_JIT
+    if not _DEFINED:
+        NO_JIT = True
+    return NO_JIT
+
+
+def _start_numba():
+    """Import numba (once) and prepare its start (:func:`_array_math_without_blas`)."""
+    global numba
+    if numba is None:
+        import numba as nb
+
+        _array_math_without_blas()
+        numba = nb
+    return numba
 
 
 def _array_math_without_blas() -> None:
@@ -91,27 +113,34 @@ def _array_math_without_blas() -> None:
             del sys.modules[blas]
 
 
-if not NO_JIT:
-    _array_math_without_blas()
-
-
 def kernel(fn):
     """Compile ``fn`` with numba (:data:`OPTIONS`), or return it as it is under ``IVDC_NO_JIT``.
 
     The cache directory is set for this function only (numba picks it when the function is
     decorated), so other numba code in the process keeps its own.
     """
+    global _DEFINED
+    _DEFINED = True
     return fn if NO_JIT else _njit(fn, OPTIONS)
 
 
+_KERNEL_CACHE = []   # [folder or None], decided with the first compiled kernel
+
+
 def _njit(fn, options):
-    saved = _numba_config.CACHE_DIR
-    if _CACHE_DIR is not None:
-        _numba_config.CACHE_DIR = _CACHE_DIR
+    nb = _start_numba()
+    from numba.core import config
+
+    if not _KERNEL_CACHE:
+        _KERNEL_CACHE.append(None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir()))
+    folder = _KERNEL_CACHE[0]
+    saved = config.CACHE_DIR
+    if folder is not None:
+        config.CACHE_DIR = folder
     try:
-        return numba.njit(**options)(fn)
+        return nb.njit(**options)(fn)
     finally:
-        _numba_config.CACHE_DIR = saved
+        config.CACHE_DIR = saved
 
 
 def plain(fn):

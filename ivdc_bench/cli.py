@@ -355,6 +355,9 @@ def report(run_dir, output, debug):
     interrupted, failed or damaged folder is refused with the file and the reason (exit 2).
     """
     def job():
+        from . import _jit
+
+        _jit.plain_kernels()   # the report evaluates a few bounds, never the loop: no numba to start
         from .report.render import write_report
 
         return write_report(run_dir, output)

@@ -59,6 +59,22 @@ def test_report_regenerates_from_disk(quick_run, tmp_path):
 
 
 @pytest.mark.slow
+def test_report_alone_starts_no_numba_and_draws_the_same_page(quick_run, tmp_path):
+    """``report`` in a process of its own evaluates its few bounds as plain Python: numba is
+    never imported (half a second of its start), and the page is the one ``run`` wrote."""
+    _, out = quick_run
+    target = tmp_path / "alone.html"
+    code = ("import sys\n"
+            "from ivdc_bench.cli import cli\n"
+            f"cli.main(['report', {str(out)!r}, '-o', {str(target)!r}], standalone_mode=False)\n"
+            "print(sorted(m for m in ('numba', 'llvmlite', 'scipy') if m in sys.modules))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-1] == "[]", res.stdout
+    assert target.read_text(encoding="utf-8") == (out / "report.html").read_text(encoding="utf-8")
+
+
+@pytest.mark.slow
 def test_controller_off_fails_on_a_reduced_procedure_with_exit_4(tmp_path):
     args = ["run", QUICK, "-o", str(tmp_path / "off"), "--quiet", "--no-report",
             "--set", "controller.enabled=false", *SWD_ONLY]
