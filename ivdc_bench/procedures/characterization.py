@@ -4,10 +4,13 @@ ISO 4138 measures steady-state cornering on a circle of constant radius at incre
 the understeer gradient is the slope of the mean front road-wheel angle (handwheel over the
 steering ratio) against the lateral acceleration, ``K = d(delta_H / i_s) / d a_y``, beyond the
 Ackermann angle ``L / R`` that the constant radius keeps fixed [1]. The bench runs it without a
-driver model: for each speed ``v = sqrt(a_y R)`` it holds several constant handwheel angles
-(controller off, speed held), reads each run's steady yaw rate, and interpolates the handwheel
-angle at which the car turns on the circle, ``r = v / R``; a second pass refines the bracket.
-The gradient is the least-squares slope over the accelerations [deg/g].
+driver model: for each speed ``v = sqrt(a_y R)`` it holds a constant handwheel angle (controller
+off, speed held), reads the run's steady yaw rate, and solves for the handwheel angle at which
+the car turns on the circle, ``r = v / R``, by the secant method: two angles around the linear
+estimate in one batch, then one run per unsolved point and iteration until the steady yaw rate is
+within :data:`TOLERANCE` of ``v / R`` (a point whose yaw rate stops growing with the angle is
+beyond the car's limit and has no angle). The gradient is the least-squares slope over the
+accelerations [deg/g].
 
 References
 ----------
@@ -29,8 +32,12 @@ CIRCLE_RADIUS_M = 100.0
 CIRCLE_AY_G = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35)
 #: Time to steady state of each constant-steer run, and the averaging window at its end [s].
 SETTLE_S, AVERAGE_S = 6.0, 1.0
-#: Handwheel angles of each pass around the estimate, as fractions of it.
-_SPREAD = np.linspace(0.6, 1.6, 6)
+#: The first two handwheel angles of each point, as fractions of the linear estimate.
+_START = (0.9, 1.1)
+#: A point is solved when its steady yaw rate is within this fraction of v / R.
+TOLERANCE = 1e-5
+#: Most secant iterations (after the first two angles) before a point counts as unsolved.
+MAX_ITERATIONS = 10
 
 
 def _steady_yaw_rates(ctx: BenchContext, speeds_mps, handwheel_rad):
@@ -60,17 +67,27 @@ def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCL
     speeds = np.sqrt(ay * radius_m)
     wheelbase = float(v.lf_m + v.lr_m)
     ratio = float(v.steering_ratio)
-    estimate = ratio * (wheelbase / radius_m + 0.04 * DEG * ay)     # ~2.3 deg/g, refined below
-    lo, hi = estimate * _SPREAD[0], estimate * _SPREAD[-1]
-    for _ in range(2):
-        grid = np.linspace(lo, hi, len(_SPREAD)).T                     # (points, angles)
-        r, _ = _steady_yaw_rates(ctx, np.repeat(speeds, grid.shape[1]), grid.ravel())
-        r = r.reshape(grid.shape)
-        target = speeds / radius_m
-        found = np.array([np.interp(target[k], r[k], grid[k]) if np.all(np.diff(r[k]) > 0) else np.nan
-                          for k in range(len(speeds))])
-        width = 0.1 * found
-        lo, hi = found - width, found + width
+    estimate = ratio * (wheelbase / radius_m + 0.04 * DEG * ay)     # ~2.3 deg/g: a start only
+    target = speeds / radius_m
+    n = len(speeds)
+    d_prev, d = estimate * _START[0], estimate * _START[1]
+    r_both, _ = _steady_yaw_rates(ctx, np.concatenate([speeds, speeds]), np.concatenate([d_prev, d]))
+    r_prev, r = r_both[:n], r_both[n:]
+    found = np.full(n, np.nan)
+    open_ = np.ones(n, bool)
+    for _ in range(MAX_ITERATIONS + 1):
+        solved = open_ & (np.abs(r - target) <= TOLERANCE * target)
+        found[solved] = d[solved]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = (r - r_prev) / (d - d_prev)
+        open_ &= ~solved & np.isfinite(r) & (slope > 0.0)     # no growth with the angle: past the limit
+        if not open_.any():
+            break
+        step = np.where(open_, (target - r) / np.where(open_, slope, 1.0), 0.0)
+        d_next = np.clip(d + step, 0.25 * estimate, 4.0 * estimate)
+        r_next = r.copy()
+        r_next[open_] = _steady_yaw_rates(ctx, speeds[open_], d_next[open_])[0]
+        d_prev, r_prev, d, r = d, r, np.where(open_, d_next, d), r_next
     road = found / ratio
     ok = np.isfinite(road)
     slope = float(np.polyfit(ay[ok], road[ok], 1)[0]) if ok.sum() >= 2 else float("nan")

@@ -38,3 +38,19 @@ def test_compliance_steer_adds_its_closed_form_gradient():
     added = c / 1000.0 * v.mass_kg * G * v.lr_m / (v.lf_m + v.lr_m)
     got = more["understeer_gradient_deg_per_g"] - base["understeer_gradient_deg_per_g"]
     assert got == pytest.approx(added, rel=0.05)
+
+
+def test_each_point_turns_on_the_circle_and_a_point_past_the_limit_has_no_angle():
+    """The solved handwheel angles give a steady yaw rate of v / R (to the solver's tolerance);
+    at mu = 0.3 the 0.35 g point is past the car's limit: no angle (not the end of a grid)."""
+    import numpy as np
+
+    from ivdc_bench.procedures import characterization as ch
+
+    ctx = context_from_config(load_config(CONFIG, ["road.mu=0.3"]).config)
+    res = ch.circle_test(ctx, ay_g=(0.1, 0.2, 0.35))
+    hw = np.array([p["handwheel_deg"] for p in res["points"]]) * DEG
+    speeds = np.array([p["speed_kph"] for p in res["points"]]) / 3.6
+    assert np.isfinite(hw[:2]).all() and np.isnan(hw[2])
+    r, _ = ch._steady_yaw_rates(ctx, speeds[:2], hw[:2])
+    assert r == pytest.approx(speeds[:2] / res["radius_m"], rel=2 * ch.TOLERANCE)
