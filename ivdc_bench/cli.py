@@ -327,6 +327,8 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         from .config import load_config
 
         loaded = load_config(config, overrides, allow_outside=allow_outside)
+        if not no_report and executor_kind == "local" and (os.cpu_count() or 1) > 1:
+            _start_figure_server()    # its imports run while this process starts numba and simulates
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
@@ -511,6 +513,13 @@ def compare(run_a, run_b, tolerances, output, quiet, debug):
         click.echo(f"comparison: {csv}  {html}", err=True)
     click.echo(headline(result))
     sys.exit(EXIT_FAIL if result["regressions"] else EXIT_PASS)
+
+
+def _start_figure_server():
+    """The report's figure server, started early (:func:`~ivdc_bench.report.plotting.start_figure_server`)."""
+    from .report.plotting import start_figure_server
+
+    start_figure_server()
 
 
 def _start_executor(kind, jobs, scheduler):

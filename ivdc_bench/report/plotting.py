@@ -25,14 +25,15 @@ import multiprocessing
 import os
 import re
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
-import matplotlib
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
+
+if TYPE_CHECKING:   # matplotlib is imported where a figure is drawn (the figure workers), not here
+    from matplotlib.figure import Figure
 
 #: Largest number of points drawn per line.
 MAX_POINTS = 1000
@@ -110,6 +111,16 @@ def margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, w
             "hspace": hgap / ah if nrows > 1 else 0.0}
 
 
+def blank_figure(width_in: float, height_in: float) -> Figure:
+    """An empty matplotlib figure on an Agg canvas (no pyplot state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1, *, left=0.8, right=0.2,
                 top=0.4, bottom=0.55, hgap=0.65, wgap=0.8, **kw):
     """A figure with a fixed layout: margins and gaps between axes in inches.
@@ -118,8 +129,9 @@ def new_figure(width_in: float, height_in: float, nrows: int = 1, ncols: int = 1
     text artist and draw each figure twice, which was most of a report's rendering time.
     The defaults fit a title, tick labels and axis labels of the report's font sizes.
     """
-    fig = Figure(figsize=(width_in, height_in))
-    FigureCanvasAgg(fig)
+    from matplotlib.ticker import MaxNLocator
+
+    fig = blank_figure(width_in, height_in)
     axes = fig.subplots(nrows, ncols, squeeze=False,
                         gridspec_kw=margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap),
                         **kw)
@@ -172,6 +184,8 @@ def to_svg(fig: Figure, key: str) -> str:
 
 
 def _render(draw, key: str, args, kwargs) -> str:
+    import matplotlib
+
     with matplotlib.rc_context({**_RC, "svg.hashsalt": key}):
         fig = draw(*args, **kwargs)
         return to_svg(fig, key)
@@ -179,13 +193,23 @@ def _render(draw, key: str, args, kwargs) -> str:
 
 class PendingSvg:
     """A figure being drawn in a worker process (:func:`figure_pool`): its SVG when the page
-    is rendered (``__html__``, which Jinja2 and markupsafe take as markup)."""
+    is rendered (``__html__``, which Jinja2 and markupsafe take as markup). Should the pool
+    itself fail (a worker killed, a server that cannot fork), the figure is drawn here instead;
+    an exception of the figure's own code is raised as it would be here."""
 
-    def __init__(self, future):
+    def __init__(self, future, draw, key: str, args, kwargs):
         self._future = future
+        self._job = (draw, key, args, kwargs)
+        self._svg = None
 
     def __html__(self) -> str:
-        return self._future.result()
+        if self._svg is None:
+            try:
+                self._svg = self._future.result()
+            except BrokenProcessPool:
+                self._svg = _render(*self._job)
+            self._job = None
+        return self._svg
 
     def __str__(self) -> str:
         return self.__html__()
@@ -193,6 +217,10 @@ class PendingSvg:
 
 #: The worker processes drawing the figures while :func:`figure_pool` is open (else None).
 _POOL = None
+#: The module the figure server imports before it forks workers (:func:`start_figure_server`).
+SERVER_PRELOAD = "ivdc_bench.report.figure_server"
+#: True once this process has started the figure server: its figure pools fork from it.
+_SERVER_STARTED = False
 
 
 def render_svg(draw, key: str, *args, **kwargs):
@@ -204,7 +232,10 @@ def render_svg(draw, key: str, *args, **kwargs):
     """
     key = "fig-" + re.sub(r"[^A-Za-z0-9_-]+", "-", key)
     if _POOL is not None:
-        return PendingSvg(_POOL.submit(_render, draw, key, args, kwargs))
+        try:
+            return PendingSvg(_POOL.submit(_render, draw, key, args, kwargs), draw, key, args, kwargs)
+        except (BrokenProcessPool, RuntimeError, OSError, EOFError):   # the pool failed: draw here
+            pass
     return _render(draw, key, args, kwargs)
 
 
@@ -216,26 +247,83 @@ def svg_markup(svg):
     return svg if isinstance(svg, PendingSvg) else Markup(svg)
 
 
-def _figure_worker():
+def _figure_worker(parent_pid):
     import gc
 
+    from ..worker_processes import worker_init
+
+    worker_init(parent_pid)   # dies with its parent, leaves Ctrl-C and SIGTERM to the CLI
     gc.disable()        # as in the report process (render.py): collections cost a third of the drawing
+
+
+def _warm_figure():
+    fig, axes = new_figure(3.0, 2.0)
+    ax = axes[0, 0]
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="a line")
+    ax.set_xlabel("time [s]")
+    ax.set_title("warm-up")
+    ax.legend(loc="upper left")
+    return fig
+
+
+def warm_up() -> None:
+    """Draw one small figure to SVG (matplotlib's SVG backend, fonts and text layout loaded):
+    the figure server does it once so that its workers start with all of that done."""
+    _render(_warm_figure, "warm-up", (), {})
+
+
+def _import_matplotlib() -> None:
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+
+def start_figure_server() -> bool:
+    """Start the process the report's figure workers will fork from, now, in the background.
+
+    It imports numpy, pandas, matplotlib and the figure modules and draws a first figure
+    (:data:`SERVER_PRELOAD`, about two seconds of one core) while this process does its own work;
+    the workers of every later :func:`figure_pool` of this process then fork from it with all of
+    that loaded. Worth it where that work is long enough to hide it (``run``: the simulation);
+    ``report`` alone is quicker forking from itself (measured). It is multiprocessing's
+    forkserver, which ends with this process. False where that is not available: pools then
+    fork from this process.
+    """
+    global _SERVER_STARTED
+    if _SERVER_STARTED:
+        return True
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    try:
+        forkserver.set_forkserver_preload([SERVER_PRELOAD])
+        forkserver.ensure_running()
+    except (OSError, ValueError):
+        return False
+    _SERVER_STARTED = True
+    return True
 
 
 @contextmanager
 def figure_pool(workers=None):
-    """Within the block, figures are drawn by ``workers`` processes (default: the cores) forked
-    from this one, while this process reads and encodes the rest of the report; matplotlib is
-    single-threaded (a figure costs about a third of a second), so processes, not threads. No
-    pool with one worker or where ``fork`` is not available (the figures are then drawn here,
-    as before); the results are the same SVGs either way."""
+    """Within the block, figures are drawn by ``workers`` processes (default: the cores) while
+    this process reads and encodes the rest of the report; matplotlib is single-threaded (a
+    figure costs about a third of a second), so processes, not threads. The workers fork from
+    the figure server when this process started one (:func:`start_figure_server`), else from
+    this process. No pool with one worker or where neither is available (the figures are then
+    drawn here, as before); the results are the same SVGs either way."""
     global _POOL
     workers = os.cpu_count() or 1 if workers is None else int(workers)
-    if workers < 2 or _POOL is not None or "fork" not in multiprocessing.get_all_start_methods():
+    methods = multiprocessing.get_all_start_methods()
+    method = "forkserver" if _SERVER_STARTED else "fork"
+    if workers < 2 or _POOL is not None or method not in methods:
         yield
         return
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
-                               initializer=_figure_worker)
+    parent = None if method == "forkserver" else os.getpid()
+    if method == "fork":
+        _import_matplotlib()          # once here: every worker forked below has it
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method),
+                               initializer=_figure_worker, initargs=(parent,))
     _POOL = pool
     try:
         yield

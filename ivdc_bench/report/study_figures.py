@@ -8,14 +8,12 @@ import math
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..sim.signals import DESCRIPTIONS
 from ..units import rad2deg
 from .labels import axis_label, display_values
 from .plotting import (
+    blank_figure,
     decimate,
     empty_figure,
     frame,
@@ -170,6 +168,8 @@ def _draw_afs_weights(rows, thesis_rows):
                 vals.append(v)
         pos = [v for v in vals if math.isfinite(v) and v > 0]
         if pos and max(pos) / min(pos) > 10.0:
+            from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
             ax.set_yscale("log")
             decades = math.log10(max(pos) / min(pos))
             ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0) if decades < 2.0 else (1.0,)))
@@ -203,8 +203,7 @@ def _draw_study_cases(cases, rows, title):
     width, top, bottom, left, right = 8.0, 0.75, 0.5, 0.85, 0.2
     traj_h, yaw_h, gap = 2.8, 2.3, 0.8
     height = top + traj_h + nrows_yaw * (yaw_h + gap) + bottom
-    fig = Figure(figsize=(width, height))
-    FigureCanvasAgg(fig)
+    fig = blank_figure(width, height)
     gs = fig.add_gridspec(1 + nrows_yaw, cols, height_ratios=[traj_h] + [yaw_h] * nrows_yaw,
                           **margins(width, height, 1 + nrows_yaw, cols, left, right, top, bottom, gap, 0.8))
     ax_traj = fig.add_subplot(gs[0, :])

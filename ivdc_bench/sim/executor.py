@@ -28,7 +28,6 @@ only and starts no dashboard unless ``dashboard=True``.
 from __future__ import annotations
 
 import os
-import signal
 import sys
 import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
@@ -37,6 +36,7 @@ from typing import Callable, NamedTuple, Optional, Sequence
 import numpy as np
 
 from ..maneuvers import Profile
+from ..worker_processes import worker_init
 from . import simulate as sim
 from .response import Response
 
@@ -144,29 +144,6 @@ def chunk_indices(n_runs: int, n_chunks: int, strided: bool = False):
     if strided:
         return [np.arange(k, n_runs, n_chunks) for k in range(n_chunks)]
     return [c for c in np.array_split(np.arange(n_runs), n_chunks) if c.size]
-
-
-#: prctl option of Linux: the signal a process gets when its parent dies.
-PR_SET_PDEATHSIG = 1
-
-
-def _worker_init(parent_pid: int):
-    """Pool worker start: die with the parent (SIGKILL on its death, Linux), leave Ctrl-C to it,
-    and end quietly when the parent terminates it (SIGTERM back to the default action: a worker
-    forked from the CLI inherits its handler, which would raise KeyboardInterrupt and print a
-    traceback from the worker while the parent stops)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent_pid:   # the parent died before prctl took effect
-        os._exit(1)
 
 
 def _gather(pool, fn, jobs, progress=None) -> list:
@@ -282,7 +259,7 @@ class LocalExecutor(_ChunkingExecutor):
 
     def _ensure_pool(self):
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_init,
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=worker_init,
                                              initargs=(os.getpid(),))
         return self._pool
 

@@ -6,8 +6,13 @@ exercise the formatting, the run selection and the figures on synthetic data.
 
 import json
 import math
+import os
 import re
 import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -219,6 +224,59 @@ def test_compiled_templates_are_cached_and_change_nothing(quick_run_dir, tmp_pat
 
 def _broken_figure():
     raise RuntimeError("no figure")
+
+
+_TEST_PID = os.getpid()
+
+
+def _figure_whose_worker_dies():
+    if os.getpid() != _TEST_PID:      # in a worker: it dies, and the pool with it
+        os._exit(3)
+    return plotting.empty_figure("drawn by the report's own process")
+
+
+def test_a_figure_whose_worker_dies_is_drawn_here():
+    """A broken pool (a worker killed) is not the figure's fault: the figure is drawn in the
+    report's process, the same SVG as without a pool."""
+    with plotting.figure_pool(2):
+        pending = plotting.render_svg(_figure_whose_worker_dies, "dies")
+        svg = str(pending)
+    assert svg == plotting.render_svg(_figure_whose_worker_dies, "dies")
+    assert "drawn by the report" in svg
+
+
+@pytest.mark.slow
+def test_figures_from_the_figure_server_make_the_same_page_and_it_ends_with_its_process(quick_run_dir, tmp_path):
+    """The run's figure workers fork from the figure server (started early, matplotlib and the
+    figure modules preloaded): the page is byte for byte the one drawn in one process, and the
+    server does not outlive the process that started it."""
+    code = ("import sys\n"
+            "from multiprocessing import forkserver\n"
+            "from ivdc_bench.report import plotting\n"
+            "from ivdc_bench.report.render import render_report\n"
+            "assert plotting.start_figure_server()\n"
+            f"html = render_report({str(quick_run_dir)!r}, workers=2)\n"
+            f"open({str(tmp_path / 'server.html')!r}, 'w', encoding='utf-8').write(html)\n"
+            "print(forkserver._forkserver._forkserver_pid)\n"
+            "print('matplotlib' in sys.modules)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert res.returncode == 0, res.stderr
+    server_pid, main_has_matplotlib = res.stdout.split()[-2:]
+    assert main_has_matplotlib == "False"           # the figures were drawn by the server's workers
+    assert (tmp_path / "server.html").read_text(encoding="utf-8") == render_report(quick_run_dir, workers=1)
+    if sys.platform.startswith("linux"):
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and _running(server_pid):
+            time.sleep(0.1)
+        assert not _running(server_pid)
+
+
+def _running(pid) -> bool:
+    """A live process (not a zombie) of that id (Linux's /proc)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
 
 
 def test_a_figure_that_fails_in_a_worker_raises_as_it_would_here():

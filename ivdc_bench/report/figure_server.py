@@ -1,0 +1,31 @@
+"""What the report's figure workers have loaded before they fork from the figure server.
+
+:func:`ivdc_bench.report.plotting.start_figure_server` starts multiprocessing's forkserver with
+this module to import first: the kernels as plain Python (a figure evaluates a bound or two,
+never the loop, so numba is not started), matplotlib and every figure module, and one small
+figure drawn to SVG (fonts and the SVG backend loaded). Each figure worker forked from the
+server starts with all of that done. A failure of the warm-up figure is left to the workers,
+which then meet it when they draw (and the report falls back to drawing in its own process).
+"""
+
+from .. import _jit
+
+_jit.plain_kernels()
+
+from . import (  # noqa: E402  (after the switch to plain kernels)
+    dlc_figures,
+    lane_change_figures,
+    plotting,
+    robustness_figures,
+    sis_figures,
+    study_figures,
+    swd_figures,
+)
+
+__all__ = ["dlc_figures", "lane_change_figures", "robustness_figures", "sis_figures", "study_figures",
+           "swd_figures"]
+
+try:
+    plotting.warm_up()
+except Exception:  # noqa: BLE001 - the server must start whatever a figure does; workers report it
+    pass
