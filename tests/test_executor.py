@@ -65,6 +65,22 @@ def test_local_threads_equal_serial(swd_task, serial, monkeypatch):
     assert fractions[-1] == 1.0 and fractions == sorted(fractions)
 
 
+def test_a_large_batch_goes_to_the_threads_in_more_chunks_than_threads(swd_task, serial, monkeypatch):
+    """A batch worth it is cut into THREAD_CHUNKS_PER_JOB strided chunks per thread, taken by the
+    threads as they become free; the merged response is the serial one."""
+    monkeypatch.setattr(ex, "MIN_RUN_STEPS_PER_THREAD_CHUNK", 1)
+    local = ex.LocalExecutor(jobs=2)
+    plan = local._plan([swd_task], ex.MIN_THREADED_RUN_STEPS, strided=True, chunks_per_job=ex.THREAD_CHUNKS_PER_JOB)
+    assert [idx.tolist() for _, idx in plan] == [[0], [1], [2], [3], [4]]     # 8 chunks asked, 5 runs
+    try:
+        out = local.simulate_many([swd_task])
+    finally:
+        local.close()
+    _same(out[0], serial)
+    monkeypatch.setattr(ex, "MIN_RUN_STEPS_PER_THREAD_CHUNK", 10 ** 9)     # too small to cut further
+    assert len(local._plan([swd_task], 0, strided=True, chunks_per_job=ex.THREAD_CHUNKS_PER_JOB)) == 2
+
+
 def test_a_stopped_threaded_run_ends_at_its_next_kernel_call(swd_task, monkeypatch):
     """Ctrl-C during a threaded batch: the chunks still running stop between two kernel calls
     instead of finishing the batch (what a cancelled long study needs)."""

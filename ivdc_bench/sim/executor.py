@@ -44,6 +44,12 @@ from .response import Response
 MIN_PARALLEL_RUN_STEPS = 200_000
 #: Below this many run-steps a task of the compiled loop is not split over threads.
 MIN_THREADED_RUN_STEPS = 20_000
+#: A task of at least this many run-steps per thread is split into this many chunks per thread,
+#: which the threads take as they become free: runs differ in cost (controlled or not, spinning
+#: or not), and with one chunk per thread the batch waited for the slower half (the default
+#: run's SwD sweep: 0.30 s against 0.43 s on the two threads, measured).
+THREAD_CHUNKS_PER_JOB = 4
+MIN_RUN_STEPS_PER_THREAD_CHUNK = 25_000
 
 
 class Task(NamedTuple):
@@ -215,7 +221,7 @@ class _ChunkingExecutor:
     jobs = 1
     runs_observer = None
 
-    def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False):
+    def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False, chunks_per_job=1):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
         for t_i, task in enumerate(tasks):
             splittable = isinstance(task.batch.handwheel, Profile)
@@ -223,6 +229,8 @@ class _ChunkingExecutor:
                 plan.append((t_i, None))
                 continue
             n_chunks = self.jobs if task.run_steps >= min_run_steps else 1
+            if chunks_per_job > 1 and task.run_steps >= self.jobs * chunks_per_job * MIN_RUN_STEPS_PER_THREAD_CHUNK:
+                n_chunks = self.jobs * chunks_per_job
             for idx in chunk_indices(task.n_runs, n_chunks, strided):
                 plan.append((t_i, idx))
         return plan
@@ -295,7 +303,7 @@ class LocalExecutor(_ChunkingExecutor):
         done so far (weighted by each chunk's share) from the calling thread every
         :attr:`progress_interval_s`."""
         announce_runs(self, tasks)
-        plan = self._plan(tasks, MIN_THREADED_RUN_STEPS, strided=True)
+        plan = self._plan(tasks, MIN_THREADED_RUN_STEPS, strided=True, chunks_per_job=THREAD_CHUNKS_PER_JOB)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
         if self._threads is None:
             self._threads = ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="ivdc-sim")
