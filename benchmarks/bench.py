@@ -371,9 +371,14 @@ for name in ("write_procedure_timeseries", "write_timeseries", "write_table", "w
     wrap(results, name, "writing")
 render = sys.argv[2] == "1"
 if render:
-    import pkgutil, importlib, jinja2
+    import os, pkgutil, importlib, jinja2
+    start_server = getattr(ivdc_bench.cli, "_start_figure_server", None)
+    if start_server is not None and (os.cpu_count() or 1) > 1:
+        start_server()       # as the CLI: right after the config, before the simulation
     import ivdc_bench.report as rep
     for m in pkgutil.iter_modules(rep.__path__):
+        if m.name == "figure_server":     # the figure server's preload, not the report's process
+            continue
         mod = importlib.import_module(f"ivdc_bench.report.{m.name}")
         if hasattr(mod, "render_svg") and m.name != "plotting":
             wrap(mod, "render_svg", "figures")
