@@ -6,11 +6,24 @@ never the loop, so numba is not started), matplotlib and every figure module, an
 figure drawn to SVG (fonts and the SVG backend loaded). Each figure worker forked from the
 server starts with all of that done. A failure of the warm-up figure is left to the workers,
 which then meet it when they draw (and the report falls back to drawing in its own process).
+
+The server dies with the process that started it (its id in ``IVDC_FIGURE_SERVER_CLIENT``;
+:func:`~ivdc_bench.worker_processes.worker_init`), and each worker with the server: a killed
+``ivdc-bench run`` leaves none of them behind. (multiprocessing's forkserver alone outlives
+its client while a worker lives, and a worker of a killed client waits forever for work.)
 """
 
+import os
+
 from .. import _jit
+from ..worker_processes import worker_init
 
 _jit.plain_kernels()
+
+from .plotting import SERVER_CLIENT_ENV  # noqa: E402  (after the switch to plain kernels)
+
+_client = os.environ.get(SERVER_CLIENT_ENV, "")
+worker_init(int(_client) if _client.isdigit() else None)
 
 from . import (  # noqa: E402  (after the switch to plain kernels)
     dlc_figures,

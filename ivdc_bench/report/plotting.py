@@ -221,6 +221,9 @@ _POOL = None
 SERVER_PRELOAD = "ivdc_bench.report.figure_server"
 #: True once this process has started the figure server: its figure pools fork from it.
 _SERVER_STARTED = False
+#: The environment variable that gives the figure server its client's process id: the server
+#: dies with that process (Linux's parent-death signal), and its workers die with the server.
+SERVER_CLIENT_ENV = "IVDC_FIGURE_SERVER_CLIENT"
 
 
 def render_svg(draw, key: str, *args, **kwargs):
@@ -295,13 +298,27 @@ def start_figure_server() -> bool:
         return False
     from multiprocessing import forkserver
 
+    saved = os.environ.get(SERVER_CLIENT_ENV)
+    os.environ[SERVER_CLIENT_ENV] = str(os.getpid())     # read by the server's preload: die with us
     try:
         forkserver.set_forkserver_preload([SERVER_PRELOAD])
         forkserver.ensure_running()
     except (OSError, ValueError):
         return False
+    finally:
+        if saved is None:
+            os.environ.pop(SERVER_CLIENT_ENV, None)
+        else:
+            os.environ[SERVER_CLIENT_ENV] = saved
     _SERVER_STARTED = True
     return True
+
+
+def _server_pid():
+    """The figure server's process id (multiprocessing's own record of it), or None."""
+    from multiprocessing import forkserver
+
+    return getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
 
 
 @contextmanager
@@ -319,7 +336,7 @@ def figure_pool(workers=None):
     if workers < 2 or _POOL is not None or method not in methods:
         yield
         return
-    parent = None if method == "forkserver" else os.getpid()
+    parent = _server_pid() if method == "forkserver" else os.getpid()
     if method == "fork":
         _import_matplotlib()          # once here: every worker forked below has it
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method),

@@ -271,6 +271,40 @@ def test_figures_from_the_figure_server_make_the_same_page_and_it_ends_with_its_
         assert not _running(server_pid)
 
 
+def _slow_figure():
+    time.sleep(60)
+    return plotting.empty_figure("late")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux's")
+def test_a_killed_client_leaves_no_figure_server_or_worker_behind(tmp_path):
+    """SIGKILL of the process that started the figure server while its workers draw: the server
+    dies with it (parent-death signal) and the workers with the server; none waits for work."""
+    code = ("import os, sys, time\n"
+            "from ivdc_bench.report import plotting\n"
+            "from tests.report.test_report import _slow_figure\n"
+            "assert plotting.start_figure_server()\n"
+            "with plotting.figure_pool(2):\n"
+            "    pending = [plotting.render_svg(_slow_figure, f'slow-{k}') for k in range(2)]\n"
+            "    time.sleep(1.0)\n"
+            "    pids = [plotting._server_pid(), *plotting._POOL._processes]\n"
+            "    print(*pids, flush=True)\n"
+            "    time.sleep(120)\n")
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        pids = [int(p) for p in proc.stdout.readline().split()]
+        assert len(pids) == 3 and all(_running(p) for p in pids), pids
+    finally:
+        proc.kill()
+        proc.wait(timeout=30)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(_running(p) for p in pids):
+        time.sleep(0.1)
+    assert not any(_running(p) for p in pids)
+
+
 def _running(pid) -> bool:
     """A live process (not a zombie) of that id (Linux's /proc)."""
     try:
