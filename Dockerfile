@@ -16,8 +16,9 @@ COPY ivdc_bench ./ivdc_bench
 COPY configs ./configs
 COPY examples ./examples
 RUN pip install --no-cache-dir . && mkdir -p reports \
-    # compile every kernel of the loop once (a reduced run, controller on and off; exit 0 with --no-gate)
-    && ivdc-bench run configs/quick.yaml -o /tmp/warm-up -q --no-report --no-gate -j 1 \
+    # compile every kernel of the loop once (a reduced run, controller on and off; exit 0 with
+    # --no-gate), and the report's templates with its report
+    && ivdc-bench run configs/quick.yaml -o /tmp/warm-up -q --no-gate -j 1 \
     && rm -rf /tmp/warm-up \
     && chmod -R a+rX "$IVDC_CACHE_DIR"
 ENTRYPOINT ["ivdc-bench"]
