@@ -19,7 +19,8 @@ a cached loop would not notice an edited kernel in another module. The cache dir
 therefore keyed on a hash of every kernel module's source (:data:`KERNEL_MODULES`): an edit
 anywhere compiles afresh, an unchanged tree loads in well under a second. The directory is
 ``$IVDC_CACHE_DIR`` or ``$XDG_CACHE_HOME/ivdc-bench`` (``~/.cache/ivdc-bench``) unless
-``NUMBA_CACHE_DIR`` is set, which then wins.
+``NUMBA_CACHE_DIR`` is set, which then wins. Each process marks its folder as used; the folders
+of other sources unused for 30 days are deleted (:func:`tidy_kernel_caches`).
 """
 
 from __future__ import annotations
@@ -59,6 +60,39 @@ def source_hash() -> str:
 def cache_dir() -> Path:
     """Where the compiled kernels of this source tree are cached."""
     return cache_root() / f"numba-{source_hash()}"
+
+
+#: A kernel cache of another source tree unused this long is deleted [s] (each edit of a kernel
+#: module leaves a folder of about 25 MB; another checkout in use touches its own).
+STALE_CACHE_S = 30 * 86400.0
+
+
+def tidy_kernel_caches(current: Path, now: float | None = None) -> list[Path]:
+    """Mark ``current`` as used (its folder's modification time) and delete the sibling kernel
+    caches (``numba-<16 hex digits>``) unused for :data:`STALE_CACHE_S`; returns those deleted.
+    Anything that fails (permissions, a folder another process removes) is left as it is."""
+    import re
+    import shutil
+    import time
+
+    now = time.time() if now is None else now
+    try:
+        if current.is_dir():
+            os.utime(current, (now, now))
+        siblings = list(current.parent.iterdir())
+    except OSError:
+        return []
+    deleted = []
+    for folder in siblings:
+        if folder == current or not re.fullmatch(r"numba-[0-9a-f]{16}", folder.name):
+            continue
+        try:
+            if folder.is_dir() and now - folder.stat().st_mtime > STALE_CACHE_S:
+                shutil.rmtree(folder)
+                deleted.append(folder)
+        except OSError:
+            pass
+    return deleted
 
 
 #: numba, imported when the first kernel is compiled (None until then, and under plain kernels).
@@ -132,7 +166,10 @@ def _njit(fn, options):
     from numba.core import config
 
     if not _KERNEL_CACHE:
-        _KERNEL_CACHE.append(None if os.environ.get("NUMBA_CACHE_DIR") else str(cache_dir()))
+        folder = None if os.environ.get("NUMBA_CACHE_DIR") else cache_dir()
+        if folder is not None:
+            tidy_kernel_caches(folder)
+        _KERNEL_CACHE.append(None if folder is None else str(folder))
     folder = _KERNEL_CACHE[0]
     saved = config.CACHE_DIR
     if folder is not None:
