@@ -25,6 +25,7 @@ of other sources unused for 30 days are deleted (:func:`tidy_kernel_caches`).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
@@ -158,19 +159,22 @@ def kernel(fn):
     return fn if NO_JIT else _njit(fn, OPTIONS)
 
 
-_KERNEL_CACHE = []   # [folder or None], decided with the first compiled kernel
+@functools.lru_cache(maxsize=None)
+def _kernel_cache_folder() -> str | None:
+    """The folder numba caches this process's kernels in (None: ``NUMBA_CACHE_DIR`` decides),
+    decided with the first compiled kernel, which also tidies the cache (:func:`tidy_kernel_caches`)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    folder = cache_dir()
+    tidy_kernel_caches(folder)
+    return str(folder)
 
 
 def _njit(fn, options):
     nb = _start_numba()
     from numba.core import config
 
-    if not _KERNEL_CACHE:
-        folder = None if os.environ.get("NUMBA_CACHE_DIR") else cache_dir()
-        if folder is not None:
-            tidy_kernel_caches(folder)
-        _KERNEL_CACHE.append(None if folder is None else str(folder))
-    folder = _KERNEL_CACHE[0]
+    folder = _kernel_cache_folder()
     saved = config.CACHE_DIR
     if folder is not None:
         config.CACHE_DIR = folder
