@@ -311,15 +311,15 @@ def describe(ln: Line) -> str:
 def write_comparison(result: dict, out_dir: Path) -> tuple[Path, Path]:
     """Write ``comparison.csv`` (every line) and ``comparison.html`` (self-contained) into ``out_dir``."""
     import pandas as pd
-    from jinja2 import Environment, PackageLoader, StrictUndefined
     from markupsafe import Markup
+
+    from .report.environment import environment
 
     out_dir = Path(out_dir)
     rows = [ln.row() for ln in result["lines"]]
     csv = results.write_atomic(out_dir / "comparison.csv", pd.DataFrame(rows, columns=list(Line.__dataclass_fields__))
                                .to_csv(index=False))
-    env = Environment(loader=PackageLoader("ivdc_bench.report", "templates"), autoescape=True,
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env = environment()
     css, _, _ = env.loader.get_source(env, "report.css")
     changed = [ln for ln in result["lines"] if ln.status != SAME]
     html = env.get_template("compare.html.j2").render(

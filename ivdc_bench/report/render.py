@@ -26,12 +26,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Optional
 
-from jinja2 import Environment, FileSystemBytecodeCache, PackageLoader, StrictUndefined
 from markupsafe import Markup
 
 from .. import results
-from ..cache_location import cache_root
 from .dlc_section import dlc_section
+from .environment import environment
 from .explorer import explorer_section
 from .labels import RULE_TEXT
 from .lane_change_section import lane_change_section
@@ -43,40 +42,6 @@ from .study_sections import studies_section
 
 #: Default file name of the report inside a results directory.
 REPORT_NAME = "report.html"
-
-
-class _TemplateCache(FileSystemBytecodeCache):
-    """Jinja2's compiled templates on disk (compiling the report's template took a quarter of a
-    second of every report). Keyed by Jinja2 on each template's name and source checksum, so an
-    edited template compiles afresh; a cache that cannot be written is skipped, never an error."""
-
-    def dump_bytecode(self, bucket) -> None:
-        try:
-            super().dump_bytecode(bucket)
-        except OSError:
-            pass
-
-    def load_bytecode(self, bucket) -> None:
-        try:
-            super().load_bytecode(bucket)
-        except Exception:   # unreadable, truncated or garbled (pickle, marshal): compile instead
-            bucket.reset()
-
-
-def _template_cache() -> Optional[FileSystemBytecodeCache]:
-    """The compiled-template cache (``<cache root>/templates``), or None when it cannot be made."""
-    directory = cache_root() / "templates"
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    return _TemplateCache(str(directory), "ivdc-bench-%s.jinja")
-
-
-def _environment() -> Environment:
-    return Environment(loader=PackageLoader("ivdc_bench.report", "templates"), autoescape=True,
-                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
-                       bytecode_cache=_template_cache())
 
 
 def build_context(run_dir, shown_as=None) -> dict:
@@ -147,7 +112,7 @@ def render_report(run_dir, shown_as=None, workers=None) -> str:
     ``workers`` processes draw the static figures meanwhile (:func:`~ivdc_bench.report.plotting.figure_pool`;
     default the cores, 1 draws them in this process); the page is the same either way.
     """
-    env = _environment()
+    env = environment()
     css, _, _ = env.loader.get_source(env, "report.css")
     with _no_cyclic_gc(), figure_pool(workers):
         ctx = build_context(run_dir, shown_as)
