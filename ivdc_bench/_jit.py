@@ -17,7 +17,8 @@ outcome checks), ``nogil=True``.
 Cache: numba's on-disk cache is keyed on the source file of each compiled function only, so
 a cached loop would not notice an edited kernel in another module. The cache directory is
 therefore keyed on a hash of every kernel module's source (:data:`KERNEL_MODULES`): an edit
-anywhere compiles afresh, an unchanged tree loads in well under a second. The directory is
+anywhere compiles afresh, an unchanged tree loads in well under a second (the cached code
+alone: :func:`_load_cached` skips numba's preparation for compiling, which only a compile needs). The directory is
 ``$IVDC_CACHE_DIR`` or ``$XDG_CACHE_HOME/ivdc-bench`` (``~/.cache/ivdc-bench``) unless
 ``NUMBA_CACHE_DIR`` is set, which then wins. Each process marks its folder as used; the folders
 of other sources unused for 30 days are deleted (:func:`tidy_kernel_caches`).
@@ -179,9 +180,28 @@ def _njit(fn, options):
     if folder is not None:
         config.CACHE_DIR = folder
     try:
-        return nb.njit(**options)(fn)
+        dispatcher = nb.njit(**options)(fn)
     finally:
         config.CACHE_DIR = saved
+    cache = getattr(dispatcher, "_cache", None)
+    if cache is not None and hasattr(cache, "_load_overload"):
+        cache.load_overload = functools.partial(_load_cached, cache, cache.load_overload)
+    return dispatcher
+
+
+def _load_cached(cache, numba_load, sig, target_context):
+    """A kernel's compiled code from numba's cache, without numba's preparation for compiling.
+
+    Numba's own ``load_overload`` first refreshes the target context: it imports and installs
+    every lowering registry (numpy, random, typed containers, ...), about 0.4 s of a run's start,
+    which only a compile needs (numba's compiler refreshes the context itself, so a cache miss
+    still compiles as usual). The cached machine code needs none of it; kernels are compiled
+    without numba's runtime (``_nrt=False``), so it need not start either. Any failure of this
+    lighter load falls back to numba's own."""
+    try:
+        return cache._load_overload(sig, target_context)
+    except Exception:
+        return numba_load(sig, target_context)
 
 
 def plain(fn):
