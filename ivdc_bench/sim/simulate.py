@@ -21,7 +21,7 @@ from ..controller.interface import Measurements, check_commands
 from ..driver import path_fields
 from ..errors import ControllerError
 from ..records import record_array
-from . import loop
+from . import compile_ahead, loop
 from .handwheel import handwheel_table, step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
@@ -198,13 +198,14 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     if settings.external_controller is not None:
         external = settings.external_controller.make()
         external.reset(n, dt * ctrl_every)
+    state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
+    compile_ahead.before_first_loop(state)   # a cold kernel cache: the loop compiles on two cores
     try:
         k0 = 0
         while k0 < total:
             k1 = min(total, k0 + chunk)
             table = (np.zeros((k1 - k0, n)) if follow is not None
                      else handwheel_table(batch.handwheel, k0, k1, dt, n))
-            state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
             if external is None:
                 loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
             else:

@@ -1,0 +1,84 @@
+"""The loop's first compile on two cores (ivdc_bench.sim.compile_ahead): the helper's kernels are
+loaded from the cache, nothing compiles twice, and the results are the serial compile's to the bit."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ivdc_bench import _jit
+from tests.sim import test_loop
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(_jit.NO_JIT or (os.cpu_count() or 1) < 2, reason="compiled kernels on two cores or more")
+def test_a_cold_cache_compiles_on_two_cores_to_the_same_results(tmp_path):
+    path = tmp_path / "cold.npz"
+    code = (f"import sys; sys.path.insert(0, {str(HERE.parents[1])!r})\n"
+            f"from tests.sim import test_loop; test_loop._dump({str(path)!r})\n"
+            "from ivdc_bench.sim import compile_ahead, loop\n"
+            "from ivdc_bench import vehicle, driver\n"
+            "from ivdc_bench.controller import ivdc\n"
+            "print(compile_ahead.last_outcome)\n"
+            "print(sum(ivdc.controller_step._cache_hits.values()), sum(ivdc.controller_step._cache_misses.values()))\n"
+            "print(*(len(f.signatures) for f in (vehicle.rhs, loop.record_step, loop.integrate, driver.path_nearest,\n"
+            "                                    driver.path_arc_position, driver.preview_handwheel, loop.advance)))\n")
+    env = dict(os.environ, IVDC_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_CACHE_DIR", None)
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    outcome, hits, sigs = proc.stdout.strip().splitlines()[-3:]
+    assert outcome == "two cores"
+    assert hits.split() == ["1", "0"]               # the ECU came from the helper's cache entry
+    assert sigs.split() == ["1"] * 7                # each kernel compiled for one signature only
+
+    ref = np.load(path)
+    for key, resp in test_loop.cases().items():
+        assert resp.n_valid.tolist() == ref[f"{key}/#n_valid"].tolist()
+        for name, v in resp.signals.items():
+            assert np.array_equal(v, ref[f"{key}/{name}"], equal_nan=True), (key, name)
+
+
+def _state():
+    """A loop state as :func:`ivdc_bench.sim.simulate.simulate` builds it, captured."""
+    from ivdc_bench.sim import compile_ahead
+
+    seen = []
+    real = compile_ahead.before_first_loop
+    compile_ahead.before_first_loop = seen.append
+    try:
+        test_loop.cases()
+    finally:
+        compile_ahead.before_first_loop = real
+    return seen[0]
+
+
+@pytest.mark.skipif(_jit.NO_JIT, reason="signatures of compiled kernels")
+def test_a_failing_helper_leaves_the_compile_to_the_loop(monkeypatch):
+    """A helper that fails is reported and changes nothing; this process still compiled its share."""
+    from ivdc_bench.sim import compile_ahead
+
+    state = _state()
+    done = []
+    monkeypatch.setattr(compile_ahead, "_compile", done.extend)
+    monkeypatch.setattr(compile_ahead, "_helper_command",
+                        lambda: [sys.executable, "-c", "import sys; sys.stdin.buffer.read(); sys.exit(3)"])
+    outcome = compile_ahead._two_cores(state)
+    assert outcome.startswith("helper failed (3)")
+    assert [name for _, name, _ in done] == ["rhs", "record_step", "integrate", "path_nearest",
+                                             "path_arc_position", "preview_handwheel"]
+
+
+@pytest.mark.skipif(_jit.NO_JIT, reason="compiled kernels")
+def test_a_warm_cache_needs_no_helper():
+    """With the loop compiled (or its cache index present), nothing is started."""
+    from ivdc_bench.sim import compile_ahead, loop
+
+    test_loop.cases()
+    assert not compile_ahead._worth_it(loop.advance)
+    assert compile_ahead._loop_is_cached(loop.advance) or loop.advance.overloads
