@@ -108,25 +108,31 @@ def before_first_loop(state) -> None:
 
 
 def _two_cores(state) -> str:
+    import tempfile
+
     here, helper = signatures(state)
-    proc = subprocess.Popen(_helper_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        proc.stdin.write(pickle.dumps(helper))
-        proc.stdin.close()
-        _compile(here)
+    # The helper imports this very package (not another one installed), so it compiles these sources.
+    package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p))
+    with tempfile.TemporaryFile() as err:   # a file, not a pipe: a talkative helper cannot block
+        proc = subprocess.Popen(_helper_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=err,
+                                env=env)
         try:
-            proc.wait(timeout=HELPER_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-            return "helper timed out"
-    finally:
-        if proc.poll() is None:   # an exception here (Ctrl-C): the helper goes with it
-            proc.kill()
-            proc.wait()
-    err = proc.stderr.read().decode(errors="replace").strip() if proc.stderr else ""
-    proc.stderr.close()
-    return "two cores" if proc.returncode == 0 else f"helper failed ({proc.returncode}): {err[-200:]}"
+            proc.stdin.write(pickle.dumps(helper))
+            proc.stdin.close()
+            _compile(here)
+            try:
+                proc.wait(timeout=HELPER_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                return "helper timed out"
+        finally:
+            if proc.poll() is None:   # timed out, or an exception here (Ctrl-C): the helper goes too
+                proc.kill()
+                proc.wait()
+        if proc.returncode == 0:
+            return "two cores"
+        err.seek(0)
+        return f"helper failed ({proc.returncode}): {err.read().decode(errors='replace').strip()[-200:]}"
 
 
 def _helper_command() -> list:
