@@ -303,7 +303,8 @@ def cli(ctx, debug):
 @click.option("-q", "--quiet", is_flag=True, help="No progress display; only the verdict line.")
 @click.option("-v", "--verbose", is_flag=True, help="A line per run after each procedure.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
-              help="Worker processes for independent runs (default: all cores; 1 = this process).")
+              help="Worker processes for independent runs (default: all cores; 1 = this process on one core, "
+                   "also for the first compile).")
 @click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default="local",
               show_default=True, help="Run locally, or on a Dask distributed cluster.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",

@@ -14,7 +14,8 @@ The kernels are compiled for the exact types the loop calls them with (:func:`si
 the loop's own arguments); a type that differed would only cost its compile twice, since numba
 compiles any signature it lacks. Nothing here can change a result: a helper that fails, is slow
 or is missing leaves the compile to the loop as before. Only the main process of a command does
-this (not a pool or Dask worker), on a machine with two cores or more.
+this (not a pool or Dask worker), on a machine with two cores or more, and not when the command
+was given one core (``-j 1``, the serial executor: :func:`limit_cores`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from .. import _jit
 #: Longest wait for the helper [s]; past it the loop compiles what is missing itself.
 HELPER_TIMEOUT_S = 300.0
 
+#: The cores this process's commands may use (:func:`limit_cores`; None: every core).
+_CORES = None
 _LOCK = threading.Lock()
 _DONE = False
 #: What the last :func:`before_first_loop` did ("two cores", or why not), for tests and the benchmark.
@@ -65,6 +68,13 @@ def signatures(state) -> tuple[list, list]:
     return here, helper
 
 
+def limit_cores(n) -> None:
+    """Let this process's first compile use at most ``n`` cores (None: every core); one core
+    compiles serially, as ``-j 1`` asks."""
+    global _CORES
+    _CORES = n
+
+
 def _compile(jobs) -> None:
     import importlib
 
@@ -82,7 +92,8 @@ def _loop_is_cached(advance) -> bool:
 def _worth_it(advance) -> bool:
     import multiprocessing
 
-    return (not _jit.NO_JIT and (os.cpu_count() or 1) >= 2 and multiprocessing.parent_process() is None
+    cores = min(os.cpu_count() or 1, _CORES or os.cpu_count() or 1)
+    return (not _jit.NO_JIT and cores >= 2 and multiprocessing.parent_process() is None
             and not advance.overloads and not _loop_is_cached(advance))
 
 

@@ -415,7 +415,12 @@ class DaskExecutor(_ChunkingExecutor):
 
 
 def make_executor(kind: str = "local", jobs: Optional[int] = None, scheduler: Optional[str] = None):
-    """The executor of the CLI's ``--executor`` / ``--jobs`` / ``--scheduler`` options."""
+    """The executor of the CLI's ``--executor`` / ``--jobs`` / ``--scheduler`` options. One job (or
+    the serial executor) also keeps the loop's first compile on one core
+    (:func:`ivdc_bench.sim.compile_ahead.limit_cores`)."""
+    from .compile_ahead import limit_cores
+
+    limit_cores(1 if kind == "serial" or jobs == 1 else jobs)
     if kind == "dask":
         return DaskExecutor(scheduler, jobs)
     if kind == "local":
