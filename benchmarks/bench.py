@@ -163,20 +163,27 @@ def compilation(swd, quick):
     if quick:
         print("cold compile in a fresh process: skipped in --quick")
         return
-    code = ("import time, numpy as np; t0 = time.perf_counter();"
+    # The loop's first compile uses two cores where there are two (ivdc_bench.sim.compile_ahead),
+    # one with -j 1; both are measured, each into an empty cache, then a load from a filled one.
+    code = ("import sys, time, numpy as np; t0 = time.perf_counter();"
+            "from ivdc_bench.sim import compile_ahead; compile_ahead.limit_cores(int(sys.argv[1]) or None);"
             "from benchmarks.bench import Swd; s = Swd(); b, p = s.batch(1, t_end=0.01); t1 = time.perf_counter();"
-            "s.run(b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)")
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, IVDC_CACHE_DIR=cache,
-                   PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-        env.pop("NUMBA_CACHE_DIR", None)
-        for label in ("cold (empty cache): compile", "warm (cache filled): load"):
-            out = subprocess.run([sys.executable, "-c", code], env=env, cwd=REPO, capture_output=True, text=True)
+            "s.run(b, p); t2 = time.perf_counter(); print(t1 - t0, t2 - t1, compile_ahead.last_outcome.split(':')[0])")
+    with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as cache:
+        for label, folder, cores in (("cold (empty cache), one core", one, "1"),
+                                     ("cold (empty cache), all cores", cache, "0"),
+                                     ("warm (cache filled): load", cache, "0")):
+            env = dict(os.environ, IVDC_CACHE_DIR=folder,
+                       PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+            env.pop("NUMBA_CACHE_DIR", None)
+            out = subprocess.run([sys.executable, "-c", code, cores], env=env, cwd=REPO, capture_output=True,
+                                 text=True)
             if out.returncode != 0:
                 print(f"{label}: failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
                 continue
-            imp, call = (float(v) for v in out.stdout.split())
-            print(f"fresh process, {label:30s} first call {call:7.2f} s   (imports and config {imp:.2f} s)")
+            imp, call, how = out.stdout.split(maxsplit=2)
+            print(f"fresh process, {label:30s} first call {float(call):7.2f} s   (imports and config "
+                  f"{float(imp):.2f} s; compile: {how.strip()})")
 
 
 def single_run(swd, quick):

@@ -35,7 +35,7 @@ HELPER_TIMEOUT_S = 300.0
 _CORES = None
 _LOCK = threading.Lock()
 _DONE = False
-#: What the last :func:`before_first_loop` did ("two cores", or why not), for tests and the benchmark.
+#: What :func:`before_first_loop` did ("two cores", or why not), for tests and the benchmark.
 last_outcome = "not run"
 
 
@@ -89,12 +89,23 @@ def _loop_is_cached(advance) -> bool:
     return index is None or os.path.exists(index)
 
 
-def _worth_it(advance) -> bool:
+def _why_not(advance):
+    """Why this process's loop does not compile on two cores (None: it does)."""
     import multiprocessing
 
-    cores = min(os.cpu_count() or 1, _CORES or os.cpu_count() or 1)
-    return (not _jit.NO_JIT and cores >= 2 and multiprocessing.parent_process() is None
-            and not advance.overloads and not _loop_is_cached(advance))
+    if _jit.NO_JIT:
+        return "plain Python kernels"
+    if advance.overloads or _loop_is_cached(advance):
+        return "not needed (compiled or cached)"
+    if min(os.cpu_count() or 1, _CORES or os.cpu_count() or 1) < 2:
+        return "one core"
+    if multiprocessing.parent_process() is not None:
+        return "a worker process"
+    return None
+
+
+def _worth_it(advance) -> bool:
+    return _why_not(advance) is None
 
 
 def before_first_loop(state) -> None:
@@ -109,10 +120,8 @@ def before_first_loop(state) -> None:
         try:
             from .loop import advance
 
-            if not _worth_it(advance):
-                last_outcome = "not needed"
-            else:
-                last_outcome = _two_cores(state)
+            why = _why_not(advance)
+            last_outcome = _two_cores(state) if why is None else why
         except Exception as exc:   # the loop compiles as it always did
             last_outcome = f"skipped: {type(exc).__name__}: {exc}"
         _DONE = True
