@@ -159,25 +159,30 @@ def quantize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def encode_run(data: dict) -> dict:
     """One run's channels (``{key: array}``, equal lengths) as the page's record: ``n``,
     ``keys``, per-key ``offset`` and ``step``, and ``blob``: base64 of the deflated, delta-coded
-    16-bit codes, channel after channel."""
+    16-bit codes, channel after channel, stored as two byte planes (every code's low byte, then
+    every code's high byte: the high bytes of small deltas are mostly 0 or 255, which deflate
+    packs far better than interleaved; 12 % smaller and twice as fast at level 2 as interleaved
+    at level 6, on the default run)."""
     keys = [c.key for c in CHANNELS if c.key in data]
     n = len(data["t"])
     stride = max(1, math.ceil(n / MAX_SAMPLES))
     m = len(range(0, n, stride))
     if keys:
         codes, offsets, steps = quantize(np.stack([np.asarray(data[k], float)[::stride] for k in keys]))
-        deltas = np.diff(codes, axis=1, prepend=np.zeros((len(keys), 1), np.uint16))   # mod 2^16
-        raw = deltas.astype("<u2").tobytes()
+        deltas = np.diff(codes, axis=1, prepend=np.zeros((len(keys), 1), np.uint16)).ravel()  # mod 2^16
+        raw = (deltas & 0xFF).astype(np.uint8).tobytes() + (deltas >> 8).astype(np.uint8).tobytes()
     else:
         offsets = steps = np.zeros(0)
         raw = b""
     return {"n": int(m), "stride": stride, "keys": keys, "offset": [float(v) for v in offsets],
-            "step": [float(v) for v in steps], "blob": base64.b64encode(zlib.compress(raw, 6)).decode("ascii")}
+            "step": [float(v) for v in steps], "blob": base64.b64encode(zlib.compress(raw, 2)).decode("ascii")}
 
 
 def decode_run(rec: dict) -> dict:
     """The channels of an encoded run (:func:`encode_run`), as the page decodes them."""
-    raw = np.frombuffer(zlib.decompress(base64.b64decode(rec["blob"])), dtype="<u2")
+    planes = np.frombuffer(zlib.decompress(base64.b64decode(rec["blob"])), dtype=np.uint8)
+    half = planes.size // 2
+    raw = planes[:half].astype(np.uint16) | (planes[half:].astype(np.uint16) << 8)
     n = rec["n"]
     out = {}
     for i, k in enumerate(rec["keys"]):

@@ -43,11 +43,12 @@
   function decode(rec) {
     if (cache[rec.key]) return Promise.resolve(cache[rec.key]);
     return inflate(bytesOf(rec.blob)).then(function (buf) {
-      var view = new DataView(buf), n = rec.n, out = {};
+      // Two byte planes: every delta's low byte, then every delta's high byte.
+      var bytes = new Uint8Array(buf), n = rec.n, half = bytes.length / 2, out = {};
       rec.keys.forEach(function (k, i) {
-        var arr = new Array(n), acc = 0, off = rec.offset[i], step = rec.step[i], base = 2 * i * n;
+        var arr = new Array(n), acc = 0, off = rec.offset[i], step = rec.step[i], base = i * n;
         for (var j = 0; j < n; j++) {
-          acc = (acc + view.getUint16(base + 2 * j, true)) & 0xffff;
+          acc = (acc + bytes[base + j] + (bytes[half + base + j] << 8)) & 0xffff;
           arr[j] = acc === NAN_CODE ? null : off + acc * step;
         }
         out[k] = arr;
