@@ -5,10 +5,12 @@ one process (its compiler is serial), about 20 s on a fresh machine. The loop's 
 branches are independent: the ECU (:func:`ivdc_bench.controller.ivdc.controller_step` and its
 kernels, about a third of the compile) and the plant, driver and bookkeeping kernels. So before
 the first loop call of a process whose kernel cache lacks the loop, :func:`before_first_loop`
-starts a helper process (``python -m ivdc_bench.sim.compile_ahead``) that compiles the ECU into
-the shared cache, compiles the plant's kernels here meanwhile, waits for the helper, and lets
-the loop compile: it loads the ECU from the cache (numba keeps a cached kernel's optimized code
-for linking), so the machine code is the one a serial compile makes.
+starts a helper process (``python -m ivdc_bench.sim.compile_ahead``), which compiles the ECU
+into the shared cache; meanwhile this process compiles the plant's kernels. When the helper is
+done, the loop compiles here and loads the ECU from the cache (numba keeps a cached kernel's
+optimized code for linking), so the machine code is the one a serial compile makes. Keep the
+two shares balanced when a large kernel joins the loop (``tests/sim/test_compile_ahead.py``
+fails if a kernel of :func:`signatures` compiles twice, i.e. its call types changed).
 
 The kernels are compiled for the exact types the loop calls them with (:func:`signatures`, from
 the loop's own arguments); a type that differed would only cost its compile twice, since numba
