@@ -133,12 +133,18 @@ def _two_cores(state) -> str:
     import tempfile
 
     here, helper = signatures(state)
-    # The helper imports this very package (not another one installed), so it compiles these sources.
+    # The helper must import this very package (numba keys its cache on each source file's path):
+    # it starts in the folder that holds it (``-m`` puts the working folder first on the path, so
+    # a checkout in the caller's folder cannot shadow an installed package), and the cache
+    # folders it is told are absolute.
     package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p))
+    for name in ("IVDC_CACHE_DIR", "NUMBA_CACHE_DIR", "XDG_CACHE_HOME"):
+        if env.get(name):
+            env[name] = os.path.abspath(env[name])
     with tempfile.TemporaryFile() as err:   # a file, not a pipe: a talkative helper cannot block
         proc = subprocess.Popen(_helper_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=err,
-                                env=env)
+                                env=env, cwd=package_root)
         try:
             proc.stdin.write(pickle.dumps(helper))
             proc.stdin.close()

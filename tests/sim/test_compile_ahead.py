@@ -18,8 +18,17 @@ HERE = Path(__file__).resolve().parent
 @pytest.mark.slow
 @pytest.mark.skipif(_jit.NO_JIT or (os.cpu_count() or 1) < 2, reason="compiled kernels on two cores or more")
 def test_a_cold_cache_compiles_on_two_cores_to_the_same_results(tmp_path):
+    """Run from a folder that holds another copy of the package (a checkout beside an installed
+    one): the helper still compiles the copy the command imported, whose cache entry it needs."""
+    import shutil
+
     path = tmp_path / "cold.npz"
+    shadow = tmp_path / "shadow"
+    shutil.copytree(HERE.parents[1] / "ivdc_bench", shadow / "ivdc_bench",
+                    ignore=shutil.ignore_patterns("__pycache__"))
     code = (f"import sys; sys.path.insert(0, {str(HERE.parents[1])!r})\n"
+            "import ivdc_bench\n"
+            f"assert ivdc_bench.__file__.startswith({str(HERE.parents[1])!r}), ivdc_bench.__file__\n"
             f"from tests.sim import test_loop; test_loop._dump({str(path)!r})\n"
             "from ivdc_bench.sim import compile_ahead, loop\n"
             "from ivdc_bench import vehicle, driver\n"
@@ -28,9 +37,10 @@ def test_a_cold_cache_compiles_on_two_cores_to_the_same_results(tmp_path):
             "print(sum(ivdc.controller_step._cache_hits.values()), sum(ivdc.controller_step._cache_misses.values()))\n"
             "print(*(len(f.signatures) for f in (vehicle.rhs, loop.record_step, loop.integrate, driver.path_nearest,\n"
             "                                    driver.path_arc_position, driver.preview_handwheel, loop.advance)))\n")
-    env = dict(os.environ, IVDC_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(os.environ, IVDC_CACHE_DIR=os.path.relpath(tmp_path / "cache", shadow))   # relative, too
     env.pop("NUMBA_CACHE_DIR", None)
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900,
+                          cwd=shadow)
     assert proc.returncode == 0, proc.stderr[-3000:]
     outcome, hits, sigs = proc.stdout.strip().splitlines()[-3:]
     assert outcome == "two cores"
