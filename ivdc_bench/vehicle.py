@@ -286,6 +286,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
 
 def params_from_config(v) -> VehicleParams:
     """Build :class:`VehicleParams` (SI) from a validated vehicle config model."""
+    from ._jit import plain
     from .load_transfer import static_axle_loads
     from .tire import cornering_stiffness, make_tire_params
     from .tire import record as tire_record
@@ -299,8 +300,9 @@ def params_from_config(v) -> VehicleParams:
     if t.axle_cornering_stiffness_n_per_rad is not None:   # calibrated at each axle's static load
         fz_f, fz_r = static_axle_loads(v)
         rec = tire_record(tire)[0]
-        scale_f = t.axle_cornering_stiffness_n_per_rad[0] / cornering_stiffness(fz_f, rec)
-        scale_r = t.axle_cornering_stiffness_n_per_rad[1] / cornering_stiffness(fz_r, rec)
+        k_y = plain(cornering_stiffness)   # two values: no compiled call (a compile on a cold cache)
+        scale_f = float(t.axle_cornering_stiffness_n_per_rad[0] / k_y(fz_f, rec))
+        scale_r = float(t.axle_cornering_stiffness_n_per_rad[1] / k_y(fz_r, rec))
     return VehicleParams(
         mass_kg=v.mass_kg,
         sprung_mass_kg=v.sprung_mass_kg,
