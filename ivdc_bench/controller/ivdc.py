@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import elementwise, kernel
+from .._jit import elementwise, kernel, plain
 from ..records import memoised, record_array
 from ..units import DEG
 from . import references as ref
@@ -94,7 +94,7 @@ def record(p: ControllerParams, n: int) -> np.recarray:
     rec = _fixed_record(p._replace(mu_estimate=0.9, rho_override=0.0), n)
     rec["rho_override"] = p.rho_override
     rec["mu_estimate"] = p.mu_estimate
-    rec["side_slip_bound_rad"] = elementwise(ref.side_slip_bound, p.mu_estimate)
+    rec["side_slip_bound_rad"] = elementwise(plain(ref.side_slip_bound), p.mu_estimate)
     return rec
 
 
@@ -135,7 +135,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "afs_max_angle_rad": p.afs_max_angle_rad,
-        "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(ref.side_slip_bound, p.mu_estimate),
+        "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(plain(ref.side_slip_bound), p.mu_estimate),
     }
     return record_array(fields, n)
 
