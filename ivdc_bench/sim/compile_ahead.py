@@ -106,10 +106,6 @@ def _why_not(advance):
     return None
 
 
-def _worth_it(advance) -> bool:
-    return _why_not(advance) is None
-
-
 def before_first_loop(state) -> None:
     """Called before each loop call; the first in a process whose cache lacks the loop compiles
     it on two cores (the module docstring). Returns at once otherwise."""

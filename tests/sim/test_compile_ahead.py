@@ -90,8 +90,7 @@ def test_a_warm_cache_needs_no_helper():
     from ivdc_bench.sim import compile_ahead, loop
 
     test_loop.cases()
-    assert not compile_ahead._worth_it(loop.advance)
-    assert compile_ahead._loop_is_cached(loop.advance) or loop.advance.overloads
+    assert compile_ahead._why_not(loop.advance) == "not needed (compiled or cached)"
 
 
 @pytest.mark.skipif(_jit.NO_JIT or (os.cpu_count() or 1) < 2, reason="compiled kernels on two cores or more")
@@ -105,9 +104,10 @@ def test_one_job_keeps_the_first_compile_on_one_core(monkeypatch, tmp_path):
     monkeypatch.setattr(compile_ahead, "_CORES", None)
     cold = SimpleNamespace(overloads={}, _cache=SimpleNamespace(
         _cache_file=SimpleNamespace(_index_path=str(tmp_path / "advance.nbi"))))
-    assert compile_ahead._worth_it(cold)
-    for kind, jobs, worth in (("local", 1, False), ("local", 2, True), ("serial", None, False), ("local", None, True)):
+    assert compile_ahead._why_not(cold) is None
+    for kind, jobs, why in (("local", 1, "one core"), ("local", 2, None), ("serial", None, "one core"),
+                            ("local", None, None)):
         make_executor(kind, jobs).close()
-        assert compile_ahead._worth_it(cold) is worth, (kind, jobs)
+        assert compile_ahead._why_not(cold) == why, (kind, jobs)
     (tmp_path / "advance.nbi").write_bytes(b"index")       # the cache holds the loop: nothing to do
-    assert not compile_ahead._worth_it(cold)
+    assert compile_ahead._why_not(cold) == "not needed (compiled or cached)"
