@@ -149,3 +149,53 @@ def test_dask_local_cluster_equals_serial_and_survives_a_dead_worker(swd_task, s
         dask.close()
     assert (tmp_path / "killed").exists()   # a worker really died mid-sweep
     _same(out[0], serial)
+
+
+@pytest.fixture(scope="module")
+def repeating_task(swd_task):
+    """Six runs, of which three repeat others (as the SIS's three runs each way do)."""
+    t = ex.split_task(swd_task, np.array([0, 1, 0, 2, 1, 0]))
+    return t._replace(batch=t.batch._replace(labels=tuple(f"run{i}" for i in range(6))))
+
+
+def _counting(monkeypatch):
+    simulated = []
+    real = ex.sim.simulate
+
+    def counted(vehicle, controller, batch, settings, progress=None):
+        simulated.append(len(batch.labels))
+        return real(vehicle, controller, batch, settings, progress)
+
+    monkeypatch.setattr(ex.sim, "simulate", counted)
+    return simulated
+
+
+def test_repeated_runs_are_found_by_their_inputs(swd_task, repeating_task):
+    assert ex.repeated_runs(repeating_task).tolist() == [0, 1, 0, 3, 1, 0]
+    assert ex.repeated_runs(swd_task) is None                     # all five differ (amplitude, mu, actuation)
+    one_field = repeating_task.batch._replace(mu=np.array([0.9, 0.9, 0.9000000000000001, 0.8, 0.9, 0.9]))
+    assert ex.repeated_runs(repeating_task._replace(batch=one_field)).tolist() == [0, 1, 2, 3, 1, 0]
+    external = repeating_task._replace(settings=repeating_task.settings._replace(external_controller=object()))
+    assert ex.repeated_runs(external) is None                      # another controller: every run is simulated
+
+
+@pytest.mark.parametrize("executor", ["serial", "threads"])
+def test_a_repeated_run_is_simulated_once_with_the_same_results(repeating_task, executor, monkeypatch):
+    reference = ex.run_task(repeating_task)                        # every run simulated
+    simulated = _counting(monkeypatch)
+    counted = []
+    if executor == "serial":
+        runner = ex.SerialExecutor()
+    else:
+        monkeypatch.setattr(ex, "MIN_THREADED_RUN_STEPS", 0)
+        runner = ex.LocalExecutor(jobs=2)
+    runner.runs_observer = counted.append
+    try:
+        out = runner.simulate_many([repeating_task])[0]
+    finally:
+        runner.close()
+    assert sum(simulated) == 3                                     # runs 0, 1 and 3 of six
+    assert counted == [6]                                          # the console still counts six runs
+    _same(out, reference)
+    assert out.labels == tuple(f"run{i}" for i in range(6))
+    assert np.array_equal(out.event_time_s, reference.event_time_s, equal_nan=True)

@@ -96,6 +96,10 @@ def compiled_only(tasks) -> bool:
     return all(t.settings.plant is None and t.settings.external_controller is None for t in tasks)
 
 
+#: Per-run fields of a :class:`ivdc_bench.sim.simulate.Batch` (each ``(n,)``).
+_PER_RUN_BATCH_FIELDS = ("initial_speed_mps", "target_speed_mps", "mu", "actuate_afs", "actuate_dyc")
+
+
 def _take(value, index, n):
     """``value`` restricted to the runs ``index`` if it is a per-run array, else unchanged."""
     if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n:
@@ -110,12 +114,71 @@ def split_task(task: Task, index) -> Task:
     index = np.asarray(index)
     batch = b._replace(
         handwheel=b.handwheel.take(index),
-        **{f: _take(getattr(b, f), index, n) for f in ("initial_speed_mps", "target_speed_mps", "mu",
-                                                       "actuate_afs", "actuate_dyc")},
+        **{f: _take(getattr(b, f), index, n) for f in _PER_RUN_BATCH_FIELDS},
         labels=tuple(b.labels[i] for i in index))
     controller = task.controller._replace(**{f: _take(v, index, n) for f, v in task.controller._asdict().items()})
     vehicle = task.vehicle._replace(**{f: _take(v, index, n) for f, v in task.vehicle._asdict().items()})
     return Task(vehicle, controller, batch, task.settings)
+
+
+def repeated_runs(task: Task) -> Optional[np.ndarray]:
+    """``first[i]``, the first run of ``task`` whose inputs equal run ``i``'s, when a run repeats
+    another; None when every run is distinct, or when the task's runs are not all the compiled
+    loop's own (a Python or FMU controller, a plant FMU, a closed-loop driver, a handwheel that
+    is not a :class:`Profile`: their runs are simulated as given).
+
+    The compiled loop is deterministic and a run's numbers do not depend on the other runs of
+    its batch (tests check both to the bit), so runs with equal inputs (the SIS's three runs each
+    way) have equal results: a run's inputs are its handwheel arguments, its batch fields and
+    its rows of the vehicle's and the controller's parameters, compared byte for byte.
+    """
+    b = task.batch
+    if not isinstance(b.handwheel, Profile) or b.path_following is not None or not compiled_only([task]):
+        return None
+    n = task.n_runs
+    if n < 2:
+        return None
+    columns = [v for v in b.handwheel.per_run.values()]
+    columns += [getattr(b, f) for f in _PER_RUN_BATCH_FIELDS]
+    columns += [v for part in (task.vehicle, task.controller) for v in part]
+    rows = [np.ascontiguousarray(np.asarray(v).reshape(n, -1)) for v in columns
+            if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == n]
+    first, seen = np.arange(n), {}
+    for i in range(n):
+        key = b"".join(r[i].tobytes() for r in rows)
+        first[i] = seen.setdefault(key, i)
+    return None if np.all(first == np.arange(n)) else first
+
+
+def without_repeats(tasks: Sequence[Task]):
+    """``(tasks', repeats)``: each task with its repeated runs left out (:func:`repeated_runs`),
+    and what :func:`with_repeats` needs to give every left-out run its original's results."""
+    out, repeats = [], []
+    for task in tasks:
+        first = repeated_runs(task)
+        if first is None:
+            out.append(task)
+            repeats.append(None)
+        else:
+            unique, position = np.unique(first, return_inverse=True)
+            out.append(split_task(task, unique))
+            repeats.append((position, task.batch.labels))
+    return out, repeats
+
+
+def with_repeats(responses: Sequence[Response], repeats) -> list:
+    """The responses of :func:`without_repeats`' tasks with every run back in place: a repeated
+    run gets the records, outcome and event time of the run it repeats, under its own label."""
+    out = []
+    for resp, rep in zip(responses, repeats):
+        if rep is None:
+            out.append(resp)
+            continue
+        position, labels = rep
+        signals = {name: (v if name == "time_s" else v[position]) for name, v in resp.signals.items()}
+        out.append(Response(signals, resp.n_valid[position], tuple(resp.outcome[p] for p in position),
+                            resp.event_time_s[position], tuple(labels)))
+    return out
 
 
 def merge_responses(parts: Sequence[Response], indices: Sequence[np.ndarray], n: int) -> Response:
@@ -204,7 +267,13 @@ class SerialExecutor:
         return out
 
     def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
+        """The responses of ``tasks``, in order; ``progress(fraction done)``. A run that repeats
+        another of its task is not simulated again (:func:`repeated_runs`)."""
         announce_runs(self, tasks)
+        tasks, repeats = without_repeats(tasks)
+        return with_repeats(self._simulate(tasks, progress), repeats)
+
+    def _simulate(self, tasks, progress):
         out = []
         for k, task in enumerate(tasks):
             sub = None if progress is None else (lambda f, k=k: progress((k + f) / len(tasks)))
@@ -220,6 +289,12 @@ class _ChunkingExecutor:
 
     jobs = 1
     runs_observer = None
+
+    def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
+        """:meth:`SerialExecutor.simulate_many` where this executor runs its chunks."""
+        announce_runs(self, tasks)
+        tasks, repeats = without_repeats(tasks)
+        return with_repeats(self._simulate(tasks, progress), repeats)
 
     def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False, chunks_per_job=1):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
@@ -287,13 +362,12 @@ class LocalExecutor(_ChunkingExecutor):
             return SerialExecutor().run_many(fn, jobs, progress)
         return _gather(self._ensure_pool(), fn, jobs, progress)
 
-    def simulate_many(self, tasks, progress=None):
+    def _simulate(self, tasks, progress):
         if self.jobs > 1 and self.threads and compiled_only(tasks):
             return self._simulate_threaded(tasks, progress)
-        announce_runs(self, tasks)
         plan = self._plan(tasks)
         if self.jobs == 1 or len(plan) == 1 or sum(t.run_steps for t in tasks) < MIN_PARALLEL_RUN_STEPS:
-            return SerialExecutor().simulate_many(tasks, progress)
+            return SerialExecutor()._simulate(tasks, progress)
         results = _gather(self._ensure_pool(), run_task, [self._subtask(tasks, t_i, idx) for t_i, idx in plan],
                           progress)
         return self._assemble(tasks, plan, results)
@@ -302,7 +376,6 @@ class LocalExecutor(_ChunkingExecutor):
         """Every chunk of ``tasks`` on a thread of this process; ``progress`` gets the run-steps
         done so far (weighted by each chunk's share) from the calling thread every
         :attr:`progress_interval_s`."""
-        announce_runs(self, tasks)
         plan = self._plan(tasks, MIN_THREADED_RUN_STEPS, strided=True, chunks_per_job=THREAD_CHUNKS_PER_JOB)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
         if self._threads is None:
@@ -402,8 +475,7 @@ class DaskExecutor(_ChunkingExecutor):
                 progress(done / len(jobs))
         return out
 
-    def simulate_many(self, tasks, progress=None):
-        announce_runs(self, tasks)
+    def _simulate(self, tasks, progress):
         plan = self._plan(tasks)
         subtasks = [self._subtask(tasks, t_i, idx) for t_i, idx in plan]
         return self._assemble(tasks, plan, self.run_many(self.task_fn, subtasks, progress))
