@@ -30,8 +30,11 @@ from .context import BenchContext, make_batch, simulate
 CIRCLE_RADIUS_M = 100.0
 #: Lateral accelerations of the test points [g] (the linear range, below about 0.4 g).
 CIRCLE_AY_G = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35)
-#: Time to steady state of each constant-steer run, and the averaging window at its end [s].
-SETTLE_S, AVERAGE_S = 6.0, 1.0
+#: Length of each constant-steer run, and the averaging window at its end [s]. The steer ramp
+#: ends at 1.5 s; on the default plant the yaw rate averaged over 4-5 s equals the one over
+#: 5-6 s within 2e-7 of v / R at every point (50 times inside :data:`TOLERANCE`; the gradient
+#: moved by 1.4e-6 deg/g from 6 s runs), while over 3-4 s it is off by up to 4e-6.
+SETTLE_S, AVERAGE_S = 5.0, 1.0
 #: The first two handwheel angles of each point, as fractions of the linear estimate.
 _START = (0.9, 1.1)
 #: A point is solved when its steady yaw rate is within this fraction of v / R.
