@@ -131,6 +131,10 @@ def machine():
     load = " ".join(f"{v:.2f}" for v in os.getloadavg())
     print(f"load average           {load} (other work on the machine inflates timings)")
     print(f"python                 {platform.python_version()} ({platform.platform()})")
+    if sys.dont_write_bytecode:
+        print("  bytecode cache off   (PYTHONDONTWRITEBYTECODE or -B): every fresh process compiles each source "
+              "it imports that has no .pyc\n                       (0.2-0.5 s of the default run from a fresh "
+              "checkout here; pip installs write them)")
     print(f"numpy                  {numpy.__version__}")
     try:
         from threadpoolctl import threadpool_info
