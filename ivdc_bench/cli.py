@@ -324,6 +324,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     executors = []
 
     def job():
+        _import_for_command("ivdc_bench.bench", "ivdc_bench.config")
         from .bench import run_bench
         from .config import load_config
 
@@ -458,6 +459,7 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, displaceme
     as by `run`. Exit codes: 0 pass, 1 fail, 2 bad usage / mapping or no usable file, 3 internal,
     4 NOT COMPLIANT (incomplete series, too few SIS runs, speed out of band, files not judged).
     """
+    _import_for_command("ivdc_bench.measured.evaluate")
     from .measured.evaluate import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
 
     run_dir = output or DEFAULT_OUT_DIR
@@ -540,6 +542,38 @@ def _start_executor(kind, jobs, scheduler):
         raise ResultsError(f"--scheduler {scheduler}: cannot connect ({why})") from None
 
 
+#: True in the console entry point's process (:func:`main`), which exits after its one command;
+#: False where the commands run inside another program (click's test runner, a notebook).
+_OWN_PROCESS = False
+
+
+def _import_for_command(*modules):
+    """Import the modules a command needs; in the CLI's own process with the cyclic garbage
+    collector off, then freeze what they made and turn the collector back on.
+
+    Importing the bench (numba, pydantic and the config schema, numpy, the kernels) allocates
+    some million objects, and the collector ran about 200 times over them while they were being
+    made: its collections took 0.10-0.12 s of a default run, 0.02-0.025 s this way (measured with
+    gc callbacks). What an import makes lives as long as the process; frozen (``gc.freeze``), the
+    run's later collections skip it. Elsewhere (another program's process, whose garbage must
+    stay collectable) a plain import."""
+    import importlib
+
+    if not _OWN_PROCESS:
+        for name in modules:
+            importlib.import_module(name)
+        return
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for name in modules:
+            importlib.import_module(name)
+    finally:
+        gc.freeze()
+        if enabled:
+            gc.enable()
+
+
 def _no_final_collection():
     """Leave Python's cyclic garbage collector out of the process's exit: everything is written
     and closed by then, and the collections of the interpreter's teardown walk every object of
@@ -551,6 +585,8 @@ def _no_final_collection():
 
 def main():
     """The console entry point: a signal or Ctrl-C outside a command still exits 128 + signal."""
+    global _OWN_PROCESS
+    _OWN_PROCESS = True
     _install_signal_handlers()
     try:
         code = cli.main(prog_name="ivdc-bench", standalone_mode=False)

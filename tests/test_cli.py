@@ -139,3 +139,45 @@ def test_console_script_help():
     assert res.returncode == 0 and "Exit codes" in res.stdout
     for cmd in ("run", "report", "validate"):
         assert cmd in res.stdout
+
+
+def test_a_commands_imports_are_frozen_with_the_collector_on_only_in_the_clis_own_process(monkeypatch):
+    """``_import_for_command``: in the console entry's process the imports run without the cyclic
+    collector and what they made is frozen, the collector on again after; inside another program
+    (here pytest) a plain import that freezes nothing."""
+    import gc
+
+    from ivdc_bench import cli as cli_module
+
+    name = "ivdc_bench_probe_module_for_gc"
+    monkeypatch.setattr(sys, "modules", dict(sys.modules))       # the probe module is forgotten after
+    seen = []
+
+    class Finder:
+        def find_spec(self, fullname, path=None, target=None):
+            if fullname != name:
+                return None
+            import importlib.util
+
+            class Loader:
+                def create_module(self, spec):
+                    return None
+
+                def exec_module(self, module):
+                    seen.append(gc.isenabled())
+                    module.data = [[i] for i in range(1000)]
+
+            return importlib.util.spec_from_loader(name, Loader())
+
+    monkeypatch.setattr(sys, "meta_path", [Finder(), *sys.meta_path])
+    frozen = gc.get_freeze_count()
+    cli_module._import_for_command(name)
+    assert seen == [gc.isenabled()] and gc.get_freeze_count() == frozen   # not the CLI's own process
+    del sys.modules[name]
+    monkeypatch.setattr(cli_module, "_OWN_PROCESS", True)
+    try:
+        cli_module._import_for_command(name)
+        assert seen[-1] is False                                   # imported with the collector off
+        assert gc.isenabled() and gc.get_freeze_count() > frozen   # back on; the import's objects frozen
+    finally:
+        gc.unfreeze()
