@@ -40,10 +40,6 @@ def unique_entries(values: list) -> list:
 
 
 class ConfigModel(BaseModel):
-    """Base of every config model: unknown keys are errors, instances are immutable.
+    """Base of every config model: unknown keys are errors, instances are immutable."""
 
-    Each model's validator is built when it first validates (``defer_build``), not when its
-    module is imported: a command builds only the models its configs use (the schema modules
-    import in a fraction of the time)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
