@@ -559,18 +559,15 @@ def _import_for_command(*modules):
     stay collectable) a plain import."""
     import importlib
 
-    if not _OWN_PROCESS:
-        for name in modules:
-            importlib.import_module(name)
-        return
-    enabled = gc.isenabled()
-    gc.disable()
+    quiet = _OWN_PROCESS and gc.isenabled()
+    if quiet:
+        gc.disable()
     try:
         for name in modules:
             importlib.import_module(name)
     finally:
-        gc.freeze()
-        if enabled:
+        if quiet:
+            gc.freeze()
             gc.enable()
 
 

@@ -100,11 +100,14 @@ def compiled_only(tasks) -> bool:
 _PER_RUN_BATCH_FIELDS = ("initial_speed_mps", "target_speed_mps", "mu", "actuate_afs", "actuate_dyc")
 
 
+def _per_run(value, n) -> bool:
+    """True if ``value`` is a per-run array of a task of ``n`` runs (its first axis the run)."""
+    return isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n
+
+
 def _take(value, index, n):
     """``value`` restricted to the runs ``index`` if it is a per-run array, else unchanged."""
-    if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n:
-        return value[index]
-    return value
+    return value[index] if _per_run(value, n) else value
 
 
 def split_task(task: Task, index) -> Task:
@@ -141,8 +144,7 @@ def repeated_runs(task: Task) -> Optional[np.ndarray]:
     columns = [v for v in b.handwheel.per_run.values()]
     columns += [getattr(b, f) for f in _PER_RUN_BATCH_FIELDS]
     columns += [v for part in (task.vehicle, task.controller) for v in part]
-    rows = [np.ascontiguousarray(np.asarray(v).reshape(n, -1)) for v in columns
-            if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == n]
+    rows = [np.ascontiguousarray(v.reshape(n, -1)) for v in columns if _per_run(v, n)]
     first, seen = np.arange(n), {}
     for i in range(n):
         key = b"".join(r[i].tobytes() for r in rows)
@@ -244,12 +246,24 @@ def announce_runs(executor, tasks) -> None:
         observer(sum(t.n_runs for t in tasks))
 
 
-class SerialExecutor:
-    """Everything in this process."""
+class _Executor:
+    """What every executor shares: :meth:`simulate_many` over its own ``_simulate``."""
 
     jobs = 1
-    name = "serial"
     runs_observer = None
+
+    def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
+        """The responses of ``tasks``, in order; ``progress(fraction done)``. A run that repeats
+        another of its task is not simulated again (:func:`repeated_runs`)."""
+        announce_runs(self, tasks)
+        tasks, repeats = without_repeats(tasks)
+        return with_repeats(self._simulate(tasks, progress), repeats)
+
+
+class SerialExecutor(_Executor):
+    """Everything in this process."""
+
+    name = "serial"
 
     def map(self, fn, items):
         """``[fn(item) for item in items]`` (the executors' generic parallel map)."""
@@ -266,13 +280,6 @@ class SerialExecutor:
                 progress((k + 1) / len(jobs))
         return out
 
-    def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
-        """The responses of ``tasks``, in order; ``progress(fraction done)``. A run that repeats
-        another of its task is not simulated again (:func:`repeated_runs`)."""
-        announce_runs(self, tasks)
-        tasks, repeats = without_repeats(tasks)
-        return with_repeats(self._simulate(tasks, progress), repeats)
-
     def _simulate(self, tasks, progress):
         out = []
         for k, task in enumerate(tasks):
@@ -284,17 +291,8 @@ class SerialExecutor:
         pass
 
 
-class _ChunkingExecutor:
+class _ChunkingExecutor(_Executor):
     """Shared logic: split every task into chunks, submit them all, merge in order."""
-
-    jobs = 1
-    runs_observer = None
-
-    def simulate_many(self, tasks: Sequence[Task], progress: Optional[Callable[[float], None]] = None):
-        """:meth:`SerialExecutor.simulate_many` where this executor runs its chunks."""
-        announce_runs(self, tasks)
-        tasks, repeats = without_repeats(tasks)
-        return with_repeats(self._simulate(tasks, progress), repeats)
 
     def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False, chunks_per_job=1):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
