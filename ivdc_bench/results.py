@@ -13,10 +13,7 @@ Layout of a results directory::
                              (``output.timeseries_csv: true`` or ``ivdc-bench export RUN_DIR``)
     report.html              the report (rendered from the files above)
 
-Every file is written atomically (temporary file in the same directory, then ``os.replace``)
-and reaches the disk (``fsync``) before the directory that holds it is complete: a file written
-into a stage by the process that staged it is synced when the stage is committed, all of them
-at once (:class:`StagedRun`), any other file as it is written.
+Every file is written atomically (temporary file in the same directory, then ``os.replace``).
 A run writes into a staging directory beside its target, ``<target>.staging-<pid>``, under the
 lock ``<target>.lock`` (:class:`StagedRun`), and the staging directory replaces the target only
 when its manifest says ``complete``: the target is never half-written and never mixes two runs.
@@ -35,7 +32,6 @@ import math
 import os
 import shutil
 import tempfile
-import threading
 from pathlib import Path
 from typing import Mapping
 
@@ -74,71 +70,17 @@ def _clean(o):
     return o
 
 
-#: Open stages of this process (:class:`StagedRun`): stage directory -> the files written into
-#: it whose ``fsync`` waits for the commit. A forked worker inherits the dict but not the stage,
-#: so an entry counts only in the process that made it.
-_UNSYNCED: dict = {}
-_UNSYNCED_LOCK = threading.Lock()
-
-
-def _sync_later(path: Path) -> bool:
-    """Note ``path`` for its stage's commit (True), if it lies in a stage of this process."""
-    with _UNSYNCED_LOCK:
-        for stage, (pid, files) in _UNSYNCED.items():
-            if pid == os.getpid() and stage in path.parents:
-                files.add(path)
-                return True
-    return False
-
-
-def _fsync_path(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _sync_all(files=(), dirs=()) -> None:
-    """``fsync`` the ``files`` side by side (the file system commits them together instead of one
-    journal commit per file; a missing one is skipped), then the directories ``dirs``, where the
-    file system allows it (their entries: a new name, a rename)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    def one(path):
-        try:
-            _fsync_path(path)
-        except FileNotFoundError:
-            pass
-
-    files = list(files)
-    if len(files) > 1:
-        with ThreadPoolExecutor(max_workers=min(8, len(files))) as pool:
-            list(pool.map(one, files))
-    else:
-        for path in files:
-            one(path)
-    for path in dirs:
-        try:
-            _fsync_path(path)
-        except OSError:   # a directory this file system cannot open or sync
-            pass
-
-
 def write_atomic(path: Path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename; ``fsync`` it now,
-    or, inside a stage of this process, when the stage is committed (:class:`StagedRun`)."""
+    """Write ``data`` to ``path`` through a temporary file and an atomic rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     mode = "wb" if isinstance(data, bytes) else "w"
-    later = _sync_later(path.absolute())
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as f:
             f.write(data)
             f.flush()
-            if not later:
-                os.fsync(f.fileno())
+            os.fsync(f.fileno())
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; results are for every reader
@@ -605,10 +547,6 @@ class StagedRun:
     afterwards), so ``target`` is never half-written and never mixes two runs. On an exception
     the stage stays, its manifest says ``interrupted`` (KeyboardInterrupt, a signal) or
     ``failed`` with the reason, and ``target`` is left as it was. The lock is released either way.
-
-    Files this process writes into the stage (:func:`write_atomic`) are synced to the disk all
-    at once before the stage becomes the target (or is left failed or interrupted), not one
-    ``fsync`` each as they are written; the target's parent directory is synced after the swap.
     """
 
     def __init__(self, target: Path):
@@ -628,13 +566,9 @@ class StagedRun:
         except BaseException:
             self._release()
             raise
-        with _UNSYNCED_LOCK:
-            _UNSYNCED[self.stage.absolute()] = (os.getpid(), set())
         return self.stage
 
     def _release(self):
-        with _UNSYNCED_LOCK:
-            _UNSYNCED.pop(self.stage.absolute(), None)
         if self._lock is not None:
             self._lock.unlink(missing_ok=True)
             self._lock = None
@@ -643,23 +577,13 @@ class StagedRun:
         try:
             if exc is None:
                 self._commit()
+            elif isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                set_status(self.stage, STATUS_INTERRUPTED, _one_line(exc))
             else:
-                status = STATUS_INTERRUPTED if isinstance(exc, (KeyboardInterrupt, SystemExit)) else STATUS_FAILED
-                set_status(self.stage, status, _one_line(exc))
-                try:
-                    self._sync()          # what the stage holds is kept: on the disk too
-                except OSError:
-                    pass                  # the run's own error is the one to report
+                set_status(self.stage, STATUS_FAILED, _one_line(exc))
         finally:
             self._release()
         return False
-
-    def _sync(self):
-        """``fsync`` every file this process wrote into the stage, and the stage's directories."""
-        with _UNSYNCED_LOCK:
-            _, files = _UNSYNCED.get(self.stage.absolute(), (None, set()))
-            files = set(files)
-        _sync_all(sorted(files), sorted({p.parent for p in files} | {self.stage.absolute()}))
 
     def _commit(self):
         try:
@@ -669,13 +593,11 @@ class StagedRun:
         if status != STATUS_COMPLETE:
             set_status(self.stage, STATUS_FAILED, "the run ended without completing its results")
             raise ResultsError(f"{self.stage}: the run ended without completing its results")
-        self._sync()      # everything the stage holds reaches the disk before it becomes the target
         old = self.target.parent / f"{self.target.name}.old-{os.getpid()}"
         if self.target.exists():
             if old.exists():
                 shutil.rmtree(old)
             os.replace(self.target, old)
         os.replace(self.stage, self.target)
-        _sync_all(dirs=[self.target.absolute().parent])
         if old.exists():
             shutil.rmtree(old, ignore_errors=True)

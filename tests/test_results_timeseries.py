@@ -3,7 +3,6 @@ read back run by run exactly as written; CSV per run on request (``export``); ol
 CSV folders still read; the tables and verdicts of a run are those of the CSV-era format."""
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -156,47 +155,3 @@ def test_every_table_of_a_run_is_the_pandas_text(quick_with_csv):
     for name, rows in summary["tables"].items():
         assert results.table_csv(rows) == pd.DataFrame(rows).to_csv(index=False), name
         assert (quick_with_csv / "tables" / f"{name}.csv").read_text() == results.table_csv(rows), name
-
-
-def test_files_of_a_stage_are_synced_together_when_it_is_committed(tmp_path, monkeypatch):
-    """Inside a stage, write_atomic defers its fsync; the commit syncs every file the stage got,
-    its directories, then the target's parent. Outside a stage a file is synced as it is written."""
-    synced, direct = [], []
-    monkeypatch.setattr(results, "_fsync_path", lambda p: synced.append(Path(p)))
-    real_fsync = os.fsync
-    monkeypatch.setattr(results.os, "fsync", lambda fd: (direct.append(fd), real_fsync(fd)))
-    target = tmp_path / "out"
-    with results.StagedRun(target) as stage:
-        results.write_atomic(stage / "tables" / "a.csv", "x\n1\n")
-        results.write_atomic(stage / "timeseries" / "b.parquet", b"PAR1")
-        results.write_json(stage / results.MANIFEST, {"status": results.STATUS_COMPLETE})
-        assert direct == [] and synced == []                 # nothing synced while the run goes on
-    assert {target.parent / stage.name / "tables" / "a.csv", stage / "timeseries" / "b.parquet",
-            stage / results.MANIFEST} <= {p.absolute() for p in synced}
-    assert stage.absolute() in synced and (stage / "tables").absolute() in synced
-    assert synced[-1] == target.absolute().parent            # the swap's directory entry, last
-    assert (target / "tables" / "a.csv").read_text() == "x\n1\n"
-    results.write_atomic(tmp_path / "loose.txt", "y")
-    assert len(direct) == 1                                  # no stage: synced at once
-
-
-def test_a_failed_stage_is_synced_and_a_worker_process_syncs_its_own_files(tmp_path, monkeypatch):
-    synced, direct = [], []
-    monkeypatch.setattr(results, "_fsync_path", lambda p: synced.append(Path(p)))
-    real_fsync = os.fsync
-    monkeypatch.setattr(results.os, "fsync", lambda fd: (direct.append(fd), real_fsync(fd)))
-    target = tmp_path / "out"
-    with pytest.raises(RuntimeError):
-        with results.StagedRun(target) as stage:
-            results.write_json(stage / results.MANIFEST, {"status": "running"})
-            # A forked worker inherits the registry, but the stage is not its own: it syncs at once.
-            monkeypatch.setattr(results.os, "getpid", lambda: -1)
-            results.write_atomic(stage / "tables" / "w.csv", "w\n")
-            monkeypatch.undo()
-            monkeypatch.setattr(results, "_fsync_path", lambda p: synced.append(Path(p)))
-            monkeypatch.setattr(results.os, "fsync", lambda fd: (direct.append(fd), real_fsync(fd)))
-            raise RuntimeError("boom")
-    assert len(direct) == 1
-    assert (stage / results.MANIFEST).absolute() in synced
-    assert json.loads((stage / results.MANIFEST).read_text())["status"] == results.STATUS_FAILED
-    assert not target.exists()
