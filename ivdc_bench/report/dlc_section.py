@@ -1,4 +1,5 @@
-"""The report's section of the thesis's double lane change (Table 5.3): tables, findings, figures."""
+"""The report's section of the thesis's double lane change (Table 5.3): tables, findings, and the
+cases' time histories (drawn in the browser: :mod:`~ivdc_bench.report.run_views`)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,17 @@ from pathlib import Path
 from typing import Optional
 
 from ..metrics import SETTLE_CRITERION
-from . import dlc_figures
-from .building import TABLE_DIGITS, explorer_link, field, fmt, holds_cell, make_table, outcome_cell, read_series
-from .labels import actuators_title
-from .plotting import svg_markup
+from .building import TABLE_DIGITS, explorer_link, field, fmt, holds_cell, make_table, outcome_cell
+from .labels import actuators_title, case_title
+from .run_views import run_view
+
+#: The DLC section's views of its cases, in order: (kind, caption).
+DLC_VIEWS = (("yaw-rate", "Yaw rate vs desired yaw rate, one chart per case"),
+             ("side-slip", "Side slip with the bounds of eq. 4.7, one chart per case"),
+             ("phase-plane", "Phase plane with the stable region of eq. 4.8, one chart per case"),
+             ("trajectory", "Trajectory of every case"),
+             ("brakes", "Brake torques (DYC through the brake actuator), one chart per case"),
+             ("road-wheel", "AFS correction, one chart per case"))
 
 
 def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -44,22 +52,10 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     findings = [{"thesis": f.get("thesis", f.get("finding")), "ours": f.get("ours", ""),
                  "tolerance": f.get("tolerance"), "holds": holds_cell(f.get("holds"))}
                 for f in dlc.get("findings", [])]
-    cases, case_rows = {}, {}
-    for r in rows:
-        ts = read_series(run_dir, "dlc", r["run_id"], notes)
-        if ts is not None:
-            cases[r["case"]], case_rows[r["case"]] = ts, r
     mu = dlc.get("mu")
-    max_angle = (summary.get("controller") or {}).get("afs_max_angle_deg")
-    figs = [
-        ("Yaw rate vs desired yaw rate", dlc_figures.dlc_yaw_rate(cases, case_rows)),
-        ("Side slip with the bounds of eq. 4.7", dlc_figures.dlc_side_slip(cases, mu, case_rows)),
-        ("Phase plane with the stable region of eq. 4.8", dlc_figures.dlc_phase_plane(cases, case_rows)),
-        ("Trajectory", dlc_figures.dlc_trajectory(cases, case_rows)),
-        ("Brake torques", dlc_figures.dlc_brake_torques(cases, case_rows)),
-        ("AFS correction", dlc_figures.dlc_afs_correction(cases, case_rows, max_angle)),
-    ] if cases else []
+    run_ids = [r["run_id"] for r in rows if r.get("run_id")]
+    views = [run_view(kind, "dlc", run_ids, caption) for kind, caption in DLC_VIEWS] if run_ids else []
     return {"dlc": dlc, "thesis_table": thesis, "table": ours, "findings": findings,
             "amplitude": fmt(dlc.get("amplitude_deg")), "speed": fmt(dlc.get("speed_kph")), "mu": fmt(mu),
             "settle_criterion": SETTLE_CRITERION,
-            "figures": [{"caption": c, "svg": svg_markup(s)} for c, s in figs]}
+            "views": views, "cases": ", ".join(f"{case_title(r.get('case'))} ({r.get('case')})" for r in rows)}

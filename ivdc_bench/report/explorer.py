@@ -39,6 +39,7 @@ from ..controller.references import STABILITY_B1, STABILITY_B2, side_slip_bound,
 from ..errors import ResultsError
 from ..regulation import rules
 from ..units import DEG, mps2kph, mps22g, rad2deg
+from .labels import case_title
 
 #: Most samples per embedded run (a longer record is thinned by a stride).
 MAX_SAMPLES = 4000
@@ -82,6 +83,8 @@ CHANNELS = (
     Channel("mu_rear", "rear axle", "-"),
     Channel("speed", "speed", "km/h"),
     Channel("ay", "lateral acceleration", "g"),
+    Channel("x", "CG position x (ground axes)", "m"),
+    Channel("y", "CG position y (ground axes)", "m"),
 )
 
 
@@ -132,6 +135,8 @@ def channels(ts, mu: float) -> dict:
         if name in cols:
             out["ay"] = mps22g(col(name))
             break
+    if {"x_m", "y_m"} <= cols:
+        out["x"], out["y"] = col("x_m"), col("y_m")
     return out
 
 
@@ -220,6 +225,28 @@ def _marks(row: dict) -> list:
     return marks
 
 
+def _criteria(row: dict) -> Optional[dict]:
+    """What S5.2 judged in a SwD run, for its yaw-rate chart: the first peak after the reversal
+    ``[t, value]`` [s, deg/s], at COS + 1.00 s and COS + 1.75 s ``[label, t, yaw rate, limit]``
+    (the limit is the peak times 35 % or 20 %), and the lateral displacement at BOS + 1.07 s as
+    text; None for another procedure's row or a run with nothing judged."""
+    peak, t_peak, cos = _num(row.get("peak_yaw_rate_deg_s")), _num(row.get("t_peak_s")), _num(row.get("cos_s"))
+    out: dict = {}
+    if peak is not None and t_peak is not None:
+        out["peak"] = [t_peak, peak]
+    if cos is not None:
+        out["points"] = [[f"COS + {dt:.2f} s", cos + dt, _num(row.get(key)), None if peak is None else peak * limit]
+                         for dt, key, limit in ((rules.YAW_RATIO_1_DELAY_S, "yaw_rate_cos_1_deg_s",
+                                                 rules.YAW_RATIO_1_LIMIT),
+                                                (rules.YAW_RATIO_175_DELAY_S, "yaw_rate_cos_175_deg_s",
+                                                 rules.YAW_RATIO_175_LIMIT))]
+    disp = _num(row.get("displacement_m"))
+    if disp is not None:
+        out["displacement"] = (f"lateral displacement Y(BOS + {rules.LATERAL_DISPLACEMENT_TIME_S:.2f} s) = "
+                               f"{disp:.3f} m")
+    return out or None
+
+
 def _title(procedure: str, row: dict) -> str:
     """A run's one-line description for the run list."""
     rid = row["run_id"]
@@ -233,7 +260,7 @@ def _title(procedure: str, row: dict) -> str:
     elif procedure == "sis":
         bits.append(str(row.get("direction", "")))
     elif procedure == "dlc":
-        bits.append(f"case {row.get('case')}")
+        bits.append(f"{case_title(row.get('case'))} ({row.get('case')})")
     outcome = row.get("outcome")
     if outcome and outcome != "ok":
         bits.append(str(outcome))
@@ -296,7 +323,8 @@ def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict
         data = channels(ts, mu if mu is not None else float("nan"))
         rec = encode_run(data)
         rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(proc, row),
-                    "marks": _marks(row), "vehicle": row.get("vehicle"), "series": row.get("series"),
+                    "marks": _marks(row), "criteria": _criteria(row) if proc == "swd" else None,
+                    "vehicle": row.get("vehicle"), "series": row.get("series"),
                     "amplitude": _num(row.get("amplitude_deg")), "passed": row.get("passed"),
                     "beta_bound": None if mu is None else float(plain(side_slip_bound)(mu)) / DEG})
         runs.append(rec)

@@ -26,7 +26,6 @@ _client = os.environ.get(SERVER_CLIENT_ENV, "")
 worker_init(int(_client) if _client.isdigit() else None)
 
 from . import (  # noqa: E402  (after the switch to plain kernels)
-    dlc_figures,
     lane_change_figures,
     plotting,
     robustness_figures,
@@ -35,7 +34,7 @@ from . import (  # noqa: E402  (after the switch to plain kernels)
     swd_figures,
 )
 
-__all__ = ["dlc_figures", "lane_change_figures", "robustness_figures", "sis_figures", "study_figures",
+__all__ = ["lane_change_figures", "robustness_figures", "sis_figures", "study_figures",
            "swd_figures"]
 
 try:

@@ -41,23 +41,19 @@ def axis_label(name: str, words: str | None = None) -> str:
     return f"{DESCRIPTIONS[name] if words is None else words} [{display_unit(name)}]"
 
 
-#: Labels of the evaluation instants (S5.2.1-S5.2.3): texts ("COS + 1.00 s") and markers ("COS+1.00").
+#: Labels of the evaluation instants (S5.2.1-S5.2.3), "COS + 1.00 s".
 T_1 = f"{rules.YAW_RATIO_1_DELAY_S:.2f}"               # "1.00": the S5.2.1 instant after COS [s]
 T_175 = f"{rules.YAW_RATIO_175_DELAY_S:.2f}"           # "1.75": the S5.2.2 instant after COS [s]
 T_DISP = f"{rules.LATERAL_DISPLACEMENT_TIME_S:.2f}"    # "1.07": the S5.2.3 instant after BOS [s]
 COS_1 = f"COS + {T_1} s"
 COS_175 = f"COS + {T_175} s"
 BOS_DISP = f"BOS + {T_DISP} s"
-COS_1_MARK = f"COS+{T_1}"
-COS_175_MARK = f"COS+{T_175}"
-BOS_DISP_MARK = f"BOS+{T_DISP}"
 
 #: FMVSS 126 S5.2.1 / S5.2.2 limits of the yaw-rate ratios [%] (drawn as limit lines).
 RATIO_1_LIMIT_PCT = 100.0 * rules.YAW_RATIO_1_LIMIT
 RATIO_175_LIMIT_PCT = 100.0 * rules.YAW_RATIO_175_LIMIT
 #: FMVSS 126 S5.2.3 lateral displacement limit for vehicles of GVWR <= 3500 kg [m].
 DISPLACEMENT_LIMIT_M = rules.LATERAL_DISPLACEMENT_LIMIT_LIGHT_M
-LIMITS_PCT = f"{RATIO_1_LIMIT_PCT:g} % / {RATIO_175_LIMIT_PCT:g} %"
 
 #: The regulation's numbers as the report states them (display units: g, deg, %, s, m); the
 #: template reads them as ``rule.<name>``.

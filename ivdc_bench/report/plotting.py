@@ -1,7 +1,7 @@
 """The report's plotting helpers: one style, fixed layouts, inline SVG out.
 
 Each figure function of the report (:mod:`~ivdc_bench.report.sis_figures`,
-:mod:`~ivdc_bench.report.swd_figures`, :mod:`~ivdc_bench.report.dlc_figures`,
+:mod:`~ivdc_bench.report.swd_figures`,
 :mod:`~ivdc_bench.report.study_figures`, :mod:`~ivdc_bench.report.robustness_figures`) takes plain
 data (DataFrames, row dicts), draws one figure with matplotlib on its own
 :class:`~matplotlib.figure.Figure` (Agg canvas, no pyplot state, so it is safe in threads and
@@ -91,15 +91,6 @@ def decimate(x, *ys, max_points: int = MAX_POINTS):
     if idx[-1] != n - 1:
         idx = np.append(idx[: max_points - 1], n - 1)
     return (x[idx], *(np.asarray(y, dtype=float)[idx] for y in ys))
-
-
-def break_wraps(y, jump: float = 180.0):
-    """``y`` with NaN where it jumps by more than ``jump`` (a wrapped angle), so no line crosses the plot."""
-    y = np.array(y, dtype=float)
-    if y.size > 1:
-        wrap = np.abs(np.diff(y)) > jump
-        y[1:][wrap] = np.nan
-    return y
 
 
 def margins(width_in, height_in, nrows, ncols, left, right, top, bottom, hgap, wgap) -> dict:
@@ -368,32 +359,6 @@ def case_grid(n: int):
     if n <= 4:
         return 2, 2
     return int(math.ceil(n / 3)), 3
-
-
-def case_axes(cases: dict, height_per_row: float = 2.6, sharex=True, sharey=False):
-    """Small multiples, one axes per case. Returns ``(fig, axes, finish)``: call ``finish()``
-    after labelling to keep axis labels only where the shared tick labels are shown."""
-    n = len(cases)
-    rows, cols = case_grid(n)
-    fig, axes = new_figure(8.0, 0.8 + height_per_row * rows, rows, cols, sharex=sharex, sharey=sharey,
-                            top=0.8, bottom=0.5, hgap=0.5 if sharex else 0.8, wgap=0.85 if not sharey else 0.3,
-                            left=0.85)
-    flat = list(axes.ravel())
-    for ax in flat[n:]:
-        ax.set_visible(False)
-    inner_x = [sharex and i + cols < n for i in range(n)]
-    for i in range(n):
-        if sharex and not inner_x[i] and i // cols < rows - 1:
-            flat[i].xaxis.set_tick_params(labelbottom=True)   # nothing below it: show its times
-
-    def finish():
-        for i, ax in enumerate(flat[:n]):
-            if inner_x[i]:
-                ax.set_xlabel("")
-            if sharey and i % cols:
-                ax.set_ylabel("")
-
-    return fig, flat[:n], finish
 
 
 def empty_figure(message: str, width=8.0, height=2.0) -> Figure:

@@ -26,6 +26,7 @@ from .building import (
 )
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
 from .plotting import svg_markup
+from .run_views import run_view
 
 #: Banner label of each verdict state.
 _LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED"}
@@ -157,10 +158,9 @@ def _ordered(values: Iterable) -> list:
 
 
 def selected_runs(rows: list, verdicts: dict) -> list:
-    """The runs drawn as static time histories: per vehicle the largest amplitude of its first
-    series (the mirrored series looks the same) and its first failing run. Every other run is
-    one click away in the run explorer, which draws it in the browser at no cost to the
-    report's rendering (a static figure costs about a third of a second)."""
+    """The runs whose time histories the SwD section shows: per vehicle the largest amplitude of
+    its first series (the mirrored series looks the same) and its first failing run. Every other
+    run is one click away in the run explorer."""
     chosen = []
     for vehicle in _ordered(r.get("vehicle") for r in rows):
         vrows = [r for r in rows if r.get("vehicle") == vehicle]
@@ -212,12 +212,9 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     histories = []
     for rid in selected_runs(rows, verdicts):
         r = by_id[rid]
-        ts = read_series(run_dir, "swd", rid, notes)
-        if ts is None:
-            continue
-        histories.append({"run_id": rid, "vehicle": r.get("vehicle"), "series": r.get("series"),
-                          "amplitude": amplitude_text(r.get("amplitude_deg")), "passed": r.get("passed"),
-                          "figure": svg_markup(swd_figures.swd_time_history(ts, r, a_deg))})
+        verdict = {True: "pass", False: "fail"}.get(r.get("passed"), "not judged")
+        histories.append(run_view("swd-run", "swd", [rid], f"{rid}: {r.get('vehicle')}, {r.get('series')}, "
+                                  f"{amplitude_text(r.get('amplitude_deg'))} deg, {verdict}"))
     limit = next((r.get("displacement_limit_m") for r in rows if r.get("displacement_limit_m") is not None),
                  DISPLACEMENT_LIMIT_M)
     return {"swd": swd, "a": fmt(a_deg),

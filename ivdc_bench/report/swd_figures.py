@@ -1,5 +1,5 @@
 """The sine-with-dwell figures: yaw-rate ratios and lateral displacement over the amplitude
-sweep, and the time history of one run with the regulation's instants and limits."""
+sweep (a run's time history is drawn in the browser: :mod:`~ivdc_bench.report.run_views`)."""
 
 from __future__ import annotations
 
@@ -9,27 +9,18 @@ import numpy as np
 import pandas as pd
 
 from ..regulation.rules import (
-    LATERAL_DISPLACEMENT_TIME_S,
     RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
-    YAW_RATIO_1_DELAY_S,
-    YAW_RATIO_175_DELAY_S,
 )
-from ..sim.signals import DESCRIPTIONS
 from .labels import (
     BOS_DISP,
-    BOS_DISP_MARK,
     COS_1,
-    COS_1_MARK,
     COS_175,
-    COS_175_MARK,
     DISPLACEMENT_LIMIT_M,
-    LIMITS_PCT,
     RATIO_1_LIMIT_PCT,
     RATIO_175_LIMIT_PCT,
     axis_label,
-    display_values,
 )
-from .plotting import decimate, empty_figure, frame, new_figure, num, pick_colour, render_svg, safe_text
+from .plotting import empty_figure, frame, new_figure, num, pick_colour, render_svg, safe_text
 
 #: Colours (Okabe-Ito, colour-blind safe) and styles of the vehicles and series.
 _VEHICLE_COLOURS = {"controlled": "#0072B2", "uncontrolled": "#D55E00"}
@@ -146,80 +137,3 @@ def swd_displacement(swd_rows, a_deg) -> str:
 
 
 # ----------------------------------------------------------------------------- SwD run
-
-def _draw_swd_run(ts, row, a_deg):
-    row = dict(row)
-    t = ts["time_s"].to_numpy(float)
-    fig, axes = new_figure(8.0, 6.2, 3, 1, sharex=True, hgap=0.15)
-    ax_hw, ax_r, ax_ay = axes[:, 0]
-    td, hw, r, rdes, ay = decimate(t, display_values(ts, "handwheel_rad"), display_values(ts, "yaw_rate_rad_s"),
-                                   display_values(ts, "yaw_rate_des_rad_s") if "yaw_rate_des_rad_s" in ts
-                                   else np.full(t.shape, np.nan),
-                                   display_values(ts, "ay_mps2"))
-    ax_hw.plot(td, hw, color="#333333", label="handwheel")
-    ax_r.plot(td, r, color="#0072B2", label=DESCRIPTIONS["yaw_rate_rad_s"])
-    if np.isfinite(rdes).any():
-        ax_r.plot(td, rdes, color="#E69F00", ls="--", lw=1.1, label="desired yaw rate (eq. 4.3, bounded)")
-    ax_ay.plot(td, ay, color="#009E73", label="lateral acceleration")
-    bos, cos = num(row.get("bos_s")), num(row.get("cos_s"))
-    marks = []
-    if math.isfinite(bos):
-        marks += [(bos, "BOS", "#777777", "-"),
-                  (bos + LATERAL_DISPLACEMENT_TIME_S, BOS_DISP_MARK, "#009E73", "--")]
-    if math.isfinite(cos):
-        marks += [(cos, "COS", "#777777", "-"),
-                  (cos + YAW_RATIO_1_DELAY_S, COS_1_MARK, "#B00020", "--"),
-                  (cos + YAW_RATIO_175_DELAY_S, COS_175_MARK, "#B00020", ":")]
-    for tm, label, colour, ls in marks:
-        for ax in (ax_hw, ax_r, ax_ay):
-            ax.axvline(tm, color=colour, lw=0.9, ls=ls, alpha=0.9)
-        ax_hw.text(tm, 1.0, label, rotation=90, ha="right", va="top", fontsize=7, color=colour,
-                   transform=ax_hw.get_xaxis_transform())
-    peak, t_peak = num(row.get("peak_yaw_rate_deg_s")), num(row.get("t_peak_s"))
-    if math.isfinite(peak) and math.isfinite(t_peak):
-        ax_r.plot([t_peak], [peak], "v" if peak < 0 else "^", ms=8, color="#B00020", zorder=6,
-                  label=f"peak {peak:.3g} deg/s at {t_peak:.3g} s")
-        if math.isfinite(cos):
-            for dt, key, frac in ((YAW_RATIO_1_DELAY_S, "yaw_rate_cos_1_deg_s", RATIO_1_LIMIT_PCT),
-                                  (YAW_RATIO_175_DELAY_S, "yaw_rate_cos_175_deg_s", RATIO_175_LIMIT_PCT)):
-                val = num(row.get(key))
-                ax_r.hlines(peak * frac / 100.0, cos + dt - 0.18, cos + dt + 0.18, colors="#B00020", lw=2.0)
-                if math.isfinite(val):
-                    ax_r.plot([cos + dt], [val], "o", ms=5, color="#B00020", mfc="white", zorder=6)
-            ax_r.plot([], [], "o", ms=5, color="#B00020", mfc="white",
-                      label=f"yaw rate at {COS_1_MARK} / +{YAW_RATIO_175_DELAY_S:.2f}")
-            ax_r.plot([], [], "-", lw=2.0, color="#B00020", label=f"limits {LIMITS_PCT} of the peak")
-    disp = num(row.get("displacement_m"))
-    if math.isfinite(bos) and math.isfinite(disp):
-        ax_ay.text(bos + LATERAL_DISPLACEMENT_TIME_S, 0.97, f" Y({BOS_DISP_MARK}) = {disp:.3g} m", color="#009E73",
-                   fontsize=8, transform=ax_ay.get_xaxis_transform(), ha="left", va="top")
-    ax_hw.set_ylabel(axis_label("handwheel_rad", "handwheel"))
-    ax_r.set_ylabel(axis_label("yaw_rate_rad_s"))
-    ax_ay.set_ylabel(axis_label("ay_mps2", "lateral acc."))
-    ax_ay.set_xlabel(axis_label("time_s"))
-    ax_r.legend(loc="upper right", fontsize=7, ncols=2)
-    amp = num(row.get("amplitude_deg"))
-    a = num(a_deg)
-    ratio = num(row.get("amplitude_over_a"))
-    if not math.isfinite(ratio) and math.isfinite(a) and a > 0:
-        ratio = amp / a
-    verdict = "PASS" if row.get("passed") is True else ("FAIL" if row.get("passed") is False else "not judged")
-    outcome = str(row.get("outcome", ""))
-    title = f"{row.get('run_id', '')}: {row.get('vehicle', '')}, {row.get('series', '')}, amplitude {amp:.2f} deg"
-    if math.isfinite(ratio):
-        title += f" ({ratio:.3g}A)"
-    title += f": {verdict}" + (f" ({outcome})" if outcome and outcome != "ok" else "")
-    ax_hw.set_title(safe_text(title), color="#B00020" if verdict == "FAIL" else "#1B5E20")
-    if len(td):
-        ax_ay.set_xlim(float(td[0]), float(td[-1]))
-    return fig
-
-
-def swd_time_history(ts: pd.DataFrame, row: dict, a_deg=None) -> str:
-    """One SwD run: handwheel [deg]; yaw rate and desired yaw rate [deg/s]; lateral acc. [g].
-
-    Vertical markers at BOS, COS, COS + 1.00 s, COS + 1.75 s, BOS + 1.07 s (from the run's
-    ``swd`` table row: bos_s, cos_s), the first yaw-rate peak after the reversal marked
-    (t_peak_s, peak_yaw_rate_deg_s), and the 35 % / 20 % limits at the evaluation times.
-    """
-    return render_svg(_draw_swd_run, f"swd-run-{row.get('run_id', 'run')}", ts, row, a_deg)

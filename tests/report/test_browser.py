@@ -2,7 +2,8 @@
 screenshots it and prints it to PDF, and the page requests nothing over the network. The run
 explorer is opened on a run other than the default by its deep link (``#run=...&zoom=t0,t1``),
 its traces are drawn (the AFS correction, the four brake torques), the time axes zoomed, and the
-page prints to PDF with that run.
+page prints to PDF with that run. The sections' time-history figures, drawn by the same script
+from the same data, are drawn with the runs' numbers and print.
 
 Skipped when no Chromium is installed (``apt-get install chromium``; .ci/run installs it).
 """
@@ -92,8 +93,8 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "explorer",
                                                                 "model-card", "provenance"]
 
-    def report_tables(soup):          # the explorer's charts add their legends as tables
-        return [t for t in soup.find_all("table") if not t.find_parent(id="explorer-charts")]
+    def report_tables(soup):          # the charts drawn in the page add their legends as tables
+        return [t for t in soup.find_all("table") if "u-legend" not in (t.get("class") or [])]
 
     tables = report_tables(dom)
     assert len(tables) == len(report_tables(source)) >= 10
@@ -101,7 +102,7 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     for t, s in zip(tables, report_tables(source)):
         assert len(t.select("tbody tr")) == len(s.select("tbody tr")), t.get("id")
     svgs = dom.find_all("svg")
-    assert len(svgs) == len(source.find_all("svg")) >= 10   # SIS, 2 SwD sweeps, >= 1 SwD run, 6 DLC
+    assert len(svgs) == len(source.find_all("svg")) == 3   # SIS, the 2 SwD sweeps
     assert all(svg.find("text") is not None for svg in svgs)
     assert all(s.get("src") is None for s in dom.find_all("script"))
 
@@ -314,3 +315,55 @@ def test_explorer_prints_the_selected_run_to_pdf(page, deep_link):
     assert pdf.read_bytes()[:5] == b"%PDF-"
     # the explorer's nine charts print as images (the static figures are vector SVG)
     assert _pdf_images(pdf) >= 9
+
+
+# ----------------------------------------------------------------------------- the sections' run views
+
+@pytest.fixture(scope="module")
+def views_dom(page):
+    proc = page["browser"].run(page["url"], "--dump-dom", wait_ms=EXPLORER_WAIT_MS)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    return BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser")
+
+
+def test_the_sections_time_histories_are_drawn_from_the_runs_data(page, views_dom):
+    doc = _explorer_doc(page)
+    by_key = {r["key"]: r for r in doc["runs"]}
+    views = views_dom.select("figure.run-view")
+    assert len(views) >= 7          # >= 1 SwD run, the 6 DLC figures
+    for v in views:
+        assert v["data-state"] == "drawn", (v["data-view"], v.select_one(".run-view-status").get_text())
+        drawn = json.loads(v["data-series"])
+        assert set(drawn) == set(v["data-runs"].split(",")), v["data-view"]
+        assert v.find("canvas") is not None
+    swd = views_dom.select_one('#swd figure.run-view[data-view="swd-run"]')
+    key = swd["data-runs"]
+    data = decode_run(by_key[key])
+    panels = json.loads(swd["data-series"])[key]
+    assert set(panels) == {"handwheel", "yaw-rate", "lateral-acceleration"}
+    r = {s[0]: s[1:] for s in panels["yaw-rate"]}["yaw rate"]
+    assert r == pytest.approx([len(data["t"]), np.nanmin(data["r"]), np.nanmax(data["r"])], abs=1e-6)
+    assert by_key[key]["criteria"]["displacement"] in swd.get_text()
+    brakes = views_dom.select_one('#dlc figure.run-view[data-view="brakes"]')
+    for key, series in json.loads(brakes["data-series"]).items():
+        data = decode_run(by_key[key])
+        for w, name in zip(WHEELS, ("left front", "right front", "left rear", "right rear")):
+            got = {s[0]: s[1:] for s in series}[name]
+            assert got == pytest.approx([len(data["t"]), np.nanmin(data[f"brake_{w}"]),
+                                         np.nanmax(data[f"brake_{w}"])], abs=1e-6)
+    afs = views_dom.select_one('#dlc figure.run-view[data-view="road-wheel"]')
+    assert any("AFS correction applied" in [s[0] for s in series] for series in json.loads(afs["data-series"]).values())
+    trajectory = views_dom.select_one('#dlc figure.run-view[data-view="trajectory"]')
+    for key, series in json.loads(trajectory["data-series"]).items():
+        assert series[0][1] == len(decode_run(by_key[key])["x"])
+
+
+def test_the_sections_time_histories_print(page):
+    pdf = page["tmp"] / "views.pdf"
+    proc = page["browser"].run(page["url"], f"--print-to-pdf={pdf}", "--no-pdf-header-footer",
+                               wait_ms=EXPLORER_WAIT_MS)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    html = BeautifulSoup(page["html"], "html.parser")
+    # every chart prints as an image: the explorer's nine, and at least one for each run of each view
+    n_charts = sum(len(v["data-runs"].split(",")) for v in html.select("figure.run-view"))
+    assert _pdf_images(pdf) >= 9 + n_charts

@@ -142,3 +142,67 @@ def test_the_quick_report_embeds_every_run_and_links_each_table_row(quick_run_di
     back = explorer.decode_run(swd)
     assert np.allclose(back["afs"], ts["afs_correction_rad"] / DEG, atol=swd["step"][swd["keys"].index("afs")])
     assert {"brake_lf", "brake_rf", "brake_lr", "brake_rr", "alpha_lf", "mu_front", "beta_est"} <= set(swd["keys"])
+
+
+def test_swd_criteria_are_the_rows_values_and_the_limits_of_s5_2():
+    row = {"run_id": "swd_x", "peak_yaw_rate_deg_s": -20.0, "t_peak_s": 2.3, "cos_s": 3.0,
+           "yaw_rate_cos_1_deg_s": 1.5, "yaw_rate_cos_175_deg_s": None, "displacement_m": 2.1234}
+    cr = explorer._criteria(row)
+    assert cr["peak"] == [2.3, -20.0]
+    assert cr["points"] == [["COS + 1.00 s", 4.0, 1.5, pytest.approx(-7.0)],
+                            ["COS + 1.75 s", 4.75, None, pytest.approx(-4.0)]]
+    assert cr["displacement"].endswith("= 2.123 m") and "BOS + 1.07 s" in cr["displacement"]
+    assert explorer._criteria({"run_id": "swd_y", "outcome": "spin-out"}) is None
+    # no peak: the instants still show the yaw rate, without a limit
+    assert explorer._criteria({"cos_s": 3.0, "yaw_rate_cos_1_deg_s": 0.5})["points"][0][3] is None
+
+
+def test_the_cg_position_is_a_channel_when_recorded():
+    ts = _series()
+    ts["x_m"], ts["y_m"] = 20.0 * ts["time_s"], np.sin(ts["time_s"])
+    ch = explorer.channels(ts, mu=0.8)
+    assert np.array_equal(ch["x"], ts["x_m"]) and np.array_equal(ch["y"], ts["y_m"])
+    assert "x" not in explorer.channels(_series(), mu=0.8)
+
+
+@pytest.mark.slow
+def test_the_sections_time_histories_are_views_of_embedded_runs(quick_run_dir):
+    """Every time-history figure of the SwD and DLC sections names runs the page embeds, the SwD
+    section its selected runs, the DLC section every case in each of its six views; a SwD run's
+    record carries what S5.2 judged, a DLC run's its CG path."""
+    from ivdc_bench.report.dlc_section import DLC_VIEWS
+    from ivdc_bench.report.regulation_sections import selected_runs
+    from ivdc_bench.report.run_views import KINDS
+
+    soup = BeautifulSoup(render_report(quick_run_dir), "html.parser")
+    summary = results.read_json(quick_run_dir / "summary.json")
+    doc = json.loads(soup.find("script", id="explorer-data").string)
+    by_key = {r["key"]: r for r in doc["runs"]}
+    views = soup.select("figure.run-view")
+    assert views and all(v["data-view"] in KINDS for v in views)
+    for v in views:
+        keys = v["data-runs"].split(",")
+        assert keys and set(keys) <= set(by_key), v["data-runs"]
+        assert v["data-state"] == "static" and v.find("figcaption").get_text(strip=True)
+    swd = [v["data-runs"] for v in soup.select("#swd figure.run-view")]
+    assert swd == [f"swd/{rid}" for rid in selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])]
+    assert all(v["data-view"] == "swd-run" for v in soup.select("#swd figure.run-view"))
+    dlc = soup.select("#dlc figure.run-view")
+    assert [v["data-view"] for v in dlc] == [k for k, _ in DLC_VIEWS]
+    cases = ",".join(f"dlc/{r['run_id']}" for r in summary["tables"]["dlc"])
+    assert all(v["data-runs"] == cases for v in dlc)
+    rec = by_key[swd[0]]
+    row = next(r for r in summary["tables"]["swd"] if r["run_id"] == rec["run_id"])
+    assert rec["criteria"]["peak"] == [row["t_peak_s"], row["peak_yaw_rate_deg_s"]]
+    assert rec["criteria"]["points"][0][1] == pytest.approx(row["cos_s"] + 1.0)
+    dlc_rec = by_key[cases.split(",")[0]]
+    assert {"x", "y"} <= set(dlc_rec["keys"]) and dlc_rec["criteria"] is None
+
+
+def test_a_run_view_of_an_unknown_kind_is_refused():
+    from ivdc_bench.report.run_views import run_view
+
+    v = run_view("brakes", "dlc", ["dlc_none", "dlc_afs"], "Brake torques")
+    assert v["runs"] == "dlc/dlc_none,dlc/dlc_afs" and v["caption"].startswith("Brake torques: the four")
+    with pytest.raises(ValueError, match="unknown run view 'brake'"):
+        run_view("brake", "dlc", ["dlc_none"], "x")

@@ -20,14 +20,14 @@ import pytest
 from bs4 import BeautifulSoup
 
 from ivdc_bench.errors import ResultsError
-from ivdc_bench.report import dlc_figures, plotting, sis_figures, swd_figures
+from ivdc_bench.report import plotting, sis_figures, swd_figures
 from ivdc_bench.report.building import fmt
+from ivdc_bench.report.dlc_section import DLC_VIEWS
 from ivdc_bench.report.regulation_sections import selected_runs
 from ivdc_bench.report.render import render_report, write_report
 from ivdc_bench.results import read_json, write_json
 
 SECTION_IDS = ["verdict", "sis", "swd", "dlc", "explorer", "model-card", "provenance"]
-N_DLC_FIGURES = 6
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -133,14 +133,10 @@ def test_table_5_3_has_thesis_and_ours(quick_report):
 
 @pytest.mark.slow
 def test_figures_are_inline_svg(quick_report):
+    """The summary's static figures are inline SVG: the SIS regression and the two SwD sweeps."""
     html, soup, summary = quick_report
-    selected = selected_runs(summary["tables"]["swd"], summary["swd"]["verdicts"])
-    expected = 1 + 2 + len(selected) + N_DLC_FIGURES
-    # quick.yaml: one SwD series, two amplitudes per vehicle -> the larger of each, and the
-    # uncontrolled vehicle's first failing run if it fails one
-    assert len(selected) in (2, 3)
     svgs = soup.find_all("svg")
-    assert len(svgs) >= expected
+    assert [s["aria-label"] for s in svgs] == ["fig-sis-regression", "fig-swd-ratios", "fig-swd-displacement"]
     assert "<?xml" not in html and "<!DOCTYPE svg" not in html
     assert all(svg.find("text") is not None for svg in svgs)  # svg.fonttype none: text stays text
     ids = [t["id"] for t in soup.find_all(id=True)]
@@ -366,7 +362,8 @@ def test_missing_sections_are_omitted(quick_run_dir, tmp_path):
     banner = soup.select_one("#verdict .banner")
     assert "banner-not-gated" in banner["class"]
     assert banner.select_one(".banner-label").get_text(strip=True) == "NOT GATED"
-    assert len(soup.find_all("svg")) == N_DLC_FIGURES
+    assert soup.find_all("svg") == []
+    assert [v["data-view"] for v in soup.select("#dlc figure.run-view")] == [k for k, _ in DLC_VIEWS]
 
 
 @pytest.mark.slow
@@ -428,28 +425,6 @@ def test_decimate():
     assert len(xs) == 10
 
 
-def _synthetic_swd_run(amp_deg=90.0, n=1200):
-    t = np.linspace(0.0, 6.0, n)
-    hw = np.deg2rad(amp_deg) * np.sin(2 * np.pi * 0.7 * np.clip(t - 1.0, 0, None)) * (t > 1.0)
-    r = 0.3 * np.sin(2 * np.pi * 0.7 * np.clip(t - 1.1, 0, None)) * (t > 1.1)
-    return pd.DataFrame({"time_s": t, "handwheel_rad": hw, "yaw_rate_rad_s": r, "yaw_rate_des_rad_s": 0.9 * r,
-                         "ay_mps2": 5.0 * r})
-
-
-def test_swd_time_history_svg():
-    row = {"run_id": "swd_test_ccw_01", "vehicle": "controlled", "series": "ccw", "amplitude_deg": 90.0,
-           "amplitude_over_a": 4.0, "bos_s": 1.0, "cos_s": 2.9, "t_peak_s": 2.3, "peak_yaw_rate_deg_s": -17.0,
-           "yaw_rate_cos_1_deg_s": 0.1, "yaw_rate_cos_175_deg_s": None, "displacement_m": 2.1, "passed": False,
-           "outcome": "ok"}
-    svg = swd_figures.swd_time_history(_synthetic_swd_run(), row, 22.5)
-    assert svg.startswith("<svg") and "<?xml" not in svg and "http" not in svg
-    assert "<text" in svg
-    for label in ("BOS", "COS+1.00", "COS+1.75", "BOS+1.07", "FAIL", "handwheel [deg]", "yaw rate [deg/s]"):
-        assert label in svg, label
-    # every id is prefixed by the figure's key, so figures can share a page
-    assert all(i.startswith("fig-swd-run-swd_test_ccw_01-") for i in re.findall(r'\bid="([^"]+)"', svg))
-
-
 def test_sweep_figures_handle_spin_outs_and_nan():
     rows = [{"run_id": f"r{i}", "vehicle": v, "series": "ccw", "amplitude_deg": a, "ratio_1_pct": p,
              "ratio_175_pct": p, "displacement_m": d, "displacement_limit_m": 1.83, "outcome": o}
@@ -464,23 +439,8 @@ def test_sweep_figures_handle_spin_outs_and_nan():
     assert swd_figures.swd_ratios([]).startswith("<svg")
 
 
-def test_dlc_figures_and_sis_svg():
-    n = 600
-    t = np.linspace(0, 6, n)
-    ts = pd.DataFrame({"time_s": t, "yaw_rate_rad_s": 0.2 * np.sin(t), "yaw_rate_des_rad_s": 0.2 * np.sin(t),
-                       "side_slip_rad": 0.02 * np.sin(t), "side_slip_des_rad": 0.0 * t,
-                       "side_slip_rate_rad_s": 0.02 * np.cos(t), "x_m": 30 * t, "y_m": np.sin(t),
-                       "brake_lf_nm": 0 * t, "brake_rf_nm": 100 * t, "brake_lr_nm": 0 * t, "brake_rr_nm": 0 * t,
-                       "afs_correction_rad": 0.01 * np.sin(t), "afs_command_rad": 0.02 * np.sin(t)})
-    cases = {"none": ts, "afs_dyc": ts}
-    rows = {"none": {"afs_dyc": "None", "outcome": "ok"}, "afs_dyc": {"afs_dyc": "AFS, DYC", "outcome": "ok"}}
-    out = [dlc_figures.dlc_yaw_rate(cases, rows), dlc_figures.dlc_side_slip(cases, 0.85, rows),
-           dlc_figures.dlc_phase_plane(cases, rows), dlc_figures.dlc_trajectory(cases, rows),
-           dlc_figures.dlc_brake_torques(cases, rows), dlc_figures.dlc_afs_correction(cases, rows, 30.0)]
-    assert all(s.startswith("<svg") and "http" not in s for s in out)
-    assert "9.46 deg" in out[1]          # atan(0.02 * 0.85 * g)
-    assert "eq. 4.8" in out[2]
-    assert "[N m]" in out[4] and "authority" in out[5]
+def test_sis_svg():
+    t = np.linspace(0, 6, 600)
     sis_ts = pd.DataFrame({"time_s": t, "handwheel_rad": -np.deg2rad(13.5) * t, "ay_mps2": -1.5 * t})
     sis = sis_figures.sis_regression({"sis_cw_1": sis_ts}, [{"run_id": "sis_cw_1", "direction": "cw",
                                                          "slope_deg_per_g": 60.0, "intercept_deg": 1.0,

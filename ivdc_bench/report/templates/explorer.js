@@ -2,7 +2,10 @@
    draws its time histories with uPlot on shared, zoomable time axes, a second run overlaid, and the
    phase plane. Deep link: #run=<proc>/<id>&compare=<proc>/<id>&zoom=<t0>,<t1>.
    The element #explorer carries what is drawn (data-state, data-run, data-compare, data-zoom,
-   data-series) for a reader's scripts and the browser test. */
+   data-series) for a reader's scripts and the browser test.
+   Run views: every element .run-view[data-view][data-runs] of the page (a section's time-history
+   figures) is drawn from the same embedded data, one chart per run (or all runs in one for the
+   trajectory); it carries data-state and data-series the same way. */
 (function () {
   "use strict";
   var root = document.getElementById("explorer");
@@ -21,7 +24,6 @@
   var NAN_CODE = 65535;
   var cache = {};
   var plots = [];
-  var syncing = false;
   var drawing = false;
   var state = { run: null, compare: null, zoom: null };
 
@@ -127,141 +129,360 @@
 
   function width() { return Math.max(320, Math.min(chartsEl.clientWidth || 900, 1100)); }
 
-  function syncScale(u, key) {
-    if (key !== "x" || syncing) return;
-    var min = u.scales.x.min, max = u.scales.x.max;
-    if (min == null || max == null) return;
-    syncing = true;
-    plots.forEach(function (p) {
-      if (p !== u && (p.scales.x.min !== min || p.scales.x.max !== max)) p.setScale("x", { min: min, max: max });
-    });
-    syncing = false;
+  // The time axes of a group of charts move together; after(min, max) is told of each change.
+  function syncGroup(group, after) {
+    var busy = false;
+    return function (u, key) {
+      if (key !== "x" || busy) return;
+      var min = u.scales.x.min, max = u.scales.x.max;
+      if (min == null || max == null) return;
+      busy = true;
+      group.forEach(function (p) {
+        if (p !== u && (p.scales.x.min !== min || p.scales.x.max !== max)) p.setScale("x", { min: min, max: max });
+      });
+      busy = false;
+      if (after) after(min, max);
+    };
+  }
+  var syncScale = syncGroup(plots, function (min, max) {
     root.setAttribute("data-zoom", min.toFixed(3) + "," + max.toFixed(3));
     if (!drawing) { state.zoom = [min, max]; writeHash(); }
+  });
+
+  // The S5.2 criteria of a SwD run on its yaw-rate panel: the first peak after the reversal, and at
+  // COS + 1.00 s and COS + 1.75 s the yaw rate (open circle) against its limit (bar).
+  function criteriaPlugin(cr) {
+    return { hooks: { draw: [function (u) {
+      var ctx = u.ctx, pr = uPlot.pxRatio || 1;
+      ctx.save();
+      ctx.fillStyle = C.red; ctx.strokeStyle = C.red;
+      if (cr.peak) {
+        var px = u.valToPos(cr.peak[0], "x", true), py = u.valToPos(cr.peak[1], "y", true), s = 5 * pr;
+        var up = cr.peak[1] >= 0 ? -1 : 1;
+        ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px - s, py + up * 1.6 * s); ctx.lineTo(px + s, py + up * 1.6 * s);
+        ctx.closePath(); ctx.fill();
+      }
+      (cr.points || []).forEach(function (p) {     // [label, t, value, limit]
+        if (p[3] !== null) {
+          ctx.lineWidth = 2.5 * pr; ctx.setLineDash([]);
+          var y = u.valToPos(p[3], "y", true);
+          ctx.beginPath(); ctx.moveTo(u.valToPos(p[1] - 0.18, "x", true), y); ctx.lineTo(u.valToPos(p[1] + 0.18, "x", true), y);
+          ctx.stroke();
+        }
+        if (p[2] !== null) {
+          ctx.lineWidth = 1.5 * pr; ctx.fillStyle = "#fff";
+          ctx.beginPath(); ctx.arc(u.valToPos(p[1], "x", true), u.valToPos(p[2], "y", true), 4 * pr, 0, 2 * Math.PI);
+          ctx.fill(); ctx.stroke(); ctx.fillStyle = C.red;
+        }
+      });
+      ctx.restore();
+    }] } };
   }
 
   // ------------------------------------------------------------------ drawing
-  function draw(a, b, recA, recB) {
-    plots.forEach(function (p) { p.destroy(); });
-    plots = [];
-    chartsEl.textContent = "";
-    var n = a.t.length, drawn = {};
-    var defs = panels(recA);
-    defs.forEach(function (panel, k) {
-      var list = panel.series.filter(function (s) { return s && seriesValues(s, a, n); });
-      if (!list.length) return;
-      var cols = list.map(function (s) { return seriesValues(s, a, n); });
-      var ser = [{ label: "t [s]", value: function (u, v) { return v == null ? "\u2013" : v.toFixed(3); } }];
-      list.forEach(function (s) {
-        ser.push({ label: seriesLabel(s), stroke: colourOf(s), width: 1.4, dash: dashOf(s), spanGaps: false,
-                   points: { show: false } });
+  // One panel of run a (record recA), run b overlaid when given, into container: returns the
+  // uPlot chart and what it drew per series ([label, points drawn, min, max]), or null when
+  // the run has none of the panel's channels. o: width, height, group (charts whose time axes
+  // move together), hook (their setScale hook), labelled (mark labels drawn).
+  function chart(panel, a, recA, b, container, o) {
+    var n = a.t.length;
+    var list = panel.series.filter(function (s) { return s && seriesValues(s, a, n); });
+    if (!list.length) return null;
+    var cols = list.map(function (s) { return seriesValues(s, a, n); });
+    var ser = [{ label: "t [s]", value: function (u, v) { return v == null ? "\u2013" : v.toFixed(3); } }];
+    list.forEach(function (s) {
+      ser.push({ label: seriesLabel(s), stroke: colourOf(s), width: 1.4, dash: dashOf(s), spanGaps: false,
+                 points: { show: false } });
+    });
+    var data;
+    if (b) {
+      var nb = b.t.length, listB = panel.series.filter(function (s) { return s && typeof s[1] !== "function" && b[s[0]]; });
+      var dA = [a.t].concat(cols), dB = [b.t].concat(listB.map(function (s) { return seriesValues(s, b, nb); }));
+      data = uPlot.join([dA, dB]);
+      listB.forEach(function (s) {
+        ser.push({ label: seriesLabel(s) + " (compared run)", stroke: colourOf(s), width: 1.2, dash: [1.5, 2.5],
+                   alpha: 0.8, spanGaps: true, points: { show: false } });
       });
-      var data;
-      if (b) {
-        var nb = b.t.length, listB = panel.series.filter(function (s) { return s && typeof s[1] !== "function" && b[s[0]]; });
-        var dA = [a.t].concat(cols), dB = [b.t].concat(listB.map(function (s) { return seriesValues(s, b, nb); }));
-        data = uPlot.join([dA, dB]);
-        listB.forEach(function (s) {
-          ser.push({ label: seriesLabel(s) + " (compared run)", stroke: colourOf(s), width: 1.2, dash: [1.5, 2.5],
-                     alpha: 0.8, spanGaps: true, points: { show: false } });
-        });
-        // join leaves gaps where the two time bases differ: bridge them
-        ser.forEach(function (s, i) { if (i > 0) s.spanGaps = true; });
-      } else {
-        data = [a.t].concat(cols);
-      }
-      var div = document.createElement("div");
-      div.className = "explorer-panel";
-      div.id = "explorer-panel-" + panel.id;
-      var h = document.createElement("h4");
-      h.textContent = panel.title + " [" + panel.unit + "]";
-      div.appendChild(h);
-      chartsEl.appendChild(div);
-      var opts = {
-        width: width(), height: panel.id === "handwheel" ? 200 : 220, series: ser,
-        scales: { x: { time: false } },
-        axes: [{ label: "time [s]" }, { label: panel.unit, size: 60 }],
-        cursor: { sync: { key: "ivdc-explorer" }, drag: { x: true, y: false } },
-        legend: { live: true },
-        plugins: [marksPlugin(recA.marks || [], plots.length === 0)],
-        hooks: { setScale: [syncScale] }
-      };
-      var u = new uPlot(opts, data, div);
-      plots.push(u);
-      drawn[panel.id] = list.map(function (s, i) {     // [label, points drawn, min, max]
-        var c = 0, lo = Infinity, hi = -Infinity;
-        cols[i].forEach(function (v) { if (v !== null && isFinite(v)) { c++; lo = Math.min(lo, v); hi = Math.max(hi, v); } });
-        return [seriesLabel(s), c, c ? lo : null, c ? hi : null];
+      // join leaves gaps where the two time bases differ: bridge them
+      ser.forEach(function (s, i) { if (i > 0) s.spanGaps = true; });
+    } else {
+      data = [a.t].concat(cols);
+    }
+    // The run's own channels set the y range; a bound or limit line (a computed series) widens it
+    // by at most their magnitude, so a bound that grows as the car slows (eq. 4.6) in a
+    // spin does not flatten the traces.
+    var lo = Infinity, hi = -Infinity, blo = Infinity, bhi = -Infinity;
+    list.forEach(function (s, i) {
+      cols[i].forEach(function (v) {
+        if (v === null || !isFinite(v)) return;
+        if (typeof s[1] === "function") { blo = Math.min(blo, v); bhi = Math.max(bhi, v); }
+        else { lo = Math.min(lo, v); hi = Math.max(hi, v); }
       });
     });
-    var phase = phasePlane(a, b, recA);
+    var yRange = null;
+    if (hi >= lo) {
+      var m = Math.max(Math.abs(lo), Math.abs(hi), 1e-9), pad;
+      if (blo <= bhi) { lo = Math.min(lo, Math.max(blo, lo - m)); hi = Math.max(hi, Math.min(bhi, hi + m)); }
+      pad = Math.max((hi - lo) * 0.05, 1e-6 * m);
+      yRange = [lo - pad, hi + pad];
+    }
+    var plugins = [marksPlugin(recA.marks || [], o.labelled)];
+    if (panel.id === "yaw-rate" && recA.criteria) plugins.push(criteriaPlugin(recA.criteria));
+    var opts = {
+      width: o.width, height: o.height, series: ser,
+      scales: yRange ? { x: { time: false }, y: { range: function () { return yRange; } } } : { x: { time: false } },
+      axes: [{ label: "time [s]" }, { label: panel.unit, size: 60 }],
+      cursor: { sync: { key: o.syncKey }, drag: { x: true, y: false } },
+      legend: { live: true },
+      plugins: plugins,
+      hooks: { setScale: [o.hook] }
+    };
+    var u = new uPlot(opts, data, container);
+    o.group.push(u);
+    return { u: u, drawn: list.map(function (s, i) {
+      var c = 0, lo = Infinity, hi = -Infinity;
+      cols[i].forEach(function (v) { if (v !== null && isFinite(v)) { c++; lo = Math.min(lo, v); hi = Math.max(hi, v); } });
+      return [seriesLabel(s), c, c ? lo : null, c ? hi : null];
+    }) };
+  }
+
+  function panelBox(container, id, title) {
+    var div = document.createElement("div");
+    div.className = "explorer-panel";
+    if (id) div.id = id;
+    var h = document.createElement("h4");
+    h.textContent = title;
+    div.appendChild(h);
+    container.appendChild(div);
+    return div;
+  }
+
+  function draw(a, b, recA, recB) {
+    plots.forEach(function (p) { p.destroy(); });
+    plots.length = 0;
+    chartsEl.textContent = "";
+    var drawn = {};
+    panels(recA).forEach(function (panel) {
+      var n = a.t.length;
+      if (!panel.series.some(function (s) { return s && seriesValues(s, a, n); })) return;
+      var div = panelBox(chartsEl, "explorer-panel-" + panel.id, panel.title + " [" + panel.unit + "]");
+      var c = chart(panel, a, recA, b, div, { width: width(), height: panel.id === "handwheel" ? 200 : 220,
+        group: plots, hook: syncScale, syncKey: "ivdc-explorer", labelled: plots.length === 0 });
+      drawn[panel.id] = c.drawn;
+    });
+    var phase = phasePlane(chartsEl, a, b, recA, Math.min(width(), 520));
     if (phase) drawn["phase-plane"] = phase;
     root.setAttribute("data-series", JSON.stringify(drawn));
   }
 
-  // The (beta, beta-dot) phase plane with the stable region |beta_dot / b2 + b1 beta / b2| < 1 (eq. 4.8).
-  function phasePlane(a, b, rec) {
-    if (!(rec.procedure === "dlc" || rec.procedure === "studies") || !a.beta || !a.beta_rate) return null;
-    var sr = doc.stable_region, W = Math.min(width(), 520), H = 360, pr = window.devicePixelRatio || 1;
-    var div = document.createElement("div");
-    div.className = "explorer-panel";
-    div.id = "explorer-panel-phase-plane";
-    var h = document.createElement("h4");
-    h.textContent = "Phase plane \u03b2 [\u00b0] vs \u03b2\u0307 [\u00b0/s], stable region |\u03b2\u0307/" + sr.b2 + " + " +
-      sr.b1 + "\u03b2/" + sr.b2 + "| < 1 (eq. 4.8)";
-    div.appendChild(h);
+  // An x-y chart on a canvas (the phase plane, the trajectory): a frame over [x0, x1] x [y0, y1]
+  // with five ticks a side and axis labels; returns the context, the value-to-pixel maps and clip().
+  function xyFrame(container, W, H, lim, xlabel, ylabel) {
+    var pr = window.devicePixelRatio || 1, L = 55, R = 10, T = 10, B = 35;
     var cv = document.createElement("canvas");
     cv.width = W * pr; cv.height = H * pr; cv.style.width = W + "px"; cv.style.height = H + "px";
-    div.appendChild(cv);
-    chartsEl.appendChild(div);
-    var runs = [[a, C.blue, []]].concat(b && b.beta && b.beta_rate ? [[b, C.vermilion, [3, 3]]] : []);
-    var xs = [], ys = [];
-    runs.forEach(function (r) {
-      r[0].beta.forEach(function (v, i) { var w = r[0].beta_rate[i]; if (v !== null && w !== null) { xs.push(v); ys.push(w); } });
-    });
-    if (!xs.length) return null;
-    var xmax = Math.max(5, Math.max.apply(null, xs.map(Math.abs))) * 1.1;
-    var ymax = Math.max(sr.b2 * 1.2, Math.max.apply(null, ys.map(Math.abs))) * 1.1;
-    var L = 55, R = 10, T = 10, B = 35;
+    container.appendChild(cv);
     var ctx = cv.getContext("2d");
     ctx.scale(pr, pr);
-    function X(v) { return L + (v + xmax) / (2 * xmax) * (W - L - R); }
-    function Y(v) { return T + (ymax - v) / (2 * ymax) * (H - T - B); }
+    function X(v) { return L + (v - lim[0]) / (lim[1] - lim[0]) * (W - L - R); }
+    function Y(v) { return T + (lim[3] - v) / (lim[3] - lim[2]) * (H - T - B); }
+    var ticks = function (lo, hi) {         // 1, 2, 2.5 or 5 times a power of ten, four to six a side
+      var raw = (hi - lo) / 4, mag = Math.pow(10, Math.floor(Math.log10(raw))), step = 10 * mag;
+      [1, 2, 2.5, 5].some(function (m) { if (m * mag >= raw) { step = m * mag; return true; } return false; });
+      var out = [];
+      for (var v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-12 * step ? 0 : v);
+      return { values: out, digits: Math.max(0, -Math.floor(Math.log10(step) + 1e-9)) + (step / mag === 2.5 && mag <= 1 ? 1 : 0) };
+    };
+    return { ctx: ctx, X: X, Y: Y,
+      clip: function () { ctx.save(); ctx.beginPath(); ctx.rect(L, T, W - L - R, H - T - B); ctx.clip(); },
+      finish: function () {
+        ctx.setLineDash([]);
+        ctx.strokeStyle = "#888"; ctx.lineWidth = 1; ctx.strokeRect(L, T, W - L - R, H - T - B);
+        ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
+        var tx = ticks(lim[0], lim[1]), ty = ticks(lim[2], lim[3]);
+        ctx.textAlign = "center";
+        tx.values.forEach(function (v) { ctx.fillText(v.toFixed(tx.digits), X(v), H - B + 14); });
+        ctx.textAlign = "right";
+        ty.values.forEach(function (v) { ctx.fillText(v.toFixed(ty.digits), L - 4, Y(v) + 4); });
+        ctx.textAlign = "center";
+        ctx.fillText(xlabel, (L + W - R) / 2, H - 4);
+        ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2);
+        ctx.fillText(ylabel, 0, 0); ctx.restore();
+      } };
+  }
+
+  // A polyline of (xs[i], ys[i]) in the frame, broken at nulls; returns the points drawn.
+  function polyline(f, xs, ys, colour, dash) {
+    var ctx = f.ctx, c = 0, pen = false;
+    ctx.strokeStyle = colour; ctx.setLineDash(dash || []); ctx.lineWidth = 1.3; ctx.beginPath();
+    xs.forEach(function (v, i) {
+      var w = ys[i];
+      if (v === null || w === null) { pen = false; return; }
+      c++;
+      if (pen) ctx.lineTo(f.X(v), f.Y(w)); else ctx.moveTo(f.X(v), f.Y(w));
+      pen = true;
+    });
+    ctx.stroke();
+    return c;
+  }
+
+  function absMax(arrays) {
+    var m = 0;
+    arrays.forEach(function (a) { a.forEach(function (v) { if (v !== null && Math.abs(v) > m) m = Math.abs(v); }); });
+    return m;
+  }
+
+  // The (beta, beta-dot) phase plane with the stable region |beta_dot / b2 + b1 beta / b2| < 1 (eq. 4.8),
+  // of run a (and b overlaid), W px wide, into container.
+  function phasePlane(container, a, b, rec, W) {
+    if (!(rec.procedure === "dlc" || rec.procedure === "studies") || !a.beta || !a.beta_rate) return null;
+    var sr = doc.stable_region, H = 360;
+    var runs = [[a, C.blue, []]].concat(b && b.beta && b.beta_rate ? [[b, C.vermilion, [3, 3]]] : []);
+    if (!runs.some(function (r) { return r[0].beta.some(function (v, i) { return v !== null && r[0].beta_rate[i] !== null; }); })) return null;
+    var inExplorer = container === chartsEl;
+    var div = inExplorer ? panelBox(container, "explorer-panel-phase-plane", "Phase plane \u03b2 [\u00b0] vs \u03b2\u0307 [\u00b0/s], stable region |\u03b2\u0307/" + sr.b2 + " + " +
+      sr.b1 + "\u03b2/" + sr.b2 + "| < 1 (eq. 4.8)") : container;
+    var xmax = Math.max(5, absMax(runs.map(function (r) { return r[0].beta; }))) * 1.1;
+    var ymax = Math.max(sr.b2 * 1.2, absMax(runs.map(function (r) { return r[0].beta_rate; }))) * 1.1;
+    var f = xyFrame(div, W, H, [-xmax, xmax, -ymax, ymax], "side slip \u03b2 [\u00b0]", "side-slip rate \u03b2\u0307 [\u00b0/s]");
+    var ctx = f.ctx, X = f.X, Y = f.Y;
+    f.clip();
     ctx.fillStyle = "rgba(0,158,115,0.10)";
     ctx.beginPath();
     ctx.moveTo(X(-xmax), Y(sr.b2 + sr.b1 * xmax)); ctx.lineTo(X(xmax), Y(sr.b2 - sr.b1 * xmax));
     ctx.lineTo(X(xmax), Y(-sr.b2 - sr.b1 * xmax)); ctx.lineTo(X(-xmax), Y(-sr.b2 + sr.b1 * xmax));
-    ctx.closePath();
-    ctx.save(); ctx.rect(L, T, W - L - R, H - T - B); ctx.clip(); ctx.fill();
+    ctx.closePath(); ctx.fill();
     ctx.strokeStyle = C.green; ctx.lineWidth = 1;
     [sr.b2, -sr.b2].forEach(function (c) {
       ctx.beginPath(); ctx.moveTo(X(-xmax), Y(c + sr.b1 * xmax)); ctx.lineTo(X(xmax), Y(c - sr.b1 * xmax)); ctx.stroke();
     });
-    var counts = [];
-    runs.forEach(function (r) {
-      var d = r[0], c = 0, pen = false;
-      ctx.strokeStyle = r[1]; ctx.setLineDash(r[2]); ctx.lineWidth = 1.3; ctx.beginPath();
-      d.beta.forEach(function (v, i) {
-        var w = d.beta_rate[i];
-        if (v === null || w === null) { pen = false; return; }
-        c++;
-        if (pen) ctx.lineTo(X(v), Y(w)); else ctx.moveTo(X(v), Y(w));
-        pen = true;
-      });
-      ctx.stroke(); counts.push(c);
-    });
+    var counts = runs.map(function (r) { return polyline(f, r[0].beta, r[0].beta_rate, r[1], r[2]); });
     ctx.restore();
-    ctx.setLineDash([]);
-    ctx.strokeStyle = "#888"; ctx.strokeRect(L, T, W - L - R, H - T - B);
-    ctx.fillStyle = "#333"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
-    [-1, -0.5, 0, 0.5, 1].forEach(function (f) {
-      ctx.fillText((f * xmax).toFixed(1), X(f * xmax), H - B + 14);
-      ctx.textAlign = "right"; ctx.fillText((f * ymax).toFixed(0), L - 4, Y(f * ymax) + 4); ctx.textAlign = "center";
-    });
-    ctx.fillText("side slip \u03b2 [\u00b0]", (L + W - R) / 2, H - 4);
-    ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2);
-    ctx.fillText("side-slip rate \u03b2\u0307 [\u00b0/s]", 0, 0); ctx.restore();
+    f.finish();
     return [["trajectory", counts[0]]].concat(counts.length > 1 ? [["compared run", counts[1]]] : []);
+  }
+
+  // ------------------------------------------------------------------ run views in the sections
+  var VIEW_COLOURS = [C.vermilion, C.blue, C.green, C.purple, C.orange, C.sky, C.black, C.yellow];
+
+  function cellWidth(box, columns) {
+    var w = box.clientWidth || 900;
+    return Math.max(300, Math.floor((w - (columns - 1) * 16) / columns));
+  }
+
+  // The CG's path y vs x [m] of every run in one chart, each run's end marked.
+  function trajectory(box, ds, recs) {
+    var have = ds.map(function (d) { return d.x && d.y ? d : null; });
+    if (!have.some(Boolean)) return null;
+    var xs = [], ys = [];
+    have.forEach(function (d) { if (d) { xs.push(d.x); ys.push(d.y); } });
+    var x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+    xs.forEach(function (a, k) { a.forEach(function (v, i) { var w = ys[k][i];
+      if (v !== null && w !== null) { x0 = Math.min(x0, v); x1 = Math.max(x1, v); y0 = Math.min(y0, w); y1 = Math.max(y1, w); } }); });
+    if (!(x1 > x0)) return null;
+    var pad = Math.max((y1 - y0) * 0.08, 0.25);
+    var f = xyFrame(box, Math.min(cellWidth(box, 1), 1000), 320, [x0, x1, y0 - pad, y1 + pad], "x (global) [m]", "y (global) [m]");
+    f.clip();
+    var drawn = {}, legend = document.createElement("p");
+    legend.className = "run-view-legend";
+    have.forEach(function (d, k) {
+      if (!d) return;
+      var colour = VIEW_COLOURS[k % VIEW_COLOURS.length], n = polyline(f, d.x, d.y, colour, []);
+      for (var i = d.x.length - 1; i >= 0; i--) {
+        if (d.x[i] !== null && d.y[i] !== null) { f.ctx.fillStyle = colour; f.ctx.fillRect(f.X(d.x[i]) - 3, f.Y(d.y[i]) - 3, 6, 6); break; }
+      }
+      drawn[recs[k].key] = [["trajectory", n]];
+      var item = document.createElement("span");
+      item.className = "run-view-key";
+      item.style.borderColor = colour;
+      item.textContent = recs[k].title;
+      legend.appendChild(item);
+    });
+    f.ctx.restore();
+    f.finish();
+    box.appendChild(legend);
+    return drawn;
+  }
+
+  function viewCell(box, rec, columns) {
+    var cell = document.createElement("div");
+    cell.className = "run-view-cell";
+    cell.style.width = cellWidth(box, columns) + "px";
+    var h = document.createElement("h4");
+    var a = document.createElement("a");
+    a.href = "#run=" + rec.key;
+    a.title = "open in the run explorer";
+    a.textContent = rec.title;
+    h.appendChild(a);
+    cell.appendChild(h);
+    box.appendChild(cell);
+    return cell;
+  }
+
+  var SWD_RUN_PANELS = ["handwheel", "yaw-rate", "lateral-acceleration"];
+
+  function drawView(el) {
+    var kind = el.getAttribute("data-view");
+    var keys = (el.getAttribute("data-runs") || "").split(",").filter(Boolean);
+    var recs = keys.map(function (k) { return byKey[k]; }).filter(Boolean);
+    var box = el.querySelector(".run-view-charts") || el;
+    var status = el.querySelector(".run-view-status");
+    if (!recs.length) {
+      el.setAttribute("data-state", "error");
+      if (status) status.textContent = "none of this figure's runs is in the page's data";
+      return Promise.resolve();
+    }
+    el.setAttribute("data-state", "loading");
+    return Promise.all(recs.map(decode)).then(function (ds) {
+      box.textContent = "";
+      var drawn = {};
+      if (kind === "trajectory") {
+        drawn = trajectory(box, ds, recs) || {};
+      } else if (kind === "swd-run") {
+        var group = [], hook = syncGroup(group);
+        ds.forEach(function (d, k) {
+          var cell = viewCell(box, recs[k], 1), out = {};
+          panels(recs[k]).filter(function (p) { return SWD_RUN_PANELS.indexOf(p.id) >= 0; }).forEach(function (panel) {
+            var sub = panelBox(cell, null, panel.title + " [" + panel.unit + "]");
+            var c = chart(panel, d, recs[k], null, sub, { width: cellWidth(box, 1), height: 200, group: group, hook: hook,
+              syncKey: "ivdc-view-" + keys.join("+"), labelled: !Object.keys(out).length });
+            if (c) out[panel.id] = c.drawn;
+          });
+          if (recs[k].criteria && recs[k].criteria.displacement) {
+            var p = document.createElement("p");
+            p.className = "run-view-note";
+            p.textContent = recs[k].criteria.displacement;
+            cell.appendChild(p);
+          }
+          drawn[recs[k].key] = out;
+        });
+      } else if (kind === "phase-plane") {
+        ds.forEach(function (d, k) {
+          var cell = viewCell(box, recs[k], 2), out = phasePlane(cell, d, null, recs[k], cellWidth(box, 2));
+          if (out) drawn[recs[k].key] = out;
+        });
+      } else {
+        ds.forEach(function (d, k) {
+          var panel = panels(recs[k]).filter(function (p) { return p.id === kind; })[0];
+          if (!panel) return;
+          var group = [], cell = viewCell(box, recs[k], 2);
+          var c = chart(panel, d, recs[k], null, cell, { width: cellWidth(box, 2), height: 200, group: group,
+            hook: syncGroup(group), syncKey: "ivdc-view-" + kind + "-" + k, labelled: true });
+          if (c) drawn[recs[k].key] = c.drawn;
+        });
+      }
+      el.setAttribute("data-series", JSON.stringify(drawn));
+      el.setAttribute("data-state", Object.keys(drawn).length ? "drawn" : "error");
+      if (status) status.textContent = Object.keys(drawn).length ? "" : "these runs have none of this figure's channels";
+    }).catch(function (e) {
+      el.setAttribute("data-state", "error");
+      if (status) status.textContent = "cannot draw the figure: " + e;
+    });
+  }
+
+  function drawViews() {
+    var views = Array.prototype.slice.call(document.querySelectorAll(".run-view[data-view]"));
+    return views.reduce(function (p, el) { return p.then(function () { return drawView(el); }); }, Promise.resolve());
   }
 
   // ------------------------------------------------------------------ state and deep links
@@ -323,5 +544,5 @@
   });
   window.addEventListener("hashchange", function () { fromHash(true); });
   window.addEventListener("resize", function () { plots.forEach(function (p) { p.setSize({ width: width(), height: p.height }); }); });
-  fromHash(true);
+  fromHash(true).then(drawViews);
 })();
