@@ -5,9 +5,12 @@ DLC, the studies), the channels an ESC engineer reads (:data:`CHANNELS`: handwhe
 angle with the driver's and the AFS's parts, yaw rate with its target and bound, side slip with
 its target, bound and the ECU's estimate, the four brake torques, the tire slip angles, the
 friction use per axle (the tires' forces in the road plane, longitudinal and lateral, over
-mu Fz), speed, lateral acceleration) and the run's instants (BOS, COS and the evaluation instants
-of S5.2). The page draws them with uPlot (``vendor/uplot``, MIT, inlined
-with the report's own ``templates/explorer.js``), so the report stays one offline file.
+mu Fz), speed, lateral acceleration, and for a DLC or study run the CG's position) and the run's
+instants (BOS, COS and the evaluation instants of S5.2); a SwD run also carries what S5.2 judged
+(:func:`_criteria`: the peak, the yaw rate and its limit at COS + 1.00 s and + 1.75 s, the lateral
+displacement). The page draws them with uPlot (``vendor/uplot``, MIT, inlined with the report's own
+``templates/explorer.js``), so the report stays one offline file; the same script draws the
+sections' time-history figures from the same data (:mod:`~ivdc_bench.report.run_views`).
 
 Encoding (compact, and cheap for the Python side): a run's channels in display units, at most
 :data:`MAX_SAMPLES` samples (a longer record is thinned by a stride; a default run keeps every
@@ -45,6 +48,9 @@ from .labels import case_title
 MAX_SAMPLES = 4000
 #: Quantization: codes 0 .. NAN_CODE - 1 span a channel's range; NAN_CODE stands for NaN.
 NAN_CODE = 65535
+#: Procedures whose runs' CG path the page draws (the DLC section's trajectory): only their
+#: records carry the position channels.
+PATH_PROCEDURES = ("dlc", "studies")
 #: Procedures of the explorer, in the page's order; each a results folder of time series.
 PROCEDURES = (("swd", "Sine with dwell"), ("sis", "Slowly increasing steer"), ("dlc", "Double lane change"),
               ("studies", "Studies"))
@@ -88,12 +94,13 @@ CHANNELS = (
 )
 
 
-def channels(ts, mu: float) -> dict:
+def channels(ts, mu: float, position: bool = True) -> dict:
     """The explorer's channels (display units) of one SI time series ``ts`` (a DataFrame, or a
     mapping of column name to array).
 
     A channel whose source columns are missing (a measured log has no tire forces) is left out.
-    ``mu`` is the road's friction coefficient, for the yaw-rate bound and the friction use.
+    ``mu`` is the road's friction coefficient, for the yaw-rate bound and the friction use;
+    ``position``: include the CG position (the page draws it for the runs of :data:`PATH_PROCEDURES`).
     """
     cols = set(ts.columns if hasattr(ts, "columns") else ts)
 
@@ -135,7 +142,7 @@ def channels(ts, mu: float) -> dict:
         if name in cols:
             out["ay"] = mps22g(col(name))
             break
-    if {"x_m", "y_m"} <= cols:
+    if position and {"x_m", "y_m"} <= cols:
         out["x"], out["y"] = col("x_m"), col("y_m")
     return out
 
@@ -320,7 +327,7 @@ def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict
             continue
         seen.add(key)
         mu = _num(row.get("mu")) or (dlc_mu if proc == "dlc" else None) or road_mu
-        data = channels(ts, mu if mu is not None else float("nan"))
+        data = channels(ts, mu if mu is not None else float("nan"), position=proc in PATH_PROCEDURES)
         rec = encode_run(data)
         rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(proc, row),
                     "marks": _marks(row), "criteria": _criteria(row) if proc == "swd" else None,

@@ -70,12 +70,20 @@ def _size(n: int) -> str:
     return f"{n} B"
 
 
+#: PyYAML's safe dumper on libyaml where it has it (ten times quicker; the same text), else its own.
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def config_text(config: dict) -> str:
+    """The resolved config as the report shows it: block YAML in the config's key order."""
+    return yaml.dump(config, Dumper=_DUMPER, sort_keys=False, allow_unicode=True, width=110)
+
+
 def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name: str, shown_as=None) -> dict:
     """The run's facts, versions, resolved config and the files of ``run_dir`` but the report."""
     run = summary.get("run") or {}
     versions = manifest.get("versions") or run.get("versions") or {}
-    config_yaml = yaml.safe_dump(manifest.get("config_resolved") or manifest.get("config") or {}, sort_keys=False,
-                                 allow_unicode=True, width=110)
+    config_yaml = config_text(manifest.get("config_resolved") or manifest.get("config") or {})
     procs = manifest.get("procedures") or {}
     inv = manifest.get("invocation") or {}
     mach = manifest.get("machine") or {}

@@ -163,6 +163,7 @@ def test_the_cg_position_is_a_channel_when_recorded():
     ch = explorer.channels(ts, mu=0.8)
     assert np.array_equal(ch["x"], ts["x_m"]) and np.array_equal(ch["y"], ts["y_m"])
     assert "x" not in explorer.channels(_series(), mu=0.8)
+    assert "x" not in explorer.channels(ts, mu=0.8, position=False)
 
 
 @pytest.mark.slow
@@ -197,6 +198,7 @@ def test_the_sections_time_histories_are_views_of_embedded_runs(quick_run_dir):
     assert rec["criteria"]["points"][0][1] == pytest.approx(row["cos_s"] + 1.0)
     dlc_rec = by_key[cases.split(",")[0]]
     assert {"x", "y"} <= set(dlc_rec["keys"]) and dlc_rec["criteria"] is None
+    assert "x" not in rec["keys"]       # a SwD run's path is not drawn: not embedded
 
 
 def test_a_run_view_of_an_unknown_kind_is_refused():

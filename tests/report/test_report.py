@@ -183,6 +183,19 @@ def test_model_card_and_provenance(quick_report):
 
 
 @pytest.mark.slow
+def test_the_config_text_is_the_same_with_and_without_libyaml(quick_run_dir):
+    """The report shows the resolved config dumped by libyaml where PyYAML has it: the text is
+    the one PyYAML's own emitter writes, so a report does not depend on the machine."""
+    import yaml
+
+    from ivdc_bench.report.run_sections import config_text
+
+    config = read_json(quick_run_dir / "manifest.json")["config_resolved"]
+    config["description"] = "Ünïcode µ, a long line " + "x" * 150   # wrapping and non-ASCII text
+    assert config_text(config) == yaml.safe_dump(config, sort_keys=False, allow_unicode=True, width=110)
+
+
+@pytest.mark.slow
 def test_write_report_default_and_explicit_path(quick_run_dir, tmp_path):
     run_dir = _copy(quick_run_dir, tmp_path)
     path = write_report(run_dir)
