@@ -367,3 +367,26 @@ def test_the_sections_time_histories_print(page):
     # every chart prints as an image: the explorer's nine, and at least one for each run of each view
     n_charts = sum(len(v["data-runs"].split(",")) for v in html.select("figure.run-view"))
     assert _pdf_images(pdf) >= 9 + n_charts
+
+
+def test_a_growing_bound_does_not_flatten_the_yaw_rate(page):
+    """The yaw-rate bound of eq. 4.6 grows as a spinning car slows: the chart's y range follows
+    the run's own traces and the bound widens it by at most their magnitude."""
+    doc = _explorer_doc(page)
+
+    def bound_over_rate(r):
+        d = decode_run(r)
+        return np.nanmax(d["r_bound"]) / max(np.nanmax(np.abs(d["r"])), np.nanmax(np.abs(d["r_des"])))
+
+    runs = [r for r in doc["runs"] if r["procedure"] == "swd" and "r_bound" in r["keys"]]
+    run = max(runs, key=bound_over_rate)
+    assert bound_over_rate(run) > 2.0            # the quick run has a spin whose bound outgrows the rate
+    proc = page["browser"].run(f"{page['url']}#run={run['key']}", "--dump-dom", wait_ms=EXPLORER_WAIT_MS)
+    ex = BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser").find(id="explorer")
+    assert ex["data-state"] == "drawn" and ex["data-run"] == run["key"]
+    lo, hi = json.loads(ex["data-y-ranges"])["yaw-rate"]
+    d = decode_run(run)
+    traces = np.concatenate([d["r"], d["r_des"]])
+    m = np.nanmax(np.abs(traces))
+    assert lo <= np.nanmin(traces) and hi >= np.nanmax(traces)
+    assert hi - lo <= 4.2 * m and hi < np.nanmax(d["r_bound"])

@@ -2,7 +2,7 @@
    draws its time histories with uPlot on shared, zoomable time axes, a second run overlaid, and the
    phase plane. Deep link: #run=<proc>/<id>&compare=<proc>/<id>&zoom=<t0>,<t1>.
    The element #explorer carries what is drawn (data-state, data-run, data-compare, data-zoom,
-   data-series) for a reader's scripts and the browser test.
+   data-series, data-y-ranges) for a reader's scripts and the browser test.
    Run views: every element .run-view[data-view][data-runs] of the page (a section's time-history
    figures) is drawn from the same embedded data, one chart per run (or all runs in one for the
    trajectory); it carries data-state and data-series the same way. */
@@ -208,29 +208,13 @@
     } else {
       data = [a.t].concat(cols);
     }
-    // The run's own channels set the y range; a bound or limit line (a computed series) widens it
-    // by at most their magnitude, so a bound that grows as the car slows (eq. 4.6) in a
-    // spin does not flatten the traces.
-    var lo = Infinity, hi = -Infinity, blo = Infinity, bhi = -Infinity;
-    list.forEach(function (s, i) {
-      cols[i].forEach(function (v) {
-        if (v === null || !isFinite(v)) return;
-        if (typeof s[1] === "function") { blo = Math.min(blo, v); bhi = Math.max(bhi, v); }
-        else { lo = Math.min(lo, v); hi = Math.max(hi, v); }
-      });
-    });
-    var yRange = null;
-    if (hi >= lo) {
-      var m = Math.max(Math.abs(lo), Math.abs(hi), 1e-9), pad;
-      if (blo <= bhi) { lo = Math.min(lo, Math.max(blo, lo - m)); hi = Math.max(hi, Math.min(bhi, hi + m)); }
-      pad = Math.max((hi - lo) * 0.05, 1e-6 * m);
-      yRange = [lo - pad, hi + pad];
-    }
+    var bounds = [false].concat(list.map(function (s) { return typeof s[1] === "function"; }));
+    while (bounds.length < data.length) bounds.push(false);      // the compared run's traces
     var plugins = [marksPlugin(recA.marks || [], o.labelled)];
     if (panel.id === "yaw-rate" && recA.criteria) plugins.push(criteriaPlugin(recA.criteria));
     var opts = {
       width: o.width, height: o.height, series: ser,
-      scales: yRange ? { x: { time: false }, y: { range: function () { return yRange; } } } : { x: { time: false } },
+      scales: { x: { time: false }, y: { range: yRangeOf(bounds) } },
       axes: [{ label: "time [s]" }, { label: panel.unit, size: 60 }],
       cursor: { sync: { key: o.syncKey }, drag: { x: true, y: false } },
       legend: { live: true },
@@ -244,6 +228,30 @@
       cols[i].forEach(function (v) { if (v !== null && isFinite(v)) { c++; lo = Math.min(lo, v); hi = Math.max(hi, v); } });
       return [seriesLabel(s), c, c ? lo : null, c ? hi : null];
     }) };
+  }
+
+  // The y range of a chart over the samples shown: the runs' own traces set it; a bound or limit
+  // line (a computed series, bounds[k]) widens it by at most the traces' magnitude, so a bound
+  // that grows as the car slows (eq. 4.6) in a spin does not flatten them.
+  function yRangeOf(bounds) {
+    return function (u) {
+      var d = u.data, x = d[0], x0 = u.scales.x.min, x1 = u.scales.x.max;
+      var all = x0 == null || x1 == null, lo = Infinity, hi = -Infinity, blo = Infinity, bhi = -Infinity;
+      for (var k = 1; k < d.length; k++) {
+        var col = d[k];
+        for (var i = 0; i < col.length; i++) {
+          var v = col[i];
+          if (v == null || !isFinite(v) || !(all || (x[i] >= x0 && x[i] <= x1))) continue;
+          if (bounds[k]) { if (v < blo) blo = v; if (v > bhi) bhi = v; }
+          else { if (v < lo) lo = v; if (v > hi) hi = v; }
+        }
+      }
+      if (!(hi >= lo)) { if (!(bhi >= blo)) return [-1, 1]; lo = blo; hi = bhi; }
+      var m = Math.max(Math.abs(lo), Math.abs(hi), 1e-9);
+      if (bhi >= blo) { lo = Math.min(lo, Math.max(blo, lo - m)); hi = Math.max(hi, Math.min(bhi, hi + m)); }
+      var pad = hi - lo > 1e-9 * m ? (hi - lo) * 0.05 : Math.max(0.1 * m, 1);   // a constant trace: a span around it
+      return [lo - pad, hi + pad];
+    };
   }
 
   function panelBox(container, id, title) {
@@ -286,8 +294,8 @@
     ctx.scale(pr, pr);
     function X(v) { return L + (v - lim[0]) / (lim[1] - lim[0]) * (W - L - R); }
     function Y(v) { return T + (lim[3] - v) / (lim[3] - lim[2]) * (H - T - B); }
-    var ticks = function (lo, hi) {         // 1, 2, 2.5 or 5 times a power of ten, four to six a side
-      var raw = (hi - lo) / 4, mag = Math.pow(10, Math.floor(Math.log10(raw))), step = 10 * mag;
+    var ticks = function (lo, hi) {         // 1, 2, 2.5 or 5 times a power of ten, three to seven a side
+      var raw = (hi - lo) / 6, mag = Math.pow(10, Math.floor(Math.log10(raw))), step = 10 * mag;
       [1, 2, 2.5, 5].some(function (m) { if (m * mag >= raw) { step = m * mag; return true; } return false; });
       var out = [];
       for (var v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-12 * step ? 0 : v);
@@ -380,8 +388,9 @@
     xs.forEach(function (a, k) { a.forEach(function (v, i) { var w = ys[k][i];
       if (v !== null && w !== null) { x0 = Math.min(x0, v); x1 = Math.max(x1, v); y0 = Math.min(y0, w); y1 = Math.max(y1, w); } }); });
     if (!(x1 > x0)) return null;
-    var pad = Math.max((y1 - y0) * 0.08, 0.25);
-    var f = xyFrame(box, Math.min(cellWidth(box, 1), 1000), 320, [x0, x1, y0 - pad, y1 + pad], "x (global) [m]", "y (global) [m]");
+    var pad = Math.max((y1 - y0) * 0.08, 0.25), xpad = (x1 - x0) * 0.02;
+    var f = xyFrame(box, Math.min(cellWidth(box, 1), 1000), 320, [x0 - xpad, x1 + xpad, y0 - pad, y1 + pad],
+                    "x (global) [m]", "y (global) [m]");
     f.clip();
     var drawn = {}, legend = document.createElement("p");
     legend.className = "run-view-legend";
@@ -521,6 +530,9 @@
       var title = document.getElementById("explorer-title");
       if (title) title.textContent = recA.title + (recB ? "  \u2014 compared with " + recB.title : "");
       if (statusEl) statusEl.textContent = "Drag on a chart to zoom the time axes (all panels follow); double-click to reset.";
+      var ranges = {};        // each panel's y range as drawn
+      plots.forEach(function (p) { ranges[p.root.parentNode.id.replace("explorer-panel-", "")] = [p.scales.y.min, p.scales.y.max]; });
+      root.setAttribute("data-y-ranges", JSON.stringify(ranges));
       root.setAttribute("data-run", recA.key);
       root.setAttribute("data-compare", recB ? recB.key : "");
       root.setAttribute("data-state", "drawn");
