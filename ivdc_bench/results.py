@@ -244,6 +244,24 @@ def _arrow_strings(texts: list[str]):
     return pa.Array.from_buffers(pa.string(), len(data), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(data))])
 
 
+def _float64_values(column) -> np.ndarray:
+    """A float64 Arrow column as a numpy array (null as NaN), read from its buffers: Arrow's own
+    ``to_numpy`` imports pandas (half a second of a fresh process), which nothing else of a
+    report or an evaluation needs. A column of one chunk without nulls is a view of the file."""
+    parts = []
+    for chunk in column.chunks:
+        n, offset = len(chunk), chunk.offset
+        validity, data = chunk.buffers()[:2]
+        values = np.frombuffer(data, dtype=np.float64, count=offset + n)[offset:] if n else np.zeros(0)
+        if chunk.null_count:
+            valid = np.unpackbits(np.frombuffer(validity, dtype=np.uint8), count=offset + n, bitorder="little")
+            values = np.where(valid[offset:].astype(bool), values, np.nan)
+        parts.append(values)
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
 class _TimeseriesFile:
     """A procedure's time-series file as read (kept while the file is unchanged)."""
 
@@ -251,7 +269,9 @@ class _TimeseriesFile:
         import pyarrow.parquet as pq
 
         try:
-            self.table = pq.read_table(path, memory_map=True)
+            # ParquetFile, not read_table: read_table goes through pyarrow.dataset, whose import
+            # pulls in pandas (0.8 s of the first read in a fresh process, measured; 0.07 s so)
+            self.table = pq.ParquetFile(path, memory_map=True).read()
             raw = (self.table.schema.metadata or {}).get(METADATA_KEY)
             meta = json.loads(raw) if raw is not None else None
         except (OSError, ValueError) as exc:   # pyarrow's errors derive from these
@@ -265,7 +285,7 @@ class _TimeseriesFile:
     def column(self, name: str) -> np.ndarray:
         """The whole column ``name`` as a float array (null as NaN), converted once."""
         if name not in self._columns:
-            self._columns[name] = self.table.column(name).to_numpy(zero_copy_only=False)
+            self._columns[name] = _float64_values(self.table.column(name))
         return self._columns[name]
 
     def run_columns(self, entry: dict) -> dict:

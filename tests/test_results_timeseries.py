@@ -41,6 +41,36 @@ def test_round_trip_is_exact_per_run_with_its_own_columns(tmp_path):
             np.testing.assert_array_equal(df[name].to_numpy(), values)   # bit for bit (NaN too)
 
 
+def test_float_columns_from_arrow_buffers_keep_nulls_offsets_and_chunks():
+    """The reader's own Arrow-to-numpy conversion (no pandas): nulls become NaN, a sliced chunk
+    starts at its offset, several chunks are joined, NaN stored as a value stays NaN."""
+    import pyarrow as pa
+
+    a = pa.array(np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, np.nan]),
+                 mask=np.array([0, 1, 0, 0, 0, 0, 0, 0, 1, 0], bool))
+    col = pa.chunked_array([a.slice(1, 8), pa.array([10.0, 11.0])])
+    got = results._float64_values(col)
+    want = np.array([np.nan, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, np.nan, 10.0, 11.0])
+    np.testing.assert_array_equal(got, want)
+    whole = results._float64_values(pa.chunked_array([a]))
+    np.testing.assert_array_equal(whole, [1, np.nan, *range(3, 9), np.nan, np.nan])
+    assert results._float64_values(pa.chunked_array([], type=pa.float64())).shape == (0,)
+
+
+def test_reading_a_run_s_columns_does_not_import_pandas(tmp_path):
+    """The report reads every run through :func:`results.read_timeseries_columns`: it needs no
+    pandas (whose import is half a second of a fresh process)."""
+    import subprocess
+    import sys
+
+    results.write_procedure_timeseries(tmp_path, "swd", _runs())
+    code = ("import sys; from ivdc_bench import results; "
+            f"c = results.read_timeseries_columns({str(tmp_path)!r}, 'swd', 'b'); "
+            "print(int(c['ay_mps2'].size), 'pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["100", "False"]
+
+
 def test_long_form_with_a_run_column_and_units_in_the_schema(tmp_path):
     results.write_procedure_timeseries(tmp_path, "swd", _runs(), units={"yaw_rate_ref_x_rad_s": "rad/s"})
     table = pq.read_table(tmp_path / "timeseries" / "swd.parquet")

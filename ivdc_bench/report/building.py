@@ -13,12 +13,13 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Any, NamedTuple, Optional
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any, NamedTuple, Optional
 
 from .. import results
 from ..errors import ResultsError
+
+if TYPE_CHECKING:   # the default report's process does not import pandas (its figures are drawn by workers)
+    import pandas as pd
 
 DASH = "\u2014"
 
@@ -213,6 +214,18 @@ def field(key):
 def fail_row(row) -> str:
     """The row class of a table row: ``row-fail`` when its run or sample failed."""
     return "row-fail" if row.get("passed") is False else ""
+
+
+def read_columns(run_dir: Path, procedure: str, run_id: str, notes: list, names=None) -> Optional[dict]:
+    """Run ``run_id`` of ``procedure``'s signals as a dict of arrays
+    (:func:`ivdc_bench.results.read_timeseries_columns`; only ``names`` when given), or None with
+    the problem added to ``notes``."""
+    try:
+        cols = results.read_timeseries_columns(run_dir, procedure, run_id)
+    except ResultsError as e:
+        notes.append(str(e))
+        return None
+    return cols if names is None else {n: cols[n] for n in names if n in cols}
 
 
 def read_series(run_dir: Path, procedure: str, run_id: str, notes: list) -> Optional[pd.DataFrame]:

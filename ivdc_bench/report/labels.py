@@ -30,8 +30,8 @@ def display_unit(name: str) -> str:
 
 
 def display_values(ts, name: str) -> np.ndarray:
-    """Column ``name`` of the time series ``ts`` (SI) in its display unit."""
-    x = ts[name].to_numpy(float)
+    """Column ``name`` of the time series ``ts`` (SI; a DataFrame or a mapping of arrays) in its display unit."""
+    x = np.asarray(ts[name], dtype=float)
     unit = UNITS[name]
     return DISPLAY_UNITS[unit][1](x) if unit in DISPLAY_UNITS else x
 

@@ -30,9 +30,9 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
-if TYPE_CHECKING:   # matplotlib is imported where a figure is drawn (the figure workers), not here
+if TYPE_CHECKING:   # matplotlib and pandas are imported where a figure is drawn (the figure workers), not here
+    import pandas as pd
     from matplotlib.figure import Figure
 
 #: Largest number of points drawn per line.
@@ -341,6 +341,8 @@ def figure_pool(workers=None):
 
 
 def frame(table) -> pd.DataFrame:
+    import pandas as pd
+
     return table.copy() if isinstance(table, pd.DataFrame) else pd.DataFrame(list(table))
 
 

@@ -22,7 +22,7 @@ from .building import (
     make_table,
     outcome_cell,
     pass_cell,
-    read_series,
+    read_columns,
 )
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
 from .plotting import svg_markup
@@ -110,7 +110,8 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          (f"t at {RULE_TEXT['target_g']} g [s]", field("t_threshold_s")),
          ("notes", field("notes"))],
         rows, id="table-sis", significant_digits=TABLE_DIGITS, row_link=explorer_link("sis"))
-    runs = {r["run_id"]: ts for r in rows if (ts := read_series(run_dir, "sis", r["run_id"], notes)) is not None}
+    runs = {r["run_id"]: ts for r in rows
+            if (ts := read_columns(run_dir, "sis", r["run_id"], notes, sis_figures.SIS_SIGNALS)) is not None}
     measured = summary.get("source") == "measured"
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
     return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,

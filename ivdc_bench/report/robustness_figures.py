@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 
 from .labels import BOS_DISP, COS_1, COS_175, DISPLACEMENT_LIMIT_M, RATIO_1_LIMIT_PCT, RATIO_175_LIMIT_PCT
 from .plotting import empty_figure, frame, legend_below, new_figure, render_svg
@@ -32,6 +31,7 @@ def _passed_mask(df):
 
 
 def _draw_robustness_hist(sample_rows):
+    import pandas as pd
     df = frame(sample_rows)
     if df.empty:
         return empty_figure("no robustness samples")
@@ -76,6 +76,7 @@ def robustness_histograms(sample_rows) -> str:
 
 
 def _draw_robustness_util(sample_rows, ranges, worst):
+    import pandas as pd
     df = frame(sample_rows)
     if df.empty:
         return empty_figure("no robustness samples")

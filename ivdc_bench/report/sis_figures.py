@@ -11,6 +11,9 @@ from ..units import mps2kph
 from .labels import axis_label, display_values
 from .plotting import decimate, empty_figure, frame, new_figure, num, render_svg, safe_text
 
+#: The signals of a SIS run the figure draws.
+SIS_SIGNALS = ("ay_mps2", "handwheel_rad")
+
 
 def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
     rows = frame(sis_rows)
@@ -27,7 +30,7 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
         colour = None
         df = runs.get(r["run_id"])
         style = "-" if str(r.get("direction")) == "ccw" else "--"
-        if df is not None and len(df):
+        if df is not None and all(len(df.get(n, ())) for n in SIS_SIGNALS):
             ay = np.abs(display_values(df, "ay_mps2"))
             hw = np.abs(display_values(df, "handwheel_rad"))
             ay_d, hw_d = decimate(ay, hw)
@@ -68,7 +71,8 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
 def sis_regression(runs: dict, sis_rows, a_deg, thesis_a_deg=None) -> str:
     """Handwheel angle [deg] vs lateral acceleration [g] of every SIS run, in the steer's frame.
 
-    ``runs``: run_id -> time-series DataFrame (SI); ``sis_rows``: the ``sis`` table (list of
+    ``runs``: run_id -> its signals (SI; a mapping of arrays or a DataFrame, at least
+    :data:`SIS_SIGNALS`); ``sis_rows``: the ``sis`` table (list of
     dicts or DataFrame: run_id, direction, slope_deg_per_g, intercept_deg, window_low_g,
     window_high_g); ``a_deg``: the final A, marked at 0.3 g; ``thesis_a_deg`` beside it.
     """

@@ -5,9 +5,9 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..sim.signals import DESCRIPTIONS
 from ..units import rad2deg
@@ -26,6 +26,9 @@ from .plotting import (
     safe_text,
 )
 
+if TYPE_CHECKING:   # pandas is imported where a figure is drawn (the figure workers)
+    import pandas as pd
+
 _THESIS_STYLE = dict(color="#555555", ls="--", marker="D", ms=4, mfc="white", lw=1.1)
 _STUDY_CASE_COLOURS = {"reference": "#D55E00", "steady_state": "#0072B2", "fixed": "#0072B2",
                        "zero": "#009E73", "variable": "#009E73"}
@@ -34,6 +37,7 @@ _REFERENCE_STYLES = {"static": ("#E69F00", "--"), "live": ("#CC79A7", "-."), "li
 
 
 def _draw_steering_ratio(rows, thesis_rows):
+    import pandas as pd
     ours, thesis = frame(rows), frame(thesis_rows)
     if ours.empty and thesis.empty:
         return empty_figure("no steering-ratio runs")
@@ -130,6 +134,7 @@ AFS_WEIGHT_COLUMNS = (("rmse_yaw_rate_deg_s", "RMSE yaw rate [deg/s]"),
 
 
 def _weight_split(df):
+    import pandas as pd
     if df.empty or "weight_yaw" not in df:
         return df, df
     w = pd.to_numeric(df["weight_yaw"], errors="coerce")
@@ -137,6 +142,7 @@ def _weight_split(df):
 
 
 def _draw_afs_weights(rows, thesis_rows):
+    import pandas as pd
     ours, thesis = frame(rows), frame(thesis_rows)
     if ours.empty:
         return empty_figure("no AFS-weight runs")

@@ -4,9 +4,9 @@ sweep (a run's time history is drawn in the browser: :mod:`~ivdc_bench.report.ru
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..regulation.rules import (
     RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
@@ -21,6 +21,9 @@ from .labels import (
     axis_label,
 )
 from .plotting import empty_figure, frame, new_figure, num, pick_colour, render_svg, safe_text
+
+if TYPE_CHECKING:   # pandas is imported where a figure is drawn (the figure workers)
+    import pandas as pd
 
 #: Colours (Okabe-Ito, colour-blind safe) and styles of the vehicles and series.
 _VEHICLE_COLOURS = {"controlled": "#0072B2", "uncontrolled": "#D55E00"}
@@ -40,6 +43,7 @@ def _spin_mask(g: pd.DataFrame):
 
 
 def _draw_swd_ratios(swd_rows):
+    import pandas as pd
     df = frame(swd_rows)
     if df.empty:
         return empty_figure("no sine-with-dwell runs")
@@ -90,6 +94,7 @@ def swd_ratios(swd_rows) -> str:
 
 
 def _draw_swd_displacement(swd_rows, a_deg):
+    import pandas as pd
     df = frame(swd_rows)
     if df.empty:
         return empty_figure("no sine-with-dwell runs")

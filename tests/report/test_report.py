@@ -207,6 +207,19 @@ def test_write_report_default_and_explicit_path(quick_run_dir, tmp_path):
 
 
 @pytest.mark.slow
+def test_the_report_s_own_process_does_without_pandas(quick_run_dir):
+    """With the figures drawn by worker processes, the report's process reads the results, builds
+    the tables and the explorer's data without importing pandas (half a second of a fresh
+    process; the workers, which draw from DataFrames, import it)."""
+    code = ("import sys\nfrom ivdc_bench.report.render import render_report\n"
+            f"html = render_report({str(quick_run_dir)!r}, workers=2)\n"
+            "print(len(html) > 100000, 'pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-2:] == ["True", "False"]
+
+
+@pytest.mark.slow
 def test_figures_drawn_by_worker_processes_make_the_same_page(quick_run_dir):
     """The figure pool (figures drawn in forked workers while the rest is read) changes nothing:
     the page is byte for byte the one drawn in this process."""
