@@ -268,6 +268,8 @@ def _title(procedure: str, row: dict) -> str:
         bits.append(str(row.get("direction", "")))
     elif procedure == "dlc":
         bits.append(f"{case_title(row.get('case'))} ({row.get('case')})")
+    elif row.get("case") is not None:                  # a study's DLC case
+        bits.append(f"case {row.get('case')}")
     outcome = row.get("outcome")
     if outcome and outcome != "ok":
         bits.append(str(outcome))

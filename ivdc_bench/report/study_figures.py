@@ -1,6 +1,6 @@
 """The figures of the thesis's studies: steering ratio (Table 3.3), cornering-stiffness references
-(Table 3.4), AFS weights (Table 4.2) and the two DLC studies' trajectories and yaw rates
-(section 5.2, Table 5.2)."""
+(Table 3.4) and AFS weights (Table 4.2). The two DLC studies' trajectories and yaw rates
+(section 5.2, Table 5.2) are drawn in the browser (:mod:`~ivdc_bench.report.run_views`)."""
 
 from __future__ import annotations
 
@@ -9,19 +9,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..sim.signals import DESCRIPTIONS
 from ..units import rad2deg
 from .labels import axis_label, display_values
 from .plotting import (
-    blank_figure,
     decimate,
     empty_figure,
     frame,
     legend_below,
-    margins,
     new_figure,
     num,
-    pick_colour,
     render_svg,
     safe_text,
 )
@@ -30,8 +26,6 @@ if TYPE_CHECKING:   # pandas is imported where a figure is drawn (the figure wor
     import pandas as pd
 
 _THESIS_STYLE = dict(color="#555555", ls="--", marker="D", ms=4, mfc="white", lw=1.1)
-_STUDY_CASE_COLOURS = {"reference": "#D55E00", "steady_state": "#0072B2", "fixed": "#0072B2",
-                       "zero": "#009E73", "variable": "#009E73"}
 _REFERENCE_STYLES = {"static": ("#E69F00", "--"), "live": ("#CC79A7", "-."), "literature": ("#009E73", ":"),
                      "mean": ("#56B4E9", (0, (6, 2, 1, 2)))}
 
@@ -198,55 +192,3 @@ def study_afs_weights(rows, thesis_rows) -> str:
     """The four RMSEs of Table 4.2 vs the AFS weight w1: ours solid, the thesis's dashed, the
     uncontrolled reference rows as horizontal lines (log axis where values span > 10x)."""
     return render_svg(_draw_afs_weights, "study-afs-weights", rows, thesis_rows)
-
-
-def _draw_study_cases(cases, rows, title):
-    if not cases:
-        return empty_figure("no runs of this study")
-    n = len(cases)
-    cols = min(n, 3)
-    nrows_yaw = int(math.ceil(n / cols))
-    width, top, bottom, left, right = 8.0, 0.75, 0.5, 0.85, 0.2
-    traj_h, yaw_h, gap = 2.8, 2.3, 0.8
-    height = top + traj_h + nrows_yaw * (yaw_h + gap) + bottom
-    fig = blank_figure(width, height)
-    gs = fig.add_gridspec(1 + nrows_yaw, cols, height_ratios=[traj_h] + [yaw_h] * nrows_yaw,
-                          **margins(width, height, 1 + nrows_yaw, cols, left, right, top, bottom, gap, 0.8))
-    ax_traj = fig.add_subplot(gs[0, :])
-    yaw_axes = []
-    for i in range(n):
-        yaw_axes.append(fig.add_subplot(gs[1 + i // cols, i % cols],
-                                        sharex=yaw_axes[0] if yaw_axes else None))
-    for i, ((case, ts), ax) in enumerate(zip(cases.items(), yaw_axes)):
-        colour = pick_colour(_STUDY_CASE_COLOURS, case, i)
-        row = rows.get(case) or {}
-        name = safe_text(f"{case}: {row.get('outcome', '')}" if row.get("outcome") else case)
-        _, x, y = decimate(ts["time_s"], ts["x_m"], ts["y_m"])
-        ax_traj.plot(x, y, color=colour, label=name)
-        if len(x):
-            ax_traj.plot([x[-1]], [y[-1]], "s", ms=4, color=colour)
-        t, r, rd = decimate(ts["time_s"], display_values(ts, "yaw_rate_rad_s"),
-                            display_values(ts, "yaw_rate_des_rad_s"))
-        ax.plot(t, r, color=colour, label=DESCRIPTIONS["yaw_rate_rad_s"])
-        ax.plot(t, rd, color="#333333", ls="--", lw=1.0, label="desired")
-        e = num(row.get("rmse_yaw_rate_deg_s"))
-        ax.set_title(name + (f", RMSE {e:.3g} deg/s" if math.isfinite(e) else ""), fontsize=9)
-        ax.set_xlabel(axis_label("time_s"))
-        if i % cols == 0:
-            ax.set_ylabel(axis_label("yaw_rate_rad_s"))
-        ax.legend(loc="upper right", fontsize=7)
-    ax_traj.set_xlabel(axis_label("x_m", "x (global)"))
-    ax_traj.set_ylabel(axis_label("y_m", "y (global)"))
-    ax_traj.set_title("Trajectory of the CG (end marked)")
-    ax_traj.legend(loc="upper right")
-    fig.suptitle(safe_text(title))
-    return fig
-
-
-def study_cases(cases: dict, rows: dict | None, title: str, key: str) -> str:
-    """A DLC study (section 5.2, Table 5.2): the CG trajectories of every case (y vs x, one
-    axes) and per case the yaw rate vs the desired yaw rate over time.
-
-    ``cases``: case -> time-series DataFrame (SI); ``rows``: case -> the study's table row.
-    """
-    return render_svg(_draw_study_cases, "study-" + str(key).replace("_", "-"), cases, rows or {}, title)

@@ -9,6 +9,7 @@ from typing import Optional
 from . import study_figures
 from .building import DASH, TABLE_DIGITS, Cell, Table, fmt, holds_cell, make_table, outcome_cell, read_series
 from .plotting import svg_markup
+from .run_views import run_view
 
 _RMSE_COLUMNS = [("RMSE yaw rate [deg/s]", "rmse_yaw_rate_deg_s"), ("RMSE side slip [deg]", "rmse_side_slip_deg"),
                  ("RMSE side-slip estimator [deg]", "rmse_side_slip_estimator_deg"),
@@ -44,8 +45,6 @@ _STUDY_FIGURE_CAPTIONS = {
                            "plant.",
     "afs_weights": "The four RMSEs of Table 4.2 vs the AFS weight w1: ours solid, the thesis's dashed; the rows "
                    "without the controller as horizontal lines.",
-    "target_side_slip": "Trajectories of the CG of every case, and per case the yaw rate vs the desired yaw rate.",
-    "afs_distribution": "Trajectories of the CG of every case, and per case the yaw rate vs the desired yaw rate.",
 }
 
 _MATCH_KEYS = ("case", "set", "weight_yaw", "test")
@@ -121,16 +120,20 @@ def _study_figure(run_dir: Path, key: str, study: dict, notes: list) -> Optional
             return None
         refs = read_series(run_dir, "studies", "cornering_stiffness_references", notes)
         return study_figures.study_cornering_stiffness(plant, refs, rows)
-    if key in ("target_side_slip", "afs_distribution"):
-        cases, case_rows = {}, {}
-        for r in rows:
-            if not r.get("run_id"):
-                continue
-            ts = read_series(run_dir, "studies", r["run_id"], notes)
-            if ts is not None:
-                cases[r.get("case", r["run_id"])], case_rows[r.get("case", r["run_id"])] = ts, r
-        return study_figures.study_cases(cases, case_rows, study.get("title") or key, key) if cases else None
     return None
+
+
+#: The studies whose runs are DLC cases: their time histories are drawn in the browser
+#: (:mod:`~ivdc_bench.report.run_views`), the CG's path of every case and each case's yaw rate.
+CASE_STUDIES = ("target_side_slip", "afs_distribution")
+
+
+def _study_views(key: str, study: dict) -> list:
+    run_ids = [r["run_id"] for r in study.get("rows") or [] if r.get("run_id")]
+    if key not in CASE_STUDIES or not run_ids:
+        return []
+    return [run_view("trajectory", "studies", run_ids, "Trajectory of the CG of every case"),
+            run_view("yaw-rate", "studies", run_ids, "Yaw rate vs desired yaw rate, one chart per case")]
 
 
 def studies_section(run_dir: Path, summary: dict, notes: list) -> list:
@@ -150,5 +153,6 @@ def studies_section(run_dir: Path, summary: dict, notes: list) -> list:
                     "table": study_table(key, title, study.get("thesis") or [], study.get("rows") or []),
                     "conclusion": study.get("conclusion") or f"{held} of {len(checks)} of the thesis's findings hold",
                     "all_hold": held == len(checks), "checks": checks, "facts": facts,
-                    "figure": svg_markup(svg) if svg else None, "caption": _STUDY_FIGURE_CAPTIONS.get(key, "")})
+                    "figure": svg_markup(svg) if svg else None, "caption": _STUDY_FIGURE_CAPTIONS.get(key, ""),
+                    "views": _study_views(key, study)})
     return out

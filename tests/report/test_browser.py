@@ -390,3 +390,20 @@ def test_a_growing_bound_does_not_flatten_the_yaw_rate(page):
     m = np.nanmax(np.abs(traces))
     assert lo <= np.nanmin(traces) and hi >= np.nanmax(traces)
     assert hi - lo <= 4.2 * m and hi < np.nanmax(d["r_bound"])
+
+
+def test_a_dlc_study_s_time_histories_are_drawn(studies_run_dir, tmp_path, chromium):
+    """The thesis's DLC studies (target side slip, AFS distribution) show their cases' paths and
+    yaw rates as views of the explorer's study runs: drawn, with each run's samples."""
+    path = write_report(studies_run_dir, tmp_path / "report.html")
+    doc = {r["key"]: r for r in json.loads(BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser")
+                                           .find("script", id="explorer-data").string)["runs"]}
+    proc = Browser(chromium, tmp_path).run(path.as_uri(), "--dump-dom", wait_ms=EXPLORER_WAIT_MS)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")[-2000:]
+    dom = BeautifulSoup(proc.stdout.decode("utf-8"), "html.parser")
+    views = dom.select("#studies figure.run-view")
+    assert [v["data-view"] for v in views] == ["trajectory", "yaw-rate"] * 2
+    for v in views:
+        assert v["data-state"] == "drawn", v.select_one(".run-view-status").get_text()
+        for key, series in json.loads(v["data-series"]).items():
+            assert series[0][1] == len(decode_run(doc[key])["t"]), (v["data-view"], key)

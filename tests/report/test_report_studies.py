@@ -5,6 +5,7 @@ the robustness study with three samples (fixtures in conftest.py), each rendered
 The others exercise the table layout and the figures on synthetic data.
 """
 
+import json
 import re
 import shutil
 
@@ -16,7 +17,7 @@ from bs4 import BeautifulSoup
 from ivdc_bench.report import robustness_figures, study_figures
 from ivdc_bench.report.building import TABLE_DIGITS, fmt, significant
 from ivdc_bench.report.render import render_report
-from ivdc_bench.report.study_sections import merged_keys, study_table
+from ivdc_bench.report.study_sections import CASE_STUDIES, merged_keys, study_table
 from ivdc_bench.results import (
     read_json,
     read_timeseries,
@@ -114,9 +115,18 @@ def test_study_subsection(studies_report, key):
         assert " ".join(check["finding"].split()) in _text(li)
         assert " ".join(check["ours"].split()) in _text(li.select_one(".ours"))
         assert check["tolerance"] and " ".join(check["tolerance"].split()) in _text(li.select_one(".tolerance"))
-    # one figure, an inline SVG with text
-    svgs = sec.select("figure svg")
-    assert len(svgs) == 1 and svgs[0].find("text") is not None
+    # one figure, an inline SVG with text; a DLC study's time histories are views of its runs
+    if key in CASE_STUDIES:
+        assert sec.select("figure svg") == []
+        views = sec.select("figure.run-view")
+        assert [v["data-view"] for v in views] == ["trajectory", "yaw-rate"]
+        runs = ",".join(f"studies/{r['run_id']}" for r in study["rows"] if r.get("run_id"))
+        assert all(v["data-runs"] == runs for v in views) and runs
+        embedded = {r["key"] for r in json.loads(soup.find("script", id="explorer-data").string)["runs"]}
+        assert set(runs.split(",")) <= embedded
+    else:
+        svgs = sec.select("figure svg")
+        assert len(svgs) == 1 and svgs[0].find("text") is not None
     assert sec.select_one("figure figcaption").get_text(strip=True)
 
 
@@ -259,7 +269,8 @@ def test_every_section_in_order(quick_run_dir, studies_run_dir, robustness_run_d
         "verdict", "sis", "swd", "dlc", "studies", "robustness", "explorer", "model-card", "provenance"]
     assert [a["href"] for a in soup.select("header nav.toc > a")] == [
         "#verdict", "#sis", "#swd", "#dlc", "#studies", "#robustness", "#explorer", "#model-card", "#provenance"]
-    assert len(soup.select("#studies figure svg")) == len(STUDY_KEYS)
+    assert len(soup.select("#studies figure svg")) == len(STUDY_KEYS) - len(CASE_STUDIES)
+    assert len(soup.select("#studies figure.run-view")) == 2 * len(CASE_STUDIES)
     assert len(soup.select("#robustness figure svg")) == 2
     assert soup.select_one("#verdict ul.notes li.warn") is None      # every time series found
 
@@ -289,13 +300,6 @@ def test_study_table_layout_and_unknown_study():
     assert study_table("cornering_stiffness", "C", [{"set": "static"}], [{"set": "static"}]).headers[-1] != "run"
 
 
-def _dlc_like(n=400, spin=False):
-    t = np.linspace(0.0, 8.0, n)
-    r = 0.2 * np.sin(t) * (1.0 + 3.0 * spin * (t > 4))
-    return pd.DataFrame({"time_s": t, "x_m": 33.0 * t, "y_m": 3.0 * np.sin(0.5 * t), "yaw_rate_rad_s": r,
-                         "yaw_rate_des_rad_s": 0.2 * np.sin(t)})
-
-
 def test_study_figures_svg():
     ratio = study_figures.study_steering_ratio(
         [{"test": 1, "setting": "constant 160 deg", "speed_kph": 120, "steering_ratio": 18.4}],
@@ -309,13 +313,7 @@ def test_study_figures_svg():
     for label in ("plant yaw rate", "static set", "live set", "literature set (RMSE 0.87 deg/s)", "mean set"):
         assert label in cs, label
     assert study_figures.study_cornering_stiffness(plant, None).startswith("<svg")
-    cases = {"reference": _dlc_like(spin=True), "fixed": _dlc_like()}
-    rows = {"reference": {"outcome": "spin-out", "rmse_yaw_rate_deg_s": 40.0}, "fixed": {"outcome": "ok"}}
-    dlc = study_figures.study_cases(cases, rows, "Fixed vs variable", "afs_distribution")
-    assert "reference: spin-out" in dlc and "desired" in dlc and "x (global) [m]" in dlc
-    assert re.findall(r'\bid="([^"]+)"', dlc) and all(
-        i.startswith("fig-study-afs-distribution-") for i in re.findall(r'\bid="([^"]+)"', dlc))
-    for svg in (ratio, cs, dlc):
+    for svg in (ratio, cs):
         assert svg.startswith("<svg") and "http" not in svg and "<text" in svg
 
 
