@@ -154,6 +154,15 @@ def quantize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     rows = np.atleast_2d(x)
     finite = np.isfinite(rows)
+    if finite.all():            # the usual case, the same codes without the masking (a third of the time)
+        lo, hi = rows.min(axis=1), rows.max(axis=1)
+        span = hi - lo
+        step = np.where(span > 0.0, span / (NAN_CODE - 1), 1.0)
+        scaled = np.rint((rows - lo[:, None]) / step[:, None])
+        codes = np.clip(scaled, 0, NAN_CODE - 1, out=scaled).astype(np.uint16)
+        if x.ndim < 2:
+            return codes[0], lo[0], step[0]
+        return codes, lo, step
     lo = np.where(finite, rows, np.inf).min(axis=1)
     hi = np.where(finite, rows, -np.inf).max(axis=1)
     some = finite.any(axis=1)

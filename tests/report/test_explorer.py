@@ -208,3 +208,18 @@ def test_a_run_view_of_an_unknown_kind_is_refused():
     assert v["runs"] == "dlc/dlc_none,dlc/dlc_afs" and v["caption"].startswith("Brake torques: the four")
     with pytest.raises(ValueError, match="unknown run view 'brake'"):
         run_view("brake", "dlc", ["dlc_none"], "x")
+
+
+def test_quantize_without_nan_gives_the_masked_paths_codes():
+    """The all-finite shortcut of :func:`explorer.quantize` gives the codes, offsets and steps of
+    the general path (the same rows with a NaN appended, which takes it)."""
+    rng = np.random.default_rng(7)
+    x = np.vstack([rng.normal(0.0, 30.0, 3000), np.full(3000, 2.5), np.linspace(-1.0, 1.0, 3000) ** 3])
+    fast = explorer.quantize(x)
+    slow = explorer.quantize(np.hstack([x, np.full((3, 1), np.nan)]))
+    np.testing.assert_array_equal(fast[0], slow[0][:, :-1])
+    np.testing.assert_array_equal(fast[1], slow[1])
+    np.testing.assert_array_equal(fast[2], slow[2])
+    one = explorer.quantize(x[0])
+    np.testing.assert_array_equal(one[0], fast[0][0])
+    assert one[1] == fast[1][0] and one[2] == fast[2][0]
