@@ -354,15 +354,6 @@ def num(v, default=float("nan")) -> float:
     return f if math.isfinite(f) else default
 
 
-def case_grid(n: int):
-    """(rows, cols) of small multiples for ``n`` cases."""
-    if n <= 2:
-        return 1, max(n, 1)
-    if n <= 4:
-        return 2, 2
-    return int(math.ceil(n / 3)), 3
-
-
 def empty_figure(message: str, width=8.0, height=2.0) -> Figure:
     fig, axes = new_figure(width, height)
     ax = axes[0, 0]

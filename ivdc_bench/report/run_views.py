@@ -46,5 +46,4 @@ def run_view(kind: str, procedure: str, run_ids: Iterable[str], caption: str) ->
     if kind not in KINDS:
         raise ValueError(f"unknown run view {kind!r} (one of {', '.join(KINDS)})")
     keys = [run_key(procedure, rid) for rid in run_ids]
-    return {"kind": kind, "runs": ",".join(keys), "n_runs": len(keys),
-            "caption": f"{caption}: {KINDS[kind].what}."}
+    return {"kind": kind, "runs": ",".join(keys), "caption": f"{caption}: {KINDS[kind].what}."}
