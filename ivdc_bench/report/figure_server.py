@@ -2,8 +2,10 @@
 
 :func:`ivdc_bench.report.plotting.start_figure_server` starts multiprocessing's forkserver with
 this module to import first: the kernels as plain Python (a figure evaluates a bound or two,
-never the loop, so numba is not started), pandas, matplotlib and every figure module, and one small
-figure drawn to SVG (fonts and the SVG backend loaded). Each figure worker forked from the
+never the loop, so numba is not started), matplotlib and every figure module, and one small
+figure drawn to SVG (fonts and the SVG backend loaded); not pandas, which the default report's
+figures do without (they draw from row lists; a study's figure imports it in its worker, as
+needed: 0.7-0.9 s of CPU a process, measured). Each figure worker forked from the
 server starts with all of that done. A failure of the warm-up figure is left to the workers,
 which then meet it when they draw (and the report falls back to drawing in its own process).
 
@@ -24,8 +26,6 @@ from .plotting import SERVER_CLIENT_ENV  # noqa: E402  (after the switch to plai
 
 _client = os.environ.get(SERVER_CLIENT_ENV, "")
 worker_init(int(_client) if _client.isdigit() else None)
-
-import pandas  # noqa: E402, F401  (the figures' tables are DataFrames; the report's own process does without)
 
 from . import (  # noqa: E402  (after the switch to plain kernels)
     lane_change_figures,

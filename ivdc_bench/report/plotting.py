@@ -346,6 +346,19 @@ def frame(table) -> pd.DataFrame:
     return table.copy() if isinstance(table, pd.DataFrame) else pd.DataFrame(list(table))
 
 
+def records(table) -> list:
+    """The rows of a table (a list of dicts, or a DataFrame) as a list of dicts: the figures of
+    the default report work on these, without pandas (half a second of each figure worker)."""
+    if hasattr(table, "to_dict"):
+        return table.to_dict("records")
+    return [dict(r) for r in table]
+
+
+def column(rows, key) -> np.ndarray:
+    """Column ``key`` of ``rows`` as floats; missing, None, non-numeric or non-finite is NaN."""
+    return np.array([num(r.get(key)) for r in rows], dtype=float)
+
+
 def num(v, default=float("nan")) -> float:
     try:
         f = float(v)

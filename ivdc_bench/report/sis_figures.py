@@ -9,24 +9,25 @@ import numpy as np
 from ..regulation.rules import SIS_REGRESSION_WINDOW_G, SIS_SPEED_MPS, SIS_TARGET_G
 from ..units import mps2kph
 from .labels import axis_label, display_values
-from .plotting import decimate, empty_figure, frame, new_figure, num, render_svg, safe_text
+from .plotting import decimate, empty_figure, new_figure, num, records, render_svg, safe_text
 
 #: The signals of a SIS run the figure draws.
 SIS_SIGNALS = ("ay_mps2", "handwheel_rad")
 
 
 def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
-    rows = frame(sis_rows)
-    if rows.empty:
+    rows = records(sis_rows)
+    if not rows:
         return empty_figure("no SIS runs")
     fig, axes = new_figure(8.0, 4.6)
     ax = axes[0, 0]
+    first = rows[0]
     # A run whose regression failed (A not reached) has no fit window: the regulation's then.
-    lo = num(rows["window_low_g"].iloc[0] if "window_low_g" in rows else None, SIS_REGRESSION_WINDOW_G[0])
-    hi = num(rows["window_high_g"].iloc[0] if "window_high_g" in rows else None, SIS_REGRESSION_WINDOW_G[1])
+    lo = num(first.get("window_low_g"), SIS_REGRESSION_WINDOW_G[0])
+    hi = num(first.get("window_high_g"), SIS_REGRESSION_WINDOW_G[1])
     ax.axvspan(lo, hi, color="#0072B2", alpha=0.08, lw=0, label=f"fit window {lo:g}-{hi:g} g")
     ay_max = 0.0
-    for r in rows.to_dict("records"):
+    for r in rows:
         colour = None
         df = runs.get(r["run_id"])
         style = "-" if str(r.get("direction")) == "ccw" else "--"
@@ -42,7 +43,6 @@ def _draw_sis(runs, sis_rows, a_deg, thesis_a_deg):
             g = np.array([0.0, max(hi * 1.25, 0.45)])
             ax.plot(g, icpt + slope * g, ":", lw=1.0, color=colour or "#333333", alpha=0.9)
     g = np.array([lo, hi])
-    first = rows.iloc[0]
     slope, icpt = num(first.get("slope_deg_per_g")), num(first.get("intercept_deg"))
     if math.isfinite(slope) and math.isfinite(icpt):
         ax.plot(g, icpt + slope * g, "-", lw=3.0, color="#222222", alpha=0.55,

@@ -4,7 +4,6 @@ sweep (a run's time history is drawn in the browser: :mod:`~ivdc_bench.report.ru
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,10 +19,7 @@ from .labels import (
     RATIO_175_LIMIT_PCT,
     axis_label,
 )
-from .plotting import empty_figure, frame, new_figure, num, pick_colour, render_svg, safe_text
-
-if TYPE_CHECKING:   # pandas is imported where a figure is drawn (the figure workers)
-    import pandas as pd
+from .plotting import column, empty_figure, new_figure, num, pick_colour, records, render_svg, safe_text
 
 #: Colours (Okabe-Ito, colour-blind safe) and styles of the vehicles and series.
 _VEHICLE_COLOURS = {"controlled": "#0072B2", "uncontrolled": "#D55E00"}
@@ -31,34 +27,36 @@ _SERIES_STYLES = {"ccw": ("-", "o"), "cw": ("--", "s")}
 _SPIN_STYLE = dict(marker="X", s=70, facecolors="none", edgecolors="#B00020", linewidths=1.4, zorder=5)
 
 
-def _series_groups(df: pd.DataFrame):
-    keys = [k for k in ("vehicle", "series") if k in df.columns]
-    for i, (name, g) in enumerate(df.groupby(keys, sort=False)):
-        vehicle, series = (name if isinstance(name, tuple) else (name, ""))
-        yield i, str(vehicle), str(series), g.sort_values("amplitude_deg")
+def _series_groups(rows):
+    """``(index, vehicle, series, its rows by amplitude)`` of each vehicle and series, in the
+    order they first appear."""
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((str(r.get("vehicle", "")), str(r.get("series", ""))), []).append(r)
+    for i, ((vehicle, series), g) in enumerate(groups.items()):
+        yield i, vehicle, series, sorted(g, key=lambda r: num(r.get("amplitude_deg"), math.inf))
 
 
-def _spin_mask(g: pd.DataFrame):
-    return (g["outcome"].astype(str) == "spin-out").to_numpy() if "outcome" in g else np.zeros(len(g), bool)
+def _spin_mask(rows):
+    return np.array([str(r.get("outcome")) == "spin-out" for r in rows], dtype=bool)
 
 
 def _draw_swd_ratios(swd_rows):
-    import pandas as pd
-    df = frame(swd_rows)
-    if df.empty:
+    rows = records(swd_rows)
+    if not rows:
         return empty_figure("no sine-with-dwell runs")
     fig, axes = new_figure(8.0, 4.4, 1, 2, sharex=True, bottom=0.95, wgap=0.8)
     panels = (("ratio_1_pct", RATIO_1_LIMIT_PCT, f"yaw rate at {COS_1} / peak [%]", COS_1),
               ("ratio_175_pct", RATIO_175_LIMIT_PCT, f"yaw rate at {COS_175} / peak [%]", COS_175))
     for ax, (col, limit, ylabel, title) in zip(axes[0], panels):
-        vals = pd.to_numeric(df[col], errors="coerce")
+        vals = column(rows, col)
         finite = vals[np.isfinite(vals)]
         ymax = max(limit * 1.3, float(finite.max()) * 1.08 if len(finite) else 0.0)
         ymin = min(-5.0, float(finite.min()) * 1.08 if len(finite) else 0.0)
-        for i, vehicle, series, g in _series_groups(df):
+        for i, vehicle, series, g in _series_groups(rows):
             ls, mk = _SERIES_STYLES.get(series, ("-", "^"))
-            amp = g["amplitude_deg"].to_numpy(float)
-            y = pd.to_numeric(g[col], errors="coerce").to_numpy(float)
+            amp = column(g, "amplitude_deg")
+            y = column(g, col)
             ax.plot(amp, y, ls=ls, marker=mk, ms=3.5, color=pick_colour(_VEHICLE_COLOURS, vehicle, i),
                     label=safe_text(f"{vehicle}, {series}"))
             spin = _spin_mask(g)
@@ -94,18 +92,16 @@ def swd_ratios(swd_rows) -> str:
 
 
 def _draw_swd_displacement(swd_rows, a_deg):
-    import pandas as pd
-    df = frame(swd_rows)
-    if df.empty:
+    rows = records(swd_rows)
+    if not rows:
         return empty_figure("no sine-with-dwell runs")
     fig, axes = new_figure(8.0, 4.0)
     ax = axes[0, 0]
     limit = DISPLACEMENT_LIMIT_M
-    if "displacement_limit_m" in df:
-        lims = pd.to_numeric(df["displacement_limit_m"], errors="coerce").dropna()
-        if len(lims):
-            limit = float(lims.iloc[0])
-    amps = df["amplitude_deg"].to_numpy(float)
+    lims = column(rows, "displacement_limit_m")
+    if np.isfinite(lims).any():
+        limit = float(lims[np.isfinite(lims)][0])
+    amps = column(rows, "amplitude_deg")
     xmax = float(np.nanmax(amps)) * 1.04 if len(amps) else 1.0
     a = num(a_deg)
     if math.isfinite(a):
@@ -116,10 +112,10 @@ def _draw_swd_displacement(swd_rows, a_deg):
                              f"{start:.1f} deg)")
         ax.axvline(start, color="#009E73", lw=0.8, ls=":")
     spin_labelled = False
-    for i, vehicle, series, g in _series_groups(df):
+    for i, vehicle, series, g in _series_groups(rows):
         ls, mk = _SERIES_STYLES.get(series, ("-", "^"))
-        amp = g["amplitude_deg"].to_numpy(float)
-        y = pd.to_numeric(g["displacement_m"], errors="coerce").to_numpy(float)
+        amp = column(g, "amplitude_deg")
+        y = column(g, "displacement_m")
         ax.plot(amp, y, ls=ls, marker=mk, ms=3.5, color=pick_colour(_VEHICLE_COLOURS, vehicle, i),
                 label=safe_text(f"{vehicle}, {series}"))
         spin = _spin_mask(g) & np.isfinite(y)

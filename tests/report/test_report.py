@@ -219,6 +219,25 @@ def test_the_report_s_own_process_does_without_pandas(quick_run_dir):
     assert out.stdout.split()[-2:] == ["True", "False"]
 
 
+def test_the_default_reports_figures_are_drawn_without_pandas():
+    """The SIS and SwD figures draw from row lists and column arrays: a figure worker of the
+    default report never imports pandas (0.7-0.9 s of CPU beside the simulation)."""
+    code = (
+        "import sys\nimport numpy as np\n"
+        "from ivdc_bench.report import sis_figures, swd_figures\n"
+        "rows = [{'run_id': f'r{i}', 'vehicle': v, 'series': 'ccw', 'amplitude_deg': a, 'ratio_1_pct': 1.0,\n"
+        "         'ratio_175_pct': None, 'displacement_m': 2.0, 'displacement_limit_m': 1.83, 'outcome': o}\n"
+        "        for i, (v, a, o) in enumerate([('controlled', 30.0, 'ok'), ('uncontrolled', 60.0, 'spin-out')])]\n"
+        "t = np.linspace(0.0, 6.0, 200)\n"
+        "sis = sis_figures.sis_regression({'s': {'ay_mps2': t, 'handwheel_rad': 0.1 * t}},\n"
+        "    [{'run_id': 's', 'direction': 'ccw', 'slope_deg_per_g': 60.0, 'intercept_deg': 0.5}], 19.0)\n"
+        "svgs = [sis, swd_figures.swd_ratios(rows), swd_figures.swd_displacement(rows, 20.0)]\n"
+        "print(all(s.startswith('<svg') for s in svgs), 'spin-out' in svgs[1], 'pandas' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True", "False"]
+
+
 @pytest.mark.slow
 def test_figures_drawn_by_worker_processes_make_the_same_page(quick_run_dir):
     """The figure pool (figures drawn in forked workers while the rest is read) changes nothing:
