@@ -39,6 +39,8 @@ from . import (  # noqa: E402  (after the switch to plain kernels)
 __all__ = ["lane_change_figures", "robustness_figures", "sis_figures", "study_figures",
            "swd_figures"]
 
+plotting._import_matplotlib()      # matplotlib without its setters' docstrings
+
 try:
     plotting.warm_up()
 except Exception:  # noqa: BLE001 - the server must start whatever a figure does; workers report it

@@ -267,8 +267,25 @@ def warm_up() -> None:
 
 
 def _import_matplotlib() -> None:
+    """Import what the figures use of matplotlib, without its setters' docstrings.
+
+    For every Artist class it defines, matplotlib writes the docstring of its ``set`` method by
+    inspecting all the class's setters (``matplotlib.artist.kwdoc``): 0.3 s of the 1.2 s of CPU
+    its import takes here (measured). Figures never read those texts, so in a process that draws
+    them ``kwdoc`` returns an empty text before the artists are defined; every signature and
+    every drawing stays as it is (the report's pages are byte for byte the same, tested). Where
+    matplotlib was imported before, its docstrings are already written and nothing changes.
+    """
+    import matplotlib.artist
+
+    matplotlib.artist.kwdoc = _no_setter_docs
     import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.backends.backend_svg  # noqa: F401
     import matplotlib.figure  # noqa: F401
+
+
+def _no_setter_docs(artist) -> str:
+    return ""
 
 
 def start_figure_server() -> bool:

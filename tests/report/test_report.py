@@ -219,6 +219,27 @@ def test_the_report_s_own_process_does_without_pandas(quick_run_dir):
     assert out.stdout.split()[-2:] == ["True", "False"]
 
 
+def test_matplotlib_imported_for_figures_keeps_its_signatures():
+    """The figure processes import matplotlib without its setters' docstrings (a quarter of its
+    import): ``Artist.set`` keeps its signature, and a figure is the same SVG as with the full
+    import (drawn in two fresh processes)."""
+    draw = ("import sys, inspect\n"
+            "from ivdc_bench.report import plotting, swd_figures\n"
+            "if sys.argv[1] == 'lean':\n    plotting._import_matplotlib()\n"
+            "import matplotlib.lines\n"
+            "rows = [{'vehicle': 'controlled', 'series': 'ccw', 'amplitude_deg': a, 'ratio_1_pct': 2.0 * a,\n"
+            "         'ratio_175_pct': a, 'outcome': 'ok'} for a in (30.0, 60.0)]\n"
+            "params = inspect.signature(matplotlib.lines.Line2D.set).parameters\n"
+            "doc = matplotlib.lines.Line2D.set.__doc__\n"
+            "print(('color' in params), ('drawstyle' in doc), len(swd_figures.swd_ratios(rows)))\n"
+            "print(swd_figures.swd_ratios(rows), file=sys.stderr)\n")
+    lean = subprocess.run([sys.executable, "-c", draw, "lean"], capture_output=True, text=True, timeout=300)
+    full = subprocess.run([sys.executable, "-c", draw, "full"], capture_output=True, text=True, timeout=300)
+    assert lean.returncode == 0 and full.returncode == 0, lean.stderr[-1000:] + full.stderr[-1000:]
+    assert lean.stdout.split()[:2] == ["True", "False"] and full.stdout.split()[:2] == ["True", "True"]
+    assert lean.stderr == full.stderr                    # the same SVG
+
+
 def test_the_default_reports_figures_are_drawn_without_pandas():
     """The SIS and SwD figures draw from row lists and column arrays: a figure worker of the
     default report never imports pandas (0.7-0.9 s of CPU beside the simulation)."""
