@@ -183,7 +183,8 @@
   // One panel of run a (record recA), run b overlaid when given, into container: returns the
   // uPlot chart and what it drew per series ([label, points drawn, min, max]), or null when
   // the run has none of the panel's channels. o: width, height, group (charts whose time axes
-  // move together), hook (their setScale hook), labelled (mark labels drawn).
+  // move together), hook (their setScale hook), syncKey (their shared cursor), labelled (mark
+  // labels drawn).
   function chart(panel, a, recA, b, container, o) {
     var n = a.t.length;
     var list = panel.series.filter(function (s) { return s && seriesValues(s, a, n); });
