@@ -216,23 +216,26 @@ def fail_row(row) -> str:
     return "row-fail" if row.get("passed") is False else ""
 
 
+def _noted(read, notes: list, *args):
+    """``read(*args)``, or None with its :class:`~ivdc_bench.errors.ResultsError` added to ``notes``."""
+    try:
+        return read(*args)
+    except ResultsError as e:
+        notes.append(str(e))
+        return None
+
+
 def read_columns(run_dir: Path, procedure: str, run_id: str, notes: list, names=None) -> Optional[dict]:
     """Run ``run_id`` of ``procedure``'s signals as a dict of arrays
     (:func:`ivdc_bench.results.read_timeseries_columns`; only ``names`` when given), or None with
     the problem added to ``notes``."""
-    try:
-        cols = results.read_timeseries_columns(run_dir, procedure, run_id)
-    except ResultsError as e:
-        notes.append(str(e))
-        return None
-    return cols if names is None else {n: cols[n] for n in names if n in cols}
+    cols = _noted(results.read_timeseries_columns, notes, run_dir, procedure, run_id)
+    if cols is None or names is None:
+        return cols
+    return {n: cols[n] for n in names if n in cols}
 
 
 def read_series(run_dir: Path, procedure: str, run_id: str, notes: list) -> Optional[pd.DataFrame]:
     """Run ``run_id`` of ``procedure``'s time series (:func:`ivdc_bench.results.read_timeseries`), or None
     with the problem added to ``notes``."""
-    try:
-        return results.read_timeseries(run_dir, procedure, run_id)
-    except ResultsError as e:
-        notes.append(str(e))
-        return None
+    return _noted(results.read_timeseries, notes, run_dir, procedure, run_id)
