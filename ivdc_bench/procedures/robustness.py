@@ -56,12 +56,17 @@ def sample_vehicle(vehicle_cfg, s: dict):
 
 
 def clopper_pearson(k: int, n: int, level: float):
-    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n."""
-    a = 1.0 - level
-    from scipy.stats import beta as beta_dist  # here, not at import: only a study's interval needs it
+    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n.
 
-    lo = 0.0 if k == 0 else float(beta_dist.ppf(a / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta_dist.ppf(1 - a / 2, k + 1, n - k))
+    The bounds are quantiles of beta distributions, ``B(a/2; k, n-k+1)`` and
+    ``B(1-a/2; k+1, n-k)``, taken from the inverse regularised incomplete beta function
+    (``scipy.special.betaincinv``, what ``scipy.stats.beta.ppf`` evaluates, bit for bit): importing
+    ``scipy.stats`` costs a study about two seconds, ``scipy.special`` a quarter of that."""
+    a = 1.0 - level
+    from scipy.special import betaincinv  # here, not at import: only a study's interval needs it
+
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, a / 2))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1 - a / 2))
     return lo, hi
 
 

@@ -1,5 +1,8 @@
 """Monte-Carlo robustness: seeded sampling, plant variants, the exact binomial interval, a small run."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy.stats import binomtest
@@ -24,6 +27,22 @@ def test_clopper_pearson_matches_scipy():
         lo, hi = rb.clopper_pearson(k, n, 0.95)
         ci = binomtest(k, n).proportion_ci(0.95, method="exact")
         assert (lo, hi) == pytest.approx((ci.low, ci.high), abs=1e-9)
+
+
+def test_clopper_pearson_is_the_beta_quantile_bit_for_bit():
+    from scipy.stats import beta
+
+    for k, n in [(1, 10), (3, 10), (9, 10), (37, 40), (1, 1000), (999, 1000)]:
+        for level in (0.9, 0.95, 0.99):
+            a = 1.0 - level
+            assert rb.clopper_pearson(k, n, level) == (beta.ppf(a / 2, k, n - k + 1), beta.ppf(1 - a / 2, k + 1, n - k))
+
+
+def test_clopper_pearson_does_not_import_scipy_stats():
+    code = ("import sys; from ivdc_bench.procedures.robustness import clopper_pearson; clopper_pearson(3, 10, 0.95); "
+            "print('scipy.stats' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_sample_vehicle_applies_payload_at_the_cg(default_config):
