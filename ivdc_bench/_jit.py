@@ -39,7 +39,8 @@ NO_JIT = os.environ.get("IVDC_NO_JIT", "").strip() not in ("", "0")
 
 #: The package's modules that define compiled kernels (their sources key the cache).
 KERNEL_MODULES = (
-    "_jit.py", "tire.py", "load_transfer.py", "vehicle.py", "steering.py", "driver.py", "actuators.py",
+    "_jit.py", "elementary.py", "tire.py", "load_transfer.py", "vehicle.py", "steering.py", "driver.py",
+    "actuators.py",
     "controller/references.py", "controller/sliding_mode.py", "controller/brake_allocation.py",
     "controller/ivdc.py", "sim/signals.py", "sim/loop.py", "signal_processing.py",
 )

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import kernel
+from .elementary import atan
 from .records import memoised, record_array
 
 
@@ -132,7 +133,7 @@ def record(p: TireParams, n: int = 1) -> np.recarray:
 @kernel
 def magic_formula_angle(bx, atan_bx, e):
     """The angle of the Magic Formula, ``atan(Bx - E(Bx - atan Bx))``, given ``Bx`` and ``atan(Bx)``."""
-    return math.atan(bx - e * (bx - atan_bx))
+    return atan(bx - e * (bx - atan_bx))
 
 
 @kernel
@@ -145,7 +146,7 @@ def magic_formula_of_angle(angle, c, d):
 def magic_formula(x, b, c, d, e):
     """Pacejka's Magic Formula ``D sin(C atan(Bx - E(Bx - atan Bx)))`` ([1] eq. 4.49)."""
     bx = b * x
-    return magic_formula_of_angle(magic_formula_angle(bx, math.atan(bx), e), c, d)
+    return magic_formula_of_angle(magic_formula_angle(bx, atan(bx), e), c, d)
 
 
 @kernel
@@ -178,8 +179,8 @@ def longitudinal_slip_stiffness(fz_n, t):
 
 
 #: Rows of the work array of :func:`tire_forces`, ``(N_WORK, n_tires)``.
-(_D, _KX, _KY, _KAPPA_M, _ALPHA_M, _S, _BX, _BY, _ATAN_X, _ATAN_Y) = range(10)
-N_WORK = 10
+(_D, _SX, _SY, _S, _BX, _BY, _ATAN_X, _ATAN_Y) = range(8)
+N_WORK = 8
 
 
 @kernel
@@ -200,11 +201,14 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
     work : (N_WORK, n) scratch
 
     Magic Formula (:func:`magic_formula`, [1] eq. 4.49) with the load-dependent cornering
-    stiffness (:func:`cornering_stiffness`) and peak friction (:func:`peak_friction`).
-    Combined slip by normalised slips: with the pure-slip peak slips ``kappa_m`` and
-    ``alpha_m``, ``s = hypot(kappa/kappa_m, alpha/alpha_m)``; each force is its pure-slip
-    curve evaluated at ``s`` times its share ``(slip/slip_m)/s``. The resultant stays inside
-    the friction ellipse and each force keeps its linear slope at small slip.
+    stiffness (:func:`cornering_stiffness`) and peak friction (:func:`peak_friction`), the
+    stiffness factors ``B = K / (C D)``. Combined slip by normalised slips: with the pure-slip
+    peak slips ``kappa_m = u_peak_x / B_x`` and ``alpha_m = u_peak_y / B_y``, the normalised
+    slips are ``s_x = kappa / kappa_m``, ``s_y = alpha / alpha_m`` and ``s = hypot(s_x, s_y)``;
+    each force is its pure-slip curve evaluated at the slip ``s kappa_m`` (``s alpha_m``), i.e.
+    at ``B x = s u_peak``, times its share ``s_x / s`` (``s_y / s``). The resultant stays inside
+    the friction ellipse and each force keeps its linear slope at small slip. Written with the
+    divisions these share (``1 / D`` per tire, ``1 / s``), not one per intermediate quantity.
 
     The tires are evaluated stage by stage (all their slips, then all the arctangents, ...):
     the same equations, but consecutive library calls are independent and overlap in the CPU.
@@ -213,37 +217,30 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
     for i in range(n):
         fz = max(fz_n[i], 0.0)
         d = peak_friction(fz, mu_road, t) * fz
-        d_safe = max(d, 1e-6)
+        inv_d = 1.0 / max(d, 1e-6)
         k_y = max(ky_scale[i] * cornering_stiffness(fz, t), 1e-6)
         k_x = max(t.p_kx1 * fz, 1e-6)
-        b_y = k_y / (t.c_y * d_safe)
-        b_x = k_x / (t.c_x * d_safe)
-        kappa_m = t.u_peak_x / b_x
-        alpha_m = t.u_peak_y / b_y
-        sx = kappa[i] / kappa_m
-        sy = alpha_rad[i] / alpha_m
+        sx = kappa[i] * (k_x * inv_d / (t.c_x * t.u_peak_x))          # kappa / kappa_m
+        sy = alpha_rad[i] * (k_y * inv_d / (t.c_y * t.u_peak_y))      # alpha / alpha_m
         s = math.sqrt(sx * sx + sy * sy)
-        work[_D, i], work[_KX, i], work[_KY, i] = d, k_x, k_y
-        work[_KAPPA_M, i], work[_ALPHA_M, i], work[_S, i] = kappa_m, alpha_m, s
-        # B x of the pure-slip curves at the combined slip s (x = s kappa_m, s alpha_m).
-        work[_BX, i] = b_x * s * kappa_m
-        work[_BY, i] = b_y * s * alpha_m
+        work[_D, i], work[_SX, i], work[_SY, i], work[_S, i] = d, sx, sy, s
+        work[_BX, i] = s * t.u_peak_x     # B x of the pure-slip curves at the combined slip
+        work[_BY, i] = s * t.u_peak_y
+        if s < 1e-9:  # linear limit: the curves' initial slopes
+            fx_n[i] = k_x * kappa[i]
+            fy_n[i] = -k_y * alpha_rad[i]
     for i in range(n):
-        work[_ATAN_X, i] = math.atan(work[_BX, i])
-        work[_ATAN_Y, i] = math.atan(work[_BY, i])
+        work[_ATAN_X, i] = atan(work[_BX, i])
+        work[_ATAN_Y, i] = atan(work[_BY, i])
     for i in range(n):   # the pure-slip curves at the combined slip: their angles, ...
         work[_ATAN_X, i] = magic_formula_angle(work[_BX, i], work[_ATAN_X, i], t.e_x)
         work[_ATAN_Y, i] = magic_formula_angle(work[_BY, i], work[_ATAN_Y, i], t.e_y)
     for i in range(n):   # ... then D sin(C angle) per unit combined slip, times the slip's share
         s = work[_S, i]
-        if s < 1e-9:  # linear limit: the curves' initial slopes
-            fx_n[i] = work[_KX, i] * kappa[i]
-            fy_n[i] = -work[_KY, i] * alpha_rad[i]
-        else:
-            mf_x = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i])
-            mf_y = magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i])
-            fx_n[i] = mf_x / s * (kappa[i] / work[_KAPPA_M, i])
-            fy_n[i] = -mf_y / s * (alpha_rad[i] / work[_ALPHA_M, i])
+        if s >= 1e-9:
+            inv_s = 1.0 / s
+            fx_n[i] = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i]) * (work[_SX, i] * inv_s)
+            fy_n[i] = -magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i]) * (work[_SY, i] * inv_s)
 
 
 def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams, ky_scale=1.0):

@@ -35,6 +35,7 @@ import numpy as np
 from . import driver, load_transfer
 from ._jit import kernel
 from .actuators import brake_lag_factor
+from .elementary import atan
 from .load_transfer import wheel_loads
 from .records import memoised, record_array
 from .steering import compliance_steer
@@ -56,7 +57,7 @@ D_AX, D_AY, D_BETA, D_BETA_RATE, D_AY_SENSOR, D_FY_FRONT, D_COMPLIANCE_STEER = r
 D_ALPHA, D_FZ, D_FY, D_FX = 7, 11, 15, 19      # + wheel index
 N_DERIVED = 23
 # Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
-W_FZ, W_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
+W_FZ, W_INV_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
 N_WHEEL_ROWS = 9
 
 
@@ -215,12 +216,12 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         v_bx = vx - r * (p.half_track_m if w % 2 == 0 else -p.half_track_m)
         v_by = vy + r * (p.lf_m if w < 2 else -p.lr_m)
         v_long = v_bx * cos_d + v_by * sin_d
-        v_den = max(abs(v_long), V_SLIP_FLOOR_MPS)
-        ws[W_VDEN, w] = v_den
+        inv_den = 1.0 / max(abs(v_long), V_SLIP_FLOOR_MPS)
+        ws[W_INV_VDEN, w] = inv_den
         ws[W_VLAT, w] = -v_bx * sin_d + v_by * cos_d
-        ws[W_KAPPA, w] = (x[W_FL + w] * radius - v_long) / v_den
+        ws[W_KAPPA, w] = (x[W_FL + w] * radius - v_long) * inv_den
     for w in range(4):
-        ws[W_ALPHA, w] = math.atan2(ws[W_VLAT, w], ws[W_VDEN, w])
+        ws[W_ALPHA, w] = atan(ws[W_VLAT, w] * ws[W_INV_VDEN, w])    # the denominator is positive
         ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
         ws[W_KY_SCALE, w] = p.ky_scale_front if w < 2 else p.ky_scale_rear
     tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY], tire_work)
@@ -244,7 +245,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         dx[W_FL + w] = (share * drive_total_nm - radius * fx_w - t_resist * smooth) / p.wheel_inertia_kgm2
         # Upper bound of the wheel's self-coupling: tire slip stiffness plus the smoothed torques.
         d_smooth = (1.0 - smooth * smooth) / OMEGA_SMOOTH_RAD_S
-        jac[w] = -(radius * radius * longitudinal_slip_stiffness(fz, t) / ws[W_VDEN, w]
+        jac[w] = -(radius * radius * longitudinal_slip_stiffness(fz, t) * ws[W_INV_VDEN, w]
                    + t_resist * d_smooth) / p.wheel_inertia_kgm2
         out[D_ALPHA + w] = ws[W_ALPHA, w]
         out[D_FZ + w] = fz
