@@ -31,6 +31,16 @@ def test_versions_hash_and_fields():
 
 
 @pytest.mark.slow
+def test_installed_version_is_importlib_metadata_version():
+    import importlib.metadata
+
+    names = (*provenance.CORE_PACKAGES, *provenance.NUMERIC_PACKAGES, "click", "pyyaml", "jinja2", "ivdc-bench")
+    for name in names:
+        assert provenance.installed_version(name) == importlib.metadata.version(name), name
+    with pytest.raises(importlib.metadata.PackageNotFoundError):
+        provenance.installed_version("no-such-package-ivdc")
+
+
 def test_two_runs_with_different_overrides_record_them_and_differ_in_hash(tmp_path):
     manifests = {}
     for mu in ("0.9", "0.85"):
