@@ -15,7 +15,8 @@ repeats, wall clock, one core unless said otherwise):
 6. the default config end to end (``run_bench`` of ``configs/fmvss126.yaml``, without and with
    the HTML report) with where its time goes, and the same run as the CLI does it in a fresh
    process, by phase (imports, config, simulation, evaluation, writing, figures, template);
-   ``--phases`` prints only that, ``--tree DIR`` measures another checkout's code (an A/B pair);
+   ``--phases`` prints only that, ``--tree DIR`` measures another checkout's code (an A/B pair),
+   ``--pairs N`` alternates the trees N times and prints medians and the pairs' median ratio;
 7. the halving-dt check of a controlled 270 deg run (peak yaw rate, ratios at 1 ms vs 0.5 ms);
 8. the same SwD maneuver on the multi-body model of ``commonroad-vehicle-models`` (optional:
    ``pip install ".[benchmark]"``), integrated with scipy's ``solve_ivp``, as a wall-time ratio;
@@ -526,18 +527,31 @@ def dask_vs_local(samples: int, repeats: int = 3, jobs: int = 2):
         cluster.close()
 
 
-def phases(quick, trees):
+def phases(quick, trees, pairs=1):
+    """The phase breakdown of the default run in fresh processes, for each tree; with ``pairs`` > 1
+    the trees take turns ``pairs`` times (A B A B ...: a busy machine's drift hits both alike) and
+    each phase is the median over the repeats, with the total's median ratio to the first tree's in
+    the same turn."""
     config = QUICK_CONFIG if quick else DEFAULT_CONFIG
     for render in (False, True):
         _header(f"Phases of `run {config.relative_to(REPO)}`{'' if render else ' --no-report'} in a fresh process "
-                f"(wall s; warm numba cache)")
-        cols = [(str(t), phase_breakdown(Path(t) / config.relative_to(REPO), t, render)) for t in trees]
-        cols = [(t, c) for t, c in cols if c is not None]
+                f"(wall s; warm numba cache{f'; median of {pairs} alternating repeats' if pairs > 1 else ''})")
+        runs = [[] for _ in trees]                # per tree (a tree may be given twice: an A/A check)
+        for _ in range(max(1, pairs)):
+            for i, t in enumerate(trees):
+                runs[i].append(phase_breakdown(Path(t) / config.relative_to(REPO), t, render))   # None: failed
+        cols = [(str(t), [r for r in rs if r is not None], rs) for t, rs in zip(trees, runs)]
+        cols = [(t, {k: float(np.median([r[k] for r in ok])) for k in ok[0]}, rs) for t, ok, rs in cols if ok]
         if not cols:
             continue
-        print(f"{'phase':44s}" + "".join(f"{Path(t).name:>14s}" for t, _ in cols))
+        print(f"{'phase':44s}" + "".join(f"{Path(t).name:>14s}" for t, _, _ in cols))
         for key in cols[0][1]:
-            print(f"{key:44s}" + "".join(f"{c.get(key, float('nan')):14.3f}" for _, c in cols))
+            print(f"{key:44s}" + "".join(f"{c.get(key, float('nan')):14.3f}" for _, c, _ in cols))
+        if pairs > 1 and len(cols) > 1:
+            total, first = "total (fresh process)", cols[0][2]
+            print(f"{'total / first tree, median of the pairs':44s}" + f"{1.0:14.3f}" + "".join(
+                f"{float(np.median([b[total] / a[total] for a, b in zip(first, rs) if a and b] or [np.nan])):14.3f}"
+                for _, _, rs in cols[1:]))
 
 
 def _time_groups(stats):
@@ -681,6 +695,8 @@ def main(argv=None):
                         help="only the phase breakdown of the default run (fresh processes)")
     parser.add_argument("--tree", action="append", type=Path, default=None, metavar="DIR",
                         help="measure the phases on this checkout's code too (repeatable; an A/B pair)")
+    parser.add_argument("--pairs", type=int, default=1, metavar="N",
+                        help="with --phases: the trees take turns N times, each phase the median (a noisy machine)")
     parser.add_argument("--robustness", type=int, default=None, metavar="N",
                         help="only a robustness study of N samples: CPU per sample, peak memory")
     parser.add_argument("--dask", type=int, default=None, metavar="N",
@@ -695,7 +711,7 @@ def main(argv=None):
         robustness_scale(args.robustness, trees)
         return
     if args.phases:
-        phases(args.quick, trees)
+        phases(args.quick, trees, args.pairs)
         return
     t_start = time.perf_counter()
     print(f"ivdc-bench benchmarks{' (--quick)' if args.quick else ''}")
