@@ -237,7 +237,7 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
         work[_ATAN_Y, i] = magic_formula_angle(work[_BY, i], work[_ATAN_Y, i], t.e_y)
     for i in range(n):   # ... then D sin(C angle) per unit combined slip, times the slip's share
         s = work[_S, i]
-        if s >= 1e-9:
+        if not s < 1e-9:     # (nan too: a non-finite slip gives non-finite forces, never stale ones)
             inv_s = 1.0 / s
             fx_n[i] = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i]) * (work[_SX, i] * inv_s)
             fy_n[i] = -magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i]) * (work[_SY, i] * inv_s)
