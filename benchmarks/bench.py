@@ -696,7 +696,7 @@ def main(argv=None):
     parser.add_argument("--tree", action="append", type=Path, default=None, metavar="DIR",
                         help="measure the phases on this checkout's code too (repeatable; an A/B pair)")
     parser.add_argument("--pairs", type=int, default=1, metavar="N",
-                        help="with --phases: the trees take turns N times, each phase the median (a noisy machine)")
+                        help="phase breakdowns: the trees take turns N times, each phase the median (noisy machines)")
     parser.add_argument("--robustness", type=int, default=None, metavar="N",
                         help="only a robustness study of N samples: CPU per sample, peak memory")
     parser.add_argument("--dask", type=int, default=None, metavar="N",
@@ -728,7 +728,7 @@ def main(argv=None):
     commonroad(swd, args.quick, single)
     under_test(swd, args.quick)
     end_to_end(args.quick)
-    phases(args.quick, trees)
+    phases(args.quick, trees, args.pairs)
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.1f} s")
 
 
