@@ -2,9 +2,10 @@
 
 The tire model takes four arctangents per tire and step, the slip angles one more per wheel:
 as calls into the C library they cost a fifth of a step. :func:`atan` computes the
-arctangent in line instead (no call, no branch: the reductions are selects), to within one
-unit in the last place of the correctly rounded value over the whole double range (tested
-against numpy on dense grids, the edges of the reductions, signed zeros, infinities and nan).
+arctangent in line instead (no library call; the reductions are selects, not branches), to
+within one unit in the last place of the C library's arctangent over the whole double range
+(tested against numpy's on dense grids, the edges of the reductions, signed zeros, infinities
+and nan).
 
 Method (S. L. Moshier, Cephes Math Library, ``atan.c``; the same in Netlib's Cephes): reduce
 ``|x|`` to ``|x'| <= tan(pi/8)`` with ``atan x = pi/4 + atan((x - 1)/(x + 1))`` for
