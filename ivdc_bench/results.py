@@ -263,45 +263,86 @@ def _float64_values(column) -> np.ndarray:
 
 
 class _TimeseriesFile:
-    """A procedure's time-series file as read (kept while the file is unchanged)."""
+    """A procedure's time-series file as read: its metadata when opened, each column when first
+    asked for (kept while the file is unchanged). The report's explorer reads 33 of a SwD file's
+    54 columns; decoding only those halves the read (0.03 s against 0.08 s of the default run's
+    SwD file, the first read of a process, measured)."""
 
     def __init__(self, path: Path):
         import pyarrow.parquet as pq
 
+        self.path = path
         try:
-            # ParquetFile, not read_table: read_table goes through pyarrow.dataset, whose import
-            # pulls in pandas (0.8 s of the first read in a fresh process, measured; 0.07 s so)
-            self.table = pq.ParquetFile(path, memory_map=True).read()
-            raw = (self.table.schema.metadata or {}).get(METADATA_KEY)
+            self._file = pq.ParquetFile(path, memory_map=True)
+            schema = self._file.schema_arrow
+            raw = (schema.metadata or {}).get(METADATA_KEY)
             meta = json.loads(raw) if raw is not None else None
         except (OSError, ValueError) as exc:   # pyarrow's errors derive from these
-            raise ResultsError(f"{path}: damaged time series: {' '.join(str(exc).split())[:160]}") from None
+            raise self._damaged(exc) from None
         if not isinstance(meta, dict) or not isinstance(meta.get("runs"), list):
             raise ResultsError(f"{path}: not a bench time-series file (no {METADATA_KEY.decode()} metadata)")
+        self.names = set(schema.names)
         self.units = dict(meta.get("units") or {})
         self.runs = {r["id"]: r for r in meta["runs"]}
         self._columns: dict = {}
+        self._table = None
+
+    def _damaged(self, exc) -> ResultsError:
+        return ResultsError(f"{self.path}: damaged time series: {' '.join(str(exc).split())[:160]}")
+
+    @property
+    def table(self):
+        """The whole file as an Arrow table (read once; pandas converts from it)."""
+        if self._table is None:
+            try:
+                # ParquetFile, not read_table: read_table goes through pyarrow.dataset, whose
+                # import pulls in pandas (0.8 s of the first read in a fresh process, measured)
+                self._table = self._file.read()
+            except (OSError, ValueError) as exc:
+                raise self._damaged(exc) from None
+        return self._table
+
+    def load(self, names) -> None:
+        """Decode the columns ``names`` (those of the file not yet read) in one read."""
+        missing = [n for n in dict.fromkeys(names) if n in self.names and n not in self._columns]
+        if not missing:
+            return
+        if self._table is not None:
+            part = self._table.select(missing)
+        else:
+            try:
+                part = self._file.read(columns=missing)
+            except (OSError, ValueError) as exc:
+                raise self._damaged(exc) from None
+        for name in missing:
+            self._columns[name] = _float64_values(part.column(name))
 
     def column(self, name: str) -> np.ndarray:
         """The whole column ``name`` as a float array (null as NaN), converted once."""
         if name not in self._columns:
-            self._columns[name] = _float64_values(self.table.column(name))
+            self.load([name])
         return self._columns[name]
 
-    def run_columns(self, entry: dict) -> dict:
-        """One run's columns as a dict of float arrays (views of the file's columns)."""
+    def run_columns(self, entry: dict, names=None) -> dict:
+        """One run's columns (only ``names``, in the run's order, when given) as a dict of float
+        arrays (views of the file's columns)."""
         start, stop = entry["rows"]
-        return {c: self.column(c)[start:stop] for c in entry["columns"]}
+        if names is None:
+            wanted = entry["columns"]
+        else:
+            names = set(names)
+            wanted = [c for c in entry["columns"] if c in names]
+        self.load(wanted)
+        return {c: self.column(c)[start:stop] for c in wanted}
 
     def run_frame(self, entry: dict):
         """One run's rows and columns as a DataFrame (numpy slices: no Arrow-to-pandas per run)."""
         import pandas as pd
 
-        start, stop = entry["rows"]
-        return pd.DataFrame({c: self.column(c)[start:stop] for c in entry["columns"]}, columns=entry["columns"])
+        return pd.DataFrame(self.run_columns(entry), columns=entry["columns"])
 
 
-@functools.lru_cache(maxsize=2)
+@functools.lru_cache(maxsize=4)      # a report reads SIS, SwD, DLC and the studies' files in turn
 def _open_timeseries(path: str, mtime_ns: int, size: int) -> _TimeseriesFile:
     return _TimeseriesFile(Path(path))
 
@@ -346,15 +387,18 @@ def read_procedure_timeseries(run_dir: Path, procedure: str):
     return f.table.to_pandas()
 
 
-def read_timeseries_columns(run_dir: Path, procedure: str, run_id: str) -> dict:
+def read_timeseries_columns(run_dir: Path, procedure: str, run_id: str, names=None) -> dict:
     """One run's signals as a dict of float arrays (time first, SI names): what
     :func:`read_timeseries` gives, without building a DataFrame (the report's explorer reads
-    every run, and a DataFrame of 50 columns costs more than the arrays it holds)."""
+    every run, and a DataFrame of 50 columns costs more than the arrays it holds). With
+    ``names``, only those of the run's signals (the others are not decoded)."""
     f = _timeseries_file(run_dir, procedure)
     if f is not None and run_id in f.runs:
-        return f.run_columns(f.runs[run_id])
+        return f.run_columns(f.runs[run_id], names)
     ts = read_timeseries(run_dir, procedure, run_id)
-    return {c: ts[c].to_numpy(float) for c in ts.columns}
+    wanted = None if names is None else set(names)
+    keep = [c for c in ts.columns if wanted is None or c in wanted]
+    return {c: ts[c].to_numpy(float) for c in keep}
 
 
 def read_timeseries(run_dir: Path, procedure: str, run_id: str):

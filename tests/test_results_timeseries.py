@@ -101,6 +101,41 @@ def test_missing_run_missing_file_and_damaged_file_are_results_errors(tmp_path):
         results.read_timeseries(tmp_path, "sis", "a")
 
 
+def test_only_the_columns_asked_for_are_decoded_and_they_are_the_same(tmp_path):
+    """``names`` reads a subset of a run's signals (in the run's order, unknown names ignored)
+    and decodes only those columns of the file; what it gives equals the full read."""
+    runs = _runs()
+    results.write_procedure_timeseries(tmp_path, "swd", runs)
+    got = results.read_timeseries_columns(tmp_path, "swd", "a", ["ay_mps2", "time_s", "no_such_signal"])
+    assert list(got) == ["time_s", "ay_mps2"]
+    f = results._timeseries_file(tmp_path, "swd")
+    assert set(f._columns) == {"time_s", "ay_mps2"}            # yaw rate and the rest not decoded
+    for name, values in got.items():
+        np.testing.assert_array_equal(values, runs["a"][name])
+    assert list(results.read_timeseries_columns(tmp_path, "swd", "refs", ["yaw_rate_ref_x_rad_s"])) == [
+        "yaw_rate_ref_x_rad_s"]
+    full = results.read_timeseries_columns(tmp_path, "swd", "b")
+    assert list(full) == list(runs["b"])
+    np.testing.assert_array_equal(results.read_procedure_timeseries(tmp_path, "swd")["ay_mps2"].to_numpy()[:200],
+                                  runs["a"]["ay_mps2"])
+
+
+def test_a_damaged_column_is_a_results_error_when_it_is_read(tmp_path):
+    """The file's footer is read when it is opened and a column when it is first asked for: a
+    column whose pages are damaged is found then, as a one-line error naming the file."""
+    t = np.arange(0.0, 2.0, 0.001)
+    results.write_procedure_timeseries(tmp_path, "swd", {"a": {"time_s": t, "ay_mps2": np.sin(t)}})
+    path = results.timeseries_path(tmp_path, "swd")
+    meta = pq.ParquetFile(path).metadata.row_group(0).column(2)         # ay_mps2 (after run, time_s)
+    raw = bytearray(path.read_bytes())
+    start = meta.data_page_offset
+    raw[start:start + meta.total_compressed_size] = b"\xff" * meta.total_compressed_size
+    path.write_bytes(bytes(raw))
+    np.testing.assert_array_equal(results.read_timeseries_columns(tmp_path, "swd", "a", ["time_s"])["time_s"], t)
+    with pytest.raises(ResultsError, match=r"swd\.parquet: damaged time series"):
+        results.read_timeseries_columns(tmp_path, "swd", "a", ["ay_mps2"])
+
+
 def test_the_file_is_reread_when_it_changes(tmp_path):
     results.write_procedure_timeseries(tmp_path, "swd", _runs())
     assert "refs" in results.timeseries_run_ids(tmp_path, "swd")

@@ -229,7 +229,7 @@ def read_columns(run_dir: Path, procedure: str, run_id: str, notes: list, names=
     """Run ``run_id`` of ``procedure``'s signals as a dict of arrays
     (:func:`ivdc_bench.results.read_timeseries_columns`; only ``names`` when given), or None with
     the problem added to ``notes``."""
-    cols = _noted(results.read_timeseries_columns, notes, run_dir, procedure, run_id)
+    cols = _noted(results.read_timeseries_columns, notes, run_dir, procedure, run_id, names)
     if cols is None or names is None:
         return cols
     return {n: cols[n] for n in names if n in cols}

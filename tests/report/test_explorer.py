@@ -223,3 +223,25 @@ def test_quantize_without_nan_gives_the_masked_paths_codes():
     one = explorer.quantize(x[0])
     np.testing.assert_array_equal(one[0], fast[0][0])
     assert one[1] == fast[1][0] and one[2] == fast[2][0]
+
+
+def test_the_columns_the_explorer_decodes_are_all_its_channels_read(quick_run_dir):
+    """The explorer reads only :data:`explorer.SOURCE_COLUMNS` of a time-series file: every
+    column :func:`explorer.channels` looks at is among them (a recording mapping logs each
+    look-up), and the channels of a simulated run are the same from those as from all columns."""
+    class Recording(dict):
+        def __getitem__(self, key):
+            looked_up.add(key)
+            return super().__getitem__(key)
+
+    for proc in ("sis", "swd", "dlc"):
+        run_id = results.timeseries_run_ids(quick_run_dir, proc)[0]
+        full = results.read_timeseries_columns(quick_run_dir, proc, run_id)
+        looked_up = set()
+        every = explorer.channels(Recording(full), mu=0.8)
+        assert looked_up and looked_up <= set(explorer.SOURCE_COLUMNS), looked_up - set(explorer.SOURCE_COLUMNS)
+        subset = explorer.channels(results.read_timeseries_columns(quick_run_dir, proc, run_id,
+                                                                   explorer.SOURCE_COLUMNS), mu=0.8)
+        assert list(subset) == list(every)
+        for key in every:
+            np.testing.assert_array_equal(subset[key], every[key])
