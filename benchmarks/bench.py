@@ -368,6 +368,17 @@ def first_call(mod, name, phase):
             acc.setdefault(phase, time.perf_counter() - t)
     setattr(mod, name, timed)
 import ivdc_bench.cli
+render = sys.argv[2] == "1"
+import inspect, os, re
+_src = inspect.getsource(ivdc_bench.cli)
+_call = re.search(r"^\s+_start_figure_server\(\)", _src, re.M)
+_imports = _src.find('_import_for_command("ivdc_bench.bench"')
+# where the tree's CLI starts the report's figure server: before importing the bench (as now),
+# or after the config (older trees)
+early = _call is not None and 0 <= _imports and _call.start() < _imports
+start_server = getattr(ivdc_bench.cli, "_start_figure_server", None)
+if render and early and start_server is not None and (os.cpu_count() or 1) > 1:
+    start_server()
 from ivdc_bench import bench, results
 from ivdc_bench.config import load_config
 from ivdc_bench.sim import executor as executor_module, simulate as sim_module
@@ -381,12 +392,10 @@ for cls in ("SerialExecutor", "LocalExecutor", "DaskExecutor"):
 first_call(sim_module, "simulate", "first simulate call")
 for name in ("write_procedure_timeseries", "write_timeseries", "write_table", "write_json", "export_csv"):
     wrap(results, name, "writing")
-render = sys.argv[2] == "1"
 if render:
-    import os, pkgutil, importlib, jinja2
-    start_server = getattr(ivdc_bench.cli, "_start_figure_server", None)
-    if start_server is not None and (os.cpu_count() or 1) > 1:
-        start_server()       # as the CLI: right after the config, before the simulation
+    import pkgutil, importlib, jinja2
+    if not early and start_server is not None and (os.cpu_count() or 1) > 1:
+        start_server()       # as the tree's CLI: right after the config, before the simulation
     import ivdc_bench.report as rep
     for m in pkgutil.iter_modules(rep.__path__):
         if m.name == "figure_server":     # the figure server's preload, not the report's process

@@ -324,13 +324,15 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     executors = []
 
     def job():
+        if not no_report and executor_kind == "local" and (os.cpu_count() or 1) > 1:
+            # first: its imports (matplotlib, a second of one core) run on the other core while
+            # this process imports the bench (numba, pydantic, the schema), which uses one
+            _start_figure_server()
         _import_for_command("ivdc_bench.bench", "ivdc_bench.config")
         from .bench import run_bench
         from .config import load_config
 
         loaded = load_config(config, overrides, allow_outside=allow_outside)
-        if not no_report and executor_kind == "local" and (os.cpu_count() or 1) > 1:
-            _start_figure_server()    # its imports run while this process starts numba and simulates
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
