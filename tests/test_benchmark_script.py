@@ -29,3 +29,32 @@ def test_phases_alternate_two_trees_and_print_medians_and_the_pair_ratio():
     assert len(ratios) == 2
     for first, second in ratios:
         assert float(first) == 1.0 and 0.2 < float(second) < 5.0
+
+
+def test_kernel_ab_times_two_renamed_copies_of_a_tree_in_one_process(tmp_path):
+    """``benchmarks.kernel_ab`` copies each tree's package under its own name (every
+    ``ivdc_bench`` in its sources renamed), imports both into one process and times their
+    kernels in turns: here a tree against itself, as plain Python (``IVDC_NO_JIT``, no compile),
+    a few calls."""
+    import os
+
+    code = ("import json, sys\nfrom benchmarks.kernel_ab import compare\n"
+            f"res = compare(({str(REPO)!r}, {str(REPO)!r}), calls=3, turns=4, root={str(tmp_path)!r})\n"
+            "mods = {m: sys.modules[m].__file__ for m in ('ivdc_bench_a.vehicle', 'ivdc_bench_b.tire')}\n"
+            "print(json.dumps({'res': res, 'mods': mods}))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=600,
+                         env=dict(os.environ, IVDC_NO_JIT="1"))
+    assert out.returncode == 0, out.stderr[-2000:]
+    import json
+
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert set(got["res"]) == {"rhs", "tires"}
+    for r in got["res"].values():
+        assert r["turns"] == 4 and r["a_ns"] > 0 and r["b_ns"] > 0 and 0.1 < r["ratio"] < 10
+    for name, path in got["mods"].items():
+        assert Path(path).is_relative_to(tmp_path), (name, path)      # the copies' code, not the checkout's
+    import re
+
+    copied = list(tmp_path.glob("ivdc_bench_a-*/ivdc_bench_a/**/*.py"))
+    assert len(copied) == len(list((REPO / "ivdc_bench").rglob("*.py")))
+    assert not [p for p in copied if re.search(r"\bivdc_bench\b", p.read_text(encoding="utf-8"))]

@@ -1,0 +1,172 @@
+"""Two checkouts' plant kernels in one process, timed in turns: ``python -m benchmarks.kernel_ab OLD NEW``.
+
+A shared machine's speed drifts by tens of percent between processes and within one over
+seconds: fresh-process pairs (``benchmarks.bench --tree``) need many repeats to resolve a few
+percent of the kernel. Here both checkouts' kernels are compiled into one process, each tree's
+package copied under a name of its own (``ivdc_bench_a``, ``ivdc_bench_b``: every
+``ivdc_bench`` in its sources renamed), and the same work alternates between them at
+millisecond granularity, so a drift hits both alike; the median of the per-turn ratios B/A
+resolves about one percent. Timed, with each tree's own default plant and controller:
+
+* ``rhs``: the plant's right-hand side (``vehicle.rhs``) at one fixed cornering state,
+  ``--calls`` calls a turn;
+* ``tires``: the combined-slip forces of four tires (``tire.tire_forces``), the same way.
+
+The turns go A B, B A, ... with the garbage collector off. An A/A comparison (a tree against
+itself) gives medians of 1.00-1.04 for both (measured). Whole runs are not compared this way:
+the second package's ``simulate`` took 1.24-1.31 times the first's in A/A comparisons whichever
+tree was second (something of numba's dispatch or code placement, not the code), so a whole run
+is measured in fresh processes (``benchmarks.bench --tree``).
+
+The copies live in ``<cache root>/kernel-ab/`` keyed by a hash of each tree's sources, so a
+second comparison of the same trees loads the compiled kernels from numba's cache. Nothing
+here asserts a speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import hashlib
+import re
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+_NAME = re.compile(r"\bivdc_bench\b")
+
+
+def _sources(tree: Path) -> list[Path]:
+    return sorted(p for p in (tree / "ivdc_bench").rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+
+
+def renamed_copy(tree: Path, name: str, root: Path) -> Path:
+    """``tree``'s package copied as ``name`` under ``root`` (every ``ivdc_bench`` in its Python
+    sources renamed), in a folder keyed by the sources' hash; returns the folder to put on the path."""
+    tree = Path(tree).resolve()
+    files = _sources(tree)
+    digest = hashlib.sha256()
+    for p in files:
+        digest.update(str(p.relative_to(tree)).encode() + b"\0" + p.read_bytes())
+    folder = Path(root) / f"{name}-{digest.hexdigest()[:16]}"
+    if not (folder / name / "__init__.py").is_file():
+        tmp = folder.with_name(folder.name + ".tmp")
+        shutil.rmtree(tmp, ignore_errors=True)
+        for p in files:
+            dest = tmp / name / p.relative_to(tree / "ivdc_bench")
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            if p.suffix == ".py":
+                dest.write_text(_NAME.sub(name, p.read_text(encoding="utf-8")), encoding="utf-8")
+            else:
+                shutil.copyfile(p, dest)
+        shutil.rmtree(folder, ignore_errors=True)
+        tmp.rename(folder)
+    return folder
+
+
+class Kernels:
+    """One tree's kernels as compiled in this process, with the loops that time them."""
+
+    def __init__(self, pkg: str, tree: Path):
+        import importlib
+
+        import numba
+
+        mod = {m: importlib.import_module(f"{pkg}.{m}") for m in (
+            "vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context")}
+        veh, tire, loop, jit = mod["vehicle"], mod["tire"], mod["sim.loop"], mod["_jit"]
+        cfg = mod["config"].load_config(Path(tree) / "configs" / "fmvss126.yaml").config
+        vehicle = mod["procedures.context"].context_from_config(cfg).vehicle
+        plant = veh.record(vehicle, 1, 1e-3).view(np.ndarray)
+        tires = tire.record(vehicle.tire, 1).view(np.ndarray)
+        x = veh.initial_state(1, 22.0, vehicle)[0]
+        x[veh.VY], x[veh.R], x[veh.PHI] = 0.8, 0.4, 0.03          # cornering: every tire in its nonlinear range
+        w = loop.scratch()
+        lagged = np.zeros(veh.N_DERIVED)
+        lagged[veh.D_AY], lagged[veh.D_FY_FRONT] = 6.0, 5000.0
+        brake = np.array([0.0, 800.0, 0.0, 300.0])
+        opts = dict(jit.OPTIONS)
+        opts["cache"] = True
+        rhs, forces = veh.rhs, tire.tire_forces
+        njit = numba.njit(**opts) if not jit.NO_JIT else (lambda f: f)
+
+        @njit
+        def time_rhs(n, x, lagged, brake, plant, tires, dx, jac, der, ws, tw):
+            s = 0.0
+            for _ in range(n):
+                x[0] += 1e-9
+                rhs(x, 0.05, brake, 100.0, 1.0, lagged, plant[0], tires[0], dx, jac, der, ws, tw)
+                s += dx[1]
+            return s
+
+        @njit
+        def time_tires(n, kappa, alpha, fz, tires, ky, fx, fy, tw):
+            s = 0.0
+            for _ in range(n):
+                alpha[0] += 1e-9
+                forces(kappa, alpha, fz, 1.0, tires[0], ky, fx, fy, tw)
+                s += fy[1]
+            return s
+
+        rhs_args = (x, lagged, brake, plant, tires, w.dx, w.jac, w.der, w.wheels, w.tire_work)
+        tire_args = (np.array([0.01, -0.02, 0.005, 0.0]), np.array([0.05, 0.06, 0.04, 0.03]),
+                     np.array([4500.0, 3000.0, 3500.0, 2500.0]), tires, np.ones(4), np.empty(4), np.empty(4),
+                     np.empty((tire.N_WORK, 4)))
+        self.work = {"rhs": lambda n: time_rhs(n, *rhs_args), "tires": lambda n: time_tires(n, *tire_args)}
+        for fn in self.work.values():       # compile (or load from the cache) before timing
+            fn(1)
+
+
+def compare(trees, calls=2000, turns=300, root=None) -> dict:
+    """Per-call times of each kind of work for trees A and B, alternated; returns
+    ``{work: {"a_ns": median, "b_ns": median, "ratio": median of B/A, "p10": ..., "p90": ...}}``."""
+    from ivdc_bench.cache_location import cache_root
+
+    root = Path(root) if root is not None else cache_root() / "kernel-ab"
+    kernels = []
+    for name, tree in zip(("ivdc_bench_a", "ivdc_bench_b"), trees):
+        sys.path.insert(0, str(renamed_copy(Path(tree), name, root)))
+        kernels.append(Kernels(name, Path(tree)))
+    out = {}
+    gc_was = gc.isenabled()
+    gc.disable()            # a collection would land in whichever tree's turn it falls
+    try:
+        for work in kernels[0].work:
+            n, k = calls, turns
+            times = [[], []]
+            for turn in range(k):
+                for i in ((0, 1) if turn % 2 == 0 else (1, 0)):     # A B, B A, ...: no order effect
+                    t = time.perf_counter()
+                    kernels[i].work[work](n)
+                    times[i].append((time.perf_counter() - t) / n * 1e9)
+            ratios = np.array(times[1]) / np.array(times[0])
+            out[work] = {"a_ns": float(np.median(times[0])), "b_ns": float(np.median(times[1])),
+                         "ratio": float(np.median(ratios)), "p10": float(np.percentile(ratios, 10)),
+                         "p90": float(np.percentile(ratios, 90)), "turns": k}
+    finally:
+        if gc_was:
+            gc.enable()
+    return out
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("a", type=Path, help="checkout A (the reference)")
+    parser.add_argument("b", type=Path, help="checkout B")
+    parser.add_argument("--calls", type=int, default=2000, help="kernel calls a turn (rhs, tires)")
+    parser.add_argument("--turns", type=int, default=300, help="turns of each tree (rhs, tires)")
+    args = parser.parse_args(argv)
+    res = compare((args.a, args.b), args.calls, args.turns)
+    print(f"A = {args.a}, B = {args.b}: per call, medians over the turns; B/A the median of each turn's ratio")
+    print(f"{'work':8s}{'A':>14s}{'B':>14s}{'B/A':>8s}{'p10':>8s}{'p90':>8s}{'turns':>7s}")
+    for work, r in res.items():
+        print(f"{work:8s}{r['a_ns']:11.1f} ns{r['b_ns']:11.1f} ns{r['ratio']:8.3f}"
+              f"{r['p10']:8.3f}{r['p90']:8.3f}{r['turns']:7d}")
+
+
+if __name__ == "__main__":
+    main()
