@@ -1,4 +1,4 @@
-"""Two checkouts' plant kernels in one process, timed in turns: ``python -m benchmarks.kernel_ab OLD NEW``.
+"""Two checkouts' plant and ECU kernels in one process, timed in turns: ``python -m benchmarks.kernel_ab OLD NEW``.
 
 A shared machine's speed drifts by tens of percent between processes and within one over
 seconds: fresh-process pairs (``benchmarks.bench --tree``) need many repeats to resolve a few
@@ -10,10 +10,12 @@ resolves about one percent. Timed, with each tree's own default plant and contro
 
 * ``rhs``: the plant's right-hand side (``vehicle.rhs``) at one fixed cornering state,
   ``--calls`` calls a turn;
-* ``tires``: the combined-slip forces of four tires (``tire.tire_forces``), the same way.
+* ``tires``: the combined-slip forces of four tires (``tire.tire_forces``), the same way;
+* ``ecu``: the IVDC's ECU period (``controller.ivdc.controller_step``, every law acting) over a
+  0.7 Hz cornering input, from rest each turn.
 
 The turns go A B, B A, ... with the garbage collector off. An A/A comparison (a tree against
-itself) gives medians of 1.00-1.04 for both (measured). Whole runs are not compared this way:
+itself) gives medians of 1.00-1.04 for each (measured). Whole runs are not compared this way:
 the second package's ``simulate`` took 1.24-1.31 times the first's in A/A comparisons whichever
 tree was second (something of numba's dispatch or code placement, not the code), so a whole run
 is measured in fresh processes (``benchmarks.bench --tree``).
@@ -71,16 +73,18 @@ def renamed_copy(tree: Path, name: str, root: Path) -> Path:
 class Kernels:
     """One tree's kernels as compiled in this process, with the loops that time them."""
 
-    def __init__(self, pkg: str, tree: Path):
+    def __init__(self, pkg: str, tree: Path, calls: int):
         import importlib
 
         import numba
 
         mod = {m: importlib.import_module(f"{pkg}.{m}") for m in (
-            "vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context")}
-        veh, tire, loop, jit = mod["vehicle"], mod["tire"], mod["sim.loop"], mod["_jit"]
+            "vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context", "controller.ivdc", "maneuvers",
+            "units")}
+        veh, tire, loop, jit, ivdc = (mod[m] for m in ("vehicle", "tire", "sim.loop", "_jit", "controller.ivdc"))
         cfg = mod["config"].load_config(Path(tree) / "configs" / "fmvss126.yaml").config
-        vehicle = mod["procedures.context"].context_from_config(cfg).vehicle
+        ctx = mod["procedures.context"].context_from_config(cfg)
+        vehicle = ctx.vehicle
         plant = veh.record(vehicle, 1, 1e-3).view(np.ndarray)
         tires = tire.record(vehicle.tire, 1).view(np.ndarray)
         x = veh.initial_state(1, 22.0, vehicle)[0]
@@ -112,11 +116,41 @@ class Kernels:
                 s += fy[1]
             return s
 
+        # The ECU of a controlled SwD run (its controller parameters as the procedure plans them),
+        # fed a cornering manoeuvre of 0.7 Hz from rest (its memory reset every turn).
+        m, units = mod["maneuvers"], mod["units"]
+        hw_profile = m.Profile(m.swd_handwheel, {"amplitude_rad": np.array([270.0 * units.DEG]),
+                                                 "direction": np.array([1.0])}, t_start_s=1.0)
+        _, params = mod["procedures.context"].make_batch(
+            ctx, hw_profile, ["swd"], speed_mps=22.0, hold_speed=False, mu=ctx.road_mu, afs=True, dyc=True,
+            t_end_s=5.0)
+        ctrl = ivdc.record(params, 1).view(np.ndarray)
+        rho_chi = np.ascontiguousarray(params.rho_chi, dtype=float)
+        rho_values = np.ascontiguousarray(params.rho_values, dtype=float)
+        phase = 2.0 * np.pi * 0.7 * 1e-3 * np.arange(calls)
+        inputs = np.stack([2.0 * np.sin(phase), 0.5 * np.sin(phase - 0.3), 6.0 * np.sin(phase - 0.2),
+                           np.full(calls, 22.0)])
+        controller_step = ivdc.controller_step
+
+        @njit
+        def time_ecu(n, inputs, mem, ctrl, rho_chi, rho_values, out):
+            s = 0.0
+            for k in range(n):
+                controller_step(mem, inputs[0, k], inputs[1, k], inputs[2, k], inputs[3, k], 1e-3, ctrl[0], rho_chi,
+                                rho_values, out, True, True, True, True)
+                s += out[0]
+            return s
+
+        def ecu(n):
+            w.mem[:] = 0.0
+            return time_ecu(n, inputs, w.mem, ctrl, rho_chi, rho_values, w.out)
+
         rhs_args = (x, lagged, brake, plant, tires, w.dx, w.jac, w.der, w.wheels, w.tire_work)
         tire_args = (np.array([0.01, -0.02, 0.005, 0.0]), np.array([0.05, 0.06, 0.04, 0.03]),
                      np.array([4500.0, 3000.0, 3500.0, 2500.0]), tires, np.ones(4), np.empty(4), np.empty(4),
                      np.empty((tire.N_WORK, 4)))
-        self.work = {"rhs": lambda n: time_rhs(n, *rhs_args), "tires": lambda n: time_tires(n, *tire_args)}
+        self.work = {"rhs": lambda n: time_rhs(n, *rhs_args), "tires": lambda n: time_tires(n, *tire_args),
+                     "ecu": ecu}
         for fn in self.work.values():       # compile (or load from the cache) before timing
             fn(1)
 
@@ -130,7 +164,7 @@ def compare(trees, calls=2000, turns=300, root=None) -> dict:
     kernels = []
     for name, tree in zip(("ivdc_bench_a", "ivdc_bench_b"), trees):
         sys.path.insert(0, str(renamed_copy(Path(tree), name, root)))
-        kernels.append(Kernels(name, Path(tree)))
+        kernels.append(Kernels(name, Path(tree), calls))
     out = {}
     gc_was = gc.isenabled()
     gc.disable()            # a collection would land in whichever tree's turn it falls
