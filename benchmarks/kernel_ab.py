@@ -17,12 +17,12 @@ resolves about one percent. Timed, with each tree's own default plant and contro
 The turns go A B, B A, ... with the garbage collector off. An A/A comparison (a tree against
 itself) gives medians of 1.00-1.04 for each (measured). Whole runs are not compared this way:
 the second package's ``simulate`` took 1.24-1.31 times the first's in A/A comparisons whichever
-tree was second (something of numba's dispatch or code placement, not the code), so a whole run
-is measured in fresh processes (``benchmarks.bench --tree``).
+tree was second (not the code, which was the same; the cause was not found), so a whole run is
+measured in fresh processes (``benchmarks.bench --tree``).
 
 The copies live in ``<cache root>/kernel-ab/`` keyed by a hash of each tree's sources, so a
-second comparison of the same trees loads the compiled kernels from numba's cache. Nothing
-here asserts a speed.
+second comparison of the same trees loads the compiled kernels from numba's cache (delete the
+folder to reclaim its space). Nothing here asserts a speed.
 """
 
 from __future__ import annotations
