@@ -12,13 +12,18 @@ resolves about one percent. Timed, with each tree's own default plant and contro
   ``--calls`` calls a turn;
 * ``tires``: the combined-slip forces of four tires (``tire.tire_forces``), the same way;
 * ``ecu``: the IVDC's ECU period (``controller.ivdc.controller_step``, every law acting) over a
-  0.7 Hz cornering input, from rest each turn.
+  0.7 Hz cornering input, from rest each turn;
+* ``run``: the whole loop, per step: a controlled 270 deg SwD run of ``run_s`` = 5 s
+  (``sim.simulate.simulate``) less one of a hundredth of that, so a call's fixed costs cancel.
 
 The turns go A B, B A, ... with the garbage collector off. An A/A comparison (a tree against
-itself) gives medians of 1.00-1.04 for each (measured). Whole runs are not compared this way:
-the second package's ``simulate`` took 1.24-1.31 times the first's in A/A comparisons whichever
-tree was second (not the code, which was the same; the cause was not found), so a whole run is
-measured in fresh processes (``benchmarks.bench --tree``).
+itself) gives medians of 1.00-1.04 (measured). Why ``run`` is a difference: numba's dispatcher
+caches the type of a tuple argument by its elements' types, so the second package's
+``Scratch`` (a named tuple of the same arrays as the first's, but another class) misses that
+cache, and each of its loop calls resolves its argument types in Python, about 3.5 ms a call
+(measured with cProfile: ``Dispatcher._compile_for_args``). Timing one run made the second
+package's 1.24-1.35 times slower in A/A comparisons, whichever tree it was; a single package
+(the CLI, a worker) is not affected.
 
 The copies live in ``<cache root>/kernel-ab/`` keyed by a hash of each tree's sources, so a
 second comparison of the same trees loads the compiled kernels from numba's cache (delete the
@@ -70,17 +75,21 @@ def renamed_copy(tree: Path, name: str, root: Path) -> Path:
     return folder
 
 
+#: Works that return the time they measured themselves [s].
+SELF_TIMED = ("run",)
+
+
 class Kernels:
     """One tree's kernels as compiled in this process, with the loops that time them."""
 
-    def __init__(self, pkg: str, tree: Path, calls: int):
+    def __init__(self, pkg: str, tree: Path, calls: int, run_s: float = 5.0):
         import importlib
 
         import numba
 
         mod = {m: importlib.import_module(f"{pkg}.{m}") for m in (
             "vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context", "controller.ivdc", "maneuvers",
-            "units")}
+            "units", "sim.simulate")}
         veh, tire, loop, jit, ivdc = (mod[m] for m in ("vehicle", "tire", "sim.loop", "_jit", "controller.ivdc"))
         cfg = mod["config"].load_config(Path(tree) / "configs" / "fmvss126.yaml").config
         ctx = mod["procedures.context"].context_from_config(cfg)
@@ -98,21 +107,24 @@ class Kernels:
         rhs, forces = veh.rhs, tire.tire_forces
         njit = numba.njit(**opts) if not jit.NO_JIT else (lambda f: f)
 
+        # An older tree's tire forces (and so its right-hand side) take a scratch array too.
+        scratch = (np.empty((tire.N_WORK, 4)),) if hasattr(tire, "N_WORK") else ()
+
         @njit
-        def time_rhs(n, x, lagged, brake, plant, tires, dx, jac, der, ws, tw):
+        def time_rhs(n, x, lagged, brake, plant, tires, dx, jac, der, ws, *tw):
             s = 0.0
             for _ in range(n):
                 x[0] += 1e-9
-                rhs(x, 0.05, brake, 100.0, 1.0, lagged, plant[0], tires[0], dx, jac, der, ws, tw)
+                rhs(x, 0.05, brake, 100.0, 1.0, lagged, plant[0], tires[0], dx, jac, der, ws, *tw)
                 s += dx[1]
             return s
 
         @njit
-        def time_tires(n, kappa, alpha, fz, tires, ky, fx, fy, tw):
+        def time_tires(n, kappa, alpha, fz, tires, ky, fx, fy, *tw):
             s = 0.0
             for _ in range(n):
                 alpha[0] += 1e-9
-                forces(kappa, alpha, fz, 1.0, tires[0], ky, fx, fy, tw)
+                forces(kappa, alpha, fz, 1.0, tires[0], ky, fx, fy, *tw)
                 s += fy[1]
             return s
 
@@ -121,7 +133,7 @@ class Kernels:
         m, units = mod["maneuvers"], mod["units"]
         hw_profile = m.Profile(m.swd_handwheel, {"amplitude_rad": np.array([270.0 * units.DEG]),
                                                  "direction": np.array([1.0])}, t_start_s=1.0)
-        _, params = mod["procedures.context"].make_batch(
+        batch, params = mod["procedures.context"].make_batch(
             ctx, hw_profile, ["swd"], speed_mps=22.0, hold_speed=False, mu=ctx.road_mu, afs=True, dyc=True,
             t_end_s=5.0)
         ctrl = ivdc.record(params, 1).view(np.ndarray)
@@ -145,17 +157,35 @@ class Kernels:
             w.mem[:] = 0.0
             return time_ecu(n, inputs, w.mem, ctrl, rho_chi, rho_values, w.out)
 
-        rhs_args = (x, lagged, brake, plant, tires, w.dx, w.jac, w.der, w.wheels, w.tire_work)
+        rhs_args = (x, lagged, brake, plant, tires, w.dx, w.jac, w.der, w.wheels, *scratch)
         tire_args = (np.array([0.01, -0.02, 0.005, 0.0]), np.array([0.05, 0.06, 0.04, 0.03]),
                      np.array([4500.0, 3000.0, 3500.0, 2500.0]), tires, np.ones(4), np.empty(4), np.empty(4),
-                     np.empty((tire.N_WORK, 4)))
+                     *scratch)
+        # A run of run_s and one of a hundredth of it: the difference is the loop's time for the
+        # steps between, without the costs of a call (see the module docstring).
+        long_batch, short_batch = batch._replace(t_end_s=run_s), batch._replace(t_end_s=run_s / 100.0)
+        simulate, settings = mod["sim.simulate"].simulate, ctx.settings
+        steps = max(1, round(run_s / settings.dt_s) - round(run_s / 100.0 / settings.dt_s))
+
+        def run(n):
+            spent = 0.0
+            for _ in range(n):
+                t0 = time.perf_counter()
+                simulate(vehicle, params, long_batch, settings)
+                t1 = time.perf_counter()
+                simulate(vehicle, params, short_batch, settings)
+                spent += (t1 - t0) - (time.perf_counter() - t1)
+            return spent
+
         self.work = {"rhs": lambda n: time_rhs(n, *rhs_args), "tires": lambda n: time_tires(n, *tire_args),
-                     "ecu": ecu}
+                     "ecu": ecu, "run": run}
+        #: (calls a turn, what a time is divided by): kernel calls, or a run's steps.
+        self.per = {"rhs": (calls, calls), "tires": (calls, calls), "ecu": (calls, calls), "run": (1, steps)}
         for fn in self.work.values():       # compile (or load from the cache) before timing
             fn(1)
 
 
-def compare(trees, calls=2000, turns=300, root=None) -> dict:
+def compare(trees, calls=2000, turns=300, root=None, run_s=5.0) -> dict:
     """Per-call times of each kind of work for trees A and B, alternated; returns
     ``{work: {"a_ns": median, "b_ns": median, "ratio": median of B/A, "p10": ..., "p90": ...}}``."""
     from ivdc_bench.cache_location import cache_root
@@ -164,19 +194,21 @@ def compare(trees, calls=2000, turns=300, root=None) -> dict:
     kernels = []
     for name, tree in zip(("ivdc_bench_a", "ivdc_bench_b"), trees):
         sys.path.insert(0, str(renamed_copy(Path(tree), name, root)))
-        kernels.append(Kernels(name, Path(tree), calls))
+        kernels.append(Kernels(name, Path(tree), calls, run_s))
     out = {}
     gc_was = gc.isenabled()
     gc.disable()            # a collection would land in whichever tree's turn it falls
     try:
         for work in kernels[0].work:
-            n, k = calls, turns
+            (n, per), k = kernels[0].per[work], turns
             times = [[], []]
             for turn in range(k):
                 for i in ((0, 1) if turn % 2 == 0 else (1, 0)):     # A B, B A, ...: no order effect
                     t = time.perf_counter()
-                    kernels[i].work[work](n)
-                    times[i].append((time.perf_counter() - t) / n * 1e9)
+                    spent = kernels[i].work[work](n)
+                    if work not in SELF_TIMED:
+                        spent = time.perf_counter() - t
+                    times[i].append(spent / per * 1e9)
             ratios = np.array(times[1]) / np.array(times[0])
             out[work] = {"a_ns": float(np.median(times[0])), "b_ns": float(np.median(times[1])),
                          "ratio": float(np.median(ratios)), "p10": float(np.percentile(ratios, 10)),

@@ -1,11 +1,14 @@
 """Elementary functions the step loop calls often enough to compute in line.
 
-The tire model takes four arctangents per tire and step, the slip angles one more per wheel:
-as calls into the C library they cost a fifth of a step. :func:`atan` computes the
-arctangent in line instead (no library call; the reductions are selects, not branches), to
-within one unit in the last place of the C library's arctangent over the whole double range
-(tested against numpy's on dense grids, the edges of the reductions, signed zeros, infinities
-and nan).
+The tire model takes four arctangents and two sines per tire and step, the slip angles one
+more arctangent per wheel: as calls into the C library they cost a fifth of a step, and a call
+keeps the compiler from evaluating the four tires side by side in SIMD lanes. :func:`atan`
+and :func:`sin` compute them in line instead (no library call; the reductions are selects,
+not branches, so a loop over tires vectorises). :func:`atan` is within one unit in the last
+place (ulp) of the C library's over the whole double range; :func:`sin` within one ulp for
+``|x| <= pi/2`` and within one ulp of 1 (2.2e-16) absolute on its domain, which is what the
+reduction's three-part ``pi/4`` allows near the sine's zeros. Both are tested against numpy's
+on dense grids, the edges of the reductions, signed zeros, infinities and nan.
 
 Method (S. L. Moshier, Cephes Math Library, ``atan.c``; the same in Netlib's Cephes): reduce
 ``|x|`` to ``|x'| <= tan(pi/8)`` with ``atan x = pi/4 + atan((x - 1)/(x + 1))`` for
@@ -13,10 +16,18 @@ Method (S. L. Moshier, Cephes Math Library, ``atan.c``; the same in Netlib's Cep
 ``atan x' = x' + x' z P(z)/Q(z)``, ``z = x'^2``, a (4, 5) rational approximation; the
 constant ``pi/2`` or ``pi/4`` is added with its rounding error (``MOREBITS``) restored.
 
+Sine (Cephes ``sin.c``): ``j``, the nearest even multiple of ``pi/4`` at or below ``|x| 4/pi``
+rounded up to even, gives the octant; ``z = |x| - j pi/4`` (``pi/4`` in three parts, ``DP1 +
+DP2 + DP3``, so the reduction is exact to far beyond double precision for ``|x| <= 2^30``) lies
+in ``[-pi/4, pi/4]``, where a degree-13 odd polynomial gives ``sin z`` and a degree-14 even one
+``cos z``; the octant picks which and the sign. Beyond ``2^30`` (:data:`SIN_DOMAIN`) the
+reduction loses digits, and :func:`sin` returns nan there: its callers pass angles of a few
+radians (the Magic Formula's ``C atan(.)`` is within ``C pi/2``).
+
 References
 ----------
 [1] S. L. Moshier, *Methods and Programs for Mathematical Functions*, Prentice-Hall, 1989;
-    Cephes Math Library Release 2.8 (2000), ``atan.c``.
+    Cephes Math Library Release 2.8 (2000), ``atan.c`` and ``sin.c``.
 """
 
 from __future__ import annotations
@@ -56,3 +67,42 @@ def atan(x):
     p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
     q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
     return math.copysign(base + (xr * (z * p / q) + xr + more), x)
+
+
+#: :func:`sin` is defined for ``|x|`` up to this (Cephes' ``lossth``, 2^30); nan beyond.
+SIN_DOMAIN = 1.073741824e9
+#: 4/pi.
+FOUR_OVER_PI = 1.27323954473516268615
+#: pi/4 in three parts (``DP1 + DP2 + DP3``), each exact in few enough bits that ``j * DP1``
+#: and ``j * DP2`` are exact for ``j <= 2^30``.
+DP1, DP2, DP3 = 7.85398125648498535156e-1, 3.77489470793079817668e-8, 2.69515142907905952645e-15
+_S0, _S1, _S2, _S3, _S4, _S5 = (1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
+                                -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1)
+_C0, _C1, _C2, _C3, _C4, _C5 = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
+                                2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2)
+
+
+@kernel
+def sin(x):
+    """The sine of ``x`` [rad]; odd (``sin(-0.0) = -0.0``); nan for nan, infinities and
+    ``|x| > SIN_DOMAIN``.
+
+    Within one unit in the last place of ``math.sin`` for ``|x| <= pi/2``, within 2.2e-16
+    absolute on its domain (see the module docstring for the method).
+    """
+    ax = abs(x)
+    inside = ax <= SIN_DOMAIN            # False for nan too
+    ax_r = ax if inside else 0.0         # (a defined octant for any input: selects, no branch)
+    j = int(ax_r * FOUR_OVER_PI)
+    j += j & 1                           # the octant's even multiple of pi/4
+    y = float(j)
+    octant = j & 7
+    flip = octant > 3                    # the lower half-turn: the sign flips
+    z = ((ax_r - y * DP1) - y * DP2) - y * DP3
+    zz = z * z
+    sin_z = z + z * zz * (((((_S0 * zz + _S1) * zz + _S2) * zz + _S3) * zz + _S4) * zz + _S5)
+    cos_z = 1.0 - 0.5 * zz + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
+    value = cos_z if (octant & 3) == 2 else sin_z
+    value = -value if flip != (x < 0.0) else value
+    value = value if x != 0.0 else x     # sin(-0.0) = -0.0
+    return value if inside else math.nan

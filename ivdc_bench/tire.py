@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import kernel
-from .elementary import atan
+from .elementary import atan, sin
 from .records import memoised, record_array
 
 
@@ -139,7 +139,7 @@ def magic_formula_angle(bx, atan_bx, e):
 @kernel
 def magic_formula_of_angle(angle, c, d):
     """The Magic Formula's value ``D sin(C angle)`` of its angle (:func:`magic_formula_angle`)."""
-    return d * math.sin(c * angle)
+    return d * sin(c * angle)
 
 
 @kernel
@@ -178,13 +178,8 @@ def longitudinal_slip_stiffness(fz_n, t):
     return t.p_kx1 * max(fz_n, 0.0)
 
 
-#: Rows of the work array of :func:`tire_forces`, ``(N_WORK, n_tires)``.
-(_D, _SX, _SY, _S, _BX, _BY, _ATAN_X, _ATAN_Y) = range(8)
-N_WORK = 8
-
-
 @kernel
-def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
+def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n):
     """Longitudinal and lateral forces of ``n`` tires [N] under combined slip, into ``fx_n``, ``fy_n``.
 
     Parameters
@@ -198,7 +193,6 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
         vehicle's per-axle calibration; 1 for the tire as it is)
     fx_n, fy_n : (n,) out: forces in the wheel frame [N]; ``fy_n = -C_alpha*alpha`` for small
         slip (thesis eq. 3.3)
-    work : (N_WORK, n) scratch
 
     Magic Formula (:func:`magic_formula`, [1] eq. 4.49) with the load-dependent cornering
     stiffness (:func:`cornering_stiffness`) and peak friction (:func:`peak_friction`), the
@@ -210,11 +204,11 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
     the friction ellipse and each force keeps its linear slope at small slip. Written with the
     divisions these share (``1 / D`` per tire, ``1 / s``), not one per intermediate quantity.
 
-    The tires are evaluated stage by stage (all their slips, then all the arctangents, ...):
-    the same equations, but consecutive library calls are independent and overlap in the CPU.
+    One loop over the tires without a branch or a library call (the arctangents and sines are
+    :mod:`ivdc_bench.elementary`'s, the linear limit below ``s = 1e-9`` a select), so the
+    compiler evaluates the four tires of a car side by side in SIMD lanes.
     """
-    n = fz_n.shape[0]
-    for i in range(n):
+    for i in range(fz_n.shape[0]):
         fz = max(fz_n[i], 0.0)
         d = peak_friction(fz, mu_road, t) * fz
         inv_d = 1.0 / max(d, 1e-6)
@@ -223,24 +217,16 @@ def tire_forces(kappa, alpha_rad, fz_n, mu_road, t, ky_scale, fx_n, fy_n, work):
         sx = kappa[i] * (k_x * inv_d / (t.c_x * t.u_peak_x))          # kappa / kappa_m
         sy = alpha_rad[i] * (k_y * inv_d / (t.c_y * t.u_peak_y))      # alpha / alpha_m
         s = math.sqrt(sx * sx + sy * sy)
-        work[_D, i], work[_SX, i], work[_SY, i], work[_S, i] = d, sx, sy, s
-        work[_BX, i] = s * t.u_peak_x     # B x of the pure-slip curves at the combined slip
-        work[_BY, i] = s * t.u_peak_y
-        if s < 1e-9:  # linear limit: the curves' initial slopes
-            fx_n[i] = k_x * kappa[i]
-            fy_n[i] = -k_y * alpha_rad[i]
-    for i in range(n):
-        work[_ATAN_X, i] = atan(work[_BX, i])
-        work[_ATAN_Y, i] = atan(work[_BY, i])
-    for i in range(n):   # the pure-slip curves at the combined slip: their angles, ...
-        work[_ATAN_X, i] = magic_formula_angle(work[_BX, i], work[_ATAN_X, i], t.e_x)
-        work[_ATAN_Y, i] = magic_formula_angle(work[_BY, i], work[_ATAN_Y, i], t.e_y)
-    for i in range(n):   # ... then D sin(C angle) per unit combined slip, times the slip's share
-        s = work[_S, i]
-        if not s < 1e-9:     # (nan too: a non-finite slip gives non-finite forces, never stale ones)
-            inv_s = 1.0 / s
-            fx_n[i] = magic_formula_of_angle(work[_ATAN_X, i], t.c_x, work[_D, i]) * (work[_SX, i] * inv_s)
-            fy_n[i] = -magic_formula_of_angle(work[_ATAN_Y, i], t.c_y, work[_D, i]) * (work[_SY, i] * inv_s)
+        bx = s * t.u_peak_x     # B x of the pure-slip curves at the combined slip
+        by = s * t.u_peak_y
+        # D sin(C angle) of the pure-slip curves at the combined slip, times the slip's share
+        # (a non-finite slip gives non-finite forces, never stale ones).
+        linear = s < 1e-9       # the linear limit: the curves' initial slopes
+        inv_s = 1.0 / (1.0 if linear else s)
+        fx = magic_formula_of_angle(magic_formula_angle(bx, atan(bx), t.e_x), t.c_x, d) * (sx * inv_s)
+        fy = -magic_formula_of_angle(magic_formula_angle(by, atan(by), t.e_y), t.c_y, d) * (sy * inv_s)
+        fx_n[i] = k_x * kappa[i] if linear else fx
+        fy_n[i] = -k_y * alpha_rad[i] if linear else fy
 
 
 def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams, ky_scale=1.0):
@@ -250,6 +236,5 @@ def forces(kappa, alpha_rad, fz_n, mu_road, p: TireParams, ky_scale=1.0):
     shape = bk.shape
     k, a, f = (np.array(v, dtype=float).ravel() for v in (bk, ba, bf))
     fx, fy = np.empty_like(k), np.empty_like(k)
-    tire_forces(k, a, f, float(mu_road), record(p)[0], np.full(k.size, float(ky_scale)), fx, fy,
-                np.empty((N_WORK, k.size)))
+    tire_forces(k, a, f, float(mu_road), record(p)[0], np.full(k.size, float(ky_scale)), fx, fy)
     return fx.reshape(shape), fy.reshape(shape)

@@ -179,7 +179,7 @@ def initial_state(n_runs: int, speed_mps, p: VehicleParams) -> np.ndarray:
 
 
 @kernel
-def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx, jac, out, ws, tire_work):
+def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx, jac, out, ws):
     """Right-hand side of the 8-DOF model for one run (eqs. 3.4-3.8), written into ``dx``.
 
     Parameters
@@ -199,7 +199,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     jac : (4,) out: an upper bound of d(omega_dot)/d(omega) of each wheel [1/s], used by the
         linearly implicit step that keeps the stiff wheel spin stable at any step size
     out : (N_DERIVED,) out: the derived outputs (``D_*``)
-    ws, tire_work : scratch, ``(N_WHEEL_ROWS, 4)`` and ``(ivdc_bench.tire.N_WORK, 4)``
+    ws : scratch, ``(N_WHEEL_ROWS, 4)``
     """
     vx, vy, r = x[VX], x[VY], x[R]
     phi, phid = x[PHI], x[PHI_DOT]
@@ -224,7 +224,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         ws[W_ALPHA, w] = atan(ws[W_VLAT, w] * ws[W_INV_VDEN, w])    # the denominator is positive
         ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
         ws[W_KY_SCALE, w] = p.ky_scale_front if w < 2 else p.ky_scale_rear
-    tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY], tire_work)
+    tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY])
     sum_fx = 0.0
     sum_fy = 0.0
     sum_mz = 0.0

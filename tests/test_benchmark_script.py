@@ -34,12 +34,12 @@ def test_phases_alternate_two_trees_and_print_medians_and_the_pair_ratio():
 def test_kernel_ab_times_two_renamed_copies_of_a_tree_in_one_process(tmp_path):
     """``benchmarks.kernel_ab`` copies each tree's package under its own name (every
     ``ivdc_bench`` in its sources renamed), imports both into one process and times their
-    kernels (the plant's right-hand side, the tire forces, the ECU) in turns: here a tree
-    against itself, as plain Python (``IVDC_NO_JIT``, no compile), a few calls."""
+    kernels (the plant's right-hand side, the tire forces, the ECU, a short run) in turns: here
+    a tree against itself, as plain Python (``IVDC_NO_JIT``, no compile), a few calls."""
     import os
 
     code = ("import json, sys\nfrom benchmarks.kernel_ab import compare\n"
-            f"res = compare(({str(REPO)!r}, {str(REPO)!r}), calls=3, turns=4, root={str(tmp_path)!r})\n"
+            f"res = compare(({str(REPO)!r}, {str(REPO)!r}), calls=3, turns=4, root={str(tmp_path)!r}, run_s=0.02)\n"
             "mods = {m: sys.modules[m].__file__ for m in ('ivdc_bench_a.vehicle', 'ivdc_bench_b.tire')}\n"
             "print(json.dumps({'res': res, 'mods': mods}))")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=600,
@@ -48,7 +48,7 @@ def test_kernel_ab_times_two_renamed_copies_of_a_tree_in_one_process(tmp_path):
     import json
 
     got = json.loads(out.stdout.strip().splitlines()[-1])
-    assert set(got["res"]) == {"rhs", "tires", "ecu"}
+    assert set(got["res"]) == {"rhs", "tires", "ecu", "run"}
     for r in got["res"].values():
         assert r["turns"] == 4 and r["a_ns"] > 0 and r["b_ns"] > 0 and 0.1 < r["ratio"] < 10
     for name, path in got["mods"].items():

@@ -1,4 +1,4 @@
-"""The in-line arctangent of the step loop against numpy's (the C library's) over the double range."""
+"""The in-line arctangent and sine of the step loop against numpy's (the C library's)."""
 
 import math
 import os
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ivdc_bench._jit import elementwise, plain
-from ivdc_bench.elementary import MID_REDUCTION, TAN_3PI_8, atan
+from ivdc_bench.elementary import MID_REDUCTION, SIN_DOMAIN, TAN_3PI_8, atan, sin
 
 
 def _ulps(got, want):
@@ -60,3 +60,70 @@ def test_atan_under_ivdc_no_jit_is_the_same_function():
     x = np.linspace(-30, 30, 6001)
     assert out[0].strip("'") == elementwise(atan, x).tobytes().hex()[:64]
     assert out[1] == "function"
+
+
+def _sin_grid():
+    """Dense near zero and over the angles the tire model passes, sparser out to the domain's
+    edge, with the octant boundaries (multiples of pi/4) and their neighbours."""
+    tiny = np.geomspace(1e-300, 1e-6, 2001)
+    mid = np.linspace(0.0, 8.0 * np.pi, 400_001)
+    wide = np.geomspace(1e-6, SIN_DOMAIN, 40_001)
+    octants = np.arange(0, 2001) * (np.pi / 4)
+    edges = np.concatenate([octants, np.nextafter(octants, 0.0), np.nextafter(octants, np.inf),
+                            [SIN_DOMAIN, 5e-324]])
+    x = np.concatenate([tiny, mid, wide, edges])
+    return np.concatenate([x, -x])
+
+
+def test_sin_is_within_one_ulp_of_the_c_library_up_to_a_quarter_turn():
+    x = _sin_grid()
+    quarter = np.abs(x) <= np.pi / 2
+    assert _ulps(elementwise(sin, x[quarter]), np.sin(x[quarter])).max() <= 1.0
+
+
+def test_sin_is_within_an_ulp_of_one_absolute_over_its_domain():
+    """Beyond a quarter turn the three-part pi/4 of the reduction leaves an absolute error far
+    below an ulp of 1, which near the sine's zeros is several ulps of the (tiny) result."""
+    x = _sin_grid()
+    assert np.abs(elementwise(sin, x) - np.sin(x)).max() <= np.spacing(1.0)
+
+
+def test_sin_is_odd_keeps_signed_zero_and_is_nan_outside_its_domain():
+    assert math.copysign(1.0, sin(0.0)) == 1.0 and math.copysign(1.0, sin(-0.0)) == -1.0
+    assert sin(5e-324) == 5e-324 and sin(-1e-310) == -1e-310
+    for bad in (math.nan, math.inf, -math.inf, np.nextafter(SIN_DOMAIN, np.inf), 1e300):
+        assert math.isnan(sin(bad))
+    x = np.linspace(0.0, 50.0, 5001)
+    assert np.array_equal(elementwise(sin, -x), -elementwise(sin, x))
+
+
+def test_sin_at_known_values():
+    assert sin(math.pi / 2) == 1.0 and sin(-math.pi / 2) == -1.0
+    assert sin(math.pi / 6) == pytest.approx(0.5, rel=2.3e-16)
+    assert sin(math.pi / 4) == pytest.approx(math.sqrt(0.5), rel=2.3e-16)
+    assert abs(sin(math.pi)) < 2e-16
+
+
+def test_the_compiled_and_the_plain_sin_agree_bit_for_bit():
+    x = _sin_grid()[::7]
+    assert np.array_equal(elementwise(sin, x), elementwise(plain(sin), x), equal_nan=True)
+
+
+@pytest.mark.skipif(os.environ.get("IVDC_NO_JIT", "") not in ("", "0"), reason="plain Python kernels")
+def test_the_tire_forces_compile_to_simd_code_without_library_calls():
+    """The tire forces are one loop of selects and in-line functions, so the compiler runs the
+    four tires in SIMD lanes (docs/developing.md): a library call or a branch that crept into
+    the loop would silently make every step slower."""
+    import numba
+
+    from ivdc_bench import _jit, tire
+
+    opts = {k: v for k, v in _jit.OPTIONS.items() if k != "cache"}
+    fresh = numba.njit(**opts)(plain(tire.tire_forces))   # compiled here, so it can be inspected
+    p = tire.make_tire_params(4500, 20, 2, 1.3, -1, 20, 1.6, 0.3, -0.1, 1.0)
+    v = np.ones(4)
+    fresh(v * 0.01, v * 0.05, v * 4000.0, 0.9, tire.record(p).view(np.ndarray)[0], v, np.empty(4), np.empty(4))
+    ir = fresh.inspect_llvm(fresh.signatures[0])
+    assert "x double>" in ir                                  # vector arithmetic on doubles
+    calls = {name for name in __import__("re").findall(r"call [^@]*@([\w.]+)\(", ir) if not name.startswith("llvm.")}
+    assert not calls & {"sin", "atan", "cos", "tanh", "pow", "atan2", "exp", "log"}, calls

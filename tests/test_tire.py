@@ -104,12 +104,12 @@ def test_make_tire_params_roundtrip():
 def test_non_finite_slips_give_non_finite_forces_not_the_last_ones(tire, rec):
     """A nan slip must show as nan forces (the loop's divergence check), never as whatever the
     output arrays held before."""
-    from ivdc_bench.tire import N_WORK, tire_forces
+    from ivdc_bench.tire import tire_forces
 
     fx, fy = np.full(4, 123.0), np.full(4, 456.0)
     kappa = np.array([0.01, np.nan, 0.0, 0.02])
     alpha = np.array([np.nan, 0.02, np.inf, 0.03])
     with np.errstate(invalid="ignore"):       # the plain kernels (IVDC_NO_JIT) compute on numpy scalars
-        tire_forces(kappa, alpha, np.full(4, 3000.0), 1.0, rec, np.ones(4), fx, fy, np.empty((N_WORK, 4)))
+        tire_forces(kappa, alpha, np.full(4, 3000.0), 1.0, rec, np.ones(4), fx, fy)
     assert np.isnan(fx[:3]).all() and np.isnan(fy[:3]).all()
     assert np.isfinite(fx[3]) and np.isfinite(fy[3]) and fx[3] != 123.0 and fy[3] != 456.0

@@ -66,7 +66,7 @@ def _rhs(vehicle, x, delta=0.0, brake=(0.0, 0.0, 0.0, 0.0), drive=0.0, mu=0.9, a
     prev = np.zeros(veh.N_DERIVED)
     prev[veh.D_AX], prev[veh.D_AY], prev[veh.D_FY_FRONT] = ax, ay, fy_front
     veh.rhs(x, delta, np.array(brake, float), drive, mu, prev, veh.record(vehicle, 1, 1e-3)[0],
-            tire.record(vehicle.tire)[0], dx, jac, out, ws, np.empty((tire.N_WORK, 4)))
+            tire.record(vehicle.tire)[0], dx, jac, out, ws)
     return dx, jac, out, ws
 
 

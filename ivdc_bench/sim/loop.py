@@ -41,7 +41,6 @@ from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
 from ..driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
 from ..steering import road_wheel_angle
-from ..tire import N_WORK as N_TIRE_WORK
 from .signals import INDEX
 
 # Float state of each run between calls (a row of ``kst``): plant state, ECU memory, brake
@@ -171,7 +170,6 @@ class Scratch(NamedTuple):
     lagged: np.ndarray     # (N_DERIVED,) the algebraic loops' inputs of this step
     w_prev: np.ndarray     # (4,) wheel spins of the step before
     wheels: np.ndarray     # (N_WHEEL_ROWS, 4) per-wheel scratch of the plant
-    tire_work: np.ndarray  # (N_TIRE_WORK, 4) scratch of the tire model
     brake: np.ndarray      # (4,) brake torques
     mem: np.ndarray        # (N_MEMORY,) ECU memory
     out: np.ndarray        # (N_OUTPUTS,) held ECU output
@@ -182,7 +180,7 @@ def scratch() -> Scratch:
     return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES),
                    np.empty(4), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED),
                    np.empty(veh.N_DERIVED), np.empty(4), np.empty((veh.N_WHEEL_ROWS, 4)),
-                   np.empty((N_TIRE_WORK, 4)), np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
+                   np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
 
 
 @kernel
@@ -211,7 +209,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     heading_on = not math.isnan(limits.spin_heading_rad)
     external = limits.external_ecu != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
-    der, prev, ws, tire_work = work.der, work.prev, work.wheels, work.tire_work
+    der, prev, ws = work.der, work.prev, work.wheels
     prev2, lagged, w_prev = work.prev2, work.lagged, work.w_prev
     brake, mem, out = work.brake, work.mem, work.out
     for i in range(n):
@@ -272,7 +270,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
             veh.extrapolate_lagged(prev, prev2, lagged)
-            veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws, tire_work)
+            veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws)
             if ecu_tick:
                 # The accelerometer as the ECU samples it: this period's reading, used at the next
                 # (one ECU period of latency, whatever the integration step).

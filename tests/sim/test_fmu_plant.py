@@ -80,7 +80,7 @@ class Plant8Dof(Fmi2Slave):
         lagged = np.zeros(self._veh.N_DERIVED)
         self._veh.extrapolate_lagged(self._prev, self._prev2, lagged)
         self._veh.rhs(x, self.delta_deg * math.pi / 180.0, u, self.t_drive, self.mu, lagged, self._p, self._t, dx,
-                      w.jac, der, w.wheels, w.tire_work)
+                      w.jac, der, w.wheels)
 
     def _outputs(self, x, der):
         veh = self._veh
