@@ -77,6 +77,15 @@ def extrapolate_lagged(prev, prev2, lagged):
     lagged[D_AY] = 2.0 * prev[D_AY] - prev2[D_AY]
     lagged[D_FY_FRONT] = 2.0 * prev[D_FY_FRONT] - prev2[D_FY_FRONT]
 
+
+@kernel
+def shift_lagged(out, prev, prev2):
+    """After a step, for the outputs :func:`extrapolate_lagged` reads: the step's derived outputs
+    ``out`` become the last step's (``prev``), and those the step before's (``prev2``)."""
+    for k in (D_AX, D_AY, D_FY_FRONT):
+        prev2[k] = prev[k]
+        prev[k] = out[k]
+
 #: Below this speed [m/s] slips use it as denominator (low-speed guard of slip definitions).
 V_SLIP_FLOOR_MPS = 1.0
 #: Wheel speed [rad/s] over which rolling-resistance and brake torques reach full value.
@@ -220,8 +229,9 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         ws[W_INV_VDEN, w] = inv_den
         ws[W_VLAT, w] = -v_bx * sin_d + v_by * cos_d
         ws[W_KAPPA, w] = (x[W_FL + w] * radius - v_long) * inv_den
-    for w in range(4):
+    for w in range(ws.shape[1]):    # (no library call: the four arctangents run in SIMD lanes)
         ws[W_ALPHA, w] = atan(ws[W_VLAT, w] * ws[W_INV_VDEN, w])    # the denominator is positive
+    for w in range(4):
         ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
         ws[W_KY_SCALE, w] = p.ky_scale_front if w < 2 else p.ky_scale_rear
     tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY])

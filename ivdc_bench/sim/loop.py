@@ -135,23 +135,19 @@ def integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new):
     equilibrium). ``w_prev`` the wheel spins of the step before [rad/s]. The ``first`` step is
     explicit Euler for the body and the linearly implicit Euler step for the wheels. Returns
     False if a value is not finite."""
+    for c in range(veh.N_STATES):      # the body (the wheels' entries are overwritten below)
+        x_new[c] = x[c] + dt * dx[c] if first else x[c] + dt * (1.5 * dx[c] - 0.5 * dx_prev[c])
+    for w in range(4):
+        c, j = veh.W_FL + w, jac[w]
+        if first:
+            x_new[c] = x[c] + dt * dx[c] / (1.0 - dt * j)
+        else:
+            w_old = w_prev[w]
+            x_new[c] = (4.0 * x[c] - w_old + 2.0 * dt * (2.0 * dx[c] - dx_prev[c] - j * (2.0 * x[c] - w_old))) \
+                / (3.0 - 2.0 * dt * j)
     finite = True
     for c in range(veh.N_STATES):
-        if veh.W_FL <= c <= veh.W_RR:
-            j = jac[c - veh.W_FL]
-            if first:
-                v = x[c] + dt * dx[c] / (1.0 - dt * j)
-            else:
-                w_old = w_prev[c - veh.W_FL]
-                v = (4.0 * x[c] - w_old + 2.0 * dt * (2.0 * dx[c] - dx_prev[c] - j * (2.0 * x[c] - w_old))) \
-                    / (3.0 - 2.0 * dt * j)
-        elif first:
-            v = x[c] + dt * dx[c]
-        else:
-            v = x[c] + dt * (1.5 * dx[c] - 0.5 * dx_prev[c])
-        x_new[c] = v
-        if not math.isfinite(v):
-            finite = False
+        finite = finite and math.isfinite(x_new[c])
     return finite
 
 
@@ -165,8 +161,8 @@ class Scratch(NamedTuple):
     dx_prev: np.ndarray    # (N_STATES,) the derivative of the step before
     jac: np.ndarray        # (4,) wheel-spin self-coupling bounds
     der: np.ndarray        # (N_DERIVED,) derived outputs of the plant
-    prev: np.ndarray       # (N_DERIVED,) those of the step before
-    prev2: np.ndarray      # (N_DERIVED,) those of the step before that
+    prev: np.ndarray       # (N_DERIVED,) those of the step before (the entries the algebraic loops
+    prev2: np.ndarray      # (N_DERIVED,) read, vehicle.shift_lagged), and of the step before that
     lagged: np.ndarray     # (N_DERIVED,) the algebraic loops' inputs of this step
     w_prev: np.ndarray     # (4,) wheel spins of the step before
     wheels: np.ndarray     # (N_WHEEL_ROWS, 4) per-wheel scratch of the plant
@@ -283,8 +279,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 break
             finite = integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)
             first = False
-            _copy(prev, prev2)
-            _copy(der, prev)
+            veh.shift_lagged(der, prev, prev2)
             for w in range(4):
                 w_prev[w] = x[veh.W_FL + w]
             _copy(dx, dx_prev)
