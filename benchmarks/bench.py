@@ -9,7 +9,8 @@ repeats, wall clock, one core unless said otherwise):
 3. the real-time factor of one sine-with-dwell run (270 deg, 80 km/h, coasting, dt 1 ms), with
    and without the controller acting, compiled; and the same kernels as plain Python
    (``IVDC_NO_JIT=1``, a fresh process, a short run), the debugging path;
-4. throughput (runs/s) of batches of 1, 10, 100, 1000 SwD runs;
+4. throughput (runs/s) of batches of 1, 10, 100, 1000 SwD runs, and the 1000 runs on one core
+   against the CLI's local executor (threads over every core);
 5. how the cost grows with the simulated time and the batch size, the cost of the progress
    callback's chunked kernel calls, and the peak memory of the largest batch;
 6. the default config end to end (``run_bench`` of ``configs/fmvss126.yaml``, without and with
@@ -244,15 +245,16 @@ def threads_vs_one_core(swd, quick, n=None):
     from ivdc_bench.sim.executor import LocalExecutor, SerialExecutor, Task
 
     jobs = os.cpu_count() or 1
-    n = n or (50 if quick else 200)
+    n = n or (50 if quick else 1000)     # 1000: the speed issue's "1000 SwD runs" on this machine
     amps = np.linspace(45.0, 300.0, n)
     batch, params = swd.batch(n, controlled=np.arange(n) % 4 < 2, amplitudes_deg=amps)
     task = Task(swd.ctx.vehicle, params, batch, swd.settings())
     local = LocalExecutor(jobs)
+    repeats = 1 if (quick or n >= 1000) else 3
     try:
         local.simulate_many([task])
-        one, _ = _median_time(lambda: SerialExecutor().simulate_many([task]), 1 if quick else 3)
-        many, _ = _median_time(lambda: local.simulate_many([task]), 1 if quick else 3)
+        one, _ = _median_time(lambda: SerialExecutor().simulate_many([task]), repeats)
+        many, _ = _median_time(lambda: local.simulate_many([task]), repeats)
     finally:
         local.close()
     print(f"the same {n} runs on one core {one:7.3f} s, on {jobs} threads (the CLI's local executor) "

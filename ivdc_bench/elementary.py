@@ -7,8 +7,11 @@ and :func:`sin` compute them in line instead (no library call; the reductions ar
 not branches, so a loop over tires vectorises). :func:`atan` is within one unit in the last
 place (ulp) of the C library's over the whole double range; :func:`sin` within one ulp for
 ``|x| <= pi/2`` and within one ulp of 1 (2.2e-16) absolute on its domain, which is what the
-reduction's three-part ``pi/4`` allows near the sine's zeros. Both are tested against numpy's
-on dense grids, the edges of the reductions, signed zeros, infinities and nan.
+reduction's three-part ``pi/4`` allows near the sine's zeros. The ECU's sign substitute takes
+five hyperbolic tangents a period of arguments near zero, where the C library's goes through
+``expm1``: :func:`tanh` computes them in line, within two ulps (the wheel spins' smoothing keeps
+the C library's, whose arguments are large at speed, where it returns at once). All are tested
+against numpy's on dense grids, the edges of the reductions, signed zeros, infinities and nan.
 
 Method (S. L. Moshier, Cephes Math Library, ``atan.c``; the same in Netlib's Cephes): reduce
 ``|x|`` to ``|x'| <= tan(pi/8)`` with ``atan x = pi/4 + atan((x - 1)/(x + 1))`` for
@@ -27,7 +30,7 @@ radians (the Magic Formula's ``C atan(.)`` is within ``C pi/2``).
 References
 ----------
 [1] S. L. Moshier, *Methods and Programs for Mathematical Functions*, Prentice-Hall, 1989;
-    Cephes Math Library Release 2.8 (2000), ``atan.c`` and ``sin.c``.
+    Cephes Math Library Release 2.8 (2000), ``atan.c``, ``sin.c``, ``exp.c`` and ``tanh.c``.
 """
 
 from __future__ import annotations
@@ -106,3 +109,52 @@ def sin(x):
     value = -value if flip != (x < 0.0) else value
     value = value if x != 0.0 else x     # sin(-0.0) = -0.0
     return value if inside else math.nan
+
+
+#: log2(e), and ln 2 in two parts (``C1`` exact in few bits, so ``n C1`` is exact for ``|n| < 2^10``).
+LOG2E = 1.4426950408889634073599
+LN2_C1, LN2_C2 = 6.93145751953125e-1, 1.42860682030941723212e-6
+_EP0, _EP1, _EP2 = 1.26177193074810590878e-4, 3.02994407707441961300e-2, 9.99999999999999999910e-1
+_EQ0, _EQ1, _EQ2, _EQ3 = (3.00198505138664455042e-6, 2.52448340349684104192e-3, 2.27265548208155028766e-1,
+                          2.00000000000000000009e0)
+#: Above this |x| [-], ``tanh x`` rounds to +-1 in double precision (``1 - 2 e^-2x < 1 - 2^-54``);
+#: :func:`tanh` evaluates ``min(|x|, TANH_ONE)``, which gives exactly 1 there.
+TANH_ONE = 20.0
+#: Below this |x| [-], :func:`tanh` uses its rational approximation, above ``1 - 2 / (e^2|x| + 1)``.
+TANH_RATIONAL = 0.625
+_TP0, _TP1, _TP2 = -9.64399179425052238628e-1, -9.92877231001918586564e1, -1.61468768441708447952e3
+_TQ0, _TQ1, _TQ2 = 1.12811678491632931402e2, 2.23548839060100448583e3, 4.84406305325125486048e3
+
+
+@kernel
+def exp_reduced(x):
+    """``e^x`` for ``0 <= x <= 2 TANH_ONE`` (the range :func:`tanh` needs), in line.
+
+    Cephes ``exp.c``: ``n = round(x log2 e)``, ``r = x - n ln 2`` (ln 2 in two parts), ``e^r =
+    1 + 2 r P(r^2) / (Q(r^2) - r P(r^2))`` (a (2, 3) Pade form; within two ulps), times ``2^n``,
+    which is the exact ``float(1 << n)`` for the ``n <= 58`` of this range (no ``ldexp`` call).
+    """
+    n = int(math.floor(LOG2E * x + 0.5))
+    y = float(n)
+    r = (x - y * LN2_C1) - y * LN2_C2
+    rr = r * r
+    p = r * ((_EP0 * rr + _EP1) * rr + _EP2)
+    q = ((_EQ0 * rr + _EQ1) * rr + _EQ2) * rr + _EQ3
+    return (1.0 + 2.0 * (p / (q - p))) * float(1 << n)
+
+
+@kernel
+def tanh(x):
+    """The hyperbolic tangent of ``x``; odd (``tanh(-0.0) = -0.0``), +-1 at +-inf, nan for nan.
+
+    Cephes ``tanh.c``, in line with selects: for ``|x| < 0.625`` the rational approximation
+    ``x + x^3 P(x^2) / Q(x^2)``, above it ``1 - 2 / (e^(2|x|) + 1)`` (:func:`exp_reduced`, no
+    cancellation there: the result is above 0.55). Within two ulps of the C library's (tested).
+    """
+    ax = abs(x)
+    az = min(ax, TANH_ONE) if ax == ax else 0.0        # nan: any defined value, replaced below
+    big = 1.0 - 2.0 / (exp_reduced(2.0 * az) + 1.0)
+    s = x * x if ax < TANH_RATIONAL else 0.0
+    small = x + x * s * (((_TP0 * s + _TP1) * s + _TP2) / (((s + _TQ0) * s + _TQ1) * s + _TQ2))
+    value = small if ax < TANH_RATIONAL else (big if x > 0.0 else -big)
+    return value if (ax == ax and x != 0.0) else x     # nan, and tanh(-0.0) = -0.0

@@ -1,4 +1,4 @@
-"""The in-line arctangent and sine of the step loop against numpy's (the C library's)."""
+"""The in-line arctangent, sine and hyperbolic tangent of the step loop against numpy's (the C library's)."""
 
 import math
 import os
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from ivdc_bench._jit import elementwise, plain
-from ivdc_bench.elementary import MID_REDUCTION, SIN_DOMAIN, TAN_3PI_8, atan, sin
+from ivdc_bench.elementary import (MID_REDUCTION, SIN_DOMAIN, TAN_3PI_8, TANH_ONE, TANH_RATIONAL, atan,
+                                   exp_reduced, sin, tanh)
 
 
 def _ulps(got, want):
@@ -127,3 +128,39 @@ def test_the_tire_forces_compile_to_simd_code_without_library_calls():
     assert "x double>" in ir                                  # vector arithmetic on doubles
     calls = {name for name in __import__("re").findall(r"call [^@]*@([\w.]+)\(", ir) if not name.startswith("llvm.")}
     assert not calls & {"sin", "atan", "cos", "tanh", "pow", "atan2", "exp", "log"}, calls
+
+
+def _tanh_grid():
+    tiny = np.geomspace(1e-300, 1e-6, 2001)
+    mid = np.linspace(0.0, 2.0 * TANH_ONE, 400_001)
+    wide = np.geomspace(1e-6, 1e300, 20_001)
+    edges = np.concatenate([np.nextafter(v, [0.0, np.inf]) for v in (TANH_RATIONAL, TANH_ONE)]
+                           + [[TANH_RATIONAL, TANH_ONE, np.finfo(float).max, 5e-324]])
+    x = np.concatenate([tiny, mid, wide, edges])
+    return np.concatenate([x, -x])
+
+
+def test_tanh_is_within_two_ulps_of_the_c_library_over_the_double_range():
+    x = _tanh_grid()
+    got = elementwise(tanh, x)
+    assert _ulps(got, np.tanh(x)).max() <= 2.0
+    assert np.all(np.abs(got) <= 1.0)
+
+
+def test_tanh_is_odd_keeps_signed_zero_infinities_and_nan():
+    assert math.copysign(1.0, tanh(0.0)) == 1.0 and math.copysign(1.0, tanh(-0.0)) == -1.0
+    assert tanh(math.inf) == 1.0 and tanh(-math.inf) == -1.0 and tanh(TANH_ONE) == 1.0
+    assert math.isnan(tanh(math.nan))
+    assert tanh(5e-324) == 5e-324
+    x = np.linspace(0.0, 30.0, 3001)
+    assert np.array_equal(elementwise(tanh, -x), -elementwise(tanh, x))
+
+
+def test_exp_reduced_is_within_two_ulps_of_the_c_library_on_its_range():
+    x = np.linspace(0.0, 2.0 * TANH_ONE, 200_001)
+    assert _ulps(elementwise(exp_reduced, x), np.exp(x)).max() <= 2.0
+
+
+def test_the_compiled_and_the_plain_tanh_agree_bit_for_bit():
+    x = _tanh_grid()[::7]
+    assert np.array_equal(elementwise(tanh, x), elementwise(plain(tanh), x), equal_nan=True)

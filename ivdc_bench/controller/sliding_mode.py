@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from .._jit import kernel
+from ..elementary import tanh
 
 #: Codes of the sign-function substitutes of eq. 4.35 (the compiled kernels take the code).
 SIGN_EXP, SIGN_SAT, SIGN_SGN = 0, 1, 2
@@ -47,11 +48,12 @@ def sign_substitute(s, kind, b):
     """Substitute for sgn(s) (eq. 4.35); ``kind`` a code of :data:`SIGN_KINDS`.
 
     ``SIGN_EXP``: ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
+    (:func:`ivdc_bench.elementary.tanh`, in line)
     so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100);
     ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s).
     """
     if kind == SIGN_EXP:
-        return math.tanh(0.5 * b * s)
+        return tanh(0.5 * b * s)
     if kind == SIGN_SAT:
         return min(max(s, -1.0), 1.0)
     return (1.0 if s > 0.0 else 0.0) - (1.0 if s < 0.0 else 0.0)
