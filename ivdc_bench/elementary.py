@@ -147,14 +147,18 @@ def exp_reduced(x):
 def tanh(x):
     """The hyperbolic tangent of ``x``; odd (``tanh(-0.0) = -0.0``), +-1 at +-inf, nan for nan.
 
-    Cephes ``tanh.c``, in line with selects: for ``|x| < 0.625`` the rational approximation
-    ``x + x^3 P(x^2) / Q(x^2)``, above it ``1 - 2 / (e^(2|x|) + 1)`` (:func:`exp_reduced`, no
-    cancellation there: the result is above 0.55). Within two ulps of the C library's (tested).
+    Cephes ``tanh.c``: for ``|x| < 0.625`` the rational approximation ``x + x^3 P(x^2) / Q(x^2)``,
+    above it ``1 - 2 / (e^(2|x|) + 1)`` (:func:`exp_reduced`, no cancellation there: the result is
+    above 0.55), and +-1 from :data:`TANH_ONE` on. Within two ulps of the C library's (tested).
+    It runs in scalar code (the ECU), so it branches: only one of the forms is evaluated.
     """
     ax = abs(x)
-    az = min(ax, TANH_ONE) if ax == ax else 0.0        # nan: any defined value, replaced below
-    big = 1.0 - 2.0 / (exp_reduced(2.0 * az) + 1.0)
-    s = x * x if ax < TANH_RATIONAL else 0.0
-    small = x + x * s * (((_TP0 * s + _TP1) * s + _TP2) / (((s + _TQ0) * s + _TQ1) * s + _TQ2))
-    value = small if ax < TANH_RATIONAL else (big if x > 0.0 else -big)
-    return value if (ax == ax and x != 0.0) else x     # nan, and tanh(-0.0) = -0.0
+    if ax < TANH_RATIONAL:
+        if x == 0.0:
+            return x                  # tanh(-0.0) = -0.0
+        s = x * x
+        return x + x * s * (((_TP0 * s + _TP1) * s + _TP2) / (((s + _TQ0) * s + _TQ1) * s + _TQ2))
+    if not ax < TANH_ONE:
+        return x if x != x else (1.0 if x > 0.0 else -1.0)     # nan stays nan
+    big = 1.0 - 2.0 / (exp_reduced(2.0 * ax) + 1.0)
+    return big if x > 0.0 else -big
