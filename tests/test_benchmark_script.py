@@ -58,3 +58,28 @@ def test_kernel_ab_times_two_renamed_copies_of_a_tree_in_one_process(tmp_path):
     copied = list(tmp_path.glob("ivdc_bench_a-*/ivdc_bench_a/**/*.py"))
     assert len(copied) == len(list((REPO / "ivdc_bench").rglob("*.py")))
     assert not [p for p in copied if re.search(r"\bivdc_bench\b", p.read_text(encoding="utf-8"))]
+
+
+def test_step_profile_attributes_samples_to_the_function_at_or_below_them():
+    """``benchmarks.step_profile`` reads ``perf report -n --sort dso,sym``: a sample in numba's
+    code goes to the compiled function that starts at or below its address, one in the C library
+    to its symbol, anything else is left out (a synthetic report with known answers)."""
+    from benchmarks.step_profile import attribute, kernel_name
+
+    assert kernel_name("_ZN10ivdc_bench4tire11tire_forcesB3v51B52c8tJTIeFIjx") == "ivdc_bench.tire.tire_forces"
+    assert kernel_name("_ZN10ivdc_bench3sim4loop7advanceB2v1B52c8") == "ivdc_bench.sim.loop.advance"
+    addresses = {"_ZN10ivdc_bench7vehicle3rhsB3v47B52x": 0x1000, "_ZN10ivdc_bench4tire11tire_forcesB3v5B52x": 0x2000}
+    report = "\n".join([
+        "# Samples: 1K of event 'cpu-clock'",
+        "#",
+        "    10.00%           70  [JIT] tid 1   [.] 0x0000000000001010",
+        "     5.00%           30  [JIT] tid 1   [.] 0x0000000000001fff",
+        "     9.00%           55  [JIT] tid 1   [.] 0x0000000000002000",
+        "     1.00%            5  [JIT] tid 1   [.] 0x0000000000000010",
+        "     4.00%           25  libm.so.6     [.] __ieee754_pow_fma",
+        "    40.00%          400  libpython3.11.so.1.0  [.] _PyEval_EvalFrameDefault",
+        "",
+    ])
+    got = attribute(report, addresses)
+    assert got == {"ivdc_bench.vehicle.rhs": 100, "ivdc_bench.tire.tire_forces": 55,
+                   "numba code before the loop's": 5, "libm ieee754_pow_fma": 25}

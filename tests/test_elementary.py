@@ -9,8 +9,17 @@ import numpy as np
 import pytest
 
 from ivdc_bench._jit import elementwise, plain
-from ivdc_bench.elementary import (MID_REDUCTION, SIN_DOMAIN, TAN_3PI_8, TANH_ONE, TANH_RATIONAL, atan,
-                                   exp_reduced, sin, tanh)
+from ivdc_bench.elementary import (
+    MID_REDUCTION,
+    SIN_DOMAIN,
+    TAN_3PI_8,
+    TANH_ONE,
+    TANH_RATIONAL,
+    atan,
+    exp_reduced,
+    sin,
+    tanh,
+)
 
 
 def _ulps(got, want):
