@@ -55,6 +55,8 @@ STATE_NAMES = ("vx", "vy", "yaw_rate", "roll", "roll_rate", "omega_fl", "omega_f
 # wheel the slip angle, load and lateral force.
 D_AX, D_AY, D_BETA, D_BETA_RATE, D_AY_SENSOR, D_FY_FRONT, D_COMPLIANCE_STEER = range(7)
 D_ALPHA, D_FZ, D_FY, D_FX = 7, 11, 15, 19      # + wheel index
+#: The derived outputs the plant's algebraic loops take from the steps before (:func:`extrapolate_lagged`).
+LAGGED = (D_AX, D_AY, D_FY_FRONT)
 N_DERIVED = 23
 # Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
 W_FZ, W_INV_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
@@ -73,18 +75,18 @@ def extrapolate_lagged(prev, prev2, lagged):
     compliance times the front axle's cornering stiffness (about 0.25 on the default car), the
     load transfer's smaller. ``prev`` / ``prev2`` are the ``D_*`` outputs of the last two steps.
     """
-    lagged[D_AX] = 2.0 * prev[D_AX] - prev2[D_AX]
-    lagged[D_AY] = 2.0 * prev[D_AY] - prev2[D_AY]
-    lagged[D_FY_FRONT] = 2.0 * prev[D_FY_FRONT] - prev2[D_FY_FRONT]
+    for k in LAGGED:
+        lagged[k] = 2.0 * prev[k] - prev2[k]
 
 
 @kernel
 def shift_lagged(out, prev, prev2):
-    """After a step, for the outputs :func:`extrapolate_lagged` reads: the step's derived outputs
-    ``out`` become the last step's (``prev``), and those the step before's (``prev2``)."""
-    for k in (D_AX, D_AY, D_FY_FRONT):
+    """After a step, for the :data:`LAGGED` outputs: the step's derived outputs ``out`` become
+    the last step's (``prev``), and those the step before's (``prev2``)."""
+    for k in LAGGED:
         prev2[k] = prev[k]
         prev[k] = out[k]
+
 
 #: Below this speed [m/s] slips use it as denominator (low-speed guard of slip definitions).
 V_SLIP_FLOOR_MPS = 1.0

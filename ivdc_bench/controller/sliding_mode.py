@@ -48,8 +48,8 @@ def sign_substitute(s, kind, b):
     """Substitute for sgn(s) (eq. 4.35); ``kind`` a code of :data:`SIGN_KINDS`.
 
     ``SIGN_EXP``: ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
-    (:func:`ivdc_bench.elementary.tanh`, in line)
-    so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100);
+    so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100), computed in line
+    (:func:`ivdc_bench.elementary.tanh`);
     ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s).
     """
     if kind == SIGN_EXP:
