@@ -397,22 +397,18 @@ def first_prominent_peak(x, min_height, min_prominence):
     nearest higher sample (or the record's end) on either side.
     """
     x = np.asarray(x, dtype=float)
-    n = x.size
-    rises = np.flatnonzero(x[1:-1] > x[:-2]) + 1 if n >= 3 else np.empty(0, dtype=int)
-    done_to = 0
-    for i in rises:
-        if i < done_to:
-            continue
-        ahead = i + 1
-        while ahead < n - 1 and x[ahead] == x[i]:
-            ahead += 1
-        done_to = ahead
-        if not x[ahead] < x[i]:
-            continue
-        peak = (i + ahead - 1) // 2
+    # The local maxima, plateaus included: where the signal changes (a nan is a change that
+    # neither rises nor falls), a rise followed by a fall; found at once, not sample by sample.
+    after, before = x[1:], x[:-1]
+    changes = np.flatnonzero(after != before)
+    rises, falls = (after > before)[changes], (after < before)[changes]
+    tops = np.flatnonzero(rises[:-1] & falls[1:])
+    for j in tops:
+        peak = (changes[j] + 1 + changes[j + 1]) // 2     # the plateau's middle, left of centre
         top = x[peak]
         if not top >= min_height:
             continue
+        i = changes[j] + 1                                  # the plateau's first sample
         left = x[:i + 1][::-1]
         higher = np.flatnonzero(left > top)
         left_min = left[:higher[0] if higher.size else left.size].min()

@@ -240,6 +240,20 @@ def test_first_prominent_peak_known_answers():
     assert first_prominent_peak(x, 0.0, 0.05) == 1
     assert first_prominent_peak(x, 5.0, 0.0) == -1         # nothing that high
     assert first_prominent_peak(np.array([3.0, 2.0, 1.0]), 0.0, 0.0) == -1   # an end sample is no peak
+    assert first_prominent_peak(np.array([0.0, 1.0, 1.0]), 0.0, 0.0) == -1   # nor a plateau at the end
+    assert first_prominent_peak(np.array([1.0, 2.0]), 0.0, 0.0) == -1
+    assert first_prominent_peak(np.array([1.0]), 0.0, 0.0) == -1
+
+
+def test_first_prominent_peak_with_non_finite_samples():
+    """An infinite plateau is a peak like any other; a nan neither rises nor falls, so a sample
+    next to one is no peak (it lacks a lower neighbour)."""
+    from ivdc_bench.signal_processing import first_prominent_peak
+
+    assert first_prominent_peak(np.array([0.0, np.inf, np.inf, 0.0]), 0.0, 0.0) == 1
+    assert first_prominent_peak(np.array([-np.inf, 0.0, -np.inf]), -1.0, 0.0) == 1
+    assert first_prominent_peak(np.array([0.0, 1.0, np.nan, 0.0]), 0.0, 0.0) == -1
+    assert first_prominent_peak(np.array([0.0, np.nan, 1.0, 0.0]), 0.0, 0.0) == -1
 
 
 def test_run_judging_imports_no_scipy():
