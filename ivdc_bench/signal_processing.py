@@ -28,9 +28,11 @@ def _as_time(t):
         raise DataError(f"time base must be 1-D, got shape {t.shape}")
     if t.size < 2:
         raise DataError(f"time base needs at least 2 samples, got {t.size}")
-    if not np.all(np.isfinite(t)):
-        raise DataError("time base contains non-finite values")
-    if np.any(np.diff(t) <= 0.0):
+    # One pass in the usual case: strictly increasing (a nan fails it) with finite ends means
+    # every sample is finite; only a time base that fails is looked at again, for the message.
+    if not (np.diff(t) > 0.0).all() or not (math.isfinite(t[0]) and math.isfinite(t[-1])):
+        if not np.all(np.isfinite(t)):
+            raise DataError("time base contains non-finite values")
         raise DataError("time base is not strictly increasing")
     return t
 
