@@ -415,6 +415,7 @@ class LocalExecutor(_ChunkingExecutor):
             pool.shutdown()
             return
         processes = list((getattr(pool, "_processes", None) or {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)   # (shutdown forgets it)
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
             if proc.is_alive():
@@ -423,6 +424,12 @@ class LocalExecutor(_ChunkingExecutor):
             proc.join(timeout=2.0)
             if proc.is_alive():
                 proc.kill()
+        # The pool's manager thread closes its wake-up pipe when it sees the workers gone. Left
+        # running, it races the interpreter's exit, whose hook writes to that pipe without the
+        # pool's lock (CPython 3.11 concurrent.futures.process._python_exit) and can print an
+        # OSError traceback after the run was interrupted cleanly: wait for it here.
+        if manager is not None and manager.is_alive():
+            manager.join(timeout=5.0)
 
 
 class DaskExecutor(_ChunkingExecutor):
