@@ -26,14 +26,22 @@ def _ulps(got, want):
     return np.abs(got - want) / np.spacing(np.abs(want))
 
 
-def _grid():
-    tiny = np.geomspace(1e-300, 1e-8, 2001)
-    mid = np.linspace(0.0, 10.0, 400_001)
-    wide = np.geomspace(1e-8, 1e300, 20_001)
-    edges = np.concatenate([np.nextafter(v, [0.0, np.inf]) for v in (MID_REDUCTION, TAN_3PI_8, 1.0)]
-                           + [[MID_REDUCTION, TAN_3PI_8, 1.0, np.finfo(float).max, 5e-324]])
-    x = np.concatenate([tiny, mid, wide, edges])
+def _symmetric_grid(tiny_to, mid_to, wide_to, edges, wide_n=20_001):
+    """Arguments of both signs: log-spaced from 1e-300 to ``tiny_to``, 400,001 evenly over
+    ``[0, mid_to]``, log-spaced from ``tiny_to`` to ``wide_to``, and the function's ``edges``."""
+    x = np.concatenate([np.geomspace(1e-300, tiny_to, 2001), np.linspace(0.0, mid_to, 400_001),
+                        np.geomspace(tiny_to, wide_to, wide_n), edges])
     return np.concatenate([x, -x])
+
+
+def _reduction_edges(*points):
+    """The points a reduction switches at, their neighbours, the largest double and the least."""
+    return np.concatenate([np.nextafter(v, [0.0, np.inf]) for v in points]
+                          + [[*points, np.finfo(float).max, 5e-324]])
+
+
+def _grid():
+    return _symmetric_grid(1e-8, 10.0, 1e300, _reduction_edges(MID_REDUCTION, TAN_3PI_8, 1.0))
 
 
 def test_atan_is_within_one_ulp_of_the_c_library_over_the_double_range():
@@ -75,14 +83,10 @@ def test_atan_under_ivdc_no_jit_is_the_same_function():
 def _sin_grid():
     """Dense near zero and over the angles the tire model passes, sparser out to the domain's
     edge, with the octant boundaries (multiples of pi/4) and their neighbours."""
-    tiny = np.geomspace(1e-300, 1e-6, 2001)
-    mid = np.linspace(0.0, 8.0 * np.pi, 400_001)
-    wide = np.geomspace(1e-6, SIN_DOMAIN, 40_001)
     octants = np.arange(0, 2001) * (np.pi / 4)
     edges = np.concatenate([octants, np.nextafter(octants, 0.0), np.nextafter(octants, np.inf),
                             [SIN_DOMAIN, 5e-324]])
-    x = np.concatenate([tiny, mid, wide, edges])
-    return np.concatenate([x, -x])
+    return _symmetric_grid(1e-6, 8.0 * np.pi, SIN_DOMAIN, edges, wide_n=40_001)
 
 
 def test_sin_is_within_one_ulp_of_the_c_library_up_to_a_quarter_turn():
@@ -140,13 +144,7 @@ def test_the_tire_forces_compile_to_simd_code_without_library_calls():
 
 
 def _tanh_grid():
-    tiny = np.geomspace(1e-300, 1e-6, 2001)
-    mid = np.linspace(0.0, 2.0 * TANH_ONE, 400_001)
-    wide = np.geomspace(1e-6, 1e300, 20_001)
-    edges = np.concatenate([np.nextafter(v, [0.0, np.inf]) for v in (TANH_RATIONAL, TANH_ONE)]
-                           + [[TANH_RATIONAL, TANH_ONE, np.finfo(float).max, 5e-324]])
-    x = np.concatenate([tiny, mid, wide, edges])
-    return np.concatenate([x, -x])
+    return _symmetric_grid(1e-6, 2.0 * TANH_ONE, 1e300, _reduction_edges(TANH_RATIONAL, TANH_ONE))
 
 
 def test_tanh_is_within_two_ulps_of_the_c_library_over_the_double_range():
