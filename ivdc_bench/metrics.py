@@ -41,6 +41,54 @@ SETTLE_CRITERION = (f"|yaw rate| <= {SETTLED_YAW_RATE_DEG_S:g} deg/s over the la
                     f"{SETTLE_WINDOW_S:g} s")
 
 
+#: The chatter measure (:func:`chatter_share`): spectral energy above this frequency [Hz] ...
+CHATTER_CUTOFF_HZ = 10.0
+#: ... as a share of the signal's energy, or of a signal at this fraction of the actuator's full
+#: scale held over the whole run, whichever is larger (a blip of a command that is otherwise
+#: zero is not chatter) [-]. Our choices (docs/model.md, chatter).
+CHATTER_ENERGY_FLOOR = 0.01
+#: The largest chatter share a shipped controller setting may show (docs/model.md).
+CHATTER_LIMIT = 0.05
+
+
+def chatter_share(x, sample_rate_hz: float, full_scale: float, cutoff_hz: float = CHATTER_CUTOFF_HZ) -> float:
+    """Share of a command's spectral energy above ``cutoff_hz`` [-], in [0, 1].
+
+    The spectrum is the orthonormal DCT-II of the samples (the spectrum of the record's even
+    extension, so the record's ends leave no leakage; Parseval holds), bin k at ``k fs / 2n``;
+    the share is the energy above the cutoff over ``max(sum x^2, n (CHATTER_ENERGY_FLOOR
+    full_scale)^2)``. ``full_scale`` is the actuator's authority in the signal's unit (the AFS's
+    angle limit, the brakes' largest yaw moment). Non-finite samples are dropped; nan without any.
+    A record at 200 Hz folds content above 100 Hz back into 0-100 Hz: the ECU's fastest
+    alternation (500 Hz at 1 kHz) lands at 100 Hz, above the cutoff; only content within
+    ``cutoff_hz`` of a multiple of the sample rate would fold below it.
+    """
+    from scipy.fft import dct
+
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if x.size < 2:
+        return float("nan")
+    spectrum = dct(x, type=2, norm="ortho") ** 2
+    freq = np.arange(x.size) * sample_rate_hz / (2.0 * x.size)
+    energy = max(float(np.sum(x * x)), x.size * (CHATTER_ENERGY_FLOOR * full_scale) ** 2)
+    return float(np.sum(spectrum[freq > cutoff_hz]) / energy) if energy > 0.0 else 0.0
+
+
+def command_chatter(signals: dict, afs_full_scale_rad: float, moment_full_scale_nm: float,
+                    afs_acts: bool, dyc_acts: bool) -> dict:
+    """The chatter shares of a run's commands (:func:`chatter_share`, on the recorded samples):
+    ``chatter_afs_share`` of the AFS correction command, ``chatter_yaw_moment_share`` of the
+    yaw moment the DYC asks the brakes for (its moment times its engagement); None for a
+    subsystem that does not act in the run."""
+    t = np.asarray(signals["time_s"], float)
+    fs = (t.size - 1) / (t[-1] - t[0]) if t.size > 1 and t[-1] > t[0] else float("nan")
+    moment = np.asarray(signals["m_dyc_nm"], float) * np.asarray(signals["dyc_active"], float)
+    return {"chatter_afs_share": chatter_share(signals["afs_command_rad"], fs, afs_full_scale_rad) if afs_acts
+            else None,
+            "chatter_yaw_moment_share": chatter_share(moment, fs, moment_full_scale_nm) if dyc_acts else None}
+
+
 def rmse(simulated, desired):
     """Root mean square error ``sqrt(sum((y_sim - y_des)^2) / n)`` (eq. 4.37); nan-safe."""
     e = np.asarray(simulated, float) - np.asarray(desired, float)

@@ -97,8 +97,13 @@ class SwdRow:
     says why; it then fails). ``displacement_true_m``: the lateral displacement at BOS + 1.07 s
     from the position channel [m] (None without one). ``rmse_yaw_rate_rad_s`` (vs the desired
     yaw rate) [rad/s], ``max_abs_side_slip_rad`` [rad] (simulated only), ``mean_speed_mps``
-    [m/s], ``final_heading_rad`` [rad]. Measured only: ``file``, ``amplitude_measured_rad`` (the
-    largest handwheel excursion) [rad], ``entry_speed_mps`` (speed at BOS) [m/s].
+    [m/s], ``final_heading_rad`` [rad]. Simulated only: ``first_peak_ratio_to_bound`` and
+    ``window_ratio_to_bound``, the first peak's and the whole window's largest |yaw rate|
+    (:class:`~ivdc_bench.regulation.swd.SwdEvaluation`) over the controller's bound of eq. 4.6 at
+    the speed of that instant [-]; ``chatter_afs_share`` and ``chatter_yaw_moment_share``
+    (:func:`ivdc_bench.metrics.command_chatter`, None where the subsystem does not act).
+    Measured only: ``file``, ``amplitude_measured_rad`` (the largest handwheel excursion) [rad],
+    ``entry_speed_mps`` (speed at BOS) [m/s].
     """
 
     run_id: str | None
@@ -121,6 +126,10 @@ class SwdRow:
     file: str | None = None
     amplitude_measured_rad: float | None = None
     entry_speed_mps: float | None = None
+    first_peak_ratio_to_bound: float | None = None
+    window_ratio_to_bound: float | None = None
+    chatter_afs_share: float | None = None
+    chatter_yaw_moment_share: float | None = None
 
     @property
     def passed(self) -> bool:
@@ -147,6 +156,8 @@ class SwdRow:
                 "yaw_rate_cos_1_deg_s": _f(rad2deg(ev.yaw_rate_cos_1_rad_s)),
                 "yaw_rate_cos_175_deg_s": _f(rad2deg(ev.yaw_rate_cos_175_rad_s)),
                 "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
+                "window_max_abs_yaw_rate_deg_s": _f(rad2deg(ev.window_max_abs_yaw_rate_rad_s)),
+                "t_window_max_s": ev.t_window_max_s,
                 "displacement_m": ev.lateral_displacement_m, "displacement_source": ev.displacement_source,
                 "displacement_true_m": self.displacement_true_m,
                 "displacement_limit_m": ev.displacement_limit_m, "responsiveness_applies": ev.responsiveness_applies,
@@ -163,6 +174,9 @@ class SwdRow:
                     if self.max_abs_side_slip_rad is not None else None,
                     "mean_speed_kph": _f(mps2kph(self.mean_speed_mps)) if self.mean_speed_mps is not None else None,
                     "final_heading_deg": _f(rad2deg(self.final_heading_rad))})
+        row.update(first_peak_ratio_to_bound=self.first_peak_ratio_to_bound,
+                   window_ratio_to_bound=self.window_ratio_to_bound, chatter_afs_share=self.chatter_afs_share,
+                   chatter_yaw_moment_share=self.chatter_yaw_moment_share)
         if self.file is not None:
             row.update(file=self.file, amplitude_measured_deg=_f(rad2deg(self.amplitude_measured_rad)),
                        entry_speed_kph=_f(mps2kph(self.entry_speed_mps)) if self.entry_speed_mps is not None else None)

@@ -1,33 +1,50 @@
-"""Tune the IVDC's gain set for the production AFS actuator, and print the result.
+"""Search the IVDC's gains (or only the bench's regularisation of its laws) on the training set.
 
 The thesis's gains (Appendix A) were tuned for its ideal steer-by-wire AFS. With a production
 actuator (10 deg of road-wheel correction at 300 deg/s, ``configs/controllers/authority/
 production.yaml``) they let the yaw rate overshoot the controller's own bound (eq. 4.6,
-``0.85 mu g / v_x``) by 40 % after the sine-with-dwell reversal. This script searches a gain
-set for that actuator on the regulation and on the intervention only; no thesis number is a
-target. For each candidate it runs the whole FMVSS 126 sine-with-dwell series of the default
-config (counter-clockwise; the two series mirror each other) at the config's step and at half
-of it, A measured first by the config's slowly increasing steer with the candidate on (as
-the regulation does), and scores it:
+``0.85 mu g / v_x``). This script searches a setting on the regulation and on the intervention
+only; no thesis number is a target.
 
-* constraints: every run passes S5.2 (both ratios, the responsiveness), and halving the step
-  changes no run's peak yaw rate, ratios (percentage points) or lateral displacement by more
-  than 1 % (a controller whose verdict depends on the numerics is not robust);
-* objective, smaller is better: the worst peak yaw rate over the eq. 4.6 bound (at the speed
-  of the peak) plus 0.05 times the intervention over the series, the AFS angle time [rad s]
-  plus the brake torque time of the four wheels [kN m s].
+**Training set** (the only runs a trial sees): the config's slowly increasing steer for A (the
+controller on, as the regulation runs it), then the FMVSS 126 sine-with-dwell series at the
+config's speed and road, counter-clockwise (the two series mirror each other), at the config's
+step and at half of it; and the same series with the DYC alone (``afs.enabled: false``,
+``rho_override: 0``: the brakes take the whole corrective moment), judged for chatter and
+convergence only, so the DYC's law and regularisation are exercised too (in the integrated
+setting the AFS does most of the work in a SwD). Everything else is held out: the clockwise series, the other entry
+speeds, roads and loads, the double lane changes and ISO 3888 (``scripts/validate_held_out.py``).
 
-The search is a seeded random search (log-uniform over each gain's range) with the candidates
-printed as they are scored; the best goes into ``configs/controllers/gains/production.yaml``
-by hand, with the command and the seed that found it.
+A trial is **feasible** when, on the training set,
 
-    python scripts/tune_production_gains.py [--samples 48] [--seed 7]
-    python scripts/tune_production_gains.py --score-only [--config configs/fmvss126.yaml]
+* every run passes S5.2 (both ratios, the responsiveness);
+* the whole-window yaw rate stays within ``--max-window-ratio`` (1.05) of the eq. 4.6 bound at
+  every amplitude (:attr:`ivdc_bench.tables.SwdRow.window_ratio_to_bound`);
+* the commands do not chatter: the AFS command's and the DYC yaw moment's spectral energy above
+  10 Hz stays below 5 % in every run (:func:`ivdc_bench.metrics.chatter_share`);
+* halving the step moves no run's peak yaw rate by 1 % or more, no ratio by 0.1 percentage point
+  or more and no displacement by 5 mm or more.
+
+Among feasible trials the **objective**, smaller is better, is (``--objective performance``, the
+default) the worst whole-window ratio plus ``EFFORT_WEIGHT`` times the intervention over the
+series relative to the starting setting's (the AFS angle time [rad s] plus the brake torque time
+of the four wheels [kN m s]); or (``--objective least-regularisation``, for the thesis's own
+setting, whose gains are not ours to change) the least smoothing: the mean over the
+regularisation keys of where each lies in its range on its scale (0 at the low end), so the laws
+stay as close to the thesis's as the numerical requirements allow. Infeasible trials
+are kept and printed with what they violated. The search is optuna's TPE sampler with its
+constraint handling, seeded; the best setting goes into the config by hand, with the command and
+the seed that found it.
+
+    python scripts/tune_production_gains.py --space production [--trials 150] [--seed 7]
+    python scripts/tune_production_gains.py --space regularisation --config configs/thesis_ideal.yaml
+    python scripts/tune_production_gains.py --score-only [--config configs/fmvss126.yaml] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -37,26 +54,41 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from ivdc_bench.config import load_config  # noqa: E402
+from ivdc_bench.metrics import CHATTER_LIMIT  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config  # noqa: E402
 from ivdc_bench.procedures.sis import run_sis  # noqa: E402
 from ivdc_bench.procedures.swd import run_swd  # noqa: E402
-from ivdc_bench.units import DEG, G  # noqa: E402
 
-#: The searched keys and their ranges (log-uniform unless a list of choices).
-SPACE = {
-    "controller.gains.afs_yaw.alpha": (0.5, 6.0),
-    "controller.gains.afs_yaw.beta": (0.002, 0.05),
-    "controller.gains.afs_yaw.k1": (1e-4, 1e-2),
-    "controller.gains.afs_yaw.k2": (0.3, 5.0),
-    "controller.gains.dyc_side_slip.k1": (0.3, 5.0),
-    "controller.gains.dyc_side_slip.k2": (0.3, 3.0),
-    "controller.dyc.yaw_rate_threshold_deg_s": (2.0, 5.0),
-    "controller.yaw_rate_target_filter_s": [0.0, 0.01, 0.02, 0.03, 0.05],
-    "controller.afs.engagement_ramp_deg_s": [0.0, 0.5, 1.0, 1.5],
-    "controller.target_side_slip": ["steady_state", "zero"],
+#: The bench's regularisation of the laws (boundary layers, fade-ins, the stability index's filter):
+#: numerics and smoothness, not the thesis's gains. (low, high, "log" | "linear") or a list of choices.
+REGULARISATION = {
+    "controller.boundary_layer.yaw_rate_error_deg_s": (1.0, 60.0, "log"),
+    "controller.boundary_layer.yaw_surface_deg": (0.1, 10.0, "log"),
+    "controller.boundary_layer.side_slip_error_deg": (0.1, 5.0, "log"),
+    "controller.boundary_layer.side_slip_surface_deg": (0.1, 5.0, "log"),
+    "controller.boundary_layer.dyc_side_slip_rate_error_deg_s": (0.5, 30.0, "log"),
+    "controller.boundary_layer.dyc_surface_deg": (0.1, 10.0, "log"),
+    "controller.afs.engagement_ramp_deg_s": (0.5, 15.0, "log"),
+    "controller.dyc.engagement_ramp_deg_s": (0.5, 10.0, "log"),
+    "controller.stability_index_filter_s": (0.005, 0.1, "log"),
+    "controller.yaw_rate_target_filter_s": (0.0, 0.15, "linear"),
 }
-#: Largest change of a verdict quantity when the step is halved [%] (percentage points for ratios).
-MAX_DT_CHANGE_PCT = 1.0
+#: The production setting: the regularisation and the gains and keys tuned with them.
+PRODUCTION = {
+    "controller.gains.afs_yaw.alpha": (0.5, 6.0, "log"),
+    "controller.gains.afs_yaw.beta": (0.002, 0.2, "log"),
+    "controller.gains.afs_yaw.k1": (1e-4, 1e-2, "log"),
+    "controller.gains.afs_yaw.k2": (0.3, 5.0, "log"),
+    "controller.gains.dyc_side_slip.k1": (0.3, 5.0, "log"),
+    "controller.gains.dyc_side_slip.k2": (0.3, 3.0, "log"),
+    "controller.dyc.yaw_rate_threshold_deg_s": (2.0, 5.0, "linear"),
+    "controller.target_side_slip": ["steady_state", "zero"],
+    **REGULARISATION,
+}
+SPACES = {"production": PRODUCTION, "regularisation": REGULARISATION}
+
+#: Largest changes at half the step (the convergence requirement of docs/model.md).
+MAX_PEAK_CHANGE_PCT, MAX_RATIO_CHANGE_PCT_POINTS, MAX_DISPLACEMENT_CHANGE_M = 1.0, 0.1, 0.005
 EFFORT_WEIGHT = 0.05
 
 
@@ -64,14 +96,15 @@ def _override(key, value):
     return f"{key}={value}" if isinstance(value, str) else f"{key}={float(value)!r}"
 
 
-def sample(rng):
-    """One candidate: {key: value} drawn from :data:`SPACE`."""
+def suggest(trial, space):
+    """One trial's {key: value} from ``space`` (optuna's suggest API)."""
     out = {}
-    for key, space in SPACE.items():
-        if isinstance(space, list):
-            out[key] = space[int(rng.integers(len(space)))]
+    for key, spec in space.items():
+        if isinstance(spec, list):
+            out[key] = trial.suggest_categorical(key, spec)
         else:
-            out[key] = float(np.exp(rng.uniform(np.log(space[0]), np.log(space[1]))))
+            low, high, scale = spec
+            out[key] = trial.suggest_float(key, low, high, log=scale == "log")
     return out
 
 
@@ -81,98 +114,175 @@ def steering_amplitude(config, overrides):
     return run_sis(context_from_config(cfg), cfg.procedures.sis)[2]["a_deg"]
 
 
-def series(config, overrides, a_deg, dt_s=None):
-    """The controlled counter-clockwise series: (rows, response, mu, dt_s)."""
+def series(config, overrides, a_deg, dt_factor=1.0):
+    """The controlled counter-clockwise series' rows and response at ``dt_factor`` times the step."""
+    cfg = load_config(config, list(overrides)).config
     extra = ["procedures.sis.enabled=false", "procedures.dlc.enabled=false", "procedures.swd.vehicles=[controlled]",
-             "procedures.swd.directions=[ccw]"]
-    if dt_s is not None:
-        extra.append(f"simulation.dt_s={dt_s!r}")
+             "procedures.swd.directions=[ccw]", f"simulation.dt_s={cfg.simulation.dt_s * dt_factor!r}"]
     cfg = load_config(config, list(overrides) + extra).config
-    ctx = context_from_config(cfg)
-    response, rows, _ = run_swd(ctx, cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
-    return rows, response, cfg.road.mu, cfg.simulation.dt_s
+    response, rows, _ = run_swd(context_from_config(cfg), cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
+    return rows, response
 
 
-def measures(rows, response, mu):
-    """Per series: all passed, worst peak over the eq. 4.6 bound, brake torque time, AFS angle time."""
-    worst, brake, afs = 0.0, 0.0, 0.0
-    for i, row in enumerate(rows):
+def _finite_max(values):
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return max(values) if values else 0.0
+
+
+def measures(rows, response) -> dict:
+    """The series' verdict, worst whole-window ratio, chatter and intervention."""
+    brake = afs = 0.0
+    for i in range(len(rows)):
         run = response.run(i)
-        t = run["time_s"]
-        v_peak = float(np.interp(row["t_peak_s"], t, run["vx_mps"]))
-        bound_deg_s = 0.85 * mu * G / v_peak / DEG
-        worst = max(worst, abs(row["peak_yaw_rate_deg_s"]) / bound_deg_s)
-        dt = t[1] - t[0]
-        brake += float(np.nansum([np.nansum(run[f"brake_{w}_nm"]) for w in ("lf", "rf", "lr", "rr")]) * dt)
+        dt = run["time_s"][1] - run["time_s"][0]
+        brake += float(sum(np.nansum(run[f"brake_{w}_nm"]) for w in ("lf", "rf", "lr", "rr")) * dt)
         afs += float(np.nansum(np.abs(run["afs_correction_rad"])) * dt)
-    passed = all(bool(row["passed"]) for row in rows)
-    return passed, worst, brake, afs
+    return {"passed": all(bool(r["passed"]) for r in rows),
+            "window": _finite_max(r.get("window_ratio_to_bound") for r in rows),
+            "first_peak": _finite_max(r.get("first_peak_ratio_to_bound") for r in rows),
+            "chatter": _finite_max([r.get("chatter_afs_share") for r in rows]
+                                   + [r.get("chatter_yaw_moment_share") for r in rows]),
+            "chatter_run": max(rows, key=lambda r: _finite_max([r.get("chatter_afs_share"),
+                                                                r.get("chatter_yaw_moment_share")]))["run_id"],
+            "effort": afs + brake / 1000.0, "brake_kNms": brake / 1000.0, "afs_rad_s": afs}
 
 
-def dt_change_pct(coarse, fine):
-    """Largest change of peak, ratios [pp] and displacement between two series' rows [%]."""
-    worst = 0.0
+def step_changes(coarse, fine) -> dict:
+    """Largest changes between two series' rows: peak [%], ratios [percentage points], displacement [m]."""
+    peak = ratio = disp = 0.0
     for a, b in zip(coarse, fine):
-        if a["outcome"] != b["outcome"]:
+        if a["outcome"] != b["outcome"] or a.get("peak_yaw_rate_deg_s") is None or b.get("peak_yaw_rate_deg_s") is None:
+            peak = ratio = disp = math.inf
             continue
-        worst = max(worst, 100 * abs(a["peak_yaw_rate_deg_s"] / b["peak_yaw_rate_deg_s"] - 1),
-                    abs(a["ratio_1_pct"] - b["ratio_1_pct"]), abs(a["ratio_175_pct"] - b["ratio_175_pct"]))
-        if a["displacement_m"] and b["displacement_m"]:
-            worst = max(worst, 100 * abs(a["displacement_m"] / b["displacement_m"] - 1))
-    return worst
+        peak = max(peak, 100 * abs(b["peak_yaw_rate_deg_s"] / a["peak_yaw_rate_deg_s"] - 1))
+        ratio = max(ratio, abs(a["ratio_1_pct"] - b["ratio_1_pct"]), abs(a["ratio_175_pct"] - b["ratio_175_pct"]))
+        disp = max(disp, abs(a["displacement_m"] - b["displacement_m"]))
+    return {"peak_pct": peak, "ratio_pct_points": ratio, "displacement_m": disp}
 
 
-def score(config, overrides):
-    """(objective, passed, worst peak/bound, dt change %, effort, (brake, afs), A) of one candidate."""
+#: The DYC-only variant of the training series (chatter and convergence only).
+DYC_ONLY = ["controller.afs.enabled=false", "controller.rho_override=0.0"]
+
+
+def _numerics(config, overrides, a_deg, rows, tag, violations) -> dict:
+    """The half-step changes of a series (the violations appended, prefixed by ``tag``)."""
+    changes = step_changes(rows, series(config, overrides, a_deg, 0.5)[0])
+    if changes["peak_pct"] >= MAX_PEAK_CHANGE_PCT:
+        violations.append(f"{tag}dt/2 peak {changes['peak_pct']:.2f} %")
+    if changes["ratio_pct_points"] >= MAX_RATIO_CHANGE_PCT_POINTS:
+        violations.append(f"{tag}dt/2 ratio {changes['ratio_pct_points']:.3f} pt")
+    if changes["displacement_m"] >= MAX_DISPLACEMENT_CHANGE_M:
+        violations.append(f"{tag}dt/2 displacement {1000 * changes['displacement_m']:.1f} mm")
+    return changes
+
+
+def evaluate(config, overrides, max_window):
+    """Everything one trial is judged by; the half-step series only for a trial feasible at the step."""
     a_deg = steering_amplitude(config, overrides)
     if a_deg is None:
-        return np.inf, False, np.nan, np.nan, np.nan, (np.nan, np.nan), None
-    rows, response, mu, dt = series(config, overrides, a_deg)
-    passed, worst, brake, afs = measures(rows, response, mu)
-    fine_rows, *_ = series(config, overrides, a_deg, dt_s=dt / 2)
-    change = dt_change_pct(rows, fine_rows)
-    effort = afs + brake / 1000.0
-    ok = passed and change <= MAX_DT_CHANGE_PCT
-    objective = worst + EFFORT_WEIGHT * effort if ok else np.inf
-    return objective, passed, worst, change, effort, (brake, afs), a_deg
+        return {"a_deg": None, "violations": ["A not reached"]}
+    rows, response = series(config, overrides, a_deg)
+    m = {"a_deg": a_deg, **measures(rows, response)}
+    violations = []
+    if not m["passed"]:
+        violations.append("a run fails S5.2")
+    if m["window"] > max_window:
+        violations.append(f"window ratio {m['window']:.3f}")
+    if m["chatter"] >= CHATTER_LIMIT:
+        violations.append(f"chatter {m['chatter']:.3f}")
+    dyc_overrides = list(overrides) + DYC_ONLY
+    if not violations:
+        dyc_rows, dyc_response = series(config, dyc_overrides, a_deg)
+        m["dyc_only_chatter"] = measures(dyc_rows, dyc_response)["chatter"]
+        if m["dyc_only_chatter"] >= CHATTER_LIMIT:
+            violations.append(f"DYC only: chatter {m['dyc_only_chatter']:.3f}")
+    if not violations:
+        m.update(_numerics(config, overrides, a_deg, rows, "", violations))
+    if not violations:
+        m.update({f"dyc_only_{k}": v for k, v in _numerics(config, dyc_overrides, a_deg, dyc_rows, "DYC only: ",
+                                                           violations).items()})
+    m["violations"] = violations
+    return m
+
+
+def regularisation_measure(candidate: dict) -> float:
+    """How much a candidate smooths the laws, in [0, 1]: the mean over the :data:`REGULARISATION`
+    keys it sets of its position in the key's range on the key's scale (0 at the low end)."""
+    parts = []
+    for key, (low, high, scale) in REGULARISATION.items():
+        if key in candidate:
+            v = candidate[key]
+            parts.append(math.log(v / low) / math.log(high / low) if scale == "log" else (v - low) / (high - low))
+    return float(np.mean(parts)) if parts else 0.0
+
+
+def _short(value):
+    """A trial's value as printed: three significant digits."""
+    return value if isinstance(value, str) else float(f"{value:.3g}")
+
+
+def _line(m) -> str:
+    if m.get("a_deg") is None:
+        return "A not reached"
+    return (f"A={m['a_deg']:.2f} pass={m['passed']} window={m['window']:.3f} first={m['first_peak']:.3f} "
+            f"chatter={m['chatter']:.3f} ({m['chatter_run'][-6:]}) effort={m['effort']:.2f}"
+            + (f" dt/2: peak {m['peak_pct']:.2f}% ratio {m['ratio_pct_points']:.3f}pt disp "
+               f"{1000 * m['displacement_m']:.1f}mm" if "peak_pct" in m else ""))
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", default=str(REPO / "configs" / "fmvss126.yaml"))
-    parser.add_argument("--samples", type=int, default=48)
+    parser.add_argument("--space", choices=sorted(SPACES), default="production")
+    parser.add_argument("--trials", type=int, default=150)
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--score-only", action="store_true",
-                        help="score the config as it is (its A, every run passed, worst peak over the eq. 4.6 "
-                             "bound, the largest change at half the step, the intervention) and stop")
+    parser.add_argument("--max-window-ratio", type=float, default=1.05)
+    parser.add_argument("--objective", choices=("performance", "least-regularisation"), default="performance")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="an override applied to every trial (e.g. the starting setting's keys)")
+    parser.add_argument("--score-only", action="store_true", help="score the config as it is and stop")
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
+    base = evaluate(args.config, args.set, args.max_window_ratio)
+    print(f"{Path(args.config).name} as it is: {_line(base)}; violates: {', '.join(base['violations']) or 'nothing'}",
+          flush=True)
     if args.score_only:
-        objective, passed, worst, change, effort, _, a_deg = score(args.config, [])
-        print(f"{Path(args.config).name}: J={objective:.4f} A={a_deg:.2f} deg, every run passes: {passed}, "
-              f"worst peak / eq. 4.6 bound {worst:.3f}, largest change at dt/2 {change:.2f} %, effort {effort:.2f}")
+        return base
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    effort0 = base.get("effort") or 1.0
+    space = SPACES[args.space]
+
+    def objective(trial):
+        cand = suggest(trial, space)
+        m = evaluate(args.config, list(args.set) + [_override(*kv) for kv in cand.items()], args.max_window_ratio)
+        trial.set_user_attr("measures", {k: v for k, v in m.items() if k != "violations"})
+        trial.set_user_attr("violations", m["violations"])
+        # optuna's constraints: <= 0 is satisfied; one value per requirement, its excess.
+        trial.set_user_attr("constraints", [float(len(m["violations"]))])
+        print(f"{trial.number:3d} {_line(m)}; violates: {', '.join(m['violations']) or 'nothing'}; "
+              + " ".join(f"{k.split('.')[-1]}={_short(v)}" for k, v in cand.items()), flush=True)
+        if m.get("a_deg") is None:
+            return 10.0
+        if args.objective == "least-regularisation":
+            return regularisation_measure(cand)
+        return m["window"] + EFFORT_WEIGHT * m["effort"] / effort0
+
+    sampler = optuna.samplers.TPESampler(seed=args.seed, constraints_func=lambda t: t.user_attrs["constraints"])
+    study = optuna.create_study(direction="minimize", sampler=sampler)
+    study.optimize(objective, n_trials=args.trials)
+    feasible = [t for t in study.trials if t.user_attrs.get("constraints") == [0.0]]
+    if not feasible:
+        print("\nno feasible trial")
         return None
-    appendix_a = [f"controller.gains={REPO / 'configs' / 'controllers' / 'gains' / 'appendix_a.yaml'}"]
-    objective, passed, worst, change, effort, _, a_deg = score(args.config, appendix_a)
-    print(f"Appendix A gains: J={objective:.4f} A={a_deg:.2f} pass={passed} worst={worst:.3f} dt={change:.2f}% "
-          f"effort={effort:.2f}", flush=True)
-    rng = np.random.default_rng(args.seed)
-    results = []
-    for k in range(args.samples):
-        cand = sample(rng)
-        objective, passed, worst, change, effort, _, a_deg = score(
-            args.config, [_override(*kv) for kv in cand.items()])
-        results.append((objective, k, cand))
-        print(f"{k:3d} J={objective:.4f} A={a_deg or float('nan'):.2f} pass={passed} worst={worst:.3f} "
-              f"dt={change:.2f}% effort={effort:.2f} "
-              + " ".join(f"{key.split('.')[-1]}={v if isinstance(v, str) else round(v, 4)}" for key, v in cand.items()),
-              flush=True)
-    results.sort(key=lambda r: r[0])
-    objective, k, best = results[0]
-    print(f"\nbest: candidate {k} (seed {args.seed}), J = {objective:.4f}")
-    for key, value in best.items():
-        print(f"  {key} = {value if isinstance(value, str) else round(value, 4)}")
-    return best
+    best = min(feasible, key=lambda t: t.value)
+    print(f"\nbest: trial {best.number} (seed {args.seed}, {args.trials} trials, space {args.space}), "
+          f"J = {best.value:.4f}")
+    print(f"  {_line(best.user_attrs['measures'])}")
+    for key, value in best.params.items():
+        print(f"  {key} = {_short(value)}")
+    return best.params
 
 
 if __name__ == "__main__":

@@ -8,8 +8,11 @@ import pytest
 
 from ivdc_bench import findings
 from ivdc_bench.metrics import (
+    CHATTER_ENERGY_FLOOR,
     OUTCOME_NOT_SETTLED,
     SETTLED_YAW_RATE_DEG_S,
+    chatter_share,
+    command_chatter,
     ground_speed,
     run_metrics,
     settled_outcome,
@@ -107,3 +110,43 @@ def test_findings_tolerances():
     assert findings.less(1.0, 2.0) and not findings.less(2.0, 1.0) and not findings.less(float("nan"), 1.0)
     f = findings.finding("text", findings.within_pct(), True, "ours")
     assert f == {"finding": "text", "tolerance": "within 10 %", "holds": True, "ours": "ours"}
+
+
+def _tone(t, f_hz, amp):
+    return amp * np.sin(2 * np.pi * f_hz * t)
+
+
+def test_chatter_share_of_tones_is_their_energy_split():
+    """Whole periods of a 1 Hz and a 30 Hz tone: the share above 10 Hz is the 30 Hz tone's share of
+    the energy (Parseval), whatever the record's phase at its ends (the DCT's even extension)."""
+    t = np.arange(0.0, 6.0, 1 / 200.0)
+    low, high = _tone(t, 1.0, 3.0), _tone(t, 30.0, 1.0)
+    assert chatter_share(low + high, 200.0, 1.0) == pytest.approx(1.0 / (9.0 + 1.0), abs=2e-3)
+    assert chatter_share(low, 200.0, 1.0) < 2e-3                      # a slow command does not chatter
+    assert chatter_share(high, 200.0, 1.0) == pytest.approx(1.0, abs=2e-3)
+    # an ECU alternating every period (500 Hz at 1 kHz) folds to 100 Hz in a 200 Hz record: counted
+    alternating = np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0)
+    assert chatter_share(alternating, 200.0, 1.0) == pytest.approx(1.0, abs=1e-3)
+
+
+def test_chatter_share_of_a_small_blip_is_measured_against_the_full_scale():
+    """A 15 ms blip of 5 % of full scale in an otherwise idle command is not chatter: the energy is
+    taken against a whole-run signal at CHATTER_ENERGY_FLOOR of full scale."""
+    t = np.arange(0.0, 7.4, 1 / 200.0)
+    blip = np.where((t > 3.0) & (t < 3.015), 0.05, 0.0)
+    share = chatter_share(blip, 200.0, 1.0)
+    e_hf_bound = np.sum(blip ** 2)                              # at most all of its energy
+    assert share <= e_hf_bound / (t.size * CHATTER_ENERGY_FLOOR ** 2) + 1e-12
+    assert share < 0.05
+    assert chatter_share(blip * 1e3, 200.0, 1.0) > 0.5            # the same shape large: mostly above 10 Hz
+    assert math.isnan(chatter_share([np.nan], 200.0, 1.0))
+
+
+def test_command_chatter_reads_the_acting_commands_only():
+    sig = _signals(t_end=5.0)
+    t = sig["time_s"]
+    sig.update(afs_command_rad=_tone(t, 25.0, 0.01), m_dyc_nm=_tone(t, 0.7, 500.0), dyc_active=np.ones_like(t))
+    both = command_chatter(sig, 0.17, 5000.0, True, True)
+    assert both["chatter_afs_share"] > 0.9 and both["chatter_yaw_moment_share"] < 0.01
+    assert command_chatter(sig, 0.17, 5000.0, False, True)["chatter_afs_share"] is None
+    assert command_chatter(sig, 0.17, 5000.0, True, False)["chatter_yaw_moment_share"] is None

@@ -32,6 +32,7 @@ dyc:
   max_brake_torque_nm: 2000       # per wheel command limit
   wheel_selection: moment_sign    # moment_sign (corrected) | appendix_c (the thesis's dfbrk: side from the steer sign)
   front_lever: corrected          # corrected (each front wheel's own arm) | thesis (eqs. 4.32-4.33 for both)
+sliding_law: thesis     # boundary_layer (continuous laws, widths in boundary_layer:) | thesis (eq. 4.35's sign substitute below)
 sign_function: exp      # sgn | sat | exp  (eq. 4.35)
 sign_function_b: 100    # section 4.7.1
 target_side_slip: zero   # tuned with the gains: zero (section 5.2 case 2) | steady_state (eq. 4.5, the thesis's default)

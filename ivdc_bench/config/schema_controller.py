@@ -16,6 +16,11 @@ WEIGHT_SUM_TOLERANCE = 1e-9
 
 UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
 
+#: The boundary-layer widths a controller config that names none gets (docs/model.md says why).
+BOUNDARY_LAYER_DEFAULTS = {"yaw_rate_error_deg_s": 3.0, "yaw_surface_deg": 1.0, "side_slip_error_deg": 0.5,
+                           "side_slip_surface_deg": 0.5, "dyc_side_slip_rate_error_deg_s": 3.0,
+                           "dyc_surface_deg": 1.0}
+
 
 class AfsYawGains(ConfigModel):
     """NFTSM yaw-rate controller of the AFS, eqs. 4.22-4.23."""
@@ -150,6 +155,12 @@ class DycConfig(ConfigModel):
         description="The DYC acts only when | |r| - |r_des| | exceeds this (section 4.4.2) "
         "[deg/s].",
     )
+    engagement_ramp_deg_s: float = Field(
+        0.0, ge=0, le=90,
+        description="Width of the DYC's fade-in past its threshold [deg/s]: its yaw moment grows from 0 "
+        "to all of it over this much of | |r| - |r_des| | beyond yaw_rate_threshold_deg_s, instead of "
+        "switching on there (0 = the thesis's switch).",
+    )
     max_brake_torque_nm: float = Field(
         2000.0, gt=0, description="Command limit of the brake torque per wheel [N*m]."
     )
@@ -203,6 +214,33 @@ class RhoConfig(ConfigModel):
                 ("chi",),
             )
         return value
+
+
+class BoundaryLayerConfig(ConfigModel):
+    """Widths of the boundary-layer law (``sliding_law: boundary_layer``; docs/model.md): each
+    sgn of the sliding-mode laws becomes sat(x / width), and each odd power below one is linear
+    inside its width, so the commands are continuous and their gain near zero error is bounded."""
+
+    yaw_rate_error_deg_s: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["yaw_rate_error_deg_s"], gt=0, le=90,
+        description="AFS yaw NFTSM (eq. 4.23): width on the yaw-rate error of the rate term "
+        "|psi_err_dot|^(2 - gamma2) sgn(psi_err_dot) [deg/s].")
+    yaw_surface_deg: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["yaw_surface_deg"], gt=0, le=90,
+        description="AFS yaw NFTSM (eq. 4.23): width on the surface s_psi, in f(s_psi) [deg].")
+    side_slip_error_deg: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["side_slip_error_deg"], gt=0, le=90,
+        description="AFS side-slip ITSM (eqs. 4.16-4.17): width on the side-slip error of "
+        "sig(beta_err, gamma) [deg].")
+    side_slip_surface_deg: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["side_slip_surface_deg"], gt=0, le=90,
+        description="AFS side-slip ITSM (eq. 4.17): width on the surface s_beta1, in f(s_beta1) [deg].")
+    dyc_side_slip_rate_error_deg_s: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["dyc_side_slip_rate_error_deg_s"], gt=0, le=90,
+        description="DYC side-slip NFTSM (eq. 4.29): width on the side-slip rate error of the rate term [deg/s].")
+    dyc_surface_deg: float = Field(
+        BOUNDARY_LAYER_DEFAULTS["dyc_surface_deg"], gt=0, le=90,
+        description="DYC side-slip NFTSM (eq. 4.29): width on the surface s_beta2, in f(s_beta2) [deg].")
 
 
 class ControllerConfig(ConfigModel):
@@ -279,10 +317,21 @@ class ControllerConfig(ConfigModel):
     model: ControllerModelConfig = Field(description="The controller's bicycle model.")
     afs: AfsConfig = Field(default_factory=AfsConfig, description="Active front steering.")
     dyc: DycConfig = Field(default_factory=DycConfig, description="Direct yaw-moment control.")
+    sliding_law: Literal["boundary_layer", "thesis"] = Field(
+        "boundary_layer",
+        description="boundary_layer: the continuous laws (every sgn -> sat(x / width), odd powers "
+        "below one linear inside their width; widths in `boundary_layer`), the bench's default; "
+        "thesis: the thesis's laws with the sign substitute of eq. 4.35 (`sign_function`), kept "
+        "for reproduction (it chatters, and the numerical verification reports it non-converged).",
+    )
+    boundary_layer: BoundaryLayerConfig = Field(
+        default_factory=BoundaryLayerConfig,
+        description="Widths of the boundary-layer law (read with sliding_law: boundary_layer).",
+    )
     sign_function: Literal["sgn", "sat", "exp"] = Field(
         "exp",
-        description="Substitute of sgn() in the sliding-mode laws (eq. 4.35): sgn, sat, or "
-        "(e^bs - 1)/(e^bs + 1).",
+        description="Substitute of sgn() in the thesis's sliding-mode laws (eq. 4.35; sliding_law: "
+        "thesis): sgn, sat, or (e^bs - 1)/(e^bs + 1).",
     )
     sign_function_b: float = Field(
         100.0, gt=0, description="b of the sat/exp sign-function substitutes (section 4.7.1) [-]."
@@ -301,6 +350,11 @@ class ControllerConfig(ConfigModel):
         le=1,
         description="Time constant of a first-order filter on the desired yaw rate (not in the "
         "thesis: 0 = none) [s].",
+    )
+    stability_index_filter_s: float = Field(
+        0.0, ge=0, le=1,
+        description="Time constant of a first-order filter on the stability index chi (eq. 4.8) before "
+        "it schedules rho (Fig. 4.5) and the variable AFS blend (eq. 5.2) [s]; 0 = none, as the thesis.",
     )
     rho_override: float | None = Field(
         None,

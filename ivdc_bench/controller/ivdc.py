@@ -80,12 +80,26 @@ class ControllerParams(NamedTuple):
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
+    stability_index_filter_s: float = 0.0  # time constant of a first-order filter on chi (0: none)
+    dyc_engagement_ramp_rad_s: float = 0.0  # width of the DYC's fade-in past its threshold (0: a switch)
+    # Widths of the boundary-layer law (sign_kind "boundary_layer"; sliding_mode.SIGN_BOUNDARY), SI:
+    bl_yaw_rate_rad_s: float = 0.0         # AFS yaw NFTSM: the yaw-rate error's rate term (4.23)
+    bl_yaw_surface_rad: float = 0.0        # AFS yaw NFTSM: f(s_psi) (4.23)
+    bl_side_slip_rad: float = 0.0          # AFS ITSM: sig(beta_err, gamma) (4.16-4.17)
+    bl_side_slip_surface_rad: float = 0.0  # AFS ITSM: f(s_beta1) (4.17)
+    bl_dyc_rate_rad_s: float = 0.0         # DYC NFTSM: the side-slip rate error's rate term (4.29)
+    bl_dyc_surface_rad: float = 0.0        # DYC NFTSM: f(s_beta2) (4.29)
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
 GAIN_FIELDS = ("yaw_alpha", "yaw_beta", "yaw_gamma1", "yaw_gamma2", "yaw_k1", "yaw_k2",
                "ss_alpha", "ss_beta", "ss_gamma", "ss_k",
                "dyc_alpha", "dyc_beta", "dyc_gamma1", "dyc_gamma2", "dyc_k1", "dyc_k2")
+
+
+#: The boundary-layer widths of :class:`ControllerParams` (record fields of the same names, SI).
+BOUNDARY_FIELDS = ("bl_yaw_rate_rad_s", "bl_yaw_surface_rad", "bl_side_slip_rad", "bl_side_slip_surface_rad",
+                   "bl_dyc_rate_rad_s", "bl_dyc_surface_rad")
 
 
 def record(p: ControllerParams, n: int) -> np.recarray:
@@ -116,7 +130,9 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once);
     the variants ``wheel_selection`` and ``front_lever`` (codes of
     :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1
-    and ``yaw_rate_target_filter_s``.
+    and ``yaw_rate_target_filter_s``; the boundary-layer widths (:data:`BOUNDARY_FIELDS`) and
+    the slopes of the linear parts of the odd powers inside them (``bl_yaw_rate_slope``,
+    ``bl_side_slip_slope``, ``bl_dyc_rate_slope``; :func:`~ivdc_bench.controller.sliding_mode.linear_slope`).
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -134,17 +150,23 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
-        "afs_max_angle_rad": p.afs_max_angle_rad,
+        "afs_max_angle_rad": p.afs_max_angle_rad, "stability_index_filter_s": p.stability_index_filter_s,
+        "dyc_engagement_ramp_rad_s": p.dyc_engagement_ramp_rad_s,
+        **{f"{name}": getattr(p, name) for name in BOUNDARY_FIELDS},
+        "bl_yaw_rate_slope": smc.linear_slope(p.bl_yaw_rate_rad_s, 2.0 - p.yaw_gamma2),
+        "bl_side_slip_slope": smc.linear_slope(p.bl_side_slip_rad, p.ss_gamma),
+        "bl_dyc_rate_slope": smc.linear_slope(p.bl_dyc_rate_rad_s, 2.0 - p.dyc_gamma2),
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(plain(ref.side_slip_bound), p.mu_estimate),
     }
     return record_array(fields, n)
 
 
 # The ECU's memory (a (N_MEMORY,) array per run).
-M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, N_MEMORY = range(7)
+(M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, M_CHI_FILTERED,
+ N_MEMORY) = range(8)
 """side-slip estimate (eq. 4.2), yaw-angle error (integral of eq. 4.21), the integral of
 eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction
-(written by the loop), the filtered desired yaw rate."""
+(written by the loop), the filtered desired yaw rate, the filtered stability index."""
 
 #: The AFS counts as saturated when its command exceeds its angle authority by this much [rad].
 AFS_SATURATION_RAD = 1e-6
@@ -188,6 +210,19 @@ def afs_engagement(oversteer_rad_s, deadband_rad_s, ramp_rad_s):
     if oversteer_rad_s > 0.0:
         return 1.0 if ramp_rad_s <= 0.0 else min(1.0, oversteer_rad_s / ramp_rad_s)
     beyond = -oversteer_rad_s - deadband_rad_s
+    if beyond <= 0.0:
+        return 0.0
+    return 1.0 if ramp_rad_s <= 0.0 else min(1.0, beyond / ramp_rad_s)
+
+
+@kernel
+def dyc_engagement(oversteer_rad_s, threshold_rad_s, ramp_rad_s):
+    """How much of its yaw moment the DYC applies, in [0, 1]: 0 while ``| |r| - |r_des| |``
+    (``oversteer_rad_s``'s magnitude) is within the threshold of section 4.4.2, then 1 (the
+    thesis's switch, ``ramp_rad_s`` = 0), or fading in over the ``ramp_rad_s`` past the threshold
+    (not in the thesis: the bench's boundary layer on the switch, so the brake command is
+    continuous in the yaw-rate error and does not chatter at the threshold)."""
+    beyond = abs(oversteer_rad_s) - threshold_rad_s
     if beyond <= 0.0:
         return 0.0
     return 1.0 if ramp_rad_s <= 0.0 else min(1.0, beyond / ramp_rad_s)
@@ -244,6 +279,11 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
     chi = ref.stability_index(beta, beta_dot)
+    if c.stability_index_filter_s > 0.0:
+        # A gain schedule's variable must vary slowly against the loop it schedules: chi, through
+        # the accelerometer, answers the AFS within a period (docs/model.md).
+        chi = ref.first_order_filter(mem[M_CHI_FILTERED], chi, c.stability_index_filter_s, dt_s)
+    mem[M_CHI_FILTERED] = chi
     rho = c.rho_override
     if math.isnan(rho):
         rho = ref.adaptation_gain(chi, rho_chi, rho_values)
@@ -259,7 +299,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     shortfall = out[O_AFS] - min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
     saturated = afs_acts and abs(shortfall) > AFS_SATURATION_RAD
     hold = c.anti_windup != 0.0 and (saturated or not afs_on)
-    integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
+    integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma, kind, c.bl_side_slip_rad,
+                                   c.bl_side_slip_slope)
     yaw_angle_err = mem[M_YAW_ANGLE_ERR] + (0.0 if hold else yaw_err * dt_s)
     itsm_int = mem[M_ITSM] + (0.0 if hold else integrand * dt_s)     # the ITSM integral, beta_err(0) = 0
     wheel_angle = delta_est + mem[M_CORRECTION_PREV]                 # mean front road-wheel angle
@@ -269,7 +310,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     mem[M_BETA_DES_PREV] = beta_des
 
     s_b1 = smc.itsm_surface(beta_err, 0.0, itsm_int)
-    dyc_active = abs(oversteer) > c.dyc_threshold_rad_s              # section 4.4.2
+    dyc_weight = dyc_engagement(oversteer, c.dyc_threshold_rad_s, c.dyc_engagement_ramp_rad_s)  # section 4.4.2
+    dyc_active = dyc_weight > 0.0
     out[O_R_DES] = r_des
     out[O_BETA_DES] = beta_des
     out[O_BETA_EST] = beta
@@ -277,19 +319,20 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     out[O_CHI] = chi
     out[O_RHO] = rho
     out[O_S_B1] = s_b1
-    out[O_DYC_ACTIVE] = 1.0 if dyc_active else 0.0
+    out[O_DYC_ACTIVE] = dyc_weight
 
     if afs_due:
         # AFS, side slip: the ITSM lateral force and its road-wheel angle.
         fy_star = smc.itsm_lateral_force(integrand, r, vx, s_b1, m, c.ss_alpha, c.ss_beta, c.ss_k,
-                                         smc.sign_substitute(s_b1, kind, c.sign_b))
+                                         smc.sign_substitute(s_b1, kind, c.sign_b, c.bl_side_slip_surface_rad))
         delta_b = smc.road_wheel_angle_for_lateral_force(fy_star, beta, r, vx, lf, lr, cf, cr)
         # AFS, yaw: the NFTSM yaw moment, its share for the AFS, and its road-wheel angle.
         e_pow, e_dot_pow = smc.nftsm_powers(yaw_angle_err, yaw_err, c.yaw_gamma1, c.yaw_gamma2)
         s_psi = smc.nftsm_surface(yaw_angle_err, yaw_err, c.yaw_alpha, c.yaw_beta, e_pow, e_dot_pow)
         m_afs = -c.yaw_inertia_kgm2 * smc.nftsm_control(
-            yaw_err, s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2, c.yaw_k1, c.yaw_k2,
-            smc.sign_substitute(yaw_err, kind, c.sign_b), smc.sign_substitute(s_psi, kind, c.sign_b), e_pow, e_dot_pow)
+            s_psi, c.yaw_alpha, c.yaw_beta, c.yaw_gamma1, c.yaw_gamma2, c.yaw_k1, c.yaw_k2,
+            smc.nftsm_rate_term(yaw_err, e_dot_pow, kind, c.sign_b, c.bl_yaw_rate_rad_s, c.bl_yaw_rate_slope),
+            smc.sign_substitute(s_psi, kind, c.sign_b, c.bl_yaw_surface_rad), e_pow)
         m_afs_star = afs_share(m_afs, rho)
         delta_psi = smc.road_wheel_angle_for_yaw_moment(m_afs_star, beta, r, vx, lf, lr, cf, cr)
         # The blend of the two road-wheel angles; the AFS adds the difference to the driver's.
@@ -308,10 +351,10 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         e_pow, e_dot_pow = smc.nftsm_powers(beta_err, beta_err_dot, c.dyc_gamma1, c.dyc_gamma2)
         s_b2 = smc.nftsm_surface(beta_err, beta_err_dot, c.dyc_alpha, c.dyc_beta, e_pow, e_dot_pow)
         m_dyc = c.yaw_inertia_kgm2 * smc.nftsm_control(
-            beta_err_dot, s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2, c.dyc_k1, c.dyc_k2,
-            smc.sign_substitute(beta_err_dot, kind, c.sign_b), smc.sign_substitute(s_b2, kind, c.sign_b),
-            e_pow, e_dot_pow)
-        m_dyc_star = dyc_share(m_dyc, rho) + m_residual
+            s_b2, c.dyc_alpha, c.dyc_beta, c.dyc_gamma1, c.dyc_gamma2, c.dyc_k1, c.dyc_k2,
+            smc.nftsm_rate_term(beta_err_dot, e_dot_pow, kind, c.sign_b, c.bl_dyc_rate_rad_s, c.bl_dyc_rate_slope),
+            smc.sign_substitute(s_b2, kind, c.sign_b, c.bl_dyc_surface_rad), e_pow)
+        m_dyc_star = dyc_weight * dyc_share(m_dyc, rho) + m_residual
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
@@ -332,7 +375,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
     ``mu_estimate`` and ``rho_override`` are per-run (scalars broadcast to ``(n_runs,)``;
     ``rho_override`` nan = use the rho curve).
     """
-    g = c.gains
+    g, bl = c.gains, c.boundary_layer
     return ControllerParams(
         model_mass_kg=c.model.mass_kg, model_lf_m=c.model.lf_m, model_lr_m=c.model.lr_m,
         model_track_m=c.model.track_m, model_yaw_inertia_kgm2=c.model.yaw_inertia_kgm2,
@@ -349,7 +392,8 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         dyc_k1=g.dyc_side_slip.k1, dyc_k2=g.dyc_side_slip.k2,
         weight_yaw=c.afs.weight_yaw, weight_side_slip=c.afs.weight_side_slip,
         variable_distribution=(c.afs.distribution == "variable"),
-        sign_kind=c.sign_function, sign_b=c.sign_function_b,
+        sign_kind="boundary_layer" if c.sliding_law == "boundary_layer" else c.sign_function,
+        sign_b=c.sign_function_b,
         dyc_threshold_rad_s=c.dyc.yaw_rate_threshold_deg_s * DEG,
         max_brake_torque_nm=c.dyc.max_brake_torque_nm,
         rho_chi=tuple(c.rho.chi), rho_values=tuple(c.rho.rho),
@@ -360,5 +404,9 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
-        afs_max_angle_rad=c.afs.max_angle_deg * DEG,
+        afs_max_angle_rad=c.afs.max_angle_deg * DEG, stability_index_filter_s=c.stability_index_filter_s,
+        dyc_engagement_ramp_rad_s=c.dyc.engagement_ramp_deg_s * DEG,
+        bl_yaw_rate_rad_s=bl.yaw_rate_error_deg_s * DEG, bl_yaw_surface_rad=bl.yaw_surface_deg * DEG,
+        bl_side_slip_rad=bl.side_slip_error_deg * DEG, bl_side_slip_surface_rad=bl.side_slip_surface_deg * DEG,
+        bl_dyc_rate_rad_s=bl.dyc_side_slip_rate_error_deg_s * DEG, bl_dyc_surface_rad=bl.dyc_surface_deg * DEG,
     )

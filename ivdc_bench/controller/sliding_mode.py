@@ -3,7 +3,8 @@
 * AFS side-slip control, integral terminal sliding mode (ITSM), eqs. 4.13-4.18;
 * AFS yaw-rate control, nonsingular fast terminal sliding mode (NFTSM), eqs. 4.19-4.24;
 * DYC side-slip control, NFTSM, eqs. 4.25-4.29;
-* sign-function substitutes of eq. 4.35.
+* sign-function substitutes of eq. 4.35, and the continuous boundary-layer law that replaces
+  them by default (:data:`SIGN_BOUNDARY`, :func:`signed_power`).
 
 Scalar kernels, angles in rad. Errata handled
 (``docs/model.md``):
@@ -21,6 +22,8 @@ References
     terminal sliding mode control", Vehicle System Dynamics 55(2), 2017.
 [3] Y. Feng, X. Yu, F. Han, "On nonsingular terminal sliding-mode control of nonlinear
     systems", Automatica 49(6), 2013 (the NFTSM law).
+[4] J.-J. E. Slotine, W. Li, *Applied Nonlinear Control*, Prentice Hall, 1991, s. 7.2 (the
+    boundary layer: sgn(s) -> sat(s / phi) inside a layer of width phi).
 """
 
 import math
@@ -30,9 +33,11 @@ import numpy as np
 from .._jit import kernel
 from ..elementary import tanh
 
-#: Codes of the sign-function substitutes of eq. 4.35 (the compiled kernels take the code).
-SIGN_EXP, SIGN_SAT, SIGN_SGN = 0, 1, 2
-SIGN_KINDS = {"exp": SIGN_EXP, "sat": SIGN_SAT, "sgn": SIGN_SGN}
+#: Codes of the sign-function substitutes of eq. 4.35 (the compiled kernels take the code), and
+#: of the boundary-layer law (:data:`SIGN_BOUNDARY`: sat(s / phi) with a width phi per signal,
+#: the odd powers below one made linear inside their layer, :func:`signed_power`).
+SIGN_EXP, SIGN_SAT, SIGN_SGN, SIGN_BOUNDARY = 0, 1, 2, 3
+SIGN_KINDS = {"exp": SIGN_EXP, "sat": SIGN_SAT, "sgn": SIGN_SGN, "boundary_layer": SIGN_BOUNDARY}
 
 
 def sign_kind_code(kind: str) -> int:
@@ -40,18 +45,22 @@ def sign_kind_code(kind: str) -> int:
     try:
         return SIGN_KINDS[kind]
     except KeyError:
-        raise ValueError(f"unknown sign substitute {kind!r} (expected 'sgn', 'sat' or 'exp')") from None
+        raise ValueError(f"unknown sign substitute {kind!r} (expected one of {', '.join(SIGN_KINDS)})") from None
 
 
 @kernel
-def sign_substitute(s, kind, b):
+def sign_substitute(s, kind, b, width):
     """Substitute for sgn(s) (eq. 4.35); ``kind`` a code of :data:`SIGN_KINDS`.
 
     ``SIGN_EXP``: ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
     so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100), computed in line
     (:func:`ivdc_bench.elementary.tanh`);
-    ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s).
+    ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s);
+    ``SIGN_BOUNDARY``: the boundary layer ``sat(s / width)`` [4], ``width`` > 0 in the units of s.
+    ``b`` is read by ``SIGN_EXP`` only, ``width`` by ``SIGN_BOUNDARY`` only.
     """
+    if kind == SIGN_BOUNDARY:
+        return min(max(s / width, -1.0), 1.0)
     if kind == SIGN_EXP:
         return tanh(0.5 * b * s)
     if kind == SIGN_SAT:
@@ -65,6 +74,31 @@ def sig(x, power):
     return np.abs(x) ** power * np.sign(x)
 
 
+def linear_slope(width, power):
+    """The slope ``width^(power - 1)`` of :func:`signed_power` inside its layer, computed once
+    per parameter set (floats or arrays; 0 where ``width`` is 0, where it is not used)."""
+    width = np.asarray(width, float)
+    with np.errstate(divide="ignore"):
+        return np.where(width > 0.0, np.abs(np.where(width > 0.0, width, 1.0)) ** (np.asarray(power, float) - 1.0), 0.0)
+
+
+@kernel
+def signed_power(x, x_abs_pow, kind, width, slope):
+    """The odd power ``|x|^p sgn(x)`` of a law, ``x_abs_pow`` = ``|x|^p`` computed by the caller.
+
+    The boundary-layer law (``kind`` :data:`SIGN_BOUNDARY`) makes it linear inside
+    ``|x| < width``: ``slope * x`` with ``slope = width^(p - 1)`` (:func:`linear_slope`), so it
+    is continuous at the layer's edge and, for p < 1, its gain near x = 0 is bounded by
+    ``slope`` instead of growing without bound (a power below one has an infinite slope at
+    zero: with any sampling delay the loop then chatters at the amplitude where its gain meets
+    the delay, whatever the sign substitute). The thesis's law (other kinds) keeps the pure
+    power with the true sign.
+    """
+    if kind == SIGN_BOUNDARY and abs(x) < width:
+        return slope * x
+    return x_abs_pow if x > 0.0 else (-x_abs_pow if x < 0.0 else 0.0)
+
+
 def itsm_power_gain(beta, gamma):
     """The coefficient ``beta / 2^gamma`` of the ITSM surface's power term (eq. 4.16), computed
     once per parameter set (floats or arrays)."""
@@ -72,10 +106,11 @@ def itsm_power_gain(beta, gamma):
 
 
 @kernel
-def itsm_integrand(beta_err, alpha, power_gain, gamma):
+def itsm_integrand(beta_err, alpha, power_gain, gamma, kind, width, slope):
     """Integrand of the ITSM surface (eq. 4.16): ``alpha/2 e + beta/2^gamma sig(e, gamma)``,
-    with ``power_gain`` = beta / 2^gamma (:func:`itsm_power_gain`)."""
-    return 0.5 * alpha * beta_err + power_gain * sig(beta_err, gamma)
+    with ``power_gain`` = beta / 2^gamma (:func:`itsm_power_gain`); ``sig(e, gamma)`` (0 < gamma
+    < 1) by :func:`signed_power`, linear inside ``width`` in the boundary-layer law."""
+    return 0.5 * alpha * beta_err + power_gain * signed_power(beta_err, abs(beta_err) ** gamma, kind, width, slope)
 
 
 @kernel
@@ -133,14 +168,29 @@ def nftsm_surface(e, e_dot, alpha, beta, e_pow, e_dot_pow):
 
 
 @kernel
-def nftsm_control(e_dot, s, alpha, beta, gamma1, gamma2, k1, k2, f_e_dot, f_s, e_pow, e_dot_pow):
+def nftsm_rate_term(e_dot, e_dot_pow, kind, b, width, slope):
+    """The error-rate factor of the NFTSM law, ``|e_dot|^(2-gamma2) f(e_dot)`` (eqs. 4.23, 4.29);
+    ``e_dot_pow`` = ``|e_dot|^gamma2`` of :func:`nftsm_powers`, so ``|e_dot|^(2-gamma2) =
+    e_dot^2 / e_dot_pow`` (0 at e_dot = 0, since 1 < gamma2 < 2).
+
+    The thesis's law: f the sign substitute of eq. 4.35 (``kind``, ``b``). The boundary-layer
+    law: the odd power ``|e_dot|^(2-gamma2) sgn(e_dot)``, linear inside ``|e_dot| < width``
+    (:func:`signed_power`; ``slope`` = ``width^(1-gamma2)``).
+    """
+    e_dot_2mg2 = e_dot * e_dot / e_dot_pow if e_dot_pow > 0.0 else 0.0
+    if kind == SIGN_BOUNDARY:
+        return signed_power(e_dot, e_dot_2mg2, kind, width, slope)
+    return e_dot_2mg2 * sign_substitute(e_dot, kind, b, width)
+
+
+@kernel
+def nftsm_control(s, alpha, beta, gamma1, gamma2, k1, k2, rate_term, f_s, e_pow):
     """NFTSM reaching law, per unit inertia (eqs. 4.23 and 4.29, errata applied).
 
     ``(1 + alpha gamma1 |e|^(gamma1-1)) / (beta gamma2) |e_dot|^(2-gamma2) f(e_dot)
-    + k1 f(s) + k2 s``; ``f_e_dot`` and ``f_s`` are the sign substitutes of e_dot and s,
-    ``e_pow``, ``e_dot_pow`` of :func:`nftsm_powers`. M_AFS = -I_zz * this (eq. 4.23, yaw
-    angle error e); M_DYC = +I_zz * this (eq. 4.29, side-slip error e, whose second
-    derivative has -M/I_zz by eq. 4.25).
+    + k1 f(s) + k2 s``; ``rate_term`` is ``|e_dot|^(2-gamma2) f(e_dot)``
+    (:func:`nftsm_rate_term`), ``f_s`` the sign substitute of s, ``e_pow`` of
+    :func:`nftsm_powers`. M_AFS = -I_zz * this (eq. 4.23, yaw angle error e); M_DYC = +I_zz *
+    this (eq. 4.29, side-slip error e, whose second derivative has -M/I_zz by eq. 4.25).
     """
-    e_dot_2mg2 = e_dot * e_dot / e_dot_pow if e_dot_pow > 0.0 else 0.0
-    return (1.0 + alpha * gamma1 * e_pow) / (beta * gamma2) * e_dot_2mg2 * f_e_dot + k1 * f_s + k2 * s
+    return (1.0 + alpha * gamma1 * e_pow) / (beta * gamma2) * rate_term + k1 * f_s + k2 * s

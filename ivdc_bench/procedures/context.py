@@ -63,6 +63,14 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         regulation=cfg.regulation)
 
 
+def command_full_scales(ctx: BenchContext) -> tuple:
+    """The controller's commands' full scales, for the chatter measure
+    (:func:`ivdc_bench.metrics.command_chatter`): the AFS's angle authority [rad], and the yaw
+    moment of one front wheel braked at the command limit, ``T_max d / (2 R_w)`` [N m]."""
+    c = ctx.controller_config
+    return ctx.settings.afs_max_angle_rad, c.dyc.max_brake_torque_nm * 0.5 * c.model.track_m / c.model.wheel_radius_m
+
+
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
                afs, dyc, t_end_s, rho_override=np.nan):
     """A batch and its controller parameters. ``afs``/``dyc``: (n,) bool, the cases' wishes;

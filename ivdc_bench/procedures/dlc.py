@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers
-from ..metrics import run_metrics, settled_outcome, settling
+from ..metrics import command_chatter, run_metrics, settled_outcome, settling
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, simulate
+from .context import BenchContext, command_full_scales, make_batch, simulate
 
 #: case -> (AFS acts, DYC acts, rho override (nan = rho(chi)), label as the thesis's Table 5.3)
 CASES = {
@@ -54,6 +54,7 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
     response = simulate(ctx, batch, params, spin_heading_rad=None, progress=progress)
     steer_end = float(maneuvers.dlc_end_of_steer(t0, lc, hold))
     rows = []
+    scales = command_full_scales(ctx)
     for i, case in enumerate(cases):
         run = response.run(i)
         heading = run["heading_rad"]
@@ -68,6 +69,7 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
             "outcome": settled_outcome(response.outcome[i], settle),
             "event_time_s": event,
             **{k: v for k, v in settle.items() if k != "reason"}, "settle_reason": settle["reason"],
+            **command_chatter(run, *scales, bool(batch.actuate_afs[i]), bool(batch.actuate_dyc[i])),
             "mu": float(mu), "amplitude_deg": float(dlc_cfg.amplitude_deg),
             "speed_kph": float(dlc_cfg.speed_kph),
             "end_of_steer_s": steer_end,

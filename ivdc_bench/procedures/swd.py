@@ -13,13 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers
+from ..controller.references import yaw_rate_bound
 from ..errors import DataError
-from ..metrics import rmse
+from ..metrics import command_chatter, rmse
 from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
 from ..regulation.swd import evaluate_swd, evaluate_swd_batch
 from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch
+from .context import BenchContext, command_full_scales, make_batch
 from .context import task as make_task
 
 
@@ -113,13 +114,37 @@ def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg, evaluation
         notes = ev.notes
     except DataError as exc:
         error, notes = str(exc), (f"not evaluable: {exc}",)
+    actuates = veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates
     return SwdRow(
         run_id=label, vehicle=veh, direction=direction, run=k, amplitude_rad=a * DEG,
-        a_rad=a_deg * DEG if a_deg else None,
-        controller_actuates=veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
+        a_rad=a_deg * DEG if a_deg else None, controller_actuates=actuates,
         outcome=response.outcome[i], event_time_s=float(response.event_time_s[i]), evaluation=ev,
         displacement_true_m=disp_true, final_heading_rad=float(run["heading_rad"][-1]), notes=notes, error=error,
         rmse_yaw_rate_rad_s=rmse(run["yaw_rate_rad_s"], run["yaw_rate_des_rad_s"]),
         max_abs_side_slip_rad=float(np.nanmax(np.abs(run["side_slip_rad"]))),
         mean_speed_mps=float(np.nanmean(run["vx_mps"])),
+        **_bound_ratios(ctx, run, ev), **_chatter(ctx, run, actuates),
     )
+
+
+def _bound_ratios(ctx: BenchContext, run, ev) -> dict:
+    """The first peak's |yaw rate| over the controller's bound of eq. 4.6 (``0.85 mu g / v_x``, the
+    road's mu, the speed at that instant) [-], and the whole window's: the larger of that and the
+    window's largest |yaw rate| over the bound at its instant (the car slows through the window, so
+    a later maximum meets a larger bound)."""
+    if ev is None:
+        return {}
+    t, vx = run["time_s"], run["vx_mps"]
+
+    def ratio(yaw_rate_rad_s, at_s):
+        return float(abs(yaw_rate_rad_s) / yaw_rate_bound(ctx.road_mu, float(np.interp(at_s, t, vx))))
+
+    first = ratio(ev.peak_yaw_rate_rad_s, ev.t_peak_s)
+    return {"first_peak_ratio_to_bound": first,
+            "window_ratio_to_bound": max(first, ratio(ev.window_max_abs_yaw_rate_rad_s, ev.t_window_max_s))}
+
+
+def _chatter(ctx: BenchContext, run, actuates: bool) -> dict:
+    """The run's command chatter (:func:`ivdc_bench.metrics.command_chatter`)."""
+    c = ctx.controller_config
+    return command_chatter(run, *command_full_scales(ctx), actuates and c.afs.enabled, actuates and c.dyc.enabled)

@@ -22,7 +22,8 @@ Its steps:
 6. Peak (S7.11.8): first local peak of the yaw rate of the sign opposite to the initial steer
    after the reversal (prominence >= ``YAW_PEAK_MIN_PROMINENCE_RAD_S``); without one (a spin),
    the largest yaw-rate magnitude after the reversal, noted. Yaw rates at COS + 1.00 s and
-   COS + 1.75 s interpolated; ratios r(T) / r_peak (signed).
+   COS + 1.75 s interpolated; ratios r(T) / r_peak (signed). Beside them, not a criterion: the
+   largest |yaw rate| from the peak to COS + 1.75 s (the whole-window overshoot).
 7. Lateral displacement at BOS + 1.07 s (S7.11.9, S5.2.3): the double integral of the zeroed,
    filtered lateral acceleration from BOS (lateral velocity and displacement zero at BOS), or,
    when ``lateral_position_m`` is given, the position's change since BOS less its lateral
@@ -91,6 +92,9 @@ class SwdEvaluation:
     pre-steer window rather than the literal S7.11.5 range. ``displacement_source`` is
     "integrated" (S7.11.9: the double integral of the lateral acceleration) or "position" (the
     lateral-position channel, corrected for its lateral velocity at BOS).
+    ``window_max_abs_yaw_rate_rad_s`` is the largest |yaw rate| (filtered, zeroed, as the peak)
+    from the first peak to COS + 1.75 s, at ``t_window_max_s``: not a criterion of the regulation,
+    whose ratios are taken to the first peak, but the overshoot a reviewer looks for after it.
     """
 
     amplitude_rad: float
@@ -117,6 +121,8 @@ class SwdEvaluation:
     notes: tuple = ()
     regulation: str = "fmvss126"
     displacement_source: str = "integrated"
+    window_max_abs_yaw_rate_rad_s: float = float("nan")
+    t_window_max_s: float = float("nan")
 
     def to_dict(self):
         """Plain python scalars (SI), None for a criterion that does not apply, list of notes."""
@@ -304,8 +310,11 @@ def _yaw_rate_checks(t, r_z, direction, ev, notes):
     r_peak = float(r_z[i_pk])
     r1 = interp_at(t, r_z, t1)
     r175 = interp_at(t, r_z, t175)
+    i_end = max(i_pk + 1, int(np.searchsorted(t, t175, side="right")))
+    i_max = i_pk + int(np.argmax(np.abs(r_z[i_pk:i_end])))
     return {"t_peak_s": float(t[i_pk]), "peak_yaw_rate_rad_s": r_peak, "yaw_rate_cos_1_rad_s": float(r1),
-            "yaw_rate_cos_175_rad_s": float(r175), "ratio_1": float(r1 / r_peak), "ratio_175": float(r175 / r_peak)}
+            "yaw_rate_cos_175_rad_s": float(r175), "ratio_1": float(r1 / r_peak), "ratio_175": float(r175 / r_peak),
+            "window_max_abs_yaw_rate_rad_s": float(abs(r_z[i_max])), "t_window_max_s": float(t[i_max])}
 
 
 def _note_spinout(t, r_z, ev, notes):

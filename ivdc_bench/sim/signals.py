@@ -49,7 +49,8 @@ SIGNALS = (
            "shortfall when dyc.afs_residual is on"),
     Signal("delta_yaw_rad", "rad", "road-wheel angle of the yaw law (eq. 4.24)"),
     Signal("delta_side_slip_rad", "rad", "road-wheel angle of the side-slip law (eq. 4.18)"),
-    Signal("dyc_active", "-", "1 when the DYC threshold is exceeded (section 4.4.2)"),
+    Signal("dyc_active", "-", "DYC engagement in [0, 1]: 0 within the threshold of section 4.4.2, 1 beyond it "
+           "(and its fade-in, dyc.engagement_ramp_deg_s)"),
     Signal("brake_lf_nm", "N m", "brake torque, left front"),
     Signal("brake_rf_nm", "N m", "brake torque, right front"),
     Signal("brake_lr_nm", "N m", "brake torque, left rear"),

@@ -110,6 +110,19 @@ def test_afs_engagement_switches_or_fades_in_at_the_deadband_edges():
     assert np.max(np.abs(np.diff(e))) < 2 * (u[1] - u[0]) / w
 
 
+def test_dyc_engagement_switches_or_fades_in_past_its_threshold():
+    thr, w = 4 * DEG, 2 * DEG
+    for sign in (1.0, -1.0):                        # | |r| - |r_des| |: oversteer and understeer alike
+        assert ivdc.dyc_engagement(sign * 3.9 * DEG, thr, 0.0) == 0.0
+        assert ivdc.dyc_engagement(sign * 4.1 * DEG, thr, 0.0) == 1.0     # the thesis's switch
+        assert ivdc.dyc_engagement(sign * 4.0 * DEG, thr, w) == 0.0
+        assert ivdc.dyc_engagement(sign * 5.0 * DEG, thr, w) == pytest.approx(0.5)
+        assert ivdc.dyc_engagement(sign * 7.0 * DEG, thr, w) == 1.0
+    u = np.linspace(-10, 10, 40001) * DEG
+    e = np.array([ivdc.dyc_engagement(x, thr, w) for x in u])
+    assert np.max(np.abs(np.diff(e))) < 2 * (u[1] - u[0]) / w          # continuous: no step
+
+
 def test_the_brakes_take_what_a_saturated_afs_cannot(controller_factory):
     """AFS saturated with a clockwise correction short of its command: the DYC's moment gets the
     shortfall's yaw moment 2 l_f C_f (delta_cmd - delta_applied), and brakes a right wheel."""

@@ -244,3 +244,22 @@ def test_batch_evaluation_is_the_run_by_run_evaluation_bit_for_bit():
     short = evaluate_swd_batch(t[:20], hw[:, :20], r[:, :20], ay[:, :20], a_rad=22.5 * DEG, amplitudes_rad=amps,
                                directions=dirs)
     assert all(isinstance(e, DataError) for e in short)
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_whole_window_maximum_finds_an_overshoot_after_the_first_peak(direction):
+    """The regulation's ratios are taken to the first peak; the whole-window maximum (not a
+    criterion) is the largest |yaw rate| from that peak to COS + 1.75 s, where a controller that
+    lets the yaw rate grow through the dwell shows it."""
+    s = Synth(100.0, direction)
+    t, hw, r, ay = s.record()
+    t_bump, peak = COS + 0.8, abs(s.peak())
+    bump = -direction * 1.0 * peak * np.exp(-0.5 * ((t - t_bump) / 0.12) ** 2)
+    ev = evaluate_swd(t, hw, r + bump, ay, a_rad=20 * DEG, amplitude_rad=100 * DEG, vehicle_mass_kg=2000.0)
+    plain = evaluate_swd(t, hw, r, ay, a_rad=20 * DEG, amplitude_rad=100 * DEG, vehicle_mass_kg=2000.0)
+    assert ev.peak_yaw_rate_rad_s == pytest.approx(plain.peak_yaw_rate_rad_s, rel=1e-3)   # the first peak
+    assert plain.window_max_abs_yaw_rate_rad_s == pytest.approx(abs(plain.peak_yaw_rate_rad_s), rel=0.01)
+    want = np.max(np.abs(s.r(t) + bump)[(t >= ev.t_peak_s) & (t <= COS + 1.75)])
+    assert ev.window_max_abs_yaw_rate_rad_s == pytest.approx(want, rel=0.02)
+    assert ev.window_max_abs_yaw_rate_rad_s > 1.1 * abs(ev.peak_yaw_rate_rad_s)
+    assert ev.t_window_max_s == pytest.approx(t[np.argmax(np.abs(s.r(t) + bump) * (t >= ev.t_peak_s))], abs=0.03)
