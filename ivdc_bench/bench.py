@@ -23,12 +23,13 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from . import _jit, results
-from .calibration import calibration_rows, characterize, validation_rows
+from .calibration import calibration_rows, characterize, on_training_conditions, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
 from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
+from .procedures.held_out import run_held_out
 from .procedures.lane_change import run_lane_change
 from .procedures.robustness import run_robustness
 from .procedures.sis import run_sis
@@ -206,8 +207,16 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         summary["robustness"] = result
         summary["tables"]["robustness"] = rows
 
+    held_cfg = procs.held_out
+    if held_cfg is not None and held_cfg.enabled:
+        rows, result = step("held_out", lambda p: run_held_out(ctx, held_cfg, cfg, p))
+        results.write_table(run_dir, "held_out", rows)
+        summary["held_out"] = result
+        summary["tables"]["held_out"] = rows
+
     summary["verdict"] = (verdict(summary, swd_cfg, cfg) if a_missing is None
                           else a_not_reached_verdict(a_missing, swd_cfg, summary))
+    summary["verdict"]["training_set_note"] = training_set_note(summary)
     summary["calibration"] = calibration_checks(summary)
     summary["tables"]["validation"] = validation_rows(summary)
     results.write_table(run_dir, "validation", summary["tables"]["validation"])
@@ -233,7 +242,7 @@ def procedure_line(name: str, out) -> str:
     if name == "dlc":
         rows = out[1]
         return ", ".join(f"{r['case']} {r['outcome']}" for r in rows)
-    if name == "robustness":
+    if name in ("robustness", "held_out"):
         return str(out[1].get("text", ""))
     if name == "lane_change":
         return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
@@ -288,8 +297,8 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
     out_scope = compliance.scope(reg.title, summary.get("controller"))
     swd = summary.get("swd")
     if swd is None:
-        rob = summary.get("robustness")
-        text = f"NOT GATED: {rob['text']}" if rob else f"no {reg.title} sine-with-dwell series was run"
+        study = summary.get("robustness") or summary.get("held_out")
+        text = f"NOT GATED: {study['text']}" if study else f"no {reg.title} sine-with-dwell series was run"
         return {"gated": False, "passed": None, "compliant": None, "state": "not-gated", "reasons": [],
                 "text": text, "scope": out_scope}
     v = swd["verdicts"]
@@ -308,6 +317,16 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
             "reasons": [r.to_dict() for r in reasons], "judged_vehicle": judged,
             "text": compliance.verdict_text(passed, runs, summary["regulation"], reasons),
             "uncontrolled_passed": v.get("uncontrolled", {}).get("passed"), "scope": out_scope}
+
+
+def training_set_note(summary: dict) -> str | None:
+    """A line for the verdict when its SwD series ran on the conditions the controller setting was
+    tuned on (:func:`ivdc_bench.calibration.on_training_conditions`): that verdict is the regulation's,
+    but as evidence of the controller it is a training-set result."""
+    if summary.get("swd") is None or not on_training_conditions(summary):
+        return None
+    return ("note: the controller setting was tuned on this series (its training set, see the model card): "
+            "the evidence beyond it is the held-out validation (ivdc-bench run configs/held_out.yaml)")
 
 
 def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:

@@ -75,17 +75,36 @@ def calibration_rows(char: dict) -> list[dict]:
     return rows
 
 
+#: The two sets a claim of the validation table belongs to (its ``set`` column).
+SET_TRAINING, SET_HELD_OUT = "training", "held-out"
+
+
+def on_training_conditions(summary: dict) -> bool:
+    """Whether this run's SwD series ran on the conditions its controller setting was tuned on
+    (the tuning record's ``conditions``: speed, road mu, mass): then its SwD results were
+    constraints or the objective of that tuning, not evidence."""
+    cond = ((summary.get("model_card") or {}).get("tuning") or {}).get("conditions")
+    tc = summary.get("test_conditions") or {}
+    if not cond or tc.get("swd_speed_kph") is None:
+        return False
+    return (abs(tc["swd_speed_kph"] - cond["speed_kph"]) < 1e-9 and abs(tc["road_mu"] - cond["mu"]) < 1e-9
+            and abs(tc["mass_kg"] - cond["mass_kg"]) < 1e-9)
+
+
 def validation_rows(summary: dict) -> list[dict]:
-    """The validation table (nothing tuned on these): the thesis's Table 5.1 and 5.3 claims
-    beside ours, each with the tolerance it is checked to."""
+    """The thesis's Table 5.1 and 5.3 claims beside ours, each with the tolerance it is checked to
+    and its ``set``: "training" where the claim is judged on runs the controller setting was tuned
+    on (:func:`on_training_conditions`: the SwD series then), "held-out" where no tuning saw them
+    (the double lane changes, and the SwD series off the training conditions)."""
     swd = summary.get("tables", {}).get("swd") or []
     dlc = {r["case"]: r for r in summary.get("tables", {}).get("dlc") or []}
     t51, t53 = tv.TABLE_5_1, {r["case"]: r for r in tv.TABLE_5_3}
     out = []
+    swd_set = SET_TRAINING if on_training_conditions(summary) else SET_HELD_OUT
 
-    def add(claim, thesis, ours, tolerance, met):
-        out.append({"claim": claim, "thesis": thesis, "ours": ours, "tolerance": tolerance,
-                    "met": None if ours is None else bool(met)})
+    def add(claim, thesis, ours, tolerance, met, kind=None):
+        out.append({"claim": claim, "set": kind or swd_set, "thesis": thesis, "ours": ours,
+                    "tolerance": tolerance, "met": None if ours is None else bool(met)})
 
     top, first = pick_row(swd, "controlled", last=True), pick_row(swd, "controlled")
     unc_top, unc_first = pick_row(swd, "uncontrolled", last=True), pick_row(swd, "uncontrolled")
@@ -111,15 +130,22 @@ def validation_rows(summary: dict) -> list[dict]:
         none = dlc.get("none")
         if none:
             add("DLC: without a controller the car spins", "spins", none["outcome"], "spin-out",
-                none["outcome"] == "spin-out")
+                none["outcome"] == "spin-out", SET_HELD_OUT)
+        if "afs" in dlc:
+            add("DLC AFS only: the car does not spin", "no spin", dlc["afs"]["outcome"], "no spin-out",
+                dlc["afs"]["outcome"] != "spin-out", SET_HELD_OUT)
         for case in ("afs", "afs_dyc"):
             if case in dlc:
                 v = dlc[case]["rmse_yaw_rate_deg_s"]
                 add(f"DLC {case.upper().replace('_', '+')}: yaw-rate RMSE [deg/s]", t53[case]["rmse_yaw_rate_deg_s"], v,
-                    "< 2.5", v < 2.5)
+                    "< 2.5", v < 2.5, SET_HELD_OUT)
         if "dyc" in dlc and "afs" in dlc and "afs_dyc" in dlc:
             d = dlc["dyc"]["rmse_yaw_rate_deg_s"]
             best = max(dlc["afs"]["rmse_yaw_rate_deg_s"], dlc["afs_dyc"]["rmse_yaw_rate_deg_s"])
             add("DLC DYC: yaw-rate RMSE at least 3x AFS's and AFS+DYC's [deg/s]", t53["dyc"]["rmse_yaw_rate_deg_s"], d,
-                ">= 3x", d >= 3 * best)
+                ">= 3x", d >= 3 * best, SET_HELD_OUT)
+    for r in summary.get("tables", {}).get("held_out") or []:
+        add(f"held-out {r['variant']}: FMVSS 126, {r['runs_passed']} of {r['runs']} runs pass "
+            f"(whole-window yaw rate up to {r['max_window_ratio_to_bound']:.3f} x eq. 4.6's bound)",
+            "-", "passes" if r["passed"] else "fails", "every run passes", bool(r["passed"]), SET_HELD_OUT)
     return out

@@ -344,6 +344,8 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     v = summary["verdict"]
     click.echo(v["text"])
+    if v.get("training_set_note") and not quiet:
+        click.echo(v["training_set_note"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
     sys.exit(verdict_exit_code(v, no_gate))
@@ -477,6 +479,8 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, displaceme
             click.echo(f"  {mark}{e['file']}: {e['status']}: {e['message']}", err=True)
     v = summary["verdict"]
     click.echo(v["text"])
+    if v.get("training_set_note") and not quiet:
+        click.echo(v["training_set_note"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
     if not v.get("usable", True):

@@ -22,7 +22,7 @@ VEHICLE_SOURCES = {
     "roll_inertia_kgm2": (346.7, "Table 3.1"),
     "yaw_inertia_kgm2": (1808.8, "Table 3.1"),
     "roll_yaw_product_kgm2": (0.0, "our choice: I_xz not given; symmetric sprung mass"),
-    "roll_stiffness_nm_per_rad": (60000, "our choice: about 4.5 deg/g roll gradient"),
+    "roll_stiffness_nm_per_rad": (60000, "our choice: a mid-size car's, a roll gradient of 3.7 deg/g"),
     "roll_damping_nms_per_rad": (4000, "our choice: roll damping ratio about 0.4"),
     "roll_stiffness_front_fraction": (0.45, "our choice: rear-biased load transfer, the rear axle saturates first "
                                             "(docs/model.md, load transfer)"),
@@ -98,4 +98,7 @@ def model_card(cfg) -> dict:
             changed = abs(float(value) - float(default)) > 1e-12 * max(1.0, abs(float(default)))
         rows.append({"parameter": key, "value": value,
                      "source": f"set by this run's configuration (default {default}: {source})" if changed else source})
-    return {"vehicle_name": cfg.vehicle.name, "parameters": rows, "notes": list(MODEL_NOTES)}
+    c = cfg.controller
+    tuning = c.tuning.model_dump(mode="json") if (c.enabled and c.type == "ivdc" and c.tuning is not None) else None
+    return {"vehicle_name": cfg.vehicle.name, "parameters": rows, "notes": list(MODEL_NOTES),
+            "controller_name": c.name, "gain_set": c.gains.name if c.type == "ivdc" else None, "tuning": tuning}

@@ -46,6 +46,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +84,9 @@ PRODUCTION = {
     "controller.gains.dyc_side_slip.k2": (0.3, 3.0, "log"),
     "controller.dyc.yaw_rate_threshold_deg_s": (2.0, 5.0, "linear"),
     "controller.target_side_slip": ["steady_state", "zero"],
+    "controller.dyc.afs_residual": [True, False],
+    # rho(chi)'s knee: the AFS alone up to it, blending to the DYC alone at chi = 1 (Fig. 4.5)
+    "controller.rho.chi": (0.2, 0.9, "linear", "[0.0, {:.4f}, 1.0]"),
     **REGULARISATION,
 }
 SPACES = {"production": PRODUCTION, "regularisation": REGULARISATION}
@@ -93,18 +97,22 @@ EFFORT_WEIGHT = 0.05
 
 
 def _override(key, value):
+    if isinstance(value, bool):
+        return f"{key}={str(value).lower()}"
     return f"{key}={value}" if isinstance(value, str) else f"{key}={float(value)!r}"
 
 
 def suggest(trial, space):
-    """One trial's {key: value} from ``space`` (optuna's suggest API)."""
+    """One trial's {key: value} from ``space`` (optuna's suggest API); a range with a fourth entry,
+    a format, gives the value that format makes of the number drawn (e.g. a list)."""
     out = {}
     for key, spec in space.items():
         if isinstance(spec, list):
             out[key] = trial.suggest_categorical(key, spec)
         else:
-            low, high, scale = spec
-            out[key] = trial.suggest_float(key, low, high, log=scale == "log")
+            low, high, scale, *template = spec
+            value = trial.suggest_float(key, low, high, log=scale == "log")
+            out[key] = template[0].format(value) if template else value
     return out
 
 
@@ -205,11 +213,31 @@ def evaluate(config, overrides, max_window):
     return m
 
 
+def constraint_values(m: dict, max_window: float) -> list:
+    """The trial's requirements as optuna's constraints (<= 0 met): each one's excess over its limit,
+    relative to the limit, so the sampler learns how far a trial is from feasible. A requirement not
+    evaluated (an earlier one failed) counts as unmet by one."""
+    if m.get("a_deg") is None:
+        return [1.0] * 6
+    unknown = 1.0
+
+    def excess(key, limit):
+        return (m[key] - limit) / limit if key in m else unknown
+
+    return [0.0 if m["passed"] else 1.0, (m["window"] - max_window) / max_window,
+            max(excess("chatter", CHATTER_LIMIT), excess("dyc_only_chatter", CHATTER_LIMIT)),
+            max(excess("peak_pct", MAX_PEAK_CHANGE_PCT), excess("dyc_only_peak_pct", MAX_PEAK_CHANGE_PCT)),
+            max(excess("ratio_pct_points", MAX_RATIO_CHANGE_PCT_POINTS),
+                excess("dyc_only_ratio_pct_points", MAX_RATIO_CHANGE_PCT_POINTS)),
+            max(excess("displacement_m", MAX_DISPLACEMENT_CHANGE_M),
+                excess("dyc_only_displacement_m", MAX_DISPLACEMENT_CHANGE_M))]
+
+
 def regularisation_measure(candidate: dict) -> float:
     """How much a candidate smooths the laws, in [0, 1]: the mean over the :data:`REGULARISATION`
     keys it sets of its position in the key's range on the key's scale (0 at the low end)."""
     parts = []
-    for key, (low, high, scale) in REGULARISATION.items():
+    for key, (low, high, scale, *_) in REGULARISATION.items():
         if key in candidate:
             v = candidate[key]
             parts.append(math.log(v / low) / math.log(high / low) if scale == "log" else (v - low) / (high - low))
@@ -259,8 +287,8 @@ def main(argv=None):
         m = evaluate(args.config, list(args.set) + [_override(*kv) for kv in cand.items()], args.max_window_ratio)
         trial.set_user_attr("measures", {k: v for k, v in m.items() if k != "violations"})
         trial.set_user_attr("violations", m["violations"])
-        # optuna's constraints: <= 0 is satisfied; one value per requirement, its excess.
-        trial.set_user_attr("constraints", [float(len(m["violations"]))])
+        # optuna's constraints: <= 0 is satisfied; one value per requirement, its relative excess.
+        trial.set_user_attr("constraints", constraint_values(m, args.max_window_ratio))
         print(f"{trial.number:3d} {_line(m)}; violates: {', '.join(m['violations']) or 'nothing'}; "
               + " ".join(f"{k.split('.')[-1]}={_short(v)}" for k, v in cand.items()), flush=True)
         if m.get("a_deg") is None:
@@ -270,9 +298,10 @@ def main(argv=None):
         return m["window"] + EFFORT_WEIGHT * m["effort"] / effort0
 
     sampler = optuna.samplers.TPESampler(seed=args.seed, constraints_func=lambda t: t.user_attrs["constraints"])
+    warnings.filterwarnings("ignore", message=".*constraints_func.*", category=FutureWarning)
     study = optuna.create_study(direction="minimize", sampler=sampler)
     study.optimize(objective, n_trials=args.trials)
-    feasible = [t for t in study.trials if t.user_attrs.get("constraints") == [0.0]]
+    feasible = [t for t in study.trials if not t.user_attrs.get("violations", ["not run"])]
     if not feasible:
         print("\nno feasible trial")
         return None

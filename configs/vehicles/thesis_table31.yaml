@@ -12,7 +12,7 @@ roll_axis_height_m: 0.12   # our choice: roll axis height under the CG of a doub
 roll_inertia_kgm2: 346.7   # Table 3.1 (I_xx, about the roll axis of the sprung mass)
 yaw_inertia_kgm2: 1808.8   # Table 3.1
 roll_yaw_product_kgm2: 0.0 # our choice: I_xz of eqs. 3.5 and 3.7 is not given; zero (symmetric sprung mass)
-roll_stiffness_nm_per_rad: 60000  # our choice: about 4.5 deg/g roll gradient, a mid-size car's
+roll_stiffness_nm_per_rad: 60000  # our choice: a mid-size car's; the roll gradient it gives is 3.7 deg/g (m_s g h_s / (K - m_s g h_s); 3.74 measured in the SIS)
 roll_damping_nms_per_rad: 4000    # our choice: roll damping ratio about 0.4
 roll_stiffness_front_fraction: 0.45  # our choice: see docs/model.md, load transfer — rear-biased lateral load transfer so the rear axle saturates first and the car can spin, the phenomenon the SwD test exists for
 wheel_radius_m: 0.285      # Table 3.1

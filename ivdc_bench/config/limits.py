@@ -149,6 +149,10 @@ def work_estimate(cfg) -> tuple[float, float, dict]:
     if rob is not None and rob.enabled and p.swd is not None:
         per_sample = 2 * rob.sis_runs_per_direction + swd_amps * len(rob.directions)
         runs["robustness"] = (rob.samples * per_sample, _swd_duration(p.swd))
+    held = p.held_out
+    if held is not None and held.enabled and p.swd is not None:
+        per_variant = 2 * held.sis_runs_per_direction + swd_amps * len(held.directions)
+        runs["held_out"] = (len(held.variants) * per_variant, _swd_duration(p.swd))
     lc = p.lane_change
     if lc is not None and lc.enabled:
         lad = lc.ladder

@@ -243,6 +243,27 @@ class BoundaryLayerConfig(ConfigModel):
         description="DYC side-slip NFTSM (eq. 4.29): width on the surface s_beta2, in f(s_beta2) [deg].")
 
 
+class TuningConditions(ConfigModel):
+    """The conditions a controller setting was tuned on (its training set's)."""
+
+    speed_kph: float = Field(gt=0, le=200, description="Entry speed of the training series [km/h].")
+    mu: float = Field(gt=0, le=2, description="Road friction of the training series [-].")
+    mass_kg: float = Field(gt=0, description="Vehicle mass of the training series [kg].")
+
+
+class TuningRecord(ConfigModel):
+    """How a controller setting was tuned: what searched it and which runs it saw (its training set),
+    so the model card can tell a training-set result from a held-out one (docs/model.md, validation)."""
+
+    summary: str = Field(min_length=1, max_length=1000, description="What was tuned, by what, for what.")
+    command: str | None = Field(None, max_length=1000, description="The command that found it (null: by hand or "
+                                "elsewhere, e.g. the thesis's own tuning on CarSim).")
+    training_set: list[str] = Field(default_factory=list, max_length=50,
+                                    description="The runs the tuning saw (constraints or objective), in words.")
+    conditions: TuningConditions | None = Field(
+        None, description="The training series' conditions (null: not tuned on this bench's plant).")
+
+
 class ControllerConfig(ConfigModel):
     """The controller under test: the IVDC (thesis chapter 4, AFS + DYC integrated by rho(chi)),
     compiled; or a controller of the interface (:mod:`ivdc_bench.controller.interface`): a Python
@@ -351,6 +372,9 @@ class ControllerConfig(ConfigModel):
         description="Time constant of a first-order filter on the desired yaw rate (not in the "
         "thesis: 0 = none) [s].",
     )
+    tuning: TuningRecord | None = Field(
+        None, description="How this setting was tuned and on which runs (the model card's 'tuned' section); "
+        "null: no record.")
     stability_index_filter_s: float = Field(
         0.0, ge=0, le=1,
         description="Time constant of a first-order filter on the stability index chi (eq. 4.8) before "

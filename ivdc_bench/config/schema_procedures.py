@@ -26,7 +26,7 @@ from ..regulation.rules import (
 from ..units import mps2kph, rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, Direction, invalid, unique_entries
 from .schema_lane_change import LaneChangeConfig
-from .schema_studies import RobustnessConfig, StudiesConfig
+from .schema_studies import HeldOutConfig, RobustnessConfig, StudiesConfig
 
 # The regulation's numbers (ivdc_bench.regulation.rules) in the config's units (deg, km/h).
 #: No SwD run is steered beyond this handwheel amplitude [deg] (49 CFR 571.126 S7.9.4).
@@ -201,3 +201,5 @@ class ProceduresConfig(ConfigModel):
     )
     studies: StudiesConfig | None = Field(None, description="The thesis's studies; null = none.")
     robustness: RobustnessConfig | None = Field(None, description="Monte-Carlo robustness; null = not run.")
+    held_out: HeldOutConfig | None = Field(
+        None, description="Held-out validation: the FMVSS 126 procedure where no tuning ran; null = not run.")

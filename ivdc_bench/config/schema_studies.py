@@ -161,3 +161,41 @@ class RobustnessConfig(ConfigModel):
     sis_runs_per_direction: int = Field(1, ge=1, description="SIS runs each way per sample.")
     confidence: float = Field(0.95, gt=0, lt=1, description="Level of the pass-rate confidence interval [-].")
     worst: int = Field(5, ge=1, description="How many worst samples the report lists.")
+
+
+class HeldOutVariant(ConfigModel):
+    """One held-out condition: the FMVSS 126 procedure (its own SIS, then both controlled SwD series)
+    on the nominal car changed in one way. Unset keys keep the nominal value."""
+
+    name: str = Field(min_length=1, max_length=80, description="Name shown in the tables and the report.")
+    speed_kph: float | None = Field(None, gt=0, le=200, description="SIS and SwD entry speed [km/h].")
+    mu: float | None = Field(None, gt=0.05, le=MAX_ROAD_MU, description="Road friction of the plant [-].")
+    payload_kg: float = Field(0.0, ge=0.0, le=2000.0, description="Payload at the CG [kg].")
+
+
+def _default_held_out_variants():
+    return [HeldOutVariant(name="entry 78 km/h", speed_kph=78.0), HeldOutVariant(name="entry 82 km/h", speed_kph=82.0),
+            HeldOutVariant(name="mu 0.8", mu=0.8), HeldOutVariant(name="mu 1.0", mu=1.0),
+            HeldOutVariant(name="+150 kg", payload_kg=150.0)]
+
+
+class HeldOutConfig(ConfigModel):
+    """Held-out validation (:mod:`ivdc_bench.procedures.held_out`): the FMVSS 126 procedure under
+    conditions no tuning saw, each judged as the regulation judges a vehicle. The controller keeps
+    its nominal parameters and the nominal road mu it assumes."""
+
+    enabled: bool = Field(True, description="Whether the held-out validation runs.")
+    variants: list[HeldOutVariant] = Field(
+        default_factory=_default_held_out_variants, min_length=1, max_length=50,
+        description="The held-out conditions (default: entry 78 and 82 km/h, mu 0.8 and 1.0, +150 kg).")
+    directions: Annotated[list[Direction], AfterValidator(unique_entries)] = Field(
+        ["ccw", "cw"], min_length=1, description="SwD series run for every variant.")
+    sis_runs_per_direction: int = Field(1, ge=1, le=20, description="SIS runs each way per variant.")
+
+    @field_validator("variants")
+    @classmethod
+    def _names_unique(cls, value):
+        names = [v.name for v in value]
+        if len(set(names)) != len(names):
+            raise invalid(f"variant names must be unique (got {names})")
+        return value

@@ -70,17 +70,24 @@ def clopper_pearson(k: int, n: int, level: float):
     return lo, hi
 
 
+def sample_procedures(bench_cfg, sis_runs_per_direction: int, directions) -> tuple:
+    """The SIS and SwD settings each sample (or held-out variant) is judged with: the bench's, the
+    controller on in the SIS, the controlled vehicle's regulation series in ``directions``."""
+    sis_cfg = (bench_cfg.procedures.sis or SisConfig()).model_copy(
+        update={"runs_per_direction": sis_runs_per_direction, "controller": "on"})
+    swd_cfg = (bench_cfg.procedures.swd or SwdConfig()).model_copy(
+        update={"vehicles": ["controlled"], "directions": list(directions),
+                "amplitude_deg": None, "fixed_amplitudes_deg": None})
+    return sis_cfg, swd_cfg
+
+
 def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=None):
     """Run the study. Returns ``(rows, result)``: one row per sample and the aggregate.
 
     Samples run in blocks (all of a block's runs on the executor at once); after each block
     ``on_partial(rows_so_far)`` is called, so a long study interrupted keeps its finished samples.
     """
-    sis_cfg = (bench_cfg.procedures.sis or SisConfig()).model_copy(
-        update={"runs_per_direction": cfg.sis_runs_per_direction, "controller": "on"})
-    swd_cfg = (bench_cfg.procedures.swd or SwdConfig()).model_copy(
-        update={"vehicles": ["controlled"], "directions": list(cfg.directions),
-                "amplitude_deg": None, "fixed_amplitudes_deg": None})
+    sis_cfg, swd_cfg = sample_procedures(bench_cfg, cfg.sis_runs_per_direction, cfg.directions)
     samples = draw_samples(cfg)
     block = max(BLOCK_MIN_SAMPLES, BLOCK_SAMPLES_PER_JOB * getattr(ctx.executor, "jobs", 1))
     executor = ctx.executor
@@ -120,21 +127,25 @@ def judge_samples(job) -> list[dict]:
 
 
 def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
-    """Simulate and judge a few samples: their SIS runs together, then their SwD series."""
+    """Simulate and judge a few samples: their SIS runs together, then their SwD series. A sample
+    with a ``speed_kph`` runs its SIS and SwD at that entry speed (the held-out validation's)."""
     ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
                          gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
             for s in samples]
+    sis_cfgs = [_at_speed(sis_cfg, s) for s in samples]
+    swd_cfgs = [_at_speed(swd_cfg, s) for s in samples]
     half = (lambda f: progress(0.5 * f)) if progress else None
     # The ECU keeps the nominal road mu: only the plant's road changes.
-    sis_tasks = [_nominal_ecu(plan_sis(c, sis_cfg), ctx.road_mu) for c in ctxs]
-    a_deg = [judge_sis(resp, sis_cfg)[1]["a_deg"] for resp in ctx.executor.simulate_many(sis_tasks, half)]
-    planned = [plan_swd(c, swd_cfg, a, bench_cfg.simulation.spin_heading_deg) for c, a in zip(ctxs, a_deg)]
+    sis_tasks = [_nominal_ecu(plan_sis(c, sc), ctx.road_mu) for c, sc in zip(ctxs, sis_cfgs)]
+    a_deg = [judge_sis(resp, sc)[1]["a_deg"]
+             for resp, sc in zip(ctx.executor.simulate_many(sis_tasks, half), sis_cfgs)]
+    planned = [plan_swd(c, wc, a, bench_cfg.simulation.spin_heading_deg) for c, wc, a in zip(ctxs, swd_cfgs, a_deg)]
     swd_tasks = [_nominal_ecu(t, ctx.road_mu) for t, _ in planned]
     rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
     swd_resp = ctx.executor.simulate_many(swd_tasks, rest)
     rows = []
-    for s, c, a, (_, plan), resp in zip(samples, ctxs, a_deg, planned, swd_resp):
-        runs, res = judge_swd(c, resp, plan, swd_cfg, a)
+    for s, c, wc, a, (_, plan), resp in zip(samples, ctxs, swd_cfgs, a_deg, planned, swd_resp):
+        runs, res = judge_swd(c, resp, plan, wc, a)
         v = res["verdicts"]["controlled"]
         r1 = [r.get("ratio_1_pct", np.nan) for r in runs]
         r175 = [r.get("ratio_175_pct", np.nan) for r in runs]
@@ -147,8 +158,24 @@ def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
                      "spin_outs": v["spin_outs"], "max_ratio_1_pct": float(np.nanmax(r1)),
                      "max_ratio_175_pct": float(np.nanmax(r175)),
                      "min_displacement_m": float(min(disp)) if disp else None,
-                     "utilisation": float(max(util)), "first_failing_run": v["first_failing_run_id"]})
+                     "utilisation": float(max(util)), "first_failing_run": v["first_failing_run_id"],
+                     "max_window_ratio_to_bound": _worst(runs, "window_ratio_to_bound"),
+                     "max_chatter_share": max(_worst(runs, "chatter_afs_share"),
+                                              _worst(runs, "chatter_yaw_moment_share"))})
     return rows
+
+
+def _worst(rows, key) -> float:
+    """The largest finite ``key`` of the rows (0 when none has one)."""
+    values = [r.get(key) for r in rows]
+    values = [float(v) for v in values if v is not None and np.isfinite(v)]
+    return max(values) if values else 0.0
+
+
+def _at_speed(procedure_cfg, sample: dict):
+    """The SIS or SwD settings of a sample: its entry speed when it has one."""
+    speed = sample.get("speed_kph")
+    return procedure_cfg if speed is None else procedure_cfg.model_copy(update={"speed_kph": float(speed)})
 
 
 def _nominal_ecu(task, mu_nominal):

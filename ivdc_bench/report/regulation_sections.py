@@ -83,6 +83,7 @@ def verdict_section(summary: dict) -> dict:
         "reasons": [r.get("text", "") for r in v.get("reasons") or []],
         "assumptions": list(v.get("assumptions") or []), "scope": v.get("scope"),
         "conditions": _conditions(summary.get("test_conditions") or {}),
+        "training_set_note": v.get("training_set_note"),
     }
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from .building import DASH, Cell, field, fmt, holds_cell, make_table
+from .building import DASH, Cell, fail_row, field, fmt, holds_cell, make_table, pass_cell
 
 
 def model_card_section(summary: dict):
@@ -29,13 +29,33 @@ def model_card_section(summary: dict):
         summary.get("calibration", []), id="table-calibration")
     tables = summary.get("tables", {})
     targets = _thesis_beside_ours(
-        "Calibration: the targets tuned on (the thesis's characterization, controller off)", "target",
+        "Calibration: the targets the plant was fitted to (the thesis's characterization, controller off)", "target",
         tables.get("calibration"), "table-calibration-targets")
+    claims = tables.get("validation") or []
+    tuned = _thesis_beside_ours(
+        "Judged on the training set: runs the controller setting was tuned on (constraints or objective; "
+        "not evidence)", "claim", [r for r in claims if r.get("set") == "training"], "table-tuned")
     validation = _thesis_beside_ours(
-        "Validation: the thesis's results, never tuned on (this run's controller and AFS authority)", "claim",
-        tables.get("validation"), "table-validation")
+        "Validation: held-out cases no tuning saw (this run's controller and AFS authority)", "claim",
+        [r for r in claims if r.get("set") != "training"], "table-validation")
+    held = tables.get("held_out")
+    held_table = None if not held else make_table(
+        "Held-out FMVSS 126 variants: each its own SIS and both controlled series", _HELD_OUT_COLUMNS, held,
+        id="table-held-out", row_class=fail_row)
     return {"vehicle_name": card.get("vehicle_name"), "params": params, "notes": card.get("notes", []),
-            "calibration": calib, "targets": targets, "validation": validation}
+            "calibration": calib, "targets": targets, "tuned": tuned, "validation": validation,
+            "held_out": held_table, "tuning": card.get("tuning"), "controller_name": card.get("controller_name"),
+            "gain_set": card.get("gain_set")}
+
+
+_HELD_OUT_COLUMNS = [
+    ("variant", field("variant")), ("A [deg]", field("a_deg")),
+    ("runs passed", lambda r: f"{fmt(r.get('runs_passed'))} of {fmt(r.get('runs'))}"),
+    ("max ratio COS+1.00 [%]", field("max_ratio_1_pct")), ("max ratio COS+1.75 [%]", field("max_ratio_175_pct")),
+    ("min Y(BOS+1.07) [m]", field("min_displacement_m")),
+    ("max whole-window ratio to eq. 4.6", field("max_window_ratio_to_bound")),
+    ("max chatter share", field("max_chatter_share")), ("verdict", lambda r: pass_cell(r.get("passed"))),
+]
 
 
 def _thesis_beside_ours(title: str, what: str, rows, table_id: str):

@@ -1,0 +1,222 @@
+"""Regenerate docs/figures.md: every controller and validation figure the docs quote, measured.
+
+    python scripts/docs_figures.py [--out docs/figures.md]
+
+For each shipped controller setting (the default config, the thesis's setting and its Table 4.1
+study) it runs the SIS, both SwD series of the controlled vehicle and the double lane changes at
+the config's step dt and at dt/2 and dt/4, and writes:
+
+* the convergence table: per setting and procedure, the largest change of the peak yaw rate [%],
+  the ratios [percentage points] and the lateral displacement [mm] from dt to dt/2 and from dt/2
+  to dt/4 (the requirement of docs/model.md: below 1 %, 0.1 point and 5 mm, the second change no
+  larger than the first);
+* the chatter: the largest share of the AFS command's and the DYC yaw moment's energy above 10 Hz
+  over the runs (below 5 %);
+* the default setting's first-peak and whole-window ratios to the eq. 4.6 bound per amplitude;
+* the thesis's setting's 270 deg controlled row at dt/4 beside the thesis's Table 5.1 row (a
+  distance, not a target);
+* the held-out validation (``configs/held_out.yaml``): the FMVSS 126 variants, the thesis's double
+  lane changes and the ISO 3888-2 ladders.
+
+The page says the commit and the machine load it was measured at. Nothing here is tuned.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from ivdc_bench.config import load_config  # noqa: E402
+from ivdc_bench.procedures.context import context_from_config  # noqa: E402
+from ivdc_bench.procedures.dlc import run_dlc  # noqa: E402
+from ivdc_bench.procedures.held_out import run_held_out  # noqa: E402
+from ivdc_bench.procedures.lane_change import run_lane_change  # noqa: E402
+from ivdc_bench.procedures.sis import run_sis  # noqa: E402
+from ivdc_bench.procedures.swd import run_swd  # noqa: E402
+from ivdc_bench.thesis_values import TABLE_5_1, TABLE_5_3  # noqa: E402
+
+#: The shipped controller settings, by the config that runs each.
+SETTINGS = (("default (production)", "configs/fmvss126.yaml"), ("thesis", "configs/thesis_ideal.yaml"),
+            ("thesis, Table 4.1 gains", "configs/studies/table_4_1_gains.yaml"))
+LEVELS = (1.0, 0.5, 0.25)
+
+
+def _finite_max(values):
+    values = [float(v) for v in values if v is not None and np.isfinite(v)]
+    return max(values) if values else float("nan")
+
+
+def runs_at(config: str, dt_factor: float, a_deg: float):
+    """The controlled SwD rows of both series and the DLC rows at ``dt_factor`` times the step."""
+    cfg = load_config(config).config
+    cfg = load_config(config, [f"simulation.dt_s={cfg.simulation.dt_s * dt_factor!r}",
+                               "procedures.swd.vehicles=[controlled]"]).config
+    ctx = context_from_config(cfg)
+    _, swd, _ = run_swd(ctx, cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
+    _, dlc = run_dlc(ctx, cfg.procedures.dlc)
+    return swd, dlc
+
+
+def changes(a_rows, b_rows) -> dict:
+    """Largest changes between two levels' rows: peak [%], ratios [points], displacement [mm]."""
+    peak = ratio = disp = 0.0
+    for a, b in zip(a_rows, b_rows):
+        if a.get("peak_yaw_rate_deg_s") is None or b.get("peak_yaw_rate_deg_s") is None:
+            continue
+        peak = max(peak, 100 * abs(b["peak_yaw_rate_deg_s"] / a["peak_yaw_rate_deg_s"] - 1))
+        ratio = max(ratio, abs(a["ratio_1_pct"] - b["ratio_1_pct"]), abs(a["ratio_175_pct"] - b["ratio_175_pct"]))
+        disp = max(disp, 1000 * abs(a["displacement_m"] - b["displacement_m"]))
+    return {"peak": peak, "ratio": ratio, "disp": disp}
+
+
+def dlc_changes(a_rows, b_rows) -> dict:
+    """Largest relative changes of the DLC's judged metrics [%] and whether any outcome changed."""
+    out = {"rmse": 0.0, "beta": 0.0, "outcome": False}
+    for a, b in zip(a_rows, b_rows):
+        out["rmse"] = max(out["rmse"], 100 * abs(b["rmse_yaw_rate_deg_s"] / a["rmse_yaw_rate_deg_s"] - 1))
+        out["beta"] = max(out["beta"], 100 * abs(b["max_abs_side_slip_deg"] / a["max_abs_side_slip_deg"] - 1))
+        out["outcome"] = out["outcome"] or a["outcome"] != b["outcome"]
+    return out
+
+
+def setting_figures(config: str) -> dict:
+    cfg = load_config(config, ["procedures.dlc.enabled=false"]).config
+    a_deg = run_sis(context_from_config(cfg), cfg.procedures.sis)[2]["a_deg"]
+    levels = [runs_at(config, f, a_deg) for f in LEVELS]
+    out = {"a_deg": a_deg, "levels": levels, "swd": {}, "dlc": []}
+    for series in ("ccw", "cw"):
+        rows = [[r for r in swd if r["series"] == series] for swd, _ in levels]
+        out["swd"][series] = [changes(rows[k], rows[k + 1]) for k in range(len(LEVELS) - 1)]
+    out["dlc"] = [dlc_changes(levels[k][1], levels[k + 1][1]) for k in range(len(LEVELS) - 1)]
+    swd0, dlc0 = levels[0]
+    out["chatter_swd"] = _finite_max([r.get("chatter_afs_share") for r in swd0]
+                                     + [r.get("chatter_yaw_moment_share") for r in swd0])
+    out["chatter_dlc"] = _finite_max([r.get("chatter_afs_share") for r in dlc0]
+                                     + [r.get("chatter_yaw_moment_share") for r in dlc0])
+    out["passed"] = sum(bool(r["passed"]) for r in swd0), len(swd0)
+    return out
+
+
+def _fmt(x, digits=3):
+    return "-" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{digits}f}"
+
+
+def write_page(path: Path, figures: dict, held: dict, meta: dict):
+    lines = ["# Figures the docs quote", "",
+             f"Generated by `python scripts/docs_figures.py` at commit {meta['commit']} on {meta['date']} "
+             f"(load average {meta['load']}). Do not edit by hand: rerun the script.", "",
+             "## Convergence with the time step", "",
+             "The largest change of a run's judged quantity when the step is halved (dt -> dt/2, then "
+             "dt/2 -> dt/4), over every controlled run of the series (SwD) or every case (DLC). "
+             "Requirement (docs/model.md): peak < 1 %, ratio < 0.1 point, displacement < 5 mm, the second "
+             "change no larger than the first.", "",
+             "| setting | procedure | peak dt->dt/2 [%] | peak dt/2->dt/4 [%] | ratio [pt] | ratio [pt] | "
+             "displacement [mm] | displacement [mm] |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, f in figures.items():
+        for series in ("ccw", "cw"):
+            c1, c2 = f["swd"][series]
+            lines.append(f"| {name} | SwD {series} | {_fmt(c1['peak'])} | {_fmt(c2['peak'])} | {_fmt(c1['ratio'])} | "
+                         f"{_fmt(c2['ratio'])} | {_fmt(c1['disp'], 2)} | {_fmt(c2['disp'], 2)} |")
+    lines += ["", "| setting | DLC yaw-rate RMSE dt->dt/2 [%] | dt/2->dt/4 [%] | max side slip [%] | [%] | "
+              "an outcome changed |", "|---|---|---|---|---|---|"]
+    for name, f in figures.items():
+        d1, d2 = f["dlc"]
+        lines.append(f"| {name} | {_fmt(d1['rmse'])} | {_fmt(d2['rmse'])} | {_fmt(d1['beta'])} | {_fmt(d2['beta'])} | "
+                     f"{'yes' if d1['outcome'] or d2['outcome'] else 'no'} |")
+    lines += ["", "## Chatter", "",
+              "The largest share of the AFS command's and the DYC yaw moment's spectral energy above 10 Hz over "
+              "the controlled runs at dt (`ivdc_bench.metrics.chatter_share`; limit 5 %).", "",
+              "| setting | A [deg] | SwD runs passed | chatter, SwD | chatter, DLC |", "|---|---|---|---|---|"]
+    for name, f in figures.items():
+        lines.append(f"| {name} | {f['a_deg']:.1f} | {f['passed'][0]} of {f['passed'][1]} | "
+                     f"{100 * f['chatter_swd']:.1f} % | {100 * f['chatter_dlc']:.1f} % |")
+    default = next(iter(figures.values()))
+    lines += ["", "## The default setting's yaw rate against the eq. 4.6 bound", "",
+              "Per amplitude, both series: the first peak (the regulation's) and the whole window's largest "
+              "|yaw rate| from that peak to COS + 1.75 s, over the controller's bound 0.85 mu g / v_x at that "
+              "instant (`SwdRow.first_peak_ratio_to_bound`, `window_ratio_to_bound`; the production search's "
+              "requirement: whole window <= 1.05).", "",
+              "| amplitude [deg] | first peak ccw | whole window ccw | first peak cw | whole window cw |",
+              "|---|---|---|---|---|"]
+    swd0 = default["levels"][0][0]
+    by = {(r["series"], round(r["amplitude_deg"], 6)): r for r in swd0}
+    for amp in sorted({round(r["amplitude_deg"], 6) for r in swd0}):
+        ccw, cw = by.get(("ccw", amp), {}), by.get(("cw", amp), {})
+        lines.append(f"| {amp:.1f} | {_fmt(ccw.get('first_peak_ratio_to_bound'))} | "
+                     f"{_fmt(ccw.get('window_ratio_to_bound'))} | {_fmt(cw.get('first_peak_ratio_to_bound'))} | "
+                     f"{_fmt(cw.get('window_ratio_to_bound'))} |")
+    thesis = figures.get("thesis")
+    if thesis is not None:
+        fine = thesis["levels"][-1][0]
+        top = max((r for r in fine if r["series"] == "ccw"), key=lambda r: r["amplitude_deg"])
+        t = TABLE_5_1[3]
+        lines += ["", "## The thesis's setting at 270 deg, beside Table 5.1", "",
+                  "The thesis's setting's counter-clockwise top-amplitude row at dt/4 beside the thesis's "
+                  "controlled 270 deg row: a distance reported, not a target (our plant is not CarSim's car).",
+                  "", "| | peak yaw rate [deg/s] | ratio COS+1.00 [%] | ratio COS+1.75 [%] | Y(BOS+1.07) [m] |",
+                  "|---|---|---|---|---|",
+                  f"| ours, {top['amplitude_deg']:.1f} deg, dt/4 | {top['peak_yaw_rate_deg_s']:.2f} | "
+                  f"{top['ratio_1_pct']:.2f} | {top['ratio_175_pct']:.2f} | {top['displacement_m']:.3f} |",
+                  f"| thesis, 270 deg | {t['peak_yaw_rate_deg_s']:.2f} | {t['ratio_1_pct']:.2f} | "
+                  f"{t['ratio_175_pct']:.2f} | {t['displacement_m']:.3f} |",
+                  f"| distance | {100 * (top['peak_yaw_rate_deg_s'] / t['peak_yaw_rate_deg_s'] - 1):+.1f} % | | | "
+                  f"{100 * (top['displacement_m'] / t['displacement_m'] - 1):+.1f} % |"]
+    lines += ["", "## Held-out validation (`configs/held_out.yaml`)", "",
+              "The default setting where no tuning ran (its training set: the SIS and the counter-clockwise SwD "
+              "series of the nominal car at 80 km/h on mu 0.9, at dt and dt/2).", "",
+              "| variant | A [deg] | runs passed | max ratio COS+1.00 [%] | max ratio COS+1.75 [%] | "
+              "min Y [m] | max whole-window ratio | max chatter |", "|---|---|---|---|---|---|---|---|"]
+    for r in held["variants"]:
+        lines.append(f"| {r['variant']} | {r['a_deg']:.1f} | {r['runs_passed']} of {r['runs']} | "
+                     f"{r['max_ratio_1_pct']:.2f} | {r['max_ratio_175_pct']:.2f} | {_fmt(r['min_displacement_m'])} | "
+                     f"{r['max_window_ratio_to_bound']:.3f} | {100 * r['max_chatter_share']:.1f} % |")
+    t53 = {r["case"]: r for r in TABLE_5_3}
+    lines += ["", "| DLC case (Table 5.3, 600 deg, 120 km/h, mu 0.85) | outcome | yaw-rate RMSE [deg/s] | "
+              "thesis [deg/s] | acceptance |", "|---|---|---|---|---|"]
+    for r in held["dlc"]:
+        accept = {"afs": "< 2.5, no spin", "afs_dyc": "< 2.5"}.get(r["case"], "")
+        lines.append(f"| {r['case']} | {r['outcome']} | {r['rmse_yaw_rate_deg_s']:.2f} | "
+                     f"{t53[r['case']]['rmse_yaw_rate_deg_s']:.2f} | {accept} |")
+    lines += ["", "| ISO 3888-2 case | road mu | highest entry speed passed [km/h] |", "|---|---|---|"]
+    for r in held["lane_change"]:
+        lines.append(f"| {r['case']} | {r['mu']:g} | {_fmt(r['highest_passed_kph'], 0)} |")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def held_out_figures() -> dict:
+    cfg = load_config("configs/held_out.yaml").config
+    ctx = context_from_config(cfg)
+    variants, _ = run_held_out(ctx, cfg.procedures.held_out, cfg)
+    _, dlc = run_dlc(ctx, cfg.procedures.dlc)
+    _, _, ladders, _ = run_lane_change(ctx, cfg.procedures.lane_change, cfg.vehicle.body)
+    return {"variants": variants, "dlc": dlc, "lane_change": ladders}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default=str(REPO / "docs" / "figures.md"))
+    args = parser.parse_args(argv)
+    os.chdir(REPO)
+    np.seterr(all="ignore")
+    figures = {name: setting_figures(config) for name, config in SETTINGS}
+    held = held_out_figures()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    meta = {"commit": commit or "unknown", "date": datetime.date.today().isoformat(),
+            "load": " ".join(Path("/proc/loadavg").read_text().split()[:3]) if Path("/proc/loadavg").exists()
+            else "unknown"}
+    write_page(Path(args.out), figures, held, meta)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
