@@ -318,6 +318,13 @@ SET_CASES = [
     ("controller.gains=/etc/passwd", "outside"), ("controller.gains=nothing.yaml", "cannot read"),
     ("procedures.swd.directions=[up]", "must be one of"), ("procedures.swd.frequency_hz=1e6", "frequency"),
     ("output.directory=/abs/path", "relative"), ("simulation=5", "mapping"),
+    ("controller.sliding_law=fuzzy", "boundary_layer"), ("controller.boundary_layer.yaw_rate_error_deg_s=0", "> 0"),
+    ("controller.boundary_layer.dyc_surface_deg=1e6", "<="), ("controller.boundary_layer.width=1", "unknown key"),
+    ("controller.dyc.engagement_ramp_deg_s=-1", ">="), ("controller.stability_index_filter_s=5", "<="),
+    ("procedures.held_out={variants: [{name: a}, {name: a}]}", "unique"),
+    ("procedures.held_out={variants: [{name: a, mu: 0}]}", "mu"), ("procedures.held_out={variants: []}", "at least"),
+    ("controller.tuning={summary: ''}", "must not be empty"),
+    ("controller.tuning={summary: s, conditions: {speed_kph: 80}}", "field required"),
 ]
 
 
