@@ -21,7 +21,8 @@ import numpy as np
 from .. import maneuvers
 from ..metrics import run_metrics, settled_outcome, settling
 from ..units import DEG, KPH
-from .context import BenchContext, make_batch, simulate
+from .context import BenchContext, make_batch
+from .context import task as make_task
 
 #: case -> (AFS acts, DYC acts, rho override (nan = rho(chi)), label as the thesis's Table 5.3)
 CASES = {
@@ -39,6 +40,21 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
     5.3-style row per case (RMSEs by eq. 4.37 and mean ground speed up to a spin event, max a_y,
     the settling check, final lateral offset and heading, outcome).
     """
+    task = plan_dlc(ctx, dlc_cfg)
+    response = ctx.executor.simulate_many([task], progress)[0]
+    return response, judge_dlc(dlc_cfg, task, response, ctx.road_mu)
+
+
+def _label(case: str) -> str:
+    return f"dlc_{case}"
+
+
+def _case(label: str) -> str:
+    return label[len(_label("")):]
+
+
+def plan_dlc(ctx: BenchContext, dlc_cfg):
+    """The :class:`ivdc_bench.sim.executor.Task` of the configured DLC cases (one run each)."""
     cases = list(dlc_cfg.cases)
     amp = dlc_cfg.amplitude_deg * DEG
     t0, lc, hold = dlc_cfg.t_start_s, dlc_cfg.lane_change_s, dlc_cfg.hold_s
@@ -48,19 +64,28 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
     handwheel = maneuvers.Profile(maneuvers.dlc_handwheel, {"amplitude_rad": np.full(n, amp)},
                                   t_start_s=t0, lane_change_s=lc, hold_s=hold)
     batch, params = make_batch(
-        ctx, handwheel, [f"dlc_{c}" for c in cases], speed_mps=dlc_cfg.speed_kph * KPH,
+        ctx, handwheel, [_label(c) for c in cases], speed_mps=dlc_cfg.speed_kph * KPH,
         hold_speed=True, mu=mu, afs=[CASES[c][0] for c in cases], dyc=[CASES[c][1] for c in cases],
         t_end_s=dlc_cfg.end_s, rho_override=[CASES[c][2] for c in cases])
-    response = simulate(ctx, batch, params, spin_heading_rad=None, progress=progress)
+    return make_task(ctx, batch, params, spin_heading_rad=None)
+
+
+def judge_dlc(dlc_cfg, task, response, road_mu: float) -> list:
+    """The Table 5.3-style rows of the runs of ``task`` (the DLC's task or a sub-task of it,
+    :func:`ivdc_bench.sim.executor.split_task`), simulated into ``response``."""
+    batch = task.batch
+    mu = road_mu if dlc_cfg.mu is None else dlc_cfg.mu
+    t0, lc, hold = dlc_cfg.t_start_s, dlc_cfg.lane_change_s, dlc_cfg.hold_s
     steer_end = float(maneuvers.dlc_end_of_steer(t0, lc, hold))
     rows = []
-    for i, case in enumerate(cases):
+    for i, label in enumerate(batch.labels):
+        case = _case(label)
         run = response.run(i)
         heading = run["heading_rad"]
         event = float(response.event_time_s[i])
         settle = settling(run, mu, steer_end)
         rows.append({
-            "run_id": batch.labels[i], "case": case, "afs_dyc": CASES[case][3],
+            "run_id": label, "case": case, "afs_dyc": CASES[case][3],
             "afs_actuated": bool(batch.actuate_afs[i]), "dyc_actuated": bool(batch.actuate_dyc[i]),
             **run_metrics(run, until_s=event),
             "final_lateral_position_m": float(run["y_m"][-1]),
@@ -72,4 +97,4 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
             "speed_kph": float(dlc_cfg.speed_kph),
             "end_of_steer_s": steer_end,
         })
-    return response, rows
+    return rows
