@@ -12,3 +12,5 @@ procedures:
   dlc:
     cases: [none, afs_dyc]
     end_s: 8.0
+simulation:
+  verify: false            # fast: no dt/2 reruns (the tests that check the verification turn it on)

@@ -22,11 +22,12 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from . import _jit, results
+from . import _jit, results, uncertainty
 from .calibration import calibration_rows, characterize, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
 from .errors import ConfigError
 from .model_card import model_card
+from .procedures import verification
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
 from .procedures.lane_change import run_lane_change
@@ -131,7 +132,7 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         "config_source": str(loaded.source), "config_files": [str(f) for f in loaded.files],
         "config": loaded.resolved, "dt_s": cfg.simulation.dt_s,
         "controller_period_s": cfg.simulation.controller_period_s,
-        "output_rate_hz": cfg.simulation.output_rate_hz,
+        "output_rate_hz": cfg.simulation.output_rate_hz, "verify": cfg.simulation.verify.enabled,
         "executor": executor.name, "jobs": executor.jobs, "kernels": "python (IVDC_NO_JIT)" if _jit.NO_JIT else "numba",
         **run_provenance(cfg.model_dump(mode="json")),
     })
@@ -156,10 +157,12 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         return out
 
     a_deg = None
+    verified = []   # what the numerical verification reruns: (procedure, its Target's maker)
     if sis_cfg is not None:
         resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
         _write_procedure(run_dir, csv, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
+        verified.append(("sis", lambda rows=rows, sis=sis: verification.sis_target(ctx, sis_cfg, rows, sis)))
         a_deg = sis["a_deg"]
         # The plant's characterization with the controller off: the calibration's evidence.
         char = step("characterization", lambda p: characterize(ctx, cfg))
@@ -178,12 +181,17 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
         _write_procedure(run_dir, csv, summary, "swd", resp, rows, swd_comparison(rows))
         summary["swd"] = swd
+        verified.append(("swd", lambda rows=rows, a=a_deg: verification.swd_target(
+            ctx, swd_cfg, a, cfg.simulation.spin_heading_deg, rows)))
     if dlc_cfg is not None:
         resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
         _write_procedure(run_dir, csv, summary, "dlc", resp, rows, dlc_comparison(rows))
         summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
+        verified.append(("dlc", lambda rows=rows: verification.dlc_target(ctx, dlc_cfg, rows)))
+    if verified:
+        _verify(run_dir, summary, cfg, ctx, verified, step, manifest)
 
     lc_cfg = procs.lane_change
     if lc_cfg is not None and lc_cfg.enabled:
@@ -211,8 +219,31 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     summary["calibration"] = calibration_checks(summary)
     summary["tables"]["validation"] = validation_rows(summary)
     results.write_table(run_dir, "validation", summary["tables"]["validation"])
+    manifest.data["verdict_state"] = summary["verdict"].get("state")
     results.finish(run_dir, manifest.close(), summary)
     return summary
+
+
+def _verify(run_dir, summary, cfg, ctx, verified, step, manifest) -> None:
+    """The numerical verification of the SIS, SwD and DLC runs (``simulation.verify``;
+    :mod:`ivdc_bench.procedures.verification`): their rows get the uncertainty columns and are
+    written again, ``tables/verification.csv`` every metric at every level, the summary its
+    ``verification`` block. Off: the rows get ``verify_levels`` 1 and the block says so."""
+    ver = None
+    if cfg.simulation.verify.enabled:
+        metrics = uncertainty.with_tolerances(cfg.simulation.verify.tolerances.model_dump(exclude_none=True))
+        plain_s = sum((manifest.data["procedures"].get(name) or {}).get("wall_time_s") or 0.0 for name, _ in verified)
+        targets = [make() for _, make in verified]
+        ver = step("verification", lambda p: verification.verify(ctx, targets, metrics, p, plain_s))
+        results.write_table(run_dir, "verification", ver["lines"])
+        final_a = ver["columns"].get("sis", {}).get(verification.FINAL_A)
+        if final_a is not None:
+            summary["sis"].update(a_unc_deg=final_a.get("a_unc_deg"), verify_levels=final_a["verify_levels"])
+    for name, _ in verified:
+        verification.annotate(summary["tables"][name], {} if ver is None else ver["columns"].get(name, {}))
+        results.write_table(run_dir, name, summary["tables"][name])
+    summary["verification"] = ver["block"] if ver is not None else verification.disabled_block(
+        [name for name, _ in verified])
 
 
 def procedure_line(name: str, out) -> str:
@@ -235,6 +266,8 @@ def procedure_line(name: str, out) -> str:
         return ", ".join(f"{r['case']} {r['outcome']}" for r in rows)
     if name == "robustness":
         return str(out[1].get("text", ""))
+    if name == "verification":
+        return out["block"]["text"]
     if name == "lane_change":
         return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
             "highest_passed_kph"] is not None else "none passed") for r in out[2])
@@ -277,11 +310,13 @@ def procedure_run_lines(out) -> list:
 
 def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
     """The verdict: PASS or FAIL of the controlled vehicle over every SwD run of both series, or
-    NOT COMPLIANT when the configured procedure is not the regulation's
+    MARGINAL when no run fails beyond its numerical uncertainty and a run is within it of a limit
+    (:func:`ivdc_bench.uncertainty.series_state`; verification on), or NOT COMPLIANT when the
+    configured procedure is not the regulation's
     (:func:`ivdc_bench.regulation.compliance.config_reasons` of ``cfg``; every reason named).
 
     ``gated`` is False when no gated procedure ran (no SwD, or ``swd.gate: false``); then the
-    CLI exits 0 whatever the outcome. ``state`` is pass / fail / not-compliant / not-gated;
+    CLI exits 0 whatever the outcome. ``state`` is pass / fail / marginal / not-compliant / not-gated;
     ``scope`` says which paragraphs the verdict judged and which not.
     """
     reg = regulation_rules(summary["regulation"])
@@ -301,12 +336,19 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
     runs = (f"the {who} vehicle passes {n_pass} of {n_runs} sine-with-dwell runs" if passed else
             f"the {who} vehicle fails {n_runs - n_pass} of {n_runs} sine-with-dwell runs "
             f"(first failing: {v[judged]['first_failing_run_id']})")
+    # numerical verification (ivdc_bench.uncertainty): a run within its uncertainty of a limit is marginal
+    numerics = uncertainty.verdict_numerics([r for r in (summary.get("tables") or {}).get("swd", [])
+                                             if r.get("vehicle") == judged],
+                                            bool((summary.get("verification") or {}).get("enabled")))
+    runs = f"{runs}, {numerics['clause']}"
     reasons = [] if cfg is None else compliance.config_reasons(cfg, swd.get("a_deg"), swd.get("amplitudes_deg") or [])
     gated = bool(swd_cfg.gate)
     return {"gated": gated, "passed": passed, "compliant": not reasons,
-            "state": compliance.verdict_state(gated, passed, reasons),
+            "state": compliance.verdict_state(gated, passed, reasons, marginal=numerics["marginal"]),
             "reasons": [r.to_dict() for r in reasons], "judged_vehicle": judged,
-            "text": compliance.verdict_text(passed, runs, summary["regulation"], reasons),
+            "text": compliance.verdict_text(passed, runs, summary["regulation"], reasons,
+                                            marginal=numerics["marginal"]),
+            "numerics_verified": numerics["verified"], "marginal_runs": numerics["marginal_run_ids"],
             "uncontrolled_passed": v.get("uncontrolled", {}).get("passed"), "scope": out_scope}
 
 

@@ -5,7 +5,9 @@ Each command is thin: parse, load the config, call the library, map errors to ex
 Exit codes: 0 the controlled vehicle passes FMVSS 126 / UN R140 on the regulation's procedure
 (or no gated procedure ran, or ``--no-gate``); 1 it fails; 2 bad usage or an invalid config;
 3 an internal error; 4 NOT COMPLIANT: the procedure is not the regulation's (PASS or FAIL on a
-reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`).
+reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`); 5 MARGINAL: with
+the numerical verification on, no run fails beyond its numerical uncertainty and a run is within
+it of a limit (:mod:`ivdc_bench.uncertainty`).
 """
 
 from __future__ import annotations
@@ -29,14 +31,18 @@ EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_INTERRUPTED = 130
 #: The procedure is not the regulation's: PASS or FAIL on a reduced procedure (the verdict names why).
 EXIT_NOT_COMPLIANT = 4
+#: MARGINAL: no run fails beyond its numerical uncertainty, and a run is within it of a limit.
+EXIT_MARGINAL = 5
 
 
 def verdict_exit_code(v: dict, no_gate: bool) -> int:
-    """The exit code of a verdict dict (``state`` pass / fail / not-compliant / not-gated)."""
+    """The exit code of a verdict dict (``state`` pass / fail / marginal / not-compliant / not-gated)."""
     if not v.get("gated") or no_gate:
         return EXIT_PASS
     if v.get("compliant") is False or v.get("state") == "not-compliant":
         return EXIT_NOT_COMPLIANT
+    if v.get("state") == "marginal":
+        return EXIT_MARGINAL
     return EXIT_FAIL if v.get("passed") is False else EXIT_PASS
 
 
@@ -285,7 +291,8 @@ def cli(ctx, debug):
 
     Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
-    FAIL on a procedure that is not the regulation's; the verdict line names every reason).
+    FAIL on a procedure that is not the regulation's; the verdict line names every reason),
+    5 MARGINAL (--verify: a run within its numerical uncertainty of a limit, none failing beyond it).
     A failure is one line on stderr (--debug adds the traceback); Ctrl-C exits 130
     (SIGTERM 143), leaving partial results marked interrupted.
     """
@@ -311,14 +318,18 @@ def cli(ctx, debug):
               help="Dask scheduler address (with --executor dask; default: a LocalCluster on this machine).")
 @click.option("--allow-outside", is_flag=True,
               help="Let `extends:` read files outside the config's own folder and the shipped configs/.")
+@click.option("--verify/--no-verify", "verify", default=None,
+              help="Rerun every SIS, SwD and DLC run at dt/2 (the moved ones at dt/4) and give each judged metric "
+                   "its numerical uncertainty (about 2-3x the simulation); overrides simulation.verify "
+                   "(default: the config's).")
 @_debug_option
 def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, executor_kind, scheduler, allow_outside,
-        debug):
+        verify, debug):
     """Run every procedure of CONFIG and write results, tables and the report.
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
-    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant.
+    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant, 5 marginal.
     """
     progress = _Progress(quiet, verbose)
     executors = []
@@ -332,7 +343,8 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         from .bench import run_bench
         from .config import load_config
 
-        loaded = load_config(config, overrides, allow_outside=allow_outside)
+        flag = () if verify is None else (f"simulation.verify.enabled={str(verify).lower()}",)
+        loaded = load_config(config, tuple(overrides) + flag, allow_outside=allow_outside)
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
@@ -343,6 +355,9 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
 
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     v = summary["verdict"]
+    checked = summary.get("verification") or {}
+    if not quiet and checked and not checked.get("enabled"):
+        click.echo(f"  verification: {checked.get('text')}", err=True)
     click.echo(v["text"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))

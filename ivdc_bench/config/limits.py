@@ -10,7 +10,8 @@ checked by :func:`ivdc_bench.config.loader.load_config`, so ``validate`` refuses
   need, the run counts). A number under a name no rule names is only bounded by
   :data:`ANY_NUMBER_LIMIT`.
 * :func:`work_estimate` -- run-steps and recorded bytes of the whole config (SIS, SwD series, DLC,
-  studies, robustness); :data:`MAX_RUN_STEPS` and :data:`MAX_RECORDED_BYTES` bound them.
+  studies, robustness; the numerical verification's dt/2 reruns, not its dt/4 ones, which only
+  the runs that moved need); :data:`MAX_RUN_STEPS` and :data:`MAX_RECORDED_BYTES` bound them.
 """
 
 from __future__ import annotations
@@ -158,6 +159,10 @@ def work_estimate(cfg) -> tuple[float, float, dict]:
         runs["lane_change"] = (n_speeds * len(lc.cases) * len(lc.mu), 1.3 * length / (lad.start_kph / 3.6))
     steps = sum(n * t / sim.dt_s for n, t in runs.values())
     recorded = sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in runs.values())
+    if sim.verify.enabled:   # the numerical verification reruns these at dt/2 (recorded at the same rate)
+        verified = [runs[k] for k in ("sis", "swd", "dlc") if k in runs]
+        steps += sum(2.0 * n * t / sim.dt_s for n, t in verified)
+        recorded += sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in verified)
     return steps, recorded, runs
 
 

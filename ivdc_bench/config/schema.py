@@ -32,9 +32,10 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import Field, ValidationInfo, field_validator
+from pydantic import Field, StrictBool, StrictFloat, ValidationInfo, create_model, field_validator
 
 from ..regulation.rules import SPINOUT_HEADING_CHANGE_RAD, regulation_key
+from ..uncertainty import METRIC_KEYS
 from ..units import rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, invalid
 from .schema_controller import ControllerConfig
@@ -50,6 +51,37 @@ class RoadConfig(ConfigModel):
 
     mu: float = Field(
         0.9, gt=0, le=MAX_ROAD_MU, description="Road friction coefficient, in (0, 1.5] [-]."
+    )
+
+
+class VerifyTolerance(ConfigModel):
+    """A judged metric's tolerance for the numerical verification: ``max(abs, rel |m(dt)|)``
+    (a key left out keeps the default of ``ivdc_bench.uncertainty.METRICS``)."""
+
+    abs: StrictFloat | None = Field(
+        None, ge=0, description="Absolute tolerance, in the metric's unit (percentage points for a ratio)."
+    )
+    rel: StrictFloat | None = Field(None, ge=0, description="Relative tolerance, a fraction of |m(dt)|.")
+
+
+#: One optional tolerance per judged metric (``ivdc_bench.uncertainty.METRIC_KEYS``): an unknown
+#: metric is an unknown key.
+VerifyTolerances = create_model(
+    "VerifyTolerances", __base__=ConfigModel,
+    __doc__="Per-metric tolerances of the numerical verification, over the defaults of ivdc_bench.uncertainty.",
+    **{k: (VerifyTolerance | None, Field(None, description=f"Tolerance of {k}.")) for k in METRIC_KEYS},
+)
+
+
+class VerifyConfig(ConfigModel):
+    """Numerical verification: every SIS, SwD and DLC run again at dt/2, the runs that moved
+    beyond a tolerance at dt/4 (docs/developing.md, numerical verification)."""
+
+    enabled: StrictBool = Field(False, description="Whether the run verifies its numerics (run --verify / --no-verify "
+                                "overrides it).")
+    tolerances: VerifyTolerances = Field(
+        default_factory=VerifyTolerances,
+        description="Per-metric tolerances {metric: {abs: X, rel: Y}} over the defaults of ivdc_bench.uncertainty.",
     )
 
 
@@ -78,6 +110,23 @@ class SimulationConfig(ConfigModel):
         description="A run stops when |body side slip| exceeds this; at least spin_side_slip_deg; "
         "null = never stop a spinning run early [deg].",
     )
+    verify: VerifyConfig = Field(
+        default_factory=VerifyConfig,
+        description="Numerical verification: true | false, or {enabled: true | false, tolerances: {metric: "
+        "{abs: X, rel: Y}}}; true reruns every SIS, SwD and DLC run at dt/2 (same controller period and "
+        "output rate) and the runs that moved beyond a tolerance at dt/4.",
+    )
+
+    @field_validator("verify", mode="before")
+    @classmethod
+    def _verify_shorthand(cls, value):
+        """``verify: true`` / ``false`` is ``{enabled: true}`` / ``{enabled: false}``."""
+        if isinstance(value, bool):
+            return {"enabled": value}
+        if isinstance(value, dict):
+            return value
+        raise invalid(f"must be true, false or a mapping {{enabled: true | false, tolerances: {{...}}}} "
+                      f"(got {value!r})")
 
     @field_validator("controller_period_s")
     @classmethod

@@ -7,9 +7,11 @@ the functions check one rule each and return a :class:`Reason` when it is broken
 (:mod:`ivdc_bench.measured.evaluate`) the measured runs; both build their verdict with
 :func:`verdict_state` and :func:`verdict_text`.
 
-Three verdicts: ``pass`` and ``fail`` (the regulation's procedure, judged by S5.2), and
-``not-compliant`` (PASS or FAIL on a reduced procedure; every reason is named). The CLI exits
-0, 1 and 4 for them (:mod:`ivdc_bench.cli`).
+Four verdicts: ``pass`` and ``fail`` (the regulation's procedure, judged by S5.2), ``marginal``
+(with the numerical verification on: no run fails beyond its numerical uncertainty and one is
+within it of a limit; :mod:`ivdc_bench.uncertainty`), and ``not-compliant`` (PASS, FAIL or
+MARGINAL on a reduced procedure; every reason is named; it takes precedence). The CLI exits 0,
+1, 5 and 4 for them (:mod:`ivdc_bench.cli`).
 
 Paragraphs are FMVSS 126 (49 CFR 571.126). GTR No. 8 states the same procedure in its
 section 6 (test conditions) and section 7 (test procedure); UN R140 took it over from UN
@@ -199,19 +201,24 @@ def _profile_reason(frequency_hz, dwell_s):
                   f"{frequency_hz:g} Hz, {dwell_s * 1000:g} ms dwell")
 
 
-def verdict_state(gated: bool, passed, reasons: list) -> str:
-    """``pass``, ``fail``, ``not-compliant`` (a reason given) or ``not-gated``."""
+def verdict_state(gated: bool, passed, reasons: list, marginal: bool = False) -> str:
+    """``pass``, ``fail``, ``marginal`` (no run fails beyond its numerical uncertainty and one is
+    within it of a limit: :func:`ivdc_bench.uncertainty.series_state`), ``not-compliant`` (a
+    reason given; it takes precedence) or ``not-gated``."""
     if not gated or passed is None:
         return "not-gated"
     if reasons:
         return "not-compliant"
+    if marginal:
+        return "marginal"
     return "pass" if passed else "fail"
 
 
-def verdict_text(passed: bool, runs: str, regulation_title: str, reasons: list) -> str:
-    """The verdict line: ``PASS: <runs> (<regulation>)``, ``FAIL: ...``, or ``NOT COMPLIANT: PASS
-    on a reduced procedure: <runs>; not the <regulation> procedure: <every reason>``."""
-    word = "PASS" if passed else "FAIL"
+def verdict_text(passed: bool, runs: str, regulation_title: str, reasons: list, marginal: bool = False) -> str:
+    """The verdict line: ``PASS: <runs> (<regulation>)``, ``FAIL: ...``, ``MARGINAL: ...``, or
+    ``NOT COMPLIANT: PASS on a reduced procedure: <runs>; not the <regulation> procedure: <every
+    reason>``."""
+    word = "MARGINAL" if marginal else "PASS" if passed else "FAIL"
     if not reasons:
         return f"{word}: {runs} ({regulation_title})"
     return (f"NOT COMPLIANT: {word} on a reduced procedure: {runs}; not the {regulation_title} procedure: "

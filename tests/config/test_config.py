@@ -155,10 +155,12 @@ def test_fmvss126_writes_out_the_schema_defaults():
     loaded = load_config(CONFIGS / "fmvss126.yaml")
     c = loaded.config
     # the shipped config lets a spinning run go on (null) where the schema's default stops at 120,
-    # and fixes the ECU's period at 1 ms (the schema's null: every step, whatever dt_s)
+    # fixes the ECU's period at 1 ms (the schema's null: every step, whatever dt_s) and verifies
+    # its numerics (the schema's default: off)
     assert c.simulation.max_side_slip_abort_deg is None and c.simulation.controller_period_s == 0.001
-    assert c.simulation.model_copy(update={"max_side_slip_abort_deg": 120.0,
-                                           "controller_period_s": None}) == SimulationConfig()
+    assert c.simulation.verify.enabled is True and SimulationConfig().verify.enabled is False
+    assert c.simulation.model_copy(update={"max_side_slip_abort_deg": 120.0, "controller_period_s": None,
+                                           "verify": SimulationConfig().verify}) == SimulationConfig()
     assert c.procedures.sis == SisConfig()
     assert c.procedures.swd == SwdConfig()
     assert c.procedures.dlc == DlcConfig()

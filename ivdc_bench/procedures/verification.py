@@ -1,0 +1,248 @@
+"""Numerical verification of a bench run: every SIS, SwD and DLC run again at dt/2, and the runs
+that moved beyond a tolerance at dt/4 (``simulation.verify``, ``ivdc-bench run --verify``).
+
+The procedures' own planning and judging do the work (:func:`~ivdc_bench.procedures.sis.plan_sis`
+and :func:`~ivdc_bench.procedures.sis.judge_sis`, :func:`~ivdc_bench.procedures.swd.plan_swd` and
+:func:`~ivdc_bench.procedures.swd.judge_swd`, :func:`~ivdc_bench.procedures.dlc.plan_dlc` and
+:func:`~ivdc_bench.procedures.dlc.judge_dlc`), planned on a context whose settings differ in the
+integration step only (:func:`refined_settings`: the ECU keeps its period, the record its
+rate). The SwD at dt/2 and dt/4 is steered with the dt run's A, so it checks the SwD's own
+numerics; the SIS's A at the finer steps is reported beside. At dt/4 a SwD or DLC run is rerun
+alone (a sub-batch of the moved runs, :func:`ivdc_bench.sim.executor.split_task`), the SIS
+whole (its final A needs every run). The rules on the numbers (uncertainty, observed order,
+tolerances, marginal runs) are :mod:`ivdc_bench.uncertainty`.
+
+:func:`verify` returns the long-form lines (``tables/verification.csv``), the columns to add to
+each procedure's rows and the summary's ``verification`` block; :func:`annotate` adds the
+columns to the rows.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, NamedTuple, Optional, Sequence
+
+import numpy as np
+
+from .. import uncertainty as unc
+from ..sim.executor import split_task
+from .context import BenchContext
+from .dlc import judge_dlc, plan_dlc
+from .sis import ANotReached, judge_sis, plan_sis
+from .swd import judge_swd, plan_swd
+
+#: The procedures verification reruns, in order.
+PROCEDURES = ("sis", "swd", "dlc")
+#: The run id of the SIS's final A in the verification's lines (it is no run of the table).
+FINAL_A = "A"
+
+
+def refined_settings(settings, divisor: int):
+    """``settings`` (:class:`ivdc_bench.sim.simulate.Settings`) at the step ``dt / divisor``: the
+    controller keeps its period (``dt`` when it ran every step) and the record its rate."""
+    period = settings.controller_period_s if settings.controller_period_s is not None else settings.dt_s
+    return settings._replace(dt_s=settings.dt_s / divisor, controller_period_s=period)
+
+
+def at_step(ctx: BenchContext, divisor: int) -> BenchContext:
+    """``ctx`` with :func:`refined_settings` (1: ``ctx`` itself)."""
+    return ctx if divisor == 1 else ctx._replace(settings=refined_settings(ctx.settings, divisor))
+
+
+class Target(NamedTuple):
+    """One procedure to verify.
+
+    ``rows``: the dt run's rows to compare (the table's, plus the SIS's final A);
+    ``plan(ctx)``: the procedure's task on a context; ``judge(task, response)``: the rows of the
+    runs of ``task`` (the whole task or a sub-task); ``split``: whether a dt/4 rerun may be a
+    sub-batch of the moved runs.
+    """
+
+    procedure: str
+    rows: list
+    plan: Callable
+    judge: Callable
+    split: bool
+
+
+def sis_target(ctx: BenchContext, sis_cfg, rows: list, result: dict) -> Target:
+    """The SIS: its runs' A and the final A (a run whose A is not reached at a level: no A)."""
+    def judge(task, response):
+        try:
+            judged, res = judge_sis(response, sis_cfg)
+        except ANotReached as exc:
+            judged, res = exc.rows, {"a_deg": None}
+        return list(judged) + [{"run_id": FINAL_A, "a_deg": res.get("a_deg")}]
+
+    return Target("sis", list(rows) + [{"run_id": FINAL_A, "a_deg": result.get("a_deg")}],
+                  lambda c: plan_sis(c, sis_cfg), judge, split=False)
+
+
+def swd_target(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float, rows: list) -> Target:
+    """The SwD series, every level steered with the dt run's A."""
+    _, plan = plan_swd(ctx, swd_cfg, a_deg, spin_heading_deg)
+    index = {f"swd_{veh}_{d}_{k:02d}": i for i, (veh, d, k, _) in enumerate(plan)}
+
+    def judge(task, response):
+        mine = [plan[index[label]] for label in task.batch.labels]
+        vehicles = [v for v in swd_cfg.vehicles if any(p[0] == v for p in mine)]
+        judged, _ = judge_swd(ctx, response, mine, swd_cfg.model_copy(update={"vehicles": vehicles}), a_deg)
+        return judged
+
+    return Target("swd", rows, lambda c: plan_swd(c, swd_cfg, a_deg, spin_heading_deg)[0], judge, split=True)
+
+
+def dlc_target(ctx: BenchContext, dlc_cfg, rows: list) -> Target:
+    """The DLC cases."""
+    return Target("dlc", rows, lambda c: plan_dlc(c, dlc_cfg),
+                  lambda task, response: judge_dlc(dlc_cfg, task, response, ctx.road_mu), split=True)
+
+
+def _by_id(rows) -> dict:
+    return {r.get("run_id"): r for r in rows if r.get("run_id") is not None}
+
+
+def _simulate(ctx, tasks, progress):
+    """The responses of ``tasks`` on the context's executor, and the seconds it took."""
+    t0 = time.perf_counter()
+    out = ctx.executor.simulate_many(tasks, progress) if tasks else []
+    return out, time.perf_counter() - t0
+
+
+def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict] = None,
+           progress: Optional[Callable[[float], None]] = None, plain_wall_s: Optional[float] = None) -> dict:
+    """Rerun ``targets`` at dt/2, the moved runs at dt/4; judge and compare every level.
+
+    ``metrics``: :data:`ivdc_bench.uncertainty.METRICS` or a config's (:func:`~ivdc_bench.uncertainty.with_tolerances`);
+    ``plain_wall_s``: the plain procedures' wall time, for the cost. Returns ``{"lines": [...],
+    "columns": {procedure: {run_id: {column: value}}}, "sis": {...}, "block": {...}}``
+    (``block``: the summary's ``verification``).
+    """
+    metrics = unc.METRICS if metrics is None else metrics
+    t_start = time.perf_counter()
+    ctx2, ctx4 = at_step(ctx, 2), at_step(ctx, 4)
+    plain_steps = sum(t.plan(ctx).run_steps for t in targets)
+
+    # dt/2: every run of every procedure, in one call (the executor spreads them over the cores)
+    tasks2 = [t.plan(ctx2) for t in targets]
+    n2 = sum(t.n_runs for t in tasks2)
+    resp2, sim_s = _simulate(ctx, tasks2, progress)
+    rows2 = [_by_id(t.judge(task, r)) for t, task, r in zip(targets, tasks2, resp2)]
+
+    first_lines, moved = [], []
+    for t, r2 in zip(targets, rows2):
+        lines = {rid: unc.run_lines(t.procedure, [row, r2.get(rid)], metrics[t.procedure])
+                 for rid, row in _by_id(t.rows).items()}
+        first_lines.append(lines)
+        moved.append([rid for rid, ln in lines.items() if unc.needs_finer(ln)])
+
+    # dt/4: the moved runs (a sub-batch), or the whole procedure where it cannot be split
+    tasks4, which = [], []
+    for k, t in enumerate(targets):
+        if not moved[k]:
+            continue
+        full = t.plan(ctx4)
+        if t.split:
+            idx = [i for i, label in enumerate(full.batch.labels) if label in set(moved[k])]
+            tasks4.append(split_task(full, np.asarray(idx)) if len(idx) < full.n_runs else full)
+        else:
+            tasks4.append(full)
+        which.append(k)
+    n4 = sum(t.n_runs for t in tasks4)
+    sub = None if progress is None else (lambda f: progress((n2 + f * n4) / max(n2 + n4, 1)))
+    resp4, sim4_s = _simulate(ctx, tasks4, sub)
+    rows4: dict = {k: _by_id(targets[k].judge(task, r)) for k, task, r in zip(which, tasks4, resp4)}
+
+    lines, columns, limits = [], {}, unc.swd_limits(ctx.regulation)
+    for k, t in enumerate(targets):
+        cols = columns.setdefault(t.procedure, {})
+        for rid, row in _by_id(t.rows).items():
+            fine = k in rows4 and (rid in moved[k] or not t.split)
+            levels = [row, rows2[k].get(rid)] + ([rows4[k].get(rid)] if fine else [])
+            run = unc.run_lines(t.procedure, levels, metrics[t.procedure]) if fine else first_lines[k][rid]
+            lines.extend(run)
+            col = unc.annotation(run, len(levels))
+            if t.procedure == "swd":
+                is_marginal, reason = unc.marginal({**row, **col}, limits,
+                                                   [None if lv is None else lv.get("passed") for lv in levels])
+                col.update(marginal=is_marginal, marginal_reason=reason)
+            cols[rid] = col
+    sis_a = _sis_levels(targets, rows2, rows4)
+    wall_s = time.perf_counter() - t_start
+    block = _block(ctx, targets, metrics, lines, columns, moved, plain_steps,
+                   sum(t.run_steps for t in tasks2) + sum(t.run_steps for t in tasks4),
+                   sim_s + sim4_s, wall_s, plain_wall_s, bool(tasks4), sis_a)
+    return {"lines": lines, "columns": columns, "block": block}
+
+
+def _sis_levels(targets, rows2, rows4) -> Optional[dict]:
+    """The SIS's final A at each level [deg] (None without a SIS)."""
+    for k, t in enumerate(targets):
+        if t.procedure == "sis":
+            a = [_by_id(t.rows).get(FINAL_A, {}).get("a_deg"), rows2[k].get(FINAL_A, {}).get("a_deg"),
+                 rows4.get(k, {}).get(FINAL_A, {}).get("a_deg") if k in rows4 else None]
+            return {"dt": a[0], "dt2": a[1], "dt4": a[2]}
+    return None
+
+
+def _block(ctx, targets, metrics, lines, columns, moved, plain_steps, steps, sim_s, wall_s, plain_wall_s, fine, sis_a):
+    """The summary's ``verification`` block."""
+    dt = ctx.settings.dt_s
+    period = ctx.settings.controller_period_s if ctx.settings.controller_period_s is not None else dt
+    per_proc, not_within, marginal, outcome = {}, [], [], []
+    for k, t in enumerate(targets):
+        cols = columns.get(t.procedure, {})
+        run_ids = [rid for rid in cols if rid != FINAL_A]
+        bad = sorted({ln["run_id"] for ln in lines if ln["procedure"] == t.procedure and not ln["within_tolerance"]})
+        marg = [rid for rid in run_ids if cols[rid].get("marginal")]
+        per_proc[t.procedure] = {"runs_checked": len(run_ids), "rerun_dt4": len([r for r in moved[k] if r != FINAL_A])
+                                 if t.split else (len(run_ids) if moved[k] else 0),
+                                 "not_within_tolerance": len([r for r in bad if r != FINAL_A]), "marginal": len(marg)}
+        marginal += [{"run_id": rid, "reason": cols[rid].get("marginal_reason"),
+                      "vehicle": _by_id(t.rows).get(rid, {}).get("vehicle")} for rid in marg]
+        outcome += [{"procedure": t.procedure, "run_id": rid} for rid in run_ids
+                    if cols[rid]["outcome_depends_on_step"]]
+    not_within = [{k: ln[k] for k in ("procedure", "run_id", "metric", "value_dt", "value_dt2", "value_dt4", "change_1",
+                                      "tolerance")} for ln in lines if not ln["within_tolerance"]]
+    counts = {key: sum(p[key] for p in per_proc.values())
+              for key in ("runs_checked", "rerun_dt4", "not_within_tolerance", "marginal")}
+    counts["outcome_depends_on_step"] = len(outcome)
+    block = {
+        "enabled": True, "procedures": [t.procedure for t in targets],
+        "dt_levels_s": [dt / d for d in unc.DIVISORS[: 3 if fine else 2]], "controller_period_s": period,
+        "output_rate_hz": ctx.settings.output_rate_hz,
+        "tolerances": {proc: {m.key: {"abs": m.abs_tol, "rel": m.rel_tol, "unit": m.unit} for m in ms}
+                       for proc, ms in _metrics_of(metrics, lines, targets).items()},
+        "counts": counts, "by_procedure": per_proc,
+        "worst": unc.worst_changes(lines), "observed_order": unc.observed_orders(lines),
+        "not_within_tolerance": not_within, "marginal_runs": marginal, "outcome_depends_on_step": outcome,
+        "sis_a_deg": sis_a,
+        "cost": {"plain_run_steps": plain_steps, "verification_run_steps": steps,
+                 "run_steps_ratio": steps / plain_steps if plain_steps else None,
+                 "plain_wall_s": plain_wall_s, "verification_wall_s": wall_s,
+                 "verification_simulation_s": sim_s,
+                 "wall_ratio": wall_s / plain_wall_s if plain_wall_s else None},
+    }
+    block["text"] = unc.summary_text(block)
+    return block
+
+
+def _metrics_of(metrics, lines, targets) -> dict:
+    """The metrics the lines verified, by procedure (with their tolerances)."""
+    seen = {(ln["procedure"], ln["metric"]) for ln in lines}
+    return {t.procedure: [m for m in metrics[t.procedure] if (t.procedure, m.key) in seen] for t in targets}
+
+
+def disabled_block(procedures: Sequence[str]) -> dict:
+    """The summary's ``verification`` block of a run that did not verify."""
+    block = {"enabled": False, "procedures": list(procedures)}
+    block["text"] = unc.summary_text(block)
+    return block
+
+
+def annotate(rows: list, columns: dict) -> list:
+    """``rows`` with each run's verification columns added in place (``columns``: ``{run_id:
+    {column: value}}`` of :func:`verify`); a row without any gets ``verify_levels`` 1."""
+    for r in rows:
+        r.update(columns.get(r.get("run_id"), {"verify_levels": 1}))
+    return rows
