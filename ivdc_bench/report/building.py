@@ -93,6 +93,29 @@ def significant(value: Any, digits: int = 4) -> str:
     return text.replace("-", "\u2212")
 
 
+def with_uncertainty(value: Any, u: Any, decimals: int) -> str:
+    """``value`` with ``decimals`` decimals and its numerical uncertainty ``u`` beside it
+    (``−20.84 ± 0.02``; a ``u`` too small for those decimals keeps one significant digit,
+    ``1.576 ± 0.0003``); without a ``u`` the value alone (:func:`fixed`)."""
+    text = fixed(value, decimals)
+    x, _ = _number(u)
+    if x is None or _number(value)[0] is None:
+        return text
+    shown = decimals if x == 0.0 or x >= 10.0 ** -decimals else min(9, -math.floor(math.log10(x)))
+    return f"{text} \u00b1 {fixed(x, shown)}"
+
+
+def uncertainty_column(header: str, key: str, rows, digits: int = 4):
+    """A table column ``(header, row -> Cell)`` of ``key`` with its uncertainty
+    (:func:`ivdc_bench.uncertainty.unc_column`) beside it, every value of ``rows`` with the
+    decimals that give the column's largest ``digits`` significant digits."""
+    from ..uncertainty import unc_column
+
+    decimals = column_decimals([r.get(key) for r in rows if isinstance(r.get(key), float)], digits)
+    unc = unc_column(key)
+    return header, lambda r: Cell(with_uncertainty(r.get(key), r.get(unc), decimals), "num")
+
+
 def amplitude_text(value: Any) -> str:
     """A steering amplitude [deg] to 0.01 deg (``101.25``)."""
     return fixed(value, AMPLITUDE_DECIMALS)
@@ -208,7 +231,28 @@ def explorer_link(procedure: str):
 
 
 def field(key):
-    return lambda r: r.get(key)
+    """``row -> row[key]`` (None when missing); its ``key`` is kept, so :func:`with_uncertainties`
+    can put the column's uncertainty beside it."""
+    def get(r):
+        return r.get(key)
+
+    get.key = key
+    return get
+
+
+def with_uncertainties(columns, rows, digits: int = 4) -> list:
+    """``columns`` with every :func:`field` column whose uncertainty some row carries shown as
+    ``value ± u`` (:func:`uncertainty_column`); the others as they are."""
+    from ..uncertainty import unc_column
+
+    out = []
+    for header, get in columns:
+        key = getattr(get, "key", None)
+        if key is not None and any(unc_column(key) in r for r in rows):
+            out.append(uncertainty_column(header, key, rows, digits))
+        else:
+            out.append((header, get))
+    return out
 
 
 def fail_row(row) -> str:

@@ -6,8 +6,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
+from .. import uncertainty as unc
 from ..metrics import SETTLE_CRITERION
-from .building import TABLE_DIGITS, explorer_link, field, fmt, holds_cell, make_table, outcome_cell
+from .building import (
+    TABLE_DIGITS,
+    Cell,
+    explorer_link,
+    field,
+    fmt,
+    holds_cell,
+    make_table,
+    outcome_cell,
+    with_uncertainties,
+)
 from .labels import actuators_title, case_title
 from .run_views import run_view
 
@@ -18,6 +29,13 @@ DLC_VIEWS = (("yaw-rate", "Yaw rate vs desired yaw rate, one chart per case"),
              ("trajectory", "Trajectory of every case"),
              ("brakes", "Brake torques (DYC through the brake actuator), one chart per case"),
              ("road-wheel", "AFS correction, one chart per case"))
+
+
+def _outcome_by_step(r) -> Cell:
+    """Whether a verified DLC run's outcome is the same at every step it was run at."""
+    if r.get("outcome_depends_on_step"):
+        return Cell(unc.OUTCOME_DEPENDS, "fail")
+    return Cell("same at every step", "ok")
 
 
 def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -39,16 +57,21 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          ("final y [m]", field("final_lateral_position_m"))],
         tables.get("dlc_thesis", []), id="table-dlc-thesis",
         significant_digits=TABLE_DIGITS, row_class=lambda r: f"src-{r.get('source')}")
-    ours = make_table(
-        "DLC runs on our plant: outcome and end state",
-        [("run", field("run_id")), ("case", field("case")), ("AFS acts", field("afs_actuated")),
-         ("DYC acts", field("dyc_actuated")), ("max |side slip| [deg]", field("max_abs_side_slip_deg")),
-         ("final y [m]", field("final_lateral_position_m")), ("final heading [deg]", field("final_heading_deg")),
-         ("outcome", lambda r: outcome_cell(r.get("outcome"))), ("event at [s]", field("event_time_s")),
-         ("end |yaw rate| max [deg/s]", field("settle_max_abs_yaw_rate_deg_s")),
-         ("end |side slip| max [deg]", field("settle_max_abs_side_slip_deg")),
-         ("not settled because", lambda r: r.get("settle_reason") or None)],
-        rows, id="table-dlc", significant_digits=TABLE_DIGITS, row_link=explorer_link("dlc"))
+    columns = [
+        ("run", field("run_id")), ("case", field("case")), ("AFS acts", field("afs_actuated")),
+        ("DYC acts", field("dyc_actuated")), ("RMSE yaw rate [deg/s]", field("rmse_yaw_rate_deg_s")),
+        ("RMSE side slip [deg]", field("rmse_side_slip_deg")),
+        ("max |side slip| [deg]", field("max_abs_side_slip_deg")),
+        ("final y [m]", field("final_lateral_position_m")), ("final heading [deg]", field("final_heading_deg")),
+        ("outcome", lambda r: outcome_cell(r.get("outcome"))), ("event at [s]", field("event_time_s")),
+        ("end |yaw rate| max [deg/s]", field("settle_max_abs_yaw_rate_deg_s")),
+        ("end |side slip| max [deg]", field("settle_max_abs_side_slip_deg")),
+        ("not settled because", lambda r: r.get("settle_reason") or None)]
+    if any((r.get("verify_levels") or 1) > 1 for r in rows):
+        columns.append(("outcome by step", _outcome_by_step))
+    ours = make_table("DLC runs on our plant: the judged metrics (with their numerical uncertainty when verified), "
+                      "outcome and end state", with_uncertainties(columns, rows, TABLE_DIGITS),
+                      rows, id="table-dlc", significant_digits=TABLE_DIGITS, row_link=explorer_link("dlc"))
     findings = [{"thesis": f.get("thesis", f.get("finding")), "ours": f.get("ours", ""),
                  "tolerance": f.get("tolerance"), "holds": holds_cell(f.get("holds"))}
                 for f in dlc.get("findings", [])]

@@ -23,13 +23,15 @@ from .building import (
     outcome_cell,
     pass_cell,
     read_columns,
+    with_uncertainties,
 )
 from .labels import DISPLACEMENT_LIMIT_M, RULE_TEXT, T_1, T_175, T_DISP
 from .plotting import svg_markup
 from .run_views import run_view
 
 #: Banner label of each verdict state.
-_LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED"}
+_LABELS = {"pass": "PASS", "fail": "FAIL", "marginal": "MARGINAL", "not-compliant": "NOT COMPLIANT",
+           "not-gated": "NOT GATED"}
 
 
 def _state(v: dict) -> str:
@@ -83,7 +85,21 @@ def verdict_section(summary: dict) -> dict:
         "reasons": [r.get("text", "") for r in v.get("reasons") or []],
         "assumptions": list(v.get("assumptions") or []), "scope": v.get("scope"),
         "conditions": _conditions(summary.get("test_conditions") or {}),
+        "numerics": _numerics(summary, v),
     }
+
+
+def _numerics(summary: dict, v: dict) -> Optional[dict]:
+    """What the banner says about the numerical verification: off, or the judged vehicle's
+    marginal runs counted apart (None when no verifiable procedure ran)."""
+    block = summary.get("verification")
+    if not block:
+        return None
+    marginal = list(v.get("marginal_runs") or [])
+    rows = {r.get("run_id"): r for r in (summary.get("tables") or {}).get("swd", [])}
+    return {"enabled": bool(block.get("enabled")), "text": block.get("text", ""), "n_marginal": len(marginal),
+            "marginal": [(rid, (rows.get(rid) or {}).get("marginal_reason")) for rid in marginal],
+            "judged": v.get("judged_vehicle")}
 
 
 def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
@@ -100,7 +116,7 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
     per_run = make_table(
         f"SIS runs: A per run by linear regression of handwheel angle on lateral acceleration at "
         f"{RULE_TEXT['target_g']} g",
-        [("run", field("run_id")), ("direction", field("direction")),
+        with_uncertainties([("run", field("run_id")), ("direction", field("direction")),
          ("outcome", lambda r: outcome_cell(r.get("outcome"))),
          ("max |a_y| [g]", field("max_abs_ay_g")), ("slope [deg/g]", field("slope_deg_per_g")),
          ("intercept [deg]", field("intercept_deg")),
@@ -108,16 +124,27 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
          ("fit points", field("fit_points")), ("A, regression [deg]", field("a_regression_deg")),
          (f"A, first crossing of {RULE_TEXT['target_g']} g [deg]", field("a_threshold_deg")),
          (f"t at {RULE_TEXT['target_g']} g [s]", field("t_threshold_s")),
-         ("notes", field("notes"))],
+         ("notes", field("notes"))], rows, TABLE_DIGITS),
         rows, id="table-sis", significant_digits=TABLE_DIGITS, row_link=explorer_link("sis"))
     runs = {r["run_id"]: ts for r in rows
             if (ts := read_columns(run_dir, "sis", r["run_id"], notes, sis_figures.SIS_SIGNALS)) is not None}
     measured = summary.get("source") == "measured"
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
     return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,
+            "a_numerics": _a_numerics(sis, summary.get("verification") or {}),
             "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
             "thesis_table": thesis, "table": per_run, "figure": svg_markup(svg),
             "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
+
+
+def _a_numerics(sis: dict, block: dict) -> Optional[str]:
+    """A's numerical check in words (None when not verified)."""
+    levels = block.get("sis_a_deg") if block.get("enabled") else None
+    if not levels:
+        return None
+    shown = ", ".join(f"{fmt(levels[k])} deg at {name}" for k, name in (("dt2", "dt/2"), ("dt4", "dt/4"))
+                      if levels.get(k) is not None)
+    return f"Numerical uncertainty of A: {fmt(sis.get('a_unc_deg'))} deg (A = {shown or DASH})."
 
 
 #: The S5.2 quantities of a SwD run, in our table and beside the thesis's.
@@ -145,6 +172,20 @@ _SWD_COLUMNS = [
     ("verdict", lambda r: pass_cell(r.get("passed"))),
     ("outcome", lambda r: outcome_cell(r.get("outcome"))),
 ]
+
+def _numerics_cell(r) -> Cell:
+    """A SwD row's numerical verification: marginal, the finest step it was run at, or not verified."""
+    levels = r.get("verify_levels")
+    if not levels or levels < 2:
+        return Cell("not verified", "na")
+    if r.get("marginal"):
+        return Cell("marginal", "marginal")
+    return Cell(f"dt/{2 ** (levels - 1)}", "")
+
+
+def _swd_row_class(r) -> str:
+    return " ".join(c for c in (fail_row(r), "row-marginal" if r.get("marginal") else "") if c)
+
 
 _VEHICLE_TITLES = {"controlled": "vehicle with the controller",
                    "uncontrolled": "vehicle without the controller (baseline)"}
@@ -196,11 +237,17 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         title = _VEHICLE_TITLES.get(vehicle, str(vehicle))
         caption = (f"Sine with dwell, {title}: both series (Table 5.1 layout); "
                    f"{v.get('n_passed', DASH)} of {v.get('n_runs', DASH)} runs pass")
-        table = make_table(caption, _SWD_COLUMNS, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
-                           row_class=fail_row, row_link=explorer_link("swd"), column_digits=SWD_DIGITS)
+        marginal = [(r["run_id"], r.get("marginal_reason")) for r in vrows if r.get("marginal")]
+        if marginal:
+            caption += f", {len(marginal)} marginal (within the numerical uncertainty of a limit)"
+        columns = with_uncertainties(_SWD_COLUMNS, vrows, SWD_DIGITS)
+        if any(r.get("verify_levels") for r in vrows):
+            columns.append(("numerics (finest step)", _numerics_cell))
+        table = make_table(caption, columns, vrows, cls="data swd-runs", id=f"table-swd-{vehicle}",
+                           row_class=_swd_row_class, row_link=explorer_link("swd"), column_digits=SWD_DIGITS)
         run_notes = [(r["run_id"], r["notes"]) for r in vrows if r.get("notes")]
         vehicles.append({"name": vehicle, "title": title, "table": table, "verdict": v, "notes": run_notes,
-                         "passed": v.get("passed")})
+                         "passed": v.get("passed"), "marginal": marginal})
     thesis = make_table(
         "Table 5.1 beside ours: the thesis's 1.5A and 270 deg runs (counter-clockwise series)",
         [("source", field("source")), ("case", field("case")),

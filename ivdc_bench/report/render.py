@@ -11,7 +11,8 @@ Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only 
 report's figure modules generate and the package's own stylesheet are marked safe.
 
 Sections (each an ``id``): ``verdict``, ``sis``, ``swd`` (:mod:`~ivdc_bench.report.regulation_sections`),
-``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``studies`` (one sub-section ``study-<key>`` per
+``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``verification`` (the numerical verification;
+:mod:`~ivdc_bench.report.verification_section`), ``studies`` (one sub-section ``study-<key>`` per
 study of the thesis that ran; :mod:`~ivdc_bench.report.study_sections`), ``robustness``
 (:mod:`~ivdc_bench.report.robustness_section`), ``explorer`` (every run's time histories, drawn in the
 browser by the inlined uPlot; :mod:`~ivdc_bench.report.explorer`), ``model-card``, ``provenance``
@@ -39,6 +40,7 @@ from .regulation_sections import measured_section, sis_section, swd_section, ver
 from .robustness_section import robustness_section
 from .run_sections import model_card_section, provenance_section
 from .study_sections import studies_section
+from .verification_section import verification_section
 
 #: Default file name of the report inside a results directory.
 REPORT_NAME = "report.html"
@@ -62,6 +64,7 @@ def build_context(run_dir, shown_as=None) -> dict:
         "sis": sis_section(run_dir, summary, notes),
         "swd": swd_section(run_dir, summary, notes),
         "dlc": dlc_section(run_dir, summary, notes),
+        "verification": verification_section(summary),
         "lane_change": lane_change_section(run_dir, summary, notes),
         "studies": studies_section(run_dir, summary, notes),
         "robustness": robustness_section(summary),
