@@ -23,6 +23,11 @@ regresses in a metric when it is worse than A by more than the tolerance; a run 
 A and fails in B, a run that spun in B but not in A, a run of A missing in B and a verdict that
 turns from pass to fail always regress. A tolerances file (YAML) overrides the defaults per
 metric: ``ratio_1_pct: {abs: 0.5}``, ``peak_yaw_rate_deg_s: {worse: change, rel: 0.05}``.
+
+When both runs carry numerical uncertainties (``run --verify``: the ``<metric>_unc`` columns,
+:mod:`ivdc_bench.uncertainty`), a metric's tolerance is the larger of its configured tolerance
+and the numerical uncertainty of either run (:func:`numerical_tolerance`): a difference the
+time step alone can make is no regression.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, RootModel, ValidationError
 
 from . import results
 from .errors import ConfigError, ResultsError
+from .uncertainty import unc_column
 from .units import DEG
 
 #: Which way a metric is worse: higher, lower, any change beyond the tolerance, or never (informs only).
@@ -172,15 +178,23 @@ def _num(v) -> Optional[float]:
     return f if math.isfinite(f) else None
 
 
-def judge(metric: Metric, a, b) -> tuple[Optional[float], Optional[float], str]:
-    """``(difference B - A, tolerance, status)`` of one metric."""
+def numerical_tolerance(key: str, ra: dict, rb: dict) -> float:
+    """The larger numerical uncertainty of metric ``key`` in the rows ``ra`` and ``rb`` of a run,
+    when both carry one (``<metric>_unc``, :func:`ivdc_bench.uncertainty.unc_column`), else 0."""
+    ua, ub = _num(ra.get(unc_column(key))), _num(rb.get(unc_column(key)))
+    return 0.0 if ua is None or ub is None else max(ua, ub)
+
+
+def judge(metric: Metric, a, b, numerical: float = 0.0) -> tuple[Optional[float], Optional[float], str]:
+    """``(difference B - A, tolerance, status)`` of one metric; the tolerance is
+    ``max(metric.tolerance(A), numerical)`` (``numerical``: :func:`numerical_tolerance`)."""
     fa, fb = _num(a), _num(b)
     if fa is None or fb is None:
         if fa is None and fb is None:
             return None, None, SAME
         return None, None, CHANGED if metric.worse == "none" else REGRESSION
     d = fb - fa
-    tol = metric.tolerance(fa)
+    tol = max(metric.tolerance(fa), numerical)
     if d == 0.0:
         return d, tol, SAME
     if metric.worse == "none":
@@ -223,7 +237,8 @@ class RunResults:
         """``{run_id: row}`` of a procedure's table (SIS: one row, the final A)."""
         if procedure == "sis":
             sis = self.summary.get("sis")
-            return {} if not sis else {"A": {"a_deg": sis.get("a_deg")}}
+            unc = unc_column("a_deg")
+            return {} if not sis else {"A": {"a_deg": sis.get("a_deg"), unc: sis.get(unc)}}
         return {r["run_id"]: r for r in (self.summary["tables"].get(procedure) or []) if r.get("run_id")}
 
     def effort(self, procedure: str, run_id: str) -> dict:
@@ -283,7 +298,7 @@ def compare_runs(dir_a: Path, dir_b: Path, metrics: Optional[dict] = None) -> di
             if proc != "sis":
                 ra, rb = {**ra, **a.effort(proc, run_id)}, {**rb, **b.effort(proc, run_id)}
             for m in proc_metrics:
-                d, tol, status = judge(m, ra.get(m.key), rb.get(m.key))
+                d, tol, status = judge(m, ra.get(m.key), rb.get(m.key), numerical_tolerance(m.key, ra, rb))
                 lines.append(Line(proc, run_id, m.key, m.unit, _num(ra.get(m.key)), _num(rb.get(m.key)), d, tol,
                                   m.worse, status))
     regressions = [ln for ln in lines if ln.status in (REGRESSION, MISSING)]

@@ -1,5 +1,6 @@
 """ivdc-bench compare: the metric judgement, the effort integrals, the tolerances file, the CLI gate."""
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -7,7 +8,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench import compare
+from ivdc_bench import compare, results
 from ivdc_bench.cli import cli
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.units import DEG
@@ -150,3 +151,65 @@ def test_compare_bad_tolerances_exit_2(two_runs, tmp_path):
     f.write_text("ratio_9_pct: {abs: 1}\n")
     res = CliRunner().invoke(cli, ["compare", str(a), str(a), "--tolerances", str(f), "-o", str(tmp_path)])
     assert res.exit_code == 2 and "unknown metric" in res.output
+
+
+@pytest.mark.parametrize("worse, a, b, numerical, status", [
+    ("higher", 10.0, 11.5, 0.0, compare.REGRESSION),     # beyond the tolerance max(1, 0.1 * 10) = 1
+    ("higher", 10.0, 11.5, 2.0, compare.WITHIN),         # within the numerical uncertainty of a run
+    ("higher", 10.0, 10.5, 0.2, compare.WITHIN),         # the configured tolerance is the larger
+    ("lower", 10.0, 7.5, 2.0, compare.REGRESSION),
+])
+def test_the_numerical_uncertainty_widens_a_tolerance(worse, a, b, numerical, status):
+    m = compare.Metric("x", "-", worse, abs_tol=1.0, rel_tol=0.1)
+    d, tol, got = compare.judge(m, a, b, numerical)
+    assert got == status and tol == max(1.0, numerical)
+
+
+def test_the_numerical_tolerance_needs_both_runs_uncertainties():
+    ra, rb = {"displacement_unc_m": 0.02}, {"displacement_unc_m": 0.07}
+    assert compare.numerical_tolerance("displacement_m", ra, rb) == 0.07
+    assert compare.numerical_tolerance("displacement_m", ra, {}) == 0.0
+    assert compare.numerical_tolerance("displacement_m", {"displacement_unc_m": None}, rb) == 0.0
+
+
+@pytest.fixture(scope="module")
+def verified_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("compare_verified") / "a"
+    res = CliRunner().invoke(cli, ["run", QUICK, "-o", str(out), *SMALL, "--verify"])
+    assert res.exit_code == 0, res.output
+    return out
+
+
+def _shifted(run_dir, shift_m=0.0, unc=None, drop_unc=False):
+    """Move the SwD run's displacement of ``run_dir`` by ``shift_m``, set its uncertainty to
+    ``unc`` (None: as run) or drop it."""
+    summary = results.read_json(run_dir / results.SUMMARY)
+    (row,) = summary["tables"]["swd"]
+    row["displacement_m"] += shift_m
+    if unc is not None:
+        row["displacement_unc_m"] = unc
+    if drop_unc:
+        row.pop("displacement_unc_m")
+    results.write_json(run_dir / results.SUMMARY, summary)
+
+
+@pytest.mark.parametrize("unc_a, unc_b, drop_b, code, tolerance", [
+    (None, None, False, 1, 0.05),     # the run's own uncertainties (mm): the configured 5 cm
+    (0.1, 0.1, False, 0, 0.1),        # 8 cm less, within a 10 cm numerical uncertainty
+    (0.02, 0.1, False, 0, 0.1),       # either run's uncertainty
+    (0.1, None, True, 1, 0.05),       # B carries none: the configured tolerance alone
+])
+def test_compare_takes_the_numerical_uncertainty_of_both_runs_as_the_tolerance(verified_run, tmp_path, unc_a, unc_b,
+                                                                              drop_b, code, tolerance):
+    (row,) = results.read_json(verified_run / results.SUMMARY)["tables"]["swd"]
+    assert row["verify_levels"] >= 2 and 0 <= row["displacement_unc_m"] < 0.01
+    a, b = tmp_path / "a", tmp_path / "b"
+    shutil.copytree(verified_run, a)
+    shutil.copytree(verified_run, b)
+    _shifted(a, 0.0, unc_a)
+    _shifted(b, -0.08, unc_b, drop_b)     # displacement: lower is worse
+    res = CliRunner().invoke(cli, ["compare", str(a), str(b), "-o", str(tmp_path / "out")])
+    assert res.exit_code == code, res.output
+    table = pd.read_csv(tmp_path / "out" / "comparison.csv")
+    line = table[(table["procedure"] == "swd") & (table["metric"] == "displacement_m")].iloc[0]
+    assert line["difference"] == pytest.approx(-0.08) and line["tolerance"] == pytest.approx(tolerance)
