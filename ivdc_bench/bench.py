@@ -227,15 +227,18 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
 def _verify(run_dir, summary, cfg, ctx, verified, step, manifest) -> None:
     """The numerical verification of the SIS, SwD and DLC runs (``simulation.verify``;
     :mod:`ivdc_bench.procedures.verification`): their rows get the uncertainty columns and are
-    written again, ``tables/verification.csv`` every metric at every level, the summary its
-    ``verification`` block. Off: the rows get ``verify_levels`` 1 and the block says so."""
+    written again, ``tables/verification.csv`` every metric at every level (and
+    ``verification_outcomes.csv`` every outcome), the summary its ``verification`` block. Off:
+    the rows get ``verify_levels`` 1 and the block says so."""
     ver = None
     if cfg.simulation.verify.enabled:
         metrics = uncertainty.with_tolerances(cfg.simulation.verify.tolerances.model_dump(exclude_none=True))
         plain_s = sum((manifest.data["procedures"].get(name) or {}).get("wall_time_s") or 0.0 for name, _ in verified)
         targets = [make() for _, make in verified]
         ver = step("verification", lambda p: verification.verify(ctx, targets, metrics, p, plain_s))
-        results.write_table(run_dir, "verification", ver["lines"])
+        numeric, outcomes = verification.tables(ver["lines"])
+        results.write_table(run_dir, "verification", numeric)
+        results.write_table(run_dir, "verification_outcomes", outcomes)
         final_a = ver["columns"].get("sis", {}).get(verification.FINAL_A)
         if final_a is not None:
             summary["sis"].update(a_unc_deg=final_a.get("a_unc_deg"), verify_levels=final_a["verify_levels"])

@@ -156,6 +156,19 @@ CONFIG_CASES = [
     ("controller period not a multiple", QUICK_EXT + "simulation: {controller_period_s: 0.0015}\n",
      "whole multiple"),
     ("abort below spin", QUICK_EXT + "simulation: {max_side_slip_abort_deg: 10}\n", "spin_side_slip_deg"),
+    ("verify yes please", QUICK_EXT + "simulation: {verify: 'yes please'}\n",
+     "simulation.verify: must be true, false or a mapping"),
+    ("verify a number", QUICK_EXT + "simulation: {verify: 1}\n", "simulation.verify: must be true, false"),
+    ("verify enabled a string", QUICK_EXT + "simulation: {verify: {enabled: 'yes'}}\n",
+     "simulation.verify.enabled: must be true or false"),
+    ("verify unknown tolerance", QUICK_EXT + "simulation: {verify: {tolerances: {peak_yaw_rate: {abs: 0.1}}}}\n",
+     "simulation.verify.tolerances.peak_yaw_rate: unknown key (did you mean 'peak_yaw_rate_deg_s'?)"),
+    ("verify tolerance unknown bound", QUICK_EXT + "simulation: {verify: {tolerances: {ratio_1_pct: {absolute: 1}}}}\n",
+     "simulation.verify.tolerances.ratio_1_pct.absolute: unknown key"),
+    ("verify tolerance negative", QUICK_EXT + "simulation: {verify: {tolerances: {ratio_1_pct: {abs: -0.1}}}}\n",
+     "simulation.verify.tolerances.ratio_1_pct.abs: must be >= 0"),
+    ("verify tolerance a string", QUICK_EXT + "simulation: {verify: {tolerances: {displacement_m: {abs: '5 mm'}}}}\n",
+     "simulation.verify.tolerances.displacement_m.abs: must be a number"),
     ("sis runs 3000", QUICK_EXT + "procedures: {sis: {runs_per_direction: 3000}}\n", "runs_per_direction"),
     ("sis runs 0", QUICK_EXT + "procedures: {sis: {runs_per_direction: 0}}\n", "runs_per_direction"),
     ("sis runs fractional", QUICK_EXT + "procedures: {sis: {runs_per_direction: 2.5}}\n", "integer"),
@@ -318,6 +331,8 @@ SET_CASES = [
     ("controller.gains=/etc/passwd", "outside"), ("controller.gains=nothing.yaml", "cannot read"),
     ("procedures.swd.directions=[up]", "must be one of"), ("procedures.swd.frequency_hz=1e6", "frequency"),
     ("output.directory=/abs/path", "relative"), ("simulation=5", "mapping"),
+    ("simulation.verify=yes please", "simulation.verify: must be true, false or a mapping"),
+    ("simulation.verify.tolerances.ratio_1_pct.rel=-1", "must be >= 0"),
 ]
 
 

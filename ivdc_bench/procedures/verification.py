@@ -12,9 +12,9 @@ alone (a sub-batch of the moved runs, :func:`ivdc_bench.sim.executor.split_task`
 whole (its final A needs every run). The rules on the numbers (uncertainty, observed order,
 tolerances, marginal runs) are :mod:`ivdc_bench.uncertainty`.
 
-:func:`verify` returns the long-form lines (``tables/verification.csv``), the columns to add to
-each procedure's rows and the summary's ``verification`` block; :func:`annotate` adds the
-columns to the rows.
+:func:`verify` returns the long-form lines (:func:`tables`: ``tables/verification.csv`` and
+``tables/verification_outcomes.csv``), the columns to add to each procedure's rows and the
+summary's ``verification`` block; :func:`annotate` adds the columns to the rows.
 """
 
 from __future__ import annotations
@@ -231,6 +231,17 @@ def _metrics_of(metrics, lines, targets) -> dict:
     """The metrics the lines verified, by procedure (with their tolerances)."""
     seen = {(ln["procedure"], ln["metric"]) for ln in lines}
     return {t.procedure: [m for m in metrics[t.procedure] if (t.procedure, m.key) in seen] for t in targets}
+
+
+def tables(lines: Sequence[dict]) -> tuple[list, list]:
+    """The lines as the two tables written: ``tables/verification.csv`` (every numeric metric at
+    every level; its value columns all numbers) and ``tables/verification_outcomes.csv`` (each
+    run's outcome, and a SwD run's pass/fail, at every level, and whether they are the same)."""
+    numeric = [ln for ln in lines if ln["unit"] != "-"]
+    outcomes = [{"procedure": ln["procedure"], "run_id": ln["run_id"], "value": ln["metric"],
+                 "at_dt": ln["value_dt"], "at_dt2": ln["value_dt2"], "at_dt4": ln["value_dt4"],
+                 "same_at_every_step": ln["within_tolerance"]} for ln in lines if ln["unit"] == "-"]
+    return numeric, outcomes
 
 
 def disabled_block(procedures: Sequence[str]) -> dict:
