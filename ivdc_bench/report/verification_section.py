@@ -67,8 +67,8 @@ def verification_section(summary: dict) -> Optional[dict]:
     facts = [
         ("procedures", procs),
         ("steps", ", ".join(f"{name} = {_ms(dt)}" for name, dt in zip(unc.LEVELS, block.get("dt_levels_s") or []))),
-        ("controller period, output rate", f"{_ms(block.get('controller_period_s'))} at every step, "
-                                           f"{fmt(block.get('output_rate_hz'))} Hz"),
+        ("controller period, output rate (the same at every step)",
+         f"{_ms(block.get('controller_period_s'))}, {fmt(block.get('output_rate_hz'))} Hz"),
         ("runs checked", c.get("runs_checked")), ("rerun at dt/4", c.get("rerun_dt4")),
         ("runs not within tolerance", c.get("not_within_tolerance")), ("marginal SwD runs", c.get("marginal")),
         ("runs whose outcome depends on the step", c.get("outcome_depends_on_step")),

@@ -88,10 +88,10 @@ def test_dom_has_banner_sections_tables_and_figures(page, loaded):
     source = BeautifulSoup(page["html"], "html.parser")
     banner = dom.select_one("#verdict .banner")
     assert banner is not None
-    assert banner.select_one(".banner-label").get_text(strip=True) in ("PASS", "FAIL", "NOT COMPLIANT")
+    assert banner.select_one(".banner-label").get_text(strip=True) in ("PASS", "FAIL", "MARGINAL", "NOT COMPLIANT")
     assert [s["id"] for s in dom.select("main > section")] == [s["id"] for s in source.select("main > section")]
-    assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "explorer",
-                                                                "model-card", "provenance"]
+    assert [s["id"] for s in dom.select("main > section")] == ["verdict", "sis", "swd", "dlc", "verification",
+                                                                "explorer", "model-card", "provenance"]
 
     def report_tables(soup):          # the charts drawn in the page add their legends as tables
         return [t for t in soup.find_all("table") if "u-legend" not in (t.get("class") or [])]

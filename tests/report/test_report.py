@@ -27,7 +27,7 @@ from ivdc_bench.report.regulation_sections import selected_runs
 from ivdc_bench.report.render import render_report, write_report
 from ivdc_bench.results import read_json, write_json
 
-SECTION_IDS = ["verdict", "sis", "swd", "dlc", "explorer", "model-card", "provenance"]
+SECTION_IDS = ["verdict", "sis", "swd", "dlc", "verification", "explorer", "model-card", "provenance"]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -424,7 +424,8 @@ def test_missing_sections_are_omitted(quick_run_dir, tmp_path):
 
     _edit_summary(run_dir, dlc_only)
     soup = _soup(render_report(run_dir))
-    assert [s["id"] for s in soup.find_all("section")] == ["verdict", "dlc", "explorer", "model-card", "provenance"]
+    assert [s["id"] for s in soup.find_all("section")] == ["verdict", "dlc", "verification", "explorer", "model-card",
+                                                           "provenance"]
     banner = soup.select_one("#verdict .banner")
     assert "banner-not-gated" in banner["class"]
     assert banner.select_one(".banner-label").get_text(strip=True) == "NOT GATED"

@@ -266,9 +266,11 @@ def test_every_section_in_order(quick_run_dir, studies_run_dir, robustness_run_d
     write_json(run_dir / "summary.json", summary)
     soup = _soup(render_report(run_dir))
     assert [s["id"] for s in soup.select("main > section")] == [
-        "verdict", "sis", "swd", "dlc", "studies", "robustness", "explorer", "model-card", "provenance"]
+        "verdict", "sis", "swd", "dlc", "verification", "studies", "robustness", "explorer", "model-card",
+        "provenance"]
     assert [a["href"] for a in soup.select("header nav.toc > a")] == [
-        "#verdict", "#sis", "#swd", "#dlc", "#studies", "#robustness", "#explorer", "#model-card", "#provenance"]
+        "#verdict", "#sis", "#swd", "#dlc", "#verification", "#studies", "#robustness", "#explorer", "#model-card",
+        "#provenance"]
     assert len(soup.select("#studies figure svg")) == len(STUDY_KEYS) - len(CASE_STUDIES)
     assert len(soup.select("#studies figure.run-view")) == 2 * len(CASE_STUDIES)
     assert len(soup.select("#robustness figure svg")) == 2
