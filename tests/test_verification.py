@@ -96,6 +96,7 @@ def test_the_summary_block(verified):
     assert set(block["worst"]) == {"sis", "swd", "dlc"}
     assert block["observed_order"]["swd"]["displacement_m"]["n"] == 2
     assert block["sis_a_deg"]["dt"] == summary["sis"]["a_deg"] and block["sis_a_deg"]["dt2"] is not None
+    assert block["record_rates_hz"] == pytest.approx([200.0] * 3) and block["notes"] == []
     cost = block["cost"]
     assert cost["run_steps_ratio"] > 2.0 and cost["verification_wall_s"] > 0 and cost["plain_wall_s"] > 0
     manifest, _ = results.load_summary(out)
@@ -133,6 +134,18 @@ def test_no_verify_overrides_the_config(tmp_path):
     assert res.exit_code == EXIT_NOT_COMPLIANT and "numerics not verified" in res.stdout
     _, summary = results.load_summary(tmp_path / "run")
     assert summary["verification"]["enabled"] is False
+
+
+def test_a_record_rate_that_differs_between_the_steps_is_noted(tmp_path):
+    """200 Hz at dt 2 ms is a sample every 2.5 steps: the loop records every 2 (250 Hz), at dt/2 every 5."""
+    res = run(tmp_path / "run", "--no-report", "-q", "--verify", "--set", "simulation.dt_s=0.002",
+              "--set", "simulation.controller_period_s=0.002", "--set", "procedures.sis=null",
+              "--set", "procedures.swd.amplitude_deg=30", "--set", "procedures.swd.fixed_amplitudes_deg=[60]",
+              "--set", "procedures.dlc=null")
+    assert res.exit_code == EXIT_NOT_COMPLIANT, res.output
+    block = results.load_summary(tmp_path / "run")[1]["verification"]
+    assert block["record_rates_hz"][:2] == pytest.approx([250.0, 200.0])
+    assert "250 Hz at dt, 200 Hz at dt/2" in block["notes"][0]
 
 
 @pytest.mark.slow

@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import uncertainty as unc
 from ..sim.executor import split_task
+from ..sim.handwheel import step_counts
 from .context import BenchContext
 from .dlc import judge_dlc, plan_dlc
 from .sis import ANotReached, judge_sis, plan_sis
@@ -223,8 +224,23 @@ def _block(ctx, targets, metrics, lines, columns, moved, plain_steps, steps, sim
                  "verification_simulation_s": sim_s,
                  "wall_ratio": wall_s / plain_wall_s if plain_wall_s else None},
     }
+    rates = [record_rate_hz(refined_settings(ctx.settings, d) if d > 1 else ctx.settings)
+             for d in unc.DIVISORS[: 3 if fine else 2]]
+    block["record_rates_hz"] = rates
+    block["notes"] = [] if max(rates) - min(rates) <= 1e-9 * max(rates) else [
+        "the record's rate differs between the steps (" + ", ".join(
+            f"{r:g} Hz at {name}" for r, name in zip(rates, unc.LEVELS)) + f"): output_rate_hz "
+        f"{ctx.settings.output_rate_hz:g} is not a whole number of steps at every level, and the S7.11 processing "
+        "of the levels differs in its sampling too"]
     block["text"] = unc.summary_text(block)
     return block
+
+
+def record_rate_hz(settings) -> float:
+    """The rate the loop records at with ``settings``: a whole number of steps a sample
+    (:func:`ivdc_bench.sim.handwheel.step_counts`)."""
+    dt, _, every, _, _ = step_counts(1.0, settings)
+    return 1.0 / (every * dt)
 
 
 def _metrics_of(metrics, lines, targets) -> dict:

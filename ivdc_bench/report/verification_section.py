@@ -80,4 +80,5 @@ def verification_section(summary: dict) -> Optional[dict]:
                        facts, cls="data kv", id="table-verification")
     return {"enabled": True, "text": block.get("text", ""), "procedures": procs, "table": table, "worst": worst,
             "orders": orders, "moved": listed, "marginal": block.get("marginal_runs") or [],
-            "outcome": block.get("outcome_depends_on_step") or [], "sis_a": block.get("sis_a_deg")}
+            "outcome": block.get("outcome_depends_on_step") or [], "sis_a": block.get("sis_a_deg"),
+            "notes": block.get("notes") or []}
