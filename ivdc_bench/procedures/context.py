@@ -63,12 +63,25 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         regulation=cfg.regulation)
 
 
-def command_full_scales(ctx: BenchContext) -> tuple:
+def full_scales(afs_max_angle_rad, max_brake_torque_nm, track_m, wheel_radius_m) -> tuple:
     """The controller's commands' full scales, for the chatter measure
     (:func:`ivdc_bench.metrics.command_chatter`): the AFS's angle authority [rad], and the yaw
     moment of one front wheel braked at the command limit, ``T_max d / (2 R_w)`` [N m]."""
+    return afs_max_angle_rad, max_brake_torque_nm * 0.5 * track_m / wheel_radius_m
+
+
+def command_full_scales(ctx: BenchContext) -> tuple:
+    """:func:`full_scales` of the context's actuator and controller."""
     c = ctx.controller_config
-    return ctx.settings.afs_max_angle_rad, c.dyc.max_brake_torque_nm * 0.5 * c.model.track_m / c.model.wheel_radius_m
+    return full_scales(ctx.settings.afs_max_angle_rad, c.dyc.max_brake_torque_nm, c.model.track_m,
+                       c.model.wheel_radius_m)
+
+
+def command_full_scales_of_task(task: Task) -> tuple:
+    """:func:`full_scales` of a task's actuator and controller parameters."""
+    p = task.controller
+    return full_scales(task.settings.afs_max_angle_rad, p.max_brake_torque_nm, float(p.model_track_m),
+                       float(p.model_wheel_radius_m))
 
 
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
