@@ -196,6 +196,12 @@ def _within(v1, v2, c1, tol) -> bool:
     return c1 <= tol
 
 
+def is_categorical(line: Mapping) -> bool:
+    """Whether a line compares a value as such (:data:`CATEGORICAL`: an outcome, pass/fail), not a
+    number (a unitless number such as a ratio to a bound is a number)."""
+    return line["metric"] in CATEGORICAL.get(line["procedure"], ())
+
+
 def categorical_line(procedure: str, run_id: str, key: str, values: Sequence) -> dict:
     """A row of ``tables/verification.csv`` for a value compared as such (an outcome, pass/fail)."""
     v = list(values) + [None] * (3 - len(values))
@@ -230,7 +236,7 @@ def needs_finer(lines: Sequence[Mapping]) -> bool:
 def annotation(lines: Sequence[Mapping], levels: int) -> dict:
     """The columns verification adds to a run's row: ``<metric>_unc`` (the uncertainty, in the
     metric's unit), ``verify_levels`` and ``outcome_depends_on_step``."""
-    out = {unc_column(ln["metric"]): ln["change_1"] for ln in lines if ln["unit"] != "-"}
+    out = {unc_column(ln["metric"]): ln["change_1"] for ln in lines if not is_categorical(ln)}
     out["verify_levels"] = levels
     out["outcome_depends_on_step"] = any(ln["metric"] == "outcome" and not ln["within_tolerance"] for ln in lines)
     return out
@@ -321,7 +327,7 @@ def worst_changes(lines: Sequence[Mapping]) -> dict:
     tolerance, ratio_to_tolerance, relative_change, unit, within_tolerance}}}`` (numeric metrics)."""
     out: dict = {}
     for ln in lines:
-        if ln["unit"] == "-" or ln["change_1"] is None:
+        if is_categorical(ln) or ln["change_1"] is None:
             continue
         proc = out.setdefault(ln["procedure"], {})
         best = proc.get(ln["metric"])

@@ -253,10 +253,10 @@ def tables(lines: Sequence[dict]) -> tuple[list, list]:
     """The lines as the two tables written: ``tables/verification.csv`` (every numeric metric at
     every level; its value columns all numbers) and ``tables/verification_outcomes.csv`` (each
     run's outcome, and a SwD run's pass/fail, at every level, and whether they are the same)."""
-    numeric = [ln for ln in lines if ln["unit"] != "-"]
+    numeric = [ln for ln in lines if not unc.is_categorical(ln)]
     outcomes = [{"procedure": ln["procedure"], "run_id": ln["run_id"], "value": ln["metric"],
                  "at_dt": ln["value_dt"], "at_dt2": ln["value_dt2"], "at_dt4": ln["value_dt4"],
-                 "same_at_every_step": ln["within_tolerance"]} for ln in lines if ln["unit"] == "-"]
+                 "same_at_every_step": ln["within_tolerance"]} for ln in lines if unc.is_categorical(ln)]
     return numeric, outcomes
 
 
