@@ -255,8 +255,10 @@ def _marks(row: dict) -> list:
 def _criteria(row: dict) -> Optional[dict]:
     """What S5.2 judged in a SwD run, for its yaw-rate chart: the first peak after the reversal
     ``[t, value]`` [s, deg/s], at COS + 1.00 s and COS + 1.75 s ``[label, t, yaw rate, limit]``
-    (the limit is the peak times 35 % or 20 %), and the lateral displacement at BOS + 1.07 s as
-    text; None for another procedure's row or a run with nothing judged."""
+    (the limit is the peak times 35 % or 20 %), the whole window's largest |yaw rate| from the peak
+    to COS + 1.75 s ``[t, value]`` where it is not the peak (not a criterion: the overshoot after
+    it), and the lateral displacement at BOS + 1.07 s as text; None for another procedure's row or
+    a run with nothing judged."""
     peak, t_peak, cos = _num(row.get("peak_yaw_rate_deg_s")), _num(row.get("t_peak_s")), _num(row.get("cos_s"))
     out: dict = {}
     if peak is not None and t_peak is not None:
@@ -267,6 +269,9 @@ def _criteria(row: dict) -> Optional[dict]:
                                                  rules.YAW_RATIO_1_LIMIT),
                                                 (rules.YAW_RATIO_175_DELAY_S, "yaw_rate_cos_175_deg_s",
                                                  rules.YAW_RATIO_175_LIMIT))]
+    window, t_window = _num(row.get("window_max_abs_yaw_rate_deg_s")), _num(row.get("t_window_max_s"))
+    if window is not None and t_window is not None and peak is not None and t_window != t_peak:
+        out["window"] = [t_window, window if peak >= 0 else -window]   # the peak's sign (not a criterion)
     disp = _num(row.get("displacement_m"))
     if disp is not None:
         out["displacement"] = (f"lateral displacement Y(BOS + {rules.LATERAL_DISPLACEMENT_TIME_S:.2f} s) = "

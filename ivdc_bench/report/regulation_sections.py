@@ -172,7 +172,16 @@ _SWD_COLUMNS = [
      lambda r: pass_cell(r.get("pass_responsiveness"), bool(r.get("responsiveness_applies")))),
     ("verdict", lambda r: pass_cell(r.get("passed"))),
     ("outcome", lambda r: outcome_cell(r.get("outcome"))),
+    ("first peak / eq. 4.6 bound", field("first_peak_ratio_to_bound")),
+    (f"whole window to COS + {T_175} s / bound", field("window_ratio_to_bound")),
+    ("chatter AFS [%]", lambda r: _share_cell(r.get("chatter_afs_share"))),
+    ("chatter yaw moment [%]", lambda r: _share_cell(r.get("chatter_yaw_moment_share"))),
 ]
+
+
+def _share_cell(value) -> Cell:
+    """A chatter share (a fraction) in percent; a dash where the subsystem does not act."""
+    return Cell(DASH, "na") if value is None else Cell(fmt(100.0 * float(value), 2), "num")
 
 def _numerics_cell(r) -> Cell:
     """A SwD row's numerical verification: marginal, the finest step it was run at, or not verified."""

@@ -150,7 +150,8 @@
   });
 
   // The S5.2 criteria of a SwD run on its yaw-rate panel: the first peak after the reversal, and at
-  // COS + 1.00 s and COS + 1.75 s the yaw rate (open circle) against its limit (bar).
+  // COS + 1.00 s and COS + 1.75 s the yaw rate (open circle) against its limit (bar); beside them
+  // the whole window's largest |yaw rate| (open triangle) where it is not the peak.
   function criteriaPlugin(cr) {
     return { hooks: { draw: [function (u) {
       var ctx = u.ctx, pr = uPlot.pxRatio || 1;
@@ -161,6 +162,13 @@
         var up = cr.peak[1] >= 0 ? -1 : 1;
         ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px - s, py + up * 1.6 * s); ctx.lineTo(px + s, py + up * 1.6 * s);
         ctx.closePath(); ctx.fill();
+      }
+      if (cr.window) {                             // the whole window's largest |yaw rate|: an open triangle
+        var wx = u.valToPos(cr.window[0], "x", true), wy = u.valToPos(cr.window[1], "y", true), ws = 5 * pr;
+        var wup = cr.window[1] >= 0 ? -1 : 1;
+        ctx.lineWidth = 1.5 * pr;
+        ctx.beginPath(); ctx.moveTo(wx, wy); ctx.lineTo(wx - ws, wy + wup * 1.6 * ws); ctx.lineTo(wx + ws, wy + wup * 1.6 * ws);
+        ctx.closePath(); ctx.stroke();
       }
       (cr.points || []).forEach(function (p) {     // [label, t, value, limit]
         if (p[3] !== null) {
