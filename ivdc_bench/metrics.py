@@ -99,6 +99,16 @@ def run_metrics(signals: dict, until_s: float | None = None) -> dict:
     }
 
 
+def flag_duration_s(time_s, flag) -> float:
+    """How long a recorded 0/1 signal is 1 [s]: its samples at 1 times the sample interval (0 for
+    a run of one sample; a missing signal, None, is 0)."""
+    t = np.asarray(time_s, float)
+    if flag is None or t.size < 2:
+        return 0.0
+    on = np.asarray(flag, float) > 0.5
+    return float(np.count_nonzero(on) * (t[1] - t[0]))
+
+
 def _amplitude(x) -> float:
     """Half the peak-to-peak of the finite samples of ``x`` (nan when there are none)."""
     x = np.asarray(x, float)

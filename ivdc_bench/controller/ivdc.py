@@ -23,7 +23,7 @@ from ..records import memoised, record_array
 from ..units import DEG
 from . import references as ref
 from . import sliding_mode as smc
-from .brake_allocation import FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
+from .brake_allocation import AS_CHOSEN, FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
 
 
 class ControllerParams(NamedTuple):
@@ -152,7 +152,7 @@ AFS_SATURATION_RAD = 1e-6
 # The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
 (O_AFS, O_BRAKE) = (0, 1)        # AFS correction command [rad]; brake commands LF..RR [N m] (4)
 (O_R_DES, O_BETA_DES, O_BETA_EST, O_BETA_RATE_EST, O_CHI, O_RHO, O_S_YAW, O_S_B1, O_S_B2,
- O_M_AFS, O_M_DYC, O_DELTA_YAW, O_DELTA_B, O_DYC_ACTIVE, N_OUTPUTS) = range(5, 20)
+ O_M_AFS, O_M_DYC, O_DELTA_YAW, O_DELTA_B, O_DYC_ACTIVE, O_BRAKE_REALLOCATED, N_OUTPUTS) = range(5, 21)
 
 
 @kernel
@@ -315,11 +315,13 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
-        lf_t, rf_t, lr_t, rr_t = brake_torques(oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf,
-                                               c.wheel_radius_m, c.max_brake_torque_nm, int(c.wheel_selection),
-                                               int(c.front_lever))
+        lf_t, rf_t, lr_t, rr_t, guard, _ = brake_torques(
+            oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf, c.wheel_radius_m, c.max_brake_torque_nm,
+            int(c.wheel_selection), int(c.front_lever))
     else:
         lf_t = rf_t = lr_t = rr_t = 0.0
+        guard = AS_CHOSEN
+    out[O_BRAKE_REALLOCATED] = 0.0 if guard == AS_CHOSEN else 1.0
     out[O_BRAKE + 0] = lf_t
     out[O_BRAKE + 1] = rf_t
     out[O_BRAKE + 2] = lr_t

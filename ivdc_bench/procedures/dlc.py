@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers
-from ..metrics import run_metrics, settled_outcome, settling
+from ..metrics import flag_duration_s, run_metrics, settled_outcome, settling
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, simulate
 
@@ -37,7 +37,8 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
 
     Returns ``(response, rows)``: the :class:`ivdc_bench.simulation.Response` and one Table
     5.3-style row per case (RMSEs by eq. 4.37 and mean ground speed up to a spin event, max a_y,
-    the settling check, final lateral offset and heading, outcome).
+    the settling check, final lateral offset and heading, outcome, how long the brake
+    allocation's guard acted).
     """
     cases = list(dlc_cfg.cases)
     amp = dlc_cfg.amplitude_deg * DEG
@@ -63,6 +64,7 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
             "run_id": batch.labels[i], "case": case, "afs_dyc": CASES[case][3],
             "afs_actuated": bool(batch.actuate_afs[i]), "dyc_actuated": bool(batch.actuate_dyc[i]),
             **run_metrics(run, until_s=event),
+            "brake_reallocated_s": flag_duration_s(run["time_s"], run.get("brake_reallocated")),
             "final_lateral_position_m": float(run["y_m"][-1]),
             "final_heading_deg": float(heading[-1] / DEG),
             "outcome": settled_outcome(response.outcome[i], settle),

@@ -43,6 +43,7 @@ def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         "DLC runs on our plant: outcome and end state",
         [("run", field("run_id")), ("case", field("case")), ("AFS acts", field("afs_actuated")),
          ("DYC acts", field("dyc_actuated")), ("max |side slip| [deg]", field("max_abs_side_slip_deg")),
+         ("brake guard acted [s]", field("brake_reallocated_s")),
          ("final y [m]", field("final_lateral_position_m")), ("final heading [deg]", field("final_heading_deg")),
          ("outcome", lambda r: outcome_cell(r.get("outcome"))), ("event at [s]", field("event_time_s")),
          ("end |yaw rate| max [deg/s]", field("settle_max_abs_yaw_rate_deg_s")),

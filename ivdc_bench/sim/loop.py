@@ -75,10 +75,10 @@ _VX, _VY, _BETA, _BETA_RATE = (INDEX[k] for k in ("vx_mps", "vy_mps", "side_slip
 _ECU = tuple(INDEX[k] for k in (
     "side_slip_des_rad", "side_slip_est_rad", "side_slip_rate_est_rad_s", "chi", "rho", "s_yaw",
     "s_side_slip_afs", "s_side_slip_dyc", "m_afs_nm", "m_dyc_nm", "delta_yaw_rad", "delta_side_slip_rad",
-    "dyc_active"))
+    "dyc_active", "brake_reallocated"))
 _ECU_OUT = (ivdc.O_BETA_DES, ivdc.O_BETA_EST, ivdc.O_BETA_RATE_EST, ivdc.O_CHI, ivdc.O_RHO, ivdc.O_S_YAW,
             ivdc.O_S_B1, ivdc.O_S_B2, ivdc.O_M_AFS, ivdc.O_M_DYC, ivdc.O_DELTA_YAW, ivdc.O_DELTA_B,
-            ivdc.O_DYC_ACTIVE)
+            ivdc.O_DYC_ACTIVE, ivdc.O_BRAKE_REALLOCATED)
 _BRAKE = INDEX["brake_lf_nm"]          # then RF, LR, RR
 _DRIVE, _X, _Y, _PSI, _PHI = (INDEX[k] for k in ("drive_torque_nm", "x_m", "y_m", "heading_rad", "roll_rad"))
 _FZ, _ALPHA, _FY, _FX = (INDEX[k] for k in ("fz_lf_n", "slip_angle_lf_rad", "fy_lf_n", "fx_lf_n"))  # then RF, LR, RR

@@ -50,6 +50,8 @@ SIGNALS = (
     Signal("delta_yaw_rad", "rad", "road-wheel angle of the yaw law (eq. 4.24)"),
     Signal("delta_side_slip_rad", "rad", "road-wheel angle of the side-slip law (eq. 4.18)"),
     Signal("dyc_active", "-", "1 when the DYC threshold is exceeded (section 4.4.2)"),
+    Signal("brake_reallocated", "-", "1 when the brake allocation's guard acted: the selected wheel would have made "
+           "too little or the opposite yaw moment, so the rear wheel of its side got the moment or nothing was braked"),
     Signal("brake_lf_nm", "N m", "brake torque, left front"),
     Signal("brake_rf_nm", "N m", "brake torque, right front"),
     Signal("brake_lr_nm", "N m", "brake torque, left rear"),
