@@ -25,7 +25,7 @@ afs:
   weight_side_slip: 0.1    # w2
   deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
   engagement_ramp_deg_s: 1.0   # tuned with the gains: the AFS fades in over 1 deg/s of oversteer and past the deadband (no switch to chatter)
-  anti_windup: true        # our choice: integrators hold while the AFS is saturated or idle (the thesis has none)
+  anti_windup: true        # our choice: integrators hold while the AFS is saturated (angle, rate), the brakes at their cap, or the AFS idle (the thesis has none)
 dyc:
   enabled: true
   yaw_rate_threshold_deg_s: 4.19  # tuned with the gains; section 4.4.2 (the thesis: 5 deg/s): DYC acts only when | |r| - |r_des| | exceeds it

@@ -123,7 +123,8 @@ class AfsConfig(ConfigModel):
     anti_windup: bool = Field(
         True,
         description="Hold the AFS laws' integrators (yaw-angle error, ITSM integral) while the AFS "
-        "is saturated or idle in its deadband (not in the thesis, which has none).",
+        "is saturated in angle or rate, the brakes are at their torque cap (or the allocation's guard "
+        "brakes nothing), or the AFS is idle in its deadband (not in the thesis, which has none).",
     )
 
     @field_validator("weight_side_slip")

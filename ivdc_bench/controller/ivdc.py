@@ -23,7 +23,7 @@ from ..records import memoised, record_array
 from ..units import DEG
 from . import references as ref
 from . import sliding_mode as smc
-from .brake_allocation import AS_CHOSEN, FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
+from .brake_allocation import AS_CHOSEN, CLIPPED, FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
 
 
 class ControllerParams(NamedTuple):
@@ -76,10 +76,11 @@ class ControllerParams(NamedTuple):
     front_lever: str = "corrected"         # brake_allocation.FRONT_LEVERS
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
     afs_engagement_ramp_rad_s: float = 0.0  # width of the AFS's fade in and out at its deadband's edges (0: a switch)
-    anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
+    anti_windup: bool = True               # hold the integrators while an actuator saturates or the AFS is idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
+    afs_max_rate_rad_s: float = np.inf     # the AFS actuator's rate authority, as the ECU knows it
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -115,8 +116,9 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     ``max_brake_torque_nm``, ``rho_override`` (nan: rho(chi)), ``zero_side_slip_target`` 0/1,
     ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once);
     the variants ``wheel_selection`` and ``front_lever`` (codes of
-    :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1
-    and ``yaw_rate_target_filter_s``.
+    :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1,
+    ``yaw_rate_target_filter_s``, and the AFS authority as the ECU knows it, ``afs_max_angle_rad``
+    and ``afs_max_rate_rad_s``.
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -134,19 +136,22 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
-        "afs_max_angle_rad": p.afs_max_angle_rad,
+        "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(plain(ref.side_slip_bound), p.mu_estimate),
     }
     return record_array(fields, n)
 
 
 # The ECU's memory (a (N_MEMORY,) array per run).
-M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, N_MEMORY = range(7)
+(M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, M_BRAKES_SHORT,
+ N_MEMORY) = range(8)
 """side-slip estimate (eq. 4.2), yaw-angle error (integral of eq. 4.21), the integral of
 eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction
-(written by the loop), the filtered desired yaw rate."""
+(written by the loop), the filtered desired yaw rate, 1 when the last brake allocation did not
+deliver its moment (at the torque cap, or clipped by its guard)."""
 
-#: The AFS counts as saturated when its command exceeds its angle authority by this much [rad].
+#: The AFS counts as saturated when its command exceeds its angle authority, or the applied
+#: correction lags the command by more than one period's rate step, by more than this [rad].
 AFS_SATURATION_RAD = 1e-6
 
 # The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
@@ -220,10 +225,23 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     Beyond the thesis (config, stated in the report): an optional first-order filter on the
     desired yaw rate; an AFS deadband for understeer (no correction while the car turns less
     than the target, ``|r| < |r_des|``, by less than the deadband: the linear range of an
-    understeering car is left to the driver, while any oversteer is corrected); anti-windup (``afs_acts`` and the AFS
-    saturated, or idle in its deadband: its integrators, the yaw-angle error and the ITSM
-    integral, hold their values); and while the AFS is saturated, the yaw moment it cannot make
+    understeering car is left to the driver, while any oversteer is corrected); anti-windup
+    (below); and while the AFS is saturated in angle, the yaw moment it cannot make
     (:func:`afs_residual_moment`) is added to the DYC's moment (``afs_residual_to_dyc``).
+
+    Anti-windup (``anti_windup``): the AFS laws' integrators, the yaw-angle error and the ITSM
+    integral, hold their values this period when any of these holds (each judged on what the
+    ECU knows at the start of the period; ``u`` the last command ``out[O_AFS]``, ``u_lim`` it
+    clipped to ``+-afs_max_angle_rad``, ``a`` the applied correction ``mem[M_CORRECTION_PREV]``,
+    ``eps`` = :data:`AFS_SATURATION_RAD`):
+
+    * the AFS acts and is **angle-saturated**: ``|u - u_lim| > eps``;
+    * the AFS acts and is **rate-limited**: the applied correction cannot reach the command
+      within one period's rate step, ``|u_lim - a| > afs_max_rate_rad_s * dt_s + eps``;
+    * the DYC acts and its **brakes fell short** at the last period: the allocation's torque for
+      the requested moment exceeded ``max_brake_torque_nm`` (the moment was not delivered), or
+      its guard braked nothing (``mem[M_BRAKES_SHORT]``);
+    * the AFS is idle in its deadband (engagement 0).
     """
     vx = max(vx_mps, ref.V_MIN_MPS)
     r = yaw_rate_rad_s
@@ -254,11 +272,16 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
     engagement = afs_engagement(oversteer, c.afs_deadband_rad_s, c.afs_engagement_ramp_rad_s)
     afs_on = engagement > 0.0
-    # The AFS's angle saturation: the part of its last command beyond its authority. (Not the
-    # rate limit's lag, which depends on the step and passes within a few steps.)
-    shortfall = out[O_AFS] - min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
+    # Saturations (the docstring's anti-windup): the part of the AFS's last command beyond its
+    # angle authority, the applied correction's lag behind it beyond one period's rate step, and
+    # the brakes' shortfall at the last allocation.
+    within = min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
+    shortfall = out[O_AFS] - within
     saturated = afs_acts and abs(shortfall) > AFS_SATURATION_RAD
-    hold = c.anti_windup != 0.0 and (saturated or not afs_on)
+    rate_limited = afs_acts and (abs(within - mem[M_CORRECTION_PREV])
+                                 > c.afs_max_rate_rad_s * dt_s + AFS_SATURATION_RAD)
+    brakes_short = dyc_acts and mem[M_BRAKES_SHORT] != 0.0
+    hold = c.anti_windup != 0.0 and (saturated or rate_limited or brakes_short or not afs_on)
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma)
     yaw_angle_err = mem[M_YAW_ANGLE_ERR] + (0.0 if hold else yaw_err * dt_s)
     itsm_int = mem[M_ITSM] + (0.0 if hold else integrand * dt_s)     # the ITSM integral, beta_err(0) = 0
@@ -315,13 +338,14 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
-        lf_t, rf_t, lr_t, rr_t, guard, _ = brake_torques(
+        lf_t, rf_t, lr_t, rr_t, guard, capped = brake_torques(
             oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf, c.wheel_radius_m, c.max_brake_torque_nm,
             int(c.wheel_selection), int(c.front_lever))
     else:
         lf_t = rf_t = lr_t = rr_t = 0.0
-        guard = AS_CHOSEN
+        guard, capped = AS_CHOSEN, 0.0
     out[O_BRAKE_REALLOCATED] = 0.0 if guard == AS_CHOSEN else 1.0
+    mem[M_BRAKES_SHORT] = 1.0 if (capped != 0.0 or guard == CLIPPED) else 0.0
     out[O_BRAKE + 0] = lf_t
     out[O_BRAKE + 1] = rf_t
     out[O_BRAKE + 2] = lr_t
@@ -362,5 +386,5 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
-        afs_max_angle_rad=c.afs.max_angle_deg * DEG,
+        afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
     )

@@ -80,6 +80,57 @@ def test_anti_windup_holds_the_integrators_while_the_afs_is_saturated(controller
         assert (mem[ivdc.M_YAW_ANGLE_ERR] != 0.01) == moves
 
 
+def _integrates(controller_factory, command, applied, brakes_short=0.0, afs_acts=True, dyc_acts=True,
+                anti_windup=True):
+    """One ECU period of a car oversteering in a left turn, the AFS engaged (no deadband), from
+    a constructed memory: whether the two integrators moved (both, or neither)."""
+    c, chi, rho = _ecu(controller_factory, anti_windup=anti_windup, afs_deadband_rad_s=0.0)
+    mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
+    out[ivdc.O_AFS] = command                     # the last command ...
+    mem[ivdc.M_CORRECTION_PREV] = applied         # ... and where the actuator has got to
+    mem[ivdc.M_BRAKES_SHORT] = brakes_short
+    mem[ivdc.M_YAW_ANGLE_ERR], mem[ivdc.M_ITSM] = 0.01, 0.02
+    ivdc.controller_step(mem, 60 * DEG, 0.5, 5.0, 22.0, 1e-3, c, chi, rho, out, afs_acts, True, dyc_acts, True)
+    moved = (mem[ivdc.M_YAW_ANGLE_ERR] != 0.01, mem[ivdc.M_ITSM] != 0.02)
+    assert moved[0] == moved[1]
+    return moved[0]
+
+
+def test_anti_windup_each_saturation_alone_holds_the_integrators(controller_factory):
+    """The production authority (10 deg, 300 deg/s: 0.3 deg in a 1 ms period). None saturated:
+    the integrators integrate; the angle limit alone, the rate limit alone, the brakes' shortfall
+    alone each hold them; without anti-windup nothing holds them."""
+    c, _, _ = _ecu(controller_factory)
+    lim, step = c.afs_max_angle_rad, c.afs_max_rate_rad_s * 1e-3
+    assert lim == pytest.approx(10 * DEG) and step == pytest.approx(0.3 * DEG)
+    assert _integrates(controller_factory, 0.05, 0.05)                         # none
+    assert _integrates(controller_factory, 0.05, 0.05 - 0.9 * step)            # within one rate step
+    assert not _integrates(controller_factory, lim + 0.01, lim)                # angle only (applied at the limit)
+    assert not _integrates(controller_factory, 0.05, 0.05 - 1.5 * step)        # rate only
+    assert not _integrates(controller_factory, -0.05, -0.05 + 1.5 * step)      # rate only, the other way
+    assert not _integrates(controller_factory, 0.05, 0.05, brakes_short=1.0)   # brakes only
+    # a saturation of an actuator that does not act is none
+    assert _integrates(controller_factory, 0.05, 0.0, afs_acts=False)
+    assert _integrates(controller_factory, 0.05, 0.05, brakes_short=1.0, dyc_acts=False)
+    for case in ((lim + 0.01, lim, 0.0), (0.05, 0.0, 0.0), (0.05, 0.05, 1.0)):
+        assert _integrates(controller_factory, *case, anti_windup=False)
+
+
+def test_the_brakes_shortfall_is_remembered_from_the_allocation(controller_factory):
+    """An allocation at the torque cap sets the memory that holds the integrators next period;
+    one within the cap clears it."""
+    c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=0.0)
+    for r, short in ((1.0, 1.0), (0.30, 0.0)):      # far beyond the bound / just past the DYC threshold
+        mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
+        mem[ivdc.M_BRAKES_SHORT] = 1.0 - short
+        for _ in range(2):
+            ivdc.controller_step(mem, 30 * DEG, r, 0.0, 22.0, 1e-3, c, chi, rho, out, True, True, True, True)
+        brakes = out[ivdc.O_BRAKE:ivdc.O_BRAKE + 4]
+        assert out[ivdc.O_DYC_ACTIVE] == 1.0
+        assert (brakes.max() == c.max_brake_torque_nm) == bool(short)
+        assert mem[ivdc.M_BRAKES_SHORT] == short
+
+
 def test_understeer_deadband_leaves_the_linear_range_but_corrects_oversteer(controller_factory):
     c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=5 * DEG)
     vx, hw = 22.0, 40 * DEG
