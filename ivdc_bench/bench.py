@@ -25,6 +25,7 @@ from typing import Callable, Optional
 from . import _jit, results
 from .calibration import calibration_rows, characterize, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from .controller.ivdc import reference_understeer, reference_understeer_note
 from .errors import ConfigError
 from .model_card import model_card
 from .procedures.context import context_from_config
@@ -38,6 +39,7 @@ from .provenance import Manifest, run_provenance
 from .regulation import compliance
 from .regulation.rules import regulation_rules
 from .sim.executor import SerialExecutor
+from .units import DEG, G
 
 
 def _runs(response) -> dict:
@@ -138,9 +140,12 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     ctx = context_from_config(cfg, executor=executor)
     csv = cfg.output.timeseries_csv
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
-               "controller": _controller_summary(cfg), "test_conditions": run_conditions(cfg),
+               "controller": _controller_summary(cfg, ctx), "test_conditions": run_conditions(cfg),
                "model_card": model_card(cfg),
                "tables": {}, "notes": []}
+    note = reference_understeer_note(cfg.controller, ctx.plant_understeer_rad_per_mps2)
+    if note:
+        summary["notes"].append(note)
 
     def step(name, fn):
         t0 = time.perf_counter()
@@ -321,9 +326,14 @@ def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:
             "text": f"FAIL: A not reached in the slowly increasing steer, no sine-with-dwell series run ({reason})"}
 
 
-def _controller_summary(cfg) -> dict:
+def _controller_summary(cfg, ctx) -> dict:
     c = cfg.controller
-    return {"name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
+    ivdc = c.type == "ivdc"
+    return {"reference_understeer": c.model.understeer_gradient_deg_per_g if ivdc else None,
+            "reference_understeer_deg_per_g": reference_understeer(c, ctx.plant_understeer_rad_per_mps2) / DEG * G
+            if ivdc else None,
+            "plant_understeer_deg_per_g": ctx.plant_understeer_rad_per_mps2 / DEG * G,
+            "name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
             "fmu": (c.fmu or {}).get("path"), "gains": _gain_set(c),
             "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
             "afs_distribution": c.afs.distribution, "weight_yaw": c.afs.weight_yaw,

@@ -343,6 +343,9 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
 
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     v = summary["verdict"]
+    if not quiet:
+        for note in summary.get("notes") or []:     # also in summary.json and at the report's top
+            click.echo(f"note: {note}", err=True)
     click.echo(v["text"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))

@@ -33,8 +33,9 @@ from typing import NamedTuple
 import numpy as np
 
 from . import driver, load_transfer
-from ._jit import kernel
+from ._jit import kernel, plain
 from .actuators import brake_lag_factor
+from .controller.references import understeer_coefficient
 from .elementary import atan
 from .load_transfer import wheel_loads
 from .records import memoised, record_array
@@ -297,9 +298,58 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     out[D_COMPLIANCE_STEER] = steer
 
 
+@kernel
+def roll_gradient(sprung_mass_kg, sprung_height_m, roll_stiffness_nm_per_rad):
+    """Steady-state roll angle per lateral acceleration [rad per m/s^2]: the roll equation (3.7)
+    in a steady turn, ``K_phi phi = m_s h_s (a_y + g phi)`` (small roll), so
+    ``phi / a_y = m_s h_s / (K_phi - m_s g h_s)``."""
+    moment = sprung_mass_kg * sprung_height_m
+    return moment / (roll_stiffness_nm_per_rad - moment * G)
+
+
+@kernel
+def linear_understeer_gradient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad, compliance_rad_per_n,
+                               roll_steer_rad_per_rad, roll_gradient_rad_per_mps2):
+    """The plant's understeer gradient in its linear range [rad per m/s^2], ``K = d delta / d a_y``
+    beyond the Ackermann angle ``L / R`` (the circle test's quantity):
+
+    ``K = m (l_r C_r - l_f C_f) / (2 L C_f C_r) + c m l_r / L + e R_phi``
+
+    the bicycle of per-tire cornering stiffnesses ``C_f``, ``C_r`` (eq. 4.4), the front compliance
+    steer ``c`` [rad/N] times the front axle's share of the lateral force ``m a_y l_r / L``, and the
+    front roll steer ``e`` [rad/rad] times the roll gradient ``R_phi`` (:func:`roll_gradient`);
+    both steers turn the wheels out of the turn (:mod:`ivdc_bench.steering`)."""
+    bicycle = understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad)
+    return (bicycle + compliance_rad_per_n * mass_kg * lr_m / (lf_m + lr_m)
+            + roll_steer_rad_per_rad * roll_gradient_rad_per_mps2)
+
+
+def plant_roll_gradient(p: VehicleParams) -> float:
+    """:func:`roll_gradient` of a plant [rad per m/s^2] (floats: the nominal vehicle)."""
+    return float(plain(roll_gradient)(float(p.sprung_mass_kg), float(p.cg_height_m) - float(p.roll_axis_height_m),
+                                      float(p.roll_stiffness_nm_per_rad)))
+
+
+def plant_understeer_gradient(p: VehicleParams) -> float:
+    """:func:`linear_understeer_gradient` of a plant [rad per m/s^2]: its tires' cornering
+    stiffness at the static axle loads (scaled per axle as the plant scales them), its compliance
+    and roll steer, its roll gradient (floats: the nominal vehicle)."""
+    from .load_transfer import static_axle_loads
+    from .tire import cornering_stiffness
+    from .tire import record as tire_record
+
+    fz_f, fz_r = static_axle_loads(p)
+    rec = tire_record(p.tire)[0]
+    k_y = plain(cornering_stiffness)
+    cf = float(p.cornering_stiffness_scale_front) * float(k_y(float(fz_f), rec))
+    cr = float(p.cornering_stiffness_scale_rear) * float(k_y(float(fz_r), rec))
+    return float(plain(linear_understeer_gradient)(
+        float(p.mass_kg), float(p.lf_m), float(p.lr_m), cf, cr, float(p.compliance_steer_rad_per_n),
+        float(p.roll_steer_front_rad_per_rad), plant_roll_gradient(p)))
+
+
 def params_from_config(v) -> VehicleParams:
     """Build :class:`VehicleParams` (SI) from a validated vehicle config model."""
-    from ._jit import plain
     from .load_transfer import static_axle_loads
     from .tire import cornering_stiffness, make_tire_params
     from .tire import record as tire_record

@@ -17,6 +17,7 @@ model:                 # the controller's own bicycle model: what the ECU believ
   cornering_stiffness_front_n_per_rad: 40000  # Appendix A Cf_avg (each tire)
   cornering_stiffness_rear_n_per_rad: 40000   # Appendix A Cr_avg (each tire)
   steering_ratio: 18.4      # Table 3.3 / Appendix A (1/18.4)
+  understeer_gradient_deg_per_g: vehicle   # the reference's (eqs. 4.3, 4.5): vehicle (the plant's, closed form; 1.95 deg/g for the default car) | bicycle (eq. 4.4 of this model: 0.73 deg/g, the thesis's) | a number
 afs:
   extends: authority/production.yaml   # the AFS authority (angle, rate): production | thesis_ideal
   enabled: true

@@ -34,6 +34,7 @@ EXACT = {
     "controller.model.steering_ratio": (1.0, 100.0),
     # an understeer gradient, not a lateral acceleration (the "_g" suffix's rule)
     "procedures.lane_change.driver.understeer_gradient_deg_per_g": (0.0, 20.0),
+    "controller.model.understeer_gradient_deg_per_g": (0.0, 20.0),
 }
 
 #: (key-name suffix, lowest, highest, what): the first suffix that matches wins (longest first).

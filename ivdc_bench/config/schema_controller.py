@@ -17,6 +17,15 @@ WEIGHT_SUM_TOLERANCE = 1e-9
 UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
+def vehicle_or_number(value, words: tuple):
+    """``value`` if it is one of ``words`` or a number (not a bool); one problem otherwise (the
+    union of a choice and a number would report two)."""
+    if value in words or (isinstance(value, (int, float)) and not isinstance(value, bool)):
+        return value
+    choices = ", ".join(f"'{w}'" for w in words)
+    raise invalid(f"must be {choices} or a number (got {value!r})")
+
+
 class AfsYawGains(ConfigModel):
     """NFTSM yaw-rate controller of the AFS, eqs. 4.22-4.23."""
 
@@ -79,6 +88,19 @@ class ControllerModelConfig(ConfigModel):
         gt=0, description="Cornering stiffness C_r of each rear tire [N/rad]."
     )
     steering_ratio: float = Field(gt=0, description="Handwheel angle per road-wheel angle [-].")
+    understeer_gradient_deg_per_g: Literal["vehicle", "bicycle"] | float = Field(
+        "vehicle",
+        description="Understeer gradient of the reference (desired yaw rate eq. 4.3, desired side slip "
+        "eq. 4.5): vehicle = the plant's linear-range gradient in closed form from the vehicle config "
+        "(axle loads, tire cornering stiffness at static load, compliance and roll steer); bicycle = "
+        "this bicycle model's eq. 4.4 (the thesis's); or a number [deg/g]. A reference that differs "
+        "from the plant's by more than 0.3 deg/g is reported as a warning.",
+    )
+
+    @field_validator("understeer_gradient_deg_per_g", mode="before")
+    @classmethod
+    def _vehicle_bicycle_or_number(cls, value):
+        return vehicle_or_number(value, ("vehicle", "bicycle"))
 
 
 class AfsConfig(ConfigModel):

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._jit import elementwise, kernel, plain
 from ..records import memoised, record_array
-from ..units import DEG
+from ..units import DEG, G
 from . import references as ref
 from . import sliding_mode as smc
 from .brake_allocation import AS_CHOSEN, CLIPPED, FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
@@ -81,6 +81,7 @@ class ControllerParams(NamedTuple):
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
     afs_max_rate_rad_s: float = np.inf     # the AFS actuator's rate authority, as the ECU knows it
+    reference_understeer_rad_per_mps2: float = np.nan   # the reference's k_u (eqs. 4.3, 4.5); nan = eq. 4.4's
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -117,8 +118,9 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once);
     the variants ``wheel_selection`` and ``front_lever`` (codes of
     :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1,
-    ``yaw_rate_target_filter_s``, and the AFS authority as the ECU knows it, ``afs_max_angle_rad``
-    and ``afs_max_rate_rad_s``.
+    ``yaw_rate_target_filter_s``, the AFS authority as the ECU knows it, ``afs_max_angle_rad``
+    and ``afs_max_rate_rad_s``, and ``reference_understeer_rad_per_mps2``, the understeer gradient
+    k_u of the reference (eqs. 4.3, 4.5): the parameters' value, or eq. 4.4's of the bicycle model.
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -137,9 +139,19 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
+        "reference_understeer_rad_per_mps2": _reference_ku(p),
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(plain(ref.side_slip_bound), p.mu_estimate),
     }
     return record_array(fields, n)
+
+
+def _reference_ku(p: ControllerParams):
+    """The reference's understeer gradient [rad s^2/m]: ``p.reference_understeer_rad_per_mps2``, or
+    where it is nan the bicycle model's eq. 4.4."""
+    ku = np.asarray(p.reference_understeer_rad_per_mps2, float)
+    bicycle = elementwise(plain(ref.understeer_coefficient), p.model_mass_kg, p.model_lf_m, p.model_lr_m,
+                          p.model_cf_n_per_rad, p.model_cr_n_per_rad)
+    return np.where(np.isnan(ku), bicycle, ku)
 
 
 # The ECU's memory (a (N_MEMORY,) array per run).
@@ -246,19 +258,20 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     vx = max(vx_mps, ref.V_MIN_MPS)
     r = yaw_rate_rad_s
     m, lf, lr, cf, cr = c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad
+    ku = c.reference_understeer_rad_per_mps2
     kind = int(c.sign_kind)
 
     delta_est = handwheel_rad / c.steering_ratio                     # Fig. 3.4
     beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)
     beta = ref.side_slip_estimate(mem[M_BETA_EST], beta_dot, dt_s)
-    r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr), ref.yaw_rate_bound(c.mu_estimate, vx))
+    r_des = ref.bounded(ref.reference_yaw_rate(delta_est, vx, lf + lr, ku), ref.yaw_rate_bound(c.mu_estimate, vx))
     if c.yaw_rate_target_filter_s > 0.0:
         r_des = ref.first_order_filter(mem[M_R_DES_FILTERED], r_des, c.yaw_rate_target_filter_s, dt_s)
     mem[M_R_DES_FILTERED] = r_des
     if c.zero_side_slip_target != 0.0:
         beta_des = 0.0                                               # section 5.2, case 2
     else:
-        beta_des = ref.bounded(ref.desired_side_slip(delta_est, vx, m, lf, lr, cf, cr), c.side_slip_bound_rad)
+        beta_des = ref.bounded(ref.reference_side_slip(delta_est, vx, m, lf, lr, cr, ku), c.side_slip_bound_rad)
     beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
     chi = ref.stability_index(beta, beta_dot)
@@ -352,11 +365,54 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     out[O_BRAKE + 3] = rr_t
 
 
-def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams:
+#: A reference whose understeer gradient differs from the plant's by more than this is
+#: reported (:func:`reference_understeer_note`) [deg/g].
+REFERENCE_UNDERSTEER_WARN_DEG_PER_G = 0.3
+
+
+def reference_understeer(c, plant_understeer_rad_per_mps2=None) -> float:
+    """The understeer gradient of the reference of the controller config ``c`` [rad s^2/m]
+    (``model.understeer_gradient_deg_per_g``): the plant's (``vehicle``; then
+    ``plant_understeer_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_understeer_gradient`, is
+    needed), the bicycle model's eq. 4.4 (``bicycle``), or the number [deg/g]."""
+    setting = c.model.understeer_gradient_deg_per_g
+    if setting == "bicycle":
+        m = c.model
+        return float(plain(ref.understeer_coefficient)(m.mass_kg, m.lf_m, m.lr_m, m.cornering_stiffness_front_n_per_rad,
+                                                       m.cornering_stiffness_rear_n_per_rad))
+    if setting == "vehicle":
+        if plant_understeer_rad_per_mps2 is None or not np.isfinite(plant_understeer_rad_per_mps2):
+            raise ValueError("model.understeer_gradient_deg_per_g: vehicle needs the plant's understeer gradient")
+        return float(plant_understeer_rad_per_mps2)
+    return float(setting) * DEG / G
+
+
+def reference_understeer_note(c, plant_understeer_rad_per_mps2):
+    """The run's warning when the IVDC's reference understeers differently from the plant: its
+    gradient set by the user (``bicycle`` or a number) more than
+    :data:`REFERENCE_UNDERSTEER_WARN_DEG_PER_G` away from the plant's; None otherwise (the plant's
+    own, or no IVDC)."""
+    if not c.enabled or c.type != "ivdc" or c.model.understeer_gradient_deg_per_g == "vehicle":
+        return None
+    ours = reference_understeer(c) * G / DEG
+    plant = plant_understeer_rad_per_mps2 * G / DEG
+    if abs(ours - plant) <= REFERENCE_UNDERSTEER_WARN_DEG_PER_G:
+        return None
+    what = ("the thesis's bicycle model, eq. 4.4" if c.model.understeer_gradient_deg_per_g == "bicycle"
+            else "controller.model.understeer_gradient_deg_per_g")
+    return (f"warning: the controller's reference understeers {ours:.2f} deg/g ({what}), the plant "
+            f"{plant:.2f} deg/g (closed form from the vehicle config): more than "
+            f"{REFERENCE_UNDERSTEER_WARN_DEG_PER_G:g} deg/g apart, so in plain cornering the desired yaw rate "
+            f"{'exceeds' if ours < plant else 'falls short of'} the car's and the yaw-rate error is not zero")
+
+
+def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_rad_per_mps2=None) -> ControllerParams:
     """Build :class:`ControllerParams` (SI) from a validated controller config model.
 
     ``mu_estimate`` and ``rho_override`` are per-run (scalars broadcast to ``(n_runs,)``;
-    ``rho_override`` nan = use the rho curve).
+    ``rho_override`` nan = use the rho curve); ``plant_understeer_rad_per_mps2`` the plant's
+    linear-range understeer gradient (:func:`ivdc_bench.vehicle.plant_understeer_gradient`), which
+    the reference takes when ``model.understeer_gradient_deg_per_g`` is ``vehicle``.
     """
     g = c.gains
     return ControllerParams(
@@ -387,4 +443,5 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
+        reference_understeer_rad_per_mps2=reference_understeer(c, plant_understeer_rad_per_mps2),
     )

@@ -21,6 +21,9 @@ from .interface import Commands, Measurements
 
 #: The shipped IVDC settings (the default ``config``), from the repository's configs/.
 DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "controllers" / "ivdc.yaml"
+#: The shipped vehicle (the default ``vehicle``): the plant whose understeer gradient the
+#: reference takes with ``model.understeer_gradient_deg_per_g: vehicle``.
+DEFAULT_VEHICLE = Path(__file__).resolve().parents[2] / "configs" / "vehicles" / "thesis_table31.yaml"
 
 
 class IvdcController:
@@ -28,20 +31,28 @@ class IvdcController:
 
     config : a controller YAML file (default: the shipped ``configs/controllers/ivdc.yaml``)
     mu_estimate : the road friction the ECU assumes (the bounds of eqs. 4.6-4.7) [-]
+    vehicle : a vehicle YAML file whose linear-range understeer gradient the reference takes when
+        the config's ``model.understeer_gradient_deg_per_g`` is ``vehicle`` (default: the shipped
+        ``configs/vehicles/thesis_table31.yaml``, the bench's default plant)
     """
 
-    def __init__(self, config: Optional[str] = None, mu_estimate: float = 0.9):
+    def __init__(self, config: Optional[str] = None, mu_estimate: float = 0.9, vehicle: Optional[str] = None):
         from ..config import load_part
+        from ..vehicle import params_from_config, plant_understeer_gradient
 
         part = load_part(Path(config) if config else DEFAULT_CONFIG, "controller")
         self._cfg = part.config
         self.mu_estimate = float(mu_estimate)
+        self._plant_understeer = None
+        if self._cfg.model.understeer_gradient_deg_per_g == "vehicle":
+            car = load_part(Path(vehicle) if vehicle else DEFAULT_VEHICLE, "vehicle").config
+            self._plant_understeer = plant_understeer_gradient(params_from_config(car))
         self._n = 0
 
     def reset(self, n_runs: int, period_s: float) -> None:
         self._n = n_runs
         self.period_s = float(period_s)
-        params = ivdc.params_from_config(self._cfg, self.mu_estimate, np.nan, n_runs)
+        params = ivdc.params_from_config(self._cfg, self.mu_estimate, np.nan, n_runs, self._plant_understeer)
         self._rec = ivdc.record(params, n_runs).view(np.ndarray)
         self._rho_chi = np.ascontiguousarray(params.rho_chi, dtype=float)
         self._rho_values = np.ascontiguousarray(params.rho_values, dtype=float)

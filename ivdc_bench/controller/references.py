@@ -61,22 +61,36 @@ def understeer_coefficient(mass_kg, lf_m, lr_m, cf_n_per_rad, cr_n_per_rad):
 
 
 @kernel
+def reference_yaw_rate(delta_rad, vx_mps, wheelbase_m, ku):
+    """Steady-state yaw rate [rad/s] of a car of understeer gradient ``ku`` [rad s^2/m]:
+    ``r = v_x / (L + k_u v_x^2) * delta`` (eq. 4.3; the thesis's ``k_u`` is eq. 4.4's)."""
+    return vx_mps / (wheelbase_m + ku * vx_mps * vx_mps) * delta_rad
+
+
+@kernel
+def reference_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cr, ku):
+    """Steady-state side slip [rad] (eq. 4.5, erratum: it is beta itself, not its rate) of a car
+    of understeer gradient ``ku`` [rad s^2/m]:
+    ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) / (L + k_u v_x^2) * delta``, i.e. the rear axle's
+    kinematics ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) r / v_x`` at the yaw rate of
+    :func:`reference_yaw_rate` (the thesis's ``k_u`` is eq. 4.4's)."""
+    wheelbase = lf_m + lr_m
+    vx2 = vx_mps * vx_mps
+    return (lr_m - lf_m * mass_kg * vx2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx2) * delta_rad
+
+
+@kernel
 def desired_yaw_rate(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
-    """Steady-state bicycle yaw rate [rad/s]: ``r = v_x / (L + k_u v_x^2) * delta`` (eq. 4.3)."""
-    ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
-    return vx_mps / ((lf_m + lr_m) + ku * vx_mps * vx_mps) * delta_rad
+    """Steady-state bicycle yaw rate [rad/s]: ``r = v_x / (L + k_u v_x^2) * delta`` (eq. 4.3)
+    with the bicycle's own ``k_u`` (eq. 4.4)."""
+    return reference_yaw_rate(delta_rad, vx_mps, lf_m + lr_m, understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr))
 
 
 @kernel
 def desired_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cf, cr):
-    """Steady-state bicycle side slip [rad] (eq. 4.5, erratum: it is beta itself, not its rate).
-
-    ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) / (L + k_u v_x^2) * delta``.
-    """
-    wheelbase = lf_m + lr_m
-    ku = understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr)
-    vx2 = vx_mps * vx_mps
-    return (lr_m - lf_m * mass_kg * vx2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx2) * delta_rad
+    """Steady-state bicycle side slip [rad] (eq. 4.5) with the bicycle's own ``k_u`` (eq. 4.4)."""
+    return reference_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cr,
+                               understeer_coefficient(mass_kg, lf_m, lr_m, cf, cr))
 
 
 @kernel

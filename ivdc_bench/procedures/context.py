@@ -18,7 +18,7 @@ from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
 from ..sim.fmu_plant import plant_spec_from_config
 from ..units import DEG
-from ..vehicle import VehicleParams
+from ..vehicle import VehicleParams, plant_understeer_gradient
 from ..vehicle import params_from_config as vehicle_params
 
 
@@ -33,6 +33,11 @@ class BenchContext(NamedTuple):
     gvwr_kg: float
     executor: object = SerialExecutor()   # where simulations run (ivdc_bench.sim.executor)
     regulation: str = "fmvss126"          # whose thresholds judge the runs
+    #: The nominal plant's linear-range understeer gradient [rad s^2/m]
+    #: (:func:`ivdc_bench.vehicle.plant_understeer_gradient`): the reference's with
+    #: ``controller.model.understeer_gradient_deg_per_g: vehicle``. It stays the nominal car's when a
+    #: study varies the plant (the ECU is calibrated once).
+    plant_understeer_rad_per_mps2: float = float("nan")
 
 
 def controller_spec(c):
@@ -56,11 +61,12 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
         abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=controller_spec(c),
         plant=plant_spec_from_config(cfg.plant))
+    vehicle = vehicle_params(cfg.vehicle)
     return BenchContext(
-        vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
+        vehicle=vehicle, controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
         mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg, executor=executor or SerialExecutor(),
-        regulation=cfg.regulation)
+        regulation=cfg.regulation, plant_understeer_rad_per_mps2=plant_understeer_gradient(vehicle))
 
 
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
@@ -81,7 +87,8 @@ def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hol
     rho = np.broadcast_to(np.asarray(rho_override, float), (n,))
     if c.rho_override is not None:
         rho = np.where(np.isnan(rho), c.rho_override, rho)
-    params = controller_params(c, mu, rho, n)   # the ECU assumes the road's mu (ideal estimate)
+    # the ECU assumes the road's mu (ideal estimate) and, as set, the nominal plant's understeer
+    params = controller_params(c, mu, rho, n, ctx.plant_understeer_rad_per_mps2)
     return batch, params
 
 

@@ -83,7 +83,19 @@ def verdict_section(summary: dict) -> dict:
         "reasons": [r.get("text", "") for r in v.get("reasons") or []],
         "assumptions": list(v.get("assumptions") or []), "scope": v.get("scope"),
         "conditions": _conditions(summary.get("test_conditions") or {}),
+        "reference": _reference(c),
     }
+
+
+def _reference(c: dict) -> Optional[str]:
+    """The IVDC's reference model in words (None for another controller)."""
+    setting = c.get("reference_understeer")
+    if setting is None:
+        return None
+    source = {"vehicle": "the vehicle's, closed form", "bicycle": "the thesis's bicycle model, eq. 4.4"}.get(
+        setting, "set in the config")
+    return (f"desired yaw rate (eq. 4.3) of an understeer gradient {fmt(c.get('reference_understeer_deg_per_g'))} "
+            f"deg/g ({source}); the plant's is {fmt(c.get('plant_understeer_deg_per_g'))} deg/g")
 
 
 def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:

@@ -149,6 +149,8 @@ def test_thesis_ideal_is_the_thesis_controller_setting():
     assert (k.gains.afs_yaw.alpha, k.gains.afs_yaw.k2, k.gains.dyc_side_slip.k1) == (2.1, 1.5, 1.6)   # Appendix A
     assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (5.0, 0.0,
                                                                                                "steady_state")
+    assert k.model.understeer_gradient_deg_per_g == "bicycle"      # the thesis's reference (eq. 4.4)
+    assert load_config(CONFIGS / "fmvss126.yaml").config.controller.model.understeer_gradient_deg_per_g == "vehicle"
 
 
 def test_fmvss126_writes_out_the_schema_defaults():
@@ -494,6 +496,8 @@ def test_unknown_key_in_an_extended_file_names_that_file(configs):
         ("regulation: ece\n", "regulation", ("'fmvss126'", "'unece-r140'", "ece")),
         ("procedures: {dlc: {cases: [none, esc]}}\n", "procedures.dlc.cases[1]", ("afs_dyc", "esc")),
         ("simulation: {dt_s: .nan}\n", "simulation.dt_s", ("finite",)),
+        ("controller: {model: {understeer_gradient_deg_per_g: plant}}\n",
+         "controller.model.understeer_gradient_deg_per_g", ("'vehicle'", "'bicycle'", "number")),
     ],
 )
 def test_wrong_type(configs, text, key, words):
@@ -555,6 +559,10 @@ def test_missing_sections_of_an_empty_top_file(configs):
         ("controller: {gains: {afs_yaw: {k2: -1.5}}}\n", "controller.gains.afs_yaw.k2", ("> 0",)),
         ("controller: {rho_override: 1.5}\n", "controller.rho_override", ("<= 1",)),
         ("controller: {rho: {rho: [1.0, 1.2, 0.0]}}\n", "controller.rho.rho[1]", ("<= 1",)),
+        ("controller: {model: {understeer_gradient_deg_per_g: 25}}\n",
+         "controller.model.understeer_gradient_deg_per_g", ("[0, 20]", "25")),
+        ("controller: {model: {understeer_gradient_deg_per_g: -1}}\n",
+         "controller.model.understeer_gradient_deg_per_g", ("[0, 20]",)),
     ],
 )
 def test_physically_invalid_values(configs, text, key, words):

@@ -44,10 +44,10 @@ def test_straight_driving_commands_nothing(controller_factory):
 
 
 def test_targets_and_bounds_on_a_constructed_state(controller_factory):
-    vx, hw = 22.0, 60 * DEG
+    vx, hw = 22.0, 90 * DEG
     _, out, c = _step(controller_factory, hw, 0.0, 0.0, vx)
     delta = hw / c.steering_ratio
-    want = ref.bounded(ref.desired_yaw_rate(delta, vx, c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad),
+    want = ref.bounded(ref.reference_yaw_rate(delta, vx, c.lf_m + c.lr_m, c.reference_understeer_rad_per_mps2),
                        ref.yaw_rate_bound(c.mu_estimate, vx))
     assert out[ivdc.O_R_DES] == pytest.approx(want)
     assert out[ivdc.O_R_DES] == pytest.approx(0.85 * 0.9 * 9.80665 / vx)     # at the friction bound
@@ -135,7 +135,7 @@ def test_understeer_deadband_leaves_the_linear_range_but_corrects_oversteer(cont
     c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=5 * DEG)
     vx, hw = 22.0, 40 * DEG
     delta = hw / c.steering_ratio
-    r_des = ref.desired_yaw_rate(delta, vx, c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad)
+    r_des = ref.reference_yaw_rate(delta, vx, c.lf_m + c.lr_m, c.reference_understeer_rad_per_mps2)
     for r, acts in ((r_des - 3 * DEG, False), (r_des - 8 * DEG, True), (r_des + 1 * DEG, True)):
         mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
         ivdc.controller_step(mem, hw, r, vx * r, vx, 1e-3, c, chi, rho, out, True, True, False, True)
