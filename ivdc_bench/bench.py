@@ -25,7 +25,7 @@ from typing import Callable, Optional
 from . import _jit, results
 from .calibration import calibration_rows, characterize, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
-from .controller.ivdc import reference_understeer, reference_understeer_note
+from .controller.ivdc import estimator_roll_gradient, reference_understeer, reference_understeer_note
 from .errors import ConfigError
 from .model_card import model_card
 from .procedures.context import context_from_config
@@ -146,6 +146,9 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     note = reference_understeer_note(cfg.controller, ctx.plant_understeer_rad_per_mps2)
     if note:
         summary["notes"].append(note)
+    if cfg.road.bank_deg != 0.0:
+        summary["notes"].append(f"warning: the road is banked {cfg.road.bank_deg:g} deg (road.bank_deg): not the "
+                                "level test surface of the regulations' procedures")
 
     def step(name, fn):
         t0 = time.perf_counter()
@@ -333,6 +336,11 @@ def _controller_summary(cfg, ctx) -> dict:
             "reference_understeer_deg_per_g": reference_understeer(c, ctx.plant_understeer_rad_per_mps2) / DEG * G
             if ivdc else None,
             "plant_understeer_deg_per_g": ctx.plant_understeer_rad_per_mps2 / DEG * G,
+            "side_slip_estimator": c.side_slip_estimator.method if ivdc else None,
+            "side_slip_estimator_time_constant_s": c.side_slip_estimator.time_constant_s,
+            "side_slip_estimator_transient_rate_deg_s": c.side_slip_estimator.transient_rate_deg_s,
+            "side_slip_estimator_roll_gradient_deg_per_g":
+                estimator_roll_gradient(c, ctx.plant_roll_gradient_rad_per_mps2) / DEG * G if ivdc else None,
             "name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
             "fmu": (c.fmu or {}).get("path"), "gains": _gain_set(c),
             "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
@@ -368,7 +376,7 @@ def run_conditions(cfg) -> dict:
         "swd_speed_kph": None if swd is None else swd.speed_kph,
         "swd_longitudinal": None if swd is None else swd.longitudinal,
         "swd_directions": None if swd is None else list(swd.directions),
-        "road_mu": cfg.road.mu, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
+        "road_mu": cfg.road.mu, "road_bank_deg": cfg.road.bank_deg, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
         "plant": "built-in 8-DOF model" if cfg.plant.type == "builtin" else f"FMU {cfg.plant.fmu.get('path')}",
         "controller": "off" if not c.enabled else (c.mode if c.type == "ivdc" else f"{c.mode}: {c.name}"),
         "gain_set": _gain_set(c),
@@ -377,5 +385,7 @@ def run_conditions(cfg) -> dict:
                     "deadband_deg_s": c.afs.deadband_deg_s, "engagement_ramp_deg_s": c.afs.engagement_ramp_deg_s,
                     "anti_windup": c.afs.anti_windup, "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s,
                     "target_side_slip": c.target_side_slip,
+                    "reference_understeer": c.model.understeer_gradient_deg_per_g,
+                    "side_slip_estimator": c.side_slip_estimator.method,
                     "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s, "afs_residual": c.dyc.afs_residual},
     }

@@ -35,7 +35,8 @@ def static_axle_loads(p):
 def fields(p) -> dict:
     """The load-transfer constants of a :class:`ivdc_bench.vehicle.VehicleParams` (floats or (n,)).
 
-    static_fz_front_n, static_fz_rear_n : static load of one front / rear wheel [N]
+    static_fz_front_n, static_fz_rear_n : static load of one front / rear wheel [N] (on a banked
+        road, ``road_bank_rad``, times ``cos(bank)``: gravity's component normal to the road)
     long_transfer_kg_m : ``m h / 2L`` [kg], load per wheel moved forward per m/s^2 of a_x
     roll_front_share : roll stiffness (and damping) share of the front axle [-]
     roll_stiffness_nm_per_rad, roll_damping_nms_per_rad : total roll stiffness and damping
@@ -48,8 +49,9 @@ def fields(p) -> dict:
         "mass_kg", "sprung_mass_kg", "lf_m", "lr_m", "cg_height_m", "roll_axis_height_m", "wheel_radius_m")}
     wheelbase = v["lf_m"] + v["lr_m"]
     fz_f, fz_r = static_axle_loads(p)
+    normal = np.cos(np.asarray(getattr(p, "road_bank_rad", 0.0), float))
     return {
-        "static_fz_front_n": fz_f, "static_fz_rear_n": fz_r,
+        "static_fz_front_n": fz_f * normal, "static_fz_rear_n": fz_r * normal,
         "long_transfer_kg_m": v["mass_kg"] * v["cg_height_m"] / (2.0 * wheelbase),
         "roll_front_share": p.roll_stiffness_front_fraction,
         "roll_stiffness_nm_per_rad": p.roll_stiffness_nm_per_rad,

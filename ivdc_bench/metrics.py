@@ -70,6 +70,7 @@ def run_metrics(signals: dict, until_s: float | None = None) -> dict:
 
     Returns ``rmse_yaw_rate_deg_s`` (yaw rate vs desired), ``rmse_side_slip_deg`` (true side
     slip vs desired), ``rmse_side_slip_estimator_deg`` (estimate vs true),
+    ``max_side_slip_estimator_error_deg`` (its largest |estimate - true|),
     ``rmse_side_slip_rate_estimator_deg_s`` (estimated vs true rate), ``mean_speed_kph`` (ground
     speed), ``max_abs_ay_g``, all over the samples before ``until_s`` (a spin event; ``None`` or
     nan: the whole run), ``judged_until_s`` (the last sample judged), and
@@ -91,6 +92,7 @@ def run_metrics(signals: dict, until_s: float | None = None) -> dict:
         "rmse_yaw_rate_deg_s": rmse(w("yaw_rate_rad_s"), w("yaw_rate_des_rad_s")) / DEG,
         "rmse_side_slip_deg": rmse(w("side_slip_rad"), w("side_slip_des_rad")) / DEG,
         "rmse_side_slip_estimator_deg": rmse(w("side_slip_est_rad"), w("side_slip_rad")) / DEG,
+        "max_side_slip_estimator_error_deg": _nanmax_abs(w("side_slip_est_rad") - w("side_slip_rad")) / DEG,
         "rmse_side_slip_rate_estimator_deg_s": rmse(w("side_slip_rate_est_rad_s"), w("side_slip_rate_rad_s")) / DEG,
         "mean_speed_kph": _nanmean(ground_speed(s)[keep]) / KPH,
         "max_abs_ay_g": _nanmax_abs(w("ay_mps2")) / G,

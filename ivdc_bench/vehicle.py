@@ -126,6 +126,9 @@ class VehicleParams(NamedTuple):
     max_wheel_torque_nm: float
     front_torque_fraction: float
     speed_gain_n_per_mps: float
+    #: The road's bank under the car [rad] (``road.bank_deg``; positive: right side lower). A road
+    #: property the plant's record carries, so that the right-hand side keeps its arguments.
+    road_bank_rad: float = 0.0
 
 
 def mass_matrix_inverse(p: VehicleParams):
@@ -159,8 +162,8 @@ def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
     lr_m, half_track_m, wheel_radius_m, wheel_inertia_kgm2, rolling_resistance_coeff,
     steering_ratio, ky_scale_front / ky_scale_rear (the axles' cornering-stiffness scales),
     compliance_steer_rad_per_n, roll_steer_front_rad_per_rad, sprung_height_m (h_s, the sprung
-    mass's CG over the roll axis); brake: brake_lag_factor (per step of ``dt_s``),
-    brake_max_torque_nm.
+    mass's CG over the roll axis); road: road_bank_rad and bank_gravity_mps2 (``g sin(bank)``);
+    brake: brake_lag_factor (per step of ``dt_s``), brake_max_torque_nm.
     """
     hs = np.asarray(p.cg_height_m, float) - np.asarray(p.roll_axis_height_m, float)
     sprung_moment = np.asarray(p.sprung_mass_kg, float) * hs
@@ -176,6 +179,7 @@ def record(p: VehicleParams, n: int, dt_s: float) -> np.recarray:
         "compliance_steer_rad_per_n": p.compliance_steer_rad_per_n,
         "roll_steer_front_rad_per_rad": p.roll_steer_front_rad_per_rad,
         "sprung_height_m": hs,
+        "road_bank_rad": p.road_bank_rad, "bank_gravity_mps2": G * np.sin(np.asarray(p.road_bank_rad, float)),
         "brake_lag_factor": brake_lag_factor(dt_s, p.brake_time_constant_s),
         "brake_max_torque_nm": p.brake_max_torque_nm,
     }
@@ -266,10 +270,11 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         out[D_FX + w] = fx_w
 
     m = p.mass_kg
-    # Eqs. 3.4, 3.5, 3.7 solved together for (v_y_dot, r_dot, phi_ddot).
-    b_lat = sum_fy - m * vx * r
+    # Eqs. 3.4, 3.5, 3.7 solved together for (v_y_dot, r_dot, phi_ddot); on a banked road gravity
+    # has the lateral component -g sin(bank) and tilts the sprung mass by bank + roll.
+    b_lat = sum_fy - m * vx * r - m * p.bank_gravity_mps2
     b_yaw = sum_mz
-    b_roll = (p.sprung_moment_kg_m * (vx * r + G * math.sin(phi))
+    b_roll = (p.sprung_moment_kg_m * (vx * r + G * math.sin(phi + p.road_bank_rad))
               - p.roll_stiffness_nm_per_rad * phi - p.roll_damping_nms_per_rad * phid)
     vy_dot = p.minv_00 * b_lat + p.minv_01 * b_yaw + p.minv_02 * b_roll
     r_dot = p.minv_10 * b_lat + p.minv_11 * b_yaw + p.minv_12 * b_roll
@@ -292,8 +297,10 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     out[D_BETA] = math.atan2(vy, vx)
     out[D_BETA_RATE] = (vx * vy_dot - vy * vx_dot) / max(vx * vx + vy * vy, 1e-6)
     # A lateral accelerometer fixed to the body at the sprung mass's CG: its acceleration
-    # (v_y' + v_x r - h_s phi'') along the rolled body axis, plus the gravity the roll tilts into it.
-    out[D_AY_SENSOR] = (vy_dot + vx * r - p.sprung_height_m * phi_ddot) * math.cos(phi) + G * math.sin(phi)
+    # (v_y' + v_x r - h_s phi'') along the rolled body axis, plus the gravity the roll and the
+    # road's bank tilt into it (it reads the specific force: g sin(bank) on a bank at rest).
+    out[D_AY_SENSOR] = ((vy_dot + vx * r - p.sprung_height_m * phi_ddot) * math.cos(phi)
+                        + G * math.sin(phi + p.road_bank_rad))
     out[D_FY_FRONT] = ws[W_FY, 0] + ws[W_FY, 1]
     out[D_COMPLIANCE_STEER] = steer
 
@@ -348,8 +355,9 @@ def plant_understeer_gradient(p: VehicleParams) -> float:
         float(p.roll_steer_front_rad_per_rad), plant_roll_gradient(p)))
 
 
-def params_from_config(v) -> VehicleParams:
-    """Build :class:`VehicleParams` (SI) from a validated vehicle config model."""
+def params_from_config(v, road=None) -> VehicleParams:
+    """Build :class:`VehicleParams` (SI) from a validated vehicle config model and, when given,
+    the road config (its bank; none: a level road)."""
     from .load_transfer import static_axle_loads
     from .tire import cornering_stiffness, make_tire_params
     from .tire import record as tire_record
@@ -395,4 +403,5 @@ def params_from_config(v) -> VehicleParams:
         max_wheel_torque_nm=v.powertrain.max_wheel_torque_nm,
         front_torque_fraction=v.powertrain.front_torque_fraction,
         speed_gain_n_per_mps=v.powertrain.speed_gain_n_per_mps,
+        road_bank_rad=0.0 if road is None else road.bank_deg * DEG,
     )

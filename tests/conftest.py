@@ -8,7 +8,7 @@ import pytest
 from ivdc_bench.config import load_config
 from ivdc_bench.controller.ivdc import params_from_config as controller_params
 from ivdc_bench.vehicle import params_from_config as vehicle_params
-from ivdc_bench.vehicle import plant_understeer_gradient
+from ivdc_bench.vehicle import plant_roll_gradient, plant_understeer_gradient
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"
@@ -27,8 +27,8 @@ def vehicle(default_config):
 @pytest.fixture
 def controller_factory(default_config, vehicle):
     """The default controller's parameters for ``n`` runs; its reference takes the default plant's
-    understeer gradient, as the bench's runs do."""
+    understeer gradient and its estimator the roll gradient, as the bench's runs do."""
     def make(n, mu=0.9, rho_override=np.nan, controller=None):
         return controller_params(controller or default_config.controller, mu, rho_override, n,
-                                 plant_understeer_gradient(vehicle))
+                                 plant_understeer_gradient(vehicle), plant_roll_gradient(vehicle))
     return make

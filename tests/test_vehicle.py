@@ -165,3 +165,52 @@ def test_batch_equals_single_runs(vehicle, controller_factory):
     both = _run(vehicle, controller_factory, lambda t: amps * min(t, 1.0), 80.0, 2.0, n=2)
     one = _run(vehicle, controller_factory, lambda t: amps[1:] * min(t, 1.0), 80.0, 2.0, n=1)
     assert np.allclose(both.run(1)["yaw_rate_rad_s"], one.run(0)["yaw_rate_rad_s"], rtol=1e-12, atol=1e-15)
+
+
+# --- A banked road ---------------------------------------------------------------------------
+BANK = np.arctan(0.05)     # a 5 % cross slope, the right side lower
+
+
+def _steady_on_bank(vehicle, controller_factory, hw_rad, bank_rad=BANK):
+    res = _run(vehicle._replace(road_bank_rad=bank_rad), controller_factory, _ramp(hw_rad), 80.0, 10.0)
+    return res.run(0)
+
+
+def test_driving_straight_on_a_bank(vehicle, controller_factory):
+    """Straight (r = 0) at 80 km/h on a 5 % bank: the car needs the tire force m g sin(bank) up the
+    slope; the accelerometer reads g sin(bank + phi), and roll-corrected g sin(bank), the specific
+    force; the body leans down the slope by the roll equation's K phi = m_s h_s g sin(phi + bank).
+    (At rest the slip-based tire model creeps down the slope: a car standing still is not a steady
+    state of this plant.) The handwheel that holds the car straight is found by one secant step."""
+    h1 = -2.0 * DEG
+    r0 = _steady_on_bank(vehicle, controller_factory, 0.0)["yaw_rate_rad_s"][-1]
+    r1 = _steady_on_bank(vehicle, controller_factory, h1)["yaw_rate_rad_s"][-1]
+    assert r0 < -0.005        # left alone the car turns down the slope (right)
+    run = _steady_on_bank(vehicle, controller_factory, -r0 * h1 / (r1 - r0))
+    r, phi = run["yaw_rate_rad_s"][-1], run["roll_rad"][-1]
+    assert abs(r) < 1e-4
+    g_lat = G * np.sin(BANK)
+    assert run["ay_mps2"][-1] == pytest.approx(g_lat, rel=2e-3)                   # sum F_y / m
+    assert run["ay_sensor_mps2"][-1] == pytest.approx(G * np.sin(BANK + phi), rel=2e-3)
+    assert (run["ay_sensor_mps2"][-1] - G * np.sin(phi)) / np.cos(phi) == pytest.approx(g_lat, rel=3e-3)
+    hs = vehicle.cg_height_m - vehicle.roll_axis_height_m
+    assert vehicle.roll_stiffness_nm_per_rad * phi == pytest.approx(
+        vehicle.sprung_mass_kg * hs * G * np.sin(phi + BANK), rel=3e-3)
+    assert phi > 0.0                                     # down the slope: the right side lower
+    # the loads: the weight's normal component, cos(bank) of the level road's
+    fz = [run[f"fz_{w}_n"][-1] for w in ("lf", "rf", "lr", "rr")]
+    assert sum(fz) == pytest.approx(vehicle.mass_kg * G * np.cos(BANK), rel=1e-6)
+    assert fz[1] > fz[0] and fz[3] > fz[2]               # the lower (right) wheels carry more
+
+
+def test_a_steady_turn_on_a_bank_balances_gravity(vehicle, controller_factory):
+    """Any steady state on the bank: sum F_y / m = v_x r + g sin(bank) (gravity pulls right), and a
+    level road (bank 0) is the plant as before, sample for sample."""
+    run = _steady_on_bank(vehicle, controller_factory, 40.0 * DEG)
+    vx, r = run["vx_mps"][-1], run["yaw_rate_rad_s"][-1]
+    assert r > 0.1
+    assert run["ay_mps2"][-1] == pytest.approx(vx * r + G * np.sin(BANK), rel=2e-3)
+    level = _steady_on_bank(vehicle, controller_factory, 40.0 * DEG, bank_rad=0.0)
+    plain = _run(vehicle, controller_factory, _ramp(40.0 * DEG), 80.0, 10.0).run(0)
+    for name in ("yaw_rate_rad_s", "ay_sensor_mps2", "roll_rad", "fz_rf_n"):
+        assert np.array_equal(level[name], plain[name]), name

@@ -40,4 +40,9 @@ rho:                    # adaptation gain rho(chi) of Fig. 4.5 (the thesis gives
   chi: [0.0, 0.6, 1.0]  # our reading of Fig. 4.5: AFS only well inside the stable region, blend to DYC only at the boundary
   rho: [1.0, 1.0, 0.0]
 rho_override: null      # null, or a constant in [0, 1] (section 5.4 sets rho = 1 for AFS-only and 0 for DYC-only)
+side_slip_estimator:    # our choice (docs/model.md, estimator): the thesis's pure integral (eqs. 4.1-4.2) drifts without bound in a long turn
+  method: complementary # complementary (bounded: roll-compensated kinematic integral + steady-state bicycle) | integral (eqs. 4.1-4.2, the thesis's)
+  time_constant_s: 0.4  # tau of the blend in steady driving: a 5 % bank at 80 km/h leaves about 0.6 deg
+  transient_rate_deg_s: 3.0   # tau lengthens while the side slip moves faster (1 + (beta_dot / 3 deg/s)^2, at most 20x): the kinematics carry the SwD and a spin
+  roll_gradient_deg_per_g: vehicle   # the roll compensation's: vehicle (closed form, 3.73 deg/g for the default car) | a number
 yaw_rate_target_filter_s: 0.02   # tuned with the gains: first-order filter on the desired yaw rate [s]; 0 = none, as the thesis

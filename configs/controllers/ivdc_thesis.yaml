@@ -3,8 +3,9 @@
 # slip target (eq. 4.5), the DYC threshold of section 4.4.2, no desired-yaw-rate filter, and
 # the reference of its own bicycle model (eq. 4.4: 0.73 deg/g, where the default plant
 # understeers 1.95 deg/g; the run warns), as the thesis. The bench's corrections stay on: the
-# brake lever, the wheel selection, the anti-windup, the understeer deadband and its fade-in
-# (without which the AFS chatters at |r| = |r_des| and the runs depend on the step).
+# brake lever and its guard, the wheel selection, the anti-windup, the understeer deadband and
+# its fade-in (without which the AFS chatters at |r| = |r_des| and the runs depend on the step),
+# and the bounded side-slip estimator (side_slip_estimator.method: integral is the thesis's).
 extends: ivdc.yaml
 name: "IVDC (thesis chapter 4), thesis setting: Appendix A gains, ideal steer-by-wire"
 gains: gains/appendix_a.yaml

@@ -35,6 +35,8 @@ EXACT = {
     # an understeer gradient, not a lateral acceleration (the "_g" suffix's rule)
     "procedures.lane_change.driver.understeer_gradient_deg_per_g": (0.0, 20.0),
     "controller.model.understeer_gradient_deg_per_g": (0.0, 20.0),
+    "road.bank_deg": (-15.0, 15.0),
+    "controller.side_slip_estimator.roll_gradient_deg_per_g": (0.0, 20.0),
 }
 
 #: (key-name suffix, lowest, highest, what): the first suffix that matches wins (longest first).

@@ -51,6 +51,13 @@ class RoadConfig(ConfigModel):
     mu: float = Field(
         0.9, gt=0, le=MAX_ROAD_MU, description="Road friction coefficient, in (0, 1.5] [-]."
     )
+    bank_deg: float = Field(
+        0.0, ge=-15.0, le=15.0,
+        description="Road bank (cross slope) under the car, about its longitudinal axis: positive = the "
+        "road's right side lower (gravity pulls the car to its right), as a positive roll angle; it "
+        "turns with the car (a banked curve, or a cross-sloped road driven along it). A 5 % cross "
+        "slope is 2.862 deg [deg].",
+    )
 
 
 class SimulationConfig(ConfigModel):

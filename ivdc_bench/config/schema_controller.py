@@ -103,6 +103,41 @@ class ControllerModelConfig(ConfigModel):
         return vehicle_or_number(value, ("vehicle", "bicycle"))
 
 
+class SideSlipEstimatorConfig(ConfigModel):
+    """The ECU's side-slip estimator (thesis eqs. 4.1-4.2, or a bounded one; docs/model.md)."""
+
+    method: Literal["complementary", "integral"] = Field(
+        "complementary",
+        description="complementary: the kinematic rate (eq. 4.1, accelerometer roll-compensated) blended "
+        "with the steady-state bicycle's side slip at the measured yaw rate and lateral acceleration by a "
+        "complementary filter (bounded: a rate bias b, from a bank, leaves tau * b); integral: the thesis's pure "
+        "integral of eq. 4.1 (eq. 4.2), which drifts without bound in a long turn.",
+    )
+    time_constant_s: float = Field(
+        0.4, gt=0, le=10,
+        description="The complementary filter's time constant tau in steady driving: the kinematic "
+        "integral above 1/tau, the model below it; a steady rate bias b (a bank: g sin(bank) / v_x) "
+        "leaves the error tau * b [s].",
+    )
+    transient_rate_deg_s: float | None = Field(
+        3.0, gt=0,
+        description="Side-slip rate at which the model's weight in the filter halves: tau / w with "
+        "w = 1 / (1 + (beta_dot / this)^2), w >= 0.05, so that the kinematic integral carries fast "
+        "transients (a sine with dwell, a spin); null = a fixed tau [deg/s].",
+    )
+    roll_gradient_deg_per_g: Literal["vehicle"] | float = Field(
+        "vehicle",
+        description="Roll gradient of the roll compensation (the roll angle from the accelerometer): "
+        "vehicle = the plant's in closed form from the vehicle config, m_s h_s / (K_phi - m_s g h_s); or "
+        "a number [deg/g].",
+    )
+
+    @field_validator("roll_gradient_deg_per_g", mode="before")
+    @classmethod
+    def _vehicle_or_number(cls, value):
+        return vehicle_or_number(value, ("vehicle",))
+
+
 class AfsConfig(ConfigModel):
     """Active front steering: blend of the yaw-rate and side-slip controllers and its authority."""
 
@@ -317,6 +352,11 @@ class ControllerConfig(ConfigModel):
     )
     rho: RhoConfig = Field(
         default_factory=RhoConfig, description="Adaptation gain rho(chi) of Fig. 4.5."
+    )
+    side_slip_estimator: SideSlipEstimatorConfig = Field(
+        default_factory=SideSlipEstimatorConfig,
+        description="The side-slip estimator: a bounded complementary filter (default) or the thesis's "
+        "integral (eqs. 4.1-4.2).",
     )
     yaw_rate_target_filter_s: float = Field(
         0.0,

@@ -82,6 +82,10 @@ class ControllerParams(NamedTuple):
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
     afs_max_rate_rad_s: float = np.inf     # the AFS actuator's rate authority, as the ECU knows it
     reference_understeer_rad_per_mps2: float = np.nan   # the reference's k_u (eqs. 4.3, 4.5); nan = eq. 4.4's
+    side_slip_complementary: bool = False  # the bounded estimator (references.side_slip_estimator); False: eq. 4.2
+    side_slip_time_constant_s: float = 0.4  # its complementary filter's time constant
+    side_slip_transient_rate_rad_s: float = np.inf  # the side-slip rate at which the model's weight halves
+    roll_gradient_rad_per_mps2: float = 0.0  # its roll compensation's roll gradient
 
 
 #: Fields of the controller record (:func:`record`), SI; the gains keep the config's names.
@@ -120,7 +124,10 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1,
     ``yaw_rate_target_filter_s``, the AFS authority as the ECU knows it, ``afs_max_angle_rad``
     and ``afs_max_rate_rad_s``, and ``reference_understeer_rad_per_mps2``, the understeer gradient
-    k_u of the reference (eqs. 4.3, 4.5): the parameters' value, or eq. 4.4's of the bicycle model.
+    k_u of the reference (eqs. 4.3, 4.5): the parameters' value, or eq. 4.4's of the bicycle model;
+    the side-slip estimator's ``side_slip_complementary`` 0/1, ``side_slip_time_constant_s``,
+    ``side_slip_transient_rate_rad_s`` and ``roll_gradient_rad_per_mps2``
+    (:func:`ivdc_bench.controller.references.side_slip_estimator`).
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -140,6 +147,10 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
         "reference_understeer_rad_per_mps2": _reference_ku(p),
+        "side_slip_complementary": float(p.side_slip_complementary),
+        "side_slip_time_constant_s": p.side_slip_time_constant_s,
+        "side_slip_transient_rate_rad_s": p.side_slip_transient_rate_rad_s,
+        "roll_gradient_rad_per_mps2": p.roll_gradient_rad_per_mps2,
         "mu_estimate": p.mu_estimate, "side_slip_bound_rad": elementwise(plain(ref.side_slip_bound), p.mu_estimate),
     }
     return record_array(fields, n)
@@ -262,8 +273,9 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     kind = int(c.sign_kind)
 
     delta_est = handwheel_rad / c.steering_ratio                     # Fig. 3.4
-    beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)
-    beta = ref.side_slip_estimate(mem[M_BETA_EST], beta_dot, dt_s)
+    beta, beta_dot = ref.side_slip_estimator(mem[M_BETA_EST], ay_mps2, r, vx, dt_s, c.side_slip_complementary != 0.0,
+                                             c.side_slip_time_constant_s, c.side_slip_transient_rate_rad_s,
+                                             c.roll_gradient_rad_per_mps2, m, lf, lr, cr)
     r_des = ref.bounded(ref.reference_yaw_rate(delta_est, vx, lf + lr, ku), ref.yaw_rate_bound(c.mu_estimate, vx))
     if c.yaw_rate_target_filter_s > 0.0:
         r_des = ref.first_order_filter(mem[M_R_DES_FILTERED], r_des, c.yaw_rate_target_filter_s, dt_s)
@@ -406,13 +418,30 @@ def reference_understeer_note(c, plant_understeer_rad_per_mps2):
             f"{'exceeds' if ours < plant else 'falls short of'} the car's and the yaw-rate error is not zero")
 
 
-def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_rad_per_mps2=None) -> ControllerParams:
+def estimator_roll_gradient(c, plant_roll_gradient_rad_per_mps2=None) -> float:
+    """The roll gradient of the side-slip estimator's roll compensation [rad per m/s^2]
+    (``side_slip_estimator.roll_gradient_deg_per_g``): the plant's (``vehicle``; then
+    ``plant_roll_gradient_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_roll_gradient`, is needed
+    by the complementary estimator), or the number [deg/g]. 0 for the thesis's integral, which has none."""
+    e = c.side_slip_estimator
+    if e.method == "integral":
+        return 0.0
+    if e.roll_gradient_deg_per_g == "vehicle":
+        if plant_roll_gradient_rad_per_mps2 is None or not np.isfinite(plant_roll_gradient_rad_per_mps2):
+            raise ValueError("side_slip_estimator.roll_gradient_deg_per_g: vehicle needs the plant's roll gradient")
+        return float(plant_roll_gradient_rad_per_mps2)
+    return float(e.roll_gradient_deg_per_g) * DEG / G
+
+
+def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_rad_per_mps2=None,
+                       plant_roll_gradient_rad_per_mps2=None) -> ControllerParams:
     """Build :class:`ControllerParams` (SI) from a validated controller config model.
 
     ``mu_estimate`` and ``rho_override`` are per-run (scalars broadcast to ``(n_runs,)``;
-    ``rho_override`` nan = use the rho curve); ``plant_understeer_rad_per_mps2`` the plant's
-    linear-range understeer gradient (:func:`ivdc_bench.vehicle.plant_understeer_gradient`), which
-    the reference takes when ``model.understeer_gradient_deg_per_g`` is ``vehicle``.
+    ``rho_override`` nan = use the rho curve); ``plant_understeer_rad_per_mps2`` and
+    ``plant_roll_gradient_rad_per_mps2`` the plant's linear-range understeer and roll gradients
+    (:func:`ivdc_bench.vehicle.plant_understeer_gradient`, :func:`~ivdc_bench.vehicle.plant_roll_gradient`),
+    which the reference and the estimator take where the config says ``vehicle``.
     """
     g = c.gains
     return ControllerParams(
@@ -444,4 +473,9 @@ def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_ra
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         reference_understeer_rad_per_mps2=reference_understeer(c, plant_understeer_rad_per_mps2),
+        side_slip_complementary=(c.side_slip_estimator.method == "complementary"),
+        side_slip_time_constant_s=c.side_slip_estimator.time_constant_s,
+        side_slip_transient_rate_rad_s=(np.inf if c.side_slip_estimator.transient_rate_deg_s is None
+                                        else c.side_slip_estimator.transient_rate_deg_s * DEG),
+        roll_gradient_rad_per_mps2=estimator_roll_gradient(c, plant_roll_gradient_rad_per_mps2),
     )

@@ -31,28 +31,29 @@ class IvdcController:
 
     config : a controller YAML file (default: the shipped ``configs/controllers/ivdc.yaml``)
     mu_estimate : the road friction the ECU assumes (the bounds of eqs. 4.6-4.7) [-]
-    vehicle : a vehicle YAML file whose linear-range understeer gradient the reference takes when
-        the config's ``model.understeer_gradient_deg_per_g`` is ``vehicle`` (default: the shipped
+    vehicle : a vehicle YAML file whose linear-range understeer and roll gradients the reference and
+        the side-slip estimator take where the config says ``vehicle`` (default: the shipped
         ``configs/vehicles/thesis_table31.yaml``, the bench's default plant)
     """
 
     def __init__(self, config: Optional[str] = None, mu_estimate: float = 0.9, vehicle: Optional[str] = None):
         from ..config import load_part
-        from ..vehicle import params_from_config, plant_understeer_gradient
+        from ..vehicle import params_from_config, plant_roll_gradient, plant_understeer_gradient
 
         part = load_part(Path(config) if config else DEFAULT_CONFIG, "controller")
         self._cfg = part.config
         self.mu_estimate = float(mu_estimate)
-        self._plant_understeer = None
-        if self._cfg.model.understeer_gradient_deg_per_g == "vehicle":
-            car = load_part(Path(vehicle) if vehicle else DEFAULT_VEHICLE, "vehicle").config
-            self._plant_understeer = plant_understeer_gradient(params_from_config(car))
+        self._plant = (None, None)
+        if "vehicle" in (self._cfg.model.understeer_gradient_deg_per_g,
+                         self._cfg.side_slip_estimator.roll_gradient_deg_per_g):
+            car = params_from_config(load_part(Path(vehicle) if vehicle else DEFAULT_VEHICLE, "vehicle").config)
+            self._plant = (plant_understeer_gradient(car), plant_roll_gradient(car))
         self._n = 0
 
     def reset(self, n_runs: int, period_s: float) -> None:
         self._n = n_runs
         self.period_s = float(period_s)
-        params = ivdc.params_from_config(self._cfg, self.mu_estimate, np.nan, n_runs, self._plant_understeer)
+        params = ivdc.params_from_config(self._cfg, self.mu_estimate, np.nan, n_runs, *self._plant)
         self._rec = ivdc.record(params, n_runs).view(np.ndarray)
         self._rho_chi = np.ascontiguousarray(params.rho_chi, dtype=float)
         self._rho_values = np.ascontiguousarray(params.rho_values, dtype=float)

@@ -44,6 +44,85 @@ def side_slip_estimate(side_slip_prev_rad, side_slip_rate_rad_s, dt_s):
 
 
 @kernel
+def roll_angle_estimate(ay_sensor_mps2, roll_gradient_rad_per_mps2):
+    """Quasi-static roll angle [rad] from the body-fixed lateral accelerometer and the roll
+    gradient ``R`` [rad per m/s^2]: the sensor reads ``a cos(phi) + g sin(phi)``, about ``a + g phi``
+    with ``phi = R a``, so ``phi = R a_s / (1 + g R)``. (It reads the specific force, so on a bank
+    too the body's roll relative to the road.)"""
+    return roll_gradient_rad_per_mps2 * ay_sensor_mps2 / (1.0 + G * roll_gradient_rad_per_mps2)
+
+
+@kernel
+def roll_compensated_ay(ay_sensor_mps2, roll_rad):
+    """The lateral acceleration in the road plane [m/s^2] from the rolled accelerometer:
+    ``(a_s - g sin(phi)) / cos(phi)`` (the gravity the roll tilts into the sensor removed)."""
+    return (ay_sensor_mps2 - G * math.sin(roll_rad)) / math.cos(roll_rad)
+
+
+@kernel
+def steady_state_side_slip(yaw_rate_rad_s, vx_mps, ay_mps2, mass_kg, lf_m, lr_m, cr):
+    """Steady-state side slip of the linear bicycle [rad]: the rear axle's kinematics,
+    ``beta = l_r r / v_x + alpha_r``, with the rear slip ``alpha_r = -m l_f a_y / (2 C_r L)`` that
+    carries the rear axle's share ``l_f / L`` of the lateral tire force ``m a_y`` (C_r per tire).
+    At ``a_y = v_x r`` (a level road) it is ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) r / v_x``:
+    at the desired yaw rate, eq. 4.5. The estimator's model-based side slip takes the measured
+    yaw rate and lateral acceleration (on a bank the tires carry gravity's share too)."""
+    return lr_m * yaw_rate_rad_s / vx_mps - lf_m * mass_kg * ay_mps2 / (2.0 * cr * (lf_m + lr_m))
+
+
+@kernel
+def complementary_side_slip(side_slip_prev_rad, kinematic_rate_rad_s, model_side_slip_rad, time_constant_s, dt_s):
+    """One ECU period of the complementary filter [rad]: ``beta' = beta_dot_kin + (beta_model - beta) / tau``,
+    backward Euler (stable for any period), ``beta = (beta_prev + dt beta_dot_kin + (dt / tau)
+    beta_model) / (1 + dt / tau)``. The kinematic rate passes above ``1 / tau`` (its integral, high
+    pass), the model's side slip below it (low pass); a constant bias b of the rate leaves the
+    steady error ``tau b``."""
+    k = dt_s / time_constant_s
+    return (side_slip_prev_rad + dt_s * kinematic_rate_rad_s + k * model_side_slip_rad) / (1.0 + k)
+
+
+#: The least weight of the model in the complementary filter (:func:`estimator_time_constant`):
+#: however fast the side slip moves, the filter's time constant stays below 20 tau.
+MODEL_MIN_WEIGHT = 0.05
+
+
+@kernel
+def estimator_time_constant(time_constant_s, kinematic_rate_rad_s, transient_rate_rad_s):
+    """The complementary filter's time constant this period [s]: ``tau / w`` with the model's
+    weight ``w = 1 / (1 + (beta_dot_kin / beta_dot_0)^2)``, at least :data:`MODEL_MIN_WEIGHT`.
+    While the side slip moves fast (a sine with dwell, a spin: ``|beta_dot_kin|`` well above
+    ``beta_dot_0``) the kinematic integral carries the estimate, whose error grows only with
+    the time; while it is steady (a long turn, a bank: a bias of a few deg/s at most) the model
+    bounds it. ``transient_rate_rad_s`` inf: a fixed ``tau``."""
+    x = kinematic_rate_rad_s / transient_rate_rad_s
+    return time_constant_s / max(1.0 / (1.0 + x * x), MODEL_MIN_WEIGHT)
+
+
+@kernel
+def side_slip_estimator(side_slip_prev_rad, ay_sensor_mps2, yaw_rate_rad_s, vx_mps, dt_s, complementary,
+                        time_constant_s, transient_rate_rad_s, roll_gradient_rad_per_mps2, mass_kg, lf_m, lr_m, cr):
+    """The ECU's side slip and side-slip rate after one period, ``(beta, beta_dot)`` [rad, rad/s].
+
+    ``complementary`` False: the thesis's estimator, the pure integral of eq. 4.1 (eq. 4.2) with
+    the roll-tilted accelerometer as it reads. True: the bounded estimator: the kinematic rate of
+    eq. 4.1 with the accelerometer roll-compensated (:func:`roll_angle_estimate`,
+    :func:`roll_compensated_ay`), blended with the steady-state bicycle's side slip at the
+    measured yaw rate and lateral acceleration (:func:`steady_state_side_slip`) by the
+    complementary filter (:func:`complementary_side_slip`) of time constant
+    :func:`estimator_time_constant`. Its rate is the roll-compensated kinematic rate (the
+    filter's correction term is a drift correction, not a rate)."""
+    vx = max(vx_mps, V_MIN_MPS)
+    if not complementary:
+        rate = side_slip_rate_estimate(ay_sensor_mps2, yaw_rate_rad_s, vx)
+        return side_slip_estimate(side_slip_prev_rad, rate, dt_s), rate
+    ay = roll_compensated_ay(ay_sensor_mps2, roll_angle_estimate(ay_sensor_mps2, roll_gradient_rad_per_mps2))
+    rate = side_slip_rate_estimate(ay, yaw_rate_rad_s, vx)
+    model = steady_state_side_slip(yaw_rate_rad_s, vx, ay, mass_kg, lf_m, lr_m, cr)
+    tau = estimator_time_constant(time_constant_s, rate, transient_rate_rad_s)
+    return complementary_side_slip(side_slip_prev_rad, rate, model, tau, dt_s), rate
+
+
+@kernel
 def first_order_filter(previous, value, time_constant_s, dt_s):
     """A first-order low-pass filter's next output: ``y + (u - y) dt / (tau + dt)`` (backward
     Euler of ``tau y' = u - y``, stable for any step)."""
@@ -73,10 +152,9 @@ def reference_side_slip(delta_rad, vx_mps, mass_kg, lf_m, lr_m, cr, ku):
     of understeer gradient ``ku`` [rad s^2/m]:
     ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) / (L + k_u v_x^2) * delta``, i.e. the rear axle's
     kinematics ``beta = (l_r - l_f m v_x^2 / (2 C_r L)) r / v_x`` at the yaw rate of
-    :func:`reference_yaw_rate` (the thesis's ``k_u`` is eq. 4.4's)."""
-    wheelbase = lf_m + lr_m
-    vx2 = vx_mps * vx_mps
-    return (lr_m - lf_m * mass_kg * vx2 / (2.0 * cr * wheelbase)) / (wheelbase + ku * vx2) * delta_rad
+    :func:`reference_yaw_rate` (:func:`steady_state_side_slip`; the thesis's ``k_u`` is eq. 4.4's)."""
+    r = reference_yaw_rate(delta_rad, vx_mps, lf_m + lr_m, ku)
+    return steady_state_side_slip(r, vx_mps, vx_mps * r, mass_kg, lf_m, lr_m, cr)
 
 
 @kernel

@@ -18,7 +18,7 @@ from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
 from ..sim.fmu_plant import plant_spec_from_config
 from ..units import DEG
-from ..vehicle import VehicleParams, plant_understeer_gradient
+from ..vehicle import VehicleParams, plant_roll_gradient, plant_understeer_gradient
 from ..vehicle import params_from_config as vehicle_params
 
 
@@ -38,6 +38,9 @@ class BenchContext(NamedTuple):
     #: ``controller.model.understeer_gradient_deg_per_g: vehicle``. It stays the nominal car's when a
     #: study varies the plant (the ECU is calibrated once).
     plant_understeer_rad_per_mps2: float = float("nan")
+    #: The nominal plant's roll gradient [rad s^2/m] (:func:`ivdc_bench.vehicle.plant_roll_gradient`):
+    #: the side-slip estimator's with ``roll_gradient_deg_per_g: vehicle``.
+    plant_roll_gradient_rad_per_mps2: float = float("nan")
 
 
 def controller_spec(c):
@@ -61,12 +64,13 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
         abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=controller_spec(c),
         plant=plant_spec_from_config(cfg.plant))
-    vehicle = vehicle_params(cfg.vehicle)
+    vehicle = vehicle_params(cfg.vehicle, cfg.road)
     return BenchContext(
         vehicle=vehicle, controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,
         mass_kg=cfg.vehicle.mass_kg, gvwr_kg=cfg.vehicle.gvwr_kg, executor=executor or SerialExecutor(),
-        regulation=cfg.regulation, plant_understeer_rad_per_mps2=plant_understeer_gradient(vehicle))
+        regulation=cfg.regulation, plant_understeer_rad_per_mps2=plant_understeer_gradient(vehicle),
+        plant_roll_gradient_rad_per_mps2=plant_roll_gradient(vehicle))
 
 
 def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hold_speed: bool, mu,
@@ -87,8 +91,8 @@ def make_batch(ctx: BenchContext, handwheel: Callable, labels, *, speed_mps, hol
     rho = np.broadcast_to(np.asarray(rho_override, float), (n,))
     if c.rho_override is not None:
         rho = np.where(np.isnan(rho), c.rho_override, rho)
-    # the ECU assumes the road's mu (ideal estimate) and, as set, the nominal plant's understeer
-    params = controller_params(c, mu, rho, n, ctx.plant_understeer_rad_per_mps2)
+    # the ECU assumes the road's mu (ideal estimate) and, as set, the nominal plant's understeer and roll
+    params = controller_params(c, mu, rho, n, ctx.plant_understeer_rad_per_mps2, ctx.plant_roll_gradient_rad_per_mps2)
     return batch, params
 
 

@@ -166,7 +166,8 @@ def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
 
 #: The columns of a ladder's row taken from its highest passed run (Table 5.3's RMSEs and more).
 TABLE_COLUMNS = ("rmse_yaw_rate_deg_s", "rmse_side_slip_deg", "rmse_side_slip_estimator_deg",
-                 "rmse_side_slip_rate_estimator_deg_s", "mean_speed_kph", "max_abs_ay_g", "peak_side_slip_deg",
+                 "max_side_slip_estimator_error_deg", "rmse_side_slip_rate_estimator_deg_s", "mean_speed_kph",
+                 "max_abs_ay_g", "peak_side_slip_deg",
                  "peak_yaw_rate_deg_s", "rms_path_error_m", "max_path_error_m", "exit_speed_kph")
 
 

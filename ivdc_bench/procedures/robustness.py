@@ -121,7 +121,7 @@ def judge_samples(job) -> list[dict]:
 
 def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
     """Simulate and judge a few samples: their SIS runs together, then their SwD series."""
-    ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
+    ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s), bench_cfg.road), road_mu=s["mu"],
                          gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
             for s in samples]
     half = (lambda f: progress(0.5 * f)) if progress else None

@@ -40,6 +40,7 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
          ("why it failed", lambda r: r.get("first_failure") or None),
          ("RMSE yaw rate [deg/s]", field("rmse_yaw_rate_deg_s")), ("RMSE side slip [deg]", field("rmse_side_slip_deg")),
          ("RMSE side-slip estimator [deg]", field("rmse_side_slip_estimator_deg")),
+         ("max side-slip estimator error [deg]", field("max_side_slip_estimator_error_deg")),
          ("RMSE side-slip-rate estimator [deg/s]", field("rmse_side_slip_rate_estimator_deg_s")),
          ("mean speed [km/h]", field("mean_speed_kph")), ("max |a_y| [g]", field("max_abs_ay_g")),
          ("peak |side slip| [deg]", field("peak_side_slip_deg")),
@@ -54,7 +55,9 @@ def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[d
          ("peak |side slip| [deg]", field("peak_side_slip_deg")),
          ("peak |yaw rate| [deg/s]", field("peak_yaw_rate_deg_s")),
          ("RMS path error [m]", field("rms_path_error_m")), ("max path error [m]", field("max_path_error_m")),
-         ("exit speed [km/h]", field("exit_speed_kph"))],
+         ("exit speed [km/h]", field("exit_speed_kph")),
+         ("RMSE side-slip estimator [deg]", field("rmse_side_slip_estimator_deg")),
+         ("max side-slip estimator error [deg]", field("max_side_slip_estimator_error_deg"))],
         rows, id="table-lane-change-runs", significant_digits=TABLE_DIGITS)
     by_id = {r["run_id"]: r for r in rows}
     kept = {}

@@ -50,7 +50,8 @@ def _conditions(tc: dict) -> list:
         ("SwD", DASH if tc.get("swd_speed_kph") is None else
          f"{fmt(tc['swd_speed_kph'])} km/h, {tc.get('swd_longitudinal')}, "
          f"series {', '.join(tc.get('swd_directions') or [])}"),
-        ("road", f"mu {fmt(tc.get('road_mu'))}"),
+        ("road", f"mu {fmt(tc.get('road_mu'))}" + (f", banked {fmt(tc['road_bank_deg'])} deg"
+                                                    if tc.get("road_bank_deg") else "")),
         ("mass and load", f"test mass {fmt(tc.get('mass_kg'))} kg, GVWR {fmt(tc.get('gvwr_kg'))} kg"),
         ("plant", tc.get("plant") or "built-in 8-DOF model"),
         ("controller", f"{tc.get('controller')}; gain set {tc.get('gain_set')}"),
@@ -88,14 +89,23 @@ def verdict_section(summary: dict) -> dict:
 
 
 def _reference(c: dict) -> Optional[str]:
-    """The IVDC's reference model in words (None for another controller)."""
+    """The IVDC's reference model and side-slip estimator in words (None for another controller)."""
     setting = c.get("reference_understeer")
     if setting is None:
         return None
     source = {"vehicle": "the vehicle's, closed form", "bicycle": "the thesis's bicycle model, eq. 4.4"}.get(
         setting, "set in the config")
-    return (f"desired yaw rate (eq. 4.3) of an understeer gradient {fmt(c.get('reference_understeer_deg_per_g'))} "
+    text = (f"desired yaw rate (eq. 4.3) of an understeer gradient {fmt(c.get('reference_understeer_deg_per_g'))} "
             f"deg/g ({source}); the plant's is {fmt(c.get('plant_understeer_deg_per_g'))} deg/g")
+    if c.get("side_slip_estimator") == "integral":
+        return text + "; side slip estimated by the thesis's pure integral of eq. 4.1 (unbounded in a long turn)"
+    if c.get("side_slip_estimator") == "complementary":
+        rate = c.get("side_slip_estimator_transient_rate_deg_s")
+        return (text + "; side slip estimated by a complementary filter (roll-compensated kinematic integral, "
+                f"steady-state bicycle below 1/tau, tau = {fmt(c.get('side_slip_estimator_time_constant_s'))} s"
+                + ("" if rate is None else f", lengthened while the side slip moves faster than {fmt(rate)} deg/s")
+                + f"; roll gradient {fmt(c.get('side_slip_estimator_roll_gradient_deg_per_g'))} deg/g)")
+    return text
 
 
 def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:

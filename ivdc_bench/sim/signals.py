@@ -28,7 +28,8 @@ SIGNALS = (
     Signal("afs_command_rad", "rad", "AFS road-wheel correction commanded by the ECU"),
     Signal("yaw_rate_rad_s", "rad/s", "yaw rate"),
     Signal("yaw_rate_des_rad_s", "rad/s", "desired yaw rate, bounded (eqs. 4.3, 4.6)"),
-    Signal("ay_mps2", "m/s^2", "lateral acceleration of the CG: total lateral tire force over mass"),
+    Signal("ay_mps2", "m/s^2", "lateral acceleration of the CG: total lateral tire force over mass (on a banked "
+           "road it also holds gravity's lateral component)"),
     Signal("ay_sensor_mps2", "m/s^2", "body-fixed lateral accelerometer at the sprung CG (roll-corrupted), "
            "what the ECU and the S7.11 evaluation read"),
     Signal("ax_mps2", "m/s^2", "longitudinal acceleration of the CG: total longitudinal tire force over mass"),
@@ -37,8 +38,9 @@ SIGNALS = (
     Signal("side_slip_rad", "rad", "body side slip angle atan(v_y / v_x)"),
     Signal("side_slip_rate_rad_s", "rad/s", "body side slip rate"),
     Signal("side_slip_des_rad", "rad", "desired side slip, bounded (eqs. 4.5, 4.7)"),
-    Signal("side_slip_est_rad", "rad", "side slip estimated by the ECU (eq. 4.2)"),
-    Signal("side_slip_rate_est_rad_s", "rad/s", "side slip rate estimated by the ECU (eq. 4.1)"),
+    Signal("side_slip_est_rad", "rad", "side slip estimated by the ECU (complementary filter, or eq. 4.2)"),
+    Signal("side_slip_rate_est_rad_s", "rad/s", "side slip rate estimated by the ECU (eq. 4.1, roll-compensated "
+           "with the complementary filter)"),
     Signal("chi", "-", "stability index (eq. 4.8)"),
     Signal("rho", "-", "adaptation gain rho(chi) (Fig. 4.5)"),
     Signal("s_yaw", "rad", "sliding surface of the AFS yaw law (eq. 4.22)"),

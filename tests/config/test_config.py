@@ -498,6 +498,10 @@ def test_unknown_key_in_an_extended_file_names_that_file(configs):
         ("simulation: {dt_s: .nan}\n", "simulation.dt_s", ("finite",)),
         ("controller: {model: {understeer_gradient_deg_per_g: plant}}\n",
          "controller.model.understeer_gradient_deg_per_g", ("'vehicle'", "'bicycle'", "number")),
+        ("controller: {side_slip_estimator: {method: kalman}}\n", "controller.side_slip_estimator.method",
+         ("'complementary'", "'integral'", "kalman")),
+        ("controller: {side_slip_estimator: {roll_gradient_deg_per_g: bicycle}}\n",
+         "controller.side_slip_estimator.roll_gradient_deg_per_g", ("'vehicle'", "number", "bicycle")),
     ],
 )
 def test_wrong_type(configs, text, key, words):
@@ -563,6 +567,13 @@ def test_missing_sections_of_an_empty_top_file(configs):
          "controller.model.understeer_gradient_deg_per_g", ("[0, 20]", "25")),
         ("controller: {model: {understeer_gradient_deg_per_g: -1}}\n",
          "controller.model.understeer_gradient_deg_per_g", ("[0, 20]",)),
+        ("controller: {side_slip_estimator: {time_constant_s: 0}}\n",
+         "controller.side_slip_estimator.time_constant_s", ("> 0",)),
+        ("controller: {side_slip_estimator: {transient_rate_deg_s: -3}}\n",
+         "controller.side_slip_estimator.transient_rate_deg_s", ("> 0",)),
+        ("controller: {side_slip_estimator: {roll_gradient_deg_per_g: 30}}\n",
+         "controller.side_slip_estimator.roll_gradient_deg_per_g", ("[0, 20]",)),
+        ("road: {bank_deg: 20}\n", "road.bank_deg", ("<= 15",)),
     ],
 )
 def test_physically_invalid_values(configs, text, key, words):

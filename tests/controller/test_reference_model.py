@@ -88,7 +88,7 @@ def test_the_reference_takes_the_setting(controller_factory, default_config):
                           (1.5, 1.5 * DEG / G)):
         cc = c.model_copy(update={"model": m.model_copy(update={"understeer_gradient_deg_per_g": setting})})
         assert ivdc.reference_understeer(cc, plant) == pytest.approx(want)
-        rec = ivdc.record(ivdc.params_from_config(cc, 0.9, np.nan, 1, plant), 1)[0]
+        rec = ivdc.record(ivdc.params_from_config(cc, 0.9, np.nan, 1, plant, 0.06), 1)[0]
         assert rec.reference_understeer_rad_per_mps2 == pytest.approx(want)
         # eq. 4.3 and eq. 4.5 with it
         delta, vx = 0.02, 22.0
