@@ -25,6 +25,7 @@ from typing import Callable, Optional
 from . import _jit, results, uncertainty
 from .calibration import calibration_rows, characterize, on_training_conditions, validation_rows
 from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from .controller.ivdc import estimator_roll_gradient, reference_understeer, reference_understeer_note
 from .errors import ConfigError
 from .model_card import model_card
 from .procedures import verification
@@ -40,6 +41,7 @@ from .provenance import Manifest, run_provenance
 from .regulation import compliance
 from .regulation.rules import regulation_rules
 from .sim.executor import SerialExecutor
+from .units import DEG, G
 
 
 def _runs(response) -> dict:
@@ -140,9 +142,15 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
     ctx = context_from_config(cfg, executor=executor)
     csv = cfg.output.timeseries_csv
     summary = {"name": cfg.name, "description": cfg.description, "regulation": cfg.regulation,
-               "controller": _controller_summary(cfg), "test_conditions": run_conditions(cfg),
+               "controller": _controller_summary(cfg, ctx), "test_conditions": run_conditions(cfg),
                "model_card": model_card(cfg),
                "tables": {}, "notes": []}
+    note = reference_understeer_note(cfg.controller, ctx.plant_understeer_rad_per_mps2)
+    if note:
+        summary["notes"].append(note)
+    if cfg.road.bank_deg != 0.0:
+        summary["notes"].append(f"warning: the road is banked {cfg.road.bank_deg:g} deg (road.bank_deg): not the "
+                                "level test surface of the regulations' procedures")
 
     def step(name, fn):
         t0 = time.perf_counter()
@@ -385,9 +393,19 @@ def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:
             "text": f"FAIL: A not reached in the slowly increasing steer, no sine-with-dwell series run ({reason})"}
 
 
-def _controller_summary(cfg) -> dict:
+def _controller_summary(cfg, ctx) -> dict:
     c = cfg.controller
-    return {"name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
+    ivdc = c.type == "ivdc"
+    return {"reference_understeer": c.model.understeer_gradient_deg_per_g if ivdc else None,
+            "reference_understeer_deg_per_g": reference_understeer(c, ctx.plant_understeer_rad_per_mps2) / DEG * G
+            if ivdc else None,
+            "plant_understeer_deg_per_g": ctx.plant_understeer_rad_per_mps2 / DEG * G,
+            "side_slip_estimator": c.side_slip_estimator.method if ivdc else None,
+            "side_slip_estimator_time_constant_s": c.side_slip_estimator.time_constant_s,
+            "side_slip_estimator_transient_rate_deg_s": c.side_slip_estimator.transient_rate_deg_s,
+            "side_slip_estimator_roll_gradient_deg_per_g":
+                estimator_roll_gradient(c, ctx.plant_roll_gradient_rad_per_mps2) / DEG * G if ivdc else None,
+            "name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
             "fmu": (c.fmu or {}).get("path"), "gains": _gain_set(c),
             "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
             "afs_distribution": c.afs.distribution, "weight_yaw": c.afs.weight_yaw,
@@ -422,7 +440,7 @@ def run_conditions(cfg) -> dict:
         "swd_speed_kph": None if swd is None else swd.speed_kph,
         "swd_longitudinal": None if swd is None else swd.longitudinal,
         "swd_directions": None if swd is None else list(swd.directions),
-        "road_mu": cfg.road.mu, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
+        "road_mu": cfg.road.mu, "road_bank_deg": cfg.road.bank_deg, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
         "plant": "built-in 8-DOF model" if cfg.plant.type == "builtin" else f"FMU {cfg.plant.fmu.get('path')}",
         "controller": "off" if not c.enabled else (c.mode if c.type == "ivdc" else f"{c.mode}: {c.name}"),
         "gain_set": _gain_set(c),
@@ -431,5 +449,7 @@ def run_conditions(cfg) -> dict:
                     "deadband_deg_s": c.afs.deadband_deg_s, "engagement_ramp_deg_s": c.afs.engagement_ramp_deg_s,
                     "anti_windup": c.afs.anti_windup, "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s,
                     "target_side_slip": c.target_side_slip,
+                    "reference_understeer": c.model.understeer_gradient_deg_per_g,
+                    "side_slip_estimator": c.side_slip_estimator.method,
                     "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s, "afs_residual": c.dyc.afs_residual},
     }

@@ -358,6 +358,9 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     checked = summary.get("verification") or {}
     if not quiet and checked and not checked.get("enabled"):
         click.echo(f"  verification: {checked.get('text')}", err=True)
+    if not quiet:
+        for note in summary.get("notes") or []:     # also in summary.json and at the report's top
+            click.echo(f"note: {note}", err=True)
     click.echo(v["text"])
     if v.get("training_set_note") and not quiet:
         click.echo(v["training_set_note"])

@@ -17,6 +17,7 @@ model:                 # the controller's own bicycle model: what the ECU believ
   cornering_stiffness_front_n_per_rad: 40000  # Appendix A Cf_avg (each tire)
   cornering_stiffness_rear_n_per_rad: 40000   # Appendix A Cr_avg (each tire)
   steering_ratio: 18.4      # Table 3.3 / Appendix A (1/18.4)
+  understeer_gradient_deg_per_g: vehicle   # the reference's (eqs. 4.3, 4.5): vehicle (the plant's, closed form; 1.95 deg/g for the default car) | bicycle (eq. 4.4 of this model: 0.73 deg/g, the thesis's) | a number
 afs:
   extends: authority/production.yaml   # the AFS authority (angle, rate): production | thesis_ideal
   enabled: true
@@ -25,7 +26,7 @@ afs:
   weight_side_slip: 0.1    # w2
   deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
   engagement_ramp_deg_s: 1.0   # tuned with the gains: the AFS fades in over 1 deg/s of oversteer and past the deadband (no switch to chatter)
-  anti_windup: true        # our choice: integrators hold while the AFS is saturated or idle (the thesis has none)
+  anti_windup: true        # our choice: integrators hold while the AFS is saturated (angle, rate), the brakes at their cap, or the AFS idle (the thesis has none)
 dyc:
   enabled: true
   yaw_rate_threshold_deg_s: 4.19  # tuned with the gains; section 4.4.2 (the thesis: 5 deg/s): DYC acts only when | |r| - |r_des| | exceeds it
@@ -40,4 +41,9 @@ rho:                    # adaptation gain rho(chi) of Fig. 4.5 (the thesis gives
   chi: [0.0, 0.6, 1.0]  # our reading of Fig. 4.5: AFS only well inside the stable region, blend to DYC only at the boundary
   rho: [1.0, 1.0, 0.0]
 rho_override: null      # null, or a constant in [0, 1] (section 5.4 sets rho = 1 for AFS-only and 0 for DYC-only)
+side_slip_estimator:    # our choice (docs/model.md, estimator): the thesis's pure integral (eqs. 4.1-4.2) drifts without bound in a long turn
+  method: complementary # complementary (bounded: roll-compensated kinematic integral + steady-state bicycle) | integral (eqs. 4.1-4.2, the thesis's)
+  time_constant_s: 0.4  # tau of the blend in steady driving: a 5 % bank at 80 km/h leaves about 0.6 deg
+  transient_rate_deg_s: 3.0   # tau lengthens while the side slip moves faster (1 + (beta_dot / 3 deg/s)^2, at most 20x): the kinematics carry the SwD and a spin
+  roll_gradient_deg_per_g: vehicle   # the roll compensation's: vehicle (closed form, 3.73 deg/g for the default car) | a number
 yaw_rate_target_filter_s: 0.02   # tuned with the gains: first-order filter on the desired yaw rate [s]; 0 = none, as the thesis

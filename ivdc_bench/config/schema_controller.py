@@ -22,6 +22,15 @@ BOUNDARY_LAYER_DEFAULTS = {"yaw_rate_error_deg_s": 3.0, "yaw_surface_deg": 1.0, 
                            "dyc_surface_deg": 1.0}
 
 
+def vehicle_or_number(value, words: tuple):
+    """``value`` if it is one of ``words`` or a number (not a bool); one problem otherwise (the
+    union of a choice and a number would report two)."""
+    if value in words or (isinstance(value, (int, float)) and not isinstance(value, bool)):
+        return value
+    choices = ", ".join(f"'{w}'" for w in words)
+    raise invalid(f"must be {choices} or a number (got {value!r})")
+
+
 class AfsYawGains(ConfigModel):
     """NFTSM yaw-rate controller of the AFS, eqs. 4.22-4.23."""
 
@@ -84,6 +93,54 @@ class ControllerModelConfig(ConfigModel):
         gt=0, description="Cornering stiffness C_r of each rear tire [N/rad]."
     )
     steering_ratio: float = Field(gt=0, description="Handwheel angle per road-wheel angle [-].")
+    understeer_gradient_deg_per_g: Literal["vehicle", "bicycle"] | float = Field(
+        "vehicle",
+        description="Understeer gradient of the reference (desired yaw rate eq. 4.3, desired side slip "
+        "eq. 4.5): vehicle = the plant's linear-range gradient in closed form from the vehicle config "
+        "(axle loads, tire cornering stiffness at static load, compliance and roll steer); bicycle = "
+        "this bicycle model's eq. 4.4 (the thesis's); or a number [deg/g]. A reference that differs "
+        "from the plant's by more than 0.3 deg/g is reported as a warning.",
+    )
+
+    @field_validator("understeer_gradient_deg_per_g", mode="before")
+    @classmethod
+    def _vehicle_bicycle_or_number(cls, value):
+        return vehicle_or_number(value, ("vehicle", "bicycle"))
+
+
+class SideSlipEstimatorConfig(ConfigModel):
+    """The ECU's side-slip estimator (thesis eqs. 4.1-4.2, or a bounded one; docs/model.md)."""
+
+    method: Literal["complementary", "integral"] = Field(
+        "complementary",
+        description="complementary: the kinematic rate (eq. 4.1, accelerometer roll-compensated) blended "
+        "with the steady-state bicycle's side slip at the measured yaw rate and lateral acceleration by a "
+        "complementary filter (bounded: a rate bias b, from a bank, leaves tau * b); integral: the thesis's pure "
+        "integral of eq. 4.1 (eq. 4.2), which drifts without bound in a long turn.",
+    )
+    time_constant_s: float = Field(
+        0.4, gt=0, le=10,
+        description="The complementary filter's time constant tau in steady driving: the kinematic "
+        "integral above 1/tau, the model below it; a steady rate bias b (a bank: g sin(bank) / v_x) "
+        "leaves the error tau * b [s].",
+    )
+    transient_rate_deg_s: float | None = Field(
+        3.0, gt=0,
+        description="Side-slip rate at which the model's weight in the filter halves: tau / w with "
+        "w = 1 / (1 + (beta_dot / this)^2), w >= 0.05, so that the kinematic integral carries fast "
+        "transients (a sine with dwell, a spin); null = a fixed tau [deg/s].",
+    )
+    roll_gradient_deg_per_g: Literal["vehicle"] | float = Field(
+        "vehicle",
+        description="Roll gradient of the roll compensation (the roll angle from the accelerometer): "
+        "vehicle = the plant's in closed form from the vehicle config, m_s h_s / (K_phi - m_s g h_s); or "
+        "a number [deg/g].",
+    )
+
+    @field_validator("roll_gradient_deg_per_g", mode="before")
+    @classmethod
+    def _vehicle_or_number(cls, value):
+        return vehicle_or_number(value, ("vehicle",))
 
 
 class AfsConfig(ConfigModel):
@@ -128,7 +185,8 @@ class AfsConfig(ConfigModel):
     anti_windup: bool = Field(
         True,
         description="Hold the AFS laws' integrators (yaw-angle error, ITSM integral) while the AFS "
-        "is saturated or idle in its deadband (not in the thesis, which has none).",
+        "is saturated in angle or rate, the brakes are at their torque cap (or the allocation's guard "
+        "brakes nothing), or the AFS is idle in its deadband (not in the thesis, which has none).",
     )
 
     @field_validator("weight_side_slip")
@@ -364,6 +422,11 @@ class ControllerConfig(ConfigModel):
     )
     rho: RhoConfig = Field(
         default_factory=RhoConfig, description="Adaptation gain rho(chi) of Fig. 4.5."
+    )
+    side_slip_estimator: SideSlipEstimatorConfig = Field(
+        default_factory=SideSlipEstimatorConfig,
+        description="The side-slip estimator: a bounded complementary filter (default) or the thesis's "
+        "integral (eqs. 4.1-4.2).",
     )
     yaw_rate_target_filter_s: float = Field(
         0.0,

@@ -20,10 +20,10 @@ import numpy as np
 
 from .._jit import elementwise, kernel, plain
 from ..records import memoised, record_array
-from ..units import DEG
+from ..units import DEG, G
 from . import references as ref
 from . import sliding_mode as smc
-from .brake_allocation import FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
+from .brake_allocation import AS_CHOSEN, CLIPPED, FRONT_LEVERS, WHEEL_SELECTIONS, brake_torques
 
 
 class ControllerParams(NamedTuple):
@@ -76,10 +76,16 @@ class ControllerParams(NamedTuple):
     front_lever: str = "corrected"         # brake_allocation.FRONT_LEVERS
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
     afs_engagement_ramp_rad_s: float = 0.0  # width of the AFS's fade in and out at its deadband's edges (0: a switch)
-    anti_windup: bool = True               # hold the integrators while the AFS is saturated or idle
+    anti_windup: bool = True               # hold the integrators while an actuator saturates or the AFS is idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
+    afs_max_rate_rad_s: float = np.inf     # the AFS actuator's rate authority, as the ECU knows it
+    reference_understeer_rad_per_mps2: float = np.nan   # the reference's k_u (eqs. 4.3, 4.5); nan = eq. 4.4's
+    side_slip_complementary: bool = False  # the bounded estimator (references.side_slip_estimator); False: eq. 4.2
+    side_slip_time_constant_s: float = 0.4  # its complementary filter's time constant
+    side_slip_transient_rate_rad_s: float = np.inf  # the side-slip rate at which the model's weight halves
+    roll_gradient_rad_per_mps2: float = 0.0  # its roll compensation's roll gradient
     stability_index_filter_s: float = 0.0  # time constant of a first-order filter on chi (0: none)
     dyc_engagement_ramp_rad_s: float = 0.0  # width of the DYC's fade-in past its threshold (0: a switch)
     # Widths of the boundary-layer law (sign_kind "boundary_layer"; sliding_mode.SIGN_BOUNDARY), SI:
@@ -129,10 +135,17 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     ``max_brake_torque_nm``, ``rho_override`` (nan: rho(chi)), ``zero_side_slip_target`` 0/1,
     ``mu_estimate`` and the bound it gives, ``side_slip_bound_rad`` (eq. 4.7, computed once);
     the variants ``wheel_selection`` and ``front_lever`` (codes of
-    :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1
-    and ``yaw_rate_target_filter_s``; the boundary-layer widths (:data:`BOUNDARY_FIELDS`) and
-    the slopes of the linear parts of the odd powers inside them (``bl_yaw_rate_slope``,
-    ``bl_side_slip_slope``, ``bl_dyc_rate_slope``; :func:`~ivdc_bench.controller.sliding_mode.linear_slope`).
+    :mod:`ivdc_bench.controller.brake_allocation`), ``afs_deadband_rad_s``, ``anti_windup`` 0/1,
+    ``yaw_rate_target_filter_s``, the AFS authority as the ECU knows it, ``afs_max_angle_rad``
+    and ``afs_max_rate_rad_s``, and ``reference_understeer_rad_per_mps2``, the understeer gradient
+    k_u of the reference (eqs. 4.3, 4.5): the parameters' value, or eq. 4.4's of the bicycle model;
+    the side-slip estimator's ``side_slip_complementary`` 0/1, ``side_slip_time_constant_s``,
+    ``side_slip_transient_rate_rad_s`` and ``roll_gradient_rad_per_mps2``
+    (:func:`ivdc_bench.controller.references.side_slip_estimator`).
+    The boundary-layer widths (:data:`BOUNDARY_FIELDS`) and the slopes of the linear parts of the
+    odd powers inside them (``bl_yaw_rate_slope``, ``bl_side_slip_slope``, ``bl_dyc_rate_slope``;
+    :func:`~ivdc_bench.controller.sliding_mode.linear_slope`), ``stability_index_filter_s`` and
+    ``dyc_engagement_ramp_rad_s``.
     """
     fields = {
         "mass_kg": p.model_mass_kg, "lf_m": p.model_lf_m, "lr_m": p.model_lr_m,
@@ -150,7 +163,13 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
-        "afs_max_angle_rad": p.afs_max_angle_rad, "stability_index_filter_s": p.stability_index_filter_s,
+        "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
+        "reference_understeer_rad_per_mps2": _reference_ku(p),
+        "side_slip_complementary": float(p.side_slip_complementary),
+        "side_slip_time_constant_s": p.side_slip_time_constant_s,
+        "side_slip_transient_rate_rad_s": p.side_slip_transient_rate_rad_s,
+        "roll_gradient_rad_per_mps2": p.roll_gradient_rad_per_mps2,
+        "stability_index_filter_s": p.stability_index_filter_s,
         "dyc_engagement_ramp_rad_s": p.dyc_engagement_ramp_rad_s,
         **{f"{name}": getattr(p, name) for name in BOUNDARY_FIELDS},
         "bl_yaw_rate_slope": smc.linear_slope(p.bl_yaw_rate_rad_s, 2.0 - p.yaw_gamma2),
@@ -161,20 +180,31 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
     return record_array(fields, n)
 
 
+def _reference_ku(p: ControllerParams):
+    """The reference's understeer gradient [rad s^2/m]: ``p.reference_understeer_rad_per_mps2``, or
+    where it is nan the bicycle model's eq. 4.4."""
+    ku = np.asarray(p.reference_understeer_rad_per_mps2, float)
+    bicycle = elementwise(plain(ref.understeer_coefficient), p.model_mass_kg, p.model_lf_m, p.model_lr_m,
+                          p.model_cf_n_per_rad, p.model_cr_n_per_rad)
+    return np.where(np.isnan(ku), bicycle, ku)
+
+
 # The ECU's memory (a (N_MEMORY,) array per run).
-(M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, M_CHI_FILTERED,
- N_MEMORY) = range(8)
+(M_BETA_EST, M_YAW_ANGLE_ERR, M_ITSM, M_BETA_DES_PREV, M_CORRECTION_PREV, M_R_DES_FILTERED, M_BRAKES_SHORT,
+ M_CHI_FILTERED, N_MEMORY) = range(9)
 """side-slip estimate (eq. 4.2), yaw-angle error (integral of eq. 4.21), the integral of
 eq. 4.16, the previous desired side slip (for its rate), the last applied AFS correction
-(written by the loop), the filtered desired yaw rate, the filtered stability index."""
+(written by the loop), the filtered desired yaw rate, 1 when the last brake allocation did not
+deliver its moment (at the torque cap, or clipped by its guard), the filtered stability index."""
 
-#: The AFS counts as saturated when its command exceeds its angle authority by this much [rad].
+#: The AFS counts as saturated when its command exceeds its angle authority, or the applied
+#: correction lags the command by more than one period's rate step, by more than this [rad].
 AFS_SATURATION_RAD = 1e-6
 
 # The ECU's outputs (a (N_OUTPUTS,) array per run): commands, then internal signals.
 (O_AFS, O_BRAKE) = (0, 1)        # AFS correction command [rad]; brake commands LF..RR [N m] (4)
 (O_R_DES, O_BETA_DES, O_BETA_EST, O_BETA_RATE_EST, O_CHI, O_RHO, O_S_YAW, O_S_B1, O_S_B2,
- O_M_AFS, O_M_DYC, O_DELTA_YAW, O_DELTA_B, O_DYC_ACTIVE, N_OUTPUTS) = range(5, 20)
+ O_M_AFS, O_M_DYC, O_DELTA_YAW, O_DELTA_B, O_DYC_ACTIVE, O_BRAKE_REALLOCATED, N_OUTPUTS) = range(5, 21)
 
 
 @kernel
@@ -255,27 +285,42 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     Beyond the thesis (config, stated in the report): an optional first-order filter on the
     desired yaw rate; an AFS deadband for understeer (no correction while the car turns less
     than the target, ``|r| < |r_des|``, by less than the deadband: the linear range of an
-    understeering car is left to the driver, while any oversteer is corrected); anti-windup (``afs_acts`` and the AFS
-    saturated, or idle in its deadband: its integrators, the yaw-angle error and the ITSM
-    integral, hold their values); and while the AFS is saturated, the yaw moment it cannot make
+    understeering car is left to the driver, while any oversteer is corrected); anti-windup
+    (below); and while the AFS is saturated in angle, the yaw moment it cannot make
     (:func:`afs_residual_moment`) is added to the DYC's moment (``afs_residual_to_dyc``).
+
+    Anti-windup (``anti_windup``): the AFS laws' integrators, the yaw-angle error and the ITSM
+    integral, hold their values this period when any of these holds (each judged on what the
+    ECU knows at the start of the period; ``u`` the last command ``out[O_AFS]``, ``u_lim`` it
+    clipped to ``+-afs_max_angle_rad``, ``a`` the applied correction ``mem[M_CORRECTION_PREV]``,
+    ``eps`` = :data:`AFS_SATURATION_RAD`):
+
+    * the AFS acts and is **angle-saturated**: ``|u - u_lim| > eps``;
+    * the AFS acts and is **rate-limited**: the applied correction cannot reach the command
+      within one period's rate step, ``|u_lim - a| > afs_max_rate_rad_s * dt_s + eps``;
+    * the DYC acts and its **brakes fell short** at the last period: the allocation's torque for
+      the requested moment exceeded ``max_brake_torque_nm`` (the moment was not delivered), or
+      its guard braked nothing (``mem[M_BRAKES_SHORT]``);
+    * the AFS is idle in its deadband (engagement 0).
     """
     vx = max(vx_mps, ref.V_MIN_MPS)
     r = yaw_rate_rad_s
     m, lf, lr, cf, cr = c.mass_kg, c.lf_m, c.lr_m, c.cf_n_per_rad, c.cr_n_per_rad
+    ku = c.reference_understeer_rad_per_mps2
     kind = int(c.sign_kind)
 
     delta_est = handwheel_rad / c.steering_ratio                     # Fig. 3.4
-    beta_dot = ref.side_slip_rate_estimate(ay_mps2, r, vx)
-    beta = ref.side_slip_estimate(mem[M_BETA_EST], beta_dot, dt_s)
-    r_des = ref.bounded(ref.desired_yaw_rate(delta_est, vx, m, lf, lr, cf, cr), ref.yaw_rate_bound(c.mu_estimate, vx))
+    beta, beta_dot = ref.side_slip_estimator(mem[M_BETA_EST], ay_mps2, r, vx, dt_s, c.side_slip_complementary != 0.0,
+                                             c.side_slip_time_constant_s, c.side_slip_transient_rate_rad_s,
+                                             c.roll_gradient_rad_per_mps2, m, lf, lr, cr)
+    r_des = ref.bounded(ref.reference_yaw_rate(delta_est, vx, lf + lr, ku), ref.yaw_rate_bound(c.mu_estimate, vx))
     if c.yaw_rate_target_filter_s > 0.0:
         r_des = ref.first_order_filter(mem[M_R_DES_FILTERED], r_des, c.yaw_rate_target_filter_s, dt_s)
     mem[M_R_DES_FILTERED] = r_des
     if c.zero_side_slip_target != 0.0:
         beta_des = 0.0                                               # section 5.2, case 2
     else:
-        beta_des = ref.bounded(ref.desired_side_slip(delta_est, vx, m, lf, lr, cf, cr), c.side_slip_bound_rad)
+        beta_des = ref.bounded(ref.reference_side_slip(delta_est, vx, m, lf, lr, cr, ku), c.side_slip_bound_rad)
     beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
     chi = ref.stability_index(beta, beta_dot)
@@ -294,11 +339,16 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
     engagement = afs_engagement(oversteer, c.afs_deadband_rad_s, c.afs_engagement_ramp_rad_s)
     afs_on = engagement > 0.0
-    # The AFS's angle saturation: the part of its last command beyond its authority. (Not the
-    # rate limit's lag, which depends on the step and passes within a few steps.)
-    shortfall = out[O_AFS] - min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
+    # Saturations (the docstring's anti-windup): the part of the AFS's last command beyond its
+    # angle authority, the applied correction's lag behind it beyond one period's rate step, and
+    # the brakes' shortfall at the last allocation.
+    within = min(max(out[O_AFS], -c.afs_max_angle_rad), c.afs_max_angle_rad)
+    shortfall = out[O_AFS] - within
     saturated = afs_acts and abs(shortfall) > AFS_SATURATION_RAD
-    hold = c.anti_windup != 0.0 and (saturated or not afs_on)
+    rate_limited = afs_acts and (abs(within - mem[M_CORRECTION_PREV])
+                                 > c.afs_max_rate_rad_s * dt_s + AFS_SATURATION_RAD)
+    brakes_short = dyc_acts and mem[M_BRAKES_SHORT] != 0.0
+    hold = c.anti_windup != 0.0 and (saturated or rate_limited or brakes_short or not afs_on)
     integrand = smc.itsm_integrand(beta_err, c.ss_alpha, c.ss_power_gain, c.ss_gamma, kind, c.bl_side_slip_rad,
                                    c.bl_side_slip_slope)
     yaw_angle_err = mem[M_YAW_ANGLE_ERR] + (0.0 if hold else yaw_err * dt_s)
@@ -358,22 +408,85 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         out[O_S_B2] = s_b2
         out[O_M_DYC] = m_dyc_star
     if dyc_active and (record_due or dyc_acts):
-        lf_t, rf_t, lr_t, rr_t = brake_torques(oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf,
-                                               c.wheel_radius_m, c.max_brake_torque_nm, int(c.wheel_selection),
-                                               int(c.front_lever))
+        lf_t, rf_t, lr_t, rr_t, guard, capped = brake_torques(
+            oversteer, out[O_M_DYC], wheel_angle, c.half_track_m, lf, c.wheel_radius_m, c.max_brake_torque_nm,
+            int(c.wheel_selection), int(c.front_lever))
     else:
         lf_t = rf_t = lr_t = rr_t = 0.0
+        guard, capped = AS_CHOSEN, 0.0
+    out[O_BRAKE_REALLOCATED] = 0.0 if guard == AS_CHOSEN else 1.0
+    mem[M_BRAKES_SHORT] = 1.0 if (capped != 0.0 or guard == CLIPPED) else 0.0
     out[O_BRAKE + 0] = lf_t
     out[O_BRAKE + 1] = rf_t
     out[O_BRAKE + 2] = lr_t
     out[O_BRAKE + 3] = rr_t
 
 
-def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams:
+#: A reference whose understeer gradient differs from the plant's by more than this is
+#: reported (:func:`reference_understeer_note`) [deg/g].
+REFERENCE_UNDERSTEER_WARN_DEG_PER_G = 0.3
+
+
+def reference_understeer(c, plant_understeer_rad_per_mps2=None) -> float:
+    """The understeer gradient of the reference of the controller config ``c`` [rad s^2/m]
+    (``model.understeer_gradient_deg_per_g``): the plant's (``vehicle``; then
+    ``plant_understeer_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_understeer_gradient`, is
+    needed), the bicycle model's eq. 4.4 (``bicycle``), or the number [deg/g]."""
+    setting = c.model.understeer_gradient_deg_per_g
+    if setting == "bicycle":
+        m = c.model
+        return float(plain(ref.understeer_coefficient)(m.mass_kg, m.lf_m, m.lr_m, m.cornering_stiffness_front_n_per_rad,
+                                                       m.cornering_stiffness_rear_n_per_rad))
+    if setting == "vehicle":
+        if plant_understeer_rad_per_mps2 is None or not np.isfinite(plant_understeer_rad_per_mps2):
+            raise ValueError("model.understeer_gradient_deg_per_g: vehicle needs the plant's understeer gradient")
+        return float(plant_understeer_rad_per_mps2)
+    return float(setting) * DEG / G
+
+
+def reference_understeer_note(c, plant_understeer_rad_per_mps2):
+    """The run's warning when the IVDC's reference understeers differently from the plant: its
+    gradient set by the user (``bicycle`` or a number) more than
+    :data:`REFERENCE_UNDERSTEER_WARN_DEG_PER_G` away from the plant's; None otherwise (the plant's
+    own, or no IVDC)."""
+    if not c.enabled or c.type != "ivdc" or c.model.understeer_gradient_deg_per_g == "vehicle":
+        return None
+    ours = reference_understeer(c) * G / DEG
+    plant = plant_understeer_rad_per_mps2 * G / DEG
+    if abs(ours - plant) <= REFERENCE_UNDERSTEER_WARN_DEG_PER_G:
+        return None
+    what = ("the thesis's bicycle model, eq. 4.4" if c.model.understeer_gradient_deg_per_g == "bicycle"
+            else "controller.model.understeer_gradient_deg_per_g")
+    return (f"warning: the controller's reference understeers {ours:.2f} deg/g ({what}), the plant "
+            f"{plant:.2f} deg/g (closed form from the vehicle config): more than "
+            f"{REFERENCE_UNDERSTEER_WARN_DEG_PER_G:g} deg/g apart, so in plain cornering the desired yaw rate "
+            f"{'exceeds' if ours < plant else 'falls short of'} the car's and the yaw-rate error is not zero")
+
+
+def estimator_roll_gradient(c, plant_roll_gradient_rad_per_mps2=None) -> float:
+    """The roll gradient of the side-slip estimator's roll compensation [rad per m/s^2]
+    (``side_slip_estimator.roll_gradient_deg_per_g``): the plant's (``vehicle``; then
+    ``plant_roll_gradient_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_roll_gradient`, is needed
+    by the complementary estimator), or the number [deg/g]. 0 for the thesis's integral, which has none."""
+    e = c.side_slip_estimator
+    if e.method == "integral":
+        return 0.0
+    if e.roll_gradient_deg_per_g == "vehicle":
+        if plant_roll_gradient_rad_per_mps2 is None or not np.isfinite(plant_roll_gradient_rad_per_mps2):
+            raise ValueError("side_slip_estimator.roll_gradient_deg_per_g: vehicle needs the plant's roll gradient")
+        return float(plant_roll_gradient_rad_per_mps2)
+    return float(e.roll_gradient_deg_per_g) * DEG / G
+
+
+def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_rad_per_mps2=None,
+                       plant_roll_gradient_rad_per_mps2=None) -> ControllerParams:
     """Build :class:`ControllerParams` (SI) from a validated controller config model.
 
     ``mu_estimate`` and ``rho_override`` are per-run (scalars broadcast to ``(n_runs,)``;
-    ``rho_override`` nan = use the rho curve).
+    ``rho_override`` nan = use the rho curve); ``plant_understeer_rad_per_mps2`` and
+    ``plant_roll_gradient_rad_per_mps2`` the plant's linear-range understeer and roll gradients
+    (:func:`ivdc_bench.vehicle.plant_understeer_gradient`, :func:`~ivdc_bench.vehicle.plant_roll_gradient`),
+    which the reference and the estimator take where the config says ``vehicle``.
     """
     g, bl = c.gains, c.boundary_layer
     return ControllerParams(
@@ -404,7 +517,14 @@ def params_from_config(c, mu_estimate, rho_override, n_runs) -> ControllerParams
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
-        afs_max_angle_rad=c.afs.max_angle_deg * DEG, stability_index_filter_s=c.stability_index_filter_s,
+        afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
+        reference_understeer_rad_per_mps2=reference_understeer(c, plant_understeer_rad_per_mps2),
+        side_slip_complementary=(c.side_slip_estimator.method == "complementary"),
+        side_slip_time_constant_s=c.side_slip_estimator.time_constant_s,
+        side_slip_transient_rate_rad_s=(np.inf if c.side_slip_estimator.transient_rate_deg_s is None
+                                        else c.side_slip_estimator.transient_rate_deg_s * DEG),
+        roll_gradient_rad_per_mps2=estimator_roll_gradient(c, plant_roll_gradient_rad_per_mps2),
+        stability_index_filter_s=c.stability_index_filter_s,
         dyc_engagement_ramp_rad_s=c.dyc.engagement_ramp_deg_s * DEG,
         bl_yaw_rate_rad_s=bl.yaw_rate_error_deg_s * DEG, bl_yaw_surface_rad=bl.yaw_surface_deg * DEG,
         bl_side_slip_rad=bl.side_slip_error_deg * DEG, bl_side_slip_surface_rad=bl.side_slip_surface_deg * DEG,

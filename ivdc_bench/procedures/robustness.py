@@ -129,7 +129,8 @@ def judge_samples(job) -> list[dict]:
 def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
     """Simulate and judge a few samples: their SIS runs together, then their SwD series. A sample
     with a ``speed_kph`` runs its SIS and SwD at that entry speed (the held-out validation's)."""
-    ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s)), road_mu=s["mu"],
+    ctxs = [ctx._replace(vehicle=vehicle_params(sample_vehicle(bench_cfg.vehicle, s), bench_cfg.road),
+                         road_mu=s["mu"],
                          gvwr_kg=max(bench_cfg.vehicle.gvwr_kg, bench_cfg.vehicle.mass_kg + s["payload_kg"]))
             for s in samples]
     sis_cfgs = [_at_speed(sis_cfg, s) for s in samples]

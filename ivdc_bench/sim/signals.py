@@ -28,7 +28,8 @@ SIGNALS = (
     Signal("afs_command_rad", "rad", "AFS road-wheel correction commanded by the ECU"),
     Signal("yaw_rate_rad_s", "rad/s", "yaw rate"),
     Signal("yaw_rate_des_rad_s", "rad/s", "desired yaw rate, bounded (eqs. 4.3, 4.6)"),
-    Signal("ay_mps2", "m/s^2", "lateral acceleration of the CG: total lateral tire force over mass"),
+    Signal("ay_mps2", "m/s^2", "lateral acceleration of the CG: total lateral tire force over mass (on a banked "
+           "road it also holds gravity's lateral component)"),
     Signal("ay_sensor_mps2", "m/s^2", "body-fixed lateral accelerometer at the sprung CG (roll-corrupted), "
            "what the ECU and the S7.11 evaluation read"),
     Signal("ax_mps2", "m/s^2", "longitudinal acceleration of the CG: total longitudinal tire force over mass"),
@@ -37,8 +38,9 @@ SIGNALS = (
     Signal("side_slip_rad", "rad", "body side slip angle atan(v_y / v_x)"),
     Signal("side_slip_rate_rad_s", "rad/s", "body side slip rate"),
     Signal("side_slip_des_rad", "rad", "desired side slip, bounded (eqs. 4.5, 4.7)"),
-    Signal("side_slip_est_rad", "rad", "side slip estimated by the ECU (eq. 4.2)"),
-    Signal("side_slip_rate_est_rad_s", "rad/s", "side slip rate estimated by the ECU (eq. 4.1)"),
+    Signal("side_slip_est_rad", "rad", "side slip estimated by the ECU (complementary filter, or eq. 4.2)"),
+    Signal("side_slip_rate_est_rad_s", "rad/s", "side slip rate estimated by the ECU (eq. 4.1, roll-compensated "
+           "with the complementary filter)"),
     Signal("chi", "-", "stability index (eq. 4.8)"),
     Signal("rho", "-", "adaptation gain rho(chi) (Fig. 4.5)"),
     Signal("s_yaw", "rad", "sliding surface of the AFS yaw law (eq. 4.22)"),
@@ -51,6 +53,8 @@ SIGNALS = (
     Signal("delta_side_slip_rad", "rad", "road-wheel angle of the side-slip law (eq. 4.18)"),
     Signal("dyc_active", "-", "DYC engagement in [0, 1]: 0 within the threshold of section 4.4.2, 1 beyond it "
            "(and its fade-in, dyc.engagement_ramp_deg_s)"),
+    Signal("brake_reallocated", "-", "1 when the brake allocation's guard acted: the selected wheel would have made "
+           "too little or the opposite yaw moment, so the rear wheel of its side got the moment or nothing was braked"),
     Signal("brake_lf_nm", "N m", "brake torque, left front"),
     Signal("brake_rf_nm", "N m", "brake torque, right front"),
     Signal("brake_lr_nm", "N m", "brake torque, left rear"),
