@@ -94,8 +94,9 @@ class SwdRow:
     amplitude and ``a_rad`` the A it is judged with [rad]; ``controller_actuates`` None for
     measured runs; ``outcome`` "ok" / "spin-out" / ...; ``event_time_s`` the simulation's event
     time [s] (None: measured); ``evaluation`` None when the run could not be evaluated (``error``
-    says why; it then fails). ``displacement_true_m``: the lateral displacement at BOS + 1.07 s
-    from the position channel [m] (None without one). ``rmse_yaw_rate_rad_s`` (vs the desired
+    says why; it then fails). ``displacement_position_m``: the lateral displacement at BOS + 1.07 s
+    from the position channel [m] (simulated: the CG's ``y_m``; measured: the logged lateral
+    position less its lateral velocity before the steer; None without one). ``rmse_yaw_rate_rad_s`` (vs the desired
     yaw rate) [rad/s], ``max_abs_side_slip_rad`` [rad] (simulated only), ``mean_speed_mps``
     [m/s], ``final_heading_rad`` [rad]. Measured only: ``file``, ``amplitude_measured_rad`` (the
     largest handwheel excursion) [rad], ``entry_speed_mps`` (speed at BOS) [m/s].
@@ -111,7 +112,7 @@ class SwdRow:
     outcome: str
     event_time_s: float | None
     evaluation: SwdEvaluation | None
-    displacement_true_m: float | None
+    displacement_position_m: float | None
     final_heading_rad: float
     notes: tuple = ()
     error: str | None = None
@@ -148,7 +149,7 @@ class SwdRow:
                 "yaw_rate_cos_175_deg_s": _f(rad2deg(ev.yaw_rate_cos_175_rad_s)),
                 "ratio_1_pct": 100 * ev.ratio_1, "ratio_175_pct": 100 * ev.ratio_175,
                 "displacement_m": ev.lateral_displacement_m, "displacement_source": ev.displacement_source,
-                "displacement_true_m": self.displacement_true_m,
+                "displacement_position_m": self.displacement_position_m,
                 "displacement_limit_m": ev.displacement_limit_m, "responsiveness_applies": ev.responsiveness_applies,
                 "pass_ratio_1": ev.pass_ratio_1, "pass_ratio_175": ev.pass_ratio_175,
                 "pass_responsiveness": ev.pass_responsiveness, "passed": ev.passed,

@@ -57,3 +57,15 @@ class ClosedFormSwd:
 
     def ratio(self, t_eval):
         return float(self.r(t_eval) / self.peak())
+
+    def true(self, t_end, drift_mps=0.05, roll_per_mps2=0.4 * DEG, speed_mps=80.0 / 3.6, dt=1e-4):
+        """The true signals on a fine time base for :func:`ivdc_bench.measured.synthetic.logger_frame`:
+        ``(t, channel -> SI array)``; the lateral position is the double integral of the lateral
+        acceleration with a lateral drift of ``drift_mps`` (the car not quite aligned with the path)."""
+        from ivdc_bench.signal_processing import cumulative_trapezoid
+
+        t = np.arange(0.0, t_end, dt)
+        ay = self.ay(t)
+        y = cumulative_trapezoid(cumulative_trapezoid(ay, t) + drift_mps, t)
+        return t, {"handwheel": self.hw(t), "yaw_rate": self.r(t), "lateral_acceleration": ay,
+                   "roll": roll_per_mps2 * ay, "speed": np.full_like(t, speed_mps), "lateral_position": y}

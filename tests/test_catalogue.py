@@ -489,9 +489,9 @@ LOG_CASES = {
     "dead lateral acceleration": (lambda: _csv(_sample().assign(**{"AccY[g]": 0.0})), "dead channel"),
     "dead handwheel": (lambda: _csv(_sample().assign(**{"SWA[deg]": 0.0})), "dead channel"),
     "stuck handwheel": (lambda: _csv(_sample().assign(**{"SWA[deg]": 12.0})), "stuck"),
-    "a_y in m/s^2 mapped as g": (lambda: _csv(_unit_mismatch(_sample())), "implausible"),
+    "a_y in m/s^2 mapped as g": (lambda: _csv(_unit_mismatch(_sample())), "unit"),   # status implausible
     "yaw rate in rad/s mapped as deg/s": (lambda: _csv(_sample().assign(
-        **{"YawRate[deg/s]": _sample()["YawRate[deg/s]"] / 57.3})), "implausible"),
+        **{"YawRate[deg/s]": _sample()["YawRate[deg/s]"] / 57.3})), "unit"),
     "yaw rate x 100": (lambda: _csv(_sample().assign(**{"YawRate[deg/s]": _sample()["YawRate[deg/s]"] * 100})),
                        "yaw rate"),
     "a_y x 1000": (lambda: _csv(_sample().assign(**{"AccY[g]": _sample()["AccY[g]"] * 1000})), "lateral"),

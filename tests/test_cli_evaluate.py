@@ -1,6 +1,7 @@
 """``ivdc-bench evaluate``: the shipped sample log, exit codes 0 / 1 / 2 / 3, options."""
 
 import json
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -148,10 +149,96 @@ def test_make_sample_log_regenerates_an_equivalent_sample(tmp_path):
     import subprocess
     import sys
 
+    # the script's folder is first on its sys.path: this checkout's package must be the one it imports
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
     subprocess.run([sys.executable, str(REPO / "scripts" / "make_sample_log.py"), "--out", str(tmp_path)],
-                   check=True, capture_output=True)
+                   check=True, capture_output=True, env=env)
     fresh = sorted(str(p) for p in tmp_path.glob("*.csv"))
     assert [Path(p).name for p in fresh] == [Path(p).name for p in SAMPLE_CSV]
     res = invoke(*fresh, "--mapping", tmp_path / "mapping.yaml", "-o", tmp_path / "out", "--no-report", "-q")
     assert res.exit_code == 4, res.output      # two SIS runs, three SwD runs: a reduced procedure
     assert res.stdout.startswith("NOT COMPLIANT: PASS on a reduced procedure: the measured vehicle passes 3 of 3")
+
+
+# --- issue 29: every failure named, exit 2, nothing written -----------------------------------
+@pytest.mark.parametrize("a_deg", ["1e-9", "0.5", "250", "nan"])
+def test_a_deg_out_of_range_exits_2_before_any_work(synth, a_deg):
+    out = synth / "out"
+    res = invoke(synth / "ok_2A.csv", "--mapping", synth / "map.yaml", "--a-deg", a_deg, "-o", out)
+    assert res.exit_code == 2, res.output                   # 1e-9 was exit 3, MemoryError
+    lines = [ln.strip() for ln in res.stderr.splitlines() if ln.strip().startswith("--a-deg")]
+    assert lines == [f"--a-deg: A must be between 1 and 200 deg (no car reaches 0.3 g below; 1.5A above is past the "
+                     f"300 deg cap), got {float(a_deg)!r}"]
+    assert not out.exists() and "Traceback" not in res.output
+
+
+def _one_file(synth, mapping_text, out):
+    (synth / "m.yaml").write_text(mapping_text)
+    return invoke(synth / "ok_2A.csv", "--mapping", synth / "m.yaml", "--a-deg", A_DEG, "-o", out, "--no-report")
+
+
+def test_skip_rows_beyond_the_file_is_an_error_at_once(synth):
+    n_lines = len((synth / "ok_2A.csv").read_text().splitlines())
+    res = _one_file(synth, SYNTH_MAPPING + "csv: {skip_rows: 100000000}\n", synth / "out")
+    assert res.exit_code == 2, res.output                    # was 4 GB of memory, still running after 47 s
+    assert f"ok_2A.csv: error: csv.skip_rows (100000000) exceeds the file's {n_lines} line(s)" in res.stderr
+
+
+def test_a_numeric_units_row_is_a_mapping_error(synth):
+    res = _one_file(synth, SYNTH_MAPPING + "csv: {units_row: true}\n", synth / "out")
+    assert res.exit_code == 2, res.output                    # the first data row was taken as units, judged
+    assert ("ok_2A.csv: error: csv.units_row is true, but the line after the header is numeric (a data row, not "
+            "units): set csv.units_row: false in the mapping") in res.stderr
+
+
+def test_truncated_mdf_files_give_one_clean_line_each(tmp_path):
+    pytest.importorskip("asammdf")
+    good = SAMPLE / "swd_cw_5A.mf4"
+    data = good.read_bytes()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for name, size in (("half.mf4", len(data) // 2), ("b200.mf4", 200), ("b64.mf4", 64)):
+        (logs / name).write_bytes(data[:size])
+    (logs / "good.mf4").write_bytes(data)
+    res = invoke(logs, "--mapping", MAPPING, "--a-deg", "22.5", "-o", tmp_path / "out", "--no-report")
+    assert res.exit_code == 4, res.output                    # the good file judged, three not: not compliant
+    assert "Exception ignored" not in res.stderr and "Traceback" not in res.stderr, res.stderr
+    for name in ("half.mf4", "b200.mf4", "b64.mf4"):
+        (line,) = [ln for ln in res.stderr.splitlines() if name in ln]
+        assert "error: cannot be read as ASAM MDF (truncated, or not an MDF file)" in line and "mmap" not in line
+    assert any("good.mf4: judged" in ln for ln in res.stderr.splitlines())
+
+
+def test_asammdf_teardown_filter_passes_other_unraisable_errors():
+    import gc
+    import sys
+
+    from ivdc_bench.measured.readers import _quiet_asammdf_teardown
+
+    seen = []
+
+    class Noisy:
+        def __del__(self):
+            raise AttributeError("not asammdf's")
+
+    previous = sys.unraisablehook
+    sys.unraisablehook = seen.append
+    try:
+        with _quiet_asammdf_teardown():
+            Noisy()
+            gc.collect()
+    finally:
+        sys.unraisablehook = previous
+    assert len(seen) == 1 and str(seen[0].exc_value) == "not asammdf's"
+
+
+def test_implausible_files_say_so_once(synth):
+    from tests.test_catalogue import _unit_mismatch
+
+    frame = _unit_mismatch(SwdLog(3 * A_DEG, 1).frame())            # a_y in m/s^2 mapped as g
+    frame.to_csv(synth / "mismatch.csv", index=False)
+    res = invoke(synth / "ok_2A.csv", synth / "mismatch.csv", "--mapping", synth / "map.yaml", "--a-deg", A_DEG,
+                 "-o", synth / "out", "--no-report")
+    (line,) = [ln for ln in res.stderr.splitlines() if "mismatch.csv" in ln]
+    assert "mismatch.csv: implausible: SwD: " in line and "implausible: implausible" not in res.output
+    assert "(implausible: SwD: " in res.stdout and "implausible: implausible" not in res.stdout

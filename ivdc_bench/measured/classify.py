@@ -160,8 +160,19 @@ def match_series(amplitude_rad, a_rad):
         "not judged")
 
 
+def _correlation(h, y):
+    den = float(np.sqrt(np.sum(h * h) * np.sum(y * y)))
+    return None if den <= 0.0 else float(np.sum(h * y) / den)
+
+
 def check_signs(run, kind, direction, t_start):
-    """LogDataError if yaw rate or lateral acceleration is inverted against the handwheel."""
+    """LogDataError if the yaw rate or the lateral acceleration is inverted against the handwheel.
+
+    The three channels must correlate positively over the first steer (ISO 8855). When both
+    responses are opposite to the handwheel and agree with each other, the handwheel is the
+    likelier inverted channel (a ccw run would otherwise be judged in the cw series), and the
+    message names both fixes; when one response disagrees with the other two, that one is named.
+    """
     t = run.t_s
     n_ref = max(int(np.searchsorted(t, t[0] + rules.PRE_STEER_REFERENCE_S)), 1)
     hw = run.handwheel_rad - np.median(run.handwheel_rad[:n_ref])
@@ -173,14 +184,26 @@ def check_signs(run, kind, direction, t_start):
     if end - i0 < 10:
         return
     h = hw[i0:end]
-    for name, x, key in (("yaw rate", run.yaw_rate_rad_s, "yaw_rate"),
-                         ("lateral acceleration", run.ay_mps2, "lateral_acceleration")):
-        y = x[i0:end] - np.median(x[:n_ref])
-        den = float(np.sqrt(np.sum(h * h) * np.sum(y * y)))
-        if den <= 0.0:
-            continue
-        c = float(np.sum(h * y) / den)
-        if c < SIGN_CORRELATION_LIMIT:
-            raise LogDataError(run.source, f"the {name} is opposite in sign to the handwheel angle while steering "
-                                           f"(correlation {c:.2f}): the bench uses ISO 8855 axes (left turn "
-                                           f"positive); set channels.{key}.invert: true if the logger uses SAE axes")
+    y = {key: x[i0:end] - np.median(x[:n_ref]) for key, x in (("yaw_rate", run.yaw_rate_rad_s),
+                                                                ("lateral_acceleration", run.ay_mps2))}
+    c = {key: _correlation(h, v) for key, v in y.items()}
+    inverted = [key for key, v in c.items() if v is not None and v < SIGN_CORRELATION_LIMIT]
+    if not inverted:
+        return
+    words = {"yaw_rate": "yaw rate", "lateral_acceleration": "lateral acceleration"}
+    axes = "the bench uses ISO 8855 axes (left turn positive)"
+    if len(inverted) == 2:
+        raise LogDataError(run.source, (
+            f"the yaw rate and the lateral acceleration are both opposite in sign to the handwheel angle while "
+            f"steering (correlations {c['yaw_rate']:.2f}, {c['lateral_acceleration']:.2f}); {axes}: most likely the "
+            "handwheel channel is inverted (set channels.handwheel.invert: true); if the handwheel's sign is right, "
+            "both responses are (set channels.yaw_rate.invert: true and channels.lateral_acceleration.invert: true)"))
+    key = inverted[0]
+    other = next(k for k in y if k != key)
+    agree = _correlation(y[key], y[other])
+    with_other = (f" and to the {words[other]} (correlation {agree:.2f})"
+                  if agree is not None and agree < SIGN_CORRELATION_LIMIT else "")
+    raise LogDataError(run.source, (
+        f"the {words[key]} is opposite in sign to the handwheel angle while steering (correlation {c[key]:.2f})"
+        f"{with_other}; {axes}: set channels.{key}.invert: true if the logger uses SAE axes for it (if instead the "
+        f"handwheel is the inverted channel, set channels.handwheel.invert: true and channels.{other}.invert: true)"))

@@ -39,7 +39,7 @@ from ..errors import ConfigError, DataError
 from ..provenance import Manifest
 from ..regulation import compliance, rules
 from ..regulation.rules import regulation_rules, swd_amplitude_series
-from ..tables import sis_summary, table_verdict
+from ..tables import AMPLITUDE_DECIMALS_DEG, sis_summary, table_verdict
 from ..units import DEG
 from .classify import NotInSeries, check_signs, classify_run, direction_name, match_series
 from .judge import DISPLACEMENT_SOURCES, judge_sis_run, judge_swd_run
@@ -54,6 +54,11 @@ VEHICLE_ORDER = ("controlled", "uncontrolled", "measured")
 #: A file whose channels no car could have produced (:mod:`ivdc_bench.measured.plausibility`): never judged.
 STATUS_IMPLAUSIBLE = "implausible"
 DEFAULT_OUT_DIR = Path("reports") / "measured"
+#: The A [deg] ``--a-deg`` accepts: below a degree of handwheel no car reaches 0.3 g (a neutral
+#: car at 80 km/h needs about 1 deg of road-wheel angle, some 15 deg of handwheel), and above
+#: 200 deg the series' first amplitude, 1.5A, is past the 300 deg cap (S7.9.4). Checked before the
+#: series is planned: A = 1e-9 deg would ask for 10^11 amplitudes.
+A_DEG_RANGE = (1.0, 200.0)
 
 
 def _run_id(path, taken):
@@ -74,8 +79,9 @@ def _check_args(regulation, fit_window_g, a_deg, vehicle_mass_kg):
     if not (0.0 <= lo < rules.SIS_TARGET_G < hi):
         problems.append(("--fit-window-g", "", f"the fit window [{lo:g}, {hi:g}] g must satisfy 0 <= low < "
                                                f"{rules.SIS_TARGET_G:g} < high"))
-    if a_deg is not None and not (np.isfinite(a_deg) and 0.0 < a_deg):
-        problems.append(("--a-deg", "", f"A must be a positive angle, got {a_deg!r}"))
+    if a_deg is not None and not (np.isfinite(a_deg) and A_DEG_RANGE[0] <= a_deg <= A_DEG_RANGE[1]):
+        problems.append(("--a-deg", "", f"A must be between {A_DEG_RANGE[0]:g} and {A_DEG_RANGE[1]:g} deg (no car "
+                                        f"reaches 0.3 g below; 1.5A above is past the 300 deg cap), got {a_deg!r}"))
     if vehicle_mass_kg is not None and not (np.isfinite(vehicle_mass_kg) and vehicle_mass_kg > 0.0):
         problems.append(("--mass-kg", "", f"the vehicle mass must be > 0 kg, got {vehicle_mass_kg!r}"))
     if problems:
@@ -232,14 +238,14 @@ def _read_files(files, mapping, progress):
             check_alive(run)
             cls = classify_run(run, spec)
             e.update(kind=cls.kind, kind_source=cls.source, direction=direction_name(cls.direction),
-                     amplitude_measured_deg=cls.amplitude_measured_rad / DEG,
-                     amplitude_deg=None if cls.amplitude_given_rad is None else cls.amplitude_given_rad / DEG)
+                     amplitude_measured_deg=_deg(cls.amplitude_measured_rad),
+                     amplitude_deg=_deg(cls.amplitude_given_rad))
             check_signs(run, cls.kind, cls.direction, cls.t_steer_start_s)
         except LogDataError as exc:
             e["message"] = exc.problem
             continue
         except ImplausibleData as exc:
-            e.update(status=STATUS_IMPLAUSIBLE, message=f"implausible: {exc}")
+            e.update(status=STATUS_IMPLAUSIBLE, message=str(exc))      # the status says "implausible"
             continue
         except DataError as exc:
             e["message"] = str(exc)
@@ -263,21 +269,24 @@ def _read_with_layouts(path, mapping):
     candidates = mapping.candidates(path)
     if not candidates:
         raise LogDataError(path, "no layout of the mapping is for this file (its file patterns do not match)")
-    problems = []
+    fitted, missed = [], []
     for name, single in candidates:
         try:
             return read_log(path, single), name
         except LogDataError as exc:
             if len(candidates) == 1 and name is None:
                 raise                                   # the single-layout mapping: its own message
-            problems.append(f"{name or 'channels'}: {exc.problem}")
-    raise LogDataError(path, "no layout of the mapping fits: " + "; ".join(problems))
+            (missed if exc.missing_column else fitted).append(f"{name or 'channels'}: {exc.problem}")
+    if fitted:      # a layout whose columns all matched: its problem is the file's, the others' misses after it
+        others = f" (other layouts: {'; '.join(missed)})" if missed else ""
+        raise LogDataError(path, f"read with layout {'; '.join(fitted)}{others}")
+    raise LogDataError(path, "no layout of the mapping fits: " + "; ".join(missed))
 
 
 def _not_evaluable(e, kind, exc, cls):
     hint = "".join(f" ({n})" for n in cls.notes)
     if isinstance(exc, ImplausibleData):
-        e.update(status=STATUS_IMPLAUSIBLE, message=f"implausible: {exc}", run_id=None)
+        e.update(status=STATUS_IMPLAUSIBLE, message=f"{kind}: {exc}", run_id=None)
         return
     what = str(exc) if isinstance(exc, DataError) else f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
     e.update(status=STATUS_ERROR, message=f"{kind} not evaluable: {what}{hint}", run_id=None)
@@ -301,7 +310,7 @@ def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
         regression.append(reg)
         threshold.append(typed.threshold)
         series[e["run_id"]] = ts
-        e.update(status=STATUS_JUDGED, a_deg=reg.a_abs_rad / DEG, direction=row["direction"],
+        e.update(status=STATUS_JUDGED, a_deg=_deg(reg.a_abs_rad), direction=row["direction"],
                  message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {rules.SIS_TARGET_G:g} g", notes=row["notes"])
     if series:
         results.write_procedure_timeseries(run_dir, "sis", series)
@@ -353,10 +362,11 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displac
         except NotInSeries as exc:
             e.update(status=STATUS_NOT_IN_SERIES, message=str(exc), run_id=None)
             continue
-        e["amplitude_deg"] = nominal / DEG
+        commanded = cls.amplitude_given_rad
+        e["amplitude_deg"] = _deg(nominal if commanded is None else commanded)
         mass = e.get("vehicle_mass_kg") or vehicle_mass_kg
         try:
-            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, mass, criteria.key, displacement)
+            ev, typed, ts = judge_swd_run(run, cls, a_rad, nominal, mass, criteria.key, displacement, commanded)
         except Exception as exc:  # noqa: BLE001 - DataError, or one file's failure that must not stop the others
             _not_evaluable(e, "SwD", exc, cls)
             continue
@@ -365,8 +375,8 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displac
         judged.append((typed, row))
         series[e["run_id"]] = ts
         e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
-                 message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {nominal / DEG:.1f} deg "
-                          f"({nominal / a_rad:.3g}A): "
+                 message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {ev.amplitude_rad / DEG:.1f} deg "
+                          f"({nominal / a_rad:.3g}A{_commanded_words(commanded, nominal)}): "
                           f"{'PASS' if ev.passed else 'FAIL'} (ratios {row['ratio_1_pct']:.1f} % / "
                           f"{row['ratio_175_pct']:.1f} %, displacement {ev.lateral_displacement_m:.2f} m, "
                           f"{_DISPLACEMENT_WORDS[ev.displacement_source]})"),
@@ -377,6 +387,19 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displac
     judged.sort(key=lambda tr: (VEHICLE_ORDER.index(tr[1]["vehicle"]), 0 if tr[1]["series"] == "ccw" else 1,
                                 tr[1]["amplitude_deg"], order[tr[1]["file"]]))
     return [t for t, _ in judged], [r for _, r in judged]
+
+
+def _deg(x_rad):
+    """An angle [rad] in degrees for the files table, rounded like the SwD table's amplitudes
+    (:data:`~ivdc_bench.tables.AMPLITUDE_DECIMALS_DEG`: 108.0, not 108.00000000000001); None stays None."""
+    return None if x_rad is None else round(float(x_rad) / DEG, AMPLITUDE_DECIMALS_DEG)
+
+
+def _commanded_words(commanded_rad, nominal_rad):
+    """``", commanded; the series has 108.5 deg"`` when the commanded amplitude is not the series'."""
+    if commanded_rad is None or abs(commanded_rad - nominal_rad) <= 1e-9 * nominal_rad:
+        return ""
+    return f", commanded; the series has {nominal_rad / DEG:.1f} deg"
 
 
 #: How the console and the files table name a displacement's source.
@@ -407,7 +430,8 @@ def _swd_summary(typed, rows, a_deg, a_source, notes):
         by_dir, coverage = {}, {}
         for d in ("ccw", "cw"):
             sel = [r for r in rows if r["series"] == d and r["vehicle"] == veh]
-            done = {round(r["amplitude_deg"], 6) for r in sel}
+            done = {round(series[r["run"] - 1], 6) for r in sel}   # by the series index: a commanded
+            #                                                       amplitude may differ from the series' A
             missing = [a for a in series if round(a, 6) not in done]
             coverage[d] = {"judged_amplitudes_deg": sorted(done), "missing_amplitudes_deg": missing,
                            "complete": not missing}

@@ -11,6 +11,8 @@ raw logged channels in SI. Every run passes the plausibility checks of
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 
@@ -20,9 +22,9 @@ from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
 from ..regulation.swd import evaluate_swd, position_displacement
 from ..signal_processing import cumulative_trapezoid, interp_at
 from ..tables import SisRow, SwdRow, direction_name
-from ..units import mps2kph
+from ..units import DEG, mps2kph
 from .mapping import CHANNEL_SIGNALS, OPTIONAL_CHANNELS
-from .plausibility import check_run, check_swd_result
+from .plausibility import check_run, check_speed, check_swd_result
 
 
 def _roll_for(run):
@@ -66,6 +68,30 @@ def _entry_speed(run, bos_s, notes):
     return v
 
 
+#: The part of a SIS ramp its steer rate is fitted over: from this fraction of the largest
+#: handwheel angle to the first time the angle reaches the second (the filter rounds the ramp's
+#: start, and a hold at the top would flatten a fit that ran to the largest sample).
+RAMP_FIT_FRACTIONS = (0.1, 0.9)
+
+
+def ramp_rate(t_s, handwheel_rad):
+    """The handwheel rate of a SIS ramp [rad/s]: the slope of a least-squares line through |angle|
+    between :data:`RAMP_FIT_FRACTIONS` of its largest value, up to the first time it reaches the
+    upper one; nan with fewer than 10 samples there."""
+    t = np.asarray(t_s, dtype=float)
+    a = np.abs(np.asarray(handwheel_rad, dtype=float))
+    peak = float(np.max(a))
+    lo, hi = (f * peak for f in RAMP_FIT_FRACTIONS)
+    i_hi = int(np.argmax(a >= hi))
+    below = np.flatnonzero(a[:i_hi] < lo)
+    i_lo = int(below[-1]) + 1 if below.size else 0   # the last rise through the lower level
+    sel = np.zeros(a.shape, bool)
+    sel[i_lo:i_hi + 1] = True
+    if np.count_nonzero(sel) < 10:
+        return float("nan")
+    return float(np.polyfit(t[sel], a[sel], 1)[0])
+
+
 def judge_sis_run(run, cls, window_g):
     """A of one SIS run by the regression at 0.3 g (``window_g`` [g]) and by the first crossing.
 
@@ -82,11 +108,10 @@ def judge_sis_run(run, cls, window_g):
     thr = sis_amplitude_threshold(run.t_s, run.handwheel_rad, ay_c)
     notes = list(cls.notes) + list(reg.notes) + list(run.notes)
     ts = _timeseries(run, (reg.zeroing_start_s, reg.zeroing_end_s))
-    t, hw = _column(ts, "time"), np.abs(_column(ts, "handwheel"))
-    ramp = (t >= cls.t_steer_start_s + 0.2) & (t <= t[int(np.argmax(hw))])
-    rate = float(np.polyfit(t[ramp], hw[ramp], 1)[0]) if ramp.sum() >= 10 else float("nan")
+    rate = ramp_rate(_column(ts, "time"), _column(ts, "handwheel"))
     v = None
     if run.speed_mps is not None:
+        check_speed(float(interp_at(run.t_s, run.speed_mps, cls.t_steer_start_s)), "at the start of the ramp")
         v = float(np.mean(run.speed_mps[int(np.searchsorted(run.t_s, cls.t_steer_start_s)):]))
         if abs(v - rules.SIS_SPEED_MPS) > rules.SIS_SPEED_TOLERANCE_MPS:
             notes.append(f"mean speed during the ramp {mps2kph(v):.1f} km/h is outside "
@@ -105,52 +130,78 @@ def judge_sis_run(run, cls, window_g):
 DISPLACEMENT_SOURCES = ("integrated", "position")
 
 
-def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, displacement="integrated"):
-    """One SwD run judged at the series amplitude ``nominal_rad`` with A = ``a_rad`` [rad].
+def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, displacement="integrated",
+                  commanded_rad=None):
+    """One SwD run judged at its amplitude with A = ``a_rad`` [rad].
+
+    ``nominal_rad`` is the series amplitude the run belongs to (:func:`~.classify.match_series`);
+    ``commanded_rad`` the amplitude the mapping says was commanded (None: the series amplitude
+    is taken as commanded). The run is judged at the commanded amplitude as the multiple of A it
+    is on the series (``nominal_rad / a_rad``: whether the responsiveness criterion applies); a
+    commanded amplitude other than the series' is noted with the difference.
 
     ``displacement`` (:data:`DISPLACEMENT_SOURCES`): "integrated" judges the double integral of
     the lateral acceleration (S7.11.9), and a logged lateral position is reported beside it (the
-    row's ``displacement_true_m``, corrected for its lateral velocity at BOS, the difference
-    noted); "position" judges the position channel (so corrected), or the integral, noted, when
-    the run has none.
+    row's ``displacement_position_m``, corrected for its lateral velocity before the steer, the
+    difference noted); "position" judges the position channel (so corrected), or the integral,
+    noted, when the run has none.
+
+    A run that spins (heading change after BOS beyond 90 deg, NHTSA's spin-out) is judged FAIL
+    with a spin note, also in the rare case that its yaw-rate ratios would pass.
 
     Returns ``(evaluation, row, timeseries)``: the
     :class:`~ivdc_bench.regulation.swd.SwdEvaluation`, the :class:`~ivdc_bench.tables.SwdRow` (no
     run id or index yet) and the processed channels as judged. Raises
     :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated
-    (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels or its
-    displacement are not a car's).
+    (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels, its speed or
+    its displacement are not a car's).
     """
     if displacement not in DISPLACEMENT_SOURCES:
         raise ValueError(f"displacement must be one of {DISPLACEMENT_SOURCES}, got {displacement!r}")
     check_run(run)
     use_position = displacement == "position" and run.lateral_position_m is not None
-    ev = evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_rad,
-                      amplitude_rad=nominal_rad, lateral_position_m=run.lateral_position_m if use_position else None,
+    amplitude = nominal_rad if commanded_rad is None else float(commanded_rad)
+    a_judged = a_rad * amplitude / nominal_rad          # the commanded amplitude is the multiple nominal / A
+    ev = evaluate_swd(run.t_s, run.handwheel_rad, run.yaw_rate_rad_s, run.ay_mps2, a_rad=a_judged,
+                      amplitude_rad=amplitude, lateral_position_m=run.lateral_position_m if use_position else None,
                       vehicle_mass_kg=vehicle_mass_kg, direction=cls.direction_given, roll_rad=_roll_for(run),
                       regulation=regulation)
     check_swd_result(ev)
     ts = _timeseries(run, (ev.zeroing_start_s, ev.zeroing_end_s))
     notes = list(cls.notes) + list(ev.notes) + list(run.notes)
+    if commanded_rad is not None and abs(amplitude - nominal_rad) > 1e-9 * nominal_rad:
+        notes.append(f"judged at the commanded {amplitude / DEG:.1f} deg as {nominal_rad / a_rad:.3g}A; the series of "
+                     f"A = {a_rad / DEG:.1f} deg has {nominal_rad / DEG:.1f} deg there "
+                     f"({(amplitude - nominal_rad) / DEG:+.1f} deg)")
     if displacement == "position" and not use_position:
         notes.append("no lateral-position channel: the displacement is the double integral of the lateral "
                      "acceleration (S7.11.9)")
     entry = _entry_speed(run, ev.bos_s, notes)
+    check_speed(entry, "at BOS")
     t = _column(ts, "time")
     heading = cumulative_trapezoid(_column(ts, "yaw_rate"), t)
     after = t >= ev.bos_s
-    spin = bool(np.max(np.abs(heading[after] - interp_at(t, heading, ev.bos_s))) > rules.SPINOUT_HEADING_CHANGE_RAD)
-    disp_true = None
+    turned = np.abs(heading[after] - interp_at(t, heading, ev.bos_s))
+    spin = bool(np.max(turned) > rules.SPINOUT_HEADING_CHANGE_RAD)
+    if spin:
+        r_max = float(np.max(np.abs(_column(ts, "yaw_rate")[after])))
+        notes.append(f"spin-out: the heading turns {np.max(turned) / DEG:.0f} deg after BOS (beyond "
+                     f"{rules.SPINOUT_HEADING_CHANGE_RAD / DEG:g} deg, NHTSA's spin-out), |yaw rate| up to "
+                     f"{r_max / DEG:.0f} deg/s: judged FAIL")
+        if ev.passed:
+            ev = replace(ev, passed=False)
+    disp_position = None
     if run.lateral_position_m is not None:
-        disp_true, v0 = position_displacement(run.t_s, run.lateral_position_m, ev.bos_s, ev.direction)
+        disp_position, v0 = position_displacement(run.t_s, run.lateral_position_m, ev.bos_s, ev.direction,
+                                                  (ev.zeroing_start_s, ev.zeroing_end_s))
         if not use_position:
             notes.append(f"displacement by double integration of the lateral acceleration (S7.11.9); the "
-                         f"lateral-position channel gives {disp_true:.3f} m (less its lateral velocity at BOS, "
-                         f"{v0:+.3f} m/s, times {rules.LATERAL_DISPLACEMENT_TIME_S:g} s), "
-                         f"{100 * (disp_true - ev.lateral_displacement_m):+.1f} cm")
-    row = SwdRow(run_id=None, vehicle="measured", direction=ev.direction, run=None, amplitude_rad=nominal_rad,
+                         f"lateral-position channel gives {disp_position:.3f} m (less its lateral velocity before "
+                         f"the steer, {v0:+.3f} m/s, times {rules.LATERAL_DISPLACEMENT_TIME_S:g} s), "
+                         f"{100 * (disp_position - ev.lateral_displacement_m):+.1f} cm")
+    row = SwdRow(run_id=None, vehicle="measured", direction=ev.direction, run=None, amplitude_rad=amplitude,
                  a_rad=a_rad, controller_actuates=None, outcome="spin-out" if spin else "ok", event_time_s=None,
-                 evaluation=ev, displacement_true_m=disp_true, final_heading_rad=float(heading[-1]),
+                 evaluation=ev, displacement_position_m=disp_position, final_heading_rad=float(heading[-1]),
                  notes=tuple(notes), mean_speed_mps=None if run.speed_mps is None else float(np.mean(run.speed_mps)),
                  file=run.source, amplitude_measured_rad=cls.amplitude_measured_rad, entry_speed_mps=entry)
     return ev, row, ts

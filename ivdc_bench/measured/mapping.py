@@ -12,6 +12,7 @@ A mapping (YAML, validated by :class:`LogMapping`, unknown keys rejected)::
       roll:                 {column: "Roll[deg]", unit: deg}     # optional: deg | rad
       speed:                {column: "Speed[km/h]", unit: km/h}  # optional: km/h | m/s
       lateral_position:     {column: "PosY[m]", unit: m}         # optional: m
+      side_slip:            {column: "Beta[deg]", unit: deg}     # optional: deg | rad
     csv: {delimiter: ",", decimal: ".", skip_rows: 0, units_row: false}
     runs:                                # optional; by default kind, direction, amplitude are
       - {file: "sis_*.csv", kind: sis}   #   inferred from the handwheel signal
@@ -63,17 +64,18 @@ from pydantic_core import PydanticCustomError
 
 from .. import units
 from ..errors import ConfigError
+from ..regulation.rules import HANDWHEEL_CUTOFF_HZ, ZEROING_RATE_MIN_DURATION_S
 from ..sim import signals
 
 #: The channels a log maps, each the bench signal it is (a name of the signal table).
 CHANNEL_SIGNALS = {"time": "time_s", "handwheel": "handwheel_rad", "yaw_rate": "yaw_rate_rad_s",
                    "lateral_acceleration": "ay_mps2", "roll": "roll_rad", "speed": "vx_mps",
-                   "lateral_position": "y_m"}
+                   "lateral_position": "y_m", "side_slip": "side_slip_rad"}
 #: The SI unit of each channel: its signal's unit in the signal table.
 SI_UNITS = {channel: signals.UNITS[name] for channel, name in CHANNEL_SIGNALS.items()}
 #: Channels every run needs (time is also needed, from a column or the MDF master).
 REQUIRED_CHANNELS = ("handwheel", "yaw_rate", "lateral_acceleration")
-OPTIONAL_CHANNELS = ("roll", "speed", "lateral_position")
+OPTIONAL_CHANNELS = ("roll", "speed", "lateral_position", "side_slip")
 
 _IDENTITY = np.asarray
 
@@ -91,6 +93,7 @@ UNITS = {
     "roll": {"deg": units.deg2rad, SI_UNITS["roll"]: _IDENTITY},
     "speed": {"km/h": units.kph2mps, SI_UNITS["speed"]: _IDENTITY},
     "lateral_position": {SI_UNITS["lateral_position"]: _IDENTITY},
+    "side_slip": {"deg": units.deg2rad, SI_UNITS["side_slip"]: _IDENTITY},
 }
 #: Spellings of the units above that loggers write.
 UNIT_ALIASES = {
@@ -167,6 +170,9 @@ class Channels(_Strict):
     roll: Optional[ChannelSpec] = None
     speed: Optional[ChannelSpec] = None
     lateral_position: Optional[ChannelSpec] = None
+    side_slip: Optional[ChannelSpec] = Field(None, description="Body side-slip angle (an optical sensor), ISO 8855: "
+                                                               "positive when the CG moves to the left of the x axis; "
+                                                               "used by validate-model (ISO 19364 cross plots).")
 
     @field_validator("*")
     @classmethod
@@ -242,9 +248,22 @@ class Layout(_Strict):
     csv: CsvOptions = CsvOptions()
 
 
+#: Longest interval between two time stamps accepted by default [s]: half a period of the 10 Hz
+#: handwheel filter (S7.11.1). A shorter gap (a dropout, the jitter of a logger's clock) is
+#: bridged by the linear interpolation onto a uniform time base, and the filters pass nothing
+#: that varies within it; a longer one is missing data.
+MAX_GAP_S = 0.5 / HANDWHEEL_CUTOFF_HZ
+#: The largest ``max_gap_s`` a mapping may set [s]: the 200 ms the handwheel rate must stay above
+#: 75 deg/s (S7.11.5.1); a longer gap could hold the zeroing instant.
+MAX_GAP_LIMIT_S = ZEROING_RATE_MIN_DURATION_S
+
+
 class LogMapping(_Strict):
     name: Optional[str] = None
     description: Optional[str] = None
+    max_gap_s: float = Field(MAX_GAP_S, gt=0, le=MAX_GAP_LIMIT_S,
+                             description="Longest interval between two time stamps [s]; a shorter gap or jitter "
+                                         "is resampled (noted), a longer one refuses the file.")
     vehicle_mass_kg: Optional[float] = Field(
         None, gt=0, description="GVWR (FMVSS 126) or maximum mass (UN R140) [kg].")
     channels: Optional[Channels] = None

@@ -12,14 +12,20 @@ wrong unit gives):
 
 * a channel that is all zero (a dead channel) or does not vary while the handwheel does (a stuck
   sensor): peak-to-peak below :data:`STUCK_PTP` in the channel's SI unit;
-* |yaw rate| above :data:`MAX_YAW_RATE_DEG_S`, |lateral acceleration| above :data:`MAX_AY_G`;
+* |yaw rate| above :data:`MAX_YAW_RATE_DEG_S` on the first steer (a unit mix-up is a factor of
+  57 there: a spin comes later, so a spinning car is judged, not refused; its FAIL carries a
+  spin note, :mod:`.judge`), above :data:`MAX_SPIN_YAW_RATE_DEG_S` anywhere (no car spins
+  faster); |lateral acceleration| above :data:`MAX_AY_G`;
 * the kinematics of a turning car, a_y ~ v r, over the steady parts of the run (the first steer,
   up to :data:`FIRST_LOBE_MARGIN_S` after the handwheel's first peak, before a spin can start;
   samples whose |yaw rate| is at least a third of its peak there): the median ratio
   |a_y| / (v |r|) outside [1 / :data:`KINEMATIC_RATIO_LIMIT`, :data:`KINEMATIC_RATIO_LIMIT`] is a
   unit mismatch (a_y logged in m/s^2 but mapped as g reads
   9.8; a yaw rate in rad/s mapped as deg/s reads 57);
-* a lateral displacement at BOS + 1.07 s beyond :data:`MAX_DISPLACEMENT_M`.
+* a lateral displacement at BOS + 1.07 s beyond :data:`MAX_DISPLACEMENT_M`;
+* the speed at BOS (SwD) or at the start of the ramp (SIS) outside :data:`SPEED_PLAUSIBLE_KPH`
+  (:func:`check_speed`: a speed logged in km/h and mapped as m/s reads 3.6 times too high, one in
+  m/s mapped as km/h 3.6 times too low).
 """
 
 from __future__ import annotations
@@ -28,10 +34,16 @@ import numpy as np
 
 from ..errors import DataError
 from ..regulation import rules
-from ..units import DEG, G
+from ..units import DEG, KPH, G
 
-#: |yaw rate| no car reaches in a SIS or SwD test [deg/s] (a spin-out peaks near 100 deg/s).
+#: |yaw rate| no car reaches on the first steer of a SIS or SwD test [deg/s] (a SwD's first lobe
+#: stays below about 60 deg/s; a yaw rate logged in deg/s and mapped as rad/s reads 57 times that).
 MAX_YAW_RATE_DEG_S = 150.0
+#: |yaw rate| no car reaches even spinning [deg/s] (a car spinning out of a SwD at 80 km/h turns at
+#: up to about 200 deg/s; two turns a second is beyond any).
+MAX_SPIN_YAW_RATE_DEG_S = 720.0
+#: Speeds a SIS or SwD is driven at [km/h]: half and twice the regulation's 80 km/h (S7.6, S7.9).
+SPEED_PLAUSIBLE_KPH = (40.0, 160.0)
 #: |lateral acceleration| no road tire gives [g].
 MAX_AY_G = 2.0
 #: Lateral displacement at BOS + 1.07 s no car covers at 80 km/h [m] (the limit is 1.83 m).
@@ -79,10 +91,17 @@ def check_run(run) -> None:
     :class:`~ivdc_bench.measured.readers.LoggedRun`) are not a car's (every check above)."""
     check_alive(run)
     values = _values(run)
-    r_max = float(np.max(np.abs(values["yaw rate"])))
-    if r_max > MAX_YAW_RATE_DEG_S * DEG:
-        raise ImplausibleData(f"|yaw rate| reaches {r_max / DEG:.4g} deg/s, beyond what a car does "
-                              f"({MAX_YAW_RATE_DEG_S:g} deg/s): check the unit in the mapping")
+    r = np.abs(np.nan_to_num(np.asarray(run.yaw_rate_rad_s, dtype=float)))
+    first = _first_lobe(np.asarray(run.t_s, dtype=float), np.asarray(run.handwheel_rad, dtype=float))
+    r_first = float(np.max(r[first])) if np.any(first) else 0.0
+    if r_first > MAX_YAW_RATE_DEG_S * DEG:
+        raise ImplausibleData(f"|yaw rate| reaches {r_first / DEG:.4g} deg/s on the first steer, beyond what a car "
+                              f"does there ({MAX_YAW_RATE_DEG_S:g} deg/s): check the unit in the mapping (a yaw rate "
+                              "in deg/s mapped as rad/s reads 57 times too high)")
+    r_max = float(np.max(r))
+    if r_max > MAX_SPIN_YAW_RATE_DEG_S * DEG:
+        raise ImplausibleData(f"|yaw rate| reaches {r_max / DEG:.4g} deg/s, beyond what even a spinning car does "
+                              f"({MAX_SPIN_YAW_RATE_DEG_S:g} deg/s): check the unit in the mapping")
     ay_max = float(np.max(np.abs(values["lateral acceleration"])))
     if ay_max > MAX_AY_G * G:
         raise ImplausibleData(f"|lateral acceleration| reaches {ay_max / G:.4g} g, beyond what a car does "
@@ -132,6 +151,21 @@ def kinematic_ratio(run):
     if np.count_nonzero(sel) < 10:
         return None
     return float(np.median(np.abs(ay[sel]) / (v[sel] * np.abs(r[sel]))))
+
+
+def check_speed(speed_mps, what) -> None:
+    """Raise :class:`ImplausibleData` when a run's test speed [m/s] (``what``: "at BOS", "at the
+    start of the ramp") is outside :data:`SPEED_PLAUSIBLE_KPH`: the speed channel's unit is wrong."""
+    if speed_mps is None or not np.isfinite(speed_mps):
+        return
+    lo, hi = SPEED_PLAUSIBLE_KPH
+    kph = float(speed_mps) / KPH
+    if not lo <= kph <= hi:
+        hint = ("a speed logged in km/h and mapped as m/s reads 3.6 times too high" if kph > hi else
+                "a speed logged in m/s and mapped as km/h reads 3.6 times too low")
+        raise ImplausibleData(f"speed {what} {kph:.1f} km/h, outside what a SIS or SwD is driven at "
+                              f"({lo:g}-{hi:g} km/h, half and twice the regulation's 80 km/h): check the speed "
+                              f"channel's unit in the mapping ({hint})")
 
 
 def check_swd_result(evaluation) -> None:

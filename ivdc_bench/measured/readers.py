@@ -14,8 +14,12 @@ from __future__ import annotations
 
 import codecs
 import csv
+import gc
 import os
+import re
 import stat
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
@@ -24,8 +28,10 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..signal_processing import is_uniform
 from .mapping import (
     CHANNEL_SIGNALS,
+    MAX_GAP_S,
     OPTIONAL_CHANNELS,
     REQUIRED_CHANNELS,
     UNITS,
@@ -39,15 +45,17 @@ CSV_SUFFIXES = (".csv", ".txt")
 MDF_SUFFIXES = (".mf4", ".mdf", ".dat")
 LOG_SUFFIXES = CSV_SUFFIXES + MDF_SUFFIXES
 
-#: A gap in the time stamps longer than this many median sample intervals is missing data.
-MAX_GAP_INTERVALS = 3.0
 
 class LogDataError(DataError):
-    """A log file cannot be used; ``source`` is the file, ``problem`` what is wrong with it."""
+    """A log file cannot be used; ``source`` is the file, ``problem`` what is wrong with it.
 
-    def __init__(self, source, problem):
+    ``missing_column`` is True when a mapped column or channel is not in the file (the layout does
+    not fit the file), False when the layout fits and the data are wrong."""
+
+    def __init__(self, source, problem, missing_column=False):
         self.source = str(source)
         self.problem = str(problem)
+        self.missing_column = bool(missing_column)
         super().__init__(f"{self.source}: {self.problem}")
 
 
@@ -69,6 +77,7 @@ class LoggedRun:
     roll_rad: Optional[np.ndarray] = None
     speed_mps: Optional[np.ndarray] = None
     lateral_position_m: Optional[np.ndarray] = None
+    side_slip_rad: Optional[np.ndarray] = None
     notes: tuple = ()
     ay_roll_corrected: bool = False
     format: str = "csv"
@@ -82,7 +91,7 @@ class LoggedRun:
         """The logged channels (time first) and their SI arrays; a channel not logged is left out."""
         values = {"time": self.t_s, "handwheel": self.handwheel_rad, "yaw_rate": self.yaw_rate_rad_s,
                   "lateral_acceleration": self.ay_mps2, "roll": self.roll_rad, "speed": self.speed_mps,
-                  "lateral_position": self.lateral_position_m}
+                  "lateral_position": self.lateral_position_m, "side_slip": self.side_slip_rad}
         return {channel: x for channel, x in values.items() if x is not None}
 
     def frame(self):
@@ -96,8 +105,12 @@ def _spans(mask):
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
 
 
-def _check_time(source, t, label):
-    """Validate a time base [s]: finite, enough samples, no duplicates, increasing, no gaps."""
+def _check_time(source, t, label, max_gap_s=None):
+    """Validate a time base [s]: finite, enough samples, no duplicates, increasing, no interval
+    longer than ``max_gap_s`` (default :data:`~ivdc_bench.measured.mapping.MAX_GAP_S`). Returns the
+    note to keep when the stamps are irregular (jitter, a short dropout: the evaluator resamples
+    them), else None."""
+    max_gap_s = MAX_GAP_S if max_gap_s is None else float(max_gap_s)
     bad = ~np.isfinite(t)
     if bad.any():
         s, e = _spans(bad)[0]
@@ -117,12 +130,25 @@ def _check_time(source, t, label):
         raise LogDataError(source, f"time ({label}) is not monotonic: it goes back from {t[i]:.6g} s to "
                                    f"{t[i + 1]:.6g} s at data row {i + 2} ({back.size} place(s) in all)")
     med = float(np.median(dt))
-    gaps = np.flatnonzero(dt > MAX_GAP_INTERVALS * med)
+    gaps = np.flatnonzero(dt > max_gap_s * (1.0 + 1e-9))
     if gaps.size:
         i = int(gaps[0])
         raise LogDataError(source, f"gap in the time stamps ({label}): {dt[i]:.4g} s without samples after "
                                    f"{t[i]:.6g} s (data row {i + 1}; median interval {med:.4g} s); "
-                                   f"{gaps.size} gap(s) in all: samples are missing")
+                                   f"{gaps.size} gap(s) in all longer than {max_gap_s:g} s (max_gap_s of the "
+                                   "mapping): samples are missing")
+    if is_uniform(t):
+        return None
+    i = int(np.argmax(dt))
+    return (f"time stamps ({label}) irregular: intervals {1e3 * dt.min():.3g}-{1e3 * dt.max():.3g} ms (median "
+            f"{1e3 * med:.3g} ms; the longest {t[i] - t[0]:.4g} s into the record, within the {1e3 * max_gap_s:g} ms "
+            "gap limit): "
+            f"resampled to a uniform {1.0 / med:.4g} Hz by linear interpolation before the S7.11 filters")
+
+
+def _note(notes, note):
+    if note is not None and note not in notes:
+        notes.append(note)
 
 
 def _check_values(source, name, label, x, t):
@@ -145,6 +171,7 @@ def _finish(source, t, signals, labels, notes, fmt, ay_roll_corrected):
     return LoggedRun(source=str(source), t_s=t, handwheel_rad=signals["handwheel"], yaw_rate_rad_s=signals["yaw_rate"],
                      ay_mps2=signals["lateral_acceleration"], roll_rad=signals.get("roll"),
                      speed_mps=signals.get("speed"), lateral_position_m=signals.get("lateral_position"),
+                     side_slip_rad=signals.get("side_slip"),
                      notes=tuple(notes), ay_roll_corrected=bool(ay_roll_corrected), format=fmt,
                      channel_labels=dict(labels))
 
@@ -202,8 +229,11 @@ def _encoding(opts):
 
 
 def _comment_lines(path, encoding, skip_rows):
-    """How many lines starting with ``#`` (or empty) follow the ``skip_rows`` skipped lines, before the header."""
+    """How many lines starting with ``#`` (or empty) follow the ``skip_rows`` skipped lines, before
+    the header. LogDataError when the file ends within the skipped lines (or holds only them and
+    comments): read line by line, so ``skip_rows: 100000000`` costs one pass, not a list of skips."""
     n = 0
+    i = -1
     with open(path, encoding=encoding, errors="replace", newline="") as f:
         for i, line in enumerate(f):
             if i < skip_rows:
@@ -211,8 +241,19 @@ def _comment_lines(path, encoding, skip_rows):
             if line.lstrip().startswith("#") or not line.strip():
                 n += 1
                 continue
-            break
-    return n
+            return n
+    lines = i + 1
+    if skip_rows >= lines:
+        raise LogDataError(path, f"csv.skip_rows ({skip_rows}) exceeds the file's {lines} line(s): no header line "
+                                 "after the skipped lines")
+    raise LogDataError(path, f"no header line after the {skip_rows} skipped line(s) (csv.skip_rows) and "
+                             f"{n} comment or empty line(s)")
+
+
+def _numeric(values):
+    """True when every one of ``values`` (strings, None) reads as a number."""
+    vals = [v for v in values if v is not None and not (isinstance(v, float) and np.isnan(v))]
+    return bool(vals) and not pd.to_numeric(pd.Series(vals, dtype=object), errors="coerce").isna().any()
 
 
 def _read_table(path, opts):
@@ -229,9 +270,15 @@ def _read_table(path, opts):
         if opts.units_row:
             header = pd.read_csv(path, sep=opts.delimiter, engine=engine, skiprows=skip, nrows=1,
                                  dtype=str, encoding=encoding, skipinitialspace=True)
+            if len(header) and _numeric([str(v).replace(opts.decimal, ".") for v in header.iloc[0]]):
+                raise LogDataError(path, "csv.units_row is true, but the line after the header is numeric (a data "
+                                         "row, not units): set csv.units_row: false in the mapping")
+        units_line = skip + 1
         df = pd.read_csv(path, sep=opts.delimiter, engine=engine,
-                         skiprows=list(range(skip)) + ([skip + 1] if opts.units_row else []),
+                         skiprows=(lambda i: i < skip or i == units_line) if opts.units_row else skip,
                          decimal=opts.decimal, encoding=encoding, skipinitialspace=True)
+    except LogDataError:
+        raise
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, csv.Error,
             OSError) as exc:
         text = str(exc).strip().splitlines()
@@ -298,7 +345,7 @@ def _from_frame(path, df, mapping, file_units):
         col, note = _find_column(df, spec)
         if col is None:
             raise LogDataError(path, f"column {spec.label} (channels.{name}) is not in the file; its columns "
-                                     f"are {_columns_list(df)}")
+                                     f"are {_columns_list(df)}", missing_column=True)
         if note:
             notes.append(note)
         unit = _resolve_unit(path, name, spec, file_units.get(col) or unit_from_label(col), notes)
@@ -306,7 +353,7 @@ def _from_frame(path, df, mapping, file_units):
         raw[name] = _to_si(name, spec, unit, values)
         labels[name] = f"column {col!r}, {unit}" + (", inverted" if spec.invert else "")
     t = raw.pop("time")
-    _check_time(path, t, labels["time"])
+    _note(notes, _check_time(path, t, labels["time"], mapping.max_gap_s))
     for name, x in raw.items():
         _check_values(path, name, labels[name], x, t)
     return _finish(path, t, raw, labels, notes, "csv", ch.lateral_acceleration.roll_corrected)
@@ -335,7 +382,7 @@ def _bench_from_frame(path, df):
                                  f"{', '.join(missing)} (columns are {_columns_list(df)}); give --mapping")
     t = pd.to_numeric(df[CHANNEL_SIGNALS["time"]], errors="coerce").to_numpy(float)
     labels = {k: f"column {c!r}" for k, c in CHANNEL_SIGNALS.items() if c in df.columns}
-    _check_time(path, t, labels["time"])
+    time_note = _check_time(path, t, labels["time"])
     signals = {}
     for name in REQUIRED_CHANNELS + OPTIONAL_CHANNELS:
         col = CHANNEL_SIGNALS[name]
@@ -344,6 +391,7 @@ def _bench_from_frame(path, df):
             _check_values(path, name, labels[name], x, t)
             signals[name] = x
     notes = ["the bench's own time series (SI columns, no mapping)"]
+    _note(notes, time_note)
     return _finish(path, t, signals, labels, notes, "bench", True)
 
 
@@ -354,7 +402,7 @@ def _mdf_signal(mdf, path, name, spec):
         names = sorted(n for n in mdf.channels_db if not n.startswith("$"))
         shown = ", ".join(repr(n) for n in names[:12]) + (f", ... ({len(names)} in all)" if len(names) > 12 else "")
         raise LogDataError(path, f"channel {spec.label} (channels.{name}) is not in the MDF file; its "
-                                 f"channels are {shown}")
+                                 f"channels are {shown}", missing_column=True)
     occurrences = mdf.channels_db[found]
     group, index = occurrences[0]
     sig = mdf.get(found, group=group, index=index)
@@ -365,6 +413,48 @@ def _mdf_signal(mdf, path, name, spec):
     unit = sig.unit.decode("latin-1") if isinstance(sig.unit, bytes) else sig.unit
     return (found, np.asarray(sig.timestamps, dtype=float), samples.astype(float), unit or None,
             len(occurrences) > 1)
+
+
+def _asammdf_teardown(unraisable) -> bool:
+    """True for the AttributeError asammdf's ``MDF4.__del__`` / ``MDF3.__del__`` raises on an
+    object whose ``__init__`` failed part-way (a truncated file: ``close`` reads an attribute the
+    constructor never set)."""
+    obj = unraisable.object
+    return (isinstance(unraisable.exc_value, AttributeError)
+            and getattr(obj, "__name__", "") == "__del__"
+            and str(getattr(obj, "__module__", "")).startswith("asammdf"))
+
+
+@contextmanager
+def _quiet_asammdf_teardown():
+    """Python's unraisable-exception hook without :func:`_asammdf_teardown`'s tracebacks (which it
+    would print to stderr as "Exception ignored in: MDF4.__del__"); every other one still reaches
+    the previous hook."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable):
+        if not _asammdf_teardown(unraisable):
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+
+
+def _open_mdf(mdf_class, path):
+    """``mdf_class(path)`` (asammdf's MDF), or LogDataError naming why the file cannot be read. The
+    part-built object of a failed open is collected inside :func:`_quiet_asammdf_teardown`, so a
+    truncated file gives the one line, not asammdf's teardown traceback too."""
+    with _quiet_asammdf_teardown():
+        try:
+            return mdf_class(str(path))
+        except Exception as exc:  # noqa: BLE001 - asammdf raises many types for a bad file
+            why = re.sub(r"'?<mmap\.mmap[^>]*>'?", "the file", " ".join(str(exc).split()))[:200]
+            problem = f"cannot be read as ASAM MDF (truncated, or not an MDF file): {why or type(exc).__name__}"
+        gc.collect()                 # the traceback's frames held the object: its __del__ runs here
+    raise LogDataError(path, problem)
 
 
 def read_mdf_log(path, mapping):
@@ -384,10 +474,7 @@ def read_mdf_log(path, mapping):
         raise LogDataError(path, "reading MDF files needs the asammdf package (pip install asammdf)") from None
     ch = mapping.channels
     notes, labels, raw = [], {}, {}
-    try:
-        mdf = MDF(str(path))
-    except Exception as exc:  # noqa: BLE001 - asammdf raises many types for a bad file
-        raise LogDataError(path, f"cannot be read as ASAM MDF: {exc}") from None
+    mdf = _open_mdf(MDF, path)
     try:
         for name in REQUIRED_CHANNELS + OPTIONAL_CHANNELS:
             spec = getattr(ch, name)
@@ -398,7 +485,7 @@ def read_mdf_log(path, mapping):
                 notes.append(f"channel {found!r} occurs in several groups: the first is used")
             unit = _resolve_unit(path, name, spec, unit_in_file, notes)
             label = f"channel {found!r}, {unit}" + (", inverted" if spec.invert else "")
-            _check_time(path, ts, f"master of {found!r}")
+            _note(notes, _check_time(path, ts, f"master of {found!r}", mapping.max_gap_s))
             _check_values(path, name, label, x, ts)
             raw[name] = (ts, _to_si(name, spec, unit, x))
             labels[name] = label

@@ -118,7 +118,7 @@ def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg, evaluation
         a_rad=a_deg * DEG if a_deg else None,
         controller_actuates=veh == "controlled" and ctx.controller_enabled and ctx.controller_actuates,
         outcome=response.outcome[i], event_time_s=float(response.event_time_s[i]), evaluation=ev,
-        displacement_true_m=disp_true, final_heading_rad=float(run["heading_rad"][-1]), notes=notes, error=error,
+        displacement_position_m=disp_true, final_heading_rad=float(run["heading_rad"][-1]), notes=notes, error=error,
         rmse_yaw_rate_rad_s=rmse(run["yaw_rate_rad_s"], run["yaw_rate_des_rad_s"]),
         max_abs_side_slip_rad=float(np.nanmax(np.abs(run["side_slip_rad"]))),
         mean_speed_mps=float(np.nanmean(run["vx_mps"])),

@@ -25,9 +25,10 @@ Its steps:
    COS + 1.75 s interpolated; ratios r(T) / r_peak (signed).
 7. Lateral displacement at BOS + 1.07 s (S7.11.9, S5.2.3): the double integral of the zeroed,
    filtered lateral acceleration from BOS (lateral velocity and displacement zero at BOS), or,
-   when ``lateral_position_m`` is given, the position's change since BOS less its lateral
-   velocity at BOS times 1.07 s (:func:`position_displacement`: the integration zeroes that
-   velocity, so must the position); positive in the initial steer direction;
+   when ``lateral_position_m`` is given, the position's change since BOS (filtered at 6 Hz as
+   the lateral acceleration) less its lateral velocity before the steer, a straight line fitted
+   over the zeroing range, times 1.07 s (:func:`position_displacement`: the integration zeroes
+   that velocity, so must the position); positive in the initial steer direction;
    ``displacement_source`` says which. Judged only when
    ``amplitude_rad >= 5 a_rad`` (relative tolerance 1e-9): >= 1.83 m for
    ``vehicle_mass_kg <= 3500`` (or not given), else >= 1.52 m. The limits are those of
@@ -65,6 +66,7 @@ from .processing import (
     window_mean,
 )
 from .rules import (
+    LATERAL_ACCEL_CUTOFF_HZ,
     LATERAL_DISPLACEMENT_TIME_S,
     RESPONSIVENESS_AMPLITUDE_RTOL,
     RESPONSIVENESS_MIN_AMPLITUDE_FACTOR,
@@ -246,7 +248,7 @@ def _judge_filtered(t, fs, hw_f, r_f, ay_f, y_pos, notes, rules, a_rad, amplitud
     ev = steer_events(t, direction * hw_z, z1)
     yaw = _yaw_rate_checks(t, r_z, direction, ev, notes)
     _note_spinout(t, r_z, ev, notes)
-    disp, source = _lateral_displacement(t, ay_z, y_pos, direction, ev.bos_s, notes)
+    disp, source = _lateral_displacement(t, ay_z, y_pos, direction, ev.bos_s, (z0, z1), notes)
     crit = _criteria(rules, yaw, disp, abs(float(amplitude_rad)), a_rad, vehicle_mass_kg, notes)
     return SwdEvaluation(
         amplitude_rad=abs(float(amplitude_rad)), direction=int(direction), bos_s=ev.bos_s, cos_s=ev.cos_s,
@@ -319,42 +321,60 @@ def _note_spinout(t, r_z, ev, notes):
         )
 
 
-def _lateral_displacement(t, ay_z, y_pos, direction, bos, notes):
+def _lateral_displacement(t, ay_z, y_pos, direction, bos, fit_window_s, notes):
     """Lateral displacement at BOS + 1.07 s [m] (S7.11.9), positive in the initial steer
     direction, and its source: the double integral of the zeroed lateral acceleration from BOS
-    ("integrated"), or the lateral-position channel corrected for its lateral velocity at BOS
-    ("position", noted with that velocity)."""
+    ("integrated"), or the lateral-position channel corrected for its lateral velocity at BOS,
+    fitted over ``fit_window_s`` (the zeroing range) ("position", noted with that velocity)."""
     if y_pos is not None:
-        disp, v0 = position_displacement(t, y_pos, bos, direction)
-        notes.append(f"lateral displacement from the lateral-position channel, less its lateral velocity at BOS "
-                     f"({v0:+.3f} m/s) times {LATERAL_DISPLACEMENT_TIME_S:g} s, as the integration zeroes it")
+        disp, v0 = position_displacement(t, y_pos, bos, direction, fit_window_s)
+        notes.append(f"lateral displacement from the lateral-position channel (filtered at "
+                     f"{LATERAL_ACCEL_CUTOFF_HZ:g} Hz as the lateral acceleration), less its lateral velocity before "
+                     f"the steer ({v0:+.3f} m/s, a straight line fitted over [{fit_window_s[0]:.3f}, "
+                     f"{fit_window_s[1]:.3f}] s) times {LATERAL_DISPLACEMENT_TIME_S:g} s, as the integration zeroes it")
         return disp, "position"
     return direction * interp_at(t, double_integrate(t, ay_z, bos), bos + LATERAL_DISPLACEMENT_TIME_S), "integrated"
 
 
-#: Window before BOS in which a position's lateral velocity at BOS is fitted [s].
-POSITION_VELOCITY_WINDOW_S = 0.2
+#: Length of the straight-line fit of a position's lateral velocity when no window is given: the
+#: second before BOS [s] (the evaluator passes the zeroing range, S7.11.5).
+POSITION_VELOCITY_WINDOW_S = 1.0
+#: Fewest samples of that fit.
+POSITION_VELOCITY_MIN_SAMPLES = 10
 
 
-def position_displacement(t_s, y_m, bos_s, direction=1):
+def position_displacement(t_s, y_m, bos_s, direction=1, fit_window_s=None):
     """Lateral displacement at BOS + 1.07 s from a lateral-position record [m], as the S7.11.9
-    integration gives it: the position's change since BOS less ``v0 * 1.07 s``, where ``v0`` is
-    the position's lateral velocity at BOS (the integration starts with zero lateral velocity
-    there): the slope at BOS of a quadratic fitted over the 0.2 s before BOS (least squares, so a
-    noisy channel's velocity is not a difference of two samples; before BOS, so the steer's
-    response does not bias it).
+    integration gives it: the position's change from BOS to BOS + 1.07 s less ``v0 * 1.07 s``,
+    where ``v0`` is the lateral velocity the car had before the steer (the integration starts
+    with zero lateral velocity at BOS).
+
+    ``v0`` is the slope of a least-squares straight line through the raw position over
+    ``fit_window_s = (start, end)`` [s], the zeroing range (default: the
+    :data:`POSITION_VELOCITY_WINDOW_S` before BOS): the car drives straight there, and a line
+    over a second averages a noisy channel's velocity over a hundred samples or more (a
+    quadratic over the 0.2 s before BOS, as before, scattered the displacement by 5-15 cm on a
+    1 cm RTK-GPS channel). The positions at BOS and BOS + 1.07 s are read from the channel
+    filtered as the lateral acceleration is (12-pole phaseless Butterworth at 6 Hz, S7.11.3), on
+    a uniform time base (irregular stamps resampled as the evaluator does).
 
     Returns ``(displacement_m, v0_mps)``; the displacement is positive in ``direction`` (+1 left).
+    Raises :class:`~ivdc_bench.errors.DataError` when the fit window holds fewer than
+    :data:`POSITION_VELOCITY_MIN_SAMPLES` samples.
     """
-    t = np.asarray(t_s, dtype=float)
-    y = np.asarray(y_m, dtype=float)
-    before = (t >= bos_s - POSITION_VELOCITY_WINDOW_S) & (t <= bos_s)
-    if np.count_nonzero(before) >= 4:
-        v0 = float(np.polyfit(t[before] - bos_s, y[before], 2)[1])
-    else:                   # a coarse record: the slope of the last two samples up to BOS
-        i = int(np.clip(np.searchsorted(t, bos_s), 1, len(t) - 1))
-        v0 = float((y[i] - y[i - 1]) / (t[i] - t[i - 1]))
-    change = interp_at(t, y, bos_s + LATERAL_DISPLACEMENT_TIME_S) - interp_at(t, y, bos_s)
+    notes = []
+    t, (y,), fs = prepare_channels(t_s, [("lateral_position_m", y_m)], None, notes)
+    start, end = ((bos_s - POSITION_VELOCITY_WINDOW_S, bos_s) if fit_window_s is None
+                  else (float(fit_window_s[0]), float(fit_window_s[1])))
+    fit = (t >= start - 1e-12) & (t <= end + 1e-12)
+    if np.count_nonzero(fit) < POSITION_VELOCITY_MIN_SAMPLES:
+        raise DataError(f"the lateral-position channel has {np.count_nonzero(fit)} samples in [{start:.3f}, "
+                        f"{end:.3f}] s, fewer than {POSITION_VELOCITY_MIN_SAMPLES} for its lateral velocity before "
+                        "the steer")
+    tf = t[fit] - t[fit].mean()
+    v0 = float(np.dot(tf, y[fit] - y[fit].mean()) / np.dot(tf, tf))
+    y_f = filter_channels(fs, None, None, y)[2]
+    change = interp_at(t, y_f, bos_s + LATERAL_DISPLACEMENT_TIME_S) - interp_at(t, y_f, bos_s)
     return float(direction * (change - v0 * LATERAL_DISPLACEMENT_TIME_S)), v0
 
 

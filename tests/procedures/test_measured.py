@@ -426,17 +426,17 @@ def test_round_trip_bench_time_series(simulated):
     assert all("the lateral-position channel gives" in r["notes"] for r in measured)
     # y_m is a logged lateral position: reported beside it (corrected for the lateral velocity at BOS,
     # a few mm here), and judged with --displacement position
-    true = {r["run_id"]: r["displacement_true_m"] for r in rows}
+    true = {r["run_id"]: r["displacement_position_m"] for r in rows}
     for x in measured:
-        assert x["displacement_true_m"] == pytest.approx(true[x["run_id"]], abs=0.01)
+        assert x["displacement_position_m"] == pytest.approx(true[x["run_id"]], abs=0.01)
     by_position = evaluate_logs([tmp / "bench" / "timeseries" / "swd"], None, out_dir=tmp / "o1p", a_deg=30.0,
                                 vehicle_mass_kg=float(simulated[3].gvwr_kg), render_report=False,
                                 displacement="position")
     measured = by_position["tables"]["swd"]
     assert {r["displacement_source"] for r in measured} == {"position"}
-    assert all("less its lateral velocity at BOS" in r["notes"] for r in measured)
+    assert all("less its lateral velocity before the steer" in r["notes"] for r in measured)
     for x in measured:
-        assert x["displacement_m"] == pytest.approx(x["displacement_true_m"], abs=1e-9)
+        assert x["displacement_m"] == pytest.approx(x["displacement_position_m"], abs=1e-9)
 
 
 def test_round_trip_logger_csv_with_body_fixed_accelerometer(simulated):

@@ -196,10 +196,12 @@ def test_position_displacement_removes_the_lateral_velocity_at_bos():
     # the clockwise series: positive in the initial steer direction
     disp_cw, _ = position_displacement(t, -y, bos, direction=-1)
     assert disp_cw == pytest.approx(disp, abs=1e-12)
-    # noise on the channel (a GNSS logger, 2 cm): the fitted velocity, not a two-sample difference
+    # noise on the channel (a GNSS logger, 2 cm at 200 Hz): the velocity of a line over a second, the
+    # positions filtered at 6 Hz: 2 sigma of the scatter is below 2 cm (the quadratic over 0.2 s gave 20 cm)
     rng = np.random.default_rng(1)
-    disp_noisy, v_noisy = position_displacement(t, y + rng.normal(0.0, 0.02, t.size), bos)
-    assert v_noisy == pytest.approx(v0, abs=0.15) and disp_noisy == pytest.approx(disp, abs=0.2)
+    noisy = [position_displacement(t, y + rng.normal(0.0, 0.02, t.size), bos) for _ in range(20)]
+    assert np.max(np.abs([v - v0 for _, v in noisy])) < 0.02
+    assert np.max(np.abs([d - disp for d, _ in noisy])) < 0.02
 
 
 def test_swd_position_channel_is_corrected_and_named():
@@ -210,7 +212,7 @@ def test_swd_position_channel_is_corrected_and_named():
     ev = evaluate_swd(t, hw, r, 0.0 * ay, lateral_position_m=s.y(t) + drift, **kw)
     assert ev.displacement_source == "position"
     assert ev.lateral_displacement_m == pytest.approx(abs(s.displacement()), rel=0.01)
-    assert any("less its lateral velocity at BOS (+0.050 m/s)" in n for n in ev.notes)
+    assert any("less its lateral velocity before the steer (+0.050 m/s" in n for n in ev.notes)
     assert evaluate_swd(t, hw, r, ay, **kw).displacement_source == "integrated"
 
 
