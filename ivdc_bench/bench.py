@@ -30,6 +30,7 @@ from .model_card import model_card
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
 from .procedures.lane_change import run_lane_change
+from .procedures.replay import run_replay
 from .procedures.robustness import run_robustness
 from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
@@ -195,6 +196,15 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         summary["tables"]["lane_change"] = ladders
         summary["lane_change"] = lc
 
+    rp_cfg = procs.replay
+    if rp_cfg is not None and rp_cfg.enabled:
+        series, rows, rp = step("replay", lambda p: run_replay(ctx, rp_cfg, p))
+        if series:
+            _write_runs(run_dir, "replay", series, csv)
+        results.write_table(run_dir, "replay", rows)
+        summary["tables"]["replay"] = rows
+        summary["replay"] = rp
+
     if procs.studies is not None:
         summary["studies"] = _run_studies(ctx, procs.studies, run_dir, csv, step)
 
@@ -238,6 +248,9 @@ def procedure_line(name: str, out) -> str:
     if name == "lane_change":
         return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
             "highest_passed_kph"] is not None else "none passed") for r in out[2])
+    if name == "replay":
+        rp = out[2]
+        return f"{rp['replayed']} of {rp['logs']} log(s) replayed"
     return ""
 
 

@@ -1,4 +1,4 @@
-"""The command line: ``ivdc-bench run | report | validate | evaluate | compare | export``.
+"""The command line: ``ivdc-bench run | report | validate | evaluate | validate-model | compare | export``.
 
 Each command is thin: parse, load the config, call the library, map errors to exit codes.
 
@@ -280,6 +280,8 @@ def cli(ctx, debug):
     ivdc-bench report reports/fmvss126/      re-render the HTML report from results on disk
     ivdc-bench validate configs/fmvss126.yaml
     ivdc-bench evaluate logs/*.csv --mapping logs/mapping.yaml   judge measured track data
+    ivdc-bench validate-model configs/fmvss126.yaml logs/ --mapping logs/mapping.yaml
+                                             the model against track runs (ISO 19364 / 19365)
     ivdc-bench compare reports/main reports/branch   exit 1 if branch regresses past a tolerance
     ivdc-bench export reports/fmvss126/      the time series as CSV, one file per run
 
@@ -482,6 +484,59 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, displaceme
     if not v.get("usable", True):
         sys.exit(EXIT_USAGE)
     sys.exit(verdict_exit_code(v, no_gate))
+
+
+@cli.command("validate-model")
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--mapping", "mapping", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="YAML mapping of the logs' columns / MDF channels and units, as for `evaluate`.")
+@click.option("--tolerances", "tolerances", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="YAML of the corridors' tolerances (default: the bench's defaults, "
+                   "configs/validation/tolerances.yaml; the verdict says so).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a config key (repeatable).")
+@click.option("--a-deg", "a_deg", type=float, default=None, help="A [deg] instead of the SIS runs'.")
+@click.option("--fit-window-g", "fit_window_g", type=float, nargs=2, default=(0.1, 0.375), show_default=True,
+              metavar="LOW HIGH", help="SIS regression window on |lateral acceleration| [g].")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Results directory (default: reports/validate-model/).")
+@click.option("--no-report", is_flag=True, help="Write results only, no HTML report.")
+@click.option("-q", "--quiet", is_flag=True, help="Only the verdict line.")
+@click.option("--allow-outside", is_flag=True,
+              help="Let `extends:` read files outside the config's own folder and the shipped configs/.")
+@_debug_option
+def validate_model(config, logs, mapping, tolerances, overrides, a_deg, fit_window_g, output, no_report, quiet,
+                   allow_outside, debug):
+    """Validate the model of CONFIG against measured LOGS (ISO 19364 SIS cross plots, ISO 19365 SwD).
+
+    Every measured SIS and SwD run is replayed on the model (its handwheel angle, its entry speed)
+    and compared within corridors built from the simulation. Exit codes: 0 model validated for
+    these manoeuvres, 1 not validated, 2 bad usage / config / mapping / tolerances or no usable
+    log, 3 internal, 4 too few runs to decide (a manoeuvre with fewer than three runs per direction).
+    """
+    _import_for_command("ivdc_bench.measured.validate_model")
+    from .measured import validate_model as vm
+
+    run_dir = output or vm.DEFAULT_OUT_DIR
+    progress = _Progress(quiet)
+    if not quiet:
+        click.echo(f"ivdc-bench {__version__}: validate-model {config} against {len(logs)} input(s) -> {run_dir}",
+                   err=True)
+    summary = _guarded(lambda: vm.validate_model(config, logs, mapping, tolerances=tolerances, overrides=overrides,
+                                                 a_deg=a_deg, fit_window_g=fit_window_g, out_dir=run_dir,
+                                                 render_report=not no_report, progress=progress,
+                                                 allow_outside=allow_outside), debug, progress)
+    if not quiet:
+        for e in summary["files"]:
+            if e["status"] != "judged":
+                click.echo(f"  !! {e['file']}: {e['status']}: {e['message']}", err=True)
+        for g in summary["tables"].get("validation_manoeuvres", []):
+            click.echo(f"  {vm.manoeuvre_line(g)}", err=True)
+    v = summary["verdict"]
+    click.echo(v["text"])
+    if not quiet:
+        click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
+    sys.exit(v["exit_code"])
 
 
 @cli.command()

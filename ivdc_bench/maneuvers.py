@@ -300,3 +300,33 @@ class Profile:
 
     def __repr__(self):
         return f"Profile({self.fn.__name__}, runs={ {k: v.shape for k, v in self.per_run.items()} }, {self.fixed})"
+
+
+def replay_handwheel(t_s, angle_rad, dt_s, t_start_s=0.0):
+    """A recorded handwheel angle replayed (the measured-input replay manoeuvre) [rad].
+
+    ``angle_rad`` is the record sampled every ``dt_s`` from ``t_start_s`` (one run: shape (m,);
+    a batch: (n_runs, m), each run's record padded to the common length with its last value);
+    between samples the angle is interpolated linearly, before the record it is the first
+    sample, after it the last.
+
+    Broadcasting follows the module docstring with the run axis of ``angle_rad`` first: a scalar
+    ``t_s`` gives ``(n_runs,)``, a column ``t_s[:, None]`` gives ``(n_steps, n_runs)``, and for one
+    run any ``t_s`` gives its own shape.
+    """
+    a = np.asarray(angle_rad, dtype=float)
+    m = a.shape[-1]
+    t = np.asarray(t_s, dtype=float)
+    column = a.ndim > 1 and t.ndim >= 1 and t.shape[-1] == 1
+    x = np.clip(((t[..., 0] if column else t) - t_start_s) / dt_s, 0.0, m - 1.0)
+    i0 = np.minimum(np.floor(x).astype(np.intp), max(m - 2, 0))
+    i1 = np.minimum(i0 + 1, m - 1)
+    f = x - i0
+    if a.ndim == 1:
+        return (a[i0] * (1.0 - f) + a[i1] * f)[()]
+    if t.ndim == 0:
+        return a[:, i0] * (1.0 - f) + a[:, i1] * f
+    if column:                                    # (n_steps, n_runs): every run at every step
+        return (a[:, i0] * (1.0 - f) + a[:, i1] * f).T
+    rows = np.arange(a.shape[0])                  # (n,) times with n runs: run i at time i
+    return a[rows, i0] * (1.0 - f) + a[rows, i1] * f

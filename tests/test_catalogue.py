@@ -242,6 +242,16 @@ CONFIG_CASES = [
     ("robustness samples string", QUICK_EXT + "procedures: {robustness: {samples: 'ten'}}\n", "integer"),
     ("study duration 1e6", QUICK_EXT + "procedures: {studies: {steering_ratio: {duration_s: 1.0e6, cases: "
                                        "[{kind: constant, speed_kph: 80, handwheel_deg: 20}]}}}\n", "duration_s"),
+    ("replay no logs", QUICK_EXT + "procedures: {replay: {logs: []}}\n", "procedures.replay.logs"),
+    ("replay no such log", QUICK_EXT + "procedures: {replay: {logs: [no/such/*.csv]}}\n", "no log file matches"),
+    ("replay no mapping file", QUICK_EXT + f"procedures: {{replay: {{logs: ['{SAMPLE_CSV[0]}'], "
+                                           "mapping: nope.yaml}}\n", "cannot read the mapping"),
+    ("replay bad mapping", QUICK_EXT + f"procedures: {{replay: {{logs: ['{SAMPLE_CSV[0]}'], mapping: '{QUICK}'}}}}\n",
+     "unknown key"),
+    ("replay longitudinal", QUICK_EXT + f"procedures: {{replay: {{logs: ['{SAMPLE_CSV[0]}'], longitudinal: brake}}}}\n",
+     "procedures.replay.longitudinal"),
+    ("replay unknown key", QUICK_EXT + f"procedures: {{replay: {{logs: ['{SAMPLE_CSV[0]}'], speed_kph: 80}}}}\n",
+     "procedures.replay.speed_kph"),
 ]
 
 

@@ -7,6 +7,7 @@ the config's units (deg, km/h).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator
@@ -190,6 +191,56 @@ class DlcConfig(ConfigModel):
         return value
 
 
+class ReplayConfig(ConfigModel):
+    """The measured-input replay (:mod:`ivdc_bench.procedures.replay`): each log's handwheel angle
+    drives the plant from the log's entry speed, so a track test is reproduced in simulation."""
+
+    enabled: bool = Field(True, description="Whether the replay runs.")
+    logs: Annotated[list[str], AfterValidator(unique_entries)] = Field(
+        min_length=1,
+        description="Log files, folders or globs (CSV, ASAM MDF, the bench's time series), relative to the working "
+        "directory; each file found is one replayed run.",
+    )
+    mapping: str | None = Field(
+        None,
+        description="The logs' mapping (YAML, as for `ivdc-bench evaluate`), relative to the working directory; "
+        "null = the logs are the bench's own time series.",
+    )
+    longitudinal: Literal["auto", "coast", "hold"] = Field(
+        "auto",
+        description="coast (throttle released from the entry speed), hold (the entry speed held) or auto (held when "
+        "the log looks like a SIS ramp or its speed stays within 0.5 km/h, else coasting).",
+    )
+    controller: Literal["on", "off"] = Field(
+        "on", description="on: the configured controller acts (as configured); off: the plant alone."
+    )
+
+    @field_validator("logs")
+    @classmethod
+    def _logs_exist(cls, value: list[str]) -> list[str]:
+        from ..procedures.replay import expand_logs
+
+        missing = [v for v in value if not expand_logs([v])]
+        if missing:
+            raise invalid(f"no log file matches {', '.join(repr(m) for m in missing)} (relative to the working "
+                          f"directory {Path.cwd()})")
+        return value
+
+    @field_validator("mapping")
+    @classmethod
+    def _mapping_valid(cls, value: str | None) -> str | None:
+        if value is None:
+            return value
+        from ..errors import ConfigError
+        from ..measured.mapping import load_mapping
+
+        try:
+            load_mapping(value)
+        except ConfigError as exc:
+            raise invalid("; ".join(f"{f}: {k}: {m}" if k else f"{f}: {m}" for f, k, m in exc.problems)) from None
+        return value
+
+
 class ProceduresConfig(ConfigModel):
     """The procedures to run; an absent (or null) section is not run."""
 
@@ -201,3 +252,6 @@ class ProceduresConfig(ConfigModel):
     )
     studies: StudiesConfig | None = Field(None, description="The thesis's studies; null = none.")
     robustness: RobustnessConfig | None = Field(None, description="Monte-Carlo robustness; null = not run.")
+    replay: ReplayConfig | None = Field(
+        None, description="Measured-input replay: logged handwheel angles drive the plant; null = not run."
+    )

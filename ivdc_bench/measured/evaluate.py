@@ -156,22 +156,38 @@ def evaluate_logs(paths, mapping=None, regulation="fmvss126", vehicle_mass_kg=No
 def _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg, run_dir,
                      progress, displacement="integrated"):
     """Steps 1-5 of :func:`evaluate_logs`, written into the staging directory ``run_dir``."""
+    manifest, summary, entries = judge_set(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g,
+                                           a_deg, run_dir, progress, displacement)
+    summary["verdict"] = _verdict(summary, entries, criteria)
+    results.finish(run_dir, manifest.close(), summary)
+    return summary
+
+
+def judge_set(files, mapping, mapping_source, criteria, vehicle_mass_kg, fit_window_g, a_deg, run_dir, progress,
+              displacement="integrated", judged=None, source="measured", facts=None):
+    """Steps 1-4 of :func:`evaluate_logs` into ``run_dir``: every file read and classified, the SIS
+    runs judged and A chosen, the SwD runs judged; their tables and time series written. Returns
+    ``(manifest, summary, entries)``: the open manifest, the summary without a verdict, the files
+    table's rows. ``judged`` (a dict, optional) receives per file judged ``{"run", "cls", "kind",
+    "ts", "evaluation", "a_judged_rad"}`` (the logged run, its classification, the processed
+    channels, the SIS regression or SwD evaluation, the A a SwD run was judged with);
+    ``source`` and ``facts`` go into the manifest (``ivdc-bench validate-model``)."""
     manifest = _start(run_dir, {
-        "source": "measured", "inputs": [str(f) for f in files],
+        "source": source, "inputs": [str(f) for f in files],
         "mapping_source": mapping_source, "mapping": None if mapping is None else mapping.model_dump(),
         "regulation": criteria.key, "vehicle_mass_kg": vehicle_mass_kg, "a_deg_given": a_deg,
         "fit_window_g": [float(v) for v in fit_window_g], "displacement": displacement, "dt_s": None,
-        "output_rate_hz": None,
+        "output_rate_hz": None, **(facts or {}),
     })
     entries, runs = _read_files(files, mapping, progress)
     notes = []
     t0 = time.perf_counter()
-    summary_sis, sis_rows = _judge_sis(entries, runs, fit_window_g, run_dir, notes)
+    summary_sis, sis_rows = _judge_sis(entries, runs, fit_window_g, run_dir, notes, judged)
     if summary_sis is not None:
         manifest.procedure_done("sis", t0)
     a_used, a_source = _choose_a(a_deg, None if summary_sis is None else summary_sis["a_deg"], notes)
     t0 = time.perf_counter()
-    swd_typed, swd_rows = _judge_swd(entries, runs, a_used, vehicle_mass_kg, criteria, run_dir, displacement)
+    swd_typed, swd_rows = _judge_swd(entries, runs, a_used, vehicle_mass_kg, criteria, run_dir, displacement, judged)
 
     summary = _summary_head(mapping, criteria, len(files), vehicle_mass_kg, notes)
     if summary_sis is not None:
@@ -185,9 +201,7 @@ def _evaluate_staged(files, mapping, mapping_source, criteria, vehicle_mass_kg, 
     summary["files"] = entries
     summary["tables"]["files"] = entries
     results.write_table(run_dir, "files", entries)
-    summary["verdict"] = _verdict(summary, entries, criteria)
-    results.finish(run_dir, manifest.close(), summary)
-    return summary
+    return manifest, summary, entries
 
 
 def _input_files(paths):
@@ -292,7 +306,7 @@ def _not_evaluable(e, kind, exc, cls):
     e.update(status=STATUS_ERROR, message=f"{kind} not evaluable: {what}{hint}", run_id=None)
 
 
-def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
+def _judge_sis(entries, runs, fit_window_g, run_dir, notes, judged=None):
     """Judge the SIS runs and write their table and time series. Returns ``(summary, rows)``:
     the SIS summary (None without a judged SIS run) and the table rows."""
     rows, regression, threshold, series = [], [], [], {}
@@ -310,6 +324,9 @@ def _judge_sis(entries, runs, fit_window_g, run_dir, notes):
         regression.append(reg)
         threshold.append(typed.threshold)
         series[e["run_id"]] = ts
+        if judged is not None:
+            judged[e["file"]] = {"run": run, "cls": cls, "kind": "sis", "ts": ts, "evaluation": reg,
+                                 "a_judged_rad": None}
         e.update(status=STATUS_JUDGED, a_deg=_deg(reg.a_abs_rad), direction=row["direction"],
                  message=f"SIS: A = {reg.a_abs_rad / DEG:.1f} deg at {rules.SIS_TARGET_G:g} g", notes=row["notes"])
     if series:
@@ -343,7 +360,7 @@ def _choose_a(a_deg, a_from_sis, notes):
     return None, None
 
 
-def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displacement="integrated"):
+def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displacement="integrated", keep=None):
     """Judge the SwD runs on the series of A and write their time series. Returns the typed rows
     and the table rows, ccw series first, by amplitude, then in the order of the files."""
     judged, series = [], {}
@@ -374,6 +391,9 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displac
         row = typed.table_row()
         judged.append((typed, row))
         series[e["run_id"]] = ts
+        if keep is not None:
+            keep[e["file"]] = {"run": run, "cls": cls, "kind": "swd", "ts": ts, "evaluation": ev,
+                               "a_judged_rad": a_rad * ev.amplitude_rad / nominal, "vehicle_mass_kg": mass}
         e.update(status=STATUS_JUDGED, passed=ev.passed, direction=row["series"],
                  message=(f"SwD {_vehicle_words(row['vehicle'])}{row['series']} {ev.amplitude_rad / DEG:.1f} deg "
                           f"({nominal / a_rad:.3g}A{_commanded_words(commanded, nominal)}): "

@@ -53,7 +53,7 @@ NAN_CODE = 65535
 PATH_PROCEDURES = ("dlc", "studies")
 #: Procedures of the explorer, in the page's order; each a results folder of time series.
 PROCEDURES = (("swd", "Sine with dwell"), ("sis", "Slowly increasing steer"), ("dlc", "Double lane change"),
-              ("studies", "Studies"))
+              ("studies", "Studies"), ("replay", "Replayed logs (the model)"))
 
 
 class Channel(NamedTuple):
@@ -288,6 +288,8 @@ def _title(procedure: str, row: dict) -> str:
         bits.append(str(row.get("direction", "")))
     elif procedure == "dlc":
         bits.append(f"{case_title(row.get('case'))} ({row.get('case')})")
+    elif procedure == "replay":
+        bits.append(f"the model replaying {row.get('file')}")
     elif row.get("case") is not None:                  # a study's DLC case
         bits.append(f"case {row.get('case')}")
     outcome = row.get("outcome")

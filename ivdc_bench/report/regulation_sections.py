@@ -64,7 +64,7 @@ def verdict_section(summary: dict) -> dict:
     v = summary.get("verdict") or {}
     gated = bool(v.get("gated"))
     state = _state(v)
-    label = _LABELS[state]
+    label = v.get("label") or _LABELS[state]      # validate-model's: VALIDATED, NOT VALIDATED, TOO FEW RUNS
     c = summary.get("controller") or {}
     baseline = None
     swd = summary.get("swd") or {}

@@ -11,10 +11,12 @@ Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only 
 report's figure modules generate and the package's own stylesheet are marked safe.
 
 Sections (each an ``id``): ``verdict``, ``sis``, ``swd`` (:mod:`~ivdc_bench.report.regulation_sections`),
-``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``studies`` (one sub-section ``study-<key>`` per
-study of the thesis that ran; :mod:`~ivdc_bench.report.study_sections`), ``robustness``
-(:mod:`~ivdc_bench.report.robustness_section`), ``explorer`` (every run's time histories, drawn in the
-browser by the inlined uPlot; :mod:`~ivdc_bench.report.explorer`), ``model-card``, ``provenance``
+``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``model-validation`` (``ivdc-bench validate-model``:
+every measured run on its corridor; :mod:`~ivdc_bench.report.model_validation_section`), ``studies``
+(one sub-section ``study-<key>`` per study of the thesis that ran;
+:mod:`~ivdc_bench.report.study_sections`), ``robustness`` (:mod:`~ivdc_bench.report.robustness_section`),
+``explorer`` (every run's time histories, drawn in the browser by the inlined uPlot;
+:mod:`~ivdc_bench.report.explorer`), ``model-card``, ``provenance``
 (:mod:`~ivdc_bench.report.run_sections`). A procedure that did not run has no section.
 """
 
@@ -34,6 +36,7 @@ from .environment import environment
 from .explorer import explorer_section
 from .labels import RULE_TEXT
 from .lane_change_section import lane_change_section
+from .model_validation_section import model_validation_section
 from .plotting import figure_pool
 from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
 from .robustness_section import robustness_section
@@ -68,6 +71,7 @@ def build_context(run_dir, shown_as=None) -> dict:
         "explorer": explorer_section(run_dir, summary, notes),
         "model_card": model_card_section(summary),
         "measured": measured_section(summary),
+        "model_validation": model_validation_section(run_dir, summary, notes),
         "provenance": provenance_section(run_dir, manifest, summary, REPORT_NAME, shown_as),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
         "rule": RULE_TEXT,
@@ -79,6 +83,16 @@ def build_context(run_dir, shown_as=None) -> dict:
 def _vendored(name: str) -> str:
     """A file of the inlined chart library (``vendor/uplot``: uPlot, MIT)."""
     return resources.files("ivdc_bench.report").joinpath("vendor", "uplot", name).read_text(encoding="utf-8")
+
+
+def _model_validation_assets(env, with_chart_library: bool) -> tuple[Markup, Markup]:
+    """The model-validation figures' stylesheet and script (uPlot's too when the page has no
+    explorer, which otherwise inlines it)."""
+    own_js, _, _ = env.loader.get_source(env, "model_validation.js")
+    js = (_vendored("uPlot.iife.min.js") + "\n" if with_chart_library else "") + own_js
+    if "</script" in js.lower():      # pragma: no cover - a library update that would end the element
+        raise ValueError("the model-validation script contains '</script'")
+    return Markup(_vendored("uPlot.min.css") if with_chart_library else ""), Markup(js)
 
 
 def _explorer_assets(env) -> tuple[Markup, Markup]:
@@ -117,8 +131,10 @@ def render_report(run_dir, shown_as=None, workers=None) -> str:
     with _no_cyclic_gc(), figure_pool(workers):
         ctx = build_context(run_dir, shown_as)
         explorer_css, explorer_js = _explorer_assets(env) if ctx["explorer"] else ("", "")
+        mv_css, mv_js = (_model_validation_assets(env, not ctx["explorer"]) if ctx["model_validation"] and
+                         ctx["model_validation"]["data"] else ("", ""))
         return env.get_template("report.html.j2").render(css=Markup(css), explorer_css=explorer_css,
-                                                         explorer_js=explorer_js, **ctx)
+                                                         explorer_js=explorer_js, mv_css=mv_css, mv_js=mv_js, **ctx)
 
 
 def write_report(run_dir, output: Optional[Path] = None, shown_as=None, workers=None) -> Path:
