@@ -274,7 +274,7 @@ def test_bad_config(work, command, case_id, text, words):
 
 def test_catalogue_has_200_cases():
     n = (2 * len(CONFIG_CASES) + 2 * len(SET_CASES) + len(SPECIAL_CONFIGS) + len(RESULTS_CASES)
-         + len(LOG_CASES) + len(MAPPING_CASES) + len(ARG_CASES) + len(PART_CASES))
+         + len(LOG_CASES) + len(MAPPING_CASES) + len(ARG_CASES) + len(PART_CASES) + len(TOLERANCE_CASES))
     assert n >= 200, n
 
 
@@ -574,7 +574,35 @@ MAPPING_CASES = {
     "empty": ("", ""),
     "delimiter equals decimal": (MAPPING.read_text() + "csv: {delimiter: ',', decimal: ','}\n", ""),
     "unknown encoding": (MAPPING.read_text() + "csv: {encoding: klingon}\n", ""),
+    "max_gap_s beyond 200 ms": (MAPPING.read_text() + "max_gap_s: 0.5\n", "max_gap_s"),
+    "max_gap_s zero": (MAPPING.read_text() + "max_gap_s: 0\n", "max_gap_s"),
+    "side slip in g": (MAPPING.read_text().replace("channels:", "channels:\n  side_slip: {column: B, unit: g}", 1),
+                       "side_slip.unit"),
+    "skip_rows past the file": (MAPPING.read_text() + "csv: {skip_rows: 100000000}\n", "exceeds the file's"),
+    "units row that is data": (MAPPING.read_text() + "csv: {units_row: true}\n", "units_row is true"),
 }
+
+#: validate-model's tolerance files: (text, words of the one problem line); each exit 2, nothing written.
+TOLERANCE_CASES = {
+    "unknown variable": ("swd: {time_histories: {yaw: {abs: 1}}}\n", "swd.time_histories.yaw: unknown key"),
+    "negative abs": ("sis: {cross_plots: {roll_deg: {abs: -0.1}}}\n", "sis.cross_plots.roll_deg.abs"),
+    "rel above 1": ("swd: {metrics: {peak_yaw_rate_deg_s: {abs: 1, rel: 2}}}\n", "peak_yaw_rate_deg_s.rel"),
+    "shift too long": ("swd: {time_histories: {handwheel_deg: {abs: 1, shift_s: 3}}}\n", "shift_s"),
+    "two runs": ("min_runs: 2\n", "min_runs"),
+    "range upside down": ("sis: {ay_min_g: 0.5, ay_max_g: 0.2}\n", "sis.ay_max_g"),
+    "not yaml": ("swd: [", "cannot read the tolerances"),
+    "a number": ("3\n", "must be a YAML mapping"),
+}
+
+
+@pytest.mark.parametrize("case_id", list(TOLERANCE_CASES))
+def test_bad_tolerance_file(tmp_path, case_id):
+    text, words = TOLERANCE_CASES[case_id]
+    tol = write(tmp_path / "tol.yaml", text)
+    res = invoke(["validate-model", QUICK, GOOD, "--mapping", MAPPING, "--tolerances", tol, "-o", tmp_path / "out"],
+                 tmp_path)
+    assert_clean(res, 2, root=tmp_path, contains=words)
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("case_id", list(MAPPING_CASES))

@@ -44,7 +44,7 @@ Exit codes (:data:`EXIT_CODES`): 0 validated, 1 not validated, 2 bad input, 4 to
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -94,12 +94,15 @@ def load_tolerances(path=None) -> ModelValidationTolerances:
     if path is None:
         return ModelValidationTolerances(name="the bench's default tolerances", defaults=True,
                                          description=f"the schema's defaults, as in {DEFAULT_TOLERANCES_FILE}")
+    import yaml
+
     from ..config.safe_yaml import parse_yaml, read_bounded
 
     try:
         data = parse_yaml(read_bounded(Path(path)))
-    except (OSError, ValueError) as exc:
-        raise ConfigError([(str(path), "", f"cannot read the tolerances: {' '.join(str(exc).split())}")]) from None
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else " ".join(str(exc).split())
+        raise ConfigError([(str(path), "", f"cannot read the tolerances: {why[:300]}")]) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -133,11 +136,12 @@ class Compared:
     model: float | None = None
     tolerance: float | None = None
     note: str = ""
+    at_ref: str = ""
 
     def text(self) -> str:
         if self.inside:
             return f"{self.what}: inside ({100 * self.use:.0f} % of the tolerance used)"
-        where = "" if self.at is None else (f" at {self.at:.2f} s" if self.kind == "time history"
+        where = "" if self.at is None else (f" at {self.at:.2f} s{self.at_ref}" if self.kind == "time history"
                                             else f" at {self.at:.2f} g")
         if self.kind == "metric":
             return (f"{self.what}: outside, {self.measured:.3g} {self.unit} measured against {self.model:.3g} "
@@ -212,6 +216,8 @@ def _compare_swd(item, sim, tol, regulation):
         m = ts[col].to_numpy(float)[win] * k
         y = np.interp(tw, model["time_s"], model[col], left=np.nan, right=np.nan) * k
         c, (low, high) = _curve_checks(key, what, "time history", unit, tw, m, y, cfg, cfg.shift_s, False)
+        if c.at is not None:
+            c = replace(c, at_ref=f" (COS {c.at - ev.cos_s:+.2f} s)")
         out.append(c)
         curves.update({f"{key}_measured": m, f"{key}_model": y, f"{key}_low": low, f"{key}_high": high})
     try:

@@ -124,7 +124,9 @@ def test_a_car_with_a_softer_rear_is_rejected_on_the_swd_yaw_rate_corridor(rejec
     groups = pd.read_csv(out / "tables" / "validation_manoeuvres.csv").set_index("manoeuvre")
     two_a = groups[groups.index.str.contains(r"\(2A\)")]
     assert (two_a["state"] == "not-validated").all()
-    assert all(re.search(r"yaw rate: outside at \d\.\d\d s by \d\.\d+ deg/s", t) for t in two_a["outside"])
+    # where: the time, relative to COS, and by how much
+    where = r"yaw rate: outside at \d\.\d\d s \(COS -0\.\d\d s\) by \d\.\d+ deg/s"
+    assert all(re.search(where, t) for t in two_a["outside"])
     assert re.search(r"!! SwD \S+ deg \(2A\) ccw: NOT validated, 0 of 3 run\(s\) inside.*yaw rate: outside at",
                      res.stderr)
 
