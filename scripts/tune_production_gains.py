@@ -12,7 +12,9 @@ config's speed and road, counter-clockwise (the two series mirror each other), a
 step and at half of it; and the same series with the DYC alone (``afs.enabled: false``,
 ``rho_override: 0``: the brakes take the whole corrective moment), judged for chatter and
 convergence only, so the DYC's law and regularisation are exercised too (in the integrated
-setting the AFS does most of the work in a SwD). Everything else is held out: the clockwise series, the other entry
+setting the AFS does most of the work in a SwD); and a training double lane change that is not the
+thesis's (:data:`TRAINING_DLC`: 400 deg at 100 km/h on the config's road, its DYC-only and AFS+DYC
+cases), judged for chatter and convergence only. Everything else is held out: the clockwise series, the other entry
 speeds, roads and loads, the double lane changes and ISO 3888 (``scripts/validate_held_out.py``).
 
 A trial is **feasible** when, on the training set,
@@ -57,6 +59,7 @@ sys.path.insert(0, str(REPO))
 from ivdc_bench.config import load_config  # noqa: E402
 from ivdc_bench.metrics import CHATTER_LIMIT  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config  # noqa: E402
+from ivdc_bench.procedures.dlc import run_dlc  # noqa: E402
 from ivdc_bench.procedures.sis import run_sis  # noqa: E402
 from ivdc_bench.procedures.swd import run_swd  # noqa: E402
 
@@ -73,6 +76,7 @@ REGULARISATION = {
     "controller.dyc.engagement_ramp_deg_s": (0.5, 10.0, "log"),
     "controller.stability_index_filter_s": (0.005, 0.1, "log"),
     "controller.yaw_rate_target_filter_s": (0.0, 0.15, "linear"),
+    "controller.side_slip_target_filter_s": (0.0, 0.15, "linear"),
 }
 #: The production setting: the regularisation and the gains and keys tuned with them.
 PRODUCTION = {
@@ -170,6 +174,37 @@ def step_changes(coarse, fine) -> dict:
 
 #: The DYC-only variant of the training series (chatter and convergence only).
 DYC_ONLY = ["controller.afs.enabled=false", "controller.rho_override=0.0"]
+#: The training double lane change (chatter and convergence only): not the thesis's Table 5.3 case
+#: (600 deg, 120 km/h, mu 0.85), which is held out.
+TRAINING_DLC = ["procedures.dlc.enabled=true", "procedures.dlc.amplitude_deg=400.0", "procedures.dlc.speed_kph=100.0",
+                "procedures.dlc.mu=null", "procedures.dlc.cases=[dyc, afs_dyc]"]
+
+
+def training_dlc(config, overrides, dt_factor=1.0):
+    """The training double lane change's rows at ``dt_factor`` times the step."""
+    cfg = load_config(config, list(overrides)).config
+    cfg = load_config(config, list(overrides) + TRAINING_DLC
+                      + [f"simulation.dt_s={cfg.simulation.dt_s * dt_factor!r}"]).config
+    return run_dlc(context_from_config(cfg), cfg.procedures.dlc)[1]
+
+
+def dlc_numerics(rows, fine_rows, violations) -> dict:
+    """The training DLC's chatter and half-step changes (RMSE and largest side slip, relative [%];
+    the outcome), the violations appended."""
+    chatter = _finite_max([r.get("chatter_afs_share") for r in rows]
+                          + [r.get("chatter_yaw_moment_share") for r in rows])
+    change = 0.0
+    for a, b in zip(rows, fine_rows):
+        if a["outcome"] != b["outcome"]:
+            change = math.inf
+            continue
+        for key in ("rmse_yaw_rate_deg_s", "max_abs_side_slip_deg"):
+            change = max(change, 100 * abs(b[key] / a[key] - 1))
+    if chatter >= CHATTER_LIMIT:
+        violations.append(f"DLC: chatter {chatter:.3f}")
+    if change >= MAX_PEAK_CHANGE_PCT:
+        violations.append(f"DLC: dt/2 change {change:.2f} %")
+    return {"dlc_chatter": chatter, "dlc_change_pct": change}
 
 
 def _numerics(config, overrides, a_deg, rows, tag, violations) -> dict:
@@ -209,6 +244,8 @@ def evaluate(config, overrides, max_window):
     if not violations:
         m.update({f"dyc_only_{k}": v for k, v in _numerics(config, dyc_overrides, a_deg, dyc_rows, "DYC only: ",
                                                            violations).items()})
+    if not violations:
+        m.update(dlc_numerics(training_dlc(config, overrides), training_dlc(config, overrides, 0.5), violations))
     m["violations"] = violations
     return m
 
@@ -218,7 +255,7 @@ def constraint_values(m: dict, max_window: float) -> list:
     relative to the limit, so the sampler learns how far a trial is from feasible. A requirement not
     evaluated (an earlier one failed) counts as unmet by one."""
     if m.get("a_deg") is None:
-        return [1.0] * 6
+        return [1.0] * 7
     unknown = 1.0
 
     def excess(key, limit):
@@ -230,7 +267,8 @@ def constraint_values(m: dict, max_window: float) -> list:
             max(excess("ratio_pct_points", MAX_RATIO_CHANGE_PCT_POINTS),
                 excess("dyc_only_ratio_pct_points", MAX_RATIO_CHANGE_PCT_POINTS)),
             max(excess("displacement_m", MAX_DISPLACEMENT_CHANGE_M),
-                excess("dyc_only_displacement_m", MAX_DISPLACEMENT_CHANGE_M))]
+                excess("dyc_only_displacement_m", MAX_DISPLACEMENT_CHANGE_M)),
+            max(excess("dlc_chatter", CHATTER_LIMIT), excess("dlc_change_pct", MAX_PEAK_CHANGE_PCT))]
 
 
 def regularisation_measure(candidate: dict) -> float:

@@ -347,7 +347,7 @@ SET_CASES = [
     ("procedures.held_out={variants: [{name: a}, {name: a}]}", "unique"),
     ("procedures.held_out={variants: [{name: a, mu: 0}]}", "mu"), ("procedures.held_out={variants: []}", "at least"),
     ("controller.tuning={summary: ''}", "must not be empty"),
-    ("controller.tuning={summary: s, conditions: {speed_kph: 80}}", "field required"),
+    ("controller.tuning={summary: s, conditions: {speed_kph: -80}}", "must be >"),
     ("simulation.verify=yes please", "simulation.verify: must be true, false or a mapping"),
     ("simulation.verify.tolerances.ratio_1_pct.rel=-1", "must be >= 0"),
 ]

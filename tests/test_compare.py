@@ -23,7 +23,8 @@ SMALL = ["--set", "procedures.sis=null", "--set", "procedures.swd.amplitude_deg=
 # Both runs on the thesis's controller setting: Appendix A's gains against Table 4.1's.
 THESIS = ["--set", f"controller={REPO / 'configs' / 'controllers' / 'ivdc_thesis.yaml'}"]
 SMALL = SMALL + THESIS
-TABLE_4_1 = ["--set", f"controller.gains={REPO / 'configs' / 'controllers' / 'gains' / 'table_4_1.yaml'}"]
+#: The worse controller of the gate's test: the same setting with its AFS off (the brakes alone).
+NO_AFS = ["--set", "controller.afs.enabled=false"]
 
 
 @pytest.mark.parametrize("worse, a, b, status", [
@@ -97,8 +98,8 @@ def test_bad_tolerances_name_the_file_and_key(tmp_path, text, key, words):
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("compare")
-    a, b = base / "appendix_a", base / "table_4_1"
-    for out, extra in ((a, []), (b, TABLE_4_1)):
+    a, b = base / "appendix_a", base / "no_afs"
+    for out, extra in ((a, []), (b, NO_AFS)):
         res = CliRunner().invoke(cli, ["run", QUICK, "-o", str(out), *SMALL, *extra])
         assert res.exit_code == 0, res.output
     return a, b
@@ -124,7 +125,7 @@ def test_compare_two_gain_sets_lists_differences_and_gates(two_runs, tmp_path):
     assert len(changed) > 0
     dlc = table[(table["procedure"] == "dlc") & (table["metric"] == "rmse_yaw_rate_deg_s")].iloc[0]
     assert dlc["difference"] == pytest.approx(float(dlc["b"]) - float(dlc["a"])) and dlc["difference"] != 0
-    # With the default tolerances, Table 4.1's gains do the lane change worse (its brake energy).
+    # With the default tolerances, the brakes alone do the lane change worse.
     assert res.exit_code == 1, res.output
     assert "dlc dlc_afs_dyc " in res.output and "(regression)" in res.output
     # A tolerance no change can meet gates; one no change can exceed passes.

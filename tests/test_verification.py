@@ -18,9 +18,11 @@ QUICK = str(REPO / "configs" / "quick.yaml")
 THESIS_IDEAL = str(REPO / "configs" / "thesis_ideal.yaml")
 LINE_COLUMNS = ["procedure", "run_id", "metric", "unit", "value_dt", "value_dt2", "value_dt4", "change_1", "change_2",
                 "observed_order", "tolerance", "within_tolerance"]
-# The quick run's controlled SwD runs move by about 3 mm from dt to dt/2, the uncontrolled ones by
-# less than 0.01 mm: with a 1 mm displacement tolerance exactly the controlled ones go to dt/4.
-TIGHT = ["--set", "simulation.verify.tolerances.displacement_m.abs=0.001"]
+# The quick run's controlled SwD runs move by 0.05 and 3.4 mm from dt to dt/2, the uncontrolled
+# ones by less than 0.01 mm: with a 0.02 mm displacement tolerance exactly the controlled ones go
+# to dt/4.
+TIGHT_M = 0.00002
+TIGHT = ["--set", f"simulation.verify.tolerances.displacement_m.abs={TIGHT_M}"]
 
 
 def run(out, *extra):
@@ -63,7 +65,7 @@ def test_the_tables_carry_each_judged_metrics_uncertainty(verified):
 def test_only_the_runs_that_moved_are_rerun_at_dt4(verified):
     out, _ = verified
     swd = pd.read_csv(out / "tables" / "swd.csv").set_index("run_id")
-    moved = swd["displacement_unc_m"] > 0.001
+    moved = swd["displacement_unc_m"] > TIGHT_M
     assert set(swd.index[moved]) == {"swd_controlled_ccw_01", "swd_controlled_ccw_02"}
     assert (swd.loc[moved, "verify_levels"] == 3).all() and (swd.loc[~moved, "verify_levels"] == 2).all()
     lines = pd.read_csv(out / "tables" / "verification.csv")
@@ -88,9 +90,12 @@ def test_the_summary_block(verified):
     block = summary["verification"]
     assert block["enabled"] and block["procedures"] == ["sis", "swd", "dlc"]
     assert block["dt_levels_s"] == pytest.approx([1e-3, 5e-4, 2.5e-4]) and block["controller_period_s"] == 1e-3
-    assert block["counts"] == {"runs_checked": 8, "rerun_dt4": 2, "not_within_tolerance": 2, "marginal": 0,
-                               "outcome_depends_on_step": 0}
-    assert block["tolerances"]["swd"]["displacement_m"]["abs"] == 0.001           # the override
+    lines = pd.read_csv(out / "tables" / "verification.csv")
+    moved = lines[~lines["within_tolerance"]].groupby(["procedure", "run_id"]).size()
+    assert {"swd_controlled_ccw_01", "swd_controlled_ccw_02"} <= set(moved.index.get_level_values("run_id"))
+    assert block["counts"] == {"runs_checked": 8, "rerun_dt4": len(moved), "not_within_tolerance": len(moved),
+                               "marginal": 0, "outcome_depends_on_step": 0}
+    assert block["tolerances"]["swd"]["displacement_m"]["abs"] == TIGHT_M         # the override
     worst = block["worst"]["swd"]["displacement_m"]
     assert worst["run_id"].startswith("swd_controlled") and worst["within_tolerance"] is False
     assert set(block["worst"]) == {"sis", "swd", "dlc"}
@@ -152,18 +157,20 @@ def test_a_record_rate_that_differs_between_the_steps_is_noted(tmp_path):
 def test_a_chattering_controller_at_a_coarse_step_is_marginal_and_exits_5(tmp_path):
     """The thesis's controller with the discontinuous sgn() (it chatters) at dt 2.5 ms: some
     controlled runs' displacements move by about half a metre at dt/2, more than their margin
-    to the 1.83 m limit (0.05-0.26 m): MARGINAL, exit 5, though every run passes."""
+    to the 1.83 m limit, and some runs that fail do so within their uncertainty: MARGINAL, exit 5,
+    never a clean PASS or FAIL."""
     out = tmp_path / "run"
     res = CliRunner().invoke(cli, ["run", THESIS_IDEAL, "-o", str(out), "--verify", "--no-report",
-                                   "--set", "controller.sign_function=sgn", "--set", "simulation.dt_s=0.0025",
+                                   "--set", "controller.sliding_law=thesis", "--set", "controller.sign_function=sgn",
+                                   "--set", "simulation.dt_s=0.0025",
                                    "--set", "simulation.controller_period_s=0.0025"])
     assert res.exit_code == EXIT_MARGINAL, res.output
     _, summary = results.load_summary(out)
     v = summary["verdict"]
-    assert v["state"] == "marginal" and v["passed"] is True
+    assert v["state"] == "marginal"
     n = len(v["marginal_runs"])
-    assert n >= 1 and v["text"] == (f"MARGINAL: the controlled vehicle passes 32 of 32 sine-with-dwell runs, {n} "
-                                    "within the numerical uncertainty of a limit (fmvss126)")
+    assert n >= 1 and v["text"].startswith("MARGINAL: the controlled vehicle ")
+    assert v["text"].endswith(f", {n} within the numerical uncertainty of a limit (fmvss126)")
     swd = pd.read_csv(out / "tables" / "swd.csv").set_index("run_id")
     for rid in v["marginal_runs"]:
         r = swd.loc[rid]

@@ -25,20 +25,29 @@ afs:
   weight_yaw: 0.9          # w1, section 4.7.3
   weight_side_slip: 0.1    # w2
   deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
-  engagement_ramp_deg_s: 1.0   # tuned with the gains: the AFS fades in over 1 deg/s of oversteer and past the deadband (no switch to chatter)
+  engagement_ramp_deg_s: 0.847 # tuned with the gains: the AFS fades in over this much oversteer and past the deadband (no switch to chatter)
   anti_windup: true        # our choice: integrators hold while the AFS is saturated (angle, rate), the brakes at their cap, or the AFS idle (the thesis has none)
 dyc:
   enabled: true
-  yaw_rate_threshold_deg_s: 4.19  # tuned with the gains; section 4.4.2 (the thesis: 5 deg/s): DYC acts only when | |r| - |r_des| | exceeds it
+  yaw_rate_threshold_deg_s: 4.74  # tuned with the gains; section 4.4.2 (the thesis: 5 deg/s): DYC acts only when | |r| - |r_des| | exceeds it
+  engagement_ramp_deg_s: 9.96     # tuned with the gains: the DYC's yaw moment fades in over this much past the threshold (no switch to chatter)
+  afs_residual: true              # tuned with the gains: the brakes take the yaw moment a saturated AFS cannot make (not in the thesis)
   max_brake_torque_nm: 2000       # per wheel command limit
   wheel_selection: moment_sign    # moment_sign (corrected) | appendix_c (the thesis's dfbrk: side from the steer sign)
   front_lever: corrected          # corrected (each front wheel's own arm) | thesis (eqs. 4.32-4.33 for both)
-sliding_law: thesis     # boundary_layer (continuous laws, widths in boundary_layer:) | thesis (eq. 4.35's sign substitute below)
+sliding_law: boundary_layer   # boundary_layer (continuous laws, widths below) | thesis (eq. 4.35's sign substitute below; chatters)
+boundary_layer:         # tuned with the gains (docs/model.md, the boundary-layer law): sgn -> sat(x / width), odd powers below one linear inside their width
+  yaw_rate_error_deg_s: 2.42           # AFS yaw NFTSM, the rate term's |psi_err_dot| (eq. 4.23)
+  yaw_surface_deg: 1.07                # AFS yaw NFTSM, f(s_psi)
+  side_slip_error_deg: 0.731           # AFS ITSM, sig(beta_err, gamma) (eqs. 4.16-4.17)
+  side_slip_surface_deg: 3.98          # AFS ITSM, f(s_beta1)
+  dyc_side_slip_rate_error_deg_s: 2.47 # DYC NFTSM, the rate term's |beta_err_dot| (eq. 4.29)
+  dyc_surface_deg: 0.718               # DYC NFTSM, f(s_beta2)
 sign_function: exp      # sgn | sat | exp  (eq. 4.35)
 sign_function_b: 100    # section 4.7.1
 target_side_slip: zero   # tuned with the gains: zero (section 5.2 case 2) | steady_state (eq. 4.5, the thesis's default)
 rho:                    # adaptation gain rho(chi) of Fig. 4.5 (the thesis gives only the figure): piecewise linear
-  chi: [0.0, 0.6, 1.0]  # our reading of Fig. 4.5: AFS only well inside the stable region, blend to DYC only at the boundary
+  chi: [0.0, 0.615, 1.0]  # tuned with the gains (the knee; our reading of Fig. 4.5's shape): AFS only well inside the stable region, blend to DYC only at the boundary
   rho: [1.0, 1.0, 0.0]
 rho_override: null      # null, or a constant in [0, 1] (section 5.4 sets rho = 1 for AFS-only and 0 for DYC-only)
 side_slip_estimator:    # our choice (docs/model.md, estimator): the thesis's pure integral (eqs. 4.1-4.2) drifts without bound in a long turn
@@ -46,4 +55,23 @@ side_slip_estimator:    # our choice (docs/model.md, estimator): the thesis's pu
   time_constant_s: 0.4  # tau of the blend in steady driving: a 5 % bank at 80 km/h leaves about 0.6 deg
   transient_rate_deg_s: 3.0   # tau lengthens while the side slip moves faster (1 + (beta_dot / 3 deg/s)^2, at most 20x): the kinematics carry the SwD and a spin
   roll_gradient_deg_per_g: vehicle   # the roll compensation's: vehicle (closed form, 3.73 deg/g for the default car) | a number
-yaw_rate_target_filter_s: 0.02   # tuned with the gains: first-order filter on the desired yaw rate [s]; 0 = none, as the thesis
+yaw_rate_target_filter_s: 0.094  # tuned with the gains: first-order filter on the desired yaw rate [s] (the reference's lag); 0 = none, as the thesis
+side_slip_target_filter_s: 0.121 # tuned with the gains: first-order filter on the desired side slip [s]; 0 = none, as the thesis
+stability_index_filter_s: 0.00606  # tuned with the gains: first-order filter on chi before it schedules rho [s]; 0 = none, as the thesis
+tuning:
+  summary: >-
+    The sliding-mode gains, the regularisation of the laws (boundary-layer widths, fade-ins, the
+    filters) and the keys tuned with them were searched for the production AFS actuator on the
+    regulation and the intervention only: the smallest worst whole-window yaw rate over the eq. 4.6
+    bound plus 0.05 times the intervention, among the settings that pass every run, stay within 1.05
+    of the bound over the whole window, do not chatter (below 5 %) and converge at dt/2. No thesis
+    number was a target.
+  command: >-
+    python scripts/tune_production_gains.py --space production --trials 400 --seed 7
+    --set controller.sliding_law=boundary_layer
+  training_set:
+    - "SIS, controller on, at 80 km/h on mu 0.9 (A of each trial)"
+    - "FMVSS 126 SwD series, counter-clockwise, controlled, 80 km/h, mu 0.9, 1300 kg, at dt and dt/2"
+    - "the same series with the DYC alone (chatter and convergence)"
+    - "a training double lane change, 400 deg at 100 km/h on mu 0.9, DYC-only and AFS+DYC (chatter and convergence)"
+  conditions: {speed_kph: 80, mu: 0.9, mass_kg: 1300}

@@ -435,6 +435,11 @@ class ControllerConfig(ConfigModel):
         description="Time constant of a first-order filter on the desired yaw rate (not in the "
         "thesis: 0 = none) [s].",
     )
+    side_slip_target_filter_s: float = Field(
+        0.0, ge=0, le=1,
+        description="Time constant of a first-order filter on the desired side slip (eq. 4.5) [s], so its rate "
+        "(the DYC's error rate, eq. 4.28) is that of a filtered target; 0 = none, as the thesis.",
+    )
     tuning: TuningRecord | None = Field(
         None, description="How this setting was tuned and on which runs (the model card's 'tuned' section); "
         "null: no record.")

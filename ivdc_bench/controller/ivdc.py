@@ -78,6 +78,7 @@ class ControllerParams(NamedTuple):
     afs_engagement_ramp_rad_s: float = 0.0  # width of the AFS's fade in and out at its deadband's edges (0: a switch)
     anti_windup: bool = True               # hold the integrators while an actuator saturates or the AFS is idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
+    side_slip_target_filter_s: float = 0.0  # time constant of a first-order filter on beta_des (0: none)
     afs_residual_to_dyc: bool = False      # the brakes take the yaw moment a saturated AFS cannot make
     afs_max_angle_rad: float = np.inf      # the AFS actuator's angle authority, as the ECU knows it
     afs_max_rate_rad_s: float = np.inf     # the AFS actuator's rate authority, as the ECU knows it
@@ -163,6 +164,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
+        "side_slip_target_filter_s": p.side_slip_target_filter_s,
         "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
         "reference_understeer_rad_per_mps2": _reference_ku(p),
         "side_slip_complementary": float(p.side_slip_complementary),
@@ -321,6 +323,9 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
         beta_des = 0.0                                               # section 5.2, case 2
     else:
         beta_des = ref.bounded(ref.reference_side_slip(delta_est, vx, m, lf, lr, cr, ku), c.side_slip_bound_rad)
+    if c.side_slip_target_filter_s > 0.0:
+        # The reference's lag on its side slip too: its rate, below, is then that of a filtered target.
+        beta_des = ref.first_order_filter(mem[M_BETA_DES_PREV], beta_des, c.side_slip_target_filter_s, dt_s)
     beta_des_dot = (beta_des - mem[M_BETA_DES_PREV]) / dt_s
 
     chi = ref.stability_index(beta, beta_dot)
@@ -517,6 +522,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_ra
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
+        side_slip_target_filter_s=c.side_slip_target_filter_s,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         reference_understeer_rad_per_mps2=reference_understeer(c, plant_understeer_rad_per_mps2),
         side_slip_complementary=(c.side_slip_estimator.method == "complementary"),

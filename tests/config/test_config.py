@@ -120,14 +120,16 @@ def test_fmvss126_is_the_thesis_setup():
     k = c.controller
     assert k.enabled and k.mode == "actuate"
     assert k.gains.afs_yaw.gamma2 == 1.285 and k.gains.dyc_side_slip.gamma2 == 1.01  # Appendix A's exponents
-    assert (k.gains.afs_yaw.alpha, k.gains.dyc_side_slip.k1) == (4.95, 4.36)         # tuned for the production AFS
-    assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (4.19, 0.02, "zero")
-    assert (k.afs.deadband_deg_s, k.afs.engagement_ramp_deg_s) == (5.0, 1.0)
+    assert (k.gains.afs_yaw.alpha, k.gains.dyc_side_slip.k1) == (1.63, 4.56)         # tuned for the production AFS
+    assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (4.74, 0.094, "zero")
+    assert (k.afs.deadband_deg_s, k.afs.engagement_ramp_deg_s) == (5.0, 0.847)
+    assert k.sliding_law == "boundary_layer" and k.boundary_layer.yaw_rate_error_deg_s == 2.42
+    assert k.tuning is not None and k.tuning.conditions.speed_kph == 80
     assert c.simulation.controller_period_s == 0.001
     assert k.model.cornering_stiffness_front_n_per_rad == 40000
     assert (k.afs.weight_yaw, k.afs.weight_side_slip) == (0.9, 0.1)
     assert k.sign_function == "exp" and k.sign_function_b == 100
-    assert (k.rho.chi, k.rho.rho) == ([0.0, 0.6, 1.0], [1.0, 1.0, 0.0])
+    assert (k.rho.chi, k.rho.rho) == ([0.0, 0.615, 1.0], [1.0, 1.0, 0.0])
     assert k.rho_override is None
     # the corrected controller and the production AFS authority by default
     assert (k.dyc.wheel_selection, k.dyc.front_lever, k.afs.anti_windup) == ("moment_sign", "corrected", True)
@@ -147,8 +149,9 @@ def test_thesis_ideal_is_the_thesis_controller_setting():
     k = load_config(CONFIGS / "thesis_ideal.yaml").config.controller
     assert (k.afs.max_angle_deg, k.afs.max_rate_deg_s) == (30.0, 1000.0)
     assert (k.gains.afs_yaw.alpha, k.gains.afs_yaw.k2, k.gains.dyc_side_slip.k1) == (2.1, 1.5, 1.6)   # Appendix A
-    assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (5.0, 0.0,
-                                                                                               "steady_state")
+    assert (k.dyc.yaw_rate_threshold_deg_s, k.target_side_slip) == (5.0, "steady_state")     # section 4.4.2, eq. 4.5
+    assert k.sliding_law == "boundary_layer" and k.yaw_rate_target_filter_s == 0.0971    # the bench's regularisation
+    assert (k.rho.chi, k.dyc.afs_residual) == ([0.0, 0.6, 1.0], False)    # its own, not the default setting's
     assert k.model.understeer_gradient_deg_per_g == "bicycle"      # the thesis's reference (eq. 4.4)
     assert load_config(CONFIGS / "fmvss126.yaml").config.controller.model.understeer_gradient_deg_per_g == "vehicle"
 

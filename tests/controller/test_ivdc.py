@@ -9,7 +9,9 @@ from ivdc_bench.units import DEG
 
 #: The constructed states are one ECU period from rest: the desired yaw rate unfiltered (the
 #: default controller filters it, and a filter starting from zero would hide the target).
-UNFILTERED = {"yaw_rate_target_filter_s": 0.0}
+#: The ECU without the bench's filters and fade-ins, so a constructed state acts within one or two periods.
+UNFILTERED = {"yaw_rate_target_filter_s": 0.0, "side_slip_target_filter_s": 0.0, "stability_index_filter_s": 0.0,
+              "dyc_engagement_ramp_rad_s": 0.0}
 
 
 def test_side_slip_estimate_is_forward_euler_of_eq_4_1():

@@ -59,8 +59,9 @@ def test_a_curve_inside_on_the_edge_and_outside():
 
 
 # --- the generated sets ----------------------------------------------------------------------------
-def _set(root, car, runs=3):
-    tracks, _ = simulate_track_set(CONFIG, car, runs, swd_factors=(2.0, 5.0), swd_fixed_deg=(270.0,))
+def _set(root, car, runs=3, controller="on"):
+    tracks, _ = simulate_track_set(CONFIG, car, runs, swd_factors=(2.0, 5.0), swd_fixed_deg=(270.0,),
+                                   controller=controller)
     paths, mapping = write_track_set(root, tracks, Logger(channels=LOGGED))
     return paths, mapping
 
@@ -80,10 +81,19 @@ def validated(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def rejected(tmp_path_factory):
+    """The softer-rear car with its ESC off, and the model with it off: the plant itself judged.
+    With the ESC on the controller corrects the softer rear's yaw (its job), so there the yaw-rate
+    corridor no longer sees the plant (:func:`test_the_softer_car_with_its_esc_on_is_still_rejected`)."""
     root = tmp_path_factory.mktemp("soft")
-    _, mapping = _set(root / "logs", SOFT_REAR_CAR)
-    res = invoke(CONFIG, root / "logs", "--mapping", mapping, "-o", root / "out")
+    _, mapping = _set(root / "logs", SOFT_REAR_CAR, controller="off")
+    res = invoke(CONFIG, root / "logs", "--mapping", mapping, "-o", root / "out", "--set", "controller.enabled=false")
     return res, root / "out"
+
+
+def test_the_softer_car_with_its_esc_on_is_still_rejected(tmp_path):
+    _, mapping = _set(tmp_path / "logs", SOFT_REAR_CAR)
+    res = invoke(CONFIG, tmp_path / "logs", "--mapping", mapping, "-o", tmp_path / "out", "--no-report")
+    assert res.exit_code == 1 and res.stdout.startswith("MODEL NOT VALIDATED: "), res.output
 
 
 def _summary(out):
@@ -125,7 +135,7 @@ def test_a_car_with_a_softer_rear_is_rejected_on_the_swd_yaw_rate_corridor(rejec
     two_a = groups[groups.index.str.contains(r"\(2A\)")]
     assert (two_a["state"] == "not-validated").all()
     # where: the time, relative to COS, and by how much
-    where = r"yaw rate: outside at \d\.\d\d s \(COS -0\.\d\d s\) by \d\.\d+ deg/s"
+    where = r"yaw rate: outside at \d\.\d\d s \(COS [+-]\d\.\d\d s\) by \d\.\d+ deg/s"
     assert all(re.search(where, t) for t in two_a["outside"])
     assert re.search(r"!! SwD \S+ deg \(2A\) ccw: NOT validated, 0 of 3 run\(s\) inside.*yaw rate: outside at",
                      res.stderr)

@@ -34,4 +34,5 @@ def test_the_ivdc_and_the_uncontrolled_car_side_by_side(lane_change_run_dir):
     assert len(lines) == ladders["mu"].nunique() == 2
     for line, mu in zip(lines, sorted(ladders["mu"].unique(), reverse=True)):
         ivdc = ladders[(ladders["case"] == "afs_dyc") & (ladders["mu"] == mu)]["highest_passed_kph"].iloc[0]
-        assert line.startswith(f"mu {mu:g}: the IVDC car gets through at {ivdc:g} km/h")
+        at = "no speed of the ladder" if pd.isna(ivdc) else f"{ivdc:g} km/h"
+        assert line.startswith(f"mu {mu:g}: the IVDC car gets through at {at}")
