@@ -125,7 +125,7 @@ def validation_rows(summary: dict) -> list[dict]:
     if unc_top and unc_first:
         add("uncontrolled: passes 1.5A, fails the top amplitude", "passes / fails (98.35 %)",
             f"{'passes' if unc_first['passed'] else 'fails'} / {'fails' if not unc_top['passed'] else 'passes'}",
-            "both", bool(unc_first["passed"]) and not unc_top["passed"])
+            "both", bool(unc_first["passed"]) and not unc_top["passed"], SET_HELD_OUT)   # no controller acts
     if dlc:
         none = dlc.get("none")
         if none:

@@ -79,10 +79,13 @@ def changes(a_rows, b_rows) -> dict:
 
 
 def dlc_changes(a_rows, b_rows) -> dict:
-    """Largest relative changes of the DLC's judged metrics [%] and whether any outcome changed."""
-    out = {"rmse": 0.0, "beta": 0.0, "outcome": False}
+    """Largest changes of the DLC's judged metrics over the cases that act (relative [%], and the
+    yaw-rate RMSE's in deg/s, with its case) and whether any outcome changed."""
+    out = {"rmse": 0.0, "rmse_abs": 0.0, "rmse_case": "-", "beta": 0.0, "outcome": False}
     for a, b in zip(a_rows, b_rows):
-        out["rmse"] = max(out["rmse"], 100 * abs(b["rmse_yaw_rate_deg_s"] / a["rmse_yaw_rate_deg_s"] - 1))
+        rel = 100 * abs(b["rmse_yaw_rate_deg_s"] / a["rmse_yaw_rate_deg_s"] - 1)
+        if rel > out["rmse"]:
+            out.update(rmse=rel, rmse_abs=abs(b["rmse_yaw_rate_deg_s"] - a["rmse_yaw_rate_deg_s"]), rmse_case=a["case"])
         out["beta"] = max(out["beta"], 100 * abs(b["max_abs_side_slip_deg"] / a["max_abs_side_slip_deg"] - 1))
         out["outcome"] = out["outcome"] or a["outcome"] != b["outcome"]
     return out
@@ -127,12 +130,16 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
             c1, c2 = f["swd"][series]
             lines.append(f"| {name} | SwD {series} | {_fmt(c1['peak'])} | {_fmt(c2['peak'])} | {_fmt(c1['ratio'])} | "
                          f"{_fmt(c2['ratio'])} | {_fmt(c1['disp'], 2)} | {_fmt(c2['disp'], 2)} |")
-    lines += ["", "| setting | DLC yaw-rate RMSE dt->dt/2 [%] | dt/2->dt/4 [%] | max side slip [%] | [%] | "
+    lines += ["", "The DLC cases (Table 5.3): the largest change of the yaw-rate RMSE (relative, and in deg/s, "
+              "with its case; the verification's tolerance is the larger of 1 % and 0.01 deg/s) and of the "
+              "largest side slip.", "",
+              "| setting | DLC yaw-rate RMSE dt->dt/2 | dt/2->dt/4 | max side slip dt->dt/2 [%] | dt/2->dt/4 [%] | "
               "an outcome changed |", "|---|---|---|---|---|---|"]
     for name, f in figures.items():
         d1, d2 = f["dlc"]
-        lines.append(f"| {name} | {_fmt(d1['rmse'])} | {_fmt(d2['rmse'])} | {_fmt(d1['beta'])} | {_fmt(d2['beta'])} | "
-                     f"{'yes' if d1['outcome'] or d2['outcome'] else 'no'} |")
+        lines.append(f"| {name} | {_fmt(d1['rmse'])} % ({_fmt(d1['rmse_abs'])} deg/s, {d1['rmse_case']}) | "
+                     f"{_fmt(d2['rmse'])} % ({_fmt(d2['rmse_abs'])} deg/s, {d2['rmse_case']}) | {_fmt(d1['beta'])} | "
+                     f"{_fmt(d2['beta'])} | {'yes' if d1['outcome'] or d2['outcome'] else 'no'} |")
     lines += ["", "## Chatter", "",
               "The largest share of the AFS command's and the DYC yaw moment's spectral energy above 10 Hz over "
               "the controlled runs at dt (`ivdc_bench.metrics.chatter_share`; limit 5 %).", "",
