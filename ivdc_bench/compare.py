@@ -32,7 +32,6 @@ time step alone can make is no regression.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal, Optional
@@ -42,6 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, RootModel, ValidationError
 
 from . import results
 from .errors import ConfigError, ResultsError
+from .uncertainty import number as _num
 from .uncertainty import unc_column
 from .units import DEG
 
@@ -167,15 +167,6 @@ class Line:
                 "a": self.a, "b": self.b, "difference": self.difference, "tolerance": self.tolerance,
                 "worse": self.worse, "status": self.status}
 
-
-def _num(v) -> Optional[float]:
-    if v is None or isinstance(v, bool):
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return f if math.isfinite(f) else None
 
 
 def numerical_tolerance(key: str, ra: dict, rb: dict) -> float:
