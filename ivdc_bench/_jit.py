@@ -42,7 +42,7 @@ KERNEL_MODULES = (
     "_jit.py", "elementary.py", "tire.py", "load_transfer.py", "vehicle.py", "steering.py", "driver.py",
     "actuators.py",
     "controller/references.py", "controller/sliding_mode.py", "controller/brake_allocation.py",
-    "controller/ivdc.py", "sim/signals.py", "sim/loop.py", "signal_processing.py",
+    "controller/ivdc.py", "sim/signals.py", "sim/outcomes.py", "sim/loop.py", "signal_processing.py",
 )
 
 #: Kernels allocate nothing (the loop's working arrays come from its caller): compiled without

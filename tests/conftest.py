@@ -28,3 +28,12 @@ def controller_factory(default_config):
     def make(n, mu=0.9, rho_override=np.nan, controller=None):
         return controller_params(controller or default_config.controller, mu, rho_override, n)
     return make
+
+
+@pytest.fixture(scope="session")
+def fault_fmus(tmp_path_factory):
+    """The toy plant and controller FMUs that fail on purpose (tests/fault_fmus.py), built once."""
+    pytest.importorskip("pythonfmu")
+    from tests.fault_fmus import build
+
+    return build(tmp_path_factory.mktemp("fault_fmus"))

@@ -51,7 +51,8 @@ def test_wheel_step_is_stable_far_beyond_its_stiffness():
     dx_prev[W_FL:W_FL + 4] = jac * (61.0 - target)
     for _ in range(20):
         dx[W_FL:W_FL + 4] = jac * (x[W_FL:W_FL + 4] - target)
-        assert integrate(x, dx, dx_prev, w_prev, False, jac, dt, x_new)
+        integrate(x, dx, dx_prev, w_prev, False, jac, dt, x_new)
+        assert np.all(np.isfinite(x_new))
         w_prev[:] = x[W_FL:W_FL + 4]
         dx_prev[:] = dx
         x[:] = x_new

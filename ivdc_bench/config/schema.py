@@ -78,6 +78,11 @@ class SimulationConfig(ConfigModel):
         description="A run stops when |body side slip| exceeds this; at least spin_side_slip_deg; "
         "null = never stop a spinning run early [deg].",
     )
+    fmu_call_timeout_s: float = Field(
+        30.0, gt=0, le=86400,
+        description="Longest one call into a user's FMU (instantiate, a doStep, ...) may take; past it the run "
+        "ends as plant-timeout or controller-timeout and the others go on [s].",
+    )
 
     @field_validator("controller_period_s")
     @classmethod

@@ -10,14 +10,16 @@ plant stays compiled between calls):
 * ``step(m: Measurements) -> Commands``: one ECU period of every run of the batch. The
   measurements are what a car measures; the commands are zero-order held until the next
   period, then pass the actuators (AFS rate and angle limits, brake lag and limit). A run whose
-  controller fails (``Commands.failed``) stops there, its outcome ``controller-error``; the
-  other runs go on;
+  controller fails (``Commands.failed``, or ``step`` raises) stops there, its outcome
+  ``controller-error``; a command that is not finite or leaves its envelope ends its run as
+  ``invalid-signal`` (:mod:`ivdc_bench.sim.outcomes`); the other runs go on;
 * ``close()`` (optional): called once when the simulation ends.
 
 Batch first: every field is an ``(n,)`` (wheels ``(n, 4)``) array, SI, ISO 8855 signs (yaw rate
 and steering positive to the left; the accelerometer's lateral acceleration positive to the
 left). Whether the commands act is the bench's business (``actuate_afs``/``actuate_dyc`` per
-run: the uncontrolled baseline runs the same controller observing only).
+run); a controller is reset for and called in only the runs where it acts (the uncontrolled
+baseline and the controller-off characterization run without it).
 
 A controller named in YAML (``controller: {type: python, class: "pkg.module:Class", params:
 {...}}``) is built by :func:`make_controller` as ``Class(**params)``; ``class`` may also be a file,

@@ -55,7 +55,7 @@ def context_from_config(cfg, executor=None) -> BenchContext:
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,
         spin_side_slip_rad=s.spin_side_slip_deg * DEG, spin_heading_rad=None,
         abort_side_slip_rad=np.inf if abort is None else abort * DEG, external_controller=controller_spec(c),
-        plant=plant_spec_from_config(cfg.plant))
+        plant=plant_spec_from_config(cfg.plant), fmu_call_timeout_s=s.fmu_call_timeout_s)
     return BenchContext(
         vehicle=vehicle_params(cfg.vehicle), controller_config=c, controller_enabled=c.enabled,
         controller_actuates=(c.mode == "actuate"), road_mu=cfg.road.mu, settings=settings,

@@ -15,8 +15,10 @@ batch, settings) and returns :class:`ivdc_bench.sim.response.Response` objects.
   LocalCluster when no address is given). A worker that dies mid-sweep loses nothing: finished
   chunks are kept by the client and the lost ones are recomputed (``retries``).
 
-Failure policy: a run that diverges or spins is a result inside its Response; an exception in
-a chunk (a bug, not a physical outcome) is raised after the other chunks finish.
+Failure policy: a run that spins, diverges or whose user FMU fails, crashes or hangs is an
+outcome inside its Response (:mod:`ivdc_bench.sim.outcomes`; a user's FMU runs in a child
+process of whichever worker simulates it, :mod:`ivdc_bench.sim.contained`); an exception in a
+chunk (a bug, not an outcome) is raised after the other chunks finish.
 
 Lifecycle: pool workers die with their parent -- each sets the parent-death signal (SIGKILL,
 ``prctl(PR_SET_PDEATHSIG)`` on Linux) when it starts and ignores Ctrl-C, which the parent
@@ -178,8 +180,9 @@ def with_repeats(responses: Sequence[Response], repeats) -> list:
             continue
         position, labels = rep
         signals = {name: (v if name == "time_s" else v[position]) for name, v in resp.signals.items()}
+        failures = None if resp.failures is None else tuple(resp.failures[p] for p in position)
         out.append(Response(signals, resp.n_valid[position], tuple(resp.outcome[p] for p in position),
-                            resp.event_time_s[position], tuple(labels)))
+                            resp.event_time_s[position], tuple(labels), failures))
     return out
 
 
@@ -198,13 +201,15 @@ def merge_responses(parts: Sequence[Response], indices: Sequence[np.ndarray], n:
     event = np.empty(n)
     outcome = [None] * n
     labels = [None] * n
+    failures = [None] * n
     for part, idx in zip(parts, indices):
         n_valid[idx] = part.n_valid
         event[idx] = part.event_time_s
         for j, i in enumerate(idx):
             outcome[i] = part.outcome[j]
             labels[i] = part.labels[j]
-    return Response(signals, n_valid, tuple(outcome), event, tuple(labels))
+            failures[i] = part.failure(j)
+    return Response(signals, n_valid, tuple(outcome), event, tuple(labels), tuple(failures))
 
 
 def chunk_indices(n_runs: int, n_chunks: int, strided: bool = False):

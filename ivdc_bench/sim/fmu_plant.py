@@ -21,8 +21,12 @@ give are NaN). The step, per run, in the compiled loop's order (:mod:`ivdc_bench
 handwheel -> ECU (the compiled IVDC's kernel, or the configured controller, every ECU period)
 -> actuators -> driver -> record -> ``doStep(t, dt)`` -> outcome. The FMU's outputs after a
 step are its state at the step's end with the step's inputs held, so the ECU and the record see
-the plant one input step later than in the compiled loop (the tests state the tolerance). A run
-whose FMU fails at a step ends with the outcome ``plant-error``; the other runs go on. Model
+the plant one input step later than in the compiled loop (the tests state the tolerance). Every
+output read is checked (not finite, or beyond its envelope: ``invalid-signal``, naming the
+output; a default stands in only for an output that is not mapped). A run whose FMU fails at a
+step ends with the outcome ``plant-error`` (the FMI function and status, the FMU's last log
+lines); one whose FMU crashes or hangs, ``plant-crash`` / ``plant-timeout``
+(:mod:`ivdc_bench.sim.contained`); the other runs go on (:mod:`ivdc_bench.sim.outcomes`). Model
 exchange plants (the bench integrating the FMU's derivatives) are not supported: a plant FMU
 must be co-simulation. Open-loop maneuvers only (no closed-loop path driver).
 """
@@ -37,12 +41,13 @@ import numpy as np
 from .. import vehicle as veh
 from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
-from ..controller.fmu import FmuInstances, check_fmu
-from ..controller.interface import WHEELS, Commands, Measurements, check_commands
+from ..controller.fmu import FmuCallError, FmuInstances, check_fmu
+from ..controller.interface import WHEELS, Measurements
 from ..driver import drive_torque
 from ..errors import ControllerError
 from ..steering import road_wheel_angle
 from . import loop
+from . import outcomes as oc
 from .handwheel import handwheel_table, step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
@@ -83,6 +88,7 @@ class FmuPlantSpec(NamedTuple):
     outputs: tuple
     parameters: tuple
     run_parameters: tuple
+    notes: tuple = ()
 
     @property
     def label(self) -> str:
@@ -121,8 +127,12 @@ class _CompiledIvdc:
                                  bool(self.afs_acts[i]), True, bool(self.dyc_acts[i]), True)
 
 
-def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> Response:
-    """:func:`ivdc_bench.sim.simulate.simulate` with the plant FMU ``settings.plant`` (module docstring)."""
+def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None, record=None, skip=None) -> Response:
+    """:func:`ivdc_bench.sim.simulate.simulate` with the plant FMU ``settings.plant`` (module
+    docstring; ``record`` and ``skip`` as there). Every output the plant gives is checked when
+    read (:func:`ivdc_bench.sim.outcomes.envelope_problem`); how a run ends is
+    :mod:`ivdc_bench.sim.outcomes`'."""
+    from .simulate import acting_runs
 
     spec: FmuPlantSpec = settings.plant
     if batch.path_following is not None:
@@ -135,32 +145,52 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
     coast = np.isnan(np.asarray(batch.target_speed_mps, float))
     act_afs = np.asarray(batch.actuate_afs, float)
     act_dyc = np.asarray(batch.actuate_dyc, float)
-    runs = {"actuate_afs": act_afs, "actuate_dyc": act_dyc}
-    external = None
-    if settings.external_controller is not None:
-        external = settings.external_controller.make()
-        external.reset(n, dt * ctrl_every)
-        who = settings.external_controller.label
-    else:
-        compiled = _CompiledIvdc(controller, runs, n)
+    skip = np.zeros(n, bool) if skip is None else np.asarray(skip, bool)
     out = np.zeros((n, ivdc.N_OUTPUTS))
-    rec = np.full((N_RECORDED, n, n_out), np.nan)
+    if record is None:
+        rec = np.full((N_RECORDED, n, n_out), np.nan)
+    else:
+        rec = record
+        rec[...] = np.nan
     n_valid = np.full(n, n_out, np.int64)
     outcome = np.zeros(n, np.int64)
     event_t = np.full(n, np.nan)
-    alive = np.ones(n, bool)
+    alive = ~skip
+    states = oc.RunStates(alive, outcome, event_t, n_valid)
+    failures = [None] * n
     max_step = settings.afs_max_rate_rad_s * dt
-    heading_on = settings.spin_heading_rad is not None
+    spin_heading = math.nan if settings.spin_heading_rad is None else settings.spin_heading_rad
+    external, acting = None, np.flatnonzero(acting_runs(batch) & ~skip)
+    if settings.external_controller is not None:
+        who = settings.external_controller.label
+        out[:, ivdc.O_R_DES] = np.nan                  # a run without the controller has no target
+        if acting.size:
+            external = oc.start_controller(settings.external_controller, acting, dt * ctrl_every, states, failures)
+    else:
+        compiled = _CompiledIvdc(controller, {"actuate_afs": act_afs, "actuate_dyc": act_dyc}, n)
+    plant_fails = lambda i, k, text, code=oc.CODE_PLANT_ERROR, n_ok=None: states.end(   # noqa: E731
+        i, code, k * dt, k // every + 1 if n_ok is None else n_ok, failures, oc.Failure(spec.label, text))
 
     fmu = FmuInstances(spec.path, spec.guid, spec.model_identifier, spec.parameters, spec.label)
     try:
-        fmu.start_runs(n, [[(c.reference, v / c.scale) for c, v in
-                            ((c, _run_value(c.signal, batch, i)) for c in spec.run_parameters)] for i in range(n)])
+        started = fmu.start_runs(n, [[(c.reference, v / c.scale) for c, v in
+                                      ((c, _run_value(c.signal, batch, i)) for c in spec.run_parameters)]
+                                     for i in range(n)], which=alive.copy())
+        for i, evidence in started:
+            plant_fails(i, 0, evidence)
         out_refs = [c.reference for c in spec.outputs]
         in_refs = [c.reference for c in spec.inputs]
+        reader = _Reader(spec)
         y = np.full((n, len(PLANT_OUTPUTS)), np.nan)
-        for i in range(n):
-            _read(fmu, i, out_refs, spec, y)
+        for i in np.flatnonzero(alive):
+            try:
+                problem = reader.store(fmu.get_real(i, out_refs), i, y)
+            except FmuCallError as exc:
+                fmu.fail(i, exc)
+                plant_fails(i, 0, str(exc))
+                continue
+            if problem is not None:
+                plant_fails(i, 0, problem + " at the start", oc.CODE_INVALID_SIGNAL)
         pos = _Positions(y, n)
         heading0 = pos.heading().copy()
         correction = np.zeros(n)
@@ -177,19 +207,12 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
                 if k % ctrl_every == 0:
                     m = Measurements(k * dt, hw.copy(), sig.get("yaw_rate_rad_s"), sig.get("ay_sensor_mps2"),
                                      sig.get("vx_mps"), sig.wheel_speeds(), correction.copy())
-                    if external is None:
+                    if external is None and settings.external_controller is None:
                         compiled.step(m, dt * ctrl_every)
                         out[:] = compiled.out
-                    else:
-                        try:
-                            cmd = check_commands(external.step(m), n, who)
-                        except Exception as exc:  # noqa: BLE001 - any failure of the user's controller
-                            raise ControllerError(f"controller {who} failed at t = {k * dt:.3f} s: "
-                                                  f"{type(exc).__name__}: {exc}") from exc
-                        _write_commands(out, cmd)
-                        if cmd.failed is not None:
-                            _end(cmd.failed & alive, loop.CODE_CONTROLLER_ERROR, k, dt, every, alive, outcome,
-                                 event_t, n_valid)
+                    elif external is not None and alive[acting].any():
+                        oc.controller_period(external, who, acting, _subset(m, acting), k * dt, k // every + 1,
+                                             states, failures, out)
                 vx_all, omega_all = sig.get("vx_mps"), sig.wheel_speeds().mean(axis=1)
                 for i in np.flatnonzero(alive):
                     correction[i] = afs_actuator(correction[i], out[i, ivdc.O_AFS] * act_afs[i], max_step,
@@ -210,16 +233,26 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
                     u = {"road_wheel_rad": delta, "handwheel_rad": hw[i], "afs_correction_rad": correction[i],
                          "drive_torque_nm": drive, **{f"brake_{w}_nm": brake[i, j] for j, w in enumerate(WHEELS)}}
                     try:
-                        fmu.slaves[i].setReal(in_refs, [u[c.signal] / c.scale for c in spec.inputs])
-                        fmu.slaves[i].doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
-                        _read(fmu, i, out_refs, spec, y)
-                    except Exception as exc:  # noqa: BLE001 - a plant failing at a step is that run's outcome
+                        fmu.set_real(i, in_refs, [u[c.signal] / c.scale for c in spec.inputs])
+                        fmu.do_step(i, k * dt, dt)
+                        problem = reader.store(fmu.get_real(i, out_refs), i, y)
+                    except FmuCallError as exc:      # a plant failing at a step is that run's outcome
                         fmu.fail(i, exc)
-                        _end(np.arange(n) == i, loop.CODE_PLANT_ERROR, k, dt, every, alive, outcome, event_t, n_valid)
+                        plant_fails(i, k, str(exc))
+                        continue
+                    if problem is not None:
+                        plant_fails(i, k, problem, oc.CODE_INVALID_SIGNAL)
                         continue
                     pos.advance(i, y, dt)
-                    _outcome(i, y, pos, heading0, heading_on, settings, k, dt, every, alive, outcome, event_t,
-                             n_valid)
+                    code, event, stop = oc.motion_outcome(outcome[i], -1, abs(_side_slip(y, i)),
+                                                          abs(pos.xy[i, 2] - heading0[i]),
+                                                          settings.spin_side_slip_rad, spin_heading,
+                                                          settings.abort_side_slip_rad)
+                    if event:
+                        outcome[i], event_t[i] = code, k * dt
+                    if stop:
+                        alive[i] = False
+                        n_valid[i] = k // every + 1
             if progress is not None:
                 progress(min(k1, n_steps) / n_steps if n_steps else 1.0)
             if not alive.any():
@@ -231,7 +264,13 @@ def simulate_fmu_plant(vehicle, controller, batch, settings, progress=None) -> R
     signals = {"time_s": np.arange(n_out) * every * dt}
     for s, name in enumerate(NAMES[1:]):
         signals[name] = rec[s]
-    return Response(signals, n_valid, tuple(OUTCOMES[c] for c in outcome), event_t, tuple(batch.labels))
+    return Response(signals, n_valid, tuple(OUTCOMES[c] for c in outcome), event_t, tuple(batch.labels),
+                    tuple(failures))
+
+
+def _subset(m: Measurements, rows) -> Measurements:
+    """The measurements of the runs ``rows`` (indices)."""
+    return Measurements(m.time_s, *(v[rows] for v in m[1:]))
 
 
 def _run_value(name, batch, i):
@@ -241,17 +280,31 @@ def _run_value(name, batch, i):
 _COL = {name: k for k, name in enumerate(PLANT_OUTPUTS)}
 
 
-def _read(fmu, i, refs, spec, y):
-    values = fmu.slaves[i].getReal(refs)
-    for c, v in zip(spec.outputs, values):
-        y[i, _COL[c.signal]] = c.scale * v
+class _Reader:
+    """Stores the plant's outputs (SI) as read after a step, each checked on the way in: a value
+    that is not finite or leaves its physical envelope is named (outputs the FMU does not give
+    are not read; the bench's defaults stand in for them)."""
+
+    def __init__(self, spec):
+        self.channels = [(c.scale, _COL[c.signal], oc.ENVELOPES[c.signal], c) for c in spec.outputs]
+
+    def store(self, values, i, y):
+        """Write run ``i``'s ``values`` into ``y``; None, or the evidence of the first bad one."""
+        for (scale, col, bound, c), v in zip(self.channels, values):
+            si = scale * v
+            y[i, col] = si
+            if not abs(si) <= bound:
+                return oc.envelope_problem("plant output", c.signal, si, c.variable)
+        return None
 
 
-def _write_commands(out, cmd: Commands):
-    out[:, ivdc.O_AFS] = cmd.afs_correction_rad
-    out[:, ivdc.O_BRAKE:ivdc.O_BRAKE + 4] = np.maximum(cmd.brake_torque_nm, 0.0)
-    if cmd.yaw_rate_des_rad_s is not None:
-        out[:, ivdc.O_R_DES] = cmd.yaw_rate_des_rad_s
+def _side_slip(y, i) -> float:
+    """Run ``i``'s body side slip [rad]: the plant's, else atan(v_y / v_x)."""
+    beta = y[i, _COL["side_slip_rad"]]
+    if not math.isnan(beta):
+        return beta
+    vy = y[i, _COL["vy_mps"]]
+    return math.atan2(0.0 if math.isnan(vy) else vy, y[i, _COL["vx_mps"]])
 
 
 class _Positions:
@@ -312,34 +365,3 @@ class _Signals:
         der[veh.D_AY_SENSOR] = self.get("ay_sensor_mps2")[i]
         beta = y[_COL["side_slip_rad"]]
         der[veh.D_BETA] = math.atan2(vy, vx) if math.isnan(beta) else beta
-
-
-def _end(mask, code, k, dt, every, alive, outcome, event_t, n_valid):
-    """End the runs of ``mask`` at step ``k`` with outcome ``code``."""
-    mask = mask & alive
-    alive[mask] = False
-    outcome[mask] = code
-    event_t[mask] = k * dt
-    n_valid[mask] = k // every + 1
-
-
-def _outcome(i, y, pos, heading0, heading_on, settings, k, dt, every, alive, outcome, event_t, n_valid):
-    """The compiled loop's outcome rules (:mod:`ivdc_bench.sim.loop`) on run ``i`` after a step."""
-    vx, vy = y[i, _COL["vx_mps"]], y[i, _COL["vy_mps"]]
-    vy = 0.0 if math.isnan(vy) else vy
-    beta = y[i, _COL["side_slip_rad"]]
-    beta = abs(math.atan2(vy, vx) if math.isnan(beta) else beta)
-    finite = all(math.isfinite(v) for v in (vx, vy, y[i, _COL["yaw_rate_rad_s"]], y[i, _COL["ay_mps2"]]))
-    if not finite:
-        if outcome[i] == loop.CODE_OK or math.isnan(event_t[i]):
-            event_t[i] = k * dt
-        outcome[i] = loop.CODE_DIVERGED
-    spun = beta > settings.spin_side_slip_rad
-    if heading_on:
-        spun = spun or abs(pos.xy[i, 2] - heading0[i]) > settings.spin_heading_rad
-    if finite and spun and outcome[i] == loop.CODE_OK:
-        outcome[i] = loop.CODE_SPIN
-        event_t[i] = k * dt
-    if not finite or beta > settings.abort_side_slip_rad:
-        alive[i] = False
-        n_valid[i] = k // every + 1

@@ -22,10 +22,12 @@ independent), compiled as one numba function that calls the physics kernels of
    for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
    any speed; the plant's algebraic loops take their inputs extrapolated from the last two
    steps (:func:`ivdc_bench.vehicle.extrapolate_lagged`);
-7. outcome bookkeeping: a run whose state turns non-finite is ``diverged``; one whose body
-   side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes by more
-   than the heading bound, is ``spin-out``; past the abort bound a run stops integrating (its
-   record ends there). Nothing raises: an outcome is a result.
+7. outcome bookkeeping (the rules of :mod:`ivdc_bench.sim.outcomes`): a run whose speeds,
+   rates, spins or accelerations leave every physical bound or turn non-finite is ``diverged``
+   (numerical divergence: it could not be completed; the quantity and its value are kept); one
+   whose body side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes
+   by more than the heading bound, is ``spin-out``; a diverged run, and one past the abort
+   bound, stops integrating (its record ends there). Nothing raises: an outcome is a result.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
 from ..driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
 from ..steering import road_wheel_angle
+from . import outcomes as oc
 from .signals import INDEX
 
 # Float state of each run between calls (a row of ``kst``): plant state, ECU memory, brake
@@ -48,7 +51,8 @@ from .signals import INDEX
 # handwheel and path index, the held ECU output
 # (zero-order hold), the plant's derived outputs and state derivative of the last step (the
 # lagged inputs of the next, and the second-order integrator's memory), the derived outputs
-# of the step before that and the wheel spins of the last step (the BDF2's memory).
+# of the step before that and the wheel spins of the last step (the BDF2's memory), and the
+# evidence of a divergence (which quantity of outcomes.STATE_BOUNDS, its value).
 K_MEM = veh.N_STATES
 K_BRAKE = K_MEM + ivdc.N_MEMORY
 K_CORR = K_BRAKE + 4
@@ -60,11 +64,13 @@ K_DX_PREV = K_PREV + veh.N_DERIVED
 K_PREV2 = K_DX_PREV + veh.N_STATES
 K_W_PREV = K_PREV2 + veh.N_DERIVED
 K_AY_HELD = K_W_PREV + 4     # the accelerometer reading the ECU took at its last period
-N_KSTATE = K_AY_HELD + 1
+K_EVENT_WHAT, K_EVENT_VALUE = K_AY_HELD + 1, K_AY_HELD + 2
+N_KSTATE = K_EVENT_VALUE + 1
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
-#: Outcome codes of ``ist[:, I_OUTCOME]``, in the order of ivdc_bench.sim.response.OUTCOMES.
-CODE_OK, CODE_SPIN, CODE_DIVERGED, CODE_CONTROLLER_ERROR, CODE_PLANT_ERROR = 0, 1, 2, 3, 4
+#: Outcome codes of ``ist[:, I_OUTCOME]`` (ivdc_bench.sim.outcomes, in the order of its OUTCOMES).
+CODE_OK, CODE_SPIN, CODE_DIVERGED = oc.CODE_OK, oc.CODE_SPIN, oc.CODE_DIVERGED
+CODE_CONTROLLER_ERROR, CODE_PLANT_ERROR = oc.CODE_CONTROLLER_ERROR, oc.CODE_PLANT_ERROR
 
 # Rows of the record (ivdc_bench.sim.signals), resolved once: numba reads them as constants.
 _HW, _DELTA, _CORR, _CMD = (INDEX[k] for k in ("handwheel_rad", "road_wheel_rad", "afs_correction_rad",
@@ -133,8 +139,8 @@ def integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new):
     ``(3 w_n+1 - 4 w_n + w_n-1) / (2 dt) = J w_n+1 + 2 N_n - N_n-1``: second order for any
     ``J`` and stable at any step size (a wheel far stiffer than the step follows its
     equilibrium). ``w_prev`` the wheel spins of the step before [rad/s]. The ``first`` step is
-    explicit Euler for the body and the linearly implicit Euler step for the wheels. Returns
-    False if a value is not finite."""
+    explicit Euler for the body and the linearly implicit Euler step for the wheels. (Whether
+    the new state is a car's is :func:`ivdc_bench.sim.outcomes.state_escape`'s to say.)"""
     for c in range(veh.N_STATES):      # the body (the wheels' entries are overwritten below)
         x_new[c] = x[c] + dt * dx[c] if first else x[c] + dt * (1.5 * dx[c] - 0.5 * dx_prev[c])
     for w in range(4):
@@ -145,10 +151,6 @@ def integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new):
             w_old = w_prev[w]
             x_new[c] = (4.0 * x[c] - w_old + 2.0 * dt * (2.0 * dx[c] - dx_prev[c] - j * (2.0 * x[c] - w_old))) \
                 / (3.0 - 2.0 * dt * j)
-    finite = True
-    for c in range(veh.N_STATES):
-        finite = finite and math.isfinite(x_new[c])
-    return finite
 
 
 class Scratch(NamedTuple):
@@ -202,7 +204,6 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     limits = limits[0]
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
-    heading_on = not math.isnan(limits.spin_heading_rad)
     external = limits.external_ecu != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
     der, prev, ws = work.der, work.prev, work.wheels
@@ -277,26 +278,23 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
             if k == n_steps:
                 break
-            finite = integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)
+            integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)
             first = False
             veh.shift_lagged(der, prev, prev2)
             for w in range(4):
                 w_prev[w] = x[veh.W_FL + w]
             _copy(dx, dx_prev)
-            tk = k * dt
-            if not finite:
-                outcome = CODE_DIVERGED
-                if math.isnan(event_t):
-                    event_t = tk
-            beta = abs(der[veh.D_BETA])
-            spun = beta > limits.spin_side_slip_rad
-            if heading_on:
-                spun = spun or abs(x[veh.PSI] - heading0) > limits.spin_heading_rad
-            if finite and spun and outcome == CODE_OK:
-                outcome = CODE_SPIN
-                event_t = tk
-            if (not finite) or beta > limits.abort_side_slip_rad:
-                ist[i, I_N_VALID] = k // every + 1
+            escaped = oc.state_escape(x_new, der)       # every state column, and the accelerations
+            outcome, event, stop = oc.motion_outcome(outcome, escaped, abs(der[veh.D_BETA]),
+                                                     abs(x[veh.PSI] - heading0), limits.spin_side_slip_rad,
+                                                     limits.spin_heading_rad, limits.abort_side_slip_rad)
+            if event:
+                event_t = k * dt
+                if escaped >= 0:
+                    kst[i, K_EVENT_WHAT] = escaped
+                    kst[i, K_EVENT_VALUE] = oc.escape_value(x_new, der, escaped)
+            if stop:
+                ist[i, I_N_VALID] = oc.valid_samples(k, every, escaped >= 0)
                 alive = False
                 break
             _copy(x_new, x)

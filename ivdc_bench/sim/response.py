@@ -2,18 +2,31 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .outcome_names import (  # noqa: F401 - the outcome names, importable from here as before
+    OUTCOME_CONTROLLER_CRASH,
+    OUTCOME_CONTROLLER_ERROR,
+    OUTCOME_CONTROLLER_TIMEOUT,
+    OUTCOME_DIVERGED,
+    OUTCOME_INVALID_SIGNAL,
+    OUTCOME_OK,
+    OUTCOME_PLANT_CRASH,
+    OUTCOME_PLANT_ERROR,
+    OUTCOME_PLANT_TIMEOUT,
+    OUTCOME_SPIN,
+    OUTCOMES,
+    Failure,
+    failure_line,
+)
 from .signals import NAMES
 
-#: Outcomes of a run: it ran to the end, its car spun (side slip or heading beyond the
-#: bounds), its state turned non-finite, its controller (an FMU, ivdc_bench.controller.interface)
-#: or its plant FMU (ivdc_bench.sim.fmu_plant) failed at a step. An outcome is a result, never an exception.
-OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED = "ok", "spin-out", "diverged"
-OUTCOME_CONTROLLER_ERROR, OUTCOME_PLANT_ERROR = "controller-error", "plant-error"
-OUTCOMES = (OUTCOME_OK, OUTCOME_SPIN, OUTCOME_DIVERGED, OUTCOME_CONTROLLER_ERROR, OUTCOME_PLANT_ERROR)
+#: Outcomes of a run (:mod:`ivdc_bench.sim.outcomes`): it ran to the end, its car spun (side slip
+#: or heading beyond the bounds) -- results of the car --, or it could not be completed: its state
+#: left physics, its controller or plant FMU failed, crashed or hung, a signal at an interface
+#: was not finite or left its envelope. An outcome is a result, never an exception.
 
 
 class Response(NamedTuple):
@@ -25,6 +38,8 @@ class Response(NamedTuple):
     outcome : tuple of :data:`OUTCOMES`
     event_time_s : (n,) time of the first spin/divergence event [s] (nan if none)
     labels : the batch's labels
+    failures : None, or a tuple of one :class:`~ivdc_bench.sim.outcomes.Failure` (or None) per
+        run: why a run that could not be completed ended (component, evidence)
     """
 
     signals: dict
@@ -32,10 +47,19 @@ class Response(NamedTuple):
     outcome: tuple
     event_time_s: np.ndarray
     labels: tuple
+    failures: Optional[tuple] = None
 
     @property
     def n_runs(self):
         return len(self.labels)
+
+    def failure(self, i) -> Optional[Failure]:
+        """Why run ``i`` could not be completed (None: it was, or no evidence was kept)."""
+        return None if self.failures is None else self.failures[i]
+
+    def failure_text(self, i) -> str:
+        """The one line of run ``i`` that could not be completed: cause, component, time, evidence."""
+        return failure_line(self.outcome[i], float(self.event_time_s[i]), self.failure(i))
 
     def run(self, i) -> dict:
         """The valid part of run ``i`` as a dict of 1-D arrays."""
@@ -47,3 +71,4 @@ class Response(NamedTuple):
         import pandas as pd
 
         return pd.DataFrame(self.run(i), columns=list(NAMES))
+

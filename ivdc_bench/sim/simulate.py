@@ -17,11 +17,11 @@ from .. import driver, tire
 from .. import vehicle as veh
 from .._jit import NO_JIT
 from ..controller import ivdc
-from ..controller.interface import Measurements, check_commands
+from ..controller.interface import Measurements
 from ..driver import path_fields
-from ..errors import ControllerError
 from ..records import record_array
 from . import compile_ahead, loop
+from . import outcomes as oc
 from .handwheel import handwheel_table, step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
@@ -100,55 +100,66 @@ class Settings(NamedTuple):
     #: None = the built-in 8-DOF plant (compiled); else a plant FMU
     #: (:class:`ivdc_bench.sim.fmu_plant.FmuPlantSpec`).
     plant: Optional[object] = None
+    #: Longest one call into a user's FMU may take [s]; past it the run ends as a timeout
+    #: (``simulation.fmu_call_timeout_s``; :mod:`ivdc_bench.sim.contained`).
+    fmu_call_timeout_s: float = 30.0
 
 
-def _advance_external(controller, spec, k0, k1, dt, n_steps, every, ctrl_every, table, closed_loop, state):
+def _run_states(ist, kst) -> oc.RunStates:
+    """The compiled loop's per-run outcome state as :class:`outcomes.RunStates` (views)."""
+    return oc.RunStates(ist[:, loop.I_ALIVE], ist[:, loop.I_OUTCOME], kst[:, loop.K_EVENT_T], ist[:, loop.I_N_VALID])
+
+
+def _advance_external(controller, spec, acting, k0, k1, dt, n_steps, every, ctrl_every, table, closed_loop, state,
+                      failures):
     """Steps ``k0 .. k1-1`` with a controller of :mod:`ivdc_bench.controller.interface`: at each
-    ECU period it reads the measurements from the runs' state, its commands go into the held
-    output ``kst[:, K_OUT:]``, and the compiled loop advances the plant to the next period.
-    (A closed-loop driver's handwheel is the one of the step before: the driver's own step
-    runs inside the loop.)"""
+    ECU period it reads the measurements of the runs it acts in (``acting``, the indices of the
+    batch's runs it was reset for) from the runs' state, its commands go into the held output
+    ``kst[:, K_OUT:]`` (:func:`outcomes.controller_period`, which ends a run whose controller
+    fails), and the compiled loop advances the plant to the next period. (A closed-loop driver's
+    handwheel is the one of the step before: the driver's own step runs inside the loop.)"""
     kst, ist = state[8], state[9]
-    n = kst.shape[0]
     who = getattr(spec, "label", type(controller).__name__)
+    runs = _run_states(ist, kst)
     ka = k0
     while ka < k1:
         kb = min(k1, (ka // ctrl_every + 1) * ctrl_every)
-        if ka % ctrl_every == 0:
-            hw = kst[:, loop.K_DRIVER_HW].copy() if closed_loop else table[ka - k0].copy()
-            m = Measurements(ka * dt, hw, kst[:, veh.R].copy(), kst[:, loop.K_AY_HELD].copy(),
-                             kst[:, veh.VX].copy(), kst[:, veh.W_FL:veh.W_RR + 1].copy(),
-                             kst[:, loop.K_CORR].copy())
-            try:
-                cmd = check_commands(controller.step(m), n, who)
-            except Exception as exc:  # noqa: BLE001 - any failure of the user's controller is this error
-                raise ControllerError(f"controller {who} failed at t = {ka * dt:.3f} s: "
-                                      f"{type(exc).__name__}: {exc}") from exc
-            out = kst[:, loop.K_OUT:loop.K_PREV]
-            out[:, ivdc.O_AFS] = cmd.afs_correction_rad
-            out[:, ivdc.O_BRAKE:ivdc.O_BRAKE + 4] = np.maximum(cmd.brake_torque_nm, 0.0)
-            if cmd.yaw_rate_des_rad_s is not None:
-                out[:, ivdc.O_R_DES] = cmd.yaw_rate_des_rad_s
-            if cmd.failed is not None:
-                dead = cmd.failed & (ist[:, loop.I_ALIVE] != 0)
-                ist[dead, loop.I_ALIVE] = 0
-                ist[dead, loop.I_OUTCOME] = loop.CODE_CONTROLLER_ERROR
-                ist[dead, loop.I_N_VALID] = max(1, (ka + every - 1) // every)
-                kst[dead, loop.K_EVENT_T] = ka * dt
+        if ka % ctrl_every == 0 and (ist[acting, loop.I_ALIVE] != 0).any():
+            hw = kst[acting, loop.K_DRIVER_HW] if closed_loop else table[ka - k0][acting]
+            m = Measurements(ka * dt, hw, kst[acting, veh.R], kst[acting, loop.K_AY_HELD], kst[acting, veh.VX],
+                             kst[acting, veh.W_FL:veh.W_RR + 1], kst[acting, loop.K_CORR])
+            oc.controller_period(controller, who, acting, m, ka * dt, max(1, (ka + every - 1) // every), runs,
+                                 failures, kst[:, loop.K_OUT:loop.K_PREV])
         loop.advance(ka, kb, n_steps, every, ctrl_every, table[ka - k0:kb - k0], *state)
         ka = kb
 
 
+def acting_runs(batch: Batch) -> np.ndarray:
+    """The runs in which the controller acts (``actuate_afs`` or ``actuate_dyc``): the only runs a
+    controller of :mod:`ivdc_bench.controller.interface` is called in. In the others (the
+    uncontrolled baseline, the controller-off characterization) the bench runs no controller."""
+    return np.asarray(batch.actuate_afs, bool) | np.asarray(batch.actuate_dyc, bool)
+
+
 def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batch: Batch,
-             settings: Settings = Settings(), progress: Optional[Callable[[float], None]] = None) -> Response:
+             settings: Settings = Settings(), progress: Optional[Callable[[float], None]] = None,
+             record: Optional[np.ndarray] = None, skip: Optional[np.ndarray] = None) -> Response:
     """Simulate a batch of closed-loop runs (the step: :mod:`ivdc_bench.sim.loop`).
 
-    ``progress(fraction)`` is called between chunks of steps when given.
+    ``progress(fraction)`` is called between chunks of steps when given. A user's FMU (a plant
+    FMU, a controller FMU that acts in some run) runs in a worker process whose crash or hang ends
+    only the run it was stepping (:mod:`ivdc_bench.sim.contained`). ``record``: the
+    ``(N_RECORDED, n, n_samples)`` array to record into (default: a new one); ``skip``: (n,) bool,
+    runs not to simulate (their outcome is the caller's).
     """
+    from . import contained
+
+    if contained.needed(batch, settings) and not contained.inside():
+        return contained.simulate_contained(vehicle, controller, batch, settings, progress)
     if settings.plant is not None:
         from .fmu_plant import simulate_fmu_plant
 
-        return simulate_fmu_plant(vehicle, controller, batch, settings, progress)
+        return simulate_fmu_plant(vehicle, controller, batch, settings, progress, record, skip)
     n = len(batch.labels)
     dt, n_steps, every, ctrl_every, n_out = step_counts(batch.t_end_s, settings)
 
@@ -182,6 +193,7 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     kst = np.zeros((n, loop.N_KSTATE))
     kst[:, :veh.N_STATES] = veh.initial_state(n, batch.initial_speed_mps, vehicle)
     kst[:, loop.K_EVENT_T] = np.nan
+    kst[:, loop.K_EVENT_WHAT] = -1.0
     if follow is not None:
         kst[:, veh.X], kst[:, veh.Y] = follow.initial_x_m, follow.initial_y_m
         kst[:, loop.K_PATH_I] = driver.path_nearest(path, 0, follow.initial_x_m, follow.initial_y_m)
@@ -189,16 +201,25 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
     ist = np.zeros((n, loop.N_ISTATE), np.int64)
     ist[:, loop.I_ALIVE] = 1
     ist[:, loop.I_N_VALID] = n_out
-    rec = np.full((N_RECORDED, n, n_out), np.nan)
+    skip = np.zeros(n, bool) if skip is None else np.asarray(skip, bool)
+    ist[skip, loop.I_ALIVE] = 0
+    if record is None:
+        rec = np.full((N_RECORDED, n, n_out), np.nan)
+    else:
+        rec = record
+        rec[...] = np.nan
+    failures = [None] * n
 
     work = loop.scratch()
     total = n_steps + 1
     chunk = total if progress is None else max(MIN_CHUNK_STEPS, CHUNK_WORK // max(n, 1))
-    external = None
-    if settings.external_controller is not None:
-        external = settings.external_controller.make()
-        external.reset(n, dt * ctrl_every)
     state = (path, runs, plant, tires, ctrl, rho_chi, rho_values, limits, kst, ist, rec, work)
+    external, acting = None, np.flatnonzero(acting_runs(batch) & ~skip)
+    if settings.external_controller is not None:
+        kst[np.setdiff1d(np.arange(n), acting), loop.K_OUT + ivdc.O_R_DES] = np.nan   # no controller: no target
+        if acting.size:
+            external = oc.start_controller(settings.external_controller, acting, dt * ctrl_every,
+                                          _run_states(ist, kst), failures)
     compile_ahead.before_first_loop(state)   # a cold kernel cache: the loop compiles on two cores
     try:
         k0 = 0
@@ -209,8 +230,8 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
             if external is None:
                 loop.advance(k0, k1, n_steps, every, ctrl_every, table, *state)
             else:
-                _advance_external(external, settings.external_controller, k0, k1, dt, n_steps, every, ctrl_every,
-                                  table, follow is not None, state)
+                _advance_external(external, settings.external_controller, acting, k0, k1, dt, n_steps, every,
+                                  ctrl_every, table, follow is not None, state, failures)
             k0 = k1
             if progress is not None:
                 progress(min(k0, n_steps) / n_steps if n_steps else 1.0)
@@ -220,9 +241,13 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         if external is not None and callable(getattr(external, "close", None)):
             external.close()
 
+    for i in np.flatnonzero(ist[:, loop.I_OUTCOME] == oc.CODE_DIVERGED):
+        failures[i] = oc.Failure("built-in plant", oc.divergence_evidence(int(kst[i, loop.K_EVENT_WHAT]),
+                                                                          float(kst[i, loop.K_EVENT_VALUE])))
     signals = {"time_s": np.arange(n_out) * every * dt}
     for s, name in enumerate(NAMES[1:]):
         signals[name] = rec[s]
     outcome = tuple(OUTCOMES[code] for code in ist[:, loop.I_OUTCOME])
     return Response(signals, ist[:, loop.I_N_VALID].copy(), outcome, kst[:, loop.K_EVENT_T].copy(),
-                    tuple(batch.labels))
+                    tuple(batch.labels), tuple(failures))
+

@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from ivdc_bench.cli import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.controller.interface import Commands, Measurements, PythonControllerSpec, load_class
-from ivdc_bench.errors import ConfigError, ControllerError
+from ivdc_bench.errors import ConfigError
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.swd import plan_swd
 from ivdc_bench.results import read_timeseries
@@ -119,9 +119,13 @@ def test_a_run_whose_controller_fails_stops_with_that_outcome_and_the_others_go_
     assert resp.n_valid[1] == 200 and resp.n_valid[0] == len(resp.signals["time_s"])   # 200 Hz up to 1 s
 
 
-def test_a_controller_that_raises_is_one_error_naming_it_and_the_time():
-    with pytest.raises(ControllerError, match=r"_Raises failed at t = 0\.5\d\d s: ValueError: no good"):
-        _simulate(_swd_task(), PythonControllerSpec(f"{__name__}:_Raises"))
+def test_a_controller_that_raises_ends_its_runs_naming_it_the_time_and_the_error():
+    resp = _simulate(_swd_task(), PythonControllerSpec(f"{__name__}:_Raises"))
+    assert resp.outcome == ("controller-error", "controller-error")
+    assert resp.event_time_s[0] == pytest.approx(0.501, abs=0.002)
+    text = resp.failure_text(0)
+    assert "controller error (controller python" in text and "_Raises" in text
+    assert "at t = 0.50" in text and "step() raised ValueError: no good" in text
 
 
 def test_load_class_names_what_is_missing(tmp_path):
