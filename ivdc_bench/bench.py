@@ -13,11 +13,15 @@ double lane changes:
 
 Each procedure's tables and time series are written as soon as it is done (a sweep
 interrupted later keeps them); ``summary.json`` is written last and the manifest then says
-``complete``.
+``complete``. A run that could not be completed (its simulation diverged, a user's FMU failed,
+crashed or hung: :mod:`ivdc_bench.sim.outcomes`) is listed in the summary's and the manifest's
+``incomplete_runs``; a procedure that needed it says it could not be completed, and the verdict
+is then INCOMPLETE (state ``incomplete``; the CLI exits 6), never a vehicle FAIL.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Callable, Optional
@@ -37,6 +41,7 @@ from .procedures.swd import run_swd
 from .provenance import Manifest, run_provenance
 from .regulation import compliance
 from .regulation.rules import regulation_rules
+from .sim import outcomes as oc
 from .sim.executor import SerialExecutor
 
 
@@ -62,10 +67,10 @@ def _write_procedure(run_dir, csv, summary, name, response, rows, thesis_rows):
     results.write_table(run_dir, f"{name}_thesis", thesis_rows)
 
 
-def _run_studies(ctx, studies_cfg, run_dir, csv, step) -> dict:
+def _run_studies(ctx, studies_cfg, run_dir, csv, step, incomplete: list) -> dict:
     """Run the enabled thesis studies (``step(name, fn)`` times each one), write their tables and
     time series (all studies' runs in one file, ``timeseries/studies.parquet``); return their
-    summaries by study key."""
+    summaries by study key (runs that could not be completed go to ``incomplete``)."""
     out, series = {}, {}
     for key, (fn, thesis_rows, title) in STUDIES.items():
         study_cfg = getattr(studies_cfg, key)
@@ -74,6 +79,7 @@ def _run_studies(ctx, studies_cfg, run_dir, csv, step) -> dict:
         responses, rows, result = step(f"study {key}", lambda p: fn(ctx, study_cfg, p))
         for resp in responses.values():
             series.update(_runs(resp))
+            incomplete.extend(oc.incomplete_runs(resp, f"study {key}"))
         extra = result.pop("extra_signals", None)
         if extra is not None:
             series[f"{key}_references"] = extra
@@ -156,31 +162,40 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         return out
 
     a_deg = None
+    incomplete = []          # every run that could not be completed (outcomes.incomplete_runs)
     if sis_cfg is not None:
         resp, rows, sis = step("sis", lambda p: run_sis(ctx, sis_cfg, p))
         _write_procedure(run_dir, csv, summary, "sis", resp, rows, sis_comparison(sis))
         summary["sis"] = sis
+        incomplete.extend(sis.get("incomplete_runs") or [])
         a_deg = sis["a_deg"]
         # The plant's characterization with the controller off: the calibration's evidence.
         char = step("characterization", lambda p: characterize(ctx, cfg))
         summary["characterization"] = char
+        incomplete.extend(char.get("incomplete_runs") or [])
         summary["tables"]["calibration"] = calibration_rows(char)
         results.write_table(run_dir, "calibration", summary["tables"]["calibration"])
         if char["circle"] is not None:
             results.write_table(run_dir, "circle_test", char["circle"]["points"])
-    a_missing = None
+    a_missing = sis_incomplete = None
     if swd_cfg is not None and a_deg is None and swd_cfg.amplitude_deg is None:
-        a_missing = summary["sis"]["reason"]
-        summary["notes"].append(f"the sine-with-dwell series was not run: A not reached ({a_missing})")
+        if summary["sis"].get("completed") is False:
+            sis_incomplete = summary["sis"]["reason"]
+            summary["notes"].append(f"the sine-with-dwell series was not run: {sis_incomplete}")
+        else:
+            a_missing = summary["sis"]["reason"]
+            summary["notes"].append(f"the sine-with-dwell series was not run: A not reached ({a_missing})")
     elif swd_cfg is not None:
         if swd_cfg.amplitude_deg is not None:
             a_deg = swd_cfg.amplitude_deg
         resp, rows, swd = step("swd", lambda p: run_swd(ctx, swd_cfg, a_deg, cfg.simulation.spin_heading_deg, p))
         _write_procedure(run_dir, csv, summary, "swd", resp, rows, swd_comparison(rows))
         summary["swd"] = swd
+        incomplete.extend(swd["incomplete_runs"])
     if dlc_cfg is not None:
         resp, rows = step("dlc", lambda p: run_dlc(ctx, dlc_cfg, p))
         _write_procedure(run_dir, csv, summary, "dlc", resp, rows, dlc_comparison(rows))
+        incomplete.extend(oc.incomplete_runs(resp, "dlc"))
         summary["dlc"] = {"findings": dlc_findings(rows), "amplitude_deg": dlc_cfg.amplitude_deg,
                           "speed_kph": dlc_cfg.speed_kph, "mu": ctx.road_mu if dlc_cfg.mu is None else dlc_cfg.mu}
         results.write_table(run_dir, "dlc_findings", summary["dlc"]["findings"])
@@ -194,9 +209,10 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         summary["tables"]["lane_change_runs"] = rows
         summary["tables"]["lane_change"] = ladders
         summary["lane_change"] = lc
+        incomplete.extend(_incomplete_rows(rows, "lane_change"))
 
     if procs.studies is not None:
-        summary["studies"] = _run_studies(ctx, procs.studies, run_dir, csv, step)
+        summary["studies"] = _run_studies(ctx, procs.studies, run_dir, csv, step, incomplete)
 
     rob_cfg = procs.robustness
     if rob_cfg is not None and rob_cfg.enabled:
@@ -205,14 +221,64 @@ def _run_staged(loaded, run_dir, progress, executor, sis_cfg, swd_cfg, dlc_cfg) 
         results.write_table(run_dir, "robustness", rows)
         summary["robustness"] = result
         summary["tables"]["robustness"] = rows
+        incomplete.extend(_incomplete_rows(rows, "robustness", key="sample"))
 
-    summary["verdict"] = (verdict(summary, swd_cfg, cfg) if a_missing is None
-                          else a_not_reached_verdict(a_missing, swd_cfg, summary))
+    if sis_incomplete is not None:
+        summary["verdict"] = incomplete_verdict(sis_incomplete + "; no sine-with-dwell series run", swd_cfg, summary)
+    elif a_missing is not None:
+        summary["verdict"] = a_not_reached_verdict(a_missing, swd_cfg, summary)
+    else:
+        summary["verdict"] = verdict(summary, swd_cfg, cfg)
+    summary["incomplete_runs"] = incomplete
+    summary["simulation_completed"] = not incomplete
+    summary["notes"].extend(incomplete_notes(incomplete))
     summary["calibration"] = calibration_checks(summary)
     summary["tables"]["validation"] = validation_rows(summary)
     results.write_table(run_dir, "validation", summary["tables"]["validation"])
+    manifest.data.update(simulation_completed=not incomplete, incomplete_runs=incomplete)
     results.finish(run_dir, manifest.close(), summary)
     return summary
+
+
+#: Most runs that could not be completed the summary's notes list one by one.
+MAX_INCOMPLETE_NOTES = 20
+
+
+def _incomplete_rows(rows: list, procedure: str, key: str = "run_id") -> list:
+    """The rows of a procedure's table whose run could not be completed (their ``outcome`` an
+    outcome of :data:`ivdc_bench.sim.outcomes.CAUSES`), as :func:`outcomes.incomplete_runs` lists them."""
+    out = []
+    for r in rows:
+        o = r.get("outcome")
+        if o in oc.CAUSES:
+            t = r.get("event_time_s")
+            out.append({"procedure": procedure, "run_id": str(r.get(key)), "outcome": o, "cause": oc.CAUSES[o],
+                        "component": None, "time_s": t, "evidence": r.get("failure"),
+                        "text": r.get("failure") or oc.failure_line(o, t if t is not None else float("nan"), None)})
+    return out
+
+
+def incomplete_notes(incomplete: list) -> list:
+    """The summary's notes on the runs that could not be completed (one each, at most
+    :data:`MAX_INCOMPLETE_NOTES`)."""
+    notes = [f"{r['procedure']} {r['run_id']} could not be completed: {r['text']}"
+             for r in incomplete[:MAX_INCOMPLETE_NOTES]]
+    if len(incomplete) > MAX_INCOMPLETE_NOTES:
+        notes.append(f"... and {len(incomplete) - MAX_INCOMPLETE_NOTES} more runs that could not be completed "
+                     "(summary.json: incomplete_runs)")
+    return notes
+
+
+def incomplete_line(summary: dict):
+    """The console's line when runs outside the verdict could not be completed (None: none, or the
+    verdict itself is INCOMPLETE and says so)."""
+    runs = summary.get("incomplete_runs") or []
+    if not runs or (summary.get("verdict") or {}).get("state") == "incomplete":
+        return None
+    first = runs[0]
+    procs = ", ".join(dict.fromkeys(r["procedure"] for r in runs))
+    return (f"INCOMPLETE: {len(runs)} run{'s' if len(runs) != 1 else ''} could not be completed ({procs}; first: "
+            f"{first['procedure']} {first['run_id']}: {first['text']})")
 
 
 def procedure_line(name: str, out) -> str:
@@ -221,15 +287,22 @@ def procedure_line(name: str, out) -> str:
     if name == "sis":
         rows, sis = out[1], out[2]
         a = sis.get("a_deg")
+        if sis.get("completed") is False:
+            return sis.get("reason") or "could not be completed"
         return f"A = {a:.1f} deg from {len(rows)} runs" if a is not None else f"A not reached ({sis.get('reason')})"
     if name == "characterization":
         k = (out.get("circle") or {}).get("understeer_gradient_deg_per_g")
         a = out.get("a_deg")
+        if out.get("incomplete_runs"):
+            first = out["incomplete_runs"][0]
+            return f"controller off: {len(out['incomplete_runs'])} runs could not be completed " \
+                   f"(first: {first['run_id']}: {first['text']})"
         return (f"controller off: A = {a:.2f} deg" if a is not None else "controller off: A not reached") + (
-            f", understeer gradient {k:.2f} deg/g" if k is not None else "")
+            f", understeer gradient {k:.2f} deg/g" if k is not None and math.isfinite(k) else "")
     if name == "swd":
         verdicts = out[2]["verdicts"]
-        return "; ".join(f"{veh} passes {v['n_passed']} of {v['n_runs']}" for veh, v in verdicts.items())
+        line = "; ".join(f"{veh} passes {v['n_passed']} of {v['n_runs']}" for veh, v in verdicts.items())
+        return line if out[2].get("completed", True) else f"{line}; {out[2]['reason']}"
     if name == "dlc":
         rows = out[1]
         return ", ".join(f"{r['case']} {r['outcome']}" for r in rows)
@@ -292,6 +365,8 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
         text = f"NOT GATED: {rob['text']}" if rob else f"no {reg.title} sine-with-dwell series was run"
         return {"gated": False, "passed": None, "compliant": None, "state": "not-gated", "reasons": [],
                 "text": text, "scope": out_scope}
+    if swd.get("completed") is False:
+        return incomplete_verdict(swd["reason"], swd_cfg, summary)
     v = swd["verdicts"]
     judged = "controlled" if "controlled" in v else next(iter(v))
     passed = bool(v[judged]["passed"])
@@ -308,6 +383,16 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
             "reasons": [r.to_dict() for r in reasons], "judged_vehicle": judged,
             "text": compliance.verdict_text(passed, runs, summary["regulation"], reasons),
             "uncontrolled_passed": v.get("uncontrolled", {}).get("passed"), "scope": out_scope}
+
+
+def incomplete_verdict(reason: str, swd_cfg, summary: dict) -> dict:
+    """The verdict when the simulation the gated procedure needed could not be completed: no
+    verdict of the car, state ``incomplete`` (the CLI exits 6), the same keys as :func:`verdict`'s."""
+    reg = regulation_rules(summary["regulation"])
+    return {"gated": bool(swd_cfg.gate), "passed": None, "compliant": None, "state": "incomplete", "reasons": [],
+            "judged_vehicle": None, "completed": False,
+            "scope": compliance.scope(reg.title, summary.get("controller")),
+            "text": f"INCOMPLETE: the simulation could not be completed, no {reg.title} verdict: {reason}"}
 
 
 def a_not_reached_verdict(reason: str, swd_cfg, summary: dict) -> dict:

@@ -40,13 +40,17 @@ def characterize(ctx, cfg, circle: bool = True) -> dict:
     observe = ctx._replace(controller_actuates=False)
     _, _, sis = run_sis(observe, sis_cfg)
     a = sis["a_threshold_deg"]
+    incomplete = [{**r, "procedure": "characterization"} for r in sis.get("incomplete_runs") or []]
     out = {"a_deg": a, "a_regression_deg": sis.get("a_regression_deg"), "peak_1_5a_deg_s": None, "y_1_5a_m": None}
     if a:
         swd_cfg = cfg.procedures.swd.model_copy(update={"directions": ["ccw"], "fixed_amplitudes_deg": [1.5 * a],
                                                         "vehicles": ["uncontrolled"]})
-        _, rows, _ = run_swd(observe, swd_cfg, a, cfg.simulation.spin_heading_deg)
-        out["peak_1_5a_deg_s"], out["y_1_5a_m"] = rows[0]["peak_yaw_rate_deg_s"], rows[0]["displacement_m"]
-    out["circle"] = circle_test(observe) if circle else None
+        _, rows, swd = run_swd(observe, swd_cfg, a, cfg.simulation.spin_heading_deg)
+        out["peak_1_5a_deg_s"], out["y_1_5a_m"] = rows[0].get("peak_yaw_rate_deg_s"), rows[0].get("displacement_m")
+        incomplete += [{**r, "procedure": "characterization"} for r in swd["incomplete_runs"]]
+    circle_runs = []
+    out["circle"] = circle_test(observe, incomplete=circle_runs) if circle else None
+    out["incomplete_runs"] = incomplete + [{**r, "procedure": "characterization"} for r in circle_runs]
     return out
 
 
@@ -77,9 +81,11 @@ def calibration_rows(char: dict) -> list[dict]:
 
 def validation_rows(summary: dict) -> list[dict]:
     """The validation table (nothing tuned on these): the thesis's Table 5.1 and 5.3 claims
-    beside ours, each with the tolerance it is checked to."""
-    swd = summary.get("tables", {}).get("swd") or []
-    dlc = {r["case"]: r for r in summary.get("tables", {}).get("dlc") or []}
+    beside ours, each with the tolerance it is checked to (on the runs that were completed)."""
+    from .sim.outcome_names import completed
+
+    swd = [r for r in summary.get("tables", {}).get("swd") or [] if completed(r.get("outcome"))]
+    dlc = {r["case"]: r for r in summary.get("tables", {}).get("dlc") or [] if completed(r.get("outcome"))}
     t51, t53 = tv.TABLE_5_1, {r["case"]: r for r in tv.TABLE_5_3}
     out = []
 

@@ -37,6 +37,7 @@ from pydantic import BaseModel, ConfigDict, Field, RootModel, ValidationError
 
 from . import results
 from .errors import ConfigError, ResultsError
+from .sim.outcome_names import CAUSES
 from .units import DEG
 
 #: Which way a metric is worse: higher, lower, any change beyond the tolerance, or never (informs only).
@@ -257,7 +258,9 @@ def _run_lines(proc: str, run_id: str, ra: Optional[dict], rb: Optional[dict]) -
         out.append(Line(proc, run_id, "passed", "-", _flag(pa), _flag(pb), None, None, "lower", status))
     if "outcome" in ra or "outcome" in rb:
         oa, ob = ra.get("outcome"), rb.get("outcome")
-        status = SAME if oa == ob else (REGRESSION if oa == "ok" and ob in ("spin-out", "diverged") else CHANGED)
+        # ok to a spin-out, or to a run that could not be completed (diverged, an FMU failed): worse
+        worse = oa == "ok" and (ob == "spin-out" or ob in CAUSES)
+        status = SAME if oa == ob else (REGRESSION if worse else CHANGED)
         out.append(Line(proc, run_id, "outcome", "-", oa, ob, None, None, "-", status))
     return out
 

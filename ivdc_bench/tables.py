@@ -40,8 +40,9 @@ class SisRow:
     """One SIS run: A by the regulation's regression and by the thesis's first crossing.
 
     ``direction`` +1 counter-clockwise / -1 clockwise; ``max_abs_ay_mps2`` the largest
-    |lateral acceleration| [m/s^2]; ``regression`` / ``threshold`` the evaluators' results (None
-    when that method failed, ``error`` then says why); ``t_threshold_s`` the time of the first
+    |lateral acceleration| [m/s^2] (None: a run that could not be completed); ``regression`` /
+    ``threshold`` the evaluators' results (None when that method failed, ``error`` then says
+    why); ``t_threshold_s`` the time of the first
     crossing after the steer start [s]. Measured runs only: ``steer_rate_rad_s`` the fitted
     handwheel rate of the ramp [rad/s], ``mean_speed_mps`` the mean speed during it [m/s] (None
     without a speed channel), ``file`` the log.
@@ -64,7 +65,7 @@ class SisRow:
         """The ``tables/sis.csv`` columns (deg, g, s)."""
         reg, thr = self.regression, self.threshold
         row = {"run_id": self.run_id, "direction": direction_name(self.direction), "outcome": self.outcome,
-               "max_abs_ay_g": _f(mps22g(self.max_abs_ay_mps2))}
+               "max_abs_ay_g": None if self.max_abs_ay_mps2 is None else _f(mps22g(self.max_abs_ay_mps2))}
         if reg is not None:
             row.update(a_regression_deg=_f(rad2deg(reg.a_abs_rad)),
                        slope_deg_per_g=_f(rad2deg(reg.slope_rad_per_mps2)) * G,

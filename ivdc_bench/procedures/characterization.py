@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import maneuvers
+from ..sim import outcomes as oc
 from ..units import DEG, G
 from .context import BenchContext, make_batch, simulate
 
@@ -43,13 +44,16 @@ TOLERANCE = 1e-5
 MAX_ITERATIONS = 10
 
 
-def _steady_yaw_rates(ctx: BenchContext, speeds_mps, handwheel_rad):
-    """Steady yaw rate [rad/s] of every (speed, handwheel) pair, controller off, speed held."""
+def _steady_yaw_rates(ctx: BenchContext, speeds_mps, handwheel_rad, incomplete=None):
+    """Steady yaw rate [rad/s] of every (speed, handwheel) pair, controller off, speed held (nan
+    for a run that could not be completed; it is added to the list ``incomplete``)."""
     n = len(speeds_mps)
     hw = maneuvers.Profile(maneuvers.constant_handwheel, {"angle_rad": handwheel_rad}, t_start_s=0.5, ramp_s=1.0)
     batch, params = make_batch(ctx, hw, [f"circle_{i}" for i in range(n)], speed_mps=speeds_mps, hold_speed=True,
                                mu=ctx.road_mu, afs=False, dyc=False, t_end_s=SETTLE_S)
     resp = simulate(ctx, batch, params)
+    if incomplete is not None:
+        incomplete.extend(oc.incomplete_runs(resp, "characterization"))
     t = resp.signals["time_s"]
     tail = t >= SETTLE_S - AVERAGE_S
     r = resp.signals["yaw_rate_rad_s"][:, tail].mean(axis=1)
@@ -57,13 +61,14 @@ def _steady_yaw_rates(ctx: BenchContext, speeds_mps, handwheel_rad):
     return r, v
 
 
-def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCLE_AY_G) -> dict:
+def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCLE_AY_G, incomplete=None) -> dict:
     """Run the constant-radius circle test; returns the points and the understeer gradient.
 
     ``{"radius_m", "points": [{"ay_g", "speed_kph", "handwheel_deg", "road_wheel_deg"}],
     "understeer_gradient_deg_per_g", "ackermann_deg"}``; the road-wheel angle is the handwheel
     over the steering ratio (the kinematic angle, compliance steer included in the car's
-    response, as on a test track).
+    response, as on a test track). Runs that could not be completed leave their point unsolved
+    and are added to the list ``incomplete``.
     """
     v = ctx.vehicle
     ay = np.asarray(ay_g, float) * G
@@ -74,7 +79,7 @@ def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCL
     target = speeds / radius_m
     n = len(speeds)
     d_prev, d = estimate * _START[0], estimate * _START[1]
-    r_both, _ = _steady_yaw_rates(ctx, np.concatenate([speeds, speeds]), np.concatenate([d_prev, d]))
+    r_both, _ = _steady_yaw_rates(ctx, np.concatenate([speeds, speeds]), np.concatenate([d_prev, d]), incomplete)
     r_prev, r = r_both[:n], r_both[n:]
     found = np.full(n, np.nan)
     open_ = np.ones(n, bool)
@@ -89,7 +94,7 @@ def circle_test(ctx: BenchContext, radius_m: float = CIRCLE_RADIUS_M, ay_g=CIRCL
         step = np.where(open_, (target - r) / np.where(open_, slope, 1.0), 0.0)
         d_next = np.clip(d + step, 0.25 * estimate, 4.0 * estimate)
         r_next = r.copy()
-        r_next[open_] = _steady_yaw_rates(ctx, speeds[open_], d_next[open_])[0]
+        r_next[open_] = _steady_yaw_rates(ctx, speeds[open_], d_next[open_], incomplete)[0]
         d_prev, r_prev, d, r = d, r, np.where(open_, d_next, d), r_next
     road = found / ratio
     ok = np.isfinite(road)

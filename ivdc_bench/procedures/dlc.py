@@ -11,7 +11,9 @@ without skidding, and that is not a spin.
 A case that does not spin is "ok" only if the car settles after the steer
 (:func:`ivdc_bench.metrics.settling`: the yaw-rate oscillation decays and the side slip returns
 inside eq. 4.7's bound); otherwise its outcome is "not settled". A case that spins is judged up to
-the spin (RMSEs, mean ground speed, max a_y over the samples before ``event_time_s``).
+the spin (RMSEs, mean ground speed, max a_y over the samples before ``event_time_s``). A case that
+could not be completed (:mod:`ivdc_bench.sim.outcomes`) keeps that outcome, its ``failure`` named,
+and its figures up to the failure.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 from .. import maneuvers
 from ..metrics import run_metrics, settled_outcome, settling
+from ..sim import outcomes as oc
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch, simulate
 
@@ -71,5 +74,6 @@ def run_dlc(ctx: BenchContext, dlc_cfg, progress=None):
             "mu": float(mu), "amplitude_deg": float(dlc_cfg.amplitude_deg),
             "speed_kph": float(dlc_cfg.speed_kph),
             "end_of_steer_s": steer_end,
+            "failure": None if oc.completed(response.outcome[i]) else response.failure_text(i),
         })
     return response, rows

@@ -8,7 +8,8 @@ tested) and the whole controlled SwD series; it passes when every run passes. Th
 split into small jobs that the bench's executor runs where its simulations run (this process,
 the local cores, a Dask cluster): each job simulates its samples' SIS runs together, then their
 SwD series, judges them and returns one row per sample, so only rows travel back and the
-client's memory does not grow with the records of a block.
+client's memory does not grow with the records of a block. A sample whose simulation could not
+be completed (:mod:`ivdc_bench.sim.outcomes`) is not judged: the pass rate is over the others.
 
 Payload sits at the CG: it adds to the total and the sprung mass and to the roll inertia
 about the roll axis (m h_s^2); the yaw inertia about the CG is unchanged.
@@ -22,7 +23,7 @@ from ..config.schema_procedures import SisConfig, SwdConfig
 from ..sim.executor import SerialExecutor
 from ..vehicle import params_from_config as vehicle_params
 from .context import BenchContext
-from .sis import judge_sis, plan_sis
+from .sis import SisIncomplete, judge_sis, plan_sis
 from .swd import judge_swd, plan_swd
 
 #: Samples per block (per executor job; at least BLOCK_MIN_SAMPLES): results are kept per block.
@@ -97,16 +98,20 @@ def run_robustness(ctx: BenchContext, cfg, bench_cfg, progress=None, on_partial=
             rows.extend(job_rows)
         if on_partial is not None:
             on_partial(rows)
-    n_pass = sum(r["passed"] for r in rows)
-    lo, hi = clopper_pearson(n_pass, len(rows), cfg.confidence)
-    worst = sorted(rows, key=lambda r: -r["utilisation"])[:cfg.worst]
+    done = [r for r in rows if r["passed"] is not None]      # a sample that could not be completed: not judged
+    n_pass = sum(bool(r["passed"]) for r in done)
+    lo, hi = clopper_pearson(n_pass, len(done), cfg.confidence) if done else (float("nan"), float("nan"))
+    worst = sorted(done, key=lambda r: -r["utilisation"])[:cfg.worst]
+    n_bad = len(rows) - len(done)
+    rate = n_pass / len(done) if done else float("nan")
     result = {
-        "samples": len(rows), "passed": n_pass, "pass_rate": n_pass / len(rows),
+        "samples": len(rows), "passed": n_pass, "pass_rate": rate, "incomplete_samples": n_bad,
         "confidence": cfg.confidence, "pass_rate_ci": [lo, hi], "seed": cfg.seed,
         "ranges": {k: list(getattr(cfg, k)) for k in PARAMETERS},
         "worst_samples": [r["sample"] for r in worst],
-        "text": (f"{n_pass} of {len(rows)} plant samples pass FMVSS 126 ({100 * n_pass / len(rows):.1f} %, "
-                 f"{100 * cfg.confidence:.0f} % CI {100 * lo:.1f}-{100 * hi:.1f} %)"),
+        "text": (f"{n_pass} of {len(done)} plant samples pass FMVSS 126 ({100 * rate:.1f} %, "
+                 f"{100 * cfg.confidence:.0f} % CI {100 * lo:.1f}-{100 * hi:.1f} %)"
+                 + (f"; {n_bad} of {len(rows)} samples could not be completed" if n_bad else "")),
     }
     return rows, result
 
@@ -127,14 +132,28 @@ def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
     half = (lambda f: progress(0.5 * f)) if progress else None
     # The ECU keeps the nominal road mu: only the plant's road changes.
     sis_tasks = [_nominal_ecu(plan_sis(c, sis_cfg), ctx.road_mu) for c in ctxs]
-    a_deg = [judge_sis(resp, sis_cfg)[1]["a_deg"] for resp in ctx.executor.simulate_many(sis_tasks, half)]
-    planned = [plan_swd(c, swd_cfg, a, bench_cfg.simulation.spin_heading_deg) for c, a in zip(ctxs, a_deg)]
-    swd_tasks = [_nominal_ecu(t, ctx.road_mu) for t, _ in planned]
+    a_deg, failed = [], {}
+    for k, resp in enumerate(ctx.executor.simulate_many(sis_tasks, half)):
+        try:
+            a_deg.append(judge_sis(resp, sis_cfg)[1]["a_deg"])
+        except SisIncomplete as exc:              # not judged: the sample's simulation could not be completed
+            a_deg.append(None)
+            failed[k] = (exc.runs[0]["outcome"], exc.reason)
+    keep = [k for k in range(len(samples)) if k not in failed]
+    planned = {k: plan_swd(ctxs[k], swd_cfg, a_deg[k], bench_cfg.simulation.spin_heading_deg) for k in keep}
+    swd_tasks = [_nominal_ecu(planned[k][0], ctx.road_mu) for k in keep]
     rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
-    swd_resp = ctx.executor.simulate_many(swd_tasks, rest)
+    swd_resp = dict(zip(keep, ctx.executor.simulate_many(swd_tasks, rest)))
     rows = []
-    for s, c, a, (_, plan), resp in zip(samples, ctxs, a_deg, planned, swd_resp):
+    for k, s in enumerate(samples):
+        if k in failed:
+            rows.append(_incomplete_row(s, None, *failed[k]))
+            continue
+        c, a, (_, plan), resp = ctxs[k], a_deg[k], planned[k], swd_resp[k]
         runs, res = judge_swd(c, resp, plan, swd_cfg, a)
+        if not res["completed"]:
+            rows.append(_incomplete_row(s, a, res["incomplete_runs"][0]["outcome"], res["reason"]))
+            continue
         v = res["verdicts"]["controlled"]
         r1 = [r.get("ratio_1_pct", np.nan) for r in runs]
         r175 = [r.get("ratio_175_pct", np.nan) for r in runs]
@@ -149,6 +168,13 @@ def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
                      "min_displacement_m": float(min(disp)) if disp else None,
                      "utilisation": float(max(util)), "first_failing_run": v["first_failing_run_id"]})
     return rows
+
+
+def _incomplete_row(sample: dict, a_deg, outcome: str, reason: str) -> dict:
+    """The row of a sample whose simulation could not be completed (not judged)."""
+    return {**sample, "a_deg": a_deg, "runs": None, "runs_passed": None, "passed": None, "spin_outs": None,
+            "max_ratio_1_pct": None, "max_ratio_175_pct": None, "min_displacement_m": None, "utilisation": None,
+            "first_failing_run": None, "outcome": outcome, "failure": reason}
 
 
 def _nominal_ecu(task, mu_nominal):

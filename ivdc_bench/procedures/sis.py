@@ -7,7 +7,10 @@ the mean of the six |A| by the configured method, rounded to 0.1 deg (S7.6.1).
 
 A car that cannot reach the target (0.3 g) in a run -- a low road friction, a low speed -- has no
 A: :func:`run_sis` returns that as an outcome (``a_deg`` None, ``a_reached`` False, the
-``reason``), which the bench reports as "A not reached" (a failed homologation, exit 1).
+``reason``), which the bench reports as "A not reached" (a failed homologation, exit 1). A run
+that could not be completed (its simulation diverged, its plant or controller FMU failed:
+:mod:`ivdc_bench.sim.outcomes`) is not judged: the SIS then gives no A because it could not be
+completed (``completed`` False, ``incomplete_runs``, the ``reason``), never "A not reached".
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 from .. import maneuvers
 from ..errors import DataError
 from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
+from ..sim import outcomes as oc
 from ..tables import SisRow, sis_summary
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch
@@ -33,9 +37,13 @@ def run_sis(ctx: BenchContext, sis_cfg, progress=None):
     response = ctx.executor.simulate_many([task], progress)[0]
     try:
         return (response, *judge_sis(response, sis_cfg))
-    except ANotReached as exc:
-        # A physical outcome, not an error: the car cannot reach the target (low mu, low speed).
-        return response, exc.rows, {"a_deg": None, "a_reached": False, "reason": exc.reason,
+    except (ANotReached, SisIncomplete) as exc:
+        # An outcome, not an error: the car cannot reach the target (low mu, low speed), or a run
+        # could not be completed (the simulation, not the car).
+        incomplete = isinstance(exc, SisIncomplete)
+        return response, exc.rows, {"a_deg": None, "a_reached": None if incomplete else False,
+                                    "completed": not incomplete, "reason": exc.reason,
+                                    "incomplete_runs": exc.runs if incomplete else [],
                                     "a_regression_deg": None, "a_threshold_deg": None,
                                     "a_threshold_first_run_deg": None,
                                     "method": sis_cfg.method, "target_g": sis_cfg.target_g,
@@ -49,6 +57,16 @@ class ANotReached(DataError):
     def __init__(self, reason: str, rows: list):
         super().__init__(f"SIS: A not reached: {reason}")
         self.reason = reason
+        self.rows = rows
+
+
+class SisIncomplete(DataError):
+    """No A: some SIS runs could not be completed (``runs``: :func:`ivdc_bench.sim.outcomes.incomplete_runs`)."""
+
+    def __init__(self, runs: list, rows: list, n_runs: int):
+        self.reason = oc.incomplete_text("the slowly increasing steer", runs, n_runs)
+        super().__init__(f"SIS: {self.reason}")
+        self.runs = runs
         self.rows = rows
 
 
@@ -74,6 +92,11 @@ def judge_sis(response, sis_cfg):
     labels = response.labels
     rows, regression, threshold = [], [], []
     for i, label in enumerate(labels):
+        if not oc.completed(response.outcome[i]):     # not judged: the simulation could not be completed
+            rows.append({**SisRow(run_id=label, direction=1 if "_ccw_" in label else -1, outcome=response.outcome[i],
+                                  max_abs_ay_mps2=None, regression=None, threshold=None, t_threshold_s=None,
+                                  error=response.failure_text(i)).table_row(), "failure": response.failure_text(i)})
+            continue
         run = response.run(i)
         reg = thr = error = None
         try:
@@ -95,6 +118,9 @@ def judge_sis(response, sis_cfg):
                            max_abs_ay_mps2=float(np.max(np.abs(run["ay_mps2"]))), regression=reg, threshold=thr,
                            t_threshold_s=None if thr is None else thr.t_target_s - t0,
                            notes=() if reg is None else reg.notes, error=error).table_row())
+    incomplete = oc.incomplete_runs(response, "sis")
+    if incomplete:
+        raise SisIncomplete(incomplete, rows, len(labels))
     chosen = regression if sis_cfg.method == "regression" else threshold
     if len(chosen) < len(labels):
         errors = sorted({r["error"] for r in rows if r.get("error")})

@@ -5,7 +5,10 @@ Every amplitude of the series (1.5A, 2.0A, ... up to max(6.5A, 270 deg), capped 
 controlled vehicle and the uncontrolled baseline (the same car with its controller observing
 only), all in one batch. The car coasts from 80 km/h. Each run's recorded signals are judged
 by the evaluator that also judges measured logs (:func:`ivdc_bench.regulation.swd.evaluate_swd`), from the
-recorded 200 Hz channels only: handwheel angle, yaw rate, lateral acceleration.
+recorded 200 Hz channels only: handwheel angle, yaw rate, lateral acceleration. A run that could
+not be completed (:mod:`ivdc_bench.sim.outcomes`) is not judged (``passed`` None, its ``failure``
+named); each vehicle's verdict is then over its completed runs, with ``n_incomplete`` and
+``completed`` False: the series could not be completed.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from ..errors import DataError
 from ..metrics import rmse
 from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
 from ..regulation.swd import evaluate_swd, evaluate_swd_batch
+from ..sim import outcomes as oc
 from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
 from .context import BenchContext, make_batch
@@ -64,9 +68,38 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
     labels = response.labels
     evaluations = _evaluate_runs(ctx, response, plan, a_deg)
     rows = [_judge_run(ctx, response, i, label, plan[i], a_deg, evaluations[i]) for i, label in enumerate(labels)]
-    verdicts = {veh: table_verdict([r for r in rows if r.vehicle == veh]) for veh in swd_cfg.vehicles}
-    rows = [r.table_row() for r in rows]
-    return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts}
+    done = [oc.completed(o) for o in response.outcome]
+    verdicts = {veh: _vehicle_verdict([r for r, d in zip(rows, done) if r.vehicle == veh and d],
+                                      sum(r.vehicle == veh and not d for r, d in zip(rows, done)))
+                for veh in swd_cfg.vehicles}
+    rows = [r.table_row() if d else _not_judged(r.table_row(), response.failure_text(i))
+            for i, (r, d) in enumerate(zip(rows, done))]
+    incomplete = oc.incomplete_runs(response, "swd")
+    return rows, {"a_deg": a_deg, "amplitudes_deg": amps, "cos_s": t_cos, "verdicts": verdicts,
+                  "completed": not incomplete, "incomplete_runs": incomplete,
+                  "reason": oc.incomplete_text("the sine-with-dwell series", incomplete, len(labels))
+                  if incomplete else None}
+
+
+def _vehicle_verdict(rows, n_incomplete: int) -> dict:
+    """:func:`ivdc_bench.tables.table_verdict` of a vehicle's completed runs, with how many of its
+    runs could not be completed (then ``completed`` False and ``passed`` None: no verdict)."""
+    if rows:
+        v = table_verdict(rows)
+    else:
+        v = {"passed": None, "n_runs": 0, "n_passed": 0, "n_failed": 0, "first_failing_run": None,
+             "first_failing_run_id": None, "spin_outs": 0}
+    v.update(n_incomplete=n_incomplete, completed=n_incomplete == 0)
+    if n_incomplete:
+        v["passed"] = None
+    return v
+
+
+def _not_judged(row: dict, failure: str) -> dict:
+    """The table row of a run that could not be completed: no criterion judged, its failure named."""
+    row.update(passed=None, pass_ratio_1=None, pass_ratio_175=None, pass_responsiveness=None,
+               error=failure, failure=failure, notes=f"not judged: the simulation could not be completed ({failure})")
+    return row
 
 
 def _evaluate_runs(ctx: BenchContext, response, plan, a_deg) -> list:
@@ -77,8 +110,9 @@ def _evaluate_runs(ctx: BenchContext, response, plan, a_deg) -> list:
     """
     out = [None] * response.n_runs
     sig = response.signals
-    for n in np.unique(response.n_valid):
-        idx = np.flatnonzero(response.n_valid == n)
+    done = np.array([oc.completed(o) for o in response.outcome], bool)
+    for n in np.unique(response.n_valid[done]):
+        idx = np.flatnonzero((response.n_valid == n) & done)
         n = int(n)
         evs = evaluate_swd_batch(
             sig["time_s"][:n], sig["handwheel_rad"][idx, :n], sig["yaw_rate_rad_s"][idx, :n],
@@ -98,6 +132,8 @@ def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg, evaluation
     direction = 1 if d == "ccw" else -1
     ev = error = disp_true = None
     try:
+        if not oc.completed(response.outcome[i]):
+            raise DataError(response.failure_text(i))
         if evaluation is None:
             # S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
             ev = evaluate_swd(run["time_s"], run["handwheel_rad"], run["yaw_rate_rad_s"], run["ay_sensor_mps2"],

@@ -29,7 +29,8 @@ from .plotting import svg_markup
 from .run_views import run_view
 
 #: Banner label of each verdict state.
-_LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED"}
+_LABELS = {"pass": "PASS", "fail": "FAIL", "not-compliant": "NOT COMPLIANT", "not-gated": "NOT GATED",
+           "incomplete": "INCOMPLETE"}
 
 
 def _state(v: dict) -> str:
