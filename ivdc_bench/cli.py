@@ -5,7 +5,10 @@ Each command is thin: parse, load the config, call the library, map errors to ex
 Exit codes: 0 the controlled vehicle passes FMVSS 126 / UN R140 on the regulation's procedure
 (or no gated procedure ran, or ``--no-gate``); 1 it fails; 2 bad usage or an invalid config;
 3 an internal error; 4 NOT COMPLIANT: the procedure is not the regulation's (PASS or FAIL on a
-reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`).
+reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`); 6 INCOMPLETE:
+the simulation could not be completed (a run diverged, a user's FMU failed, crashed or hung:
+:mod:`ivdc_bench.sim.outcomes`; never a verdict of the car); 7 ``report`` wrote a report that is
+incomplete (a time-series file missing or damaged, named on stderr).
 """
 
 from __future__ import annotations
@@ -29,10 +32,18 @@ EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_INTERRUPTED = 130
 #: The procedure is not the regulation's: PASS or FAIL on a reduced procedure (the verdict names why).
 EXIT_NOT_COMPLIANT = 4
+#: The simulation could not be completed: a run diverged, a user's FMU failed, crashed or hung
+#: (the summary's and the manifest's ``incomplete_runs`` name each); not a verdict of the car.
+EXIT_INCOMPLETE = 6
+#: ``report`` wrote the report, but some of it is missing: a time-series file is missing or damaged.
+EXIT_REPORT_INCOMPLETE = 7
 
 
 def verdict_exit_code(v: dict, no_gate: bool) -> int:
-    """The exit code of a verdict dict (``state`` pass / fail / not-compliant / not-gated)."""
+    """The exit code of a verdict dict (``state`` pass / fail / not-compliant / not-gated /
+    incomplete: the simulation could not be completed, whatever ``--no-gate`` says)."""
+    if v.get("state") == "incomplete":
+        return EXIT_INCOMPLETE
     if not v.get("gated") or no_gate:
         return EXIT_PASS
     if v.get("compliant") is False or v.get("state") == "not-compliant":
@@ -285,7 +296,9 @@ def cli(ctx, debug):
 
     Exit codes: 0 pass (or nothing gated, or --no-gate), 1 the controlled vehicle fails
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
-    FAIL on a procedure that is not the regulation's; the verdict line names every reason).
+    FAIL on a procedure that is not the regulation's; the verdict line names every reason),
+    6 INCOMPLETE (the simulation could not be completed: a run diverged, an FMU failed,
+    crashed or hung), 7 a report written with parts missing (report).
     A failure is one line on stderr (--debug adds the traceback); Ctrl-C exits 130
     (SIGTERM 143), leaving partial results marked interrupted.
     """
@@ -318,7 +331,8 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
-    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant.
+    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant; 6 when the
+    simulation could not be completed (no verdict of the car).
     """
     progress = _Progress(quiet, verbose)
     executors = []
@@ -336,17 +350,26 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
+            from .controller.fmu import config_notes
+
             click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
+            for note in config_notes(loaded.config):
+                click.echo(f"  note: {note}", err=True)
         executors.append(_start_executor(executor_kind, jobs, scheduler))
         return run_dir, run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
                                   executor=executors[0])
 
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
+    from .bench import incomplete_line
+
     v = summary["verdict"]
     click.echo(v["text"])
+    extra = incomplete_line(summary)
+    if extra:
+        click.echo(extra)
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
-    sys.exit(verdict_exit_code(v, no_gate))
+    sys.exit(EXIT_INCOMPLETE if summary.get("incomplete_runs") else verdict_exit_code(v, no_gate))
 
 
 @cli.command()
@@ -358,17 +381,25 @@ def report(run_dir, output, debug):
     """Render the HTML report of RUN_DIR from the results on disk alone.
 
     RUN_DIR must hold a complete run (manifest status complete, a readable summary); an
-    interrupted, failed or damaged folder is refused with the file and the reason (exit 2).
+    interrupted, failed or damaged folder is refused with the file and the reason (exit 2). A
+    report written without some of its parts (a time-series file missing or damaged) names each
+    on stderr and exits 7.
     """
+    missing = []
+
     def job():
         from . import _jit
 
         _jit.plain_kernels()   # the report evaluates a few bounds, never the loop: no numba to start
         from .report.render import write_report
 
-        return write_report(run_dir, output)
+        return write_report(run_dir, output, missing=missing)
 
     click.echo(str(_guarded(job, debug)))
+    for note in missing:
+        click.echo(f"warning: the report is incomplete: {_one_line(note)}", err=True)
+    if missing:
+        sys.exit(EXIT_REPORT_INCOMPLETE)
 
 
 @cli.command()
@@ -422,6 +453,11 @@ def validate(config, overrides, kind, allow_outside, debug):
         return what, loaded
 
     what, loaded = _guarded(job, debug)
+    if what == "bench":
+        from .controller.fmu import config_notes
+
+        for note in config_notes(loaded.config):
+            click.echo(f"note: {note}", err=True)
     n = len(loaded.files)
     click.echo(f"{config}: valid{'' if what == 'bench' else ' ' + what + ' file'} "
                f"({n} file{'s' if n != 1 else ''}: " + ", ".join(str(f) for f in loaded.files) + ")")

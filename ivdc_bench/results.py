@@ -481,7 +481,59 @@ def load_summary(run_dir: Path) -> tuple[dict, dict]:
     for key in ("verdict", "tables"):
         if not isinstance(summary.get(key), dict):
             raise ResultsError(f"{s}: damaged summary: {key!r} missing or not a mapping")
+    problem = summary_shape_problem(summary)
+    if problem:
+        raise ResultsError(f"{s}: damaged summary: {problem}")
     return manifest, summary
+
+
+#: Sections of a summary that are mappings when present (the report reads them as such).
+_SUMMARY_MAPPINGS = ("sis", "swd", "dlc", "lane_change", "robustness", "characterization", "model_card",
+                     "controller", "test_conditions", "run", "measured", "studies")
+#: Sections that are lists of rows (mappings) when present.
+_SUMMARY_ROW_LISTS = ("files", "incomplete_runs", "calibration")
+
+
+def _rows_problem(rows, where: str):
+    if not isinstance(rows, list):
+        return f"{where} is {type(rows).__name__}, not a list of rows"
+    for k, r in enumerate(rows):
+        if not isinstance(r, dict):
+            return f"{where}[{k}] is {type(r).__name__}, not a row (a mapping)"
+    return None
+
+
+def summary_shape_problem(summary: dict):
+    """None when the summary's containers have the shapes ``run`` writes (every table a list of
+    rows, every section a mapping, the notes strings), else what is wrong, with where."""
+    for name, rows in summary["tables"].items():
+        problem = _rows_problem(rows, f"tables.{name}")
+        if problem:
+            return problem
+    for key in _SUMMARY_MAPPINGS:
+        if summary.get(key) is not None and not isinstance(summary[key], dict):
+            return f"{key!r} is {type(summary[key]).__name__}, not a mapping"
+    for key in _SUMMARY_ROW_LISTS:
+        if summary.get(key) is not None:
+            problem = _rows_problem(summary[key], key)
+            if problem:
+                return problem
+    notes = summary.get("notes")
+    if notes is not None and (not isinstance(notes, list) or not all(isinstance(n, str) for n in notes)):
+        return "'notes' is not a list of strings"
+    for key, study in (summary.get("studies") or {}).items():
+        if not isinstance(study, dict):
+            return f"studies.{key} is {type(study).__name__}, not a mapping"
+        for part in ("rows", "thesis", "checks"):
+            if study.get(part) is not None:
+                problem = _rows_problem(study[part], f"studies.{key}.{part}")
+                if problem:
+                    return problem
+    verdicts = (summary.get("swd") or {}).get("verdicts")
+    if verdicts is not None and (not isinstance(verdicts, dict) or not all(isinstance(v, dict)
+                                                                           for v in verdicts.values())):
+        return "swd.verdicts is not a mapping of vehicles to verdicts"
+    return None
 
 
 def _read_results_json(path: Path, what: str) -> dict:
@@ -621,7 +673,15 @@ class StagedRun:
     def __enter__(self) -> Path:
         if self.target.exists() and not self.target.is_dir():
             raise ResultsError(f"{self.target}: exists and is not a directory")
-        self._lock = _acquire_lock(self.target)
+        try:
+            self._lock = _acquire_lock(self.target)
+        except ResultsError:
+            raise
+        except OSError as exc:     # the folder the user named, not the lock file beside it
+            why = exc.strerror or type(exc).__name__
+            if exc.filename and Path(exc.filename) != lock_path(self.target):
+                why += f": {exc.filename}"
+            raise ResultsError(f"{self.target}: cannot write the results there ({why})") from None
         try:
             _mark_orphans(self.target)
             if self.stage.exists():

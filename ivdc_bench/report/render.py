@@ -106,28 +106,33 @@ def _no_cyclic_gc():
             gc.enable()
 
 
-def render_report(run_dir, shown_as=None, workers=None) -> str:
+def render_report(run_dir, shown_as=None, workers=None, missing: Optional[list] = None) -> str:
     """The report of ``run_dir`` as one self-contained HTML string.
 
     ``workers`` processes draw the static figures meanwhile (:func:`~ivdc_bench.report.plotting.figure_pool`;
-    default the cores, 1 draws them in this process); the page is the same either way.
+    default the cores, 1 draws them in this process); the page is the same either way. ``missing``
+    (a list) gets what the report had to leave out (a time-series file missing or damaged; the
+    page says it too).
     """
     env = environment()
     css, _, _ = env.loader.get_source(env, "report.css")
     with _no_cyclic_gc(), figure_pool(workers):
         ctx = build_context(run_dir, shown_as)
+        if missing is not None:
+            missing.extend(dict.fromkeys(ctx["missing_notes"]))
         explorer_css, explorer_js = _explorer_assets(env) if ctx["explorer"] else ("", "")
         return env.get_template("report.html.j2").render(css=Markup(css), explorer_css=explorer_css,
                                                          explorer_js=explorer_js, **ctx)
 
 
-def write_report(run_dir, output: Optional[Path] = None, shown_as=None, workers=None) -> Path:
+def write_report(run_dir, output: Optional[Path] = None, shown_as=None, workers=None,
+                 missing: Optional[list] = None) -> Path:
     """Render the report of ``run_dir`` and write it atomically; returns the file written.
 
     ``output`` defaults to ``run_dir/report.html``; ``shown_as`` as in :func:`build_context`,
-    ``workers`` as in :func:`render_report`.
+    ``workers`` and ``missing`` as in :func:`render_report`.
     """
     run_dir = Path(run_dir)
-    html = render_report(run_dir, shown_as, workers)
+    html = render_report(run_dir, shown_as, workers, missing)
     path = Path(output) if output is not None else run_dir / REPORT_NAME
     return results.write_atomic(path, html)
