@@ -24,6 +24,7 @@ and a Ctrl-C or a signal in this process kills it.
 from __future__ import annotations
 
 import faulthandler
+import gc
 import mmap
 import os
 import pickle
@@ -201,6 +202,9 @@ class _Attempt:
 
 def _child(vehicle, controller, batch, settings, skip, scratch, rec, slots, log_fd, wfd, parent):
     global _WATCH, _SCRATCH
+    # The objects inherited from the parent out of the cyclic collector's reach: its collections
+    # would touch every one of them and copy the parent's whole heap page by page.
+    gc.freeze()
     code = 0
     try:
         from ..worker_processes import worker_init

@@ -32,6 +32,8 @@ import numpy as np
 
 from .. import vehicle as veh
 from .._jit import kernel
+from ..controller import ivdc
+from ..controller.interface import check_commands
 from .outcome_names import (  # noqa: F401 - the outcomes' vocabulary, importable from here
     CAUSES,
     CODE_CONTROLLER_CRASH,
@@ -150,6 +152,9 @@ def command_problems(afs, brake, r_des, alive) -> list:
     """``[(run index, evidence)]`` of the ``alive`` runs whose commands are not finite or leave
     their envelope. ``afs`` (n,), ``brake`` (n, 4), ``r_des`` (n,) or None (optional: NaN = no
     target given), SI."""
+    if (np.abs(afs).max(initial=0.0) <= STEER_BOUND_RAD and np.abs(brake).max(initial=0.0) <= BRAKE_TORQUE_BOUND_NM
+            and (r_des is None or not (np.abs(r_des) > RATE_BOUND_RAD_S).any())):
+        return []          # the usual case in three reductions (a NaN fails a comparison: the full check)
     ok = np.abs(afs) <= STEER_BOUND_RAD
     ok &= np.all(np.abs(brake) <= BRAKE_TORQUE_BOUND_NM, axis=1)
     if r_des is not None:
@@ -209,9 +214,6 @@ def controller_period(controller, who, acting, m, t_s, n_valid, runs: RunStates,
     the held output ``out`` (the loop's (n, N_OUTPUTS) rows). A run whose controller raises
     (every run of the call), reports it failed, or commands a value that is not finite or leaves
     its envelope ends here, with the evidence (``n_valid``: the samples recorded so far)."""
-    from ..controller import ivdc
-    from ..controller.interface import check_commands
-
     component = f"controller {who}"
     try:
         cmd = check_commands(controller.step(m), len(acting), who)
@@ -227,8 +229,11 @@ def controller_period(controller, who, acting, m, t_s, n_valid, runs: RunStates,
     ok = runs.alive[acting] != 0
     for j, problem in command_problems(cmd.afs_correction_rad, cmd.brake_torque_nm, cmd.yaw_rate_des_rad_s, ok):
         runs.end(acting[j], CODE_INVALID_SIGNAL, t_s, n_valid, failures, Failure(component, problem))
-    ok = runs.alive[acting] != 0
-    rows = acting[ok]
+        ok[j] = False
+    if ok.all() and len(acting) == len(out):          # the usual case: every run, in order
+        rows, ok = slice(None), slice(None)
+    else:
+        rows = acting[ok]
     out[rows, ivdc.O_AFS] = cmd.afs_correction_rad[ok]
     out[rows, ivdc.O_BRAKE:ivdc.O_BRAKE + 4] = np.maximum(cmd.brake_torque_nm[ok], 0.0)
     if cmd.yaw_rate_des_rad_s is not None:

@@ -121,13 +121,15 @@ def _advance_external(controller, spec, acting, k0, k1, dt, n_steps, every, ctrl
     kst, ist = state[8], state[9]
     who = getattr(spec, "label", type(controller).__name__)
     runs = _run_states(ist, kst)
+    rows = slice(None) if len(acting) == len(kst) else acting      # every run: views, not gathers
     ka = k0
     while ka < k1:
         kb = min(k1, (ka // ctrl_every + 1) * ctrl_every)
-        if ka % ctrl_every == 0 and (ist[acting, loop.I_ALIVE] != 0).any():
-            hw = kst[acting, loop.K_DRIVER_HW] if closed_loop else table[ka - k0][acting]
-            m = Measurements(ka * dt, hw, kst[acting, veh.R], kst[acting, loop.K_AY_HELD], kst[acting, veh.VX],
-                             kst[acting, veh.W_FL:veh.W_RR + 1], kst[acting, loop.K_CORR])
+        if ka % ctrl_every == 0 and ist[rows, loop.I_ALIVE].any():
+            hw = kst[rows, loop.K_DRIVER_HW] if closed_loop else table[ka - k0][rows]
+            m = Measurements(ka * dt, hw.copy(), kst[rows, veh.R].copy(), kst[rows, loop.K_AY_HELD].copy(),
+                             kst[rows, veh.VX].copy(), kst[rows, veh.W_FL:veh.W_RR + 1].copy(),
+                             kst[rows, loop.K_CORR].copy())
             oc.controller_period(controller, who, acting, m, ka * dt, max(1, (ka + every - 1) // every), runs,
                                  failures, kst[:, loop.K_OUT:loop.K_PREV])
         loop.advance(ka, kb, n_steps, every, ctrl_every, table[ka - k0:kb - k0], *state)
