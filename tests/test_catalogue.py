@@ -242,6 +242,9 @@ CONFIG_CASES = [
     ("robustness samples string", QUICK_EXT + "procedures: {robustness: {samples: 'ten'}}\n", "integer"),
     ("study duration 1e6", QUICK_EXT + "procedures: {studies: {steering_ratio: {duration_s: 1.0e6, cases: "
                                        "[{kind: constant, speed_kph: 80, handwheel_deg: 20}]}}}\n", "duration_s"),
+    ("fmu timeout zero", QUICK_EXT + "simulation: {fmu_call_timeout_s: 0}\n", "must be >"),
+    ("fmu timeout a week", QUICK_EXT + "simulation: {fmu_call_timeout_s: 604800}\n", "must be <="),
+    ("fmu timeout words", QUICK_EXT + "simulation: {fmu_call_timeout_s: forever}\n", "must be a number"),
 ]
 
 
@@ -403,14 +406,27 @@ def _damage(run_dir: Path, how: str):
         "summary without verdict": lambda: s.write_text(json.dumps({"tables": {}})),
         "summary tables a list": lambda: s.write_text(json.dumps({"verdict": {}, "tables": []})),
         "summary a directory": lambda: (s.unlink(), s.mkdir()),
+        "summary rows strings": lambda: _edit_summary(s, lambda d: d["tables"].update(swd=["a", "b"])),
+        "summary table a string": lambda: _edit_summary(s, lambda d: d["tables"].update(sis="rows")),
+        "summary section a string": lambda: _edit_summary(s, lambda d: d.update(swd="judged")),
+        "summary notes numbers": lambda: _edit_summary(s, lambda d: d.update(notes=[1, 2])),
+        "summary verdicts strings": lambda: _edit_summary(s, lambda d: d["swd"].update(verdicts={"measured": "x"})),
     }
     damage[how]()
+
+
+def _edit_summary(path: Path, edit):
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
 
 
 RESULTS_CASES = ["manifest missing", "manifest empty", "manifest not json", "manifest a list", "manifest binary",
                  "manifest a directory", "status running", "status failed", "status interrupted", "status missing",
                  "summary missing", "summary empty", "summary truncated", "summary a list",
                  "summary without verdict", "summary tables a list", "summary a directory",
+                 "summary rows strings", "summary table a string", "summary section a string",
+                 "summary notes numbers", "summary verdicts strings",
                  "no such folder", "a file", "empty folder", "staging folder"]
 
 
@@ -439,6 +455,51 @@ def test_report_refuses_damaged_results(tmp_path, measured_results, how):
         assert how.split()[1] in msg
     if how.startswith("summary") and how != "summary missing" and "directory" not in how:
         assert "summary.json" in msg
+
+
+@pytest.mark.parametrize("how", ["missing", "truncated", "garbage", "empty"])
+def test_report_with_a_damaged_time_series_says_so_and_exits_7(tmp_path, measured_results, how):
+    import shutil
+
+    run_dir = tmp_path / "copy"
+    shutil.copytree(measured_results, run_dir)
+    ts = run_dir / "timeseries" / "swd.parquet"
+    if how == "missing":
+        ts.unlink()
+    elif how == "truncated":
+        ts.write_bytes(ts.read_bytes()[: ts.stat().st_size // 2])
+    elif how == "garbage":
+        ts.write_bytes(os.urandom(4096))
+    else:
+        ts.write_bytes(b"")
+    res = invoke(["report", run_dir], tmp_path)
+    assert res.exit_code == 7, res.output
+    assert "Traceback" not in res.output
+    assert (run_dir / "report.html").is_file() and res.stdout.strip().endswith("report.html")
+    warnings = [ln for ln in res.stderr.splitlines() if ln.startswith("warning: the report is incomplete: ")]
+    assert warnings and all("swd.parquet" in w for w in warnings), res.stderr
+    assert len(warnings) == len(set(warnings))
+    assert ("missing" if how == "missing" else "damaged") in warnings[0]
+
+
+def test_report_of_intact_results_exits_0_without_warnings(tmp_path, measured_results):
+    import shutil
+
+    run_dir = tmp_path / "copy"
+    shutil.copytree(measured_results, run_dir)
+    res = invoke(["report", run_dir], tmp_path)
+    assert res.exit_code == 0 and "warning" not in res.stderr, res.output
+
+
+@pytest.mark.parametrize("command", ["run", "evaluate"])
+def test_an_unwritable_output_names_the_folder_typed_not_its_lock(tmp_path, command):
+    write(tmp_path / "afile", "x")
+    out = tmp_path / "afile" / "out"          # below a file: nothing can be made there, even by root
+    args = (["run", QUICK, "-o", out, "-q", "--no-report", "-j", "1"] if command == "run"
+            else ["evaluate", GOOD, "--mapping", MAPPING, "--a-deg", "22.5", "-o", out, "--no-report"])
+    res = invoke(args, tmp_path)
+    assert_clean(res, 2, contains=f"{out}: cannot write the results there")
+    assert ".lock" not in res.stderr
 
 
 def test_report_renders_when_every_swd_run_diverged(tmp_path, measured_results):
