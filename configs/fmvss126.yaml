@@ -19,6 +19,7 @@ simulation:
   spin_side_slip_deg: 30   # docs/model.md, run outcomes: body side slip beyond this = the car skids (spun out)
   spin_heading_deg: 90     # docs/model.md, run outcomes: SwD heading change beyond 90 deg = spin (NHTSA spin-out studies)
   max_side_slip_abort_deg: null  # null = never stop a spinning run early (the plant stays finite through a spin); a number stops integrating beyond it
+  fmu_call_timeout_s: 30   # docs/under_test.md: one call into a user's FMU longer than this ends its run as a timeout
 procedures:
   sis:                     # 49 CFR 571.126 S7.6, slowly increasing steer; thesis section 5.1.1
     enabled: true
