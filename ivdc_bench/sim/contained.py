@@ -11,9 +11,9 @@ segmentation fault, an abort, an ``exit()`` in the FMU) or one call takes longer
 FMU, the function, the time and the last log lines: that run ends as ``plant-crash`` /
 ``controller-crash`` or ``plant-timeout`` / ``controller-timeout`` with its record up to the
 failure, and the batch is simulated again in a new child without it (runs are independent and
-deterministic: the other runs' results are the ones a clean batch gives; after a failure the
-runs left go one child each, so an FMU failing in every run costs about two batches, not one per
-run). The rest of a series and the results directory survive.
+deterministic: the other runs' results are the ones a clean batch gives; after a failure they go
+in two halves, each a batch, halved again at the next failure, so the runs that do not fail
+complete in few batches). The rest of a series and the results directory survive.
 
 The normal path costs one fork per simulation and the watchdog's few stores per FMU call; the
 steps themselves run as they would here (``python -m benchmarks.bench --under-test``). The
@@ -34,6 +34,7 @@ import signal
 import tempfile
 import time
 import traceback
+from collections import deque
 from typing import Optional
 
 import numpy as np
@@ -284,8 +285,9 @@ def _record_failure(attempt, kind, what, run, settings, dt, every, rec, n_valid,
 def simulate_contained(vehicle, controller, batch, settings, progress=None) -> Response:
     """:func:`ivdc_bench.sim.simulate.simulate` of a batch that calls a user's FMU, in a child
     process (module docstring): the same Response, with each run a crash or a hang ended named.
-    After a failure the runs left are simulated one child each, so a batch whose FMU fails in
-    every run costs about twice its simulation, not one batch per run."""
+    After a failure the group's other runs are simulated again in two halves, each a batch of its
+    own (and so on at each failure): runs that do not fail complete in few batches, and a batch
+    whose FMU fails in every run costs about log2(n) batches up to the failure, not one per run."""
     n = len(batch.labels)
     dt, _, every, _, n_out = step_counts(batch.t_end_s, settings)
     shape = (N_RECORDED, n, n_out)
@@ -294,16 +296,13 @@ def simulate_contained(vehicle, controller, batch, settings, progress=None) -> R
     outcome = [oc.OUTCOME_OK] * n
     event_t = np.full(n, np.nan)
     failures = [None] * n
-    done = np.zeros(n, bool)            # runs whose results are in
+    groups = deque([np.arange(n)])       # runs to simulate together; after a failure, halves of the rest
     scratch = tempfile.mkdtemp(prefix="ivdc-fmu-")
     try:
-        solo = None                     # after a failure: the runs left, one child each
-        while not done.all():
-            if solo is None:
-                skip = done.copy()
-            else:
-                skip = np.ones(n, bool)
-                skip[solo[0]] = False
+        while groups:
+            group = groups.popleft()
+            skip = np.ones(n, bool)
+            skip[group] = False
             attempt = _Attempt(vehicle, controller, batch, settings, skip, scratch, shape)
             kind, what = attempt.wait(progress, batch.t_end_s, settings.fmu_call_timeout_s)
             if kind == "done" and what[0] == "error":
@@ -313,17 +312,18 @@ def simulate_contained(vehicle, controller, batch, settings, progress=None) -> R
                 raise RuntimeError(f"the simulation's worker process failed: {text.strip().splitlines()[-1]}")
             if kind == "done":
                 _, nv, out, ev, fl = what
-                for i in np.flatnonzero(~skip):
+                for i in group:
                     rec[:, i] = attempt.rec[:, i]
                     n_valid[i], outcome[i], event_t[i] = nv[i], out[i], ev[i]
                     failures[i] = None if fl is None else fl[i]
-                done |= ~skip
             else:
                 run = _failed_run(attempt, kind, what, skip, n)
                 _record_failure(attempt, kind, what, run, settings, dt, every, rec, n_valid, outcome, event_t,
                                 failures)
-                done[run] = True
-            solo = [int(i) for i in np.flatnonzero(~done)] if (solo is not None or kind != "done") else None
+                rest = group[group != run]
+                if rest.size:
+                    half = (rest.size + 1) // 2
+                    groups.extend(part for part in (rest[:half], rest[half:]) if part.size)
             del attempt
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
