@@ -74,7 +74,10 @@ def scratch_dir() -> Optional[str]:
 
 
 def needed(batch, settings) -> bool:
-    """True when the simulation calls a user's FMU: a plant FMU, or a controller FMU acting in some run."""
+    """True when the simulation calls a user's FMU: a plant FMU, or a controller FMU acting in some
+    run (and the system can fork: elsewhere, Windows, the FMU runs in this process)."""
+    if not hasattr(os, "fork"):
+        return False
     if settings.plant is not None:
         return True
     from ..controller.fmu import FmuControllerSpec
