@@ -86,7 +86,8 @@ def _assert_incomplete(res, out: Path, outcome: str, words: list):
 @pytest.mark.parametrize("fault, params, outcome, words", [
     (FAULT_ERROR, {}, "plant-error", ["plant error (plant FMU ToyPlant.fmu) at t = 1.", "fmi2DoStep returned",
                                       "tire table lookup out of range"]),
-    (FAULT_NAN, {}, "invalid-signal", ["(plant FMU ToyPlant.fmu) at t = 1.", "plant output AVz (yaw_rate_rad_s) is NaN"]),
+    (FAULT_NAN, {}, "invalid-signal", ["(plant FMU ToyPlant.fmu) at t = 1.",
+                                       "plant output AVz (yaw_rate_rad_s) is NaN"]),
     (FAULT_NAN, {"nan_output": 1}, "invalid-signal", ["plant output Beta (side_slip_rad) is NaN"]),
     (FAULT_SEGV, {}, "plant-crash", ["plant crash (plant FMU ToyPlant.fmu) at t = 1.", "(SIGSEGV) in fmi2DoStep"]),
     (FAULT_HANG, {}, "plant-timeout", ["plant timeout (plant FMU ToyPlant.fmu) at t = 1.",
@@ -103,7 +104,8 @@ def test_a_plant_fmu_that_fails_is_named_and_the_bench_goes_on(fault_fmus, tmp_p
     (FAULT_ERROR, "controller-error", ["controller error (controller FMU ToyController.fmu) at t = 1.",
                                        "tire table lookup out of range"]),
     (FAULT_NAN, "invalid-signal", ["controller output brake_lf_nm is NaN"]),
-    (FAULT_SEGV, "controller-crash", ["controller crash (controller FMU ToyController.fmu)", "(SIGSEGV) in fmi2DoStep"]),
+    (FAULT_SEGV, "controller-crash", ["controller crash (controller FMU ToyController.fmu)",
+                                      "(SIGSEGV) in fmi2DoStep"]),
     (FAULT_HANG, "controller-timeout", ["controller timeout (controller FMU ToyController.fmu)",
                                         "did not return within 1.5 s"]),
 ], ids=["error", "nan", "segfault", "hang"])
@@ -160,7 +162,8 @@ def test_declared_units_are_checked_never_dropped(fault_fmus, tmp_path):
     unknown = repackaged(fault_fmus["plant"], tmp_path / "Odd.fmu", edit_xml=lambda x: declare_unit(x, "Vx", "kph"))
     config = _config(tmp_path, {"plant": {"type": "fmu", "fmu": {"path": str(unknown), **PLANT_MAPPING}}})
     res = CliRunner().invoke(cli, ["validate", str(config)])
-    assert res.exit_code == 2 and "Odd.fmu declares the unit 'kph' for 'Vx', which the bench does not know" in res.stderr
+    assert res.exit_code == 2
+    assert "Odd.fmu declares the unit 'kph' for 'Vx', which the bench does not know" in res.stderr
 
 
 # --------------------------------------------------------------------------------------------

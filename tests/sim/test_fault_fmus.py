@@ -85,7 +85,8 @@ def test_a_failing_plant_fmu_ends_only_its_run_named(fault_fmus, clean, fault, p
 CONTROLLER_CASES = [
     (FAULT_ERROR, "controller-error", ["controller error (controller FMU ToyController.fmu) at t = 1.",
                                        "fmi2DoStep returned fmi2Discard", "tire table lookup out of range"]),
-    (FAULT_NAN, "invalid-signal", ["(controller FMU ToyController.fmu) at t = 1.", "controller output brake_lf_nm is NaN"]),
+    (FAULT_NAN, "invalid-signal", ["(controller FMU ToyController.fmu) at t = 1.",
+                                   "controller output brake_lf_nm is NaN"]),
     (FAULT_SEGV, "controller-crash", ["controller crash (controller FMU ToyController.fmu) at t = 1.",
                                       "died (SIGSEGV) in fmi2DoStep"]),
     (FAULT_HANG, "controller-timeout", ["controller timeout (controller FMU ToyController.fmu) at t = 1.",
