@@ -7,7 +7,11 @@ Exit codes: 0 the controlled vehicle passes FMVSS 126 / UN R140 on the regulatio
 3 an internal error; 4 NOT COMPLIANT: the procedure is not the regulation's (PASS or FAIL on a
 reduced procedure, every reason named; :mod:`ivdc_bench.regulation.compliance`); 5 MARGINAL: with
 the numerical verification on, no run fails beyond its numerical uncertainty and a run is within
-it of a limit (:mod:`ivdc_bench.uncertainty`).
+it of a limit (:mod:`ivdc_bench.uncertainty`);
+6 INCOMPLETE:
+the simulation could not be completed (a run diverged, a user's FMU failed, crashed or hung:
+:mod:`ivdc_bench.sim.outcomes`; never a verdict of the car); 7 ``report`` wrote a report that is
+incomplete (a time-series file missing or damaged, named on stderr).
 """
 
 from __future__ import annotations
@@ -33,10 +37,18 @@ EXIT_INTERRUPTED = 130
 EXIT_NOT_COMPLIANT = 4
 #: MARGINAL: no run fails beyond its numerical uncertainty, and a run is within it of a limit.
 EXIT_MARGINAL = 5
+#: The simulation could not be completed: a run diverged, a user's FMU failed, crashed or hung
+#: (the summary's and the manifest's ``incomplete_runs`` name each); not a verdict of the car.
+EXIT_INCOMPLETE = 6
+#: ``report`` wrote the report, but some of it is missing: a time-series file is missing or damaged.
+EXIT_REPORT_INCOMPLETE = 7
 
 
 def verdict_exit_code(v: dict, no_gate: bool) -> int:
-    """The exit code of a verdict dict (``state`` pass / fail / marginal / not-compliant / not-gated)."""
+    """The exit code of a verdict dict (``state`` pass / fail / marginal / not-compliant / not-gated /
+    incomplete: the simulation could not be completed, whatever ``--no-gate`` says)."""
+    if v.get("state") == "incomplete":
+        return EXIT_INCOMPLETE
     if not v.get("gated") or no_gate:
         return EXIT_PASS
     if v.get("compliant") is False or v.get("state") == "not-compliant":
@@ -295,6 +307,8 @@ def cli(ctx, debug):
     FMVSS 126 / UN R140, 2 bad usage or config, 3 internal error, 4 NOT COMPLIANT (PASS or
     FAIL on a procedure that is not the regulation's; the verdict line names every reason),
     5 MARGINAL (--verify: a run within its numerical uncertainty of a limit, none failing beyond it).
+    6 INCOMPLETE (the simulation could not be completed: a run diverged, an FMU failed,
+    crashed or hung), 7 a report written with parts missing (report).
     A failure is one line on stderr (--debug adds the traceback); Ctrl-C exits 130
     (SIGTERM 143), leaving partial results marked interrupted.
     """
@@ -331,7 +345,8 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
 
     SIS finds the steering amplitude A (ESC on), the sine-with-dwell series runs in both
     directions with and without the controller, then the double-lane-change cases. The exit
-    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant, 5 marginal.
+    code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant, 5 marginal; 6 when
+    the simulation could not be completed (no verdict of the car).
     """
     progress = _Progress(quiet, verbose)
     executors = []
@@ -350,12 +365,18 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
+            from .controller.fmu import config_notes
+
             click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
+            for note in config_notes(loaded.config):
+                click.echo(f"  note: {note}", err=True)
         executors.append(_start_executor(executor_kind, jobs, scheduler))
         return run_dir, run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
                                   executor=executors[0])
 
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
+    from .bench import incomplete_line
+
     v = summary["verdict"]
     checked = summary.get("verification") or {}
     if not quiet and checked and not checked.get("enabled"):
@@ -364,11 +385,14 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         for note in summary.get("notes") or []:     # also in summary.json and at the report's top
             click.echo(f"note: {note}", err=True)
     click.echo(v["text"])
+    extra = incomplete_line(summary)
+    if extra:
+        click.echo(extra)
     if v.get("training_set_note") and not quiet:
         click.echo(v["training_set_note"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
-    sys.exit(verdict_exit_code(v, no_gate))
+    sys.exit(EXIT_INCOMPLETE if summary.get("incomplete_runs") else verdict_exit_code(v, no_gate))
 
 
 @cli.command()
@@ -380,17 +404,25 @@ def report(run_dir, output, debug):
     """Render the HTML report of RUN_DIR from the results on disk alone.
 
     RUN_DIR must hold a complete run (manifest status complete, a readable summary); an
-    interrupted, failed or damaged folder is refused with the file and the reason (exit 2).
+    interrupted, failed or damaged folder is refused with the file and the reason (exit 2). A
+    report written without some of its parts (a time-series file missing or damaged) names each
+    on stderr and exits 7.
     """
+    missing = []
+
     def job():
         from . import _jit
 
         _jit.plain_kernels()   # the report evaluates a few bounds, never the loop: no numba to start
         from .report.render import write_report
 
-        return write_report(run_dir, output)
+        return write_report(run_dir, output, missing=missing)
 
     click.echo(str(_guarded(job, debug)))
+    for note in missing:
+        click.echo(f"warning: the report is incomplete: {_one_line(note)}", err=True)
+    if missing:
+        sys.exit(EXIT_REPORT_INCOMPLETE)
 
 
 @cli.command()
@@ -444,6 +476,11 @@ def validate(config, overrides, kind, allow_outside, debug):
         return what, loaded
 
     what, loaded = _guarded(job, debug)
+    if what == "bench":
+        from .controller.fmu import config_notes
+
+        for note in config_notes(loaded.config):
+            click.echo(f"note: {note}", err=True)
     n = len(loaded.files)
     click.echo(f"{config}: valid{'' if what == 'bench' else ' ' + what + ' file'} "
                f"({n} file{'s' if n != 1 else ''}: " + ", ".join(str(f) for f in loaded.files) + ")")

@@ -32,3 +32,12 @@ def controller_factory(default_config, vehicle):
         return controller_params(controller or default_config.controller, mu, rho_override, n,
                                  plant_understeer_gradient(vehicle), plant_roll_gradient(vehicle))
     return make
+
+
+@pytest.fixture(scope="session")
+def fault_fmus(tmp_path_factory):
+    """The toy plant and controller FMUs that fail on purpose (tests/fault_fmus.py), built once."""
+    pytest.importorskip("pythonfmu")
+    from tests.fault_fmus import build
+
+    return build(tmp_path_factory.mktemp("fault_fmus"))

@@ -31,7 +31,7 @@ from .run_views import run_view
 
 #: Banner label of each verdict state.
 _LABELS = {"pass": "PASS", "fail": "FAIL", "marginal": "MARGINAL", "not-compliant": "NOT COMPLIANT",
-           "not-gated": "NOT GATED"}
+           "not-gated": "NOT GATED", "incomplete": "INCOMPLETE"}
 
 
 def _state(v: dict) -> str:
