@@ -50,8 +50,11 @@ def _run(config: Path, out: Path, *extra):
 
 
 def _plant(fmus, fault, **params):
+    # The AFS off: the plant FMU's steer is the driver's, so the fault hits the 270 deg run, not the 60 deg
+    # one, whatever the AFS's tuning (tests/sim/test_fault_fmus.py).
     return {"plant": {"type": "fmu", "fmu": {"path": str(fmus["plant"]), **PLANT_MAPPING,
-                                             "parameters": {"fault": fault, "fault_min_steer_deg": 8.0, **params}}}}
+                                             "parameters": {"fault": fault, "fault_min_steer_deg": 8.0, **params}}},
+            "controller": {"afs": {"enabled": False}}}
 
 
 def _controller(fmus, fault, **params):

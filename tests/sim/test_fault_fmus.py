@@ -27,8 +27,11 @@ PLANT_STEER_DEG, CONTROLLER_STEER_DEG = 8.0, 120.0
 
 
 def _task(*overrides):
+    # The AFS off: the plant FMU's steer is then the driver's (handwheel / ratio), so which run reaches
+    # PLANT_STEER_DEG does not depend on how the controller's AFS is tuned; the brakes still act.
     cfg = load_config(QUICK, ["procedures.swd.vehicles=[controlled]", "simulation.controller_period_s=0.005",
-                              "simulation.fmu_call_timeout_s=1.5", *overrides]).config
+                              "simulation.fmu_call_timeout_s=1.5", "controller.afs.enabled=false",
+                              *overrides]).config
     task, _ = plan_swd(context_from_config(cfg), cfg.procedures.swd, 22.0, 90.0)
     return task
 
