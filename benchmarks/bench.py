@@ -83,8 +83,8 @@ class Swd:
     """Sine-with-dwell batches on the shipped default plant and controller."""
 
     def __init__(self):
-        from ivdc_bench import maneuvers
         from ivdc_bench.config import load_config
+        from ivdc_bench.procedures import maneuvers
         from ivdc_bench.procedures.context import context_from_config
 
         self.maneuvers = maneuvers
@@ -150,7 +150,7 @@ def machine():
     import llvmlite
     import numba
 
-    from ivdc_bench import _jit
+    from ivdc_bench._kernels import jit as _jit
 
     print(f"numba                  {numba.__version__} (llvmlite {llvmlite.__version__})")
     print(f"kernels                {'plain Python (IVDC_NO_JIT set)' if _jit.NO_JIT else 'compiled'}; "
@@ -586,7 +586,7 @@ def _time_groups(stats):
 
 def halving_dt(swd):
     _header("Halving the time step: controlled 270 deg SwD, 1 ms vs 0.5 ms (target: < 1 %)")
-    from ivdc_bench.regulation.swd import evaluate_swd
+    from ivdc_bench.regulation.swd_criteria import evaluate_swd
     from ivdc_bench.units import DEG
 
     out = {}
@@ -616,7 +616,7 @@ def commonroad(swd, quick, single_rows):
     except ImportError:
         print('skipped: vehiclemodels is not installed; install the optional extra: pip install ".[benchmark]"')
         return
-    from ivdc_bench import maneuvers
+    from ivdc_bench.procedures import maneuvers
     from ivdc_bench.units import DEG, KPH
 
     p = parameters_vehicle2()

@@ -75,6 +75,10 @@ def renamed_copy(tree: Path, name: str, root: Path) -> Path:
     return folder
 
 
+#: Where a module of the plant lives, this layout's name first, then the one before the package's move.
+LAYOUTS = {"vehicle": ("plant.vehicle", "vehicle"), "tire": ("plant.tire", "tire"), "_jit": ("_kernels.jit", "_jit"),
+           "maneuvers": ("procedures.maneuvers", "maneuvers")}
+
 #: Works that return the time they measured themselves [s].
 SELF_TIMED = ("run",)
 
@@ -87,9 +91,18 @@ class Kernels:
 
         import numba
 
-        mod = {m: importlib.import_module(f"{pkg}.{m}") for m in (
-            "vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context", "controller.ivdc", "maneuvers",
-            "units", "sim.simulate")}
+        def load(name):
+            """A module of the tree by its name in this layout, or in the one before the package's
+            move into plant/, _kernels/ and procedures/ (so an older tree compares too)."""
+            for candidate in LAYOUTS.get(name, (name,)):
+                try:
+                    return importlib.import_module(f"{pkg}.{candidate}")
+                except ModuleNotFoundError:
+                    continue
+            raise ModuleNotFoundError(f"{pkg}: no module {name}")
+
+        mod = {m: load(m) for m in ("vehicle", "tire", "sim.loop", "_jit", "config", "procedures.context",
+                                    "controller.ivdc", "maneuvers", "units", "sim.simulate")}
         veh, tire, loop, jit, ivdc = (mod[m] for m in ("vehicle", "tire", "sim.loop", "_jit", "controller.ivdc"))
         cfg = mod["config"].load_config(Path(tree) / "configs" / "fmvss126.yaml").config
         ctx = mod["procedures.context"].context_from_config(cfg)
@@ -188,7 +201,7 @@ class Kernels:
 def compare(trees, calls=2000, turns=300, root=None, run_s=5.0) -> dict:
     """Per-call times of each kind of work for trees A and B, alternated; returns
     ``{work: {"a_ns": median, "b_ns": median, "ratio": median of B/A, "p10": ..., "p90": ...}}``."""
-    from ivdc_bench.cache_location import cache_root
+    from ivdc_bench._kernels.cache_location import cache_root
 
     root = Path(root) if root is not None else cache_root() / "kernel-ab"
     kernels = []

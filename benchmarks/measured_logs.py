@@ -73,8 +73,8 @@ def _mapping(root, name, data):
 def write_cases(root: Path, seeds: int) -> dict:
     """The logs and mappings of every case, and what to judge them with."""
     sys.path.insert(0, str(ROOT))
-    from ivdc_bench.maneuvers import sis_handwheel
     from ivdc_bench.measured.synthetic import Logger, logger_frame, mapping_for
+    from ivdc_bench.procedures.maneuvers import sis_handwheel
     from ivdc_bench.units import DEG, KPH, G
     from tests.procedures.test_measured_realistic import Spin
     from tests.synthetic_swd import ClosedFormSwd

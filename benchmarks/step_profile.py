@@ -61,7 +61,8 @@ def _workload(runs: int, out: str) -> None:
 
 
 def kernel_name(symbol: str) -> str:
-    """``ivdc_bench.tire.tire_forces`` from numba's mangled ``_ZN10ivdc_bench4tire11tire_forcesB3v51B52...``."""
+    """``ivdc_bench.plant.tire.tire_forces`` from numba's mangled
+    ``_ZN10ivdc_bench5plant4tire11tire_forcesB3v51B52...``."""
     parts, rest = [], symbol[3:] if symbol.startswith("_ZN") else symbol
     while rest and rest[0].isdigit():
         n = re.match(r"\d+", rest).group()

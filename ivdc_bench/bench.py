@@ -26,13 +26,10 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from . import _jit, results, uncertainty
-from .calibration import calibration_rows, characterize, on_training_conditions, validation_rows
-from .comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from ._kernels import jit as _jit
 from .controller.ivdc import estimator_roll_gradient, reference_understeer, reference_understeer_note
 from .errors import ConfigError
-from .model_card import model_card
-from .procedures import verification
+from .procedures import uncertainty, verification
 from .procedures.context import context_from_config
 from .procedures.dlc import run_dlc
 from .procedures.held_out import run_held_out
@@ -42,11 +39,15 @@ from .procedures.robustness import run_robustness
 from .procedures.sis import run_sis
 from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
-from .provenance import Manifest, run_provenance
 from .regulation import compliance
 from .regulation.rules import regulation_rules
+from .results import store as results
+from .results.provenance import Manifest, run_provenance
 from .sim import outcomes as oc
 from .sim.executor import SerialExecutor
+from .thesis.calibration import calibration_rows, characterize, on_training_conditions, validation_rows
+from .thesis.comparison import calibration_checks, dlc_comparison, dlc_findings, sis_comparison, swd_comparison
+from .thesis.model_card import model_card
 from .units import DEG, G
 
 
@@ -417,7 +418,7 @@ def procedure_run_lines(out) -> list:
 def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
     """The verdict: PASS or FAIL of the controlled vehicle over every SwD run of both series, or
     MARGINAL when no run fails beyond its numerical uncertainty and a run is within it of a limit
-    (:func:`ivdc_bench.uncertainty.series_state`; verification on), or NOT COMPLIANT when the
+    (:func:`ivdc_bench.procedures.uncertainty.series_state`; verification on), or NOT COMPLIANT when the
     configured procedure is not the regulation's
     (:func:`ivdc_bench.regulation.compliance.config_reasons` of ``cfg``; every reason named).
 
@@ -444,7 +445,7 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
     runs = (f"the {who} vehicle passes {n_pass} of {n_runs} sine-with-dwell runs" if passed else
             f"the {who} vehicle fails {n_runs - n_pass} of {n_runs} sine-with-dwell runs "
             f"(first failing: {v[judged]['first_failing_run_id']})")
-    # numerical verification (ivdc_bench.uncertainty): a run within its uncertainty of a limit is marginal
+    # numerical verification (ivdc_bench.procedures.uncertainty): a run within its uncertainty of a limit is marginal
     numerics = uncertainty.verdict_numerics([r for r in (summary.get("tables") or {}).get("swd", [])
                                              if r.get("vehicle") == judged],
                                             bool((summary.get("verification") or {}).get("enabled")))
@@ -462,7 +463,7 @@ def verdict(summary: dict, swd_cfg, cfg=None) -> dict:
 
 def training_set_note(summary: dict) -> str | None:
     """A line for the verdict when its SwD series ran on the conditions the controller setting was
-    tuned on (:func:`ivdc_bench.calibration.on_training_conditions`): that verdict is the regulation's,
+    tuned on (:func:`ivdc_bench.thesis.calibration.on_training_conditions`): that verdict is the regulation's,
     but as evidence of the controller it is a training-set result."""
     if summary.get("swd") is None or not on_training_conditions(summary):
         return None

@@ -29,9 +29,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from ivdc_bench.calibration import CALIBRATION_TARGETS, characterize  # noqa: E402
 from ivdc_bench.config import load_config  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config  # noqa: E402
+from ivdc_bench.thesis.calibration import CALIBRATION_TARGETS, characterize  # noqa: E402
 
 TARGET_A_DEG, TARGET_PEAK_1_5A_DEG_S, TARGET_Y_1_5A_M = (t[2] for t in CALIBRATION_TARGETS)
 

@@ -42,7 +42,7 @@ from ivdc_bench.procedures.held_out import run_held_out  # noqa: E402
 from ivdc_bench.procedures.lane_change import run_lane_change  # noqa: E402
 from ivdc_bench.procedures.sis import run_sis  # noqa: E402
 from ivdc_bench.procedures.swd import run_swd  # noqa: E402
-from ivdc_bench.thesis_values import TABLE_5_1, TABLE_5_3  # noqa: E402
+from ivdc_bench.thesis.values import TABLE_5_1, TABLE_5_3  # noqa: E402
 
 #: The shipped controller settings, by the config that runs each.
 SETTINGS = (("default (production)", "configs/fmvss126.yaml"), ("thesis", "configs/thesis_ideal.yaml"),
@@ -142,7 +142,7 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
                      f"{_fmt(d2['beta'])} | {'yes' if d1['outcome'] or d2['outcome'] else 'no'} |")
     lines += ["", "## Chatter", "",
               "The largest share of the AFS command's and the DYC yaw moment's spectral energy above 10 Hz over "
-              "the controlled runs at dt (`ivdc_bench.metrics.chatter_share`; limit 5 %).", "",
+              "the controlled runs at dt (`ivdc_bench.procedures.metrics.chatter_share`; limit 5 %).", "",
               "| setting | A [deg] | SwD runs passed | chatter, SwD | chatter, DLC |", "|---|---|---|---|---|"]
     for name, f in figures.items():
         lines.append(f"| {name} | {f['a_deg']:.1f} | {f['passed'][0]} of {f['passed'][1]} | "

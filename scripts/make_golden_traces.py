@@ -17,8 +17,8 @@ import pandas as pd
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from ivdc_bench import maneuvers  # noqa: E402
 from ivdc_bench.config import load_config  # noqa: E402
+from ivdc_bench.procedures import maneuvers  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config, make_batch, task  # noqa: E402
 from ivdc_bench.sim.executor import run_task  # noqa: E402
 from ivdc_bench.units import DEG, KPH  # noqa: E402

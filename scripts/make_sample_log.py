@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ivdc_bench import maneuvers
 from ivdc_bench.config import load_config
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
-from ivdc_bench.regulation.sis import final_sis_amplitude, sis_amplitude_regression
+from ivdc_bench.regulation.sis_amplitude import final_sis_amplitude, sis_amplitude_regression
 from ivdc_bench.units import DEG, KPH, G
 
 REPO = Path(__file__).resolve().parents[1]

@@ -21,9 +21,9 @@ A trial is **feasible** when, on the training set,
 
 * every run passes S5.2 (both ratios, the responsiveness);
 * the whole-window yaw rate stays within ``--max-window-ratio`` (1.05) of the eq. 4.6 bound at
-  every amplitude (:attr:`ivdc_bench.tables.SwdRow.window_ratio_to_bound`);
+  every amplitude (:attr:`ivdc_bench.results.tables.SwdRow.window_ratio_to_bound`);
 * the commands do not chatter: the AFS command's and the DYC yaw moment's spectral energy above
-  10 Hz stays below 5 % in every run (:func:`ivdc_bench.metrics.chatter_share`);
+  10 Hz stays below 5 % in every run (:func:`ivdc_bench.procedures.metrics.chatter_share`);
 * halving the step moves no run's peak yaw rate by 1 % or more, no ratio by 0.1 percentage point
   or more and no displacement by 5 mm or more.
 
@@ -57,9 +57,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from ivdc_bench.config import load_config  # noqa: E402
-from ivdc_bench.metrics import CHATTER_LIMIT  # noqa: E402
 from ivdc_bench.procedures.context import context_from_config  # noqa: E402
 from ivdc_bench.procedures.dlc import run_dlc  # noqa: E402
+from ivdc_bench.procedures.metrics import CHATTER_LIMIT  # noqa: E402
 from ivdc_bench.procedures.sis import run_sis  # noqa: E402
 from ivdc_bench.procedures.swd import run_swd  # noqa: E402
 

@@ -7,8 +7,8 @@ import pytest
 
 from ivdc_bench.config import load_config
 from ivdc_bench.controller.ivdc import params_from_config as controller_params
-from ivdc_bench.vehicle import params_from_config as vehicle_params
-from ivdc_bench.vehicle import plant_roll_gradient, plant_understeer_gradient
+from ivdc_bench.plant.vehicle import params_from_config as vehicle_params
+from ivdc_bench.plant.vehicle import plant_roll_gradient, plant_understeer_gradient
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"

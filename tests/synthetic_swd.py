@@ -8,7 +8,7 @@ whose double integral over the first lobe is ``d a0/w^2 (w u - sin w u)``.
 
 import numpy as np
 
-from ivdc_bench.maneuvers import swd_cos_time, swd_handwheel
+from ivdc_bench.procedures.maneuvers import swd_cos_time, swd_handwheel
 from ivdc_bench.regulation.rules import BOS_HANDWHEEL_RAD
 from ivdc_bench.units import DEG, G
 
@@ -62,7 +62,7 @@ class ClosedFormSwd:
         """The true signals on a fine time base for :func:`ivdc_bench.measured.synthetic.logger_frame`:
         ``(t, channel -> SI array)``; the lateral position is the double integral of the lateral
         acceleration with a lateral drift of ``drift_mps`` (the car not quite aligned with the path)."""
-        from ivdc_bench.signal_processing import cumulative_trapezoid
+        from ivdc_bench.regulation.signal_processing import cumulative_trapezoid
 
         t = np.arange(0.0, t_end, dt)
         ay = self.ay(t)

@@ -40,7 +40,7 @@ def test_kernel_ab_times_two_renamed_copies_of_a_tree_in_one_process(tmp_path):
 
     code = ("import json, sys\nfrom benchmarks.kernel_ab import compare\n"
             f"res = compare(({str(REPO)!r}, {str(REPO)!r}), calls=3, turns=4, root={str(tmp_path)!r}, run_s=0.02)\n"
-            "mods = {m: sys.modules[m].__file__ for m in ('ivdc_bench_a.vehicle', 'ivdc_bench_b.tire')}\n"
+            "mods = {m: sys.modules[m].__file__ for m in ('ivdc_bench_a.plant.vehicle', 'ivdc_bench_b.plant.tire')}\n"
             "print(json.dumps({'res': res, 'mods': mods}))")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=600,
                          env=dict(os.environ, IVDC_NO_JIT="1"))
@@ -66,9 +66,11 @@ def test_step_profile_attributes_samples_to_the_function_at_or_below_them():
     to its symbol, anything else is left out (a synthetic report with known answers)."""
     from benchmarks.step_profile import attribute, kernel_name
 
-    assert kernel_name("_ZN10ivdc_bench4tire11tire_forcesB3v51B52c8tJTIeFIjx") == "ivdc_bench.tire.tire_forces"
+    assert kernel_name("_ZN10ivdc_bench5plant4tire11tire_forcesB3v51B52c8tJTIeFIjx") == \
+        "ivdc_bench.plant.tire.tire_forces"
     assert kernel_name("_ZN10ivdc_bench3sim4loop7advanceB2v1B52c8") == "ivdc_bench.sim.loop.advance"
-    addresses = {"_ZN10ivdc_bench7vehicle3rhsB3v47B52x": 0x1000, "_ZN10ivdc_bench4tire11tire_forcesB3v5B52x": 0x2000}
+    addresses = {"_ZN10ivdc_bench5plant7vehicle3rhsB3v47B52x": 0x1000,
+                 "_ZN10ivdc_bench5plant4tire11tire_forcesB3v5B52x": 0x2000}
     report = "\n".join([
         "# Samples: 1K of event 'cpu-clock'",
         "#",
@@ -81,5 +83,5 @@ def test_step_profile_attributes_samples_to_the_function_at_or_below_them():
         "",
     ])
     got = attribute(report, addresses)
-    assert got == {"ivdc_bench.vehicle.rhs": 100, "ivdc_bench.tire.tire_forces": 55,
+    assert got == {"ivdc_bench.plant.vehicle.rhs": 100, "ivdc_bench.plant.tire.tire_forces": 55,
                    "numba code before the loop's": 5, "libm ieee754_pow_fma": 25}

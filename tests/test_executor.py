@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from ivdc_bench import maneuvers
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, task
 from ivdc_bench.sim import executor as ex
 from ivdc_bench.units import DEG, KPH

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from ivdc_bench import maneuvers
+from ivdc_bench.plant.vehicle import D_AX, D_AY, D_FY_FRONT, N_DERIVED, N_STATES, W_FL, extrapolate_lagged
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
 from ivdc_bench.procedures.swd import run_swd
 from ivdc_bench.sim.loop import integrate
 from ivdc_bench.units import DEG, KPH
-from ivdc_bench.vehicle import D_AX, D_AY, D_FY_FRONT, N_DERIVED, N_STATES, W_FL, extrapolate_lagged
 
 
 def _uncontrolled_swd(cfg, dt, amplitude_deg):

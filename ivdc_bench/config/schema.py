@@ -34,8 +34,8 @@ from typing import Any, Literal
 
 from pydantic import Field, StrictBool, StrictFloat, ValidationInfo, create_model, field_validator
 
+from ..procedures.uncertainty import METRIC_KEYS
 from ..regulation.rules import SPINOUT_HEADING_CHANGE_RAD, regulation_key
-from ..uncertainty import METRIC_KEYS
 from ..units import rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, invalid
 from .schema_controller import ControllerConfig
@@ -63,7 +63,7 @@ class RoadConfig(ConfigModel):
 
 class VerifyTolerance(ConfigModel):
     """A judged metric's tolerance for the numerical verification: ``max(abs, rel |m(dt)|)``
-    (a key left out keeps the default of ``ivdc_bench.uncertainty.METRICS``)."""
+    (a key left out keeps the default of ``ivdc_bench.procedures.uncertainty.METRICS``)."""
 
     abs: StrictFloat | None = Field(
         None, ge=0, description="Absolute tolerance, in the metric's unit (percentage points for a ratio)."
@@ -71,11 +71,12 @@ class VerifyTolerance(ConfigModel):
     rel: StrictFloat | None = Field(None, ge=0, description="Relative tolerance, a fraction of |m(dt)|.")
 
 
-#: One optional tolerance per judged metric (``ivdc_bench.uncertainty.METRIC_KEYS``): an unknown
+#: One optional tolerance per judged metric (``ivdc_bench.procedures.uncertainty.METRIC_KEYS``): an unknown
 #: metric is an unknown key.
 VerifyTolerances = create_model(
     "VerifyTolerances", __base__=ConfigModel,
-    __doc__="Per-metric tolerances of the numerical verification, over the defaults of ivdc_bench.uncertainty.",
+    __doc__="Per-metric tolerances of the numerical verification, over the defaults of "
+            "ivdc_bench.procedures.uncertainty.",
     **{k: (VerifyTolerance | None, Field(None, description=f"Tolerance of {k}.")) for k in METRIC_KEYS},
 )
 
@@ -88,7 +89,8 @@ class VerifyConfig(ConfigModel):
                                 "overrides it).")
     tolerances: VerifyTolerances = Field(
         default_factory=VerifyTolerances,
-        description="Per-metric tolerances {metric: {abs: X, rel: Y}} over the defaults of ivdc_bench.uncertainty.",
+        description="Per-metric tolerances {metric: {abs: X, rel: Y}} over the defaults of "
+        "ivdc_bench.procedures.uncertainty.",
     )
 
 

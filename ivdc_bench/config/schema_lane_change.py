@@ -66,7 +66,7 @@ class TrackConfig(ConfigModel):
 
 
 class PathDriverConfig(ConfigModel):
-    """The preview path follower (:mod:`ivdc_bench.driver`): aims at one point of the path
+    """The preview path follower (:mod:`ivdc_bench.plant.driver`): aims at one point of the path
     ahead and steers onto the arc through it, with a human's lag and handwheel limits."""
 
     preview_time_s: float = Field(gt=0, description="Preview time T_p: the aim point lies v T_p ahead [s].")

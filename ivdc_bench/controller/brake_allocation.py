@@ -4,7 +4,7 @@ Thesis section 4.4.2, eqs. 4.30-4.33 and the MATLAB function ``dfbrk`` of Append
 oversteer (``|r| > |r_desired|``, Appendix C's ``u1 > 0``) a front wheel is braked, with
 understeer a rear wheel; the torque makes the requested yaw moment through the wheel's lever
 arm, ``T = R_w M / arm`` (front) and ``T = 2 R_w M / d`` (rear, eqs. 4.30-4.31). Wheel order
-LF, RF, LR, RR as :mod:`ivdc_bench.vehicle`. Two errata, each with the thesis's form selectable:
+LF, RF, LR, RR as :mod:`ivdc_bench.plant.vehicle`. Two errata, each with the thesis's form selectable:
 
 * **Which side** (:data:`SELECT_MOMENT_SIGN`, the default): braking a left wheel turns the car
   counter-clockwise, a right wheel clockwise, so the side follows the sign of the requested
@@ -35,7 +35,7 @@ configured lever's (``front_lever``), the guard's sign the physical arm's.
 
 import math
 
-from .._jit import kernel
+from .._kernels.jit import kernel
 
 SELECT_MOMENT_SIGN, SELECT_APPENDIX_C = 0, 1
 WHEEL_SELECTIONS = {"moment_sign": SELECT_MOMENT_SIGN, "appendix_c": SELECT_APPENDIX_C}

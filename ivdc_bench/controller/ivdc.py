@@ -18,8 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import elementwise, kernel, plain
-from ..records import memoised, record_array
+from .._kernels.jit import elementwise, kernel, plain
+from .._kernels.records import memoised, record_array
 from ..units import DEG, G
 from . import references as ref
 from . import sliding_mode as smc
@@ -435,7 +435,7 @@ REFERENCE_UNDERSTEER_WARN_DEG_PER_G = 0.3
 def reference_understeer(c, plant_understeer_rad_per_mps2=None) -> float:
     """The understeer gradient of the reference of the controller config ``c`` [rad s^2/m]
     (``model.understeer_gradient_deg_per_g``): the plant's (``vehicle``; then
-    ``plant_understeer_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_understeer_gradient`, is
+    ``plant_understeer_rad_per_mps2``, :func:`ivdc_bench.plant.vehicle.plant_understeer_gradient`, is
     needed), the bicycle model's eq. 4.4 (``bicycle``), or the number [deg/g]."""
     setting = c.model.understeer_gradient_deg_per_g
     if setting == "bicycle":
@@ -471,7 +471,7 @@ def reference_understeer_note(c, plant_understeer_rad_per_mps2):
 def estimator_roll_gradient(c, plant_roll_gradient_rad_per_mps2=None) -> float:
     """The roll gradient of the side-slip estimator's roll compensation [rad per m/s^2]
     (``side_slip_estimator.roll_gradient_deg_per_g``): the plant's (``vehicle``; then
-    ``plant_roll_gradient_rad_per_mps2``, :func:`ivdc_bench.vehicle.plant_roll_gradient`, is needed
+    ``plant_roll_gradient_rad_per_mps2``, :func:`ivdc_bench.plant.vehicle.plant_roll_gradient`, is needed
     by the complementary estimator), or the number [deg/g]. 0 for the thesis's integral, which has none."""
     e = c.side_slip_estimator
     if e.method == "integral":
@@ -490,7 +490,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_ra
     ``mu_estimate`` and ``rho_override`` are per-run (scalars broadcast to ``(n_runs,)``;
     ``rho_override`` nan = use the rho curve); ``plant_understeer_rad_per_mps2`` and
     ``plant_roll_gradient_rad_per_mps2`` the plant's linear-range understeer and roll gradients
-    (:func:`ivdc_bench.vehicle.plant_understeer_gradient`, :func:`~ivdc_bench.vehicle.plant_roll_gradient`),
+    (:func:`ivdc_bench.plant.vehicle.plant_understeer_gradient`, :func:`~ivdc_bench.plant.vehicle.plant_roll_gradient`),
     which the reference and the estimator take where the config says ``vehicle``.
     """
     g, bl = c.gains, c.boundary_layer

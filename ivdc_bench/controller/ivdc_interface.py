@@ -38,7 +38,7 @@ class IvdcController:
 
     def __init__(self, config: Optional[str] = None, mu_estimate: float = 0.9, vehicle: Optional[str] = None):
         from ..config import load_part
-        from ..vehicle import params_from_config, plant_roll_gradient, plant_understeer_gradient
+        from ..plant.vehicle import params_from_config, plant_roll_gradient, plant_understeer_gradient
 
         part = load_part(Path(config) if config else DEFAULT_CONFIG, "controller")
         self._cfg = part.config

@@ -4,8 +4,8 @@ Everything here reads only what a production car measures (handwheel angle, yaw 
 lateral acceleration, speed) and the controller's own bicycle model; never the plant's truth.
 Angles in rad, rates in rad/s, except where the thesis defines a formula in degrees (eq. 4.8).
 
-Scalar kernels (:func:`ivdc_bench._jit.kernel`); for arrays (tables, plots) apply them with
-:func:`ivdc_bench._jit.elementwise`.
+Scalar kernels (:func:`ivdc_bench._kernels.jit.kernel`); for arrays (tables, plots) apply them with
+:func:`ivdc_bench._kernels.jit.elementwise`.
 
 References
 ----------
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
+from .._kernels.jit import kernel
 from ..units import DEG, G
 
 #: Speed below which the controller's divisions by v_x use this floor [m/s].

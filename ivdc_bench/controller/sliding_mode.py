@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
-from ..elementary import tanh
+from .._kernels.elementary import tanh
+from .._kernels.jit import kernel
 
 #: Codes of the sign-function substitutes of eq. 4.35 (the compiled kernels take the code), and
 #: of the boundary-layer law (:data:`SIGN_BOUNDARY`: sat(s / phi) with a width phi per signal,
@@ -54,7 +54,7 @@ def sign_substitute(s, kind, b, width):
 
     ``SIGN_EXP``: ``(e^{bs} - 1) / (e^{bs} + 1)``, evaluated as the identical ``tanh(b s / 2)``
     so that large ``|b s|`` cannot overflow (the thesis uses it with b = 100), computed in line
-    (:func:`ivdc_bench.elementary.tanh`);
+    (:func:`ivdc_bench._kernels.elementary.tanh`);
     ``SIGN_SAT``: s clipped to [-1, 1]; ``SIGN_SGN``: sgn(s);
     ``SIGN_BOUNDARY``: the boundary layer ``sat(s / width)`` [4], ``width`` > 0 in the units of s.
     ``b`` is read by ``SIGN_EXP`` only, ``width`` by ``SIGN_BOUNDARY`` only.

@@ -27,8 +27,8 @@ from ..errors import DataError
 from ..regulation import rules
 from ..regulation.processing import check_sample_rate, filter_channels
 from ..regulation.rules import swd_amplitude_series
-from ..signal_processing import is_uniform, resample_uniform, sample_rate
-from ..tables import direction_name
+from ..regulation.signal_processing import is_uniform, resample_uniform, sample_rate
+from ..results.tables import direction_name
 from ..units import DEG
 from .readers import LogDataError
 

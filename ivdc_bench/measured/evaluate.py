@@ -11,10 +11,10 @@
    as the mean of the runs' |A| rounded to 0.1 deg; or A given (``a_deg``);
 4. each SwD run: its amplitude must be on the series of A (1.5A, 2.0A, ... to max(6.5A, 270 deg),
    the 300 deg cap), else it is listed as "not in the series" and not judged; judged by
-   :func:`ivdc_bench.regulation.swd.evaluate_swd` (:mod:`ivdc_bench.measured.judge`);
+   :func:`ivdc_bench.regulation.swd_criteria.evaluate_swd` (:mod:`ivdc_bench.measured.judge`);
 5. the verdict per series (direction) and overall (every judged run passes), written in the
    layout of :func:`ivdc_bench.bench.run_bench`: ``manifest.json``, ``tables/sis.csv``,
-   ``tables/swd.csv`` (the columns of :mod:`ivdc_bench.tables`, vehicle "measured"),
+   ``tables/swd.csv`` (the columns of :mod:`ivdc_bench.results.tables`, vehicle "measured"),
    ``tables/files.csv`` (every input file, its kind, status and message),
    ``timeseries/{sis,swd}.parquet`` (the processed channels of every run, bench SI names), then
    ``summary.json`` last and the report.
@@ -34,12 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import results
 from ..errors import ConfigError, DataError
-from ..provenance import Manifest
 from ..regulation import compliance, rules
 from ..regulation.rules import regulation_rules, swd_amplitude_series
-from ..tables import AMPLITUDE_DECIMALS_DEG, sis_summary, table_verdict
+from ..results import store as results
+from ..results.provenance import Manifest
+from ..results.tables import AMPLITUDE_DECIMALS_DEG, sis_summary, table_verdict
 from ..units import DEG
 from .classify import NotInSeries, check_signs, classify_run, direction_name, match_series
 from .judge import DISPLACEMENT_SOURCES, judge_sis_run, judge_swd_run
@@ -411,7 +411,7 @@ def _judge_swd(entries, runs, a_deg, vehicle_mass_kg, criteria, run_dir, displac
 
 def _deg(x_rad):
     """An angle [rad] in degrees for the files table, rounded like the SwD table's amplitudes
-    (:data:`~ivdc_bench.tables.AMPLITUDE_DECIMALS_DEG`: 108.0, not 108.00000000000001); None stays None."""
+    (:data:`~ivdc_bench.results.tables.AMPLITUDE_DECIMALS_DEG`: 108.0, not 108.00000000000001); None stays None."""
     return None if x_rad is None else round(float(x_rad) / DEG, AMPLITUDE_DECIMALS_DEG)
 
 

@@ -2,7 +2,7 @@
 
 The evaluators are the simulated runs' (:mod:`ivdc_bench.regulation`): S7.11 processing, roll
 correction where a roll angle is logged (and the lateral acceleration is not already corrected),
-the S7.6.1 regression; each row is the typed row of :mod:`ivdc_bench.tables` that ``run`` builds
+the S7.6.1 regression; each row is the typed row of :mod:`ivdc_bench.results.tables` that ``run`` builds
 too, with the measured-only facts (file, fitted steer rate, mean and entry speed, measured
 amplitude). The written time series has the bench's column names (the signal table), plus the
 raw logged channels in SI. Every run passes the plausibility checks of
@@ -18,10 +18,10 @@ import pandas as pd
 
 from ..regulation import rules
 from ..regulation.processing import processed_signals, roll_correct_ay
-from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
-from ..regulation.swd import evaluate_swd, position_displacement
-from ..signal_processing import cumulative_trapezoid, interp_at
-from ..tables import SisRow, SwdRow, direction_name
+from ..regulation.signal_processing import cumulative_trapezoid, interp_at
+from ..regulation.sis_amplitude import sis_amplitude_regression, sis_amplitude_threshold
+from ..regulation.swd_criteria import evaluate_swd, position_displacement
+from ..results.tables import SisRow, SwdRow, direction_name
 from ..units import DEG, mps2kph
 from .mapping import CHANNEL_SIGNALS, OPTIONAL_CHANNELS
 from .plausibility import check_run, check_speed, check_swd_result
@@ -95,8 +95,8 @@ def ramp_rate(t_s, handwheel_rad):
 def judge_sis_run(run, cls, window_g):
     """A of one SIS run by the regression at 0.3 g (``window_g`` [g]) and by the first crossing.
 
-    Returns ``(regression, row, timeseries)``: the :class:`~ivdc_bench.regulation.sis.SisResult`,
-    the :class:`~ivdc_bench.tables.SisRow` (no run id yet) and the processed channels as judged.
+    Returns ``(regression, row, timeseries)``: the :class:`~ivdc_bench.regulation.sis_amplitude.SisResult`,
+    the :class:`~ivdc_bench.results.tables.SisRow` (no run id yet) and the processed channels as judged.
     Raises :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated
     (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels are not a car's).
     """
@@ -150,7 +150,7 @@ def judge_swd_run(run, cls, a_rad, nominal_rad, vehicle_mass_kg, regulation, dis
     with a spin note, also in the rare case that its yaw-rate ratios would pass.
 
     Returns ``(evaluation, row, timeseries)``: the
-    :class:`~ivdc_bench.regulation.swd.SwdEvaluation`, the :class:`~ivdc_bench.tables.SwdRow` (no
+    :class:`~ivdc_bench.regulation.swd_criteria.SwdEvaluation`, the :class:`~ivdc_bench.results.tables.SwdRow` (no
     run id or index yet) and the processed channels as judged. Raises
     :class:`~ivdc_bench.errors.DataError` when the run cannot be evaluated
     (:class:`~ivdc_bench.measured.plausibility.ImplausibleData` when its channels, its speed or

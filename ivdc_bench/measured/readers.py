@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
-from ..signal_processing import is_uniform
+from ..regulation.signal_processing import is_uniform
 from .mapping import (
     CHANNEL_SIGNALS,
     MAX_GAP_S,

@@ -1,7 +1,7 @@
 """The measured-input replay manoeuvre: a logged handwheel angle and speed drive the plant.
 
 Any track test can be reproduced in simulation: the handwheel angle a log recorded is the
-plant's input (:func:`ivdc_bench.maneuvers.replay_handwheel`), from the log's first sample to its
+plant's input (:func:`ivdc_bench.procedures.maneuvers.replay_handwheel`), from the log's first sample to its
 last, and the logged speed sets the run's entry speed. What is replayed:
 
 * the handwheel angle as S7.11.1 processes it (12-pole phaseless Butterworth at 10 Hz, the
@@ -29,11 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import maneuvers
 from ..errors import DataError
+from ..procedures import maneuvers
 from ..regulation.processing import filter_channels, pre_steer, static_window, window_mean
 from ..regulation.rules import SWD_SPEED_MPS
-from ..signal_processing import is_uniform, resample_uniform, sample_rate
+from ..regulation.signal_processing import is_uniform, resample_uniform, sample_rate
 from ..units import DEG, KPH, mps2kph
 
 #: The step of the table the replayed handwheel is interpolated from [s] (the plant's default dt).
@@ -116,7 +116,7 @@ def replay_input(run, label, *, zeroing_s=None, longitudinal="auto", controller=
 
 def replay_profile(inputs, dt_s=REPLAY_DT_S) -> maneuvers.Profile:
     """The batch's handwheel: each input's angle tabulated every ``dt_s`` from 0, padded with its
-    last value to the longest (:func:`~ivdc_bench.maneuvers.replay_handwheel`)."""
+    last value to the longest (:func:`~ivdc_bench.procedures.maneuvers.replay_handwheel`)."""
     t_end = max(i.duration_s for i in inputs)
     grid = np.arange(0.0, t_end + dt_s, dt_s)
     table = np.stack([np.interp(grid, i.t_s, i.handwheel_rad) for i in inputs])

@@ -152,7 +152,7 @@ class Perturbation:
     roll_stiffness: float = 1.0
 
     def apply(self, p):
-        """The :class:`~ivdc_bench.vehicle.VehicleParams` ``p`` so perturbed."""
+        """The :class:`~ivdc_bench.plant.vehicle.VehicleParams` ``p`` so perturbed."""
         return p._replace(
             mass_kg=p.mass_kg * self.mass, sprung_mass_kg=p.sprung_mass_kg * self.mass,
             yaw_inertia_kgm2=p.yaw_inertia_kgm2 * self.mass * self.yaw_inertia,
@@ -212,10 +212,10 @@ def simulate_track_set(config="configs/fmvss126.yaml", perturbation: Perturbatio
     ``controller`` "on" (as configured) or "off". Returns ``(runs, a_deg)``: :class:`TrackRun` s,
     SIS first, and the set's A [deg].
     """
-    from .. import maneuvers
     from ..config import load_config
+    from ..procedures import maneuvers
     from ..procedures.context import context_from_config, make_batch, simulate
-    from ..regulation.sis import final_sis_amplitude, sis_amplitude_regression
+    from ..regulation.sis_amplitude import final_sis_amplitude, sis_amplitude_regression
 
     rng = np.random.default_rng(seed)
     cfg = load_config(config, [f"simulation.output_rate_hz={output_rate_hz:g}", *overrides]).config

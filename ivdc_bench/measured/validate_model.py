@@ -50,14 +50,14 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from .. import results
 from ..config.schema_model_validation import ModelValidationTolerances
 from ..errors import ConfigError, DataError
 from ..regulation import rules
 from ..regulation.processing import filter_channels, processed_signals, window_mean
 from ..regulation.rules import regulation_rules
-from ..regulation.sis import sis_amplitude_regression
-from ..regulation.swd import evaluate_swd
+from ..regulation.sis_amplitude import sis_amplitude_regression
+from ..regulation.swd_criteria import evaluate_swd
+from ..results import store as results
 from ..units import DEG, G, mps2kph
 from . import corridors
 from .corridors import SIS_VARIABLES, SWD_VARIABLES

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers
 from ..sim import outcomes as oc
 from ..units import DEG, G
+from . import maneuvers
 from .context import BenchContext, make_batch, simulate
 
 #: Circle radius of the constant-radius method [m] (ISO 4138 recommends 100 m or more).

@@ -14,12 +14,12 @@ import numpy as np
 from ..controller.fmu import fmu_spec_from_config
 from ..controller.interface import PythonControllerSpec
 from ..controller.ivdc import params_from_config as controller_params
+from ..plant.vehicle import VehicleParams, plant_roll_gradient, plant_understeer_gradient
+from ..plant.vehicle import params_from_config as vehicle_params
 from ..sim import simulate as sim
 from ..sim.executor import SerialExecutor, Task
 from ..sim.fmu_plant import plant_spec_from_config
 from ..units import DEG
-from ..vehicle import VehicleParams, plant_roll_gradient, plant_understeer_gradient
-from ..vehicle import params_from_config as vehicle_params
 
 
 class BenchContext(NamedTuple):
@@ -34,11 +34,11 @@ class BenchContext(NamedTuple):
     executor: object = SerialExecutor()   # where simulations run (ivdc_bench.sim.executor)
     regulation: str = "fmvss126"          # whose thresholds judge the runs
     #: The nominal plant's linear-range understeer gradient [rad s^2/m]
-    #: (:func:`ivdc_bench.vehicle.plant_understeer_gradient`): the reference's with
+    #: (:func:`ivdc_bench.plant.vehicle.plant_understeer_gradient`): the reference's with
     #: ``controller.model.understeer_gradient_deg_per_g: vehicle``. It stays the nominal car's when a
     #: study varies the plant (the ECU is calibrated once).
     plant_understeer_rad_per_mps2: float = float("nan")
-    #: The nominal plant's roll gradient [rad s^2/m] (:func:`ivdc_bench.vehicle.plant_roll_gradient`):
+    #: The nominal plant's roll gradient [rad s^2/m] (:func:`ivdc_bench.plant.vehicle.plant_roll_gradient`):
     #: the side-slip estimator's with ``roll_gradient_deg_per_g: vehicle``.
     plant_roll_gradient_rad_per_mps2: float = float("nan")
 
@@ -75,7 +75,7 @@ def context_from_config(cfg, executor=None) -> BenchContext:
 
 def full_scales(afs_max_angle_rad, max_brake_torque_nm, track_m, wheel_radius_m) -> tuple:
     """The controller's commands' full scales, for the chatter measure
-    (:func:`ivdc_bench.metrics.command_chatter`): the AFS's angle authority [rad], and the yaw
+    (:func:`ivdc_bench.procedures.metrics.command_chatter`): the AFS's angle authority [rad], and the yaw
     moment of one front wheel braked at the command limit, ``T_max d / (2 R_w)`` [N m]."""
     return afs_max_angle_rad, max_brake_torque_nm * 0.5 * track_m / wheel_radius_m
 

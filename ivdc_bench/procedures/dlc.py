@@ -1,6 +1,6 @@
 """The thesis's open-loop double lane change cases (section 5.4, Table 5.3).
 
-Handwheel profile of :func:`ivdc_bench.maneuvers.dlc_handwheel` (600 deg, steering done at
+Handwheel profile of :func:`ivdc_bench.procedures.maneuvers.dlc_handwheel` (600 deg, steering done at
 7.22 s, run to 10 s), speed held at 120 km/h, mu 0.85. Four cases: ``none`` (the controller
 observes only, as the thesis's reference row), ``afs`` (AFS acts, rho fixed at 1 as in
 section 5.4.1), ``dyc`` (DYC acts, rho fixed at 0 as in section 5.4.2), ``afs_dyc`` (both, rho
@@ -9,7 +9,7 @@ bound only: an open-loop DLC with a yaw-limiting controller may end at a large h
 without skidding, and that is not a spin.
 
 A case that does not spin is "ok" only if the car settles after the steer
-(:func:`ivdc_bench.metrics.settling`: the yaw-rate oscillation decays and the side slip returns
+(:func:`ivdc_bench.procedures.metrics.settling`: the yaw-rate oscillation decays and the side slip returns
 inside eq. 4.7's bound); otherwise its outcome is "not settled". A case that spins is judged up to
 the spin (RMSEs, mean ground speed, max a_y over the samples before ``event_time_s``). A case that
 could not be completed (:mod:`ivdc_bench.sim.outcomes`) keeps that outcome, its ``failure`` named,
@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers
-from ..metrics import command_chatter, flag_duration_s, run_metrics, settled_outcome, settling
 from ..sim import outcomes as oc
 from ..units import DEG, KPH
+from . import maneuvers
 from .context import BenchContext, command_full_scales_of_task, make_batch
 from .context import task as make_task
+from .metrics import command_chatter, flag_duration_s, run_metrics, settled_outcome, settling
 
 #: case -> (AFS acts, DYC acts, rho override (nan = rho(chi)), label as the thesis's Table 5.3)
 CASES = {

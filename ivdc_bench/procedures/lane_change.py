@@ -6,10 +6,10 @@ observe only, AFS, DYC, AFS + DYC = the IVDC) and each road mu, an entry-speed l
 ``ladder.start_kph`` up by ``ladder.step_kph`` until ``ladder.stop_after_failures`` consecutive
 runs fail; the result is the highest speed passed (None when none passed). A run starts on the
 entry lane's centre line ``run_up_m`` before the entry gate at its entry speed, with the preview
-driver (:mod:`ivdc_bench.driver`) steering along the track's path
-(:func:`ivdc_bench.tracks.centre_path`), the throttle held, or released at the entry gate
+driver (:mod:`ivdc_bench.plant.driver`) steering along the track's path
+(:func:`ivdc_bench.procedures.tracks.centre_path`), the throttle held, or released at the entry gate
 (``speed_mode: release``, ISO 3888-2); it ends ``run_out_m`` past the exit gate. Checks:
-:func:`ivdc_bench.lane_checks.lane_change_checks` (passes: no cone struck, no spin, exit reached).
+:func:`ivdc_bench.procedures.lane_checks.lane_change_checks` (passes: no cone struck, no spin, exit reached).
 
 The ladder's speeds are simulated a few at a time, each speed one batch of every (case, mu) run;
 every run is independent, so the results do not depend on how the speeds are grouped.
@@ -21,13 +21,13 @@ import math
 
 import numpy as np
 
-from .. import lane_checks, tracks
-from ..driver import PathDriverParams
-from ..metrics import run_metrics
+from ..plant.driver import PathDriverParams
 from ..sim.simulate import PathFollowing
 from ..units import DEG, KPH, G
+from . import lane_checks, tracks
 from .context import BenchContext, make_batch, task
 from .dlc import CASES
+from .metrics import run_metrics
 
 #: Entry speeds simulated per round of the ladder (the ladders stop between rounds).
 SPEEDS_PER_ROUND = 4

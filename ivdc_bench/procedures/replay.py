@@ -26,7 +26,7 @@ from ..measured.plausibility import check_alive
 from ..measured.readers import LogDataError, expand_inputs
 from ..measured.replay import replay_input, simulate_replay
 from ..regulation.processing import filter_channels, roll_correct_ay, window_mean
-from ..signal_processing import interp_at
+from ..regulation.signal_processing import interp_at
 from ..units import DEG, G, mps2kph
 
 

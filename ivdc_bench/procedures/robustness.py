@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.schema_procedures import SisConfig, SwdConfig
+from ..plant.vehicle import params_from_config as vehicle_params
 from ..sim.executor import SerialExecutor
-from ..vehicle import params_from_config as vehicle_params
 from .context import BenchContext
 from .sis import SisIncomplete, judge_sis, plan_sis
 from .swd import judge_swd, plan_swd

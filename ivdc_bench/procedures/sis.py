@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers
 from ..errors import DataError
-from ..regulation.sis import sis_amplitude_regression, sis_amplitude_threshold
+from ..regulation.sis_amplitude import sis_amplitude_regression, sis_amplitude_threshold
+from ..results.tables import SisRow, sis_summary
 from ..sim import outcomes as oc
-from ..tables import SisRow, sis_summary
 from ..units import DEG, KPH
+from . import maneuvers
 from .context import BenchContext, make_batch
 from .context import task as make_task
 

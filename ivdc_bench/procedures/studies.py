@@ -11,16 +11,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers, tire
-from .. import thesis_values as tv
-from .._jit import elementwise
+from .._kernels.jit import elementwise
 from ..controller.references import bounded, desired_yaw_rate, yaw_rate_bound
-from ..findings import OUTCOME, SIGN, finding, less, within, within_pct
-from ..load_transfer import static_axle_loads
-from ..metrics import SETTLE_CRITERION, rmse, run_metrics, settled_outcome, settling
+from ..plant import tire
+from ..plant.load_transfer import static_axle_loads
+from ..thesis import values as tv
+from ..thesis.findings import OUTCOME, SIGN, finding, less, within, within_pct
 from ..units import DEG, KPH
+from . import maneuvers
 from .context import BenchContext, make_batch
 from .context import task as make_task
+from .metrics import SETTLE_CRITERION, rmse, run_metrics, settled_outcome, settling
 
 
 def _with_controller(ctx: BenchContext, afs=None, **top):
@@ -240,7 +241,7 @@ def _dlc_hw(cfg):
 
 def _judged(resp, mu, steer_end_s):
     """Outcome and metrics of a one-run response: judged up to a spin event, "not settled" when
-    an "ok" run does not settle after ``steer_end_s`` (:func:`ivdc_bench.metrics.settling`)."""
+    an "ok" run does not settle after ``steer_end_s`` (:func:`ivdc_bench.procedures.metrics.settling`)."""
     run = resp.run(0)
     event = float(resp.event_time_s[0])
     settle = settling(run, mu, steer_end_s)

@@ -4,7 +4,7 @@ Every amplitude of the series (1.5A, 2.0A, ... up to max(6.5A, 270 deg), capped 
 :func:`ivdc_bench.regulation.rules.swd_amplitude_series`) in both directions, for the
 controlled vehicle and the uncontrolled baseline (the same car with its controller observing
 only), all in one batch. The car coasts from 80 km/h. Each run's recorded signals are judged
-by the evaluator that also judges measured logs (:func:`ivdc_bench.regulation.swd.evaluate_swd`), from the
+by the evaluator that also judges measured logs (:func:`ivdc_bench.regulation.swd_criteria.evaluate_swd`), from the
 recorded 200 Hz channels only: handwheel angle, yaw rate, lateral acceleration. A run that could
 not be completed (:mod:`ivdc_bench.sim.outcomes`) is not judged (``passed`` None, its ``failure``
 named); each vehicle's verdict is then over its completed runs, with ``n_incomplete`` and
@@ -15,17 +15,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maneuvers
 from ..controller.references import yaw_rate_bound
 from ..errors import DataError
-from ..metrics import command_chatter, rmse
 from ..regulation.rules import LATERAL_DISPLACEMENT_TIME_S, swd_amplitude_series
-from ..regulation.swd import evaluate_swd, evaluate_swd_batch
+from ..regulation.swd_criteria import evaluate_swd, evaluate_swd_batch
+from ..results.tables import SwdRow, table_verdict
 from ..sim import outcomes as oc
-from ..tables import SwdRow, table_verdict
 from ..units import DEG, KPH
+from . import maneuvers
 from .context import BenchContext, command_full_scales, make_batch
 from .context import task as make_task
+from .metrics import command_chatter, rmse
 
 
 def plan_amplitudes(swd_cfg, a_deg):
@@ -83,7 +83,7 @@ def judge_swd(ctx: BenchContext, response, plan, swd_cfg, a_deg: float):
 
 
 def _vehicle_verdict(rows, n_incomplete: int) -> dict:
-    """:func:`ivdc_bench.tables.table_verdict` of a vehicle's completed runs, with how many of its
+    """:func:`ivdc_bench.results.tables.table_verdict` of a vehicle's completed runs, with how many of its
     runs could not be completed (then ``completed`` False and ``passed`` None: no verdict)."""
     if rows:
         v = table_verdict(rows)
@@ -104,7 +104,7 @@ def _not_judged(row: dict, failure: str) -> dict:
 
 
 def _evaluate_runs(ctx: BenchContext, response, plan, a_deg) -> list:
-    """S7.11 and S5.2 of every run (:func:`~ivdc_bench.regulation.swd.evaluate_swd_batch` over the
+    """S7.11 and S5.2 of every run (:func:`~ivdc_bench.regulation.swd_criteria.evaluate_swd_batch` over the
     runs of equal length at once): per run its evaluation or the DataError judging it raised.
 
     S7.11 on what a test car logs: the body-fixed accelerometer, with the roll angle to correct it.
@@ -126,7 +126,7 @@ def _evaluate_runs(ctx: BenchContext, response, plan, a_deg) -> list:
 
 
 def _judge_run(ctx: BenchContext, response, i, label, planned, a_deg, evaluation=None):
-    """The :class:`ivdc_bench.tables.SwdRow` of simulated run ``i`` (S7.11, S5.2); ``evaluation``
+    """The :class:`ivdc_bench.results.tables.SwdRow` of simulated run ``i`` (S7.11, S5.2); ``evaluation``
     is its result of :func:`_evaluate_runs` (an evaluation or a DataError; None: judged here)."""
     veh, d, k, a = planned
     run = response.run(i)
@@ -181,6 +181,6 @@ def _bound_ratios(ctx: BenchContext, run, ev) -> dict:
 
 
 def _chatter(ctx: BenchContext, run, actuates: bool) -> dict:
-    """The run's command chatter (:func:`ivdc_bench.metrics.command_chatter`)."""
+    """The run's command chatter (:func:`ivdc_bench.procedures.metrics.command_chatter`)."""
     c = ctx.controller_config
     return command_chatter(run, *command_full_scales(ctx), actuates and c.afs.enabled, actuates and c.dyc.enabled)

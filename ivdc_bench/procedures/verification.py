@@ -10,7 +10,7 @@ rate). The SwD at dt/2 and dt/4 is steered with the dt run's A, so it checks the
 numerics; the SIS's A at the finer steps is reported beside. At dt/4 a SwD or DLC run is rerun
 alone (a sub-batch of the moved runs, :func:`ivdc_bench.sim.executor.split_task`), the SIS
 whole (its final A needs every run). The rules on the numbers (uncertainty, observed order,
-tolerances, marginal runs) are :mod:`ivdc_bench.uncertainty`.
+tolerances, marginal runs) are :mod:`ivdc_bench.procedures.uncertainty`.
 
 :func:`verify` returns the long-form lines (:func:`tables`: ``tables/verification.csv`` and
 ``tables/verification_outcomes.csv``), the columns to add to each procedure's rows and the
@@ -24,9 +24,9 @@ from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 
-from .. import uncertainty as unc
 from ..sim.executor import split_task
 from ..sim.handwheel import step_counts
+from . import uncertainty as unc
 from .context import BenchContext
 from .dlc import judge_dlc, plan_dlc
 from .sis import ANotReached, judge_sis, plan_sis
@@ -114,7 +114,8 @@ def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict]
            progress: Optional[Callable[[float], None]] = None, plain_wall_s: Optional[float] = None) -> dict:
     """Rerun ``targets`` at dt/2, the moved runs at dt/4; judge and compare every level.
 
-    ``metrics``: :data:`ivdc_bench.uncertainty.METRICS` or a config's (:func:`~ivdc_bench.uncertainty.with_tolerances`);
+    ``metrics``: :data:`ivdc_bench.procedures.uncertainty.METRICS` or a config's
+    (:func:`~ivdc_bench.procedures.uncertainty.with_tolerances`);
     ``plain_wall_s``: the plain procedures' wall time, for the cost. Returns ``{"lines": [...],
     "columns": {procedure: {run_id: {column: value}}}, "sis": {...}, "block": {...}}``
     (``block``: the summary's ``verification``).

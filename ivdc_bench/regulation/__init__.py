@@ -10,7 +10,7 @@ The modules, each for one job:
 - :mod:`.swd`: the sine-with-dwell evaluator (S7.11.8, S7.11.9, S5.2),
   :class:`~.swd.SwdEvaluation` and the series verdict.
 
-Generic signal tools (filters, crossings, integration) are in :mod:`ivdc_bench.signal_processing`.
+Generic signal tools (filters, crossings, integration) are in :mod:`ivdc_bench.regulation.signal_processing`.
 
 GTR 8 and UN R13-H (Annex 9 / 21 of R13 for the ESC test) use the same numbers. The criteria
 of both are in :data:`.rules.REGULATIONS` (``regulation="fmvss126"`` or ``"unece-r13h"``); they differ
@@ -26,7 +26,7 @@ The procedure in words
    six absolute values, rounded to 0.1 deg (``sis.sis_amplitude_regression``,
    ``sis.final_sis_amplitude``).
 2. Sine with Dwell, SwD (S7.9): coasting from 80 +/- 2 km/h, a 0.7 Hz sine of handwheel angle
-   with a 500 ms dwell at its second peak (``ivdc_bench.maneuvers.swd_handwheel``); two series,
+   with a 500 ms dwell at its second peak (``ivdc_bench.procedures.maneuvers.swd_handwheel``); two series,
    first steer counter-clockwise then clockwise (S7.9.2); amplitudes 1.5A, 2.0A, ... by 0.5A
    (S7.9.3) up to the greater of 6.5A and 270 deg, with the 300 deg cap (S7.9.4)
    (``rules.swd_amplitude_series``).

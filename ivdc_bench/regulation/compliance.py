@@ -9,7 +9,7 @@ the functions check one rule each and return a :class:`Reason` when it is broken
 
 Four verdicts: ``pass`` and ``fail`` (the regulation's procedure, judged by S5.2), ``marginal``
 (with the numerical verification on: no run fails beyond its numerical uncertainty and one is
-within it of a limit; :mod:`ivdc_bench.uncertainty`), and ``not-compliant`` (PASS, FAIL or
+within it of a limit; :mod:`ivdc_bench.procedures.uncertainty`), and ``not-compliant`` (PASS, FAIL or
 MARGINAL on a reduced procedure; every reason is named; it takes precedence). The CLI exits 0,
 1, 5 and 4 for them (:mod:`ivdc_bench.cli`).
 
@@ -203,7 +203,7 @@ def _profile_reason(frequency_hz, dwell_s):
 
 def verdict_state(gated: bool, passed, reasons: list, marginal: bool = False) -> str:
     """``pass``, ``fail``, ``marginal`` (no run fails beyond its numerical uncertainty and one is
-    within it of a limit: :func:`ivdc_bench.uncertainty.series_state`), ``not-compliant`` (a
+    within it of a limit: :func:`ivdc_bench.procedures.uncertainty.series_state`), ``not-compliant`` (a
     reason given; it takes precedence) or ``not-gated``."""
     if not gated or passed is None:
         return "not-gated"

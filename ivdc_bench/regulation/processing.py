@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ivdc_bench.errors import DataError
-from ivdc_bench.signal_processing import (
+from ivdc_bench.regulation.signal_processing import (
     butterworth_zero_phase,
     first_crossing,
     is_uniform,

@@ -15,8 +15,8 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Optional
 
-from .. import results
 from ..errors import ResultsError
+from ..results import store as results
 
 if TYPE_CHECKING:   # the default report's process does not import pandas (its figures are drawn by workers)
     import pandas as pd
@@ -107,9 +107,9 @@ def with_uncertainty(value: Any, u: Any, decimals: int) -> str:
 
 def uncertainty_column(header: str, key: str, rows, digits: int = 4):
     """A table column ``(header, row -> Cell)`` of ``key`` with its uncertainty
-    (:func:`ivdc_bench.uncertainty.unc_column`) beside it, every value of ``rows`` with the
+    (:func:`ivdc_bench.procedures.uncertainty.unc_column`) beside it, every value of ``rows`` with the
     decimals that give the column's largest ``digits`` significant digits."""
-    from ..uncertainty import unc_column
+    from ..procedures.uncertainty import unc_column
 
     decimals = column_decimals([r.get(key) for r in rows if isinstance(r.get(key), float)], digits)
     unc = unc_column(key)
@@ -243,7 +243,7 @@ def field(key):
 def with_uncertainties(columns, rows, digits: int = 4) -> list:
     """``columns`` with every :func:`field` column whose uncertainty some row carries shown as
     ``value ± u`` (:func:`uncertainty_column`); the others as they are."""
-    from ..uncertainty import unc_column
+    from ..procedures.uncertainty import unc_column
 
     out = []
     for header, get in columns:
@@ -271,7 +271,7 @@ def _noted(read, notes: list, *args):
 
 def read_columns(run_dir: Path, procedure: str, run_id: str, notes: list, names=None) -> Optional[dict]:
     """Run ``run_id`` of ``procedure``'s signals as a dict of arrays
-    (:func:`ivdc_bench.results.read_timeseries_columns`; only ``names`` when given), or None with
+    (:func:`ivdc_bench.results.store.read_timeseries_columns`; only ``names`` when given), or None with
     the problem added to ``notes``."""
     cols = _noted(results.read_timeseries_columns, notes, run_dir, procedure, run_id, names)
     if cols is None or names is None:
@@ -280,6 +280,6 @@ def read_columns(run_dir: Path, procedure: str, run_id: str, notes: list, names=
 
 
 def read_series(run_dir: Path, procedure: str, run_id: str, notes: list) -> Optional[pd.DataFrame]:
-    """Run ``run_id`` of ``procedure``'s time series (:func:`ivdc_bench.results.read_timeseries`), or None
+    """Run ``run_id`` of ``procedure``'s time series (:func:`ivdc_bench.results.store.read_timeseries`), or None
     with the problem added to ``notes``."""
     return _noted(results.read_timeseries, notes, run_dir, procedure, run_id)

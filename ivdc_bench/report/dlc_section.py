@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from .. import uncertainty as unc
-from ..metrics import SETTLE_CRITERION
+from ..procedures import uncertainty as unc
+from ..procedures.metrics import SETTLE_CRITERION
 from .building import (
     TABLE_DIGITS,
     Cell,

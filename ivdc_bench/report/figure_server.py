@@ -10,15 +10,15 @@ server starts with all of that done. A failure of the warm-up figure is left to 
 which then meet it when they draw (and the report falls back to drawing in its own process).
 
 The server dies with the process that started it (its id in ``IVDC_FIGURE_SERVER_CLIENT``;
-:func:`~ivdc_bench.worker_processes.worker_init`), and each worker with the server: a killed
+:func:`~ivdc_bench.sim.worker_processes.worker_init`), and each worker with the server: a killed
 ``ivdc-bench run`` leaves none of them behind. (multiprocessing's forkserver alone outlives
 its client while a worker lives, and a worker of a killed client waits forever for work.)
 """
 
 import os
 
-from .. import _jit
-from ..worker_processes import worker_init
+from .._kernels import jit as _jit
+from ..sim.worker_processes import worker_init
 
 _jit.plain_kernels()
 

@@ -244,7 +244,7 @@ def svg_markup(svg):
 def _figure_worker(parent_pid):
     import gc
 
-    from ..worker_processes import worker_init
+    from ..sim.worker_processes import worker_init
 
     worker_init(parent_pid)   # dies with its parent, leaves Ctrl-C and SIGTERM to the CLI
     gc.disable()        # as in the report process (render.py): collections cost a third of the drawing

@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Iterable, Optional
 
-from .. import thesis_values as tv
 from ..regulation import rules
+from ..thesis import values as tv
 from . import sis_figures, swd_figures
 from .building import (
     DASH,

@@ -1,7 +1,7 @@
 """The HTML report, rendered from a results directory on disk alone.
 
 ``render_report(run_dir)`` reads ``manifest.json`` and ``summary.json``
-(:mod:`ivdc_bench.results`), builds every section's tables and figures from them and the time
+(:mod:`ivdc_bench.results.store`), builds every section's tables and figures from them and the time
 series the figures need (:func:`build_context`), and renders ``templates/report.html.j2`` into
 one self-contained HTML page: the CSS is inlined, every static figure is an inline SVG, the run
 explorer's data and script (uPlot and ours) are inline, and the page loads no remote resource.
@@ -31,7 +31,7 @@ from typing import Optional
 
 from markupsafe import Markup
 
-from .. import results
+from ..results import store as results
 from .dlc_section import dlc_section
 from .environment import environment
 from .explorer import explorer_section

@@ -1,13 +1,13 @@
 """The report's section of the numerical verification (``simulation.verify``): the step levels,
 the worst dt -> dt/2 change of every judged metric against its tolerance, the runs not within
 tolerance, the observed orders and the cost; or, when it was off, that the numerics are not
-verified (:mod:`ivdc_bench.uncertainty`, :mod:`ivdc_bench.procedures.verification`)."""
+verified (:mod:`ivdc_bench.procedures.uncertainty`, :mod:`ivdc_bench.procedures.verification`)."""
 
 from __future__ import annotations
 
 from typing import Optional
 
-from .. import uncertainty as unc
+from ..procedures import uncertainty as unc
 from .building import Cell, field, fmt, holds_cell, make_table
 
 #: Most lines of runs not within tolerance the report lists (every one is in tables/verification.csv).

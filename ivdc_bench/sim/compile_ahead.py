@@ -28,7 +28,7 @@ import subprocess
 import sys
 import threading
 
-from .. import _jit
+from .._kernels import jit as _jit
 
 #: Longest wait for the helper [s]; past it the loop compiles what is missing itself.
 HELPER_TIMEOUT_S = 300.0
@@ -53,15 +53,15 @@ def signatures(state) -> tuple[list, list]:
     run_t, plant_t, tire_t, ctrl_t = (typeof(a).dtype for a in (runs, plant, tires, ctrl))
     path_t = typeof(path)
     here = [
-        ("ivdc_bench.vehicle", "rhs", (w["x"], f8, w["brake"], f8, f8, w["lagged"], plant_t, tire_t, w["dx"],
+        ("ivdc_bench.plant.vehicle", "rhs", (w["x"], f8, w["brake"], f8, f8, w["lagged"], plant_t, tire_t, w["dx"],
                                        w["jac"], w["der"], w["wheels"])),
         ("ivdc_bench.sim.loop", "record_step", (typeof(rec), i8, i8, f8, f8, f8, w["x"], w["out"], w["der"],
                                                 w["brake"], f8)),
         ("ivdc_bench.sim.loop", "integrate", (w["x"], w["dx"], w["dx_prev"], w["w_prev"], b1, w["jac"], f8,
                                               w["x_new"])),
-        ("ivdc_bench.driver", "path_nearest", (path_t, i8, f8, f8)),
-        ("ivdc_bench.driver", "path_arc_position", (path_t, f8, i8, f8, f8)),
-        ("ivdc_bench.driver", "preview_handwheel", (path_t, f8, f8, f8, f8, f8, f8, run_t)),
+        ("ivdc_bench.plant.driver", "path_nearest", (path_t, i8, f8, f8)),
+        ("ivdc_bench.plant.driver", "path_arc_position", (path_t, f8, i8, f8, f8)),
+        ("ivdc_bench.plant.driver", "preview_handwheel", (path_t, f8, f8, f8, f8, f8, f8, run_t)),
     ]
     helper = [
         ("ivdc_bench.controller.ivdc", "controller_step", (w["mem"], f8, f8, f8, f8, f8, ctrl_t, typeof(rho_chi),
@@ -165,7 +165,7 @@ def _helper_command() -> list:
 
 def _helper_main(argv) -> int:
     """The helper: compile the kernels pickled on stdin into the cache, then exit."""
-    from ..worker_processes import worker_init
+    from .worker_processes import worker_init
 
     worker_init(int(argv[0]) if argv else None)   # dies with the process that started it
     _compile(pickle.loads(sys.stdin.buffer.read()))

@@ -17,7 +17,7 @@ complete in few batches). The rest of a series and the results directory survive
 
 The normal path costs one fork per simulation and the watchdog's few stores per FMU call; the
 steps themselves run as they would here (``python -m benchmarks.bench --under-test``). The
-child dies with its parent (the executor's worker rule, :func:`ivdc_bench.worker_processes.worker_init`),
+child dies with its parent (the executor's worker rule, :func:`ivdc_bench.sim.worker_processes.worker_init`),
 and a Ctrl-C or a signal in this process kills it.
 """
 
@@ -211,7 +211,7 @@ def _child(vehicle, controller, batch, settings, skip, scratch, rec, slots, log_
     gc.freeze()
     code = 0
     try:
-        from ..worker_processes import worker_init
+        from .worker_processes import worker_init
 
         worker_init(parent)
         signal.signal(signal.SIGHUP, signal.SIG_DFL)

@@ -37,10 +37,10 @@ from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 
-from ..maneuvers import Profile
-from ..worker_processes import worker_init
+from ..procedures.maneuvers import Profile
 from . import simulate as sim
 from .response import Response
+from .worker_processes import worker_init
 
 #: Below this many run-steps a task runs in the calling process (process start-up dominates).
 MIN_PARALLEL_RUN_STEPS = 200_000

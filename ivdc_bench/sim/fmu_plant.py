@@ -38,14 +38,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import vehicle as veh
-from ..actuators import afs_actuator, brake_actuator
 from ..controller import ivdc
 from ..controller.fmu import FmuCallError, FmuInstances, check_fmu
 from ..controller.interface import WHEELS, Measurements
-from ..driver import drive_torque
 from ..errors import ControllerError
-from ..steering import road_wheel_angle
+from ..plant import vehicle as veh
+from ..plant.actuators import afs_actuator, brake_actuator
+from ..plant.driver import drive_torque
+from ..plant.steering import road_wheel_angle
 from . import loop
 from . import outcomes as oc
 from .handwheel import handwheel_table, step_counts

@@ -2,13 +2,13 @@
 
 :func:`advance` runs steps ``k0 .. k1-1`` of every run of a batch, run after run (runs are
 independent), compiled as one numba function that calls the physics kernels of
-:mod:`ivdc_bench.tire`, :mod:`ivdc_bench.vehicle`, :mod:`ivdc_bench.driver`,
-:mod:`ivdc_bench.actuators` and :mod:`ivdc_bench.controller.ivdc`. Each step, in this order:
+:mod:`ivdc_bench.plant.tire`, :mod:`ivdc_bench.plant.vehicle`, :mod:`ivdc_bench.plant.driver`,
+:mod:`ivdc_bench.plant.actuators` and :mod:`ivdc_bench.controller.ivdc`. Each step, in this order:
 
 1. the handwheel angle of the step: tabulated by the caller from the maneuver (open loop), or,
    for a run with ``closed_loop`` set, the preview path follower's
-   (:func:`ivdc_bench.driver.preview_handwheel` through the human limits of
-   :func:`ivdc_bench.driver.human_handwheel`) from the car's position and heading on ``path``;
+   (:func:`ivdc_bench.plant.driver.preview_handwheel` through the human limits of
+   :func:`ivdc_bench.plant.driver.human_handwheel`) from the car's position and heading on ``path``;
 2. the ECU, every ``ctrl_every`` steps (zero-order hold between), reads the sensors
    (handwheel, yaw rate, lateral acceleration, speed) and computes its commands (another
    controller, :mod:`ivdc_bench.controller.interface`, is stepped by the caller between
@@ -21,7 +21,7 @@ independent), compiled as one numba function that calls the physics kernels of
 6. the integrator, second order throughout with one right-hand side a step: Adams-Bashforth
    for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
    any speed; the plant's algebraic loops take their inputs extrapolated from the last two
-   steps (:func:`ivdc_bench.vehicle.extrapolate_lagged`);
+   steps (:func:`ivdc_bench.plant.vehicle.extrapolate_lagged`);
 7. outcome bookkeeping (the rules of :mod:`ivdc_bench.sim.outcomes`): a run whose speeds,
    rates, spins or accelerations leave every physical bound or turn non-finite is ``diverged``
    (numerical divergence: it could not be completed; the quantity and its value are kept); one
@@ -37,12 +37,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import vehicle as veh
-from .._jit import kernel
-from ..actuators import afs_actuator, brake_actuator
+from .._kernels.jit import kernel
 from ..controller import ivdc
-from ..driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
-from ..steering import road_wheel_angle
+from ..plant import vehicle as veh
+from ..plant.actuators import afs_actuator, brake_actuator
+from ..plant.driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
+from ..plant.steering import road_wheel_angle
 from . import outcomes as oc
 from .signals import INDEX
 
@@ -190,8 +190,8 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     ``path`` (2, m) the closed-loop runs' path, x and y [m] at equal arc-length spacing
     ``path_ds_m``; ``runs`` the per-run record (mu, target_speed_mps, release_x_m, actuate_afs,
     actuate_dyc, closed_loop, path_ds_m and the preview driver's
-    :func:`ivdc_bench.driver.path_fields`); ``plant``, ``tires``, ``ctrl``
-    the parameter records (:func:`ivdc_bench.vehicle.record`, :func:`ivdc_bench.tire.record`,
+    :func:`ivdc_bench.plant.driver.path_fields`); ``plant``, ``tires``, ``ctrl``
+    the parameter records (:func:`ivdc_bench.plant.vehicle.record`, :func:`ivdc_bench.plant.tire.record`,
     :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
     abort_side_slip_rad, external_ecu: 1 when the controller is not the compiled IVDC, whose
@@ -256,7 +256,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 mem[ivdc.M_CORRECTION_PREV] = correction
                 ivdc.controller_step(mem, hwk, x[veh.R], ay_held, x[veh.VX], ctrl_dt, c, rho_chi,
                                      rho_values, out, afs_acts, afs_acts or record_due, dyc_acts, record_due)
-            # Actuators (ivdc_bench.actuators): what acts is zero for a subsystem that does not.
+            # Actuators (ivdc_bench.plant.actuators): what acts is zero for a subsystem that does not.
             correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
                                       limits.afs_max_step_rad, limits.afs_max_angle_rad)
             for w in range(4):

@@ -30,10 +30,10 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .. import vehicle as veh
-from .._jit import kernel
+from .._kernels.jit import kernel
 from ..controller import ivdc
 from ..controller.interface import check_commands
+from ..plant import vehicle as veh
 from .outcome_names import (  # noqa: F401 - the outcomes' vocabulary, importable from here
     CAUSES,
     CODE_CONTROLLER_CRASH,

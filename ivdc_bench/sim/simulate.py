@@ -13,13 +13,13 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
-from .. import driver, tire
-from .. import vehicle as veh
-from .._jit import NO_JIT
+from .._kernels.jit import NO_JIT
+from .._kernels.records import record_array
 from ..controller import ivdc
 from ..controller.interface import Measurements
-from ..driver import path_fields
-from ..records import record_array
+from ..plant import driver, tire
+from ..plant import vehicle as veh
+from ..plant.driver import path_fields
 from . import compile_ahead, loop
 from . import outcomes as oc
 from .handwheel import handwheel_table, step_counts
@@ -38,11 +38,11 @@ MIN_CHUNK_STEPS = 500
 
 
 class PathFollowing(NamedTuple):
-    """The closed-loop lateral driver of a batch (:mod:`ivdc_bench.driver`, preview path follower).
+    """The closed-loop lateral driver of a batch (:mod:`ivdc_bench.plant.driver`, preview path follower).
 
     path : (2, m) x and y of the path [m] (ground axes), points at equal arc-length spacing
     ds_m : that spacing [m]
-    driver : the driver's parameters (fields of :func:`ivdc_bench.driver.path_fields`' ``driver``)
+    driver : the driver's parameters (fields of :func:`ivdc_bench.plant.driver.path_fields`' ``driver``)
     release_x_m : (n,) ground x past which the driver releases the throttle (coasts) [m];
         inf = holds the target speed throughout
     initial_x_m, initial_y_m : start of the CG [m] (heading 0, along x)
@@ -60,7 +60,7 @@ class Batch(NamedTuple):
     """The runs of one simulation; per-run fields are ``(n,)`` arrays, SI.
 
     handwheel : callable ``t [s] -> (n,) handwheel angle [rad]``; called with a column of
-        times ``(n_steps, 1)`` when it broadcasts (every :class:`ivdc_bench.maneuvers.Profile`
+        times ``(n_steps, 1)`` when it broadcasts (every :class:`ivdc_bench.procedures.maneuvers.Profile`
         does), else once per step with a float
     initial_speed_mps : (n,)
     target_speed_mps : (n,) speed held by the driver; nan = coast (throttle released)

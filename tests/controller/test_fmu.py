@@ -16,7 +16,7 @@ import pytest
 from click.testing import CliRunner
 from pythonfmu.builder import FmuBuilder
 
-from ivdc_bench.cli import cli
+from ivdc_bench.cli.commands import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.controller.fmu import check_fmu, fmu_spec_from_config
 from ivdc_bench.controller.interface import PythonControllerSpec

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench.cli import cli
+from ivdc_bench.cli.commands import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.controller.interface import Commands, Measurements, PythonControllerSpec, load_class
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.swd import plan_swd
-from ivdc_bench.results import read_timeseries
+from ivdc_bench.results.store import read_timeseries
 from ivdc_bench.sim import simulate as sim
 from ivdc_bench.units import DEG
 

@@ -5,16 +5,16 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench import maneuvers
 from ivdc_bench.bench import run_bench
-from ivdc_bench.cli import cli
+from ivdc_bench.cli.commands import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.controller import ivdc
 from ivdc_bench.controller import references as ref
+from ivdc_bench.plant.vehicle import plant_roll_gradient, plant_understeer_gradient
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.characterization import circle_test
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
 from ivdc_bench.units import DEG, KPH, G
-from ivdc_bench.vehicle import plant_roll_gradient, plant_understeer_gradient
 
 CONFIG = "configs/fmvss126.yaml"
 #: A bench run with every procedure off: the summary's notes in a second.

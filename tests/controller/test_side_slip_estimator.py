@@ -4,9 +4,9 @@ filter, roll and bank compensated, against the plant's true side slip."""
 import numpy as np
 import pytest
 
-from ivdc_bench import maneuvers
 from ivdc_bench.config import load_config
 from ivdc_bench.controller import references as ref
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
 from ivdc_bench.units import DEG, KPH, G
 

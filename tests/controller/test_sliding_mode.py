@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ivdc_bench._jit import elementwise
+from ivdc_bench._kernels.jit import elementwise
 from ivdc_bench.controller import sliding_mode as smc
 
 EXP, SAT, SGN, BL = (smc.sign_kind_code(k) for k in ("exp", "sat", "sgn", "boundary_layer"))

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from ivdc_bench.comparison import dlc_comparison, dlc_findings
-from ivdc_bench.metrics import OUTCOME_NOT_SETTLED
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.dlc import run_dlc
+from ivdc_bench.procedures.metrics import OUTCOME_NOT_SETTLED
+from ivdc_bench.thesis.comparison import dlc_comparison, dlc_findings
 from ivdc_bench.units import KPH
 
 

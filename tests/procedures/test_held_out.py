@@ -2,11 +2,11 @@
 
 import pytest
 
-from ivdc_bench.calibration import SET_HELD_OUT, SET_TRAINING, on_training_conditions, validation_rows
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.held_out import run_held_out, variant_samples
 from ivdc_bench.procedures.robustness import _at_speed
+from ivdc_bench.thesis.calibration import SET_HELD_OUT, SET_TRAINING, on_training_conditions, validation_rows
 
 
 def test_variants_become_samples_of_the_nominal_car():

@@ -14,11 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ivdc_bench.maneuvers import sis_handwheel
 from ivdc_bench.measured.evaluate import evaluate_logs
 from ivdc_bench.measured.judge import ramp_rate
 from ivdc_bench.measured.mapping import mapping_from_dict
 from ivdc_bench.measured.synthetic import Logger, logger_frame, mapping_for
+from ivdc_bench.procedures.maneuvers import sis_handwheel
 from ivdc_bench.units import DEG, KPH, G
 from tests.synthetic_swd import K_YAW, TAU_YAW, ClosedFormSwd
 

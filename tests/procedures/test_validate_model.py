@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench.cli import cli
+from ivdc_bench.cli.commands import cli
 from ivdc_bench.config.schema_model_validation import ModelValidationTolerances
 from ivdc_bench.measured import corridors
 from ivdc_bench.measured.synthetic import CLOSE_CAR, LOGGED, SOFT_REAR_CAR, Logger, simulate_track_set, write_track_set

@@ -25,7 +25,7 @@ from ivdc_bench.report.building import fmt
 from ivdc_bench.report.dlc_section import DLC_VIEWS
 from ivdc_bench.report.regulation_sections import selected_runs
 from ivdc_bench.report.render import render_report, write_report
-from ivdc_bench.results import read_json, write_json
+from ivdc_bench.results.store import read_json, write_json
 
 SECTION_IDS = ["verdict", "sis", "swd", "dlc", "verification", "explorer", "model-card", "provenance"]
 

@@ -18,7 +18,7 @@ from ivdc_bench.report import robustness_figures, study_figures
 from ivdc_bench.report.building import TABLE_DIGITS, fmt, significant
 from ivdc_bench.report.render import render_report
 from ivdc_bench.report.study_sections import CASE_STUDIES, merged_keys, study_table
-from ivdc_bench.results import (
+from ivdc_bench.results.store import (
     read_json,
     read_timeseries,
     timeseries_run_ids,

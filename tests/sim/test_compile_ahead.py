@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ivdc_bench import _jit
+from ivdc_bench._kernels import jit as _jit
 from tests.sim import test_loop
 
 HERE = Path(__file__).resolve().parent
@@ -31,7 +31,7 @@ def test_a_cold_cache_compiles_on_two_cores_to_the_same_results(tmp_path):
             f"assert ivdc_bench.__file__.startswith({str(HERE.parents[1])!r}), ivdc_bench.__file__\n"
             f"from tests.sim import test_loop; test_loop._dump({str(path)!r})\n"
             "from ivdc_bench.sim import compile_ahead, loop\n"
-            "from ivdc_bench import vehicle, driver\n"
+            "from ivdc_bench.plant import vehicle, driver\n"
             "from ivdc_bench.controller import ivdc\n"
             "print(compile_ahead.last_outcome)\n"
             "print(sum(ivdc.controller_step._cache_hits.values()), sum(ivdc.controller_step._cache_misses.values()))\n"

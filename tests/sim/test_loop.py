@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ivdc_bench import maneuvers
 from ivdc_bench.config import load_config
+from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
 from ivdc_bench.sim.signals import NAMES, SIGNALS, UNITS
 from ivdc_bench.units import DEG, KPH

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ivdc_bench import vehicle as veh
 from ivdc_bench.config import load_config
+from ivdc_bench.plant import vehicle as veh
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.sis import plan_sis
 from ivdc_bench.sim import outcomes as oc

@@ -1,0 +1,5 @@
+"""``python -m ivdc_bench.cli``."""
+
+from .commands import main
+
+main()
