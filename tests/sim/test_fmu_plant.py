@@ -57,8 +57,8 @@ class Plant8Dof(Fmi2Slave):
         self._m = None
 
     def _start(self, dt):
-        from ivdc_bench import tire
-        from ivdc_bench import vehicle as veh
+        from ivdc_bench.plant import tire
+        from ivdc_bench.plant import vehicle as veh
         from ivdc_bench.config import load_part
         from ivdc_bench.sim import loop
 
