@@ -150,11 +150,12 @@ def machine():
     import llvmlite
     import numba
 
+    from ivdc_bench._kernels import cache as _cache
     from ivdc_bench._kernels import jit as _jit
 
     print(f"numba                  {numba.__version__} (llvmlite {llvmlite.__version__})")
     print(f"kernels                {'plain Python (IVDC_NO_JIT set)' if _jit.NO_JIT else 'compiled'}; "
-          f"cache {_jit.cache_dir()}")
+          f"cache {_cache.cache_dir()}")
 
 
 def compilation(swd, quick):

@@ -201,7 +201,7 @@ class Kernels:
 def compare(trees, calls=2000, turns=300, root=None, run_s=5.0) -> dict:
     """Per-call times of each kind of work for trees A and B, alternated; returns
     ``{work: {"a_ns": median, "b_ns": median, "ratio": median of B/A, "p10": ..., "p90": ...}}``."""
-    from ivdc_bench._kernels.cache_location import cache_root
+    from ivdc_bench._kernels.cache import cache_root
 
     root = Path(root) if root is not None else cache_root() / "kernel-ab"
     kernels = []

@@ -162,6 +162,7 @@ def _first_compile() -> bool:
     numba keeps one cache folder per source file (``loop.advance._cache._cache_path``); another
     checkout's cache does not count. Without that attribute (another numba), any cached loop does.
     """
+    from .._kernels import cache as _cache
     from .._kernels import jit as _jit
 
     if _jit.NO_JIT:
@@ -171,7 +172,7 @@ def _first_compile() -> bool:
 
         folder = Path(loop.advance._cache._cache_path)
     except (AttributeError, ImportError):
-        return not any(_jit.cache_dir().rglob("loop.advance*.nbi"))
+        return not any(_cache.cache_dir().rglob("loop.advance*.nbi"))
     return not any(folder.glob("loop.advance*.nbi"))
 
 

@@ -10,7 +10,7 @@ from typing import Optional
 
 from jinja2 import Environment, FileSystemBytecodeCache, PackageLoader, StrictUndefined
 
-from .._kernels.cache_location import cache_root
+from .._kernels.cache import cache_root
 
 
 class _TemplateCache(FileSystemBytecodeCache):

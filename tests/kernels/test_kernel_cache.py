@@ -2,8 +2,9 @@
 
 import os
 import time
+from pathlib import Path
 
-from ivdc_bench._kernels import jit as _jit
+from ivdc_bench._kernels import cache
 
 
 def _folder(root, name, age_days, now):
@@ -22,16 +23,16 @@ def test_stale_kernel_caches_of_other_sources_are_deleted_and_the_current_one_is
     stale = _folder(tmp_path, "numba-2222222222222222", 31, now)
     other = _folder(tmp_path, "templates", 400, now)                   # not a kernel cache
     odd = _folder(tmp_path, "numba-not-a-hash", 400, now)
-    deleted = _jit.tidy_kernel_caches(current, now)
+    deleted = cache.tidy_kernel_caches(current, now)
     assert deleted == [stale]
     assert not stale.exists()
     assert current.is_dir() and recent.is_dir() and other.is_dir() and odd.is_dir()
     assert abs(current.stat().st_mtime - now) < 1.0          # marked as used now
-    assert _jit.tidy_kernel_caches(current, now) == []
+    assert cache.tidy_kernel_caches(current, now) == []
 
 
 def test_a_missing_cache_root_is_no_error(tmp_path):
-    assert _jit.tidy_kernel_caches(tmp_path / "none" / "numba-0123456789abcdef") == []
+    assert cache.tidy_kernel_caches(tmp_path / "none" / "numba-0123456789abcdef") == []
 
 
 _LOAD_A_KERNEL = (
@@ -85,3 +86,31 @@ def test_a_failed_light_load_falls_back_to_numbas_own(tmp_path):
     second = _run_kernel_process(tmp_path, patch)
     assert second[:3] == first[:3]
     assert second[3] == "True"                      # numba's own load refreshed its registries
+
+
+def test_the_cache_is_keyed_on_every_kernel_module(tmp_path):
+    """An edit of any kernel module (here the tire's, not the loop's) gives another cache folder;
+    an untouched copy of the package the same one."""
+    import shutil
+
+    package = Path(cache.__file__).parents[1]
+    copy = tmp_path / "ivdc_bench"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert cache.source_hash(copy) == cache.source_hash()
+    tire = copy / "plant" / "tire.py"
+    tire.write_text(tire.read_text() + "\n# an edit\n")
+    assert cache.source_hash(copy) != cache.source_hash()
+    assert all((package / rel).is_file() for rel in cache.KERNEL_MODULES)
+
+
+def test_numba_cache_dir_wins(monkeypatch, tmp_path):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    cache.kernel_cache_folder.cache_clear()
+    try:
+        assert cache.kernel_cache_folder() is None           # numba's own variable decides
+        monkeypatch.delenv("NUMBA_CACHE_DIR")
+        monkeypatch.setenv("IVDC_CACHE_DIR", str(tmp_path / "bench"))
+        cache.kernel_cache_folder.cache_clear()
+        assert cache.kernel_cache_folder() == str(tmp_path / "bench" / f"numba-{cache.source_hash()}")
+    finally:
+        cache.kernel_cache_folder.cache_clear()
