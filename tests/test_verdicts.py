@@ -7,7 +7,8 @@ import pytest
 from click.testing import CliRunner
 
 from ivdc_bench.bench import verdict
-from ivdc_bench.cli.commands import EXIT_FAIL, EXIT_NOT_COMPLIANT, EXIT_PASS, cli, verdict_exit_code
+from ivdc_bench.cli.commands import cli
+from ivdc_bench.cli.exit_codes import EXIT_FAIL, EXIT_NOT_COMPLIANT, EXIT_PASS, verdict_exit_code
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures.swd import plan_amplitudes
 from ivdc_bench.regulation import compliance

@@ -20,270 +20,27 @@ import gc
 import os
 import signal
 import sys
-import time
-import traceback
 from pathlib import Path
 
 import click
 
 from .. import __version__
-from ..errors import ConfigError, ControllerError, DataError, IvdcBenchError, ResultsError
-from ..results.store import Interrupted
-
-EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
-#: Ctrl-C (SIGINT); another terminating signal exits 128 + its number (SIGTERM 143), as a shell does.
-EXIT_INTERRUPTED = 130
-#: The procedure is not the regulation's: PASS or FAIL on a reduced procedure (the verdict names why).
-EXIT_NOT_COMPLIANT = 4
-#: MARGINAL: no run fails beyond its numerical uncertainty, and a run is within it of a limit.
-EXIT_MARGINAL = 5
-#: The simulation could not be completed: a run diverged, a user's FMU failed, crashed or hung
-#: (the summary's and the manifest's ``incomplete_runs`` name each); not a verdict of the car.
-EXIT_INCOMPLETE = 6
-#: ``report`` wrote the report, but some of it is missing: a time-series file is missing or damaged.
-EXIT_REPORT_INCOMPLETE = 7
-
-
-def verdict_exit_code(v: dict, no_gate: bool) -> int:
-    """The exit code of a verdict dict (``state`` pass / fail / marginal / not-compliant / not-gated /
-    incomplete: the simulation could not be completed, whatever ``--no-gate`` says)."""
-    if v.get("state") == "incomplete":
-        return EXIT_INCOMPLETE
-    if not v.get("gated") or no_gate:
-        return EXIT_PASS
-    if v.get("compliant") is False or v.get("state") == "not-compliant":
-        return EXIT_NOT_COMPLIANT
-    if v.get("state") == "marginal":
-        return EXIT_MARGINAL
-    return EXIT_FAIL if v.get("passed") is False else EXIT_PASS
-
-
-def _config_problems(exc: ConfigError):
-    n = len(exc.problems)
-    click.echo(f"error: invalid configuration ({n} problem{'s' if n != 1 else ''}):", err=True)
-    for f, k, m in exc.problems:
-        click.echo(f"  {f}: {k}: {m}" if k else f"  {f}: {m}", err=True)
-
-
-def _one_line(text) -> str:
-    """``text`` on one line (whitespace runs folded), at most 300 characters."""
-    text = " ".join(str(text).split())
-    return text if len(text) <= 300 else text[:297] + "..."
-
-
-def _on_signal(signum, frame):
-    raise Interrupted(signum)
-
-
-def _install_signal_handlers():
-    """SIGTERM and SIGHUP (a CI timeout, a closed terminal) unwind like Ctrl-C: the executor's
-    workers are stopped and the run's manifest says ``interrupted``."""
-    for name in ("SIGTERM", "SIGHUP"):
-        sig = getattr(signal, name, None)
-        if sig is not None:
-            try:
-                signal.signal(sig, _on_signal)
-            except ValueError:   # not the main thread (an embedding application): leave its handlers
-                pass
-
-
-def _debug_wanted(debug: bool) -> bool:
-    ctx = click.get_current_context(silent=True)
-    root = ctx.find_root() if ctx is not None else None
-    return bool(debug or (root is not None and (root.obj or {}).get("debug"))
-                or os.environ.get("IVDC_DEBUG", "") not in ("", "0"))
-
-
-def _classify(exc: BaseException) -> tuple[int, str | None]:
-    """Exit code and one-line message of a failure (None: the config problems are listed)."""
-    if isinstance(exc, ConfigError):
-        return EXIT_USAGE, None
-    if isinstance(exc, KeyboardInterrupt):
-        signum = getattr(exc, "signum", signal.SIGINT)
-        code = EXIT_INTERRUPTED if signum == signal.SIGINT else 128 + int(signum)
-        return code, f"interrupted ({signal.Signals(signum).name}); partial results are marked interrupted"
-    if isinstance(exc, (ResultsError, DataError, ControllerError)):
-        return EXIT_USAGE, f"error: {_one_line(exc)}"
-    if isinstance(exc, IvdcBenchError):
-        return EXIT_INTERNAL, f"error: {_one_line(exc)}"
-    if isinstance(exc, OSError):
-        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-        return EXIT_USAGE, f"error: {where}{_one_line(exc.strerror or exc)}"
-    if isinstance(exc, (MemoryError, RecursionError)):
-        return EXIT_INTERNAL, (f"internal error: {type(exc).__name__} (the input asks for more than this machine "
-                               "can do; run with --debug for the traceback)")
-    return EXIT_INTERNAL, (f"internal error: {type(exc).__name__}: {_one_line(exc)} "
-                           "(run with --debug for the traceback and please report it)")
-
-
-def _guarded(job, debug=False, progress=None, cleanup=()):
-    """Run ``job()`` at the CLI edge; every failure becomes one message and its exit code.
-
-    ConfigError 2 (one line per problem), ResultsError / DataError / OSError 2 (bad input, a
-    results folder, a file or address that cannot be used), KeyboardInterrupt 130 (a signal: 128
-    + its number), every other exception 3 (internal; MemoryError and RecursionError included).
-    The traceback is printed only with ``--debug``. ``cleanup`` callables run in any case (the
-    executor's pool is shut down even on a signal), after ``progress`` is closed.
-    """
-    debug = _debug_wanted(debug)
-    _install_signal_handlers()
-    try:
-        return job()
-    except (SystemExit, click.ClickException):   # click reports its usage errors itself (exit 2)
-        raise
-    except BaseException as exc:  # noqa: BLE001 - the CLI's last line of defence
-        code, message = _classify(exc)
-        _close(progress)
-        _run_cleanup(cleanup)
-        cleanup = ()
-        if debug:
-            traceback.print_exception(type(exc), exc, exc.__traceback__)
-        if message is None:
-            _config_problems(exc)
-        else:
-            click.echo(message, err=True)
-        sys.exit(code)
-    finally:
-        _close(progress)
-        _run_cleanup(cleanup)
-
-
-def _run_cleanup(cleanup):
-    for fn in cleanup:
-        try:
-            fn()
-        except Exception:  # noqa: BLE001 - cleanup after a failure must not mask it
-            pass
-
-
-def _first_compile() -> bool:
-    """True when the compiled loop has no cache for this source yet (its first run compiles).
-
-    numba keeps one cache folder per source file (``loop.advance._cache._cache_path``); another
-    checkout's cache does not count. Without that attribute (another numba), any cached loop does.
-    """
-    from .._kernels import cache as _cache
-    from .._kernels import jit as _jit
-
-    if _jit.NO_JIT:
-        return False
-    try:
-        from ..sim import loop
-
-        folder = Path(loop.advance._cache._cache_path)
-    except (AttributeError, ImportError):
-        return not any(_cache.cache_dir().rglob("loop.advance*.nbi"))
-    return not any(folder.glob("loop.advance*.nbi"))
-
-
-def _close(progress):
-    if progress is not None:
-        progress.close()
+from ..errors import ResultsError
+from .exit_codes import (
+    EXIT_FAIL,
+    EXIT_INCOMPLETE,
+    EXIT_INTERRUPTED,
+    EXIT_PASS,
+    EXIT_REPORT_INCOMPLETE,
+    EXIT_USAGE,
+    verdict_exit_code,
+)
+from .guard import guarded, install_signal_handlers, one_line
+from .progress import Progress
 
 
 def _debug_option(fn):
     return click.option("--debug", is_flag=True, help="Print the traceback of a failure (for a bug report).")(fn)
-
-
-class _Progress:
-    """Progress on stderr.
-
-    On a terminal a progress bar per procedure (tqdm: runs done of the procedure's runs, rate,
-    ETA); off a terminal (a CI log) one line when a procedure starts, with its number of runs,
-    and one when it ends, with its key figure and its time; a line when the compiled loop is
-    compiled (first use of this source on a machine) and when that is done, and a line when the
-    report is rendered. ``quiet``: nothing; ``verbose``: a line per run after each procedure.
-    Runs of a batch advance together, so "runs done" counts run-equivalents of work.
-    """
-
-    def __init__(self, quiet, verbose=False, stream=None):
-        self.quiet, self.verbose = quiet, verbose and not quiet
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = self.stream.isatty()
-        self.current = None
-        self.total = 0          # runs of the current procedure announced so far
-        self.bar = None
-        self.t0 = time.perf_counter()
-        self.compiling = not quiet and _first_compile()
-        self.announced = False
-        self.started = None     # the procedure whose start line is printed (off a terminal)
-
-    def _echo(self, text):
-        if self.bar is not None:
-            self.bar.write(text, file=self.stream)
-        else:
-            click.echo(text, file=self.stream)
-
-    def _start(self, name):
-        self._finish_bar()
-        self.current, self.total = name, 0
-
-    def runs(self, name, n):
-        """``n`` more runs of procedure ``name`` are about to be simulated."""
-        if self.quiet:
-            return
-        if name != self.current:
-            self._start(name)
-        self.total += int(n)
-        if self.bar is not None:
-            self.bar.total = self.total
-            self.bar.refresh()
-
-    def __call__(self, name, fraction):
-        if self.quiet:
-            return
-        if self.compiling and not self.announced:
-            self.announced = True
-            self._echo("  compiling the simulation loop (first use of this source on this machine, about 15 s; "
-                       "cached after)")
-        if name != self.current:
-            self._start(name)
-        if not self.tty:
-            if self.started != name:
-                self.started = name
-                self._echo(f"  {name}: running" + (f", {self.total} runs" if self.total else ""))
-            return
-        if self.bar is None:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=self.total or 100, desc=f"  {name}", unit=" runs" if self.total else "%",
-                            file=self.stream, leave=False, dynamic_ncols=True,
-                            bar_format="{desc}: {n:.0f}/{total:.0f}{unit} |{bar}| {rate_fmt} ETA {remaining}")
-        target = fraction * (self.total or 100)
-        if target > self.bar.n:
-            self.bar.update(target - self.bar.n)
-
-    def done(self, name, seconds, line, run_lines=()):
-        """A procedure finished in ``seconds`` with its key figure ``line`` (and, verbose, a line per run)."""
-        if self.quiet:
-            return
-        self._finish_bar()
-        n = self.total if self.current == name else 0
-        self.current, self.total = None, 0
-        if self.compiling:
-            self.compiling = False
-            self._echo(f"  compiled the simulation loop ({time.perf_counter() - self.t0:.1f} s)")
-        runs = f", {n} run{'' if n == 1 else 's'}" if n else ""
-        self._echo(f"  {name}: done in {seconds:.1f} s{runs}" + (f": {line}" if line else ""))
-        if self.verbose:
-            for text in run_lines:
-                self._echo(f"    {text}")
-
-    def report(self, started: bool, seconds=None):
-        """The report is being rendered (``started``), or was, in ``seconds``."""
-        if self.quiet:
-            return
-        self._finish_bar()
-        self._echo("  report: rendering" if started else f"  report: done in {seconds:.1f} s")
-
-    def _finish_bar(self):
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-    def close(self):
-        self._finish_bar()
-        self.current = None
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -349,7 +106,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     code is the verdict of the controlled vehicle: 0 pass, 1 fail, 4 not compliant, 5 marginal; 6 when
     the simulation could not be completed (no verdict of the car).
     """
-    progress = _Progress(quiet, verbose)
+    progress = Progress(quiet, verbose)
     executors = []
 
     def job():
@@ -375,7 +132,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         return run_dir, run_bench(loaded, run_dir, progress=progress, render_report=not no_report,
                                   executor=executors[0])
 
-    run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
+    run_dir, summary = guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     from ..bench import incomplete_line
 
     v = summary["verdict"]
@@ -419,9 +176,9 @@ def report(run_dir, output, debug):
 
         return write_report(run_dir, output, missing=missing)
 
-    click.echo(str(_guarded(job, debug)))
+    click.echo(str(guarded(job, debug)))
     for note in missing:
-        click.echo(f"warning: the report is incomplete: {_one_line(note)}", err=True)
+        click.echo(f"warning: the report is incomplete: {one_line(note)}", err=True)
     if missing:
         sys.exit(EXIT_REPORT_INCOMPLETE)
 
@@ -444,7 +201,7 @@ def export(run_dir, procedures, debug):
         results.load_summary(run_dir)
         return results.export_csv(run_dir, procedures or None)
 
-    written = _guarded(job, debug)
+    written = guarded(job, debug)
     folders = sorted({str(p.parent) for p in written})
     click.echo(f"{len(written)} CSV file{'s' if len(written) != 1 else ''} written"
                + (f" in {', '.join(folders)}" if folders else " (no time series in the results)"))
@@ -476,7 +233,7 @@ def validate(config, overrides, kind, allow_outside, debug):
             loaded = load_part(config, what, overrides, allow_outside=allow_outside)
         return what, loaded
 
-    what, loaded = _guarded(job, debug)
+    what, loaded = guarded(job, debug)
     if what == "bench":
         from ..controller.fmu import config_notes
 
@@ -525,10 +282,10 @@ def evaluate(data, mapping, regulation, mass_kg, a_deg, fit_window_g, displaceme
     from ..measured.evaluate import DEFAULT_OUT_DIR, STATUS_JUDGED, evaluate_logs
 
     run_dir = output or DEFAULT_OUT_DIR
-    progress = _Progress(quiet)
+    progress = Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: evaluate {len(data)} input(s) ({regulation}) -> {run_dir}", err=True)
-    summary = _guarded(lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
+    summary = guarded(lambda: evaluate_logs(data, mapping, regulation, mass_kg, fit_window_g, run_dir,
                                              a_deg=a_deg, render_report=not no_report, displacement=displacement),
                        debug, progress)
     if not quiet:
@@ -578,11 +335,11 @@ def validate_model(config, logs, mapping, tolerances, overrides, a_deg, fit_wind
     from ..measured import validate_model as vm
 
     run_dir = output or vm.DEFAULT_OUT_DIR
-    progress = _Progress(quiet)
+    progress = Progress(quiet)
     if not quiet:
         click.echo(f"ivdc-bench {__version__}: validate-model {config} against {len(logs)} input(s) -> {run_dir}",
                    err=True)
-    summary = _guarded(lambda: vm.validate_model(config, logs, mapping, tolerances=tolerances, overrides=overrides,
+    summary = guarded(lambda: vm.validate_model(config, logs, mapping, tolerances=tolerances, overrides=overrides,
                                                  a_deg=a_deg, fit_window_g=fit_window_g, out_dir=run_dir,
                                                  render_report=not no_report, progress=progress,
                                                  allow_outside=allow_outside), debug, progress)
@@ -626,7 +383,7 @@ def compare(run_a, run_b, tolerances, output, quiet, debug):
         result = compare_runs(run_a, run_b, load_tolerances(tolerances))
         return result, write_comparison(result, out_dir)
 
-    result, (csv, html) = _guarded(job, debug)
+    result, (csv, html) = guarded(job, debug)
     if not quiet:
         for ln in result["regressions"]:
             click.echo(f"  !! {describe(ln)} ({ln.status})", err=True)
@@ -652,10 +409,10 @@ def _start_executor(kind, jobs, scheduler):
     try:
         return make_executor(kind, jobs, scheduler)
     except ImportError as exc:
-        raise ResultsError(f"--executor {kind} needs a package that is not installed ({_one_line(exc)}); "
+        raise ResultsError(f"--executor {kind} needs a package that is not installed ({one_line(exc)}); "
                            "install it with: pip install \".[dask]\"") from None
     except (OSError, TimeoutError, ValueError) as exc:
-        why = _one_line(exc) or type(exc).__name__
+        why = one_line(exc) or type(exc).__name__
         raise ResultsError(f"--scheduler {scheduler}: cannot connect ({why})") from None
 
 
@@ -701,7 +458,7 @@ def main():
     """The console entry point: a signal or Ctrl-C outside a command still exits 128 + signal."""
     global _OWN_PROCESS
     _OWN_PROCESS = True
-    _install_signal_handlers()
+    install_signal_handlers()      # the console entry's process: for its whole life
     try:
         code = cli.main(prog_name="ivdc-bench", standalone_mode=False)
     except click.exceptions.Abort:

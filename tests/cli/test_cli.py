@@ -181,3 +181,32 @@ def test_a_commands_imports_are_frozen_with_the_collector_on_only_in_the_clis_ow
         assert gc.isenabled() and gc.get_freeze_count() > frozen   # back on; the import's objects frozen
     finally:
         gc.unfreeze()
+
+
+def test_a_command_leaves_the_process_s_signal_handlers_as_it_found_them(tmp_path):
+    """While a command runs, SIGTERM and SIGHUP unwind it like Ctrl-C; after it (done or failed),
+    the handlers of the process that ran it (here pytest's) are back."""
+    import signal
+
+    from ivdc_bench.cli import guard
+
+    def mine(signum, frame):
+        pass
+
+    before = {sig: signal.signal(sig, mine) for sig in guard.ENDING_SIGNALS}
+    try:
+        seen = {}
+
+        def job():
+            seen.update({sig: signal.getsignal(sig) for sig in guard.ENDING_SIGNALS})
+            return 1
+
+        assert guard.guarded(job) == 1
+        assert all(h is guard._on_signal for h in seen.values())          # during the command
+        assert all(signal.getsignal(sig) is mine for sig in guard.ENDING_SIGNALS)   # after it
+        res = CliRunner().invoke(cli, ["validate", str(tmp_path / "absent.yaml")])
+        assert res.exit_code == 2
+        assert all(signal.getsignal(sig) is mine for sig in guard.ENDING_SIGNALS)
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)

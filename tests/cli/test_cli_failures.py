@@ -15,7 +15,8 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from ivdc_bench.cli.commands import EXIT_INCOMPLETE, cli
+from ivdc_bench.cli.commands import cli
+from ivdc_bench.cli.exit_codes import EXIT_INCOMPLETE
 from tests.fault_fmus import (
     CONTROLLER_MAPPING,
     FAULT_ERROR,

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from ivdc_bench.cli import commands as cli_module
+from ivdc_bench.cli import progress as cli_module
 from ivdc_bench.cli.commands import cli
 
 REPO = Path(__file__).resolve().parents[2]
@@ -70,9 +70,9 @@ class _Terminal(io.StringIO):
 
 
 def test_on_a_terminal_a_bar_counts_runs_with_rate_and_eta(monkeypatch):
-    monkeypatch.setattr(cli_module, "_first_compile", lambda: False)
+    monkeypatch.setattr(cli_module, "first_compile", lambda: False)
     out = _Terminal()
-    progress = cli_module._Progress(False, stream=out)
+    progress = cli_module.Progress(False, stream=out)
     progress.runs("swd", 64)
     progress("swd", 0.0)
     progress.bar.mininterval = 0.0            # draw every update (tqdm throttles to 10 a second)

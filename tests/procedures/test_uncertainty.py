@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from ivdc_bench.bench import verdict
-from ivdc_bench.cli.commands import EXIT_FAIL, EXIT_MARGINAL, EXIT_NOT_COMPLIANT, EXIT_PASS, verdict_exit_code
+from ivdc_bench.cli.exit_codes import EXIT_FAIL, EXIT_MARGINAL, EXIT_NOT_COMPLIANT, EXIT_PASS, verdict_exit_code
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures import uncertainty as unc
 from ivdc_bench.procedures.swd import plan_amplitudes

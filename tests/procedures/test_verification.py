@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench.cli.commands import EXIT_MARGINAL, EXIT_NOT_COMPLIANT, cli
+from ivdc_bench.cli.commands import cli
+from ivdc_bench.cli.exit_codes import EXIT_MARGINAL, EXIT_NOT_COMPLIANT
 from ivdc_bench.procedures import uncertainty as unc
 from ivdc_bench.results import store as results
 
