@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
+from . import results
 from ._kernels import jit as _jit
 from .controller.ivdc import estimator_roll_gradient, reference_understeer, reference_understeer_note
 from .errors import ConfigError
@@ -41,7 +42,6 @@ from .procedures.studies import STUDIES
 from .procedures.swd import run_swd
 from .regulation import compliance
 from .regulation.rules import regulation_rules
-from .results import store as results
 from .results.provenance import Manifest, run_provenance
 from .sim import outcomes as oc
 from .sim.executor import SerialExecutor

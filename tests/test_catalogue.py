@@ -25,11 +25,11 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ivdc_bench import results
 from ivdc_bench.cli.commands import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import IvdcBenchError
 from ivdc_bench.measured.evaluate import evaluate_logs
-from ivdc_bench.results import store as results
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"

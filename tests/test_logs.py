@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from ivdc_bench import results
 from ivdc_bench.errors import ConfigError, DataError
 from ivdc_bench.measured.mapping import load_mapping, mapping_from_dict, unit_from_label
 from ivdc_bench.measured.readers import (
@@ -15,7 +16,6 @@ from ivdc_bench.measured.readers import (
     read_log,
     read_mdf_log,
 )
-from ivdc_bench.results import store as results
 from ivdc_bench.units import DEG, KPH, G
 
 FS = 200.0

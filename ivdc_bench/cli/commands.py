@@ -196,7 +196,7 @@ def export(run_dir, procedures, debug):
     the form `evaluate` and spreadsheet tools read. RUN_DIR must hold a complete run.
     """
     def job():
-        from ..results import store as results
+        from .. import results
 
         results.load_summary(run_dir)
         return results.export_csv(run_dir, procedures or None)

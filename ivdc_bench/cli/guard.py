@@ -13,7 +13,7 @@ import traceback
 import click
 
 from ..errors import ConfigError, ControllerError, DataError, IvdcBenchError, ResultsError
-from ..results.store import Interrupted
+from ..results.staging import Interrupted
 from .exit_codes import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE
 
 

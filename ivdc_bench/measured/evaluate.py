@@ -34,10 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import results
 from ..errors import ConfigError, DataError
 from ..regulation import compliance, rules
 from ..regulation.rules import regulation_rules, swd_amplitude_series
-from ..results import store as results
 from ..results.provenance import Manifest
 from ..results.tables import AMPLITUDE_DECIMALS_DEG, sis_summary, table_verdict
 from ..units import DEG

@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
+from .. import results
 from ..config.schema_model_validation import ModelValidationTolerances
 from ..errors import ConfigError, DataError
 from ..regulation import rules
@@ -57,7 +58,6 @@ from ..regulation.processing import filter_channels, processed_signals, window_m
 from ..regulation.rules import regulation_rules
 from ..regulation.sis_amplitude import sis_amplitude_regression
 from ..regulation.swd_criteria import evaluate_swd
-from ..results import store as results
 from ..units import DEG, G, mps2kph
 from . import corridors
 from .corridors import SIS_VARIABLES, SWD_VARIABLES

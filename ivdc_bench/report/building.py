@@ -15,8 +15,8 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Optional
 
+from .. import results
 from ..errors import ResultsError
-from ..results import store as results
 
 if TYPE_CHECKING:   # the default report's process does not import pandas (its figures are drawn by workers)
     import pandas as pd

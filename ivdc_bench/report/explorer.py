@@ -36,11 +36,11 @@ from typing import NamedTuple, Optional
 import numpy as np
 from markupsafe import Markup
 
+from .. import results
 from .._kernels.jit import plain
 from ..controller.references import STABILITY_B1, STABILITY_B2, side_slip_bound, yaw_rate_bound
 from ..errors import ResultsError
 from ..regulation import rules
-from ..results import store as results
 from ..units import DEG, mps2kph, mps22g, rad2deg
 from .labels import case_title
 

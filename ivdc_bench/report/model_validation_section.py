@@ -24,9 +24,9 @@ from typing import Optional
 
 import numpy as np
 
+from .. import results
 from ..errors import ResultsError
 from ..measured.corridors import SIS_VARIABLES, SWD_VARIABLES
-from ..results import store as results
 from .building import Cell, field, fmt, make_table
 from .explorer import embed_json
 

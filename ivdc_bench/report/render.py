@@ -31,7 +31,7 @@ from typing import Optional
 
 from markupsafe import Markup
 
-from ..results import store as results
+from .. import results
 from .dlc_section import dlc_section
 from .environment import environment
 from .explorer import explorer_section

@@ -45,6 +45,7 @@ from ..procedures.uncertainty import unc_column
 from ..sim.outcome_names import CAUSES
 from ..units import DEG
 from . import store as results
+from . import timeseries
 
 #: Which way a metric is worse: higher, lower, any change beyond the tolerance, or never (informs only).
 Worse = Literal["higher", "lower", "change", "none"]
@@ -236,7 +237,7 @@ class RunResults:
     def effort(self, procedure: str, run_id: str) -> dict:
         if self.wheel_radius_m is None:
             raise ResultsError(f"{self.dir / results.MANIFEST}: no vehicle.wheel_radius_m in the resolved config")
-        frame = results.read_timeseries(self.dir, procedure, run_id)
+        frame = timeseries.read_timeseries(self.dir, procedure, run_id)
         missing = [c for c in _EFFORT_COLUMNS if c not in frame.columns]
         if missing:
             raise ResultsError(f"{self.dir}/timeseries/{procedure}/{run_id}: no column {', '.join(missing)}")

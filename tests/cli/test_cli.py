@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from ivdc_bench.cli.commands import cli
-from ivdc_bench.results.store import read_timeseries, timeseries_units
+from ivdc_bench.results.timeseries import read_timeseries, timeseries_units
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK = str(REPO / "configs" / "quick.yaml")

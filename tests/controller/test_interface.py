@@ -14,7 +14,7 @@ from ivdc_bench.controller.interface import Commands, Measurements, PythonContro
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.swd import plan_swd
-from ivdc_bench.results.store import read_timeseries
+from ivdc_bench.results.timeseries import read_timeseries
 from ivdc_bench.sim import simulate as sim
 from ivdc_bench.units import DEG
 

@@ -8,12 +8,12 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from ivdc_bench import results
 from ivdc_bench.cli.commands import cli
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.lane_change import run_lane_change
-from ivdc_bench.results import store as results
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 ISO2 = str(CONFIGS / "iso3888_2.yaml")

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from ivdc_bench import results
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import ConfigError, DataError
 from ivdc_bench.measured.classify import NotInSeries, classify_run, match_series
@@ -28,7 +29,6 @@ from ivdc_bench.regulation.processing import check_sample_rate, processed_signal
 from ivdc_bench.regulation.rules import MIN_SAMPLE_RATE_HZ, REGULATIONS
 from ivdc_bench.regulation.sis_amplitude import sis_amplitude_regression
 from ivdc_bench.regulation.swd_criteria import evaluate_swd
-from ivdc_bench.results import store as results
 from ivdc_bench.units import DEG, G
 from tests.synthetic_swd import DELTA, K_YAW, TAU_AY, TAU_YAW, ClosedFormSwd  # noqa: F401
 

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from ivdc_bench import results
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import DataError
 from ivdc_bench.measured.readers import LoggedRun
@@ -16,7 +17,6 @@ from ivdc_bench.measured.replay import replay_input, simulate_replay
 from ivdc_bench.measured.synthetic import Logger, logger_frame, mapping_for
 from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, simulate
-from ivdc_bench.results import store as results
 from ivdc_bench.units import DEG, KPH
 
 

@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from ivdc_bench import results
 from ivdc_bench.cli.commands import cli
 from ivdc_bench.cli.exit_codes import EXIT_MARGINAL, EXIT_NOT_COMPLIANT
 from ivdc_bench.procedures import uncertainty as unc
-from ivdc_bench.results import store as results
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK = str(REPO / "configs" / "quick.yaml")

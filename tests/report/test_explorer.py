@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 from bs4 import BeautifulSoup
 
+from ivdc_bench import results
 from ivdc_bench.report import explorer
 from ivdc_bench.report.render import render_report
-from ivdc_bench.results import store as results
 from ivdc_bench.units import DEG
 
 

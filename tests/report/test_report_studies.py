@@ -18,13 +18,8 @@ from ivdc_bench.report import robustness_figures, study_figures
 from ivdc_bench.report.building import TABLE_DIGITS, fmt, significant
 from ivdc_bench.report.render import render_report
 from ivdc_bench.report.study_sections import CASE_STUDIES, merged_keys, study_table
-from ivdc_bench.results.store import (
-    read_json,
-    read_timeseries,
-    timeseries_run_ids,
-    write_json,
-    write_procedure_timeseries,
-)
+from ivdc_bench.results.store import read_json, write_json
+from ivdc_bench.results.timeseries import read_timeseries, timeseries_run_ids, write_procedure_timeseries
 
 STUDY_KEYS = ["steering_ratio", "cornering_stiffness", "afs_weights", "target_side_slip", "afs_distribution"]
 HOLDS = {True: "holds", False: "does not hold", None: "not checked"}

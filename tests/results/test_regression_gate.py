@@ -8,10 +8,10 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from ivdc_bench import results
 from ivdc_bench.cli.commands import cli
 from ivdc_bench.errors import ConfigError
 from ivdc_bench.results import regression_gate as compare
-from ivdc_bench.results import store as results
 from ivdc_bench.units import DEG
 
 REPO = Path(__file__).resolve().parents[2]

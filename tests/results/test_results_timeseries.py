@@ -11,10 +11,11 @@ import pyarrow.parquet as pq
 import pytest
 from click.testing import CliRunner
 
+from ivdc_bench import results
 from ivdc_bench.cli.commands import cli
 from ivdc_bench.errors import ResultsError
 from ivdc_bench.measured.evaluate import evaluate_logs
-from ivdc_bench.results import store as results
+from ivdc_bench.results import timeseries
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK = str(REPO / "configs" / "quick.yaml")
@@ -49,12 +50,12 @@ def test_float_columns_from_arrow_buffers_keep_nulls_offsets_and_chunks():
     a = pa.array(np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, np.nan]),
                  mask=np.array([0, 1, 0, 0, 0, 0, 0, 0, 1, 0], bool))
     col = pa.chunked_array([a.slice(1, 8), pa.array([10.0, 11.0])])
-    got = results._float64_values(col)
+    got = timeseries._float64_values(col)
     want = np.array([np.nan, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, np.nan, 10.0, 11.0])
     np.testing.assert_array_equal(got, want)
-    whole = results._float64_values(pa.chunked_array([a]))
+    whole = timeseries._float64_values(pa.chunked_array([a]))
     np.testing.assert_array_equal(whole, [1, np.nan, *range(3, 9), np.nan, np.nan])
-    assert results._float64_values(pa.chunked_array([], type=pa.float64())).shape == (0,)
+    assert timeseries._float64_values(pa.chunked_array([], type=pa.float64())).shape == (0,)
 
 
 def test_reading_a_run_s_columns_does_not_import_pandas(tmp_path):
@@ -108,7 +109,7 @@ def test_only_the_columns_asked_for_are_decoded_and_they_are_the_same(tmp_path):
     results.write_procedure_timeseries(tmp_path, "swd", runs)
     got = results.read_timeseries_columns(tmp_path, "swd", "a", ["ay_mps2", "time_s", "no_such_signal"])
     assert list(got) == ["time_s", "ay_mps2"]
-    f = results._timeseries_file(tmp_path, "swd")
+    f = timeseries._timeseries_file(tmp_path, "swd")
     assert set(f._columns) == {"time_s", "ay_mps2"}            # yaw rate and the rest not decoded
     for name, values in got.items():
         np.testing.assert_array_equal(values, runs["a"][name])
