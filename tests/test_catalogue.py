@@ -798,7 +798,7 @@ def test_a_failure_mid_run_leaves_a_failed_stage_and_the_old_results(tmp_path, m
     def boom(*a, **k):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(ev, "_swd_summary", boom)
+    monkeypatch.setattr(ev, "series_summary", boom)
     res = invoke(["evaluate", GOOD, "--mapping", MAPPING, "--a-deg", "22.5", "-o", out, "--no-report"], tmp_path)
     assert_clean(res, 3, contains="disk on fire")
     assert (out / "manifest.json").read_text() == before
@@ -815,7 +815,7 @@ def test_keyboard_interrupt_exits_130_and_marks_interrupted(tmp_path, monkeypatc
     def interrupt(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(ev, "_swd_summary", interrupt)
+    monkeypatch.setattr(ev, "series_summary", interrupt)
     res = invoke(["evaluate", GOOD, "--mapping", MAPPING, "--a-deg", "22.5", "-o", out, "--no-report"], tmp_path)
     assert_clean(res, 130, root=tmp_path, contains="interrupted")
     assert not out.exists()
@@ -830,7 +830,7 @@ def test_any_exception_is_one_line_and_debug_adds_the_traceback(tmp_path, monkey
     def fail(*a, **k):
         raise exc
 
-    monkeypatch.setattr(ev, "_swd_summary", fail)
+    monkeypatch.setattr(ev, "series_summary", fail)
     args = ["evaluate", GOOD, "--mapping", MAPPING, "--a-deg", "22.5", "-o", tmp_path / "o", "--no-report"]
     assert_clean(invoke(args, tmp_path), code, root=tmp_path)
     res = invoke(args + ["--debug"], tmp_path)

@@ -7,9 +7,9 @@ import pytest
 
 from ivdc_bench import results
 from ivdc_bench.errors import ConfigError, DataError
+from ivdc_bench.measured.log_run import LogDataError
 from ivdc_bench.measured.mapping import load_mapping, mapping_from_dict, unit_from_label
 from ivdc_bench.measured.readers import (
-    LogDataError,
     expand_inputs,
     read_bench_timeseries,
     read_csv_log,

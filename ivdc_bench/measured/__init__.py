@@ -3,7 +3,7 @@
 * :mod:`.mapping` -- the mapping schema of a log's columns / MDF channels and units, and the
   channels' signals of the signal table;
 * :mod:`.readers` -- CSV, ASAM MDF 3/4 and the bench's own time series into one
-  :class:`~.readers.LoggedRun` in SI;
+  :class:`~.log_run.LoggedRun` in SI;
 * :mod:`.classify` -- SIS or SwD, direction and amplitude from the handwheel; the amplitude
   series of A; the sign check;
 * :mod:`.judge` -- one run judged by the regulation's evaluators;

@@ -30,7 +30,7 @@ from ..regulation.rules import swd_amplitude_series
 from ..regulation.signal_processing import is_uniform, resample_uniform, sample_rate
 from ..results.tables import direction_name
 from ..units import DEG
-from .readers import LogDataError
+from .log_run import LogDataError
 
 #: Absolute tolerance of a run's amplitude against the series [deg] (our choice).
 AMPLITUDE_MATCH_ATOL_DEG = 1.0
@@ -76,7 +76,7 @@ def _uniform(t, *xs):
 
 
 def classify_run(run, spec=None):
-    """Classify a :class:`ivdc_bench.measured.readers.LoggedRun` from its handwheel signal.
+    """Classify a :class:`ivdc_bench.measured.log_run.LoggedRun` from its handwheel signal.
 
     The handwheel is filtered as S7.11.1 asks (10 Hz) and referred to its initial value (the
     median of the first ``PRE_STEER_REFERENCE_S``). Two opposite lobes, the smaller at least

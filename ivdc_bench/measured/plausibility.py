@@ -88,7 +88,7 @@ def check_alive(run) -> None:
 
 def check_run(run) -> None:
     """Raise :class:`ImplausibleData` when the logged channels of ``run`` (a
-    :class:`~ivdc_bench.measured.readers.LoggedRun`) are not a car's (every check above)."""
+    :class:`~ivdc_bench.measured.log_run.LoggedRun`) are not a car's (every check above)."""
     check_alive(run)
     values = _values(run)
     r = np.abs(np.nan_to_num(np.asarray(run.yaw_rate_rad_s, dtype=float)))

@@ -20,23 +20,26 @@ import re
 import stat
 import sys
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import pandas as pd
 
-from ..errors import DataError
-from ..regulation.signal_processing import is_uniform
+from .log_run import (
+    LogDataError,
+    add_note,
+    check_time,
+    check_values,
+    finished_run,
+    resolve_unit,
+    to_si,
+)
 from .mapping import (
     CHANNEL_SIGNALS,
-    MAX_GAP_S,
     OPTIONAL_CHANNELS,
     REQUIRED_CHANNELS,
-    UNITS,
     CsvOptions,
-    normalise_unit,
     unit_from_label,
 )
 
@@ -44,156 +47,6 @@ from .mapping import (
 CSV_SUFFIXES = (".csv", ".txt")
 MDF_SUFFIXES = (".mf4", ".mdf", ".dat")
 LOG_SUFFIXES = CSV_SUFFIXES + MDF_SUFFIXES
-
-
-class LogDataError(DataError):
-    """A log file cannot be used; ``source`` is the file, ``problem`` what is wrong with it.
-
-    ``missing_column`` is True when a mapped column or channel is not in the file (the layout does
-    not fit the file), False when the layout fits and the data are wrong."""
-
-    def __init__(self, source, problem, missing_column=False):
-        self.source = str(source)
-        self.problem = str(problem)
-        self.missing_column = bool(missing_column)
-        super().__init__(f"{self.source}: {self.problem}")
-
-
-@dataclass(frozen=True)
-class LoggedRun:
-    """One run's signals in SI on one strictly increasing time base.
-
-    ``ay_roll_corrected`` is True when ``ay_mps2`` needs no roll correction (the bench's
-    simulated CG acceleration, or a logger that did it); otherwise a ``roll_rad`` channel is
-    applied by the evaluator. ``notes`` say what the reader did (unit conversion, resampling
-    of channel rasters, time shift).
-    """
-
-    source: str
-    t_s: np.ndarray
-    handwheel_rad: np.ndarray
-    yaw_rate_rad_s: np.ndarray
-    ay_mps2: np.ndarray
-    roll_rad: Optional[np.ndarray] = None
-    speed_mps: Optional[np.ndarray] = None
-    lateral_position_m: Optional[np.ndarray] = None
-    side_slip_rad: Optional[np.ndarray] = None
-    notes: tuple = ()
-    ay_roll_corrected: bool = False
-    format: str = "csv"
-    channel_labels: dict = field(default_factory=dict)
-
-    @property
-    def sample_rate_hz(self):
-        return float(1.0 / np.median(np.diff(self.t_s)))
-
-    def channels(self):
-        """The logged channels (time first) and their SI arrays; a channel not logged is left out."""
-        values = {"time": self.t_s, "handwheel": self.handwheel_rad, "yaw_rate": self.yaw_rate_rad_s,
-                  "lateral_acceleration": self.ay_mps2, "roll": self.roll_rad, "speed": self.speed_mps,
-                  "lateral_position": self.lateral_position_m, "side_slip": self.side_slip_rad}
-        return {channel: x for channel, x in values.items() if x is not None}
-
-    def frame(self):
-        """The signals as a DataFrame with the bench's SI column names (time first)."""
-        return pd.DataFrame({CHANNEL_SIGNALS[channel]: x for channel, x in self.channels().items()})
-
-
-def _spans(mask):
-    """(start, end) index pairs of the True runs of a boolean array (end exclusive)."""
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
-
-
-def _check_time(source, t, label, max_gap_s=None):
-    """Validate a time base [s]: finite, enough samples, no duplicates, increasing, no interval
-    longer than ``max_gap_s`` (default :data:`~ivdc_bench.measured.mapping.MAX_GAP_S`). Returns the
-    note to keep when the stamps are irregular (jitter, a short dropout: the evaluator resamples
-    them), else None."""
-    max_gap_s = MAX_GAP_S if max_gap_s is None else float(max_gap_s)
-    bad = ~np.isfinite(t)
-    if bad.any():
-        s, e = _spans(bad)[0]
-        raise LogDataError(source, f"time ({label}) has {int(bad.sum())} missing or non-numeric values "
-                                   f"(first at data row {s + 1})")
-    if t.size < 2:
-        raise LogDataError(source, f"the record holds {t.size} sample(s): no time history")
-    dt = np.diff(t)
-    dup = np.flatnonzero(dt == 0.0)
-    if dup.size:
-        i = int(dup[0])
-        raise LogDataError(source, f"duplicated time stamp {t[i]:.6g} s at data rows {i + 1} and {i + 2} of time "
-                                   f"({label}); {dup.size} duplicate(s) in all: time must be strictly increasing")
-    back = np.flatnonzero(dt < 0.0)
-    if back.size:
-        i = int(back[0])
-        raise LogDataError(source, f"time ({label}) is not monotonic: it goes back from {t[i]:.6g} s to "
-                                   f"{t[i + 1]:.6g} s at data row {i + 2} ({back.size} place(s) in all)")
-    med = float(np.median(dt))
-    gaps = np.flatnonzero(dt > max_gap_s * (1.0 + 1e-9))
-    if gaps.size:
-        i = int(gaps[0])
-        raise LogDataError(source, f"gap in the time stamps ({label}): {dt[i]:.4g} s without samples after "
-                                   f"{t[i]:.6g} s (data row {i + 1}; median interval {med:.4g} s); "
-                                   f"{gaps.size} gap(s) in all longer than {max_gap_s:g} s (max_gap_s of the "
-                                   "mapping): samples are missing")
-    if is_uniform(t):
-        return None
-    i = int(np.argmax(dt))
-    return (f"time stamps ({label}) irregular: intervals {1e3 * dt.min():.3g}-{1e3 * dt.max():.3g} ms (median "
-            f"{1e3 * med:.3g} ms; the longest {t[i] - t[0]:.4g} s into the record, within the {1e3 * max_gap_s:g} ms "
-            "gap limit): "
-            f"resampled to a uniform {1.0 / med:.4g} Hz by linear interpolation before the S7.11 filters")
-
-
-def _note(notes, note):
-    if note is not None and note not in notes:
-        notes.append(note)
-
-
-def _check_values(source, name, label, x, t):
-    bad = ~np.isfinite(x)
-    if bad.any():
-        spans = _spans(bad)
-        s, e = spans[0]
-        where = f"data rows {s + 1}-{e}" if e - s > 1 else f"data row {s + 1}"
-        raise LogDataError(
-            source, f"channel {name} ({label}) has {int(bad.sum())} missing (NaN) or non-numeric value(s) in "
-                    f"{len(spans)} gap(s), the first at {where} (t = {t[s]:.6g}-{t[e - 1]:.6g} s): "
-                    "NaN gaps cannot be evaluated")
-
-
-def _finish(source, t, signals, labels, notes, fmt, ay_roll_corrected):
-    """Shift time to start at 0 and build the LoggedRun (signals: channel -> SI array or None)."""
-    if t[0] != 0.0:
-        notes.append(f"time shifted by {-t[0]:.6g} s to start at 0 (the log starts at {t[0]:.6g} s)")
-        t = t - t[0]
-    return LoggedRun(source=str(source), t_s=t, handwheel_rad=signals["handwheel"], yaw_rate_rad_s=signals["yaw_rate"],
-                     ay_mps2=signals["lateral_acceleration"], roll_rad=signals.get("roll"),
-                     speed_mps=signals.get("speed"), lateral_position_m=signals.get("lateral_position"),
-                     side_slip_rad=signals.get("side_slip"),
-                     notes=tuple(notes), ay_roll_corrected=bool(ay_roll_corrected), format=fmt,
-                     channel_labels=dict(labels))
-
-
-def _resolve_unit(source, name, spec, found_unit, notes):
-    """The unit to use: the mapping's, else the one the file states; LogDataError if neither."""
-    file_unit = normalise_unit(found_unit) if found_unit else None
-    if spec.unit is not None:
-        if file_unit is not None and file_unit != spec.unit and file_unit in UNITS[name]:
-            notes.append(f"channel {name}: the mapping says {spec.unit}, the file says {file_unit}; "
-                         f"the mapping's {spec.unit} is used")
-        return spec.unit
-    if file_unit is not None and file_unit in UNITS[name]:
-        return file_unit
-    stated = f" (the file says {found_unit!r})" if found_unit else ""
-    raise LogDataError(source, f"no unit for channel {name} (column {spec.label}){stated}: give "
-                               f"channels.{name}.unit, one of {' | '.join(UNITS[name])}")
-
-
-def _to_si(name, spec, unit, x):
-    y = np.asarray(UNITS[name][unit](x), dtype=float)
-    return -y if spec.invert else y
 
 
 # --- CSV ----------------------------------------------------------------------------------------
@@ -348,15 +201,15 @@ def _from_frame(path, df, mapping, file_units):
                                      f"are {_columns_list(df)}", missing_column=True)
         if note:
             notes.append(note)
-        unit = _resolve_unit(path, name, spec, file_units.get(col) or unit_from_label(col), notes)
+        unit = resolve_unit(path, name, spec, file_units.get(col) or unit_from_label(col), notes)
         values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
-        raw[name] = _to_si(name, spec, unit, values)
+        raw[name] = to_si(name, spec, unit, values)
         labels[name] = f"column {col!r}, {unit}" + (", inverted" if spec.invert else "")
     t = raw.pop("time")
-    _note(notes, _check_time(path, t, labels["time"], mapping.max_gap_s))
+    add_note(notes, check_time(path, t, labels["time"], mapping.max_gap_s))
     for name, x in raw.items():
-        _check_values(path, name, labels[name], x, t)
-    return _finish(path, t, raw, labels, notes, "csv", ch.lateral_acceleration.roll_corrected)
+        check_values(path, name, labels[name], x, t)
+    return finished_run(path, t, raw, labels, notes, "csv", ch.lateral_acceleration.roll_corrected)
 
 
 def read_bench_timeseries(path):
@@ -382,17 +235,17 @@ def _bench_from_frame(path, df):
                                  f"{', '.join(missing)} (columns are {_columns_list(df)}); give --mapping")
     t = pd.to_numeric(df[CHANNEL_SIGNALS["time"]], errors="coerce").to_numpy(float)
     labels = {k: f"column {c!r}" for k, c in CHANNEL_SIGNALS.items() if c in df.columns}
-    time_note = _check_time(path, t, labels["time"])
+    time_note = check_time(path, t, labels["time"])
     signals = {}
     for name in REQUIRED_CHANNELS + OPTIONAL_CHANNELS:
         col = CHANNEL_SIGNALS[name]
         if col in df.columns:
             x = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
-            _check_values(path, name, labels[name], x, t)
+            check_values(path, name, labels[name], x, t)
             signals[name] = x
     notes = ["the bench's own time series (SI columns, no mapping)"]
-    _note(notes, time_note)
-    return _finish(path, t, signals, labels, notes, "bench", True)
+    add_note(notes, time_note)
+    return finished_run(path, t, signals, labels, notes, "bench", True)
 
 
 # --- ASAM MDF -----------------------------------------------------------------------------------
@@ -483,11 +336,11 @@ def read_mdf_log(path, mapping):
             found, ts, x, unit_in_file, several = _mdf_signal(mdf, path, name, spec)
             if several:
                 notes.append(f"channel {found!r} occurs in several groups: the first is used")
-            unit = _resolve_unit(path, name, spec, unit_in_file, notes)
+            unit = resolve_unit(path, name, spec, unit_in_file, notes)
             label = f"channel {found!r}, {unit}" + (", inverted" if spec.invert else "")
-            _note(notes, _check_time(path, ts, f"master of {found!r}", mapping.max_gap_s))
-            _check_values(path, name, label, x, ts)
-            raw[name] = (ts, _to_si(name, spec, unit, x))
+            add_note(notes, check_time(path, ts, f"master of {found!r}", mapping.max_gap_s))
+            check_values(path, name, label, x, ts)
+            raw[name] = (ts, to_si(name, spec, unit, x))
             labels[name] = label
     finally:
         mdf.close()
@@ -508,7 +361,7 @@ def read_mdf_log(path, mapping):
             signals[name] = np.interp(t, ts, x)
             notes.append(f"channel {name} resampled from its own raster ({1.0 / np.median(np.diff(ts)):.4g} Hz) "
                          "onto the handwheel's by linear interpolation")
-    return _finish(path, t, signals, labels, notes, "mdf", ch.lateral_acceleration.roll_corrected)
+    return finished_run(path, t, signals, labels, notes, "mdf", ch.lateral_acceleration.roll_corrected)
 
 
 # --- any file -----------------------------------------------------------------------------------

@@ -75,7 +75,7 @@ def _uniform(t, x):
 
 
 def replay_input(run, label, *, zeroing_s=None, longitudinal="auto", controller=True, kind=None) -> ReplayInput:
-    """The :class:`ReplayInput` of a logged run (a :class:`~ivdc_bench.measured.readers.LoggedRun`).
+    """The :class:`ReplayInput` of a logged run (a :class:`~ivdc_bench.measured.log_run.LoggedRun`).
 
     ``zeroing_s`` ``(start, end)`` [s]: the handwheel's zeroing range (None: the static pre-steer
     window); ``longitudinal`` one of :data:`LONGITUDINAL`; ``kind`` "sis" / "swd" / None (for

@@ -21,9 +21,10 @@ import numpy as np
 from ..errors import DataError
 from ..measured.classify import classify_run
 from ..measured.evaluate import _read_with_layouts, _run_id
+from ..measured.log_run import LogDataError
 from ..measured.mapping import load_mapping
 from ..measured.plausibility import check_alive
-from ..measured.readers import LogDataError, expand_inputs
+from ..measured.readers import expand_inputs
 from ..measured.replay import replay_input, simulate_replay
 from ..regulation.processing import filter_channels, roll_correct_ay, window_mean
 from ..regulation.signal_processing import interp_at

@@ -12,7 +12,7 @@ import pytest
 from ivdc_bench import results
 from ivdc_bench.config import load_config
 from ivdc_bench.errors import DataError
-from ivdc_bench.measured.readers import LoggedRun
+from ivdc_bench.measured.log_run import LoggedRun
 from ivdc_bench.measured.replay import replay_input, simulate_replay
 from ivdc_bench.measured.synthetic import Logger, logger_frame, mapping_for
 from ivdc_bench.procedures import maneuvers
