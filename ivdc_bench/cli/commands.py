@@ -426,11 +426,10 @@ def _import_for_command(*modules):
     collector off, then freeze what they made and turn the collector back on.
 
     Importing the bench (numba, pydantic and the config schema, numpy, the kernels) allocates
-    some million objects, and the collector ran about 200 times over them while they were being
-    made: its collections took 0.10-0.12 s of a default run, 0.02-0.025 s this way (measured with
-    gc callbacks). What an import makes lives as long as the process; frozen (``gc.freeze``), the
-    run's later collections skip it. Elsewhere (another program's process, whose garbage must
-    stay collectable) a plain import."""
+    some million objects, and the collector would run over them again and again while they are
+    being made (docs/developing.md, measured start-up figures). What an import makes lives as long
+    as the process; frozen (``gc.freeze``), the run's later collections skip it. Elsewhere
+    (another program's process, whose garbage must stay collectable) a plain import."""
     import importlib
 
     quiet = _OWN_PROCESS and gc.isenabled()
@@ -448,8 +447,7 @@ def _import_for_command(*modules):
 def _no_final_collection():
     """Leave Python's cyclic garbage collector out of the process's exit: everything is written
     and closed by then, and the collections of the interpreter's teardown walk every object of
-    the run (numba's and the arrays'), a tenth of a default run's wall time (measured). atexit
-    handlers and the teardown itself still run."""
+    the run (numba's and the arrays'). atexit handlers and the teardown itself still run."""
     gc.disable()
     gc.freeze()
 

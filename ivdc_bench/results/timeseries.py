@@ -147,9 +147,8 @@ def _float64_values(column) -> np.ndarray:
 
 class _TimeseriesFile:
     """A procedure's time-series file as read: its metadata when opened, each column when first
-    asked for (kept while the file is unchanged). The report's explorer reads 33 of a SwD file's
-    54 columns; decoding only those halves the read (0.03 s against 0.08 s of the default run's
-    SwD file, the first read of a process, measured)."""
+    asked for (kept while the file is unchanged): the report's explorer reads 33 of a SwD file's
+    54 columns, and decodes only those."""
 
     def __init__(self, path: Path):
         import pyarrow.parquet as pq
@@ -308,8 +307,8 @@ def read_timeseries(run_dir: Path, procedure: str, run_id: str):
 def write_timeseries(run_dir: Path, procedure: str, run_id: str, frame) -> Path:
     """Write one run's signals as CSV, ``timeseries/<procedure>/<run_id>.csv`` (7 significant digits).
 
-    The CSV form, on request (:func:`export_csv`); formatted with ``numpy.savetxt`` (4x faster
-    than ``DataFrame.to_csv`` with a float format).
+    The CSV form, on request (:func:`export_csv`); formatted with ``numpy.savetxt`` (quicker than
+    ``DataFrame.to_csv`` with a float format).
     """
     buf = io.StringIO()
     buf.write(",".join(frame.columns) + "\n")
