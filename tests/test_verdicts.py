@@ -6,12 +6,13 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from ivdc_bench.bench import verdict
 from ivdc_bench.cli.commands import EXIT_FAIL, EXIT_NOT_COMPLIANT, EXIT_PASS, cli, verdict_exit_code
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures.swd import plan_amplitudes
+from ivdc_bench.procedures.verdict import verdict
 from ivdc_bench.regulation import compliance
 from ivdc_bench.regulation.rules import swd_amplitude_series
+from ivdc_bench.results.summary import Summary
 from ivdc_bench.units import DEG
 from tests.procedures.test_measured import A_DEG, MAPPING, SwdLog, evaluate, sis_frame, write
 
@@ -30,7 +31,7 @@ def run_verdict(overrides=(), path=FMVSS, passed=True, a_deg=30.0):
                "swd": {"a_deg": a_deg, "amplitudes_deg": amps, "verdicts": {"controlled": {
                    "passed": passed, "n_passed": n if passed else n - 1, "n_runs": n,
                    "first_failing_run_id": None if passed else "swd_controlled_ccw_03"}}}}
-    return verdict(summary, swd_cfg, cfg)
+    return verdict(Summary.from_dict(summary), swd_cfg, cfg)
 
 
 def codes(v):

@@ -377,12 +377,12 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
     run_dir, summary = _guarded(job, debug, progress, cleanup=[lambda: [e.close() for e in executors]])
     from ..bench import incomplete_line
 
-    v = summary["verdict"]
-    checked = summary.get("verification") or {}
+    v = summary.verdict
+    checked = summary.block("verification") or {}
     if not quiet and checked and not checked.get("enabled"):
         click.echo(f"  verification: {checked.get('text')}", err=True)
     if not quiet:
-        for note in summary.get("notes") or []:     # also in summary.json and at the report's top
+        for note in summary.notes:     # also in summary.json and at the report's top
             click.echo(f"note: {note}", err=True)
     click.echo(v["text"])
     extra = incomplete_line(summary)
@@ -392,7 +392,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         click.echo(v["training_set_note"])
     if not quiet:
         click.echo(f"results: {run_dir}" + ("" if no_report else f"  report: {run_dir / 'report.html'}"))
-    sys.exit(EXIT_INCOMPLETE if summary.get("incomplete_runs") else verdict_exit_code(v, no_gate))
+    sys.exit(EXIT_INCOMPLETE if summary.incomplete_runs else verdict_exit_code(v, no_gate))
 
 
 @cli.command()

@@ -9,14 +9,13 @@ checked by :func:`ivdc_bench.config.loader.load_config`, so ``validate`` refuses
   ``_kg`` ...), with a few keys of their own (the time step, the output rate the S7.11 filters
   need, the run counts). A number under a name no rule names is only bounded by
   :data:`ANY_NUMBER_LIMIT`.
-* :func:`work_estimate` -- run-steps and recorded bytes of the whole config (SIS, SwD series, DLC,
-  studies, robustness; the numerical verification's dt/2 reruns, not its dt/4 ones, which only
-  the runs that moved need); :data:`MAX_RUN_STEPS` and :data:`MAX_RECORDED_BYTES` bound them.
+* :func:`work_estimate` -- run-steps and recorded bytes of the whole config, each procedure's own
+  estimate (the numerical verification's: its dt/2 reruns, not its dt/4 ones, which only the
+  runs that moved need); :data:`MAX_RUN_STEPS` and :data:`MAX_RECORDED_BYTES` bound them.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Iterator
 
 #: |x| of a number under a key no rule names (a gain, a shape factor).
@@ -114,69 +113,26 @@ def range_problems(dumped: dict) -> list[tuple[tuple, str]]:
     return out
 
 
-def _swd_duration(c) -> float:
-    return c.settle_s + 1.0 / c.frequency_hz + c.dwell_s + c.post_steer_s
-
-
 def work_estimate(cfg) -> tuple[float, float, dict]:
-    """``(run_steps, recorded_bytes, runs by procedure)`` of a validated :class:`BenchConfig`."""
+    """``(run_steps, recorded_bytes, runs by procedure)`` of a validated :class:`BenchConfig`: the
+    sum of every procedure's own estimate (:meth:`ivdc_bench.procedures.base.Procedure.work`:
+    ``{what: (runs, simulated seconds each[, step divisor])}``, the divisor 2 for a rerun at dt/2)."""
+    from ..procedures.registry import REGISTRY
     from ..sim.signals import SIGNALS
 
     sim = cfg.simulation
-    p = cfg.procedures
-    runs: dict[str, tuple[int, float]] = {}   # procedure -> (runs, simulated seconds each)
-    sis_runs = 0
-    if p.sis is not None and p.sis.enabled:
-        sis_runs = 2 * p.sis.runs_per_direction
-        runs["sis"] = (sis_runs, p.sis.settle_s + p.sis.ramp_duration_s)
-    swd_amps = 0
-    if p.swd is not None and p.swd.enabled:
-        if p.swd.fixed_amplitudes_deg:
-            swd_amps = len(p.swd.fixed_amplitudes_deg)
-        else:
-            a = p.swd.amplitude_deg or ASSUMED_SMALL_A_DEG
-            swd_amps = max(1, int(math.floor((300.0 / a - 1.5) / 0.5)) + 1)
-        n = swd_amps * len(p.swd.directions) * len(p.swd.vehicles)
-        runs["swd"] = (n, _swd_duration(p.swd))
-    if p.dlc is not None and p.dlc.enabled:
-        runs["dlc"] = (len(p.dlc.cases), p.dlc.end_s)
-    st = p.studies
-    if st is not None:
-        for key in type(st).model_fields:
-            study = getattr(st, key)
-            if study is None or not getattr(study, "enabled", True):
-                continue
-            cases = getattr(study, "cases", None) or getattr(study, "weights_yaw", None) or (0, 0, 0, 0)
-            duration = getattr(study, "duration_s", None) or getattr(study, "end_s", None) or 10.0
-            runs[f"study {key}"] = (len(cases), float(duration))
-    rob = p.robustness
-    if rob is not None and rob.enabled and p.swd is not None:
-        per_sample = 2 * rob.sis_runs_per_direction + swd_amps * len(rob.directions)
-        runs["robustness"] = (rob.samples * per_sample, _swd_duration(p.swd))
-    held = p.held_out
-    if held is not None and held.enabled and p.swd is not None:
-        per_variant = 2 * held.sis_runs_per_direction + swd_amps * len(held.directions)
-        runs["held_out"] = (len(held.variants) * per_variant, _swd_duration(p.swd))
-    lc = p.lane_change
-    if lc is not None and lc.enabled:
-        lad = lc.ladder
-        n_speeds = int(math.floor((lad.max_kph - lad.start_kph) / lad.step_kph + 1e-9)) + 1
-        length = lc.run_up_m + sum(sec.length_m for sec in lc.track.sections) + 2.0 * lc.run_out_m
-        # every speed of every ladder at most, each run as long as the slowest's (an upper bound)
-        runs["lane_change"] = (n_speeds * len(lc.cases) * len(lc.mu), 1.3 * length / (lad.start_kph / 3.6))
-    steps = sum(n * t / sim.dt_s for n, t in runs.values())
-    recorded = sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in runs.values())
-    if sim.verify.enabled:   # the numerical verification reruns these at dt/2 (recorded at the same rate)
-        verified = [runs[k] for k in ("sis", "swd", "dlc") if k in runs]
-        steps += sum(2.0 * n * t / sim.dt_s for n, t in verified)
-        recorded += sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t in verified)
+    runs: dict[str, tuple] = {}
+    for proc in REGISTRY:
+        runs.update(proc.work(cfg))
+    steps = sum(n * t * (div[0] if div else 1) / sim.dt_s for n, t, *div in runs.values())
+    recorded = sum(n * t * sim.output_rate_hz * len(SIGNALS) * 8.0 for n, t, *_ in runs.values())
     return steps, recorded, runs
 
 
 def work_problems(cfg) -> list[tuple[tuple, str]]:
     """A problem when the config asks for more run-steps or recorded bytes than the bounds."""
     steps, recorded, runs = work_estimate(cfg)
-    what = ", ".join(f"{k} {n} x {t:g} s" for k, (n, t) in runs.items())
+    what = ", ".join(f"{k} {n} x {t:g} s" for k, (n, t, *_) in runs.items())
     out = []
     if steps > MAX_RUN_STEPS:
         out.append((("simulation", "dt_s"), f"the config asks for {steps:.3g} simulated steps ({what} at dt "

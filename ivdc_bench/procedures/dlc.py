@@ -23,6 +23,7 @@ import numpy as np
 from ..sim import outcomes as oc
 from ..units import DEG, KPH
 from . import maneuvers
+from .base import ProcedureBase, ProcedureResult, Stage, number_text, response_runs
 from .context import BenchContext, command_full_scales_of_task, make_batch
 from .context import task as make_task
 from .metrics import command_chatter, flag_duration_s, run_metrics, settled_outcome, settling
@@ -106,3 +107,40 @@ def judge_dlc(dlc_cfg, task, response, road_mu: float) -> list:
             "failure": None if oc.completed(response.outcome[i]) else response.failure_text(i),
         })
     return rows
+
+
+class DlcProcedure(ProcedureBase):
+    """The thesis's double-lane-change cases as a procedure of the registry."""
+
+    name = "dlc"
+    title = "the double lane change"
+    verified = True
+
+    def work(self, cfg) -> dict:
+        c = self.config(cfg)
+        return {} if c is None else {"dlc": (len(c.cases), c.end_s)}
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        from ..thesis.comparison import dlc_comparison, dlc_findings
+
+        response, rows = run_dlc(stage.ctx, section, stage.progress)
+        findings = dlc_findings(rows)
+        block = {"findings": findings, "amplitude_deg": section.amplitude_deg, "speed_kph": section.speed_kph,
+                 "mu": stage.ctx.road_mu if section.mu is None else section.mu}
+        return ProcedureResult("dlc", block=block, tables={"dlc": rows, "dlc_thesis": dlc_comparison(rows)},
+                               files={"dlc_findings": findings}, series={"dlc": response_runs(response)},
+                               incomplete_runs=oc.incomplete_runs(response, "dlc"))
+
+    def line(self, result: ProcedureResult) -> str:
+        return ", ".join(f"{r['case']} {r['outcome']}" for r in result.rows())
+
+    def run_lines(self, result: ProcedureResult) -> list:
+        return [f"{r['run_id']}: " + ", ".join(x for x in (
+            f"{r.get('case', '')}: RMSE yaw rate {number_text(r.get('rmse_yaw_rate_deg_s'), '.2f', ' deg/s')}, "
+            f"max |side slip| {number_text(r.get('max_abs_side_slip_deg'), '.2f', ' deg')}", r.get("outcome") or "")
+            if x) for r in result.rows() if r.get("run_id")]
+
+    def verification(self, stage: Stage, section, result: ProcedureResult):
+        from .verification import dlc_target
+
+        return dlc_target(stage.ctx, section, result.rows())

@@ -15,8 +15,9 @@ procedures of their own (``configs/held_out.yaml`` runs all of them).
 from __future__ import annotations
 
 from ..sim.executor import SerialExecutor
+from .base import ProcedureBase, ProcedureResult, Stage
 from .context import BenchContext
-from .robustness import SAMPLES_PER_JOB, judge_samples, sample_procedures
+from .robustness import SAMPLES_PER_JOB, judge_samples, sample_procedures, sampled_work
 
 
 def variant_samples(cfg, bench_cfg, road_mu: float) -> list[dict]:
@@ -41,3 +42,22 @@ def run_held_out(ctx: BenchContext, cfg, bench_cfg, progress=None):
     n_pass = sum(bool(r["passed"]) for r in rows)
     return rows, {"variants": len(rows), "passed": n_pass,
                   "text": f"{n_pass} of {len(rows)} held-out variants pass FMVSS 126"}
+
+
+class HeldOutProcedure(ProcedureBase):
+    """The held-out validation as a procedure of the registry."""
+
+    name = "held_out"
+    title = "the held-out validation"
+
+    def work(self, cfg) -> dict:
+        c = self.config(cfg)
+        return {} if c is None else sampled_work(cfg, "held_out", len(c.variants), c.sis_runs_per_direction,
+                                                 c.directions)
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        rows, result = run_held_out(stage.ctx, section, stage.cfg, stage.progress)
+        return ProcedureResult("held_out", block=result, tables={"held_out": rows})
+
+    def line(self, result: ProcedureResult) -> str:
+        return str(result.block.get("text", ""))

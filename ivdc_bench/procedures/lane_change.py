@@ -25,6 +25,7 @@ from ..plant.driver import PathDriverParams
 from ..sim.simulate import PathFollowing
 from ..units import DEG, KPH, G
 from . import lane_checks, tracks
+from .base import ProcedureBase, ProcedureResult, Stage, incomplete_rows
 from .context import BenchContext, make_batch, task
 from .dlc import CASES
 from .metrics import run_metrics
@@ -197,3 +198,29 @@ def _row(resp, i, case, mu, speed_kph, track, points, path, until_x) -> dict:
             "speed_kph": float(speed_kph), "outcome": outcome, "event_time_s": event,
             **checks, **{k: v for k, v in run_metrics(judged, until_s=event).items()
                          if k not in ("judged_until_s", "max_abs_side_slip_deg")}}
+
+
+class LaneChangeProcedure(ProcedureBase):
+    """The closed-loop ISO 3888 lane changes as a procedure of the registry."""
+
+    name = "lane_change"
+    title = "the closed-loop lane change"
+
+    def work(self, cfg) -> dict:
+        lc = self.config(cfg)
+        if lc is None:
+            return {}
+        lad = lc.ladder
+        length = lc.run_up_m + sum(sec.length_m for sec in lc.track.sections) + 2.0 * lc.run_out_m
+        # every speed of every ladder at most, each run as long as the slowest's (an upper bound)
+        return {"lane_change": (len(ladder_speeds_kph(lad)) * len(lc.cases) * len(lc.mu),
+                                DURATION_MARGIN * length / (lad.start_kph * KPH))}
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        keep, rows, ladders, block = run_lane_change(stage.ctx, section, stage.cfg.vehicle.body, stage.progress)
+        return ProcedureResult("lane_change", block=block, tables={"lane_change_runs": rows, "lane_change": ladders},
+                               series={"lane_change": dict(keep)}, incomplete_runs=incomplete_rows(rows, "lane_change"))
+
+    def line(self, result: ProcedureResult) -> str:
+        return "; ".join(f"{r['case']} mu {r['mu']:g}: " + (f"{r['highest_passed_kph']:g} km/h" if r[
+            "highest_passed_kph"] is not None else "none passed") for r in result.tables["lane_change"])

@@ -28,6 +28,7 @@ from ..measured.replay import replay_input, simulate_replay
 from ..regulation.processing import filter_channels, roll_correct_ay, window_mean
 from ..regulation.signal_processing import interp_at
 from ..units import DEG, G, mps2kph
+from .base import ProcedureBase, ProcedureResult, Stage
 
 
 def expand_logs(patterns) -> list[Path]:
@@ -109,3 +110,18 @@ def run_replay(ctx, replay_cfg, progress=None):
               "longitudinal": replay_cfg.longitudinal, "controller": replay_cfg.controller,
               "mapping": replay_cfg.mapping}
     return series, rows, result
+
+
+class ReplayProcedure(ProcedureBase):
+    """The measured-input replay as a procedure of the registry."""
+
+    name = "replay"
+    title = "the measured-input replay"
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        series, rows, block = run_replay(stage.ctx, section, stage.progress)
+        return ProcedureResult("replay", block=block, tables={"replay": rows},
+                               series={"replay": series} if series else {})
+
+    def line(self, result: ProcedureResult) -> str:
+        return f"{result.block['replayed']} of {result.block['logs']} log(s) replayed"

@@ -22,9 +22,11 @@ import numpy as np
 from ..config.schema_procedures import SisConfig, SwdConfig
 from ..plant.vehicle import params_from_config as vehicle_params
 from ..sim.executor import SerialExecutor
+from .base import ProcedureBase, ProcedureResult, Stage, incomplete_rows
 from .context import BenchContext
 from .sis import SisIncomplete, judge_sis, plan_sis
-from .swd import judge_swd, plan_swd
+from .swd import judge_swd, plan_swd, series_length, swd_duration_s
+from .uncertainty import swd_limits
 
 #: Samples per block (per executor job; at least BLOCK_MIN_SAMPLES): results are kept per block.
 BLOCK_SAMPLES_PER_JOB = 8
@@ -155,7 +157,7 @@ def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
     swd_tasks = [_nominal_ecu(planned[k][0], ctx.road_mu) for k in keep]
     rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
     swd_resp = dict(zip(keep, ctx.executor.simulate_many(swd_tasks, rest)))
-    rows = []
+    rows, limits = [], swd_limits(ctx.regulation)      # the S5.2 ratio limits [%]
     for k, s in enumerate(samples):
         if k in failed:
             rows.append(_incomplete_row(s, None, *failed[k]))
@@ -170,7 +172,7 @@ def _run_block(ctx, samples, bench_cfg, sis_cfg, swd_cfg, progress):
         r175 = [r.get("ratio_175_pct", np.nan) for r in runs]
         disp = [r["displacement_m"] for r in runs if r.get("responsiveness_applies")]
         lim = [r["displacement_limit_m"] for r in runs if r.get("responsiveness_applies")]
-        util = [np.nanmax(r1) / 35.0, np.nanmax(r175) / 20.0]
+        util = [np.nanmax(r1) / limits.ratio_1_pct, np.nanmax(r175) / limits.ratio_175_pct]
         if disp:
             util.append(max(li / max(d, 1e-9) for d, li in zip(disp, lim)))
         rows.append({**s, "a_deg": a, "runs": v["n_runs"], "runs_passed": v["n_passed"], "passed": v["passed"],
@@ -209,3 +211,35 @@ def _nominal_ecu(task, mu_nominal):
     """The task with the controller's friction assumption set back to the nominal road mu."""
     return task._replace(controller=task.controller._replace(
         mu_estimate=np.full_like(task.controller.mu_estimate, mu_nominal)))
+
+
+def sampled_work(cfg, name: str, n_samples: int, sis_runs_per_direction: int, directions) -> dict:
+    """The work of ``n_samples`` vehicles judged as :func:`judge_samples` judges them: each its SIS
+    and the controlled series in ``directions`` (of the length the bench's SwD would run)."""
+    swd = cfg.procedures.swd
+    if swd is None:
+        return {}
+    amplitudes = series_length(swd) if swd.enabled else 0
+    return {name: (n_samples * (2 * sis_runs_per_direction + amplitudes * len(directions)), swd_duration_s(swd))}
+
+
+class RobustnessProcedure(ProcedureBase):
+    """The Monte-Carlo robustness study as a procedure of the registry (its table written after
+    each block of samples: an interrupted study keeps the finished ones)."""
+
+    name = "robustness"
+    title = "the robustness study"
+
+    def work(self, cfg) -> dict:
+        c = self.config(cfg)
+        return {} if c is None else sampled_work(cfg, "robustness", c.samples, c.sis_runs_per_direction,
+                                                 c.directions)
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        rows, result = run_robustness(stage.ctx, section, stage.cfg, stage.progress,
+                                      on_partial=lambda part: stage.write_table("robustness", part))
+        return ProcedureResult("robustness", block=result, tables={"robustness": rows},
+                               incomplete_runs=incomplete_rows(rows, "robustness", key="sample"))
+
+    def line(self, result: ProcedureResult) -> str:
+        return str(result.block.get("text", ""))

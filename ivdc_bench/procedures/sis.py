@@ -23,6 +23,7 @@ from ..results.tables import SisRow, sis_summary
 from ..sim import outcomes as oc
 from ..units import DEG, KPH
 from . import maneuvers
+from .base import Missing, ProcedureBase, ProcedureResult, Stage, number_text, response_runs
 from .context import BenchContext, make_batch
 from .context import task as make_task
 
@@ -130,3 +131,50 @@ def judge_sis(response, sis_cfg):
     result = sis_summary(regression, threshold, sis_cfg.method, speed_kph=sis_cfg.speed_kph,
                          steer_rate_deg_s=sis_cfg.steer_rate_deg_s, controller=sis_cfg.controller, runs=len(labels))
     return rows, result
+
+
+class SisProcedure(ProcedureBase):
+    """The SIS as a procedure of the registry: provides ``a_deg`` (A) to the procedures after it."""
+
+    name = "sis"
+    title = "the slowly increasing steer"
+    provides = ("a_deg",)
+    verified = True
+
+    def work(self, cfg) -> dict:
+        c = self.config(cfg)
+        return {} if c is None else {"sis": (2 * c.runs_per_direction, c.settle_s + c.ramp_duration_s)}
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        from ..thesis.comparison import sis_comparison
+
+        response, rows, result = run_sis(stage.ctx, section, stage.progress)
+        out = ProcedureResult("sis", block=result, tables={"sis": rows, "sis_thesis": sis_comparison(result)},
+                              series={"sis": response_runs(response)},
+                              incomplete_runs=list(result.get("incomplete_runs") or []))
+        if result.get("a_deg") is not None:
+            out.provides["a_deg"] = result["a_deg"]
+        elif result.get("completed") is False:
+            out.missing["a_deg"] = Missing(result["reason"], incomplete=True)
+        else:
+            out.missing["a_deg"] = Missing(f"A not reached ({result['reason']})", detail=result["reason"])
+        return out
+
+    def line(self, result: ProcedureResult) -> str:
+        sis = result.block
+        if sis.get("completed") is False:
+            return sis.get("reason") or "could not be completed"
+        a = sis.get("a_deg")
+        return f"A = {a:.1f} deg from {len(result.rows())} runs" if a is not None else \
+            f"A not reached ({sis.get('reason')})"
+
+    def run_lines(self, result: ProcedureResult) -> list:
+        return [f"{r['run_id']}: " + ", ".join(x for x in (
+            f"A = {number_text(r.get('a_regression_deg'), '.2f', ' deg')}, "
+            f"max |a_y| {number_text(r.get('max_abs_ay_g'), '.3f', ' g')}", r.get("outcome") or "") if x)
+            for r in result.rows() if r.get("run_id")]
+
+    def verification(self, stage: Stage, section, result: ProcedureResult):
+        from .verification import sis_target
+
+        return sis_target(stage.ctx, section, result.rows(), result.block)

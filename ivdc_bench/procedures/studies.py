@@ -15,10 +15,12 @@ from .._kernels.jit import elementwise
 from ..controller.references import bounded, desired_yaw_rate, yaw_rate_bound
 from ..plant import tire
 from ..plant.load_transfer import static_axle_loads
+from ..sim import outcomes as oc
 from ..thesis import values as tv
 from ..thesis.findings import OUTCOME, SIGN, finding, less, within, within_pct
 from ..units import DEG, KPH
 from . import maneuvers
+from .base import ProcedureBase, ProcedureResult, Stage, number_text, response_runs
 from .context import BenchContext, make_batch
 from .context import task as make_task
 from .metrics import SETTLE_CRITERION, rmse, run_metrics, settled_outcome, settling
@@ -349,3 +351,70 @@ STUDIES = {
     "target_side_slip": (target_side_slip_study, tv.SECTION_5_2, "Target side slip (section 5.2)"),
     "afs_distribution": (afs_distribution_study, tv.TABLE_5_2, "Fixed vs variable AFS distribution (Table 5.2)"),
 }
+
+
+def _study_run_lines(rows) -> list:
+    """The console's line per run of a study (``-v``): its id, the RMSE where a row has one, its outcome."""
+    lines = []
+    for r in rows:
+        if not isinstance(r, dict) or not r.get("run_id"):
+            continue
+        text = "" if "rmse_yaw_rate_deg_s" not in r else (
+            f"{r.get('case', '')}: RMSE yaw rate {number_text(r.get('rmse_yaw_rate_deg_s'), '.2f', ' deg/s')}, "
+            f"max |side slip| {number_text(r.get('max_abs_side_slip_deg'), '.2f', ' deg')}")
+        lines.append(f"{r['run_id']}: " + ", ".join(x for x in (text, r.get("outcome") or "") if x))
+    return lines
+
+
+class StudiesProcedure(ProcedureBase):
+    """The thesis's studies as a procedure of the registry: each enabled study is its own step
+    (``study <key>``); their runs go to one time-series file, ``timeseries/studies.parquet``."""
+
+    name = "studies"
+    title = "the thesis's studies"
+    steps_itself = True
+
+    def config(self, cfg):
+        return cfg.procedures.studies
+
+    def _enabled(self, section):
+        for key, (fn, thesis_rows, title) in STUDIES.items():
+            study = getattr(section, key)
+            if study is not None and getattr(study, "enabled", True):
+                yield key, study, fn, thesis_rows, title
+
+    def work(self, cfg) -> dict:
+        section = self.config(cfg)
+        out = {}
+        for key in () if section is None else type(section).model_fields:
+            study = getattr(section, key)
+            if study is None or not getattr(study, "enabled", True):
+                continue
+            cases = getattr(study, "cases", None) or getattr(study, "weights_yaw", None) or (0, 0, 0, 0)
+            duration = getattr(study, "duration_s", None) or getattr(study, "end_s", None) or 10.0
+            out[f"study {key}"] = (len(cases), float(duration))
+        return out
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        block, series, files, incomplete = {}, {}, {}, []
+        for key, study_cfg, fn, thesis_rows, title in self._enabled(section):
+            responses, rows, result = stage.step(f"study {key}", lambda p, fn=fn, c=study_cfg: fn(stage.ctx, c, p),
+                                                 lambda out: ("", _study_run_lines(out[1])))
+            for resp in responses.values():
+                series.update(response_runs(resp))
+                incomplete.extend(oc.incomplete_runs(resp, f"study {key}"))
+            extra = result.pop("extra_signals", None)
+            if extra is not None:
+                series[f"{key}_references"] = extra
+            stage.write_table(f"study_{key}", rows)
+            stage.write_table(f"study_{key}_thesis", thesis_rows)
+            checks = result["checks"]
+            held = sum(c["holds"] is True for c in checks)
+            block[key] = {
+                "title": title, "rows": rows, "thesis": thesis_rows, **result,
+                "conclusion": (f"{held} of {len(checks)} of the thesis's findings hold on our plant"
+                               + ("" if held == len(checks) else "; not: " + " / ".join(
+                                   c["finding"].rstrip(".") for c in checks if c["holds"] is not True))),
+            }
+        return ProcedureResult("studies", block=block, files=files, series={"studies": series} if series else {},
+                               incomplete_runs=incomplete)

@@ -23,6 +23,7 @@ from ..results.tables import SwdRow, table_verdict
 from ..sim import outcomes as oc
 from ..units import DEG, KPH
 from . import maneuvers
+from .base import Need, ProcedureBase, ProcedureResult, Stage, number_text, response_runs
 from .context import BenchContext, command_full_scales, make_batch
 from .context import task as make_task
 from .metrics import command_chatter, rmse
@@ -184,3 +185,73 @@ def _chatter(ctx: BenchContext, run, actuates: bool) -> dict:
     """The run's command chatter (:func:`ivdc_bench.procedures.metrics.command_chatter`)."""
     c = ctx.controller_config
     return command_chatter(run, *command_full_scales(ctx), actuates and c.afs.enabled, actuates and c.dyc.enabled)
+
+
+def swd_duration_s(swd_cfg) -> float:
+    """How long one SwD run is simulated [s]: settle, the steer, its dwell and the post-steer time."""
+    return swd_cfg.settle_s + 1.0 / swd_cfg.frequency_hz + swd_cfg.dwell_s + swd_cfg.post_steer_s
+
+
+def series_length(swd_cfg) -> int:
+    """The amplitudes of one series, for the work estimate before A is known: the fixed list's, or
+    the regulation's series for the configured A (none: the long series of a small A,
+    :data:`ivdc_bench.config.limits.ASSUMED_SMALL_A_DEG`)."""
+    from ..config.limits import ASSUMED_SMALL_A_DEG
+
+    if swd_cfg.fixed_amplitudes_deg:
+        return len(swd_cfg.fixed_amplitudes_deg)
+    return len(swd_amplitude_series((swd_cfg.amplitude_deg or ASSUMED_SMALL_A_DEG) * DEG))
+
+
+class SwdProcedure(ProcedureBase):
+    """The sine-with-dwell series as a procedure of the registry: needs A (``amplitude_deg`` or the SIS's)."""
+
+    name = "swd"
+    title = "the sine-with-dwell series"
+    verified = True
+    needs = (Need("a_deg", lambda c: c.amplitude_deg, "procedures.swd.amplitude_deg",
+                  "the SwD series needs A: enable procedures.sis or give amplitude_deg"),)
+
+    def work(self, cfg) -> dict:
+        c = self.config(cfg)
+        if c is None:
+            return {}
+        return {"swd": (series_length(c) * len(c.directions) * len(c.vehicles), swd_duration_s(c))}
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        from ..thesis.comparison import swd_comparison
+
+        a_deg = stage.inputs["a_deg"]
+        response, rows, result = run_swd(stage.ctx, section, a_deg, stage.cfg.simulation.spin_heading_deg,
+                                         stage.progress)
+        return ProcedureResult("swd", block=result, tables={"swd": rows, "swd_thesis": swd_comparison(rows)},
+                               series={"swd": response_runs(response)},
+                               incomplete_runs=list(result["incomplete_runs"]), data={"a_deg": a_deg})
+
+    def skipped(self, stage: Stage, section, missing: dict) -> ProcedureResult:
+        return ProcedureResult("swd", notes=[f"the sine-with-dwell series was not run: {missing['a_deg'].reason}"],
+                               missing=dict(missing))
+
+    def line(self, result: ProcedureResult) -> str:
+        verdicts = result.block["verdicts"]
+        line = "; ".join(f"{veh} passes {v['n_passed']} of {v['n_runs']}" for veh, v in verdicts.items())
+        return line if result.block.get("completed", True) else f"{line}; {result.block['reason']}"
+
+    def run_lines(self, result: ProcedureResult) -> list:
+        lines = []
+        for r in result.rows():
+            if not r.get("run_id"):
+                continue
+            verdict = {True: "pass", False: "fail"}.get(r.get("passed"), "not judged")
+            text = (f"{r.get('vehicle')}, {number_text(r.get('amplitude_deg'), '.2f', ' deg')}: {verdict}, ratios "
+                    f"{number_text(r.get('ratio_1_pct'), '.1f', ' %')} / "
+                    f"{number_text(r.get('ratio_175_pct'), '.1f', ' %')}, "
+                    f"Y {number_text(r.get('displacement_m'), '.3f', ' m')}")
+            lines.append(f"{r['run_id']}: " + ", ".join(x for x in (text, r.get("outcome") or "") if x))
+        return lines
+
+    def verification(self, stage: Stage, section, result: ProcedureResult):
+        from .verification import swd_target
+
+        return swd_target(stage.ctx, section, result.data["a_deg"], stage.cfg.simulation.spin_heading_deg,
+                          result.rows())

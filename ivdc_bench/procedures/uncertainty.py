@@ -117,6 +117,8 @@ METRICS = {
 METRIC_KEYS = tuple(sorted({m.key for ms in METRICS.values() for m in ms}))
 #: Columns compared as values, not numbers: a change between levels is reported, never averaged.
 CATEGORICAL = {"sis": ("outcome",), "swd": ("outcome", "passed"), "dlc": ("outcome",)}
+#: The categorical columns of a procedure :data:`CATEGORICAL` does not name (every run has an outcome).
+DEFAULT_CATEGORICAL = ("outcome",)
 #: What a run whose outcome differs between the levels is reported as.
 OUTCOME_DEPENDS = "outcome depends on the step"
 
@@ -199,7 +201,7 @@ def _within(v1, v2, c1, tol) -> bool:
 def is_categorical(line: Mapping) -> bool:
     """Whether a line compares a value as such (:data:`CATEGORICAL`: an outcome, pass/fail), not a
     number (a unitless number such as a ratio to a bound is a number)."""
-    return line["metric"] in CATEGORICAL.get(line["procedure"], ())
+    return line["metric"] in CATEGORICAL.get(line["procedure"], DEFAULT_CATEGORICAL)
 
 
 def categorical_line(procedure: str, run_id: str, key: str, values: Sequence) -> dict:
@@ -221,7 +223,7 @@ def run_lines(procedure: str, rows: Sequence[Optional[Mapping]], metrics=None) -
     for m in metrics:
         if m.key in first or any(r is not None and m.key in r for r in rows[1:]):
             out.append(metric_line(procedure, run_id, m, [None if r is None else r.get(m.key) for r in rows]))
-    for key in CATEGORICAL.get(procedure, ()):
+    for key in CATEGORICAL.get(procedure, DEFAULT_CATEGORICAL):
         if key in first:
             out.append(categorical_line(procedure, run_id, key, [None if r is None else r.get(key) for r in rows]))
     return out

@@ -27,6 +27,7 @@ import numpy as np
 from ..sim.executor import split_task
 from ..sim.handwheel import step_counts
 from . import uncertainty as unc
+from .base import ProcedureBase, ProcedureResult, Stage
 from .context import BenchContext
 from .dlc import judge_dlc, plan_dlc
 from .sis import ANotReached, judge_sis, plan_sis
@@ -56,7 +57,11 @@ class Target(NamedTuple):
     ``rows``: the dt run's rows to compare (the table's, plus the SIS's final A);
     ``plan(ctx)``: the procedure's task on a context; ``judge(task, response)``: the rows of the
     runs of ``task`` (the whole task or a sub-task); ``split``: whether a dt/4 rerun may be a
-    sub-batch of the moved runs.
+    sub-batch of the moved runs; ``metrics``: the judged metrics and their tolerances
+    (:class:`~ivdc_bench.procedures.uncertainty.VerifiedMetric`; None: the procedure's of
+    :data:`~ivdc_bench.procedures.uncertainty.METRICS`, with the config's tolerances);
+    ``mark(row, columns, levels)``: more columns of a run from its verified ones (the SwD's
+    marginal runs), or None.
     """
 
     procedure: str
@@ -64,6 +69,8 @@ class Target(NamedTuple):
     plan: Callable
     judge: Callable
     split: bool
+    metrics: Optional[tuple] = None
+    mark: Optional[Callable] = None
 
 
 def sis_target(ctx: BenchContext, sis_cfg, rows: list, result: dict) -> Target:
@@ -90,7 +97,15 @@ def swd_target(ctx: BenchContext, swd_cfg, a_deg: float, spin_heading_deg: float
         judged, _ = judge_swd(ctx, response, mine, swd_cfg.model_copy(update={"vehicles": vehicles}), a_deg)
         return judged
 
-    return Target("swd", rows, lambda c: plan_swd(c, swd_cfg, a_deg, spin_heading_deg)[0], judge, split=True)
+    limits = unc.swd_limits(ctx.regulation)
+
+    def mark(row, columns, levels):
+        is_marginal, reason = unc.marginal({**row, **columns}, limits,
+                                           [None if lv is None else lv.get("passed") for lv in levels])
+        return {"marginal": is_marginal, "marginal_reason": reason}
+
+    return Target("swd", rows, lambda c: plan_swd(c, swd_cfg, a_deg, spin_heading_deg)[0], judge, split=True,
+                  mark=mark)
 
 
 def dlc_target(ctx: BenchContext, dlc_cfg, rows: list) -> Target:
@@ -120,7 +135,7 @@ def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict]
     "columns": {procedure: {run_id: {column: value}}}, "sis": {...}, "block": {...}}``
     (``block``: the summary's ``verification``).
     """
-    metrics = unc.METRICS if metrics is None else metrics
+    metrics = _target_metrics(targets, unc.METRICS if metrics is None else metrics)
     t_start = time.perf_counter()
     ctx2, ctx4 = at_step(ctx, 2), at_step(ctx, 4)
     plain_steps = sum(t.plan(ctx).run_steps for t in targets)
@@ -155,7 +170,7 @@ def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict]
     resp4, sim4_s = _simulate(ctx, tasks4, sub)
     rows4: dict = {k: _by_id(targets[k].judge(task, r)) for k, task, r in zip(which, tasks4, resp4)}
 
-    lines, columns, limits = [], {}, unc.swd_limits(ctx.regulation)
+    lines, columns = [], {}
     for k, t in enumerate(targets):
         cols = columns.setdefault(t.procedure, {})
         for rid, row in _by_id(t.rows).items():
@@ -164,10 +179,8 @@ def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict]
             run = unc.run_lines(t.procedure, levels, metrics[t.procedure]) if fine else first_lines[k][rid]
             lines.extend(run)
             col = unc.annotation(run, len(levels))
-            if t.procedure == "swd":
-                is_marginal, reason = unc.marginal({**row, **col}, limits,
-                                                   [None if lv is None else lv.get("passed") for lv in levels])
-                col.update(marginal=is_marginal, marginal_reason=reason)
+            if t.mark is not None:
+                col.update(t.mark(row, col, levels))
             cols[rid] = col
     sis_a = _sis_levels(targets, rows2, rows4)
     wall_s = time.perf_counter() - t_start
@@ -175,6 +188,11 @@ def verify(ctx: BenchContext, targets: Sequence[Target], metrics: Optional[dict]
                    sum(t.run_steps for t in tasks2) + sum(t.run_steps for t in tasks4),
                    sim_s + sim4_s, wall_s, plain_wall_s, bool(tasks4), sis_a)
     return {"lines": lines, "columns": columns, "block": block}
+
+
+def _target_metrics(targets, metrics: dict) -> dict:
+    """The metrics of each target's procedure: its own (:attr:`Target.metrics`) or ``metrics``'."""
+    return {**metrics, **{t.procedure: t.metrics for t in targets if t.metrics is not None}}
 
 
 def _sis_levels(targets, rows2, rows4) -> Optional[dict]:
@@ -274,3 +292,54 @@ def annotate(rows: list, columns: dict) -> list:
     for r in rows:
         r.update(columns.get(r.get("run_id"), {"verify_levels": 1}))
     return rows
+
+
+class VerificationProcedure(ProcedureBase):
+    """The numerical verification as a procedure of the registry: every procedure before it whose
+    :meth:`~ivdc_bench.procedures.base.Procedure.verification` gives a :class:`Target` is rerun at
+    dt/2 (the moved runs at dt/4; ``simulation.verify``). Their rows get the uncertainty columns
+    and are written again, ``tables/verification.csv`` every metric at every level (and
+    ``verification_outcomes.csv`` every outcome), the summary its ``verification`` block. Off:
+    the rows get ``verify_levels`` 1 and the block says so. No verified procedure ran: no block."""
+
+    name = "verification"
+    title = "the numerical verification"
+    steps_itself = True
+
+    def config(self, cfg):
+        return cfg.simulation.verify
+
+    def work(self, cfg) -> dict:
+        """The dt/2 reruns of the verified procedures (twice their steps, recorded at the same rate);
+        not the dt/4 ones, which only the runs that moved need."""
+        from .registry import REGISTRY
+
+        if not cfg.simulation.verify.enabled:
+            return {}
+        return {f"{name} at dt/2": (n, t, 2) for proc in REGISTRY if getattr(proc, "verified", False)
+                for name, (n, t, *_) in proc.work(cfg).items()}
+
+    def run(self, stage: Stage, section) -> Optional[ProcedureResult]:
+        targets = [(r, proc.verification(stage, sec, r)) for proc, sec, r in stage.done if r.block is not None]
+        targets = [(r, t) for r, t in targets if t is not None]
+        if not targets:
+            return None
+        out = ProcedureResult("verification")
+        ver = None
+        if section.enabled:
+            metrics = unc.with_tolerances(section.tolerances.model_dump(exclude_none=True))
+            plain_s = sum((stage.manifest.data["procedures"].get(r.name) or {}).get("wall_time_s") or 0.0
+                          for r, _ in targets)
+            ver = stage.step("verification", lambda p: verify(stage.ctx, [t for _, t in targets], metrics, p,
+                                                              plain_s), lambda v: (v["block"]["text"], []))
+            numeric, outcomes = tables(ver["lines"])
+            out.files.update(verification=numeric, verification_outcomes=outcomes)
+            final_a = ver["columns"].get("sis", {}).get(FINAL_A)
+            if final_a is not None:   # the SIS's A gets its uncertainty too
+                sis = next(r for r, t in targets if t.procedure == "sis")
+                sis.block.update(a_unc_deg=final_a.get("a_unc_deg"), verify_levels=final_a["verify_levels"])
+        for r, t in targets:
+            annotate(r.tables[t.procedure], {} if ver is None else ver["columns"].get(t.procedure, {}))
+            out.tables[t.procedure] = r.tables[t.procedure]
+        out.block = ver["block"] if ver is not None else disabled_block([t.procedure for _, t in targets])
+        return out

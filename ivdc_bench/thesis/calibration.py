@@ -17,6 +17,9 @@ for the understeer gradient (:mod:`ivdc_bench.procedures.characterization`).
 
 from __future__ import annotations
 
+import math
+
+from ..procedures.base import ProcedureBase, ProcedureResult, Stage
 from ..procedures.characterization import circle_test
 from ..procedures.sis import run_sis
 from ..procedures.swd import run_swd
@@ -83,19 +86,20 @@ def calibration_rows(char: dict) -> list[dict]:
 SET_TRAINING, SET_HELD_OUT = "training", "held-out"
 
 
-def on_training_conditions(summary: dict) -> bool:
+def on_training_conditions(summary) -> bool:
     """Whether this run's SwD series ran on the conditions its controller setting was tuned on
-    (the tuning record's ``conditions``: speed, road mu, mass): then its SwD results were
-    constraints or the objective of that tuning, not evidence."""
-    cond = ((summary.get("model_card") or {}).get("tuning") or {}).get("conditions")
-    tc = summary.get("test_conditions") or {}
+    (the tuning record's ``conditions``: speed, road mu, mass; ``summary``: a
+    :class:`~ivdc_bench.results.summary.Summary`): then its SwD results were constraints or the
+    objective of that tuning, not evidence."""
+    cond = ((summary.model_card or {}).get("tuning") or {}).get("conditions")
+    tc = summary.test_conditions or {}
     if not cond or tc.get("swd_speed_kph") is None:
         return False
     return (abs(tc["swd_speed_kph"] - cond["speed_kph"]) < 1e-9 and abs(tc["road_mu"] - cond["mu"]) < 1e-9
             and abs(tc["mass_kg"] - cond["mass_kg"]) < 1e-9)
 
 
-def validation_rows(summary: dict) -> list[dict]:
+def validation_rows(summary) -> list[dict]:
     """The thesis's Table 5.1 and 5.3 claims beside ours, each with the tolerance it is checked to
     and its ``set``: "training" where the claim is judged on runs the controller setting was tuned
     on (:func:`on_training_conditions`: the SwD series then), "held-out" where no tuning saw them
@@ -103,8 +107,8 @@ def validation_rows(summary: dict) -> list[dict]:
     were completed."""
     from ..sim.outcome_names import completed
 
-    swd = [r for r in summary.get("tables", {}).get("swd") or [] if completed(r.get("outcome"))]
-    dlc = {r["case"]: r for r in summary.get("tables", {}).get("dlc") or [] if completed(r.get("outcome"))}
+    swd = [r for r in summary.table("swd") if completed(r.get("outcome"))]
+    dlc = {r["case"]: r for r in summary.table("dlc") if completed(r.get("outcome"))}
     t51, t53 = tv.TABLE_5_1, {r["case"]: r for r in tv.TABLE_5_3}
     out = []
     swd_set = SET_TRAINING if on_training_conditions(summary) else SET_HELD_OUT
@@ -151,8 +155,34 @@ def validation_rows(summary: dict) -> list[dict]:
             best = max(dlc["afs"]["rmse_yaw_rate_deg_s"], dlc["afs_dyc"]["rmse_yaw_rate_deg_s"])
             add("DLC DYC: yaw-rate RMSE at least 3x AFS's and AFS+DYC's [deg/s]", t53["dyc"]["rmse_yaw_rate_deg_s"], d,
                 ">= 3x", d >= 3 * best, SET_HELD_OUT)
-    for r in summary.get("tables", {}).get("held_out") or []:
+    for r in summary.table("held_out"):
         add(f"held-out {r['variant']}: FMVSS 126, {r['runs_passed']} of {r['runs']} runs pass "
             f"(whole-window yaw rate up to {r['max_window_ratio_to_bound']:.3f} x eq. 4.6's bound)",
             "-", "passes" if r["passed"] else "fails", "every run passes", bool(r["passed"]), SET_HELD_OUT)
     return out
+
+
+class CharacterizationProcedure(ProcedureBase):
+    """The plant's characterization with the controller off (:func:`characterize`) as a procedure of
+    the registry: the calibration's evidence, run whenever the SIS runs."""
+
+    name = "characterization"
+    title = "the characterization"
+    section_name = "sis"
+
+    def run(self, stage: Stage, section) -> ProcedureResult:
+        char = characterize(stage.ctx, stage.cfg)
+        return ProcedureResult("characterization", block=char, tables={"calibration": calibration_rows(char)},
+                               files={} if char["circle"] is None else {"circle_test": char["circle"]["points"]},
+                               incomplete_runs=list(char.get("incomplete_runs") or []))
+
+    def line(self, result: ProcedureResult) -> str:
+        out = result.block
+        k = (out.get("circle") or {}).get("understeer_gradient_deg_per_g")
+        a = out.get("a_deg")
+        if out.get("incomplete_runs"):
+            first = out["incomplete_runs"][0]
+            return f"controller off: {len(out['incomplete_runs'])} runs could not be completed " \
+                   f"(first: {first['run_id']}: {first['text']})"
+        return (f"controller off: A = {a:.2f} deg" if a is not None else "controller off: A not reached") + (
+            f", understeer gradient {k:.2f} deg/g" if k is not None and math.isfinite(k) else "")

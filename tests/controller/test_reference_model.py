@@ -120,8 +120,8 @@ def test_the_warning_for_a_reference_that_is_not_the_plants(default_config):
 def test_the_run_warns_in_its_summary_and_on_the_console(tmp_path, setting, warns):
     overrides = TINY + [f"controller.model.understeer_gradient_deg_per_g={setting}"]
     summary = run_bench(load_config(CONFIG, overrides), tmp_path / "b", render_report=False)
-    assert any("reference understeers" in n for n in summary["notes"]) == warns
-    assert summary["controller"]["reference_understeer"] == setting
+    assert any("reference understeers" in n for n in summary.notes) == warns
+    assert summary.controller["reference_understeer"] == setting
     res = CliRunner().invoke(cli, ["run", CONFIG, "-o", str(tmp_path / "c"), "--no-report",
                                    *[a for o in overrides for a in ("--set", o)]])
     assert res.exit_code in (0, 4), res.output

@@ -6,6 +6,7 @@ from ivdc_bench.config import load_config
 from ivdc_bench.procedures.context import context_from_config
 from ivdc_bench.procedures.held_out import run_held_out, variant_samples
 from ivdc_bench.procedures.robustness import _at_speed
+from ivdc_bench.results.summary import Summary
 from ivdc_bench.thesis.calibration import SET_HELD_OUT, SET_TRAINING, on_training_conditions, validation_rows
 
 
@@ -43,11 +44,11 @@ def _summary(speed=80.0, mu=0.9, mass=1300.0, conditions=True):
     tuning = {"summary": "s", "conditions": {"speed_kph": 80.0, "mu": 0.9, "mass_kg": 1300.0} if conditions else None}
     swd = [{"vehicle": "controlled", "series": "ccw", "run": 1, "amplitude_deg": 270.0, "ratio_175_pct": 0.0,
             "peak_yaw_rate_deg_s": -20.0, "ratio_1_pct": 0.1, "displacement_m": 2.4, "passed": True}]
-    return {"model_card": {"tuning": tuning},
+    return Summary.from_dict({"model_card": {"tuning": tuning},
             "test_conditions": {"swd_speed_kph": speed, "road_mu": mu, "mass_kg": mass},
             "tables": {"swd": swd, "dlc": [{"case": "afs", "outcome": "spin-out", "rmse_yaw_rate_deg_s": 20.0}],
                        "held_out": [{"variant": "mu 0.8", "runs": 32, "runs_passed": 31, "passed": False,
-                                     "max_window_ratio_to_bound": 1.2}]}}
+                                     "max_window_ratio_to_bound": 1.2}]}})
 
 
 def test_training_conditions_are_the_tuning_records():
@@ -56,7 +57,7 @@ def test_training_conditions_are_the_tuning_records():
     assert not on_training_conditions(_summary(mu=1.0))
     assert not on_training_conditions(_summary(mass=1450.0))
     assert not on_training_conditions(_summary(conditions=False))      # not tuned on this plant
-    assert not on_training_conditions({"test_conditions": {"swd_speed_kph": 80.0}})
+    assert not on_training_conditions(Summary(test_conditions={"swd_speed_kph": 80.0}))
 
 
 def test_claims_on_the_training_series_are_not_validation():

@@ -109,7 +109,7 @@ def test_replay_from_a_run_config(tmp_path, bench_runs, monkeypatch):
         f"  replay: {{logs: ['{logs}/*.csv'], mapping: '{tmp_path / 'map.yaml'}', controller: 'off'}}\n")
     loaded = load_config(tmp_path / "replay.yaml", allow_outside=True)
     summary = run_bench(loaded, tmp_path / "out", render_report=True)
-    rows = {r["file"].split("/")[-1]: r for r in summary["tables"]["replay"]}
+    rows = {r["file"].split("/")[-1]: r for r in summary.tables["replay"]}
     assert rows["broken.csv"]["status"] == "error" and "not in the file" in rows["broken.csv"]["message"]
     for name, kind, driving in (("swd_a.csv", "swd", "coast"), ("sis_s.csv", "sis", "hold")):
         r = rows[name]
@@ -117,7 +117,7 @@ def test_replay_from_a_run_config(tmp_path, bench_runs, monkeypatch):
         assert r["entry_speed_kph"] == pytest.approx(80.0, abs=0.1)
         assert r["rms_difference_yaw_rate_deg_s"] < 0.3          # the log was this plant: the replay is it
         assert r["max_abs_yaw_rate_model_deg_s"] == pytest.approx(r["max_abs_yaw_rate_log_deg_s"], rel=0.05)
-    assert summary["replay"]["replayed"] == 2 and summary["replay"]["not_replayed"] == 1
+    assert summary.block("replay")["replayed"] == 2 and summary.block("replay")["not_replayed"] == 1
     ts = results.read_timeseries(tmp_path / "out", "replay", "swd_a")
     assert {"time_s", "yaw_rate_rad_s", "brake_lf_nm", "side_slip_rad"} <= set(ts.columns)
     html = (tmp_path / "out" / "report.html").read_text()

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from ivdc_bench.bench import verdict
 from ivdc_bench.cli.commands import EXIT_FAIL, EXIT_MARGINAL, EXIT_NOT_COMPLIANT, EXIT_PASS, verdict_exit_code
 from ivdc_bench.config import load_config
 from ivdc_bench.procedures import uncertainty as unc
 from ivdc_bench.procedures.swd import plan_amplitudes
+from ivdc_bench.procedures.verdict import verdict
 from ivdc_bench.procedures.verification import refined_settings
 from ivdc_bench.regulation import compliance
+from ivdc_bench.results.summary import Summary
 from ivdc_bench.sim.handwheel import step_counts
 from ivdc_bench.sim.simulate import Settings
 
@@ -166,7 +167,7 @@ def _summary(cfg, rows, verified=True, a_deg=30.0):
 
 def _verdict(path, rows, verified=True):
     cfg = load_config(path).config
-    return verdict(_summary(cfg, rows, verified), cfg.procedures.swd, cfg)
+    return verdict(Summary.from_dict(_summary(cfg, rows, verified)), cfg.procedures.swd, cfg)
 
 
 MARGINAL_PASS = {"run_id": "swd_controlled_ccw_09", "vehicle": "controlled", "passed": True, "marginal": True}

@@ -1,0 +1,69 @@
+"""The conditions a run holds for, as its summary states them: the controller and its setting,
+the test conditions shown at the top of the report."""
+
+from __future__ import annotations
+
+from ..controller.ivdc import estimator_roll_gradient, reference_understeer
+from ..units import DEG, G
+
+
+def controller_summary(cfg, ctx) -> dict:
+    c = cfg.controller
+    ivdc = c.type == "ivdc"
+    return {"reference_understeer": c.model.understeer_gradient_deg_per_g if ivdc else None,
+            "reference_understeer_deg_per_g": reference_understeer(c, ctx.plant_understeer_rad_per_mps2) / DEG * G
+            if ivdc else None,
+            "plant_understeer_deg_per_g": ctx.plant_understeer_rad_per_mps2 / DEG * G,
+            "side_slip_estimator": c.side_slip_estimator.method if ivdc else None,
+            "side_slip_estimator_time_constant_s": c.side_slip_estimator.time_constant_s,
+            "side_slip_estimator_transient_rate_deg_s": c.side_slip_estimator.transient_rate_deg_s,
+            "side_slip_estimator_roll_gradient_deg_per_g":
+                estimator_roll_gradient(c, ctx.plant_roll_gradient_rad_per_mps2) / DEG * G if ivdc else None,
+            "name": c.name, "enabled": c.enabled, "mode": c.mode, "type": c.type, "class": c.class_,
+            "fmu": (c.fmu or {}).get("path"), "gains": _gain_set(c),
+            "afs_enabled": c.afs.enabled, "dyc_enabled": c.dyc.enabled,
+            "afs_distribution": c.afs.distribution, "weight_yaw": c.afs.weight_yaw,
+            "weight_side_slip": c.afs.weight_side_slip, "afs_max_angle_deg": c.afs.max_angle_deg,
+            "afs_max_rate_deg_s": c.afs.max_rate_deg_s, "sign_function": c.sign_function,
+            "sign_function_b": c.sign_function_b, "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s,
+            "max_brake_torque_nm": c.dyc.max_brake_torque_nm, "rho_chi": list(c.rho.chi),
+            "rho": list(c.rho.rho), "target_side_slip": c.target_side_slip,
+            "wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
+            "afs_deadband_deg_s": c.afs.deadband_deg_s, "afs_anti_windup": c.afs.anti_windup,
+            "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s, "afs_residual": c.dyc.afs_residual}
+
+
+def _gain_set(c) -> str:
+    """The IVDC's gain set, or what runs instead of the IVDC (a Python class, an FMU)."""
+    if c.type == "python":
+        return f"none (Python controller {c.class_})"
+    if c.type == "fmu":
+        return f"none (FMU controller {(c.fmu or {}).get('path')})"
+    return c.gains.name
+
+
+def run_conditions(cfg) -> dict:
+    """The conditions a verdict holds for, shown at the top of the report: speeds, road, mass and
+    load, gain set, actuator authority and the controller variant."""
+    procs, v, c = cfg.procedures, cfg.vehicle, cfg.controller
+    sis = procs.sis if procs.sis is not None and procs.sis.enabled else None
+    swd = procs.swd if procs.swd is not None and procs.swd.enabled else None
+    return {
+        "sis_speed_kph": None if sis is None else sis.speed_kph,
+        "sis_runs_per_direction": None if sis is None else sis.runs_per_direction,
+        "swd_speed_kph": None if swd is None else swd.speed_kph,
+        "swd_longitudinal": None if swd is None else swd.longitudinal,
+        "swd_directions": None if swd is None else list(swd.directions),
+        "road_mu": cfg.road.mu, "road_bank_deg": cfg.road.bank_deg, "mass_kg": v.mass_kg, "gvwr_kg": v.gvwr_kg,
+        "plant": "built-in 8-DOF model" if cfg.plant.type == "builtin" else f"FMU {cfg.plant.fmu.get('path')}",
+        "controller": "off" if not c.enabled else (c.mode if c.type == "ivdc" else f"{c.mode}: {c.name}"),
+        "gain_set": _gain_set(c),
+        "afs_max_angle_deg": c.afs.max_angle_deg, "afs_max_rate_deg_s": c.afs.max_rate_deg_s,
+        "variant": {"wheel_selection": c.dyc.wheel_selection, "front_lever": c.dyc.front_lever,
+                    "deadband_deg_s": c.afs.deadband_deg_s, "engagement_ramp_deg_s": c.afs.engagement_ramp_deg_s,
+                    "anti_windup": c.afs.anti_windup, "yaw_rate_target_filter_s": c.yaw_rate_target_filter_s,
+                    "target_side_slip": c.target_side_slip,
+                    "reference_understeer": c.model.understeer_gradient_deg_per_g,
+                    "side_slip_estimator": c.side_slip_estimator.method,
+                    "dyc_threshold_deg_s": c.dyc.yaw_rate_threshold_deg_s, "afs_residual": c.dyc.afs_residual},
+    }
