@@ -1,11 +1,9 @@
 """The building blocks of the report's sections: values formatted for a table, cells and tables,
 and a run's time series read from the results directory with any problem noted.
 
-Each section of the report (:mod:`~ivdc_bench.report.regulation_sections`,
-:mod:`~ivdc_bench.report.dlc_section`, :mod:`~ivdc_bench.report.study_sections`,
-:mod:`~ivdc_bench.report.robustness_section`, :mod:`~ivdc_bench.report.run_sections`) is a
-function of the summary (and the results directory) that returns what the template shows: plain
-values, :class:`Table` objects and inline SVG figures.
+Each section of the report (the registry :data:`ivdc_bench.report.sections.SECTIONS`) is a
+function of the :class:`Page` (the summary, the manifest, the results directory) that returns
+what its template shows: plain values, :class:`Table` objects and inline SVG figures.
 """
 
 from __future__ import annotations
@@ -22,6 +20,19 @@ if TYPE_CHECKING:   # the default report's process does not import pandas (its f
     import pandas as pd
 
 DASH = "\u2014"
+
+
+class Page(NamedTuple):
+    """What a section of the report is built from: the results directory, its manifest and its
+    :class:`~ivdc_bench.results.summary.Summary`, the list the section adds what it had to leave
+    out to (a time series missing or damaged), and the directory the report names as the
+    results' (``shown_as``; None: ``run_dir``)."""
+
+    run_dir: Path
+    manifest: dict
+    summary: Any
+    notes: list
+    shown_as: Any = None
 
 
 def fmt(value: Any, digits: int = 4) -> str:

@@ -3,7 +3,6 @@ cases' time histories (drawn in the browser: :mod:`~ivdc_bench.report.run_views`
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Optional
 
 from ..procedures import uncertainty as unc
@@ -11,6 +10,7 @@ from ..procedures.metrics import SETTLE_CRITERION
 from .building import (
     TABLE_DIGITS,
     Cell,
+    Page,
     explorer_link,
     field,
     fmt,
@@ -38,11 +38,11 @@ def _outcome_by_step(r) -> Cell:
     return Cell("same at every step", "ok")
 
 
-def dlc_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
-    dlc = summary.get("dlc")
+def dlc_section(page: Page) -> Optional[dict]:
+    dlc = page.summary.block("dlc")
     if not dlc:
         return None
-    tables = summary.get("tables", {})
+    tables = page.summary.tables
     rows = tables.get("dlc", [])
     thesis = make_table(
         "Table 5.3 beside ours: RMSE by eq. 4.37, mean ground speed and max lateral acceleration over the run, "

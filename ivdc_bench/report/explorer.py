@@ -30,8 +30,7 @@ import base64
 import json
 import math
 import zlib
-from pathlib import Path
-from typing import NamedTuple, Optional
+from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 from markupsafe import Markup
@@ -48,12 +47,30 @@ from .labels import case_title
 MAX_SAMPLES = 4000
 #: Quantization: codes 0 .. NAN_CODE - 1 span a channel's range; NAN_CODE stands for NaN.
 NAN_CODE = 65535
-#: Procedures whose runs' CG path the page draws (the DLC section's trajectory): only their
-#: records carry the position channels.
-PATH_PROCEDURES = ("dlc", "studies")
-#: Procedures of the explorer, in the page's order; each a results folder of time series.
-PROCEDURES = (("swd", "Sine with dwell"), ("sis", "Slowly increasing steer"), ("dlc", "Double lane change"),
-              ("studies", "Studies"), ("replay", "Replayed logs (the model)"))
+
+
+class Group(NamedTuple):
+    """The runs of one procedure in the explorer (a group of its run lists), declared by the
+    report's section of the procedure (:data:`ivdc_bench.report.sections.SECTIONS`).
+
+    ``procedure``: its time-series file (``timeseries/<procedure>.parquet``) and its runs' keys'
+    prefix; ``rows(summary)``: its runs' rows (default: the table named ``procedure``);
+    ``describe(row)``: the words of a run's line in the run list after its id; ``path``: its
+    records carry the CG's position (the page draws the path); ``criteria``: it is judged by S5.2
+    (:func:`_criteria`); ``mu(summary)``: the road mu of its runs where a row does not say.
+    """
+
+    procedure: str
+    title: str
+    rows: Optional[Callable] = None
+    describe: Optional[Callable] = None
+    path: bool = False
+    criteria: bool = False
+    mu: Optional[Callable] = None
+
+    def runs(self, summary) -> list:
+        rows = self.rows(summary) if self.rows is not None else summary.table(self.procedure)
+        return [r for r in rows or [] if isinstance(r, dict) and r.get("run_id")]
 
 
 class Channel(NamedTuple):
@@ -279,41 +296,36 @@ def _criteria(row: dict) -> Optional[dict]:
     return out or None
 
 
-def _title(procedure: str, row: dict) -> str:
-    """A run's one-line description for the run list."""
-    rid = row["run_id"]
+def _swd_words(row: dict) -> list:
     amp = _num(row.get("amplitude_deg"))
-    bits = []
-    if procedure == "swd":
-        bits.append(f"{row.get('vehicle')}, {row.get('series')}")
-        if amp is not None:
-            bits.append(f"{amp:.2f}\u00b0")
-        bits.append({True: "pass", False: "fail"}.get(row.get("passed"), "not judged"))
-    elif procedure == "sis":
-        bits.append(str(row.get("direction", "")))
-    elif procedure == "dlc":
-        bits.append(f"{case_title(row.get('case'))} ({row.get('case')})")
-    elif procedure == "replay":
-        bits.append(f"the model replaying {row.get('file')}")
-    elif row.get("case") is not None:                  # a study's DLC case
-        bits.append(f"case {row.get('case')}")
+    return [f"{row.get('vehicle')}, {row.get('series')}", None if amp is None else f"{amp:.2f}\u00b0",
+            {True: "pass", False: "fail"}.get(row.get("passed"), "not judged")]
+
+
+def _case_words(row: dict) -> list:
+    return [None if row.get("case") is None else f"case {row.get('case')}"]
+
+
+def _study_rows(summary) -> list:
+    return [r for study in (summary.block("studies") or {}).values() for r in study.get("rows") or []]
+
+
+#: The explorer's groups of the regulation's and the thesis's procedures (their sections declare them).
+SWD = Group("swd", "Sine with dwell", describe=_swd_words, criteria=True)
+SIS = Group("sis", "Slowly increasing steer", describe=lambda r: [str(r.get("direction", ""))])
+DLC = Group("dlc", "Double lane change", describe=lambda r: [f"{case_title(r.get('case'))} ({r.get('case')})"],
+            path=True, mu=lambda summary: _num((summary.block("dlc") or {}).get("mu")))
+STUDIES = Group("studies", "Studies", rows=_study_rows, describe=_case_words, path=True)
+REPLAY = Group("replay", "Replayed logs (the model)", describe=lambda r: [f"the model replaying {r.get('file')}"])
+
+
+def _title(group: Group, row: dict) -> str:
+    """A run's one-line description for the run list."""
+    bits = list((group.describe or _case_words)(row))
     outcome = row.get("outcome")
     if outcome and outcome != "ok":
         bits.append(str(outcome))
-    return f"{rid}: " + ", ".join(b for b in bits if b)
-
-
-def _rows(summary: dict) -> list:
-    """(procedure, row) of every run with a run id in the summary's tables, in the page's order."""
-    tables = summary.get("tables") or {}
-    out = []
-    for proc, _ in PROCEDURES:
-        if proc == "studies":
-            for study in (summary.get("studies") or {}).values():
-                out += [(proc, r) for r in study.get("rows") or [] if isinstance(r, dict) and r.get("run_id")]
-        else:
-            out += [(proc, r) for r in tables.get(proc) or [] if isinstance(r, dict) and r.get("run_id")]
-    return out
+    return f"{row['run_id']}: " + ", ".join(b for b in bits if b)
 
 
 def default_run(runs: list) -> Optional[str]:
@@ -336,48 +348,57 @@ def run_key(procedure: str, run_id: str) -> str:
     return f"{procedure}/{run_id}"
 
 
-def explorer_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
-    """The explorer's embedded data (a JSON document for the page) and its run list; None when
-    no run has a time series."""
-    tc = summary.get("test_conditions") or {}
-    road_mu = _num(tc.get("road_mu"))
-    dlc_mu = _num((summary.get("dlc") or {}).get("mu"))
-    controller = summary.get("controller") or {}
+def explorer_section(page, groups=(SWD, SIS, DLC, STUDIES, REPLAY)) -> Optional[dict]:
+    """The explorer's embedded data (a JSON document for the page) and its run list, every run of
+    ``groups`` (:class:`Group`) in their order; None when no run has a time series."""
+    run_dir, summary, notes = page.run_dir, page.summary, page.notes
+    road_mu = _num((summary.test_conditions or {}).get("road_mu"))
+    controller = summary.controller or {}
     runs, seen = [], set()
-    for proc, row in _rows(summary):
-        key = run_key(proc, row["run_id"])
-        if key in seen:
-            continue
-        try:
-            ts = results.read_timeseries_columns(run_dir, proc, row["run_id"], SOURCE_COLUMNS)
-        except ResultsError as e:
-            if proc != "studies":           # a study's row may name a case, not a recorded run
-                notes.append(f"run explorer: {e}")
-            continue
-        seen.add(key)
-        mu = _num(row.get("mu")) or (dlc_mu if proc == "dlc" else None) or road_mu
-        data = channels(ts, mu if mu is not None else float("nan"), position=proc in PATH_PROCEDURES)
-        rec = encode_run(data)
-        rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(proc, row),
-                    "marks": _marks(row), "criteria": _criteria(row) if proc == "swd" else None,
-                    "vehicle": row.get("vehicle"), "series": row.get("series"),
-                    "amplitude": _num(row.get("amplitude_deg")), "passed": row.get("passed"),
-                    "beta_bound": None if mu is None else float(plain(side_slip_bound)(mu)) / DEG})
-        runs.append(rec)
+    for group in groups:
+        group_mu = None if group.mu is None else group.mu(summary)
+        for row in group.runs(summary):
+            rec = _run_record(run_dir, group, row, group_mu or road_mu, notes, seen)
+            if rec is not None:
+                runs.append(rec)
     if not runs:
         return None
     doc = {
         "runs": runs,
         "channels": {c.key: {"label": c.label, "unit": c.unit} for c in CHANNELS},
-        "procedures": dict(PROCEDURES),
+        "procedures": {g.procedure: g.title for g in groups},
         "afs_limit_deg": _num(controller.get("afs_max_angle_deg")) if controller.get("afs_enabled", True) else None,
         "stable_region": {"b1": STABILITY_B1, "b2": STABILITY_B2},
         "default": default_run(runs),
     }
     return {"data": embed_json(doc), "runs": [{"key": r["key"], "title": r["title"], "procedure": r["procedure"]}
                                               for r in runs],
-            "groups": [(p, title) for p, title in PROCEDURES if any(r["procedure"] == p for r in runs)],
+            "groups": [(g.procedure, g.title) for g in groups if any(r["procedure"] == g.procedure for r in runs)],
             "default": doc["default"], "n_runs": len(runs), "max_samples": MAX_SAMPLES}
+
+
+def _run_record(run_dir, group: Group, row: dict, mu_default, notes: list, seen: set) -> Optional[dict]:
+    """One run's record of the page (None: its time series is not on disk, or it is listed already)."""
+    proc = group.procedure
+    key = run_key(proc, row["run_id"])
+    if key in seen:
+        return None
+    try:
+        ts = results.read_timeseries_columns(run_dir, proc, row["run_id"], SOURCE_COLUMNS)
+    except ResultsError as e:
+        if group.rows is None:           # a row of a study may name a case, not a recorded run
+            notes.append(f"run explorer: {e}")
+        return None
+    seen.add(key)
+    mu = _num(row.get("mu")) or mu_default
+    data = channels(ts, mu if mu is not None else float("nan"), position=group.path)
+    rec = encode_run(data)
+    rec.update({"key": key, "procedure": proc, "run_id": row["run_id"], "title": _title(group, row),
+                "marks": _marks(row), "criteria": _criteria(row) if group.criteria else None,
+                "vehicle": row.get("vehicle"), "series": row.get("series"),
+                "amplitude": _num(row.get("amplitude_deg")), "passed": row.get("passed"),
+                "beta_bound": None if mu is None else float(plain(side_slip_bound)(mu)) / DEG})
+    return rec
 
 
 def embed_json(obj) -> Markup:

@@ -3,11 +3,10 @@ run of the ladders, the track from above and the time histories over distance.""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Optional
 
 from . import lane_change_figures
-from .building import TABLE_DIGITS, Cell, field, fmt, make_table, read_series
+from .building import TABLE_DIGITS, Cell, Page, field, fmt, make_table, read_series
 from .plotting import svg_markup
 
 
@@ -25,11 +24,12 @@ def _failure(ladder_row) -> str:
     return "none up to the ladder's top" if v is None else f"{fmt(v)} km/h, {ladder_row.get('first_failure')}"
 
 
-def lane_change_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
-    lc = summary.get("lane_change")
+def lane_change_section(page: Page) -> Optional[dict]:
+    run_dir, notes = page.run_dir, page.notes
+    lc = page.summary.block("lane_change")
     if not lc:
         return None
-    tables = summary.get("tables", {})
+    tables = page.summary.tables
     ladders, rows = tables.get("lane_change", []), tables.get("lane_change_runs", [])
     ladder = make_table(
         "Highest entry speed passed per controller case and road (no cone struck, no spin; the ladder stops after "

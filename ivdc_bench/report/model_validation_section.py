@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import ResultsError
 from ..measured.corridors import SIS_VARIABLES, SWD_VARIABLES
 from ..results import store as results
-from .building import Cell, field, fmt, make_table
+from .building import Cell, Page, field, fmt, make_table
 from .explorer import embed_json
 
 #: Most points of one curve in the page.
@@ -96,12 +96,13 @@ def _tolerance_rows(values: dict) -> list:
     return rows
 
 
-def model_validation_section(run_dir, summary: dict, notes: list) -> Optional[dict]:
+def model_validation_section(page: Page) -> Optional[dict]:
     """The section's context (None when the results are not a model validation)."""
-    mv = summary.get("model_validation")
+    run_dir, summary, notes = page.run_dir, page.summary, page.notes
+    mv = summary.block("model_validation")
     if not mv:
         return None
-    tables = summary.get("tables") or {}
+    tables = summary.tables
     groups = tables.get("validation_manoeuvres") or []
     runs = tables.get("validation_runs") or []
     manoeuvres = make_table(
@@ -152,7 +153,7 @@ def model_validation_section(run_dir, summary: dict, notes: list) -> Optional[di
                         "lateral acceleration, steer direction [g]",
                         # a plain string: the template escapes it into the attribute
                         "variables": json.dumps({k: {"what": w, "unit": u} for k, (w, u) in names.items()})})
-    return {"state": mv["state"], "text": (summary.get("verdict") or {}).get("text", ""),
+    return {"state": mv["state"], "text": (summary.verdict or {}).get("text", ""),
             "defaults": bool(tol.get("defaults")), "tolerance_name": tol.get("name"),
             "tolerance_source": tol.get("source"), "min_runs": mv.get("min_runs"),
             "manoeuvres": manoeuvres, "runs": run_table, "tolerances": tol_table, "figures": figures,

@@ -3,7 +3,6 @@ series and, for measured data (``ivdc-bench evaluate``), the input files."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Iterable, Optional
 
 from ..regulation import rules
@@ -13,6 +12,7 @@ from .building import (
     DASH,
     TABLE_DIGITS,
     Cell,
+    Page,
     amplitude_cell,
     amplitude_text,
     explorer_link,
@@ -63,43 +63,44 @@ def _conditions(tc: dict) -> list:
     ]
 
 
-def verdict_section(summary: dict) -> dict:
-    v = summary.get("verdict") or {}
+def verdict_section(page: Page) -> dict:
+    summary = page.summary
+    v = summary.verdict or {}
     gated = bool(v.get("gated"))
     state = _state(v)
     label = v.get("label") or _LABELS[state]      # validate-model's: VALIDATED, NOT VALIDATED, TOO FEW RUNS
-    c = summary.get("controller") or {}
+    c = summary.controller or {}
     baseline = None
-    swd = summary.get("swd") or {}
+    swd = summary.block("swd") or {}
     unc = (swd.get("verdicts") or {}).get("uncontrolled")
     if unc and v.get("judged_vehicle") != "uncontrolled":
         baseline = (f"{'passes' if unc.get('passed') else 'fails'}: {unc.get('n_passed')} of {unc.get('n_runs')} "
                     f"runs pass, {unc.get('spin_outs', 0)} spin-out{'' if unc.get('spin_outs') == 1 else 's'}")
     return {
         "state": state, "label": label, "text": v.get("text", ""), "gated": gated,
-        "regulation": rules.REGULATIONS[summary["regulation"]].title
-        if summary.get("regulation") in rules.REGULATIONS else (summary.get("regulation") or DASH),
+        "regulation": rules.REGULATIONS[summary.regulation].title
+        if summary.regulation in rules.REGULATIONS else (summary.regulation or DASH),
         "controller": c, "baseline": baseline,
         "afs_angle": fmt(c.get("afs_max_angle_deg")), "afs_rate": fmt(c.get("afs_max_rate_deg_s")),
         "weights": f"w_yaw {fmt(c.get('weight_yaw'))}, w_side_slip {fmt(c.get('weight_side_slip'))}",
         "dyc_threshold": fmt(c.get("dyc_threshold_deg_s")), "max_brake": fmt(c.get("max_brake_torque_nm")),
         "reasons": [r.get("text", "") for r in v.get("reasons") or []],
         "assumptions": list(v.get("assumptions") or []), "scope": v.get("scope"),
-        "conditions": _conditions(summary.get("test_conditions") or {}),
+        "conditions": _conditions(summary.test_conditions or {}),
         "training_set_note": v.get("training_set_note"),
         "numerics": _numerics(summary, v),
         "reference": _reference(c),
     }
 
 
-def _numerics(summary: dict, v: dict) -> Optional[dict]:
+def _numerics(summary, v: dict) -> Optional[dict]:
     """What the banner says about the numerical verification: off, or the judged vehicle's
     marginal runs counted apart (None when no verifiable procedure ran)."""
-    block = summary.get("verification")
+    block = summary.block("verification")
     if not block:
         return None
     marginal = list(v.get("marginal_runs") or [])
-    rows = {r.get("run_id"): r for r in (summary.get("tables") or {}).get("swd", [])}
+    rows = {r.get("run_id"): r for r in summary.table("swd")}
     return {"enabled": bool(block.get("enabled")), "text": block.get("text", ""), "n_marginal": len(marginal),
             "marginal": [(rid, (rows.get(rid) or {}).get("marginal_reason")) for rid in marginal],
             "judged": v.get("judged_vehicle")}
@@ -125,11 +126,12 @@ def _reference(c: dict) -> Optional[str]:
     return text
 
 
-def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
-    sis = summary.get("sis")
+def sis_section(page: Page) -> Optional[dict]:
+    run_dir, summary, notes = page.run_dir, page.summary, page.notes
+    sis = summary.block("sis")
     if not sis:
         return None
-    tables = summary.get("tables", {})
+    tables = summary.tables
     thesis = make_table(
         "A by the regulation's method and by the thesis's, beside the thesis's published A",
         [("quantity", field("quantity")), ("source", field("source")), ("A [deg]", field("a_deg"))],
@@ -151,10 +153,10 @@ def sis_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
         rows, id="table-sis", significant_digits=TABLE_DIGITS, row_link=explorer_link("sis"))
     runs = {r["run_id"]: ts for r in rows
             if (ts := read_columns(run_dir, "sis", r["run_id"], notes, sis_figures.SIS_SIGNALS)) is not None}
-    measured = summary.get("source") == "measured"
+    measured = summary.block("source") == "measured"
     svg = sis_figures.sis_regression(runs, rows, sis.get("a_deg"), None if measured else tv.SIS_A_DEG)
     return {"sis": sis, "a": fmt(sis.get("a_deg")), "measured": measured,
-            "a_numerics": _a_numerics(sis, summary.get("verification") or {}),
+            "a_numerics": _a_numerics(sis, summary.block("verification") or {}),
             "thesis_a": fmt(tv.SIS_A_DEG), "thesis_method": tv.SIS_METHOD,
             "thesis_table": thesis, "table": per_run, "figure": svg_markup(svg),
             "speed": fmt(sis.get("speed_kph")), "rate": fmt(sis.get("steer_rate_deg_s"))}
@@ -252,11 +254,12 @@ def selected_runs(rows: list, verdicts: dict) -> list:
     return sorted(chosen, key=lambda rid: order.get(rid, len(order)))
 
 
-def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
-    swd = summary.get("swd")
+def swd_section(page: Page) -> Optional[dict]:
+    summary = page.summary
+    swd = summary.block("swd")
     if not swd:
         return None
-    tables = summary.get("tables", {})
+    tables = summary.tables
     rows = tables.get("swd", [])
     verdicts = swd.get("verdicts") or {}
     a_deg = swd.get("a_deg")
@@ -307,11 +310,12 @@ def swd_section(run_dir: Path, summary: dict, notes: list) -> Optional[dict]:
             "histories": histories, "displacement_limit": fmt(limit)}
 
 
-def measured_section(summary: dict):
+def measured_section(page: Page):
     """The input-files table of a measured-data summary (``ivdc-bench evaluate``), else None."""
-    if summary.get("source") != "measured":
+    summary = page.summary
+    if summary.block("source") != "measured":
         return None
-    files = summary.get("files") or []
+    files = summary.block("files") or []
     table = make_table(
         "Input files: kind, status and message of every file",
         [("file", field("file")), ("format", field("format")), ("kind", field("kind")),
@@ -320,7 +324,7 @@ def measured_section(summary: dict):
          ("status", field("status")), ("message", field("message")), ("notes", field("notes"))],
         files, id="table-files",
         row_class=lambda r: "" if r.get("status") == "judged" else "row-changed")
-    vehicle = summary.get("vehicle")
+    vehicle = summary.block("vehicle")
     if isinstance(vehicle, dict):
         vehicle = ", ".join(f"{k} {v}" for k, v in vehicle.items())
     return {"files": table, "n_files": len(files), "n_judged": sum(f.get("status") == "judged" for f in files),

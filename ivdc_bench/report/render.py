@@ -10,15 +10,11 @@ explorer's data and script (uPlot and ours) are inline, and the page loads no re
 Jinja2 autoescaping is on: names and descriptions come from a user's YAML. Only the SVGs the
 report's figure modules generate and the package's own stylesheet are marked safe.
 
-Sections (each an ``id``): ``verdict``, ``sis``, ``swd`` (:mod:`~ivdc_bench.report.regulation_sections`),
-``dlc`` (:mod:`~ivdc_bench.report.dlc_section`), ``verification`` (the numerical verification;
-:mod:`~ivdc_bench.report.verification_section`), ``model-validation`` (``ivdc-bench validate-model``:
-every measured run on its corridor; :mod:`~ivdc_bench.report.model_validation_section`), ``studies``
-(one sub-section ``study-<key>`` per study of the thesis that ran;
-:mod:`~ivdc_bench.report.study_sections`), ``robustness`` (:mod:`~ivdc_bench.report.robustness_section`),
-``explorer`` (every run's time histories, drawn in the browser by the inlined uPlot;
-:mod:`~ivdc_bench.report.explorer`), ``model-card``, ``provenance``
-(:mod:`~ivdc_bench.report.run_sections`). A procedure that did not run has no section.
+Sections: the registry :data:`~ivdc_bench.report.sections.SECTIONS`, in the page's order, each
+built from the :class:`~ivdc_bench.report.building.Page` (the summary read by attribute, the
+manifest, the results directory) and rendered by its own template (``templates/sections/``);
+``report.html.j2`` lists them in its table of contents and includes them. A procedure that did
+not run has no section.
 """
 
 from __future__ import annotations
@@ -32,54 +28,43 @@ from typing import Optional
 from markupsafe import Markup
 
 from ..results import store as results
-from .dlc_section import dlc_section
+from ..results.summary import read_summary
+from .building import Page
 from .environment import environment
-from .explorer import explorer_section
 from .labels import RULE_TEXT
-from .lane_change_section import lane_change_section
-from .model_validation_section import model_validation_section
 from .plotting import figure_pool
-from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
-from .robustness_section import robustness_section
-from .run_sections import model_card_section, provenance_section
-from .study_sections import studies_section
-from .verification_section import verification_section
+from .sections import SECTIONS
 
 #: Default file name of the report inside a results directory.
 REPORT_NAME = "report.html"
 
 
 def build_context(run_dir, shown_as=None) -> dict:
-    """Everything the template needs, from the results directory alone.
+    """Everything the template needs, from the results directory alone: each section's value
+    by its key (:data:`~ivdc_bench.report.sections.SECTIONS`), ``sections`` the ones in the page.
 
     ``shown_as`` is the directory the report names as the results' (default ``run_dir``; the
     bench renders in its staging directory, which then becomes ``shown_as``).
-    Raises :class:`~ivdc_bench.errors.ResultsError` for a missing, incomplete or damaged directory.
+    Raises :class:`~ivdc_bench.errors.ResultsError` for a missing, incomplete or damaged directory,
+    or one of a summary layout this version cannot read.
     """
     run_dir = Path(run_dir)
-    manifest, summary = results.load_summary(run_dir)
-    notes: list = []
+    manifest, summary = read_summary(run_dir)
+    page = Page(run_dir, manifest, summary, [], shown_as)
     ctx = {
-        "name": summary.get("name") or run_dir.name,
-        "description": summary.get("description") or "",
-        "summary_notes": list(summary.get("notes") or []),
-        "verdict": verdict_section(summary),
-        "sis": sis_section(run_dir, summary, notes),
-        "swd": swd_section(run_dir, summary, notes),
-        "dlc": dlc_section(run_dir, summary, notes),
-        "verification": verification_section(summary),
-        "lane_change": lane_change_section(run_dir, summary, notes),
-        "studies": studies_section(run_dir, summary, notes),
-        "robustness": robustness_section(summary),
-        "explorer": explorer_section(run_dir, summary, notes),
-        "model_card": model_card_section(summary),
-        "measured": measured_section(summary),
-        "model_validation": model_validation_section(run_dir, summary, notes),
-        "provenance": provenance_section(run_dir, manifest, summary, REPORT_NAME, shown_as),
+        "name": summary.name or run_dir.name,
+        "description": summary.description or "",
+        "summary_notes": list(summary.notes),
         "bench_version": (manifest.get("versions") or {}).get("ivdc_bench", ""),
         "rule": RULE_TEXT,
     }
-    ctx["missing_notes"] = notes
+    shown = []
+    for section in SECTIONS:
+        ctx[section.key] = value = section.build(page)
+        if value and section.template is not None:
+            shown.append(section)
+    ctx["sections"] = shown
+    ctx["missing_notes"] = page.notes
     return ctx
 
 

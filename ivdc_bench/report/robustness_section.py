@@ -7,7 +7,7 @@ import math
 from typing import Optional
 
 from . import robustness_figures
-from .building import DASH, TABLE_DIGITS, Cell, fail_row, field, fmt, make_table, pass_cell
+from .building import DASH, TABLE_DIGITS, Cell, Page, fail_row, field, fmt, make_table, pass_cell
 from .labels import T_1, T_175, T_DISP
 from .plotting import svg_markup
 
@@ -43,11 +43,11 @@ def _num(x):
     return v if math.isfinite(v) else None
 
 
-def robustness_section(summary: dict) -> Optional[dict]:
-    rob = summary.get("robustness")
+def robustness_section(page: Page) -> Optional[dict]:
+    rob = page.summary.block("robustness")
     if not rob:
         return None
-    rows = (summary.get("tables") or {}).get("robustness") or []
+    rows = page.summary.table("robustness")
     n, k = rob.get("samples"), rob.get("passed")
     ci = rob.get("pass_rate_ci") or [None, None]
     state = "pass" if n and k == n else "fail"

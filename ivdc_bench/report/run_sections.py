@@ -9,13 +9,14 @@ from pathlib import Path
 
 import yaml
 
-from .building import DASH, Cell, fail_row, field, fmt, holds_cell, make_table, pass_cell
+from .building import DASH, Cell, Page, fail_row, field, fmt, holds_cell, make_table, pass_cell
 
 
-def model_card_section(summary: dict):
-    if "model_card" not in summary:
+def model_card_section(page: Page):
+    summary = page.summary
+    if summary.model_card is None:
         return None
-    card = summary.get("model_card") or {}
+    card = summary.model_card
     params = make_table(
         f"Vehicle parameters: {card.get('vehicle_name', DASH)}",
         [("parameter", field("parameter")), ("value", lambda r: Cell(fmt(r.get("value"), 6), "num")),
@@ -26,8 +27,8 @@ def model_card_section(summary: dict):
         "Construction check of the plant (docs/model.md): ours beside the thesis's",
         [("check", field("check")), ("ours", field("ours")), ("thesis", field("thesis")),
          ("result", lambda r: holds_cell(r.get("holds")))],
-        summary.get("calibration", []), id="table-calibration")
-    tables = summary.get("tables", {})
+        summary.calibration or [], id="table-calibration")
+    tables = summary.tables
     targets = _thesis_beside_ours(
         "Calibration: the targets the plant was fitted to (the thesis's characterization, controller off)", "target",
         tables.get("calibration"), "table-calibration-targets")
@@ -99,9 +100,11 @@ def config_text(config: dict) -> str:
     return yaml.dump(config, Dumper=_DUMPER, sort_keys=False, allow_unicode=True, width=110)
 
 
-def provenance_section(run_dir: Path, manifest: dict, summary: dict, report_name: str, shown_as=None) -> dict:
-    """The run's facts, versions, resolved config and the files of ``run_dir`` but the report."""
-    run = summary.get("run") or {}
+def provenance_section(page: Page, report_name: str = "report.html") -> dict:
+    """The run's facts, versions, resolved config and the files of ``run_dir`` but the report
+    (``report_name``, :data:`ivdc_bench.report.render.REPORT_NAME`)."""
+    run_dir, manifest, shown_as = page.run_dir, page.manifest, page.shown_as
+    run = page.summary.run or {}
     versions = manifest.get("versions") or run.get("versions") or {}
     config_yaml = config_text(manifest.get("config_resolved") or manifest.get("config") or {})
     procs = manifest.get("procedures") or {}

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import study_figures
-from .building import DASH, TABLE_DIGITS, Cell, Table, fmt, holds_cell, make_table, outcome_cell, read_series
+from .building import DASH, TABLE_DIGITS, Cell, Page, Table, fmt, holds_cell, make_table, outcome_cell, read_series
 from .plotting import svg_markup
 from .run_views import run_view
 
@@ -136,9 +136,10 @@ def _study_views(key: str, study: dict) -> list:
             run_view("yaw-rate", "studies", run_ids, "Yaw rate vs desired yaw rate, one chart per case")]
 
 
-def studies_section(run_dir: Path, summary: dict, notes: list) -> list:
+def studies_section(page: Page) -> list:
+    run_dir, notes = page.run_dir, page.notes
     out = []
-    for key, study in (summary.get("studies") or {}).items():
+    for key, study in (page.summary.block("studies") or {}).items():
         title = study.get("title") or key.replace("_", " ")
         checks = [{"finding": c.get("finding", ""), "ours": c.get("ours", ""), "tolerance": c.get("tolerance"),
                    "holds": holds_cell(c.get("holds"))} for c in study.get("checks") or []]

@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Optional
 
 from ..procedures import uncertainty as unc
-from .building import Cell, field, fmt, holds_cell, make_table
+from .building import Cell, Page, field, fmt, holds_cell, make_table
 
 #: Most lines of runs not within tolerance the report lists (every one is in tables/verification.csv).
 MAX_LISTED = 40
@@ -24,8 +24,8 @@ def _ms(seconds) -> str:
     return f"{fmt(1e3 * seconds)} ms" if seconds is not None else "\u2014"
 
 
-def verification_section(summary: dict) -> Optional[dict]:
-    block = summary.get("verification")
+def verification_section(page: Page) -> Optional[dict]:
+    block = page.summary.block("verification")
     if not block:
         return None
     procs = ", ".join(_PROCEDURES.get(p, p) for p in block.get("procedures") or [])
