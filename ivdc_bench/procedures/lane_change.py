@@ -141,6 +141,18 @@ def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
         active = [cm for cm in active if fails[cm] < stop_after]
         k += len(block)
 
+    rows, ladders, keep = _ladders(combos, rows_of, kept, stop_after)
+    summary = {"track": tracks.track_summary(track), "speed_mode": lc_cfg.speed_mode,
+               "run_up_m": lc_cfg.run_up_m, "run_out_m": lc_cfg.run_out_m, "cases": cases, "mu": mus,
+               "ladder": lc_cfg.ladder.model_dump(), "driver": lc_cfg.driver.model_dump(),
+               "body": body_cfg.model_dump(), "outline": points.tolist(),
+               "path": path[:, ::10].tolist()}
+    return keep, rows, ladders, summary
+
+
+def _ladders(combos, rows_of, kept, stop_after: int):
+    """``(rows, ladders, keep)`` of the climbed ladders: every run that counts, one row per ladder
+    (its result and its highest passed run's columns), the runs to keep as time series."""
     rows, ladders, keep = [], [], []
     for c, m in combos:
         seq = rows_of[(c, m)]
@@ -157,12 +169,7 @@ def run_lane_change(ctx: BenchContext, lc_cfg, body_cfg, progress=None):
             "failure_run_id": None if first_fail is None else first_fail["run_id"],
             **{key: (None if best is None else best[key]) for key in TABLE_COLUMNS},
         })
-    summary = {"track": tracks.track_summary(track), "speed_mode": lc_cfg.speed_mode,
-               "run_up_m": lc_cfg.run_up_m, "run_out_m": lc_cfg.run_out_m, "cases": cases, "mu": mus,
-               "ladder": lc_cfg.ladder.model_dump(), "driver": lc_cfg.driver.model_dump(),
-               "body": body_cfg.model_dump(), "outline": points.tolist(),
-               "path": path[:, ::10].tolist()}
-    return keep, rows, ladders, summary
+    return rows, ladders, keep
 
 
 #: The columns of a ladder's row taken from its highest passed run (Table 5.3's RMSEs and more).
