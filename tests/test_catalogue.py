@@ -268,6 +268,22 @@ CONFIG_CASES = [
     ("fmu timeout zero", QUICK_EXT + "simulation: {fmu_call_timeout_s: 0}\n", "must be >"),
     ("fmu timeout a week", QUICK_EXT + "simulation: {fmu_call_timeout_s: 604800}\n", "must be <="),
     ("fmu timeout words", QUICK_EXT + "simulation: {fmu_call_timeout_s: forever}\n", "must be a number"),
+    ("iso7401 speed 0", QUICK_EXT + "procedures: {iso7401: {speed_kph: 0}}\n", "procedures.iso7401.speed_kph"),
+    ("iso7401 lateral acceleration 2 g", QUICK_EXT + "procedures: {iso7401: {lateral_acceleration_g: 2}}\n",
+     "must be <="),
+    ("iso7401 vehicle unknown", QUICK_EXT + "procedures: {iso7401: {vehicles: [robot]}}\n", "must be one of"),
+    ("iso7401 direction repeated", QUICK_EXT + "procedures: {iso7401: {directions: [ccw, ccw]}}\n", "repeat"),
+    ("iso7401 ramp 0", QUICK_EXT + "procedures: {iso7401: {step: {ramp_s: 0}}}\n", "procedures.iso7401.step.ramp_s"),
+    ("iso7401 steady longer than hold", QUICK_EXT + "procedures: {iso7401: {step: {hold_s: 1, steady_s: 2}}}\n",
+     "shorter than hold_s"),
+    ("iso7401 input unknown", QUICK_EXT + "procedures: {iso7401: {frequency_response: {input: chirp}}}\n",
+     "must be one of"),
+    ("iso7401 pulse spectrum zero", QUICK_EXT + "procedures: {iso7401: {frequency_response: {pulse_s: 1.0}}}\n",
+     "first zero"),
+    ("iso7401 random segment", QUICK_EXT + "procedures: {iso7401: {frequency_response: {input: random, "
+                                           "random_s: 10, segment_s: 8}}}\n", "half of random_s"),
+    ("iso7401 unknown key", QUICK_EXT + "procedures: {iso7401: {step: {angle_deg: 10}}}\n",
+     "procedures.iso7401.step.angle_deg"),
 ]
 
 

@@ -26,6 +26,7 @@ from ..regulation.rules import (
 )
 from ..units import mps2kph, rad2deg
 from .schema_base import MAX_ROAD_MU, ConfigModel, Direction, invalid, unique_entries
+from .schema_iso7401 import Iso7401Config
 from .schema_lane_change import LaneChangeConfig
 from .schema_studies import HeldOutConfig, RobustnessConfig, StudiesConfig
 
@@ -257,3 +258,5 @@ class ProceduresConfig(ConfigModel):
     replay: ReplayConfig | None = Field(
         None, description="Measured-input replay: logged handwheel angles drive the plant; null = not run."
     )
+    iso7401: Iso7401Config | None = Field(
+        None, description="ISO 7401 lateral transient response: step and frequency response; null = not run.")

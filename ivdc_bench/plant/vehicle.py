@@ -337,10 +337,9 @@ def plant_roll_gradient(p: VehicleParams) -> float:
                                       float(p.roll_stiffness_nm_per_rad)))
 
 
-def plant_understeer_gradient(p: VehicleParams) -> float:
-    """:func:`linear_understeer_gradient` of a plant [rad per m/s^2]: its tires' cornering
-    stiffness at the static axle loads (scaled per axle as the plant scales them), its compliance
-    and roll steer, its roll gradient (floats: the nominal vehicle)."""
+def plant_cornering_stiffnesses(p: VehicleParams) -> tuple[float, float]:
+    """``(C_f, C_r)``: a front and a rear tire's cornering stiffness at the static axle loads,
+    scaled per axle as the plant scales them [N/rad] (floats: the nominal vehicle)."""
     from .load_transfer import static_axle_loads
     from .tire import cornering_stiffness
     from .tire import record as tire_record
@@ -348,8 +347,15 @@ def plant_understeer_gradient(p: VehicleParams) -> float:
     fz_f, fz_r = static_axle_loads(p)
     rec = tire_record(p.tire)[0]
     k_y = plain(cornering_stiffness)
-    cf = float(p.cornering_stiffness_scale_front) * float(k_y(float(fz_f), rec))
-    cr = float(p.cornering_stiffness_scale_rear) * float(k_y(float(fz_r), rec))
+    return (float(p.cornering_stiffness_scale_front) * float(k_y(float(fz_f), rec)),
+            float(p.cornering_stiffness_scale_rear) * float(k_y(float(fz_r), rec)))
+
+
+def plant_understeer_gradient(p: VehicleParams) -> float:
+    """:func:`linear_understeer_gradient` of a plant [rad per m/s^2]: its tires' cornering
+    stiffness at the static axle loads (:func:`plant_cornering_stiffnesses`), its compliance
+    and roll steer, its roll gradient (floats: the nominal vehicle)."""
+    cf, cr = plant_cornering_stiffnesses(p)
     return float(plain(linear_understeer_gradient)(
         float(p.mass_kg), float(p.lf_m), float(p.lr_m), cf, cr, float(p.compliance_steer_rad_per_n),
         float(p.roll_steer_front_rad_per_rad), plant_roll_gradient(p)))

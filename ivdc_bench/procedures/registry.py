@@ -1,6 +1,7 @@
 """The bench's procedures in the order a run does them: the regulation's (the SIS for A, the
-plant's characterization, the sine-with-dwell series), the thesis's double lane changes, the
-numerical verification of the runs before it, then the other procedures.
+plant's characterization, the sine-with-dwell series), the thesis's double lane changes, ISO
+7401's step and frequency response, the numerical verification of the runs before it, then the
+other procedures.
 
 Each entry is a :class:`~ivdc_bench.procedures.base.Procedure`; adding one is adding its line
 here (docs/developing.md, "Adding a procedure"). :func:`need_problems` checks that every need of
@@ -12,6 +13,7 @@ from __future__ import annotations
 from ..thesis.calibration import CharacterizationProcedure
 from .dlc import DlcProcedure
 from .held_out import HeldOutProcedure
+from .iso7401 import Iso7401FrequencyProcedure, Iso7401StepProcedure
 from .lane_change import LaneChangeProcedure
 from .replay import ReplayProcedure
 from .robustness import RobustnessProcedure
@@ -26,6 +28,8 @@ REGISTRY = (
     CharacterizationProcedure(),
     SwdProcedure(),
     DlcProcedure(),
+    Iso7401StepProcedure(),
+    Iso7401FrequencyProcedure(),
     VerificationProcedure(),
     LaneChangeProcedure(),
     ReplayProcedure(),

@@ -14,6 +14,7 @@ from typing import Any, Callable, NamedTuple, Optional
 from . import explorer
 from .building import Page
 from .dlc_section import dlc_section
+from .iso7401_section import FREQUENCY_GROUP, STEP_GROUP, iso7401_section
 from .lane_change_section import lane_change_section
 from .model_validation_section import model_validation_section
 from .regulation_sections import measured_section, sis_section, swd_section, verdict_section
@@ -50,6 +51,7 @@ SECTIONS = (
     Section("sis", "sis", "Slowly increasing steer", sis_section, _part("sis"), (explorer.SIS,)),
     Section("swd", "swd", "Sine with dwell", swd_section, _part("swd"), (explorer.SWD,)),
     Section("dlc", "dlc", "Double lane change", dlc_section, _part("dlc"), (explorer.DLC,)),
+    Section("iso7401", "iso7401", "ISO 7401", iso7401_section, _part("iso7401"), (STEP_GROUP, FREQUENCY_GROUP)),
     Section("verification", "verification", "Numerical verification", verification_section, _part("verification")),
     Section("lane_change", "lane-change", "Closed-loop lane change", lane_change_section, _part("lane_change")),
     Section("studies", "studies", "Studies", studies_section, _part("studies"), (explorer.STUDIES,)),
