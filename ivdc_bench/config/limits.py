@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from typing import Iterator
 
+from ..regulation.rules import MIN_SAMPLE_RATE_HZ
+
 #: |x| of a number under a key no rule names (a gain, a shape factor).
 ANY_NUMBER_LIMIT = 1e9
 
@@ -26,7 +28,7 @@ EXACT = {
     "simulation.dt_s": (1e-5, 0.01),
     "simulation.controller_period_s": (1e-5, 0.1),
     # S7.11: the 12-pole phaseless filters and the zeroing need at least 50 Hz (regulation.rules).
-    "simulation.output_rate_hz": (50.0, 10_000.0),
+    "simulation.output_rate_hz": (MIN_SAMPLE_RATE_HZ, 10_000.0),
     "procedures.sis.runs_per_direction": (1, 20),
     "procedures.robustness.sis_runs_per_direction": (1, 20),
     "procedures.robustness.worst": (1, 1000),

@@ -23,15 +23,17 @@ import math
 
 import numpy as np
 
+from ..regulation.rules import SWD_DWELL_S, SWD_FREQUENCY_HZ
+
 #: Default start of the sine-with-dwell steer [s] (our choice; leaves more than the 1.0 s
 #: zeroing range of 49 CFR 571.126 S7.11.5.2 of straight driving before the steer).
 SWD_DEFAULT_T_START_S = 1.5
 #: Default start of the slowly-increasing-steer ramp [s] (our choice, as for the SwD).
 SIS_DEFAULT_T_START_S = 1.5
-#: Sine-with-dwell steering frequency [Hz] (49 CFR 571.126 S7.9.1).
-SWD_DEFAULT_FREQUENCY_HZ = 0.7
-#: Sine-with-dwell dwell at the second peak [s] (49 CFR 571.126 S7.9.1: 500 ms).
-SWD_DEFAULT_DWELL_S = 0.5
+#: Sine-with-dwell steering frequency [Hz] (S7.9.1: :data:`ivdc_bench.regulation.rules.SWD_FREQUENCY_HZ`).
+SWD_DEFAULT_FREQUENCY_HZ = SWD_FREQUENCY_HZ
+#: Sine-with-dwell dwell at the second peak [s] (S7.9.1: :data:`ivdc_bench.regulation.rules.SWD_DWELL_S`).
+SWD_DEFAULT_DWELL_S = SWD_DWELL_S
 
 #: Open-loop double lane change of the thesis (Fig. 5.7 / 5.23), our reconstruction: start [s].
 DLC_DEFAULT_T_START_S = 1.0
@@ -161,7 +163,7 @@ def sis_handwheel(t_s, rate_rad_s, direction=+1, t_start_s=SIS_DEFAULT_T_START_S
     """Slowly increasing steer ramp (49 CFR 571.126 S7.6) [rad].
 
     ``direction * min(rate * (t - t_start), max_angle)`` for ``t >= t_start``, zero before. The
-    regulation's rate is 13.5 deg/s (``ivdc_bench.procedures.fmvss126.SIS_STEER_RATE_RAD_S``),
+    regulation's rate is 13.5 deg/s (``ivdc_bench.regulation.rules.SIS_STEER_RATE_RAD_S``),
     continued until about 0.5 g.
 
     Parameters

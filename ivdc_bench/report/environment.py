@@ -14,8 +14,8 @@ from .._kernels.cache_location import cache_root
 
 
 class _TemplateCache(FileSystemBytecodeCache):
-    """Jinja2's compiled templates on disk (compiling the report's template took a quarter of a
-    second of every report). Keyed by Jinja2 on each template's name and source checksum, so an
+    """Jinja2's compiled templates on disk (compiling the templates is a part of every report worth
+    saving: docs/developing.md, "Report timings"). Keyed by Jinja2 on each template's name and source checksum, so an
     edited template compiles afresh; a cache that cannot be written is skipped, never an error."""
 
     def dump_bytecode(self, bucket) -> None:

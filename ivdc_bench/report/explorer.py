@@ -120,7 +120,7 @@ _DEG_CHANNELS = {"hw": "handwheel_rad", "rw": "road_wheel_rad", "afs": "afs_corr
 _RATE_CHANNELS = {"r": "yaw_rate_rad_s", "r_des": "yaw_rate_des_rad_s", "beta_rate": "side_slip_rate_rad_s"}
 _WHEELS = ("lf", "rf", "lr", "rr")
 #: The SI columns :func:`channels` reads: the explorer decodes only these of a time-series file
-#: (33 of the default run's 54; the whole SwD file took 0.08 s to read, these 0.03 s, measured).
+#: (a third of the columns are left unread; docs/developing.md, "Report timings").
 SOURCE_COLUMNS = ("time_s", *_DEG_CHANNELS.values(), *_RATE_CHANNELS.values(),
                   *(f"{kind}_{w}_{unit}" for kind, unit in (("brake", "nm"), ("fx", "n"), ("fy", "n"), ("fz", "n"))
                     for w in _WHEELS),

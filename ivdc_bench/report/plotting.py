@@ -270,8 +270,8 @@ def _import_matplotlib() -> None:
     """Import what the figures use of matplotlib, without its setters' docstrings.
 
     For every Artist class it defines, matplotlib writes the docstring of its ``set`` method by
-    inspecting all the class's setters (``matplotlib.artist.kwdoc``): 0.3 s of the 1.2 s of CPU
-    its import takes here (measured). Figures never read those texts, so in a process that draws
+    inspecting all the class's setters (``matplotlib.artist.kwdoc``): a quarter of its import
+    (docs/developing.md, "Report timings"). Figures never read those texts, so in a process that draws
     them ``kwdoc`` returns an empty text before the artists are defined; every signature and
     every drawing stays as it is (the report's pages are byte for byte the same, tested). Where
     matplotlib was imported before, its docstrings are already written and nothing changes.
@@ -292,10 +292,10 @@ def start_figure_server() -> bool:
     """Start the process the report's figure workers will fork from, now, in the background.
 
     It imports numpy, pandas, matplotlib and the figure modules and draws a first figure
-    (:data:`SERVER_PRELOAD`, about two seconds of one core) while this process does its own work;
+    (:data:`SERVER_PRELOAD`) while this process does its own work;
     the workers of every later :func:`figure_pool` of this process then fork from it with all of
     that loaded. Worth it where that work is long enough to hide it (``run``: the simulation);
-    ``report`` alone is quicker forking from itself (measured). It is multiprocessing's
+    ``report`` alone is quicker forking from itself (docs/developing.md, "Report timings"). It is multiprocessing's
     forkserver, which ends with this process. False where that is not available: pools then
     fork from this process.
     """
@@ -365,7 +365,7 @@ def frame(table) -> pd.DataFrame:
 
 def records(table) -> list:
     """The rows of a table (a list of dicts, or a DataFrame) as a list of dicts: the figures of
-    the default report work on these, without pandas (half a second of each figure worker)."""
+    the default report work on these, without importing pandas in each figure worker."""
     if hasattr(table, "to_dict"):
         return table.to_dict("records")
     return [dict(r) for r in table]

@@ -97,7 +97,7 @@ def _explorer_assets(env) -> tuple[Markup, Markup]:
 def _no_cyclic_gc():
     """Python's cyclic garbage collector off while the report is built: matplotlib makes tens of
     thousands of small objects a figure, and every collection then walks the time series held
-    in memory too (a third of the rendering time, measured); the objects are freed by reference
+    in memory too (docs/developing.md, "Report timings"); the objects are freed by reference
     counting anyway, and what is cyclic is collected when the collector is back on."""
     was_on = gc.isenabled()
     gc.disable()

@@ -4,8 +4,8 @@ A section's time histories (the selected SwD runs, the DLC cases) are not drawn 
 run explorer (:mod:`~ivdc_bench.report.explorer`) embeds every run's channels anyway, and the
 page's script (``templates/explorer.js``) draws each view from them with uPlot, in place in its
 section, one chart per run (the trajectory: every run in one chart). The Python side only names
-what to draw; a figure drawn with matplotlib cost about a quarter of a second of the report's
-rendering each (twelve of them were most of it).
+what to draw (a matplotlib figure per view was most of the report's rendering; docs/developing.md,
+"Report timings").
 
 A view is the element ``<figure class="run-view" data-view=KIND data-runs=KEYS>``: ``KIND`` one
 of :data:`KINDS`, ``KEYS`` the explorer's names of the runs (:func:`~ivdc_bench.report.explorer.run_key`).
