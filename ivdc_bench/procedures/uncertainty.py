@@ -380,6 +380,11 @@ def summary_text(block: Mapping) -> str:
         name = {"peak_yaw_rate_deg_s": "peak", "ratio_1_pct": "ratio 1.00", "ratio_175_pct": "ratio 1.75",
                 "displacement_m": "displacement", "rmse_yaw_rate_deg_s": "DLC RMSE yaw rate", "a_deg": "A"}[key]
         shown.append(f"{name} {value:.3g}{unit}")
+    for proc, metrics in worst.items():         # another procedure's: its metric nearest its tolerance
+        if proc in ("sis", "swd", "dlc") or not metrics:
+            continue
+        key, w = max(metrics.items(), key=lambda kv: kv[1].get("ratio_to_tolerance") or 0.0)
+        shown.append(f"{proc} {key} {w['change']:.3g} {'' if w['unit'] == '-' else w['unit']}".rstrip())
     levels = ", ".join(LEVELS[: len(block.get("dt_levels_s") or [])])
     return (f"{c['runs_checked']} runs at {levels}: {c['rerun_dt4']} rerun at dt/4, {c['not_within_tolerance']} "
             f"not within tolerance, {c['marginal']} marginal; worst dt -> dt/2 change: "

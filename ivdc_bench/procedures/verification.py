@@ -231,7 +231,8 @@ def _block(ctx, targets, metrics, lines, columns, moved, plain_steps, steps, sim
         "enabled": True, "procedures": [t.procedure for t in targets],
         "dt_levels_s": [dt / d for d in unc.DIVISORS[: 3 if fine else 2]], "controller_period_s": period,
         "output_rate_hz": ctx.settings.output_rate_hz,
-        "tolerances": {proc: {m.key: {"abs": m.abs_tol, "rel": m.rel_tol, "unit": m.unit} for m in ms}
+        "tolerances": {proc: {m.key: {"abs": m.abs_tol, "rel": m.rel_tol, "unit": m.unit, "description": m.description}
+                              for m in ms}
                        for proc, ms in _metrics_of(metrics, lines, targets).items()},
         "counts": counts, "by_procedure": per_proc,
         "worst": unc.worst_changes(lines), "observed_order": unc.observed_orders(lines),
@@ -342,4 +343,6 @@ class VerificationProcedure(ProcedureBase):
             annotate(r.tables[t.procedure], {} if ver is None else ver["columns"].get(t.procedure, {}))
             out.tables[t.procedure] = r.tables[t.procedure]
         out.block = ver["block"] if ver is not None else disabled_block([t.procedure for _, t in targets])
+        titles = {proc.name: proc.title for proc, _, _ in stage.done}
+        out.block["titles"] = {t.procedure: titles.get(t.procedure, t.procedure) for _, t in targets}
         return out

@@ -16,8 +16,17 @@ MAX_LISTED = 40
 _PROCEDURES = {"sis": "SIS", "swd": "sine with dwell", "dlc": "double lane change"}
 
 
-def _description(procedure: str, key: str) -> str:
-    return next((m.description for m in unc.METRICS.get(procedure, ()) if m.key == key), "")
+def _description(block: dict, procedure: str, key: str) -> str:
+    """A verified metric in words: the block's (a procedure's own metrics), else the bench's table's."""
+    given = ((block.get("tolerances") or {}).get(procedure) or {}).get(key) or {}
+    return given.get("description") or next((m.description for m in unc.METRICS.get(procedure, ())
+                                             if m.key == key), "")
+
+
+def _words(block: dict, procedure: str) -> str:
+    """A procedure in words: the FMVSS 126 ones short, another by its title (the block's)."""
+    words = _PROCEDURES.get(procedure) or (block.get("titles") or {}).get(procedure) or procedure
+    return words[4:] if words.startswith("the ") else words
 
 
 def _ms(seconds) -> str:
@@ -28,14 +37,14 @@ def verification_section(page: Page) -> Optional[dict]:
     block = page.summary.block("verification")
     if not block:
         return None
-    procs = ", ".join(_PROCEDURES.get(p, p) for p in block.get("procedures") or [])
+    procs = ", ".join(_words(block, p) for p in block.get("procedures") or [])
     if not block.get("enabled"):
         return {"enabled": False, "text": block.get("text", ""), "procedures": procs}
     worst_rows = []
     for proc, metrics in (block.get("worst") or {}).items():
         for key, w in metrics.items():
-            worst_rows.append({"procedure": _PROCEDURES.get(proc, proc), "metric": key,
-                               "what": _description(proc, key), "unit": w.get("unit"), "change": w.get("change"),
+            worst_rows.append({"procedure": _words(block, proc), "metric": key,
+                               "what": _description(block, proc, key), "unit": w.get("unit"), "change": w.get("change"),
                                "tolerance": w.get("tolerance"), "ratio": w.get("ratio_to_tolerance"),
                                "run_id": w.get("run_id"), "within": w.get("within_tolerance")})
     worst = make_table(
@@ -46,7 +55,7 @@ def verification_section(page: Page) -> Optional[dict]:
          ("within tolerance", lambda r: holds_cell(r.get("within")))],
         worst_rows, id="table-verification-worst", significant_digits=3,
         row_class=lambda r: "" if r.get("within") else "row-changed")
-    order_rows = [{"procedure": _PROCEDURES.get(proc, proc), "metric": key, **o}
+    order_rows = [{"procedure": _words(block, proc), "metric": key, **o}
                   for proc, metrics in (block.get("observed_order") or {}).items() for key, o in metrics.items()]
     orders = make_table(
         "Observed order p = log2(|m(dt) \u2212 m(dt/2)| / |m(dt/2) \u2212 m(dt/4)|) of the runs rerun at dt/4 "
