@@ -1,7 +1,7 @@
 """The run explorer: every run's time histories, drawn in the browser from data embedded in the report.
 
-The report embeds, for every run of every procedure that has a time series on disk (SIS, SwD,
-DLC, the studies), the channels an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel
+The report embeds, for every run that has a time series on disk of the procedures whose report
+sections declare a :class:`Group` (SIS, SwD, DLC, the studies, ISO 7401, the replay), the channels an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel
 angle with the driver's and the AFS's parts, yaw rate with its target and bound, side slip with
 its target, bound and the ECU's estimate, the four brake torques, the tire slip angles, the
 friction use per axle (the tires' forces in the road plane, longitudinal and lateral, over
@@ -133,7 +133,7 @@ def channels(ts, mu: float, position: bool = True) -> dict:
 
     A channel whose source columns are missing (a measured log has no tire forces) is left out.
     ``mu`` is the road's friction coefficient, for the yaw-rate bound and the friction use;
-    ``position``: include the CG position (the page draws it for the runs of :data:`PATH_PROCEDURES`).
+    ``position``: include the CG position (the page draws it for the runs of a :class:`Group` with ``path``).
     """
     cols = set(ts.columns if hasattr(ts, "columns") else ts)
 
