@@ -328,7 +328,7 @@ def end_to_end(quick):
             continue
         procs = ", ".join(f"{k} {v['wall_time_s']:.2f} s" for k, v in manifest["procedures"].items())
         print(f"render_report={str(render):5s}: {wall:7.2f} s wall; procedures (simulate + judge): {procs}")
-        print(f"   verdict: {summary['verdict']['text']}")
+        print(f"   verdict: {summary.verdict['text']}")
     profiler = cProfile.Profile()
     try:
         wall, _, _ = once(False, profiler)

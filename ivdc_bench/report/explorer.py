@@ -1,16 +1,17 @@
 """The run explorer: every run's time histories, drawn in the browser from data embedded in the report.
 
 The report embeds, for every run that has a time series on disk of the procedures whose report
-sections declare a :class:`Group` (SIS, SwD, DLC, the studies, ISO 7401, the replay), the channels an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel
-angle with the driver's and the AFS's parts, yaw rate with its target and bound, side slip with
-its target, bound and the ECU's estimate, the four brake torques, the tire slip angles, the
-friction use per axle (the tires' forces in the road plane, longitudinal and lateral, over
-mu Fz), speed, lateral acceleration, and for a DLC or study run the CG's position) and the run's
-instants (BOS, COS and the evaluation instants of S5.2); a SwD run also carries what S5.2 judged
-(:func:`_criteria`: the peak, the yaw rate and its limit at COS + 1.00 s and + 1.75 s, the lateral
-displacement). The page draws them with uPlot (``vendor/uplot``, MIT, inlined with the report's own
-``templates/explorer.js``), so the report stays one offline file; the same script draws the
-sections' time-history figures from the same data (:mod:`~ivdc_bench.report.run_views`).
+sections declare a :class:`Group` (SIS, SwD, DLC, the studies, ISO 7401, the replay), the channels
+an ESC engineer reads (:data:`CHANNELS`: handwheel and road-wheel angle with the driver's and the
+AFS's parts, yaw rate with its target and bound, side slip with its target, bound and the ECU's
+estimate, the four brake torques, the tire slip angles, the friction use per axle (the tires'
+forces in the road plane, longitudinal and lateral, over mu Fz), speed, lateral acceleration, and
+for a DLC or study run the CG's position) and the run's instants (BOS, COS and the evaluation
+instants of S5.2); a SwD run also carries what S5.2 judged (:func:`_criteria`: the peak, the yaw
+rate and its limit at COS + 1.00 s and + 1.75 s, the lateral displacement). The page draws them
+with uPlot (``vendor/uplot``, MIT, inlined with the report's own ``templates/explorer.js``), so the
+report stays one offline file; the same script draws the sections' time-history figures from the
+same data (:mod:`~ivdc_bench.report.run_views`).
 
 Encoding (compact, and cheap for the Python side): a run's channels in display units, at most
 :data:`MAX_SAMPLES` samples (a longer record is thinned by a stride; a default run keeps every
