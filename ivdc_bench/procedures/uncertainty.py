@@ -117,6 +117,8 @@ METRICS = {
 METRIC_KEYS = tuple(sorted({m.key for ms in METRICS.values() for m in ms}))
 #: Columns compared as values, not numbers: a change between levels is reported, never averaged.
 CATEGORICAL = {"sis": ("outcome",), "swd": ("outcome", "passed"), "dlc": ("outcome",)}
+#: The categorical columns of a procedure :data:`CATEGORICAL` does not name (every run has an outcome).
+DEFAULT_CATEGORICAL = ("outcome",)
 #: What a run whose outcome differs between the levels is reported as.
 OUTCOME_DEPENDS = "outcome depends on the step"
 
@@ -199,7 +201,7 @@ def _within(v1, v2, c1, tol) -> bool:
 def is_categorical(line: Mapping) -> bool:
     """Whether a line compares a value as such (:data:`CATEGORICAL`: an outcome, pass/fail), not a
     number (a unitless number such as a ratio to a bound is a number)."""
-    return line["metric"] in CATEGORICAL.get(line["procedure"], ())
+    return line["metric"] in CATEGORICAL.get(line["procedure"], DEFAULT_CATEGORICAL)
 
 
 def categorical_line(procedure: str, run_id: str, key: str, values: Sequence) -> dict:
@@ -221,7 +223,7 @@ def run_lines(procedure: str, rows: Sequence[Optional[Mapping]], metrics=None) -
     for m in metrics:
         if m.key in first or any(r is not None and m.key in r for r in rows[1:]):
             out.append(metric_line(procedure, run_id, m, [None if r is None else r.get(m.key) for r in rows]))
-    for key in CATEGORICAL.get(procedure, ()):
+    for key in CATEGORICAL.get(procedure, DEFAULT_CATEGORICAL):
         if key in first:
             out.append(categorical_line(procedure, run_id, key, [None if r is None else r.get(key) for r in rows]))
     return out
@@ -378,6 +380,11 @@ def summary_text(block: Mapping) -> str:
         name = {"peak_yaw_rate_deg_s": "peak", "ratio_1_pct": "ratio 1.00", "ratio_175_pct": "ratio 1.75",
                 "displacement_m": "displacement", "rmse_yaw_rate_deg_s": "DLC RMSE yaw rate", "a_deg": "A"}[key]
         shown.append(f"{name} {value:.3g}{unit}")
+    for proc, metrics in worst.items():         # another procedure's: its metric nearest its tolerance
+        if proc in ("sis", "swd", "dlc") or not metrics:
+            continue
+        key, w = max(metrics.items(), key=lambda kv: kv[1].get("ratio_to_tolerance") or 0.0)
+        shown.append(f"{proc} {key} {w['change']:.3g} {'' if w['unit'] == '-' else w['unit']}".rstrip())
     levels = ", ".join(LEVELS[: len(block.get("dt_levels_s") or [])])
     return (f"{c['runs_checked']} runs at {levels}: {c['rerun_dt4']} rerun at dt/4, {c['not_within_tolerance']} "
             f"not within tolerance, {c['marginal']} marginal; worst dt -> dt/2 change: "
