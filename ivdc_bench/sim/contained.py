@@ -35,11 +35,13 @@ import tempfile
 import time
 import traceback
 from collections import deque
-from typing import Optional
 
 import numpy as np
 
+from ..controller.fmu import FmuControllerSpec
+from ..fmi.instances import COMPONENT_PLANT, FMI_FUNCTIONS, LOG_LINES, log_tail, watch_calls
 from . import outcomes as oc
+from .cosimulation import acting_runs, simulate_here
 from .handwheel import step_counts
 from .response import OUTCOMES, Response
 from .signals import N_RECORDED, NAMES
@@ -53,24 +55,12 @@ POLL_S = 0.2
 #: Signals that mean the FMU crashed the child (any other death outside a call is not the FMU's).
 _CRASH_SIGNALS = {signal.SIGSEGV, signal.SIGBUS, signal.SIGABRT, signal.SIGFPE, signal.SIGILL}
 
-_WATCH = None          # this process's watch, when it is a contained child
-_SCRATCH = None        # where a contained child extracts FMUs (removed by its parent)
+_INSIDE = False         # True in a contained child
 
 
 def inside() -> bool:
     """True in a contained child (its simulations run here, not in another child)."""
-    return _WATCH is not None
-
-
-def watch():
-    """The watchdog of this process's FMU calls (None outside a contained child)."""
-    return _WATCH
-
-
-def scratch_dir() -> Optional[str]:
-    """The folder FMUs are extracted into (a contained child's, which its parent removes; None: the
-    system's temporary folder)."""
-    return _SCRATCH
+    return _INSIDE
 
 
 def needed(batch, settings) -> bool:
@@ -80,9 +70,6 @@ def needed(batch, settings) -> bool:
         return False
     if settings.plant is not None:
         return True
-    from ..controller.fmu import FmuControllerSpec
-    from .simulate import acting_runs
-
     return isinstance(settings.external_controller, FmuControllerSpec) and bool(acting_runs(batch).any())
 
 
@@ -123,16 +110,12 @@ def _shared(n_floats: int):
 
 
 def _component_name(settings, component: int) -> str:
-    from ..controller.fmu import COMPONENT_PLANT
-
     if component == COMPONENT_PLANT:
         return settings.plant.label
     return f"controller {settings.external_controller.label}"
 
 
 def _log_tail(log_path: str, component: int, run: int) -> str:
-    from ..controller.fmu import LOG_LINES, log_tail
-
     try:
         with open(log_path, encoding="utf-8", errors="replace") as f:
             lines = [ln.rstrip("\n").split("\t", 2) for ln in f]
@@ -205,7 +188,7 @@ class _Attempt:
 
 
 def _child(vehicle, controller, batch, settings, skip, scratch, rec, slots, log_fd, wfd, parent):
-    global _WATCH, _SCRATCH
+    global _INSIDE
     # The objects inherited from the parent out of the cyclic collector's reach: its collections
     # would touch every one of them and copy the parent's whole heap page by page.
     gc.freeze()
@@ -216,10 +199,9 @@ def _child(vehicle, controller, batch, settings, skip, scratch, rec, slots, log_
         worker_init(parent)
         signal.signal(signal.SIGHUP, signal.SIG_DFL)
         faulthandler.disable()        # an FMU's crash is reported by the parent, not as this process's stack
-        _WATCH, _SCRATCH = _Watch(slots, log_fd), scratch
-        from .simulate import simulate
-
-        resp = simulate(vehicle, controller, batch, settings, None, record=rec, skip=skip)
+        _INSIDE = True
+        watch_calls(_Watch(slots, log_fd), scratch)      # every FMU call of this child tells the watchdog
+        resp = simulate_here(vehicle, controller, batch, settings, None, record=rec, skip=skip)
         payload = ("done", resp.n_valid, resp.outcome, resp.event_time_s, resp.failures)
     except BaseException as exc:  # noqa: BLE001 - raised again in the parent
         payload = ("error", exc, traceback.format_exc())
@@ -263,8 +245,6 @@ def _failed_run(attempt, kind, what, skip, n) -> int:
 
 def _record_failure(attempt, kind, what, run, settings, dt, every, rec, n_valid, outcome, event_t, failures):
     """End ``run`` as a crash or a timeout of the FMU it was in, with its record up to then."""
-    from ..controller.fmu import COMPONENT_PLANT, FMI_FUNCTIONS
-
     component, function, _ = _decode(attempt.slots[CALL])
     t = float(attempt.slots[TIME])
     fn = FMI_FUNCTIONS[function] if 0 <= function < len(FMI_FUNCTIONS) else "an FMI function"

@@ -1,33 +1,42 @@
-"""The one step loop: handwheel -> ECU -> actuators -> driver -> plant -> integrator -> outcome.
+"""The one step loop: handwheel -> ECU -> actuators -> driver -> plant -> record -> integrator -> outcome.
 
 :func:`advance` runs steps ``k0 .. k1-1`` of every run of a batch, run after run (runs are
 independent), compiled as one numba function that calls the physics kernels of
 :mod:`ivdc_bench.plant.tire`, :mod:`ivdc_bench.plant.vehicle`, :mod:`ivdc_bench.plant.driver`,
-:mod:`ivdc_bench.plant.actuators` and :mod:`ivdc_bench.controller.ivdc`. Each step, in this order:
+:mod:`ivdc_bench.plant.actuators` and :mod:`ivdc_bench.controller.ivdc`. Two of its stages may be
+outside it (``limits.external_ecu``, ``limits.external_plant``): another controller
+(:mod:`ivdc_bench.controller.interface`), stepped at the ECU period, and a plant FMU
+(:mod:`ivdc_bench.sim.fmu_plant`), stepped at the communication step; the driver of
+:mod:`ivdc_bench.sim.cosimulation` runs chunks of this loop between them. Each step, in this order:
 
 1. the handwheel angle of the step: tabulated by the caller from the maneuver (open loop), or,
    for a run with ``closed_loop`` set, the preview path follower's
    (:func:`ivdc_bench.plant.driver.preview_handwheel` through the human limits of
    :func:`ivdc_bench.plant.driver.human_handwheel`) from the car's position and heading on ``path``;
 2. the ECU, every ``ctrl_every`` steps (zero-order hold between), reads the sensors
-   (handwheel, yaw rate, lateral acceleration, speed) and computes its commands (another
-   controller, :mod:`ivdc_bench.controller.interface`, is stepped by the caller between
-   chunks of one ECU period, and its commands are held the same way);
+   (handwheel, yaw rate, lateral acceleration as sampled at its last period, speed) and computes
+   its commands (an external ECU wrote them into the held output before the period: the loop holds
+   them the same way);
 3. the actuators: AFS correction through its rate and angle limits, brake torques through
    their limit and first-order lag; the commands of a subsystem that does not act are zero;
 4. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
    the run's ``release_x_m``);
-5. the plant's right-hand side; the step is recorded every ``every`` steps;
-6. the integrator, second order throughout with one right-hand side a step: Adams-Bashforth
+5. the plant's right-hand side, its derived outputs; an external plant's are its outputs after its
+   last exchange (its state at this step's start), which its stage wrote into the run's state;
+6. the step is recorded every ``every`` steps (:func:`record_step`);
+7. the integrator, second order throughout with one right-hand side a step: Adams-Bashforth
    for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
    any speed; the plant's algebraic loops take their inputs extrapolated from the last two
-   steps (:func:`ivdc_bench.plant.vehicle.extrapolate_lagged`);
-7. outcome bookkeeping (the rules of :mod:`ivdc_bench.sim.outcomes`): a run whose speeds,
+   steps (:func:`ivdc_bench.plant.vehicle.extrapolate_lagged`). An external plant instead gets the
+   step's inputs (``K_STEP_HW``, ``K_STEP_DELTA``, ``K_STEP_DRIVE``, the brakes, the correction): the loop returns
+   after this one step and its stage exchanges it (``doStep``);
+8. the outcome (:func:`end_step`, the rules of :mod:`ivdc_bench.sim.outcomes`): a run whose speeds,
    rates, spins or accelerations leave every physical bound or turn non-finite is ``diverged``
    (numerical divergence: it could not be completed; the quantity and its value are kept); one
    whose body side slip exceeds the spin bound, or (when asked, for SwD) whose heading changes
    by more than the heading bound, is ``spin-out``; a diverged run, and one past the abort
-   bound, stops integrating (its record ends there). Nothing raises: an outcome is a result.
+   bound, stops integrating (its record ends there). An external plant's stage calls the same
+   kernel after its exchange. Nothing raises: an outcome is a result.
 """
 
 from __future__ import annotations
@@ -65,7 +74,8 @@ K_PREV2 = K_DX_PREV + veh.N_STATES
 K_W_PREV = K_PREV2 + veh.N_DERIVED
 K_AY_HELD = K_W_PREV + 4     # the accelerometer reading the ECU took at its last period
 K_EVENT_WHAT, K_EVENT_VALUE = K_AY_HELD + 1, K_AY_HELD + 2
-N_KSTATE = K_EVENT_VALUE + 1
+K_STEP_HW, K_STEP_DELTA, K_STEP_DRIVE = K_EVENT_VALUE + 1, K_EVENT_VALUE + 2, K_EVENT_VALUE + 3
+N_KSTATE = K_STEP_DRIVE + 1
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]`` (ivdc_bench.sim.outcomes, in the order of its OUTCOMES).
@@ -173,12 +183,40 @@ class Scratch(NamedTuple):
     out: np.ndarray        # (N_OUTPUTS,) held ECU output
 
 
+def run_states(kst, ist) -> oc.RunStates:
+    """The runs' outcome state as :class:`ivdc_bench.sim.outcomes.RunStates` (views of ``kst``, ``ist``)."""
+    return oc.RunStates(ist[:, I_ALIVE], ist[:, I_OUTCOME], kst[:, K_EVENT_T], ist[:, I_N_VALID])
+
+
 def scratch() -> Scratch:
     """Fresh working arrays for :func:`advance`."""
     return Scratch(np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES), np.empty(veh.N_STATES),
                    np.empty(4), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED), np.empty(veh.N_DERIVED),
                    np.empty(veh.N_DERIVED), np.empty(4), np.empty((veh.N_WHEEL_ROWS, 4)),
                    np.empty(4), np.empty(ivdc.N_MEMORY), np.empty(ivdc.N_OUTPUTS))
+
+
+@kernel
+def end_step(kst, ist, i, k, every, dt, escaped, escaped_value, side_slip_abs_rad, heading_change_abs_rad,
+             spin_side_slip_rad, spin_heading_rad, abort_side_slip_rad):
+    """The outcome of run ``i`` after step ``k``, kept in its state: the rules of
+    :func:`ivdc_bench.sim.outcomes.motion_outcome` on what the step's plant stage gives (``escaped``,
+    :func:`ivdc_bench.sim.outcomes.state_escape`'s index, -1 for a plant whose outputs are checked on
+    reading, and its ``escaped_value``; the body side slip and the heading change [rad]). An event
+    keeps its time (the step's start) and its evidence; a run that stops keeps its valid samples
+    (:func:`ivdc_bench.sim.outcomes.valid_samples`) and is stepped no more. True when it stops."""
+    outcome, event, stop = oc.motion_outcome(ist[i, I_OUTCOME], escaped, side_slip_abs_rad, heading_change_abs_rad,
+                                             spin_side_slip_rad, spin_heading_rad, abort_side_slip_rad)
+    if event:
+        ist[i, I_OUTCOME] = outcome
+        kst[i, K_EVENT_T] = k * dt
+        if escaped >= 0:
+            kst[i, K_EVENT_WHAT] = escaped
+            kst[i, K_EVENT_VALUE] = escaped_value
+    if stop:
+        ist[i, I_N_VALID] = oc.valid_samples(k, every, escaped >= 0)
+        ist[i, I_ALIVE] = 0
+    return stop
 
 
 @kernel
@@ -194,10 +232,12 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     the parameter records (:func:`ivdc_bench.plant.vehicle.record`, :func:`ivdc_bench.plant.tire.record`,
     :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
-    abort_side_slip_rad, external_ecu: 1 when the controller is not the compiled IVDC, whose
-    commands the caller writes into ``kst[:, K_OUT:]`` before each ECU period); ``kst`` /
-    ``ist`` the float / integer state of every run (rows ``K_*`` / ``I_*``, passed in and out
-    between chunks); ``rec`` (signal, run, sample);
+    abort_side_slip_rad; the stages outside the loop: external_ecu, 1 when the controller is not
+    the compiled IVDC, whose commands the caller writes into ``kst[:, K_OUT:]`` before each ECU
+    period, and external_plant, 1 for a plant FMU, whose stage writes the run's state and
+    ``K_PREV`` (its outputs) after each exchange and steps the plant: then one step a call,
+    ``k1 = k0 + 1``); ``kst`` / ``ist`` the float / integer state of every run (rows ``K_*`` /
+    ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample);
     ``work`` the :class:`Scratch` arrays.
     """
     n = kst.shape[0]
@@ -205,6 +245,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
     external = limits.external_ecu != 0.0
+    external_plant = limits.external_plant != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
     der, prev, ws = work.der, work.prev, work.wheels
     prev2, lagged, w_prev = work.prev2, work.lagged, work.w_prev
@@ -227,9 +268,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         ay_held = kst[i, K_AY_HELD]
         ecu_tick = False
         first = k0 == 0
-        event_t, heading0 = kst[i, K_EVENT_T], kst[i, K_HEADING0]
-        outcome = ist[i, I_OUTCOME]
-        alive = True
+        heading0 = kst[i, K_HEADING0]
         afs_acts = run.actuate_afs != 0.0
         dyc_acts = run.actuate_dyc != 0.0
         # Next ECU step and next recorded step (counters instead of a modulo per step).
@@ -266,16 +305,24 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
             drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
-            veh.extrapolate_lagged(prev, prev2, lagged)
-            veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws)
+            if external_plant:
+                _copy(prev, der)        # its outputs after its last exchange: this step's start
+            else:
+                veh.extrapolate_lagged(prev, prev2, lagged)
+                veh.rhs(x, delta, brake, drive_total, run.mu, lagged, p, t, dx, jac, der, ws)
             if ecu_tick:
                 # The accelerometer as the ECU samples it: this period's reading, used at the next
-                # (one ECU period of latency, whatever the integration step).
+                # (one ECU period of latency, whatever the integration step). An external plant's
+                # stage writes its reading after every exchange.
                 ay_held = der[veh.D_AY_SENSOR]
                 ecu_tick = False
             if k == next_rec:
                 next_rec += every
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
+            if external_plant:
+                # The step's inputs for the plant stage, which exchanges the step and applies end_step.
+                kst[i, K_STEP_HW], kst[i, K_STEP_DELTA], kst[i, K_STEP_DRIVE] = hwk, delta, drive_total
+                break
             if k == n_steps:
                 break
             integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)
@@ -285,17 +332,9 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 w_prev[w] = x[veh.W_FL + w]
             _copy(dx, dx_prev)
             escaped = oc.state_escape(x_new, der)       # every state column, and the accelerations
-            outcome, event, stop = oc.motion_outcome(outcome, escaped, abs(der[veh.D_BETA]),
-                                                     abs(x[veh.PSI] - heading0), limits.spin_side_slip_rad,
-                                                     limits.spin_heading_rad, limits.abort_side_slip_rad)
-            if event:
-                event_t = k * dt
-                if escaped >= 0:
-                    kst[i, K_EVENT_WHAT] = escaped
-                    kst[i, K_EVENT_VALUE] = oc.escape_value(x_new, der, escaped)
-            if stop:
-                ist[i, I_N_VALID] = oc.valid_samples(k, every, escaped >= 0)
-                alive = False
+            value = oc.escape_value(x_new, der, escaped) if escaped >= 0 else math.nan
+            if end_step(kst, ist, i, k, every, dt, escaped, value, abs(der[veh.D_BETA]), abs(x[veh.PSI] - heading0),
+                        limits.spin_side_slip_rad, limits.spin_heading_rad, limits.abort_side_slip_rad):
                 break
             _copy(x_new, x)
         _copy(x, kst[i, :K_MEM])
@@ -309,6 +348,3 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         kst[i, K_CORR] = correction
         kst[i, K_DRIVER_HW], kst[i, K_PATH_I] = driver_hw, path_i
         kst[i, K_AY_HELD] = ay_held
-        kst[i, K_EVENT_T] = event_t
-        ist[i, I_OUTCOME] = outcome
-        ist[i, I_ALIVE] = 1 if alive else 0
