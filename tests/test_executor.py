@@ -8,6 +8,7 @@ import pytest
 from ivdc_bench.procedures import maneuvers
 from ivdc_bench.procedures.context import context_from_config, make_batch, task
 from ivdc_bench.sim import executor as ex
+from ivdc_bench.sim import tasks
 from ivdc_bench.units import DEG, KPH
 
 
@@ -37,18 +38,18 @@ def _same(a, b):
 
 def test_split_and_merge_is_exact(swd_task, serial):
     parts = [np.array([3, 0]), np.array([4, 1, 2])]
-    responses = [ex.run_task(ex.split_task(swd_task, idx)) for idx in parts]
-    _same(ex.merge_responses(responses, parts, 5), serial)
+    responses = [tasks.run_task(tasks.split_task(swd_task, idx)) for idx in parts]
+    _same(tasks.merge_responses(responses, parts, 5), serial)
 
 
 def test_chunk_indices():
-    chunks = ex.chunk_indices(7, 3)
+    chunks = tasks.chunk_indices(7, 3)
     assert [c.tolist() for c in chunks] == [[0, 1, 2], [3, 4], [5, 6]]
-    assert len(ex.chunk_indices(2, 8)) == 2
+    assert len(tasks.chunk_indices(2, 8)) == 2
 
 
 def test_strided_chunks_interleave_the_runs():
-    assert [c.tolist() for c in ex.chunk_indices(7, 3, strided=True)] == [[0, 3, 6], [1, 4], [2, 5]]
+    assert [c.tolist() for c in tasks.chunk_indices(7, 3, strided=True)] == [[0, 3, 6], [1, 4], [2, 5]]
 
 
 def test_local_threads_equal_serial(swd_task, serial, monkeypatch):
@@ -117,6 +118,7 @@ def test_local_processes_equal_serial(swd_task, serial, monkeypatch):
 def test_unsplittable_batch_runs_in_process(swd_task, serial, monkeypatch):
     monkeypatch.setattr(ex, "MIN_PARALLEL_RUN_STEPS", 0)
     plain = swd_task._replace(batch=swd_task.batch._replace(handwheel=lambda t: swd_task.batch.handwheel(t)))
+    assert tasks.splits_by_run(swd_task.batch.handwheel) and not tasks.splits_by_run(plain.batch.handwheel)
     pool = ex.LocalExecutor(jobs=2)
     try:
         assert pool._plan([plain]) == [(0, None)]
@@ -130,7 +132,7 @@ def _flaky_run_task(task):
     if "r0" in task.batch.labels and not os.path.exists(marker):
         open(marker, "w").close()
         os._exit(1)
-    return ex.run_task(task)
+    return tasks.run_task(task)
 
 
 @pytest.mark.slow
@@ -154,7 +156,7 @@ def test_dask_local_cluster_equals_serial_and_survives_a_dead_worker(swd_task, s
 @pytest.fixture(scope="module")
 def repeating_task(swd_task):
     """Six runs, of which three repeat others (as the SIS's three runs each way do)."""
-    t = ex.split_task(swd_task, np.array([0, 1, 0, 2, 1, 0]))
+    t = tasks.split_task(swd_task, np.array([0, 1, 0, 2, 1, 0]))
     return t._replace(batch=t.batch._replace(labels=tuple(f"run{i}" for i in range(6))))
 
 
@@ -171,17 +173,17 @@ def _counting(monkeypatch):
 
 
 def test_repeated_runs_are_found_by_their_inputs(swd_task, repeating_task):
-    assert ex.repeated_runs(repeating_task).tolist() == [0, 1, 0, 3, 1, 0]
-    assert ex.repeated_runs(swd_task) is None                     # all five differ (amplitude, mu, actuation)
+    assert tasks.repeated_runs(repeating_task).tolist() == [0, 1, 0, 3, 1, 0]
+    assert tasks.repeated_runs(swd_task) is None                     # all five differ (amplitude, mu, actuation)
     one_field = repeating_task.batch._replace(mu=np.array([0.9, 0.9, 0.9000000000000001, 0.8, 0.9, 0.9]))
-    assert ex.repeated_runs(repeating_task._replace(batch=one_field)).tolist() == [0, 1, 2, 3, 1, 0]
+    assert tasks.repeated_runs(repeating_task._replace(batch=one_field)).tolist() == [0, 1, 2, 3, 1, 0]
     external = repeating_task._replace(settings=repeating_task.settings._replace(external_controller=object()))
-    assert ex.repeated_runs(external) is None                      # another controller: every run is simulated
+    assert tasks.repeated_runs(external) is None                      # another controller: every run is simulated
 
 
 @pytest.mark.parametrize("executor", ["serial", "threads"])
 def test_a_repeated_run_is_simulated_once_with_the_same_results(repeating_task, executor, monkeypatch):
-    reference = ex.run_task(repeating_task)                        # every run simulated
+    reference = tasks.run_task(repeating_task)                        # every run simulated
     simulated = _counting(monkeypatch)
     counted = []
     if executor == "serial":

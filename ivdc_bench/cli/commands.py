@@ -365,7 +365,7 @@ def run(config, output, overrides, no_gate, no_report, quiet, verbose, jobs, exe
         run_dir = output or (Path(loaded.config.output.directory) if loaded.config.output.directory
                              else Path("reports") / Path(config).stem)
         if not quiet:
-            from ..sim.fmu_plant import config_notes
+            from ..sim.simulate import config_notes
 
             click.echo(f"ivdc-bench {__version__}: {loaded.config.name} -> {run_dir}", err=True)
             for note in config_notes(loaded.config):
@@ -477,7 +477,7 @@ def validate(config, overrides, kind, allow_outside, debug):
 
     what, loaded = _guarded(job, debug)
     if what == "bench":
-        from ..sim.fmu_plant import config_notes
+        from ..sim.simulate import config_notes
 
         for note in config_notes(loaded.config):
             click.echo(f"note: {note}", err=True)

@@ -1,9 +1,9 @@
 """The controller interface: what any controller under test receives and returns each ECU period.
 
 The IVDC (:mod:`ivdc_bench.controller.ivdc`) is the compiled implementation, stepped inside the
-loop. Any other controller is an object with this interface, stepped by
-:func:`ivdc_bench.sim.simulate.simulate` between ECU-period chunks of the compiled loop (the
-plant stays compiled between calls):
+loop. Any other controller is an object with this interface, the loop's ECU stage
+(:class:`ivdc_bench.sim.cosimulation.ControllerStage`), called at the start of every ECU period
+between chunks of the compiled loop (the plant, compiled or an FMU, steps between calls):
 
 * ``reset(n_runs, period_s)``: a fresh state for ``n_runs`` independent runs, stepped every
   ``period_s`` [s];

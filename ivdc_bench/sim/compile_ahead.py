@@ -1,7 +1,7 @@
 """The step loop's first compile on two cores, when the kernel cache does not hold it yet.
 
 numba compiles :func:`ivdc_bench.sim.loop.advance` and every kernel it calls in one thread of
-one process (its compiler is serial), about 20 s on a fresh machine. The loop's two largest
+one process (its compiler is serial; the times: docs/developing.md). The loop's two largest
 branches are independent: the ECU (:func:`ivdc_bench.controller.ivdc.controller_step` and its
 kernels, about a third of the compile) and the plant, driver and bookkeeping kernels. So before
 the first loop call of a process whose kernel cache lacks the loop, :func:`before_first_loop`

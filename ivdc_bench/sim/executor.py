@@ -2,8 +2,9 @@
 
 Runs of a batch are independent (every array operation is per run), so a batch can be split
 into chunks of runs, simulated anywhere, and merged back in its original order with the same
-numbers as one process. An executor takes :class:`Task` objects (plant, controller parameters,
-batch, settings) and returns :class:`ivdc_bench.sim.response.Response` objects.
+numbers as one process (:mod:`ivdc_bench.sim.tasks`). An executor takes
+:class:`~ivdc_bench.sim.tasks.Task` objects (plant, controller parameters, batch, settings) and
+returns :class:`ivdc_bench.sim.response.Response` objects.
 
 * :class:`SerialExecutor` -- this process (``--jobs 1``).
 * :class:`LocalExecutor` -- the local cores (``--jobs N``, default all cores). Simulations of the
@@ -33,13 +34,21 @@ import os
 import sys
 import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
-from typing import Callable, NamedTuple, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
-import numpy as np
-
-from ..procedures.maneuvers import Profile
 from . import simulate as sim
 from .response import Response
+from .tasks import (
+    Task,
+    chunk_indices,
+    compiled_only,
+    merge_responses,
+    run_task,
+    split_task,
+    splits_by_run,
+    with_repeats,
+    without_repeats,
+)
 from .worker_processes import worker_init
 
 #: Below this many run-steps a task runs in the calling process (process start-up dominates).
@@ -48,32 +57,10 @@ MIN_PARALLEL_RUN_STEPS = 200_000
 MIN_THREADED_RUN_STEPS = 20_000
 #: A task of at least this many run-steps per thread is split into this many chunks per thread,
 #: which the threads take as they become free: runs differ in cost (controlled or not, spinning
-#: or not), and with one chunk per thread the batch waited for the slower half (the default
-#: run's SwD sweep: 0.30 s against 0.43 s on the two threads, measured).
+#: or not), and with one chunk per thread the batch waits for the slower half (docs/developing.md,
+#: "Where simulations run").
 THREAD_CHUNKS_PER_JOB = 4
 MIN_RUN_STEPS_PER_THREAD_CHUNK = 25_000
-
-
-class Task(NamedTuple):
-    """One simulation to run: what :func:`ivdc_bench.sim.simulate.simulate` takes."""
-
-    vehicle: object
-    controller: object
-    batch: sim.Batch
-    settings: sim.Settings
-
-    @property
-    def n_runs(self):
-        return len(self.batch.labels)
-
-    @property
-    def run_steps(self):
-        return self.n_runs * self.batch.t_end_s / self.settings.dt_s
-
-
-def run_task(task: Task) -> Response:
-    """Simulate one task (module-level so that process pools and Dask can pickle it)."""
-    return sim.simulate(task.vehicle, task.controller, task.batch, task.settings)
 
 
 class _Stopped(Exception):
@@ -90,136 +77,6 @@ def _run_task_in_thread(task: Task, done: list, slot: int, stop: threading.Event
             raise _Stopped
 
     return sim.simulate(task.vehicle, task.controller, task.batch, task.settings, step)
-
-
-def compiled_only(tasks) -> bool:
-    """True when every task runs in the compiled loop alone (no Python or FMU controller, no
-    plant FMU): such tasks run in threads, their kernel calls releasing the GIL."""
-    return all(t.settings.plant is None and t.settings.external_controller is None for t in tasks)
-
-
-#: Per-run fields of a :class:`ivdc_bench.sim.simulate.Batch` (each ``(n,)``).
-_PER_RUN_BATCH_FIELDS = ("initial_speed_mps", "target_speed_mps", "mu", "actuate_afs", "actuate_dyc")
-
-
-def _per_run(value, n) -> bool:
-    """True if ``value`` is a per-run array of a task of ``n`` runs (its first axis the run)."""
-    return isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n
-
-
-def _take(value, index, n):
-    """``value`` restricted to the runs ``index`` if it is a per-run array, else unchanged."""
-    return value[index] if _per_run(value, n) else value
-
-
-def split_task(task: Task, index) -> Task:
-    """The sub-task of the runs ``index``; the batch's handwheel must be a :class:`Profile`."""
-    n = task.n_runs
-    b = task.batch
-    index = np.asarray(index)
-    batch = b._replace(
-        handwheel=b.handwheel.take(index),
-        **{f: _take(getattr(b, f), index, n) for f in _PER_RUN_BATCH_FIELDS},
-        labels=tuple(b.labels[i] for i in index))
-    controller = task.controller._replace(**{f: _take(v, index, n) for f, v in task.controller._asdict().items()})
-    vehicle = task.vehicle._replace(**{f: _take(v, index, n) for f, v in task.vehicle._asdict().items()})
-    return Task(vehicle, controller, batch, task.settings)
-
-
-def repeated_runs(task: Task) -> Optional[np.ndarray]:
-    """``first[i]``, the first run of ``task`` whose inputs equal run ``i``'s, when a run repeats
-    another; None when every run is distinct, or when the task's runs are not all the compiled
-    loop's own (a Python or FMU controller, a plant FMU, a closed-loop driver, a handwheel that
-    is not a :class:`Profile`: their runs are simulated as given).
-
-    The compiled loop is deterministic and a run's numbers do not depend on the other runs of
-    its batch (tests check both to the bit), so runs with equal inputs (the SIS's three runs each
-    way) have equal results: a run's inputs are its handwheel arguments, its batch fields and
-    its rows of the vehicle's and the controller's parameters, compared byte for byte.
-    """
-    b = task.batch
-    if not isinstance(b.handwheel, Profile) or b.path_following is not None or not compiled_only([task]):
-        return None
-    n = task.n_runs
-    if n < 2:
-        return None
-    columns = [v for v in b.handwheel.per_run.values()]
-    columns += [getattr(b, f) for f in _PER_RUN_BATCH_FIELDS]
-    columns += [v for part in (task.vehicle, task.controller) for v in part]
-    rows = [np.ascontiguousarray(v.reshape(n, -1)) for v in columns if _per_run(v, n)]
-    first, seen = np.arange(n), {}
-    for i in range(n):
-        key = b"".join(r[i].tobytes() for r in rows)
-        first[i] = seen.setdefault(key, i)
-    return None if np.all(first == np.arange(n)) else first
-
-
-def without_repeats(tasks: Sequence[Task]):
-    """``(tasks', repeats)``: each task with its repeated runs left out (:func:`repeated_runs`),
-    and what :func:`with_repeats` needs to give every left-out run its original's results."""
-    out, repeats = [], []
-    for task in tasks:
-        first = repeated_runs(task)
-        if first is None:
-            out.append(task)
-            repeats.append(None)
-        else:
-            unique, position = np.unique(first, return_inverse=True)
-            out.append(split_task(task, unique))
-            repeats.append((position, task.batch.labels))
-    return out, repeats
-
-
-def with_repeats(responses: Sequence[Response], repeats) -> list:
-    """The responses of :func:`without_repeats`' tasks with every run back in place: a repeated
-    run gets the records, outcome and event time of the run it repeats, under its own label."""
-    out = []
-    for resp, rep in zip(responses, repeats):
-        if rep is None:
-            out.append(resp)
-            continue
-        position, labels = rep
-        signals = {name: (v if name == "time_s" else v[position]) for name, v in resp.signals.items()}
-        failures = None if resp.failures is None else tuple(resp.failures[p] for p in position)
-        out.append(Response(signals, resp.n_valid[position], tuple(resp.outcome[p] for p in position),
-                            resp.event_time_s[position], tuple(labels), failures))
-    return out
-
-
-def merge_responses(parts: Sequence[Response], indices: Sequence[np.ndarray], n: int) -> Response:
-    """Put chunk responses back in the original run order."""
-    first = parts[0]
-    signals = {"time_s": first.signals["time_s"]}
-    for name in first.signals:
-        if name == "time_s":
-            continue
-        out = np.empty((n, first.signals[name].shape[1]))
-        for part, idx in zip(parts, indices):
-            out[idx] = part.signals[name]
-        signals[name] = out
-    n_valid = np.empty(n, dtype=first.n_valid.dtype)
-    event = np.empty(n)
-    outcome = [None] * n
-    labels = [None] * n
-    failures = [None] * n
-    for part, idx in zip(parts, indices):
-        n_valid[idx] = part.n_valid
-        event[idx] = part.event_time_s
-        for j, i in enumerate(idx):
-            outcome[i] = part.outcome[j]
-            labels[i] = part.labels[j]
-            failures[i] = part.failure(j)
-    return Response(signals, n_valid, tuple(outcome), event, tuple(labels), tuple(failures))
-
-
-def chunk_indices(n_runs: int, n_chunks: int, strided: bool = False):
-    """Split ``range(n_runs)`` into at most ``n_chunks`` nearly equal chunks: contiguous, or
-    (``strided``) every ``n_chunks``-th run, so that chunks of a sweep ordered by amplitude get
-    the same mix of cheap and costly runs."""
-    n_chunks = max(1, min(n_chunks, n_runs))
-    if strided:
-        return [np.arange(k, n_runs, n_chunks) for k in range(n_chunks)]
-    return [c for c in np.array_split(np.arange(n_runs), n_chunks) if c.size]
 
 
 def _gather(pool, fn, jobs, progress=None) -> list:
@@ -302,7 +159,7 @@ class _ChunkingExecutor(_Executor):
     def _plan(self, tasks, min_run_steps=MIN_PARALLEL_RUN_STEPS, strided=False, chunks_per_job=1):
         plan = []  # (task index, chunk indices or None for "whole task in-process")
         for t_i, task in enumerate(tasks):
-            splittable = isinstance(task.batch.handwheel, Profile)
+            splittable = splits_by_run(task.batch.handwheel)
             if not splittable:
                 plan.append((t_i, None))
                 continue

@@ -102,21 +102,6 @@ def plant_spec_from_config(plant_cfg):
     return FmuPlantSpec(**parts)
 
 
-def config_notes(cfg) -> list:
-    """The notes on a validated bench config's FMUs, its plant's and its controller's
-    (``"plant.fmu.inputs.brake_lf_nm.unit: ..."``): what was read in another tool's spelling or
-    from the FMU's own unit definitions."""
-    from ..controller.fmu import check_fmu
-
-    out = []
-    c = cfg.controller
-    if c.enabled and c.type == "fmu" and c.fmu is not None:
-        out += [f"controller.fmu.{k}: {m}" for k, m in (check_fmu(c.fmu)[1] or {}).get("notes", ())]
-    if cfg.plant.type == "fmu" and cfg.plant.fmu is not None:
-        out += [f"plant.fmu.{k}: {m}" for k, m in (check_plant_fmu(cfg.plant.fmu)[1] or {}).get("notes", ())]
-    return out
-
-
 _COL = {name: k for k, name in enumerate(PLANT_OUTPUTS)}
 _WHEEL_COLS = [_COL[f"wheel_speed_{w}_rad_s"] for w in WHEELS]
 

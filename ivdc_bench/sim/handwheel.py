@@ -1,5 +1,5 @@
-"""The step grid of a batch, for the loop (the compiled one and the plant FMU's): its step counts,
-and the handwheel angle of a maneuver tabulated on it, a chunk of steps at a time, one column per run."""
+"""The step grid of a batch, for the loop and its driver: its step counts, and the handwheel angle
+of a maneuver tabulated on it, a chunk of steps at a time, one column per run."""
 
 from __future__ import annotations
 

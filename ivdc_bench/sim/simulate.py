@@ -112,3 +112,20 @@ def simulate(vehicle: veh.VehicleParams, controller: ivdc.ControllerParams, batc
         return contained.simulate_contained(vehicle, controller, batch, settings, progress)
     chunk = None if progress is None else max(MIN_CHUNK_STEPS, CHUNK_WORK // max(len(batch.labels), 1))
     return simulate_here(vehicle, controller, batch, settings, progress, record, skip, chunk)
+
+
+def config_notes(cfg) -> list:
+    """The notes on a validated bench config's FMUs, its plant's and its controller's
+    (``"plant.fmu.inputs.brake_lf_nm.unit: ..."``): what was read in another tool's spelling or
+    from the FMU's own unit definitions."""
+    from ..controller.fmu import check_fmu
+    from .fmu_plant import check_plant_fmu
+
+    out = []
+    c = cfg.controller
+    if c.enabled and c.type == "fmu" and c.fmu is not None:
+        out += [f"controller.fmu.{k}: {m}" for k, m in (check_fmu(c.fmu)[1] or {}).get("notes", ())]
+    if cfg.plant.type == "fmu" and cfg.plant.fmu is not None:
+        out += [f"plant.fmu.{k}: {m}" for k, m in (check_plant_fmu(cfg.plant.fmu)[1] or {}).get("notes", ())]
+    return out
+
