@@ -10,7 +10,7 @@ recorder and the outcome rules, and its plant and its ECU are stages, compiled i
   output, which the loop holds as its own ECU's (``limits.external_ecu``);
 * a plant FMU: :class:`ivdc_bench.sim.fmu_plant.FmuPlantStage`, at every integration step (its
   communication step); the loop computes the step's inputs and records it, the stage exchanges it
-  (``doStep``) and applies the loop's outcome kernel (``limits.external_plant``).
+  (``doStep``) and applies the loop's outcome kernel (the loop's ``plant_inputs``).
 
 :func:`drive` runs the compiled loop between the external stages: a whole chunk of steps when
 every stage is compiled, an ECU period between a controller's calls, a step between a plant's
@@ -100,6 +100,7 @@ def drive(state, n_steps: int, every: int, ctrl_every: int, handwheel: Callable,
     of the compiled loop run the external stages: the ``controller`` at the start of each ECU
     period, the ``plant``'s exchange after each step."""
     ist = state[9]
+    inputs = None if plant is None else plant.inputs
     total = n_steps + 1
     k0 = 0
     while k0 < total:
@@ -114,7 +115,7 @@ def drive(state, n_steps: int, every: int, ctrl_every: int, handwheel: Callable,
                 k_next = min(k1, (k // ctrl_every + 1) * ctrl_every)
             if plant is not None:
                 k_next = k + 1
-            loop.advance(k, k_next, n_steps, every, ctrl_every, table[k - k0:k_next - k0], *state)
+            loop.advance(k, k_next, n_steps, every, ctrl_every, table[k - k0:k_next - k0], *state, inputs)
             if plant is not None and k < n_steps:
                 plant.exchange(k)
             k = k_next
@@ -148,8 +149,7 @@ def _records(vehicle, controller, batch, settings, n: int, dt: float) -> tuple:
         "afs_max_angle_rad": settings.afs_max_angle_rad, "spin_side_slip_rad": settings.spin_side_slip_rad,
         "spin_heading_rad": np.nan if settings.spin_heading_rad is None else settings.spin_heading_rad,
         "abort_side_slip_rad": settings.abort_side_slip_rad,
-        "external_ecu": float(settings.external_controller is not None),
-        "external_plant": float(settings.plant is not None)}, 1)
+        "external_ecu": float(settings.external_controller is not None)}, 1)
     if not NO_JIT:   # the compiled loop reads plain structured arrays (numba types them fastest)
         plant, tires, ctrl, runs = (a.view(np.ndarray) for a in (plant, tires, ctrl, runs))
         limits = limits.view(np.ndarray)

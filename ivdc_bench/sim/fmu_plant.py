@@ -103,6 +103,10 @@ def plant_spec_from_config(plant_cfg):
 
 
 _COL = {name: k for k, name in enumerate(PLANT_OUTPUTS)}
+#: Where the loop writes each input of the plant interface (``plant_inputs``' columns).
+_INPUT_COL = {"road_wheel_rad": loop.P_ROAD_WHEEL, "handwheel_rad": loop.P_HANDWHEEL,
+              "afs_correction_rad": loop.P_CORRECTION, "drive_torque_nm": loop.P_DRIVE,
+              **{f"brake_{w}_nm": loop.P_BRAKE + j for j, w in enumerate(WHEELS)}}
 _WHEEL_COLS = [_COL[f"wheel_speed_{w}_rad_s"] for w in WHEELS]
 
 
@@ -131,6 +135,9 @@ class FmuPlantStage:
         #: Position and heading: the FMU's when it gives them, else integrated by the bench.
         self.own = {k: k not in mapped for k in ("x_m", "y_m", "heading_rad")}
         self.in_refs = [c.reference for c in spec.inputs]
+        self.in_cols = [_INPUT_COL[c.signal] for c in spec.inputs]
+        #: Each run's inputs of the step (the loop writes them, columns ``loop.P_*``).
+        self.inputs = np.zeros((n, loop.N_PLANT_INPUTS))
         self.out_refs = [c.reference for c in spec.outputs]
         self.reader = _Reader(spec)
         self.fmu = FmuInstances(spec.path, spec.guid, spec.model_identifier, spec.parameters, spec.label)
@@ -163,16 +170,14 @@ class FmuPlantStage:
             self._state(i)
 
     def exchange(self, k: int) -> None:
-        """Step ``k`` of every live run: its inputs (the loop's ``K_STEP_*``, the brakes and the
-        correction) sent, ``doStep(k dt, dt)``, the outputs read and checked, the run's state
-        written, the outcome rules applied (:func:`ivdc_bench.sim.loop.end_step`)."""
+        """Step ``k`` of every live run: its inputs (:attr:`inputs`, as the loop wrote them) sent,
+        ``doStep(k dt, dt)``, the outputs read and checked, the run's state written, the outcome
+        rules applied (:func:`ivdc_bench.sim.loop.end_step`)."""
         kst, fmu, dt = self.kst, self.fmu, self.dt
         for i in np.flatnonzero(self.ist[:, loop.I_ALIVE]):
-            u = {"road_wheel_rad": kst[i, loop.K_STEP_DELTA], "handwheel_rad": kst[i, loop.K_STEP_HW],
-                 "afs_correction_rad": kst[i, loop.K_CORR], "drive_torque_nm": kst[i, loop.K_STEP_DRIVE],
-                 **{f"brake_{w}_nm": kst[i, loop.K_BRAKE + j] for j, w in enumerate(WHEELS)}}
+            u = self.inputs[i]
             try:
-                fmu.set_real(i, self.in_refs, [u[c.signal] / c.scale for c in self.spec.inputs])
+                fmu.set_real(i, self.in_refs, [u[col] / c.scale for col, c in zip(self.in_cols, self.spec.inputs)])
                 fmu.do_step(i, k * dt, dt)
                 problem = self.reader.store(fmu.get_real(i, self.out_refs), i, self.y)
             except FmuCallError as exc:      # a plant failing at a step is that run's outcome

@@ -4,7 +4,7 @@
 independent), compiled as one numba function that calls the physics kernels of
 :mod:`ivdc_bench.plant.tire`, :mod:`ivdc_bench.plant.vehicle`, :mod:`ivdc_bench.plant.driver`,
 :mod:`ivdc_bench.plant.actuators` and :mod:`ivdc_bench.controller.ivdc`. Two of its stages may be
-outside it (``limits.external_ecu``, ``limits.external_plant``): another controller
+outside it (``limits.external_ecu``; ``plant_inputs`` given): another controller
 (:mod:`ivdc_bench.controller.interface`), stepped at the ECU period, and a plant FMU
 (:mod:`ivdc_bench.sim.fmu_plant`), stepped at the communication step; the driver of
 :mod:`ivdc_bench.sim.cosimulation` runs chunks of this loop between them. Each step, in this order:
@@ -28,8 +28,8 @@ outside it (``limits.external_ecu``, ``limits.external_plant``): another control
    for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
    any speed; the plant's algebraic loops take their inputs extrapolated from the last two
    steps (:func:`ivdc_bench.plant.vehicle.extrapolate_lagged`). An external plant instead gets the
-   step's inputs (``K_STEP_HW``, ``K_STEP_DELTA``, ``K_STEP_DRIVE``, the brakes, the correction): the loop returns
-   after this one step and its stage exchanges it (``doStep``);
+   step's inputs (``plant_inputs``, columns ``P_*``): the loop returns after this one step and its
+   stage exchanges it (``doStep``);
 8. the outcome (:func:`end_step`, the rules of :mod:`ivdc_bench.sim.outcomes`): a run whose speeds,
    rates, spins or accelerations leave every physical bound or turn non-finite is ``diverged``
    (numerical divergence: it could not be completed; the quantity and its value are kept); one
@@ -61,7 +61,9 @@ from .signals import INDEX
 # (zero-order hold), the plant's derived outputs and state derivative of the last step (the
 # lagged inputs of the next, and the second-order integrator's memory), the derived outputs
 # of the step before that and the wheel spins of the last step (the BDF2's memory), and the
-# evidence of a divergence (which quantity of outcomes.STATE_BOUNDS, its value).
+# evidence of a divergence (which quantity of outcomes.STATE_BOUNDS, its value). With an external
+# plant, K_PREV holds its derived outputs after its last exchange (its stage writes them, the state
+# and K_AY_HELD).
 K_MEM = veh.N_STATES
 K_BRAKE = K_MEM + ivdc.N_MEMORY
 K_CORR = K_BRAKE + 4
@@ -74,8 +76,11 @@ K_PREV2 = K_DX_PREV + veh.N_STATES
 K_W_PREV = K_PREV2 + veh.N_DERIVED
 K_AY_HELD = K_W_PREV + 4     # the accelerometer reading the ECU took at its last period
 K_EVENT_WHAT, K_EVENT_VALUE = K_AY_HELD + 1, K_AY_HELD + 2
-K_STEP_HW, K_STEP_DELTA, K_STEP_DRIVE = K_EVENT_VALUE + 1, K_EVENT_VALUE + 2, K_EVENT_VALUE + 3
-N_KSTATE = K_STEP_DRIVE + 1
+N_KSTATE = K_EVENT_VALUE + 1
+# The columns of ``plant_inputs``, what an external plant gets for a step: the plant interface's
+# inputs in its order (ivdc_bench.sim.fmu_plant.PLANT_INPUTS): the road-wheel angle, the handwheel,
+# the AFS correction, the brake torques LF, RF, LR, RR, the drive torque.
+P_ROAD_WHEEL, P_HANDWHEEL, P_CORRECTION, P_BRAKE, P_DRIVE, N_PLANT_INPUTS = 0, 1, 2, 3, 7, 8
 # Integer state of each run (a row of ``ist``).
 I_ALIVE, I_OUTCOME, I_N_VALID, N_ISTATE = 0, 1, 2, 3
 #: Outcome codes of ``ist[:, I_OUTCOME]`` (ivdc_bench.sim.outcomes, in the order of its OUTCOMES).
@@ -221,7 +226,7 @@ def end_step(kst, ist, i, k, every, dt, escaped, escaped_value, side_slip_abs_ra
 
 @kernel
 def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ctrl, rho_chi, rho_values,
-            limits, kst, ist, rec, work):
+            limits, kst, ist, rec, work, plant_inputs=None):
     """Steps ``k0 .. k1-1`` of every live run of a batch (see the module docstring).
 
     ``hw[k - k0, i]`` handwheel angle of run ``i`` at step ``k`` [rad] (open-loop runs);
@@ -232,20 +237,22 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
     the parameter records (:func:`ivdc_bench.plant.vehicle.record`, :func:`ivdc_bench.plant.tire.record`,
     :func:`ivdc_bench.controller.ivdc.record`); ``limits`` the one-row settings record (dt_s,
     afs_max_step_rad, afs_max_angle_rad, spin_side_slip_rad, spin_heading_rad (nan: off),
-    abort_side_slip_rad; the stages outside the loop: external_ecu, 1 when the controller is not
-    the compiled IVDC, whose commands the caller writes into ``kst[:, K_OUT:]`` before each ECU
-    period, and external_plant, 1 for a plant FMU, whose stage writes the run's state and
-    ``K_PREV`` (its outputs) after each exchange and steps the plant: then one step a call,
-    ``k1 = k0 + 1``); ``kst`` / ``ist`` the float / integer state of every run (rows ``K_*`` /
-    ``I_*``, passed in and out between chunks); ``rec`` (signal, run, sample);
-    ``work`` the :class:`Scratch` arrays.
+    abort_side_slip_rad, and external_ecu: 1 when the controller is not the compiled IVDC, whose
+    commands the caller writes into ``kst[:, K_OUT:]`` before each ECU period); ``kst`` / ``ist``
+    the float / integer state of every run (rows ``K_*`` / ``I_*``, passed in and out between
+    chunks); ``rec`` (signal, run, sample); ``work`` the :class:`Scratch` arrays.
+
+    ``plant_inputs``: None, the compiled plant; else the plant is a stage outside the loop (a
+    plant FMU), whose stage writes the run's state, ``K_PREV`` (its outputs) and ``K_AY_HELD``
+    after each exchange and steps the plant: the loop writes each run's inputs of the step into
+    ``plant_inputs[i]`` (columns ``P_*``) and advances one step a call (``k1 = k0 + 1``). Being an
+    argument, numba compiles the compiled plant's loop without the other stage's code.
     """
     n = kst.shape[0]
     limits = limits[0]
     dt = limits.dt_s
     ctrl_dt = dt * ctrl_every
     external = limits.external_ecu != 0.0
-    external_plant = limits.external_plant != 0.0
     x, x_new, dx, dx_prev, jac = work.x, work.x_new, work.dx, work.dx_prev, work.jac
     der, prev, ws = work.der, work.prev, work.wheels
     prev2, lagged, w_prev = work.prev2, work.lagged, work.w_prev
@@ -305,7 +312,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
             drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
             delta = road_wheel_angle(hwk, p.steering_ratio, correction)
-            if external_plant:
+            if plant_inputs is not None:
                 _copy(prev, der)        # its outputs after its last exchange: this step's start
             else:
                 veh.extrapolate_lagged(prev, prev2, lagged)
@@ -319,9 +326,12 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
             if k == next_rec:
                 next_rec += every
                 record_step(rec, i, k // every, hwk, delta, correction, x, out, der, brake, drive_total)
-            if external_plant:
+            if plant_inputs is not None:
                 # The step's inputs for the plant stage, which exchanges the step and applies end_step.
-                kst[i, K_STEP_HW], kst[i, K_STEP_DELTA], kst[i, K_STEP_DRIVE] = hwk, delta, drive_total
+                plant_inputs[i, P_ROAD_WHEEL], plant_inputs[i, P_HANDWHEEL] = delta, hwk
+                plant_inputs[i, P_CORRECTION], plant_inputs[i, P_DRIVE] = correction, drive_total
+                for w in range(4):
+                    plant_inputs[i, P_BRAKE + w] = brake[w]
                 break
             if k == n_steps:
                 break
