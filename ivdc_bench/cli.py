@@ -634,6 +634,11 @@ def compare(run_a, run_b, tolerances, output, quiet, debug):
     sys.exit(EXIT_FAIL if result["regressions"] else EXIT_PASS)
 
 
+from .tuning.command import tune as _tune  # noqa: E402 - the tune command lives in its package
+
+cli.add_command(_tune)
+
+
 def _start_figure_server():
     """The report's figure server, started early (:func:`~ivdc_bench.report.plotting.start_figure_server`)."""
     from .report.plotting import start_figure_server
