@@ -437,6 +437,11 @@ def tune(config, space, trials, jobs, executor, scheduler, storage, study, seed,
 
     summary = bench_cli._guarded(job, debug)
     best = summary.get("best")
+    if trials == 0 and summary["trials"]["total"] == 0:
+        start = summary["start"]
+        what = "feasible" if not start["violations"] else "infeasible: " + "; ".join(start["violations"])
+        click.echo(f"START SET: value {start['value']:.4g}, {what} (the start judged on the training set alone)")
+        sys.exit(0 if not start["violations"] else EXIT_NO_FEASIBLE)
     if best is None:
         click.echo(f"NO FEASIBLE SET: {summary['headline']} (study {summary['study']}, {summary['storage']})")
         sys.exit(EXIT_NO_FEASIBLE)

@@ -46,7 +46,8 @@ from ivdc_bench.units import DEG, KPH
 #: The constraints in the order optuna gets them (each <= 0 when met).
 CONSTRAINTS = ("S5.2 with margins", "whole-window ratio", "chatter", "dt/2 peak", "dt/2 ratio",
                "dt/2 displacement", "dt/2 DLC", "marginal runs")
-#: A constraint not evaluated (an earlier one failed, the trial stopped) counts as unmet by this.
+#: A constraint not evaluated (an earlier one failed, the trial stopped) counts as unmet by this; a
+#: measured excess counts as less (:func:`_unmet`).
 UNKNOWN = 1.0
 #: The objective value of a trial whose effort could not be measured (A not reached, an invalid config).
 NO_SCORE = 1e3
@@ -82,7 +83,7 @@ def evaluate(job: TrialJob) -> dict:
 
 
 def _result(violations, checks, plants, nominal) -> dict:
-    constraints = [checks.get(name, UNKNOWN) for name in CONSTRAINTS]
+    constraints = [_unmet(checks[name]) if name in checks else UNKNOWN for name in CONSTRAINTS]
     margins = [p["smallest_margin"] for p in plants if p.get("smallest_margin") is not None]
     return {"violations": violations, "constraints": [float(c) for c in constraints], "plants": plants,
             "nominal": nominal, "smallest_margin": min(margins) if margins else None}
@@ -101,6 +102,15 @@ def effort_score(result: dict, space: SearchSpace, normalisers: dict) -> float |
     if space.plants.score == "worst" or len(per_plant) == 1:
         return float(max(per_plant))
     return float(np.quantile(per_plant, space.plants.quantile, method="higher"))
+
+
+def _unmet(excess: float) -> float:
+    """A measured constraint as optuna gets it: met (<= 0) as it is, an excess ``e`` over the limit as
+    ``e / (1 + e)``, below :data:`UNKNOWN`: a trial that got further always ranks above one that
+    stopped earlier (the sampler orders infeasible trials by the sum of their violations)."""
+    if not math.isfinite(excess):
+        return UNKNOWN if excess > 0 else -1.0
+    return excess if excess <= 0 else excess / (1.0 + excess)
 
 
 def score(result: dict, space: SearchSpace, normalisers: dict) -> float | None:
