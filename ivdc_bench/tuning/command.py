@@ -75,6 +75,8 @@ def _training_table(start: dict, best: Optional[dict]) -> list:
                                                          if p.get("min_displacement_m") is not None] or [None],
                                                         key=lambda v: math.inf if v is None else v)),
             ("worst whole-window ratio to the eq. 4.6 bound", lambda r: worst(r, "window_ratio")),
+            ("dt/2: worst whole-window ratio (nominal)", lambda r: ((r or {}).get("nominal") or {}).get(
+                "window_ratio_dt2")),
             ("worst chatter share", lambda r: worst(r, "chatter")),
             ("smallest margin to a limit", lambda r: (r or {}).get("smallest_margin")),
             ("brake energy, nominal series [kJ]", lambda r: eff(r, "brake_energy_kj")),

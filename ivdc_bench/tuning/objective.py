@@ -15,7 +15,8 @@ makes its vehicle).
 
 **Feasible** when, on every plant and run: S5.2 passes with the space's margins (both ratios at
 most their limits less the margin, the displacement at least its limit plus the margin), the
-whole-window yaw rate stays within ``max_window_ratio`` of the eq. 4.6 bound, no command chatters
+whole-window yaw rate stays within ``max_window_ratio`` of the eq. 4.6 bound (on the nominal car at
+dt/2 as well), no command chatters
 (``max_chatter_share``), halving the step moves no peak, ratio, displacement or DLC figure beyond
 ``convergence``, and no run is marginal (its margin to a limit within its dt -> dt/2 uncertainty:
 :func:`ivdc_bench.uncertainty.marginal`, the verification's rule). The checks run in that order and
@@ -379,6 +380,14 @@ class _Trial:
         if disp >= conv.displacement_m:
             self.violations.append(f"{label}dt/2 displacement {1000 * disp:.1f} mm")
         if not dyc_only:
+            # the whole-window bound holds at dt/2 too (a figure of the set must hold at half the step)
+            bound = self.c.max_window_ratio
+            window = _finite_max([r.get("window_ratio_to_bound") for r in fine], None)
+            out["window_ratio_dt2"] = window
+            if bound is not None and window is not None:
+                self._worst("whole-window ratio", (window - bound) / bound)
+                if window > bound:
+                    self.violations.append(f"dt/2: whole-window ratio {window:.4f}")
             out["marginal_runs"] = marginal_runs
             if self.c.not_marginal:
                 self.checks["marginal runs"] = float(n_marginal)
