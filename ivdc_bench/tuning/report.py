@@ -49,6 +49,11 @@ def _draw_history(points, best_number):
         bv = [v for n, v in feas if n == best_number]
         if bv:
             ax.scatter([best_number], bv, s=60, facecolors="none", edgecolors=_MARK, linewidths=1.5, label="best")
+    values = sorted(v for _, v in feas + infeas)
+    if len(values) > 10:                      # the scale of the bulk, not of the first wild trials
+        lo, hi = values[0], values[int(0.95 * (len(values) - 1))]
+        span = max(hi - lo, 1e-6)
+        ax.set_ylim(lo - 0.1 * span, hi + 0.3 * span)
     ax.set_xlabel("trial")
     ax.set_ylabel("objective [-]")
     ax.set_title("Trial history (smaller is better)")
@@ -86,6 +91,14 @@ def _draw_pareto(points, start, best):
             ax.scatter([p["effort"]], [p["margin"]], s=50, marker=marker, facecolors="none", edgecolors=_MARK,
                        linewidths=1.5, label=label)
     ax.axhline(0.0, color=_INFEASIBLE, linewidth=0.8, linestyle="--")
+    feasible = [p for p in points if p["feasible"] and p["effort"] is not None and p["margin"] is not None]
+    if len(feasible) > 3:                     # the feasible region and what lies near it
+        xs = sorted([p["effort"] for p in feasible] + [q["effort"] for q in (start, best)
+                                                        if q and q.get("effort") is not None])
+        ys = sorted(p["margin"] for p in feasible)
+        xspan, yspan = max(xs[-1] - xs[0], 1e-6), max(ys[-1] - ys[0], 1e-6)
+        ax.set_xlim(xs[0] - 0.3 * xspan, xs[-1] + 0.5 * xspan)
+        ax.set_ylim(min(ys[0], 0.0) - 1.0 * yspan, ys[-1] + 0.3 * yspan)
     ax.set_xlabel("intervention effort relative to the start (weighted) [-]")
     ax.set_ylabel("smallest margin to a limit [-]")
     ax.set_title("Effort against the smallest margin (every plant and run)")
@@ -98,7 +111,10 @@ def _draw_importances(importances: dict, title: str):
     fig, axes = new_figure(8.0, 0.6 + 0.22 * max(len(items), 1), left=3.6, bottom=0.5, top=0.35)
     ax = axes[0, 0]
     if items:
-        ax.barh([k.replace("controller.", "") for k, _ in items], [v for _, v in items], color=_FEASIBLE)
+        ax.barh(range(len(items)), [v for _, v in items], color=_FEASIBLE)
+        ax.set_yticks(range(len(items)), [k.replace("controller.", "") for k, _ in items])
+        ax.set_ylim(-0.6, len(items) - 0.4)
+        ax.grid(False, axis="y")
     ax.set_xlabel("importance [-]")
     ax.set_title(title)
     return fig

@@ -203,3 +203,17 @@ def test_ctrl_c_loses_no_finished_trial_and_the_resumed_study_ends_as_an_uninter
     assert done(files / "whole") == done(out)
     assert (files / "whole" / "best_gains.yaml").read_text().split("\n", 3)[3] == \
         (out / "best_gains.yaml").read_text().split("\n", 3)[3]
+
+
+@pytest.mark.parametrize("runner", [("--jobs", "2"), pytest.param(("--executor", "dask", "--jobs", "2"),
+                                                                   marks=pytest.mark.slow)])
+def test_trials_in_parallel_give_the_trials_of_the_same_batches(files, runner):
+    if "dask" in runner:
+        pytest.importorskip("distributed")
+    a = _tune(files, files / "a", "--held-out-top", "0", "--no-report", *runner, trials=5)
+    assert a.exit_code == 0, a.output
+    b = _tune(files, files / "b", "--held-out-top", "0", "--no-report", "--jobs", "2", trials=5)
+    assert b.exit_code == 0, b.output
+    assert _trials(files / "a") == _trials(files / "b")      # local processes or Dask: the same batches of two
+    summary = json.loads((files / "a" / "tune.json").read_text())
+    assert summary["jobs"] == 2 and summary["runner"] == ("dask" if "dask" in runner else "local processes")
