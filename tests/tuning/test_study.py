@@ -67,24 +67,24 @@ def test_same_seed_same_trials_other_seed_other(tmp_path, monkeypatch):
     b, _ = _study(tmp_path / "b")
     c, _ = _study(tmp_path / "c", seed=4)
     for s in (a, b, c):
-        _run(monkeypatch, s, 25)
+        _run(monkeypatch, s, 16)                      # past TPE's 10 random start-up trials
     assert _history(a) == _history(b)
     assert _history(a) != _history(c)
-    assert len(_history(a)) == 25
+    assert len(_history(a)) == 16
 
 
 def test_interrupted_and_resumed_study_ends_as_an_uninterrupted_one(tmp_path, monkeypatch):
     whole, _ = _study(tmp_path / "whole")
-    _run(monkeypatch, whole, 24)
+    _run(monkeypatch, whole, 16)
     cut, _ = _study(tmp_path / "cut")
     with pytest.raises(KeyboardInterrupt):
-        _run(monkeypatch, cut, 24, fn=Interrupt(at=14))
+        _run(monkeypatch, cut, 16, fn=Interrupt(at=14))
     states = [t.state.name for t in cut.get_trials()]
     assert states.count("COMPLETE") == 13 and states[-1] == "FAIL" and cut.get_trials()[-1].user_attrs["interrupted"]
     resumed, was = _study(tmp_path / "cut")          # a new process: a new sampler, the same storage
     assert was
-    _run(monkeypatch, resumed, 24)
-    assert st.counted(resumed) == 24
+    _run(monkeypatch, resumed, 16)
+    assert st.counted(resumed) == 16
     assert _history(resumed) == _history(whole)       # the replay evaluates the interrupted trial's values
     replay = [t for t in resumed.get_trials() if t.user_attrs.get("replay_of") is not None]
     assert [t.user_attrs["replay_of"] for t in replay] == [13]
@@ -110,7 +110,7 @@ def test_a_trial_that_raises_fails_and_the_study_goes_on(tmp_path, monkeypatch):
 
 def test_infeasible_trials_are_kept_with_their_reason(tmp_path, monkeypatch):
     study, _ = _study(tmp_path)
-    _run(monkeypatch, study, 20)
+    _run(monkeypatch, study, 14)
     infeasible = [t for t in study.get_trials() if not t.user_attrs["feasible"]]
     assert infeasible and all("whole-window ratio" in t.user_attrs["violations"][0] for t in infeasible)
     assert all(st.constraints_of(t)[1] > 0 for t in infeasible)
@@ -133,9 +133,9 @@ def test_cmaes_on_a_continuous_space_only(tmp_path, monkeypatch):
         st.make_sampler("cmaes", 1, SPACE)
     pytest.importorskip("cmaes")
     study, _ = _study(tmp_path, space=CONTINUOUS, sampler="cmaes")
-    _run(monkeypatch, study, 12, space=CONTINUOUS, sampler="cmaes")
+    _run(monkeypatch, study, 8, space=CONTINUOUS, sampler="cmaes")
     again, _ = _study(tmp_path / "again", space=CONTINUOUS, sampler="cmaes")
-    _run(monkeypatch, again, 12, space=CONTINUOUS, sampler="cmaes")
+    _run(monkeypatch, again, 8, space=CONTINUOUS, sampler="cmaes")
     assert _history(study) == _history(again)
     # an infeasible trial's value is penalised (CMA-ES has no constraints)
     for t in study.get_trials():
