@@ -303,12 +303,14 @@ def _alive(pid) -> bool:
 
 def replay_interrupted(study) -> list:
     """Enqueue the values of every interrupted trial not replayed yet (a RUNNING trial of a process
-    that is gone is first marked failed and interrupted). Returns the numbers enqueued."""
+    that is gone, or one left without values by an interrupt while it was asked, is first marked failed
+    and interrupted). Returns the numbers enqueued."""
     from optuna.trial import TrialState
 
     host = socket.gethostname()
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        if t.user_attrs.get("host") == host and not _alive(t.user_attrs.get("pid")):
+        orphan = "pid" not in t.user_attrs and not t.params     # interrupted while it was being asked
+        if orphan or (t.user_attrs.get("host") == host and not _alive(t.user_attrs.get("pid"))):
             study._storage.set_trial_user_attr(t._trial_id, "interrupted", True)
             study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
     trials = study.get_trials(deepcopy=False)

@@ -146,3 +146,25 @@ def test_cmaes_on_a_continuous_space_only(tmp_path, monkeypatch):
 def test_trial_seed_is_a_function_of_seed_and_index():
     assert st.trial_seed(7, 3) == st.trial_seed(7, 3) != st.trial_seed(7, 4)
     assert not math.isnan(st.trial_seed(0, 0))
+
+
+def test_a_trial_left_running_by_a_killed_process_is_replayed(tmp_path, monkeypatch):
+    whole, _ = _study(tmp_path / "whole")
+    _run(monkeypatch, whole, 14)
+    cut, _ = _study(tmp_path / "cut")
+    _run(monkeypatch, cut, 11)
+    t = cut.ask()                                      # a process killed outright (SIGKILL) while judging
+    t.set_user_attr("host", __import__("socket").gethostname())
+    t.set_user_attr("pid", 2 ** 22 + 12345)            # no such process
+    t.set_user_attr("values", st.suggest(t, SPACE))
+    resumed, _ = _study(tmp_path / "cut")
+    _run(monkeypatch, resumed, 14)
+    assert _history(resumed) == _history(whole)
+    assert [x.user_attrs.get("replay_of") for x in resumed.get_trials() if x.user_attrs.get("replay_of")] == [t.number]
+    # an interrupt while a trial was being asked leaves it RUNNING without values: failed, asked anew
+    orphan, _ = _study(tmp_path / "orphan")
+    _run(monkeypatch, orphan, 11)
+    orphan.ask()
+    resumed, _ = _study(tmp_path / "orphan")
+    _run(monkeypatch, resumed, 14)
+    assert _history(resumed) == _history(whole)
