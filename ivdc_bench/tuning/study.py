@@ -126,6 +126,22 @@ def storage_url(storage: Optional[str], out_dir) -> str:
     return f"sqlite:///{os.path.abspath(os.path.join(out_dir, STORAGE_FILE))}"
 
 
+def _sqlite_wal(storage) -> None:
+    """An sqlite storage in write-ahead-log mode with ``synchronous=NORMAL``: a commit no longer waits
+    for the disk (each was about 2 ms, some 40 a trial), and a committed trial still survives the
+    process being interrupted or killed (what is lost to a power cut is the last commits)."""
+    from sqlalchemy import event
+
+    def pragmas(connection, _record):
+        cur = connection.cursor()
+        cur.execute("PRAGMA journal_mode=WAL")
+        cur.execute("PRAGMA synchronous=NORMAL")
+        cur.close()
+
+    event.listen(storage.engine, "connect", pragmas)
+    storage.engine.dispose()      # the connections made before get the pragmas when made again
+
+
 def open_study(url: str, name: str, sampler, meta: dict):
     """Create the study, or load it and check it was made as ``meta`` says (a mismatch is a usage error)."""
     optuna = _optuna()
@@ -133,6 +149,8 @@ def open_study(url: str, name: str, sampler, meta: dict):
         storage = optuna.storages.RDBStorage(url, heartbeat_interval=None)
     except Exception as exc:   # noqa: BLE001 - SQLAlchemy's errors are many; the URL is the user's
         raise ResultsError(f"--storage {url}: cannot open it ({' '.join(str(exc).split())[:200]})") from None
+    if url.startswith("sqlite"):
+        _sqlite_wal(storage)
     study = optuna.create_study(storage=storage, study_name=name, sampler=sampler, direction="minimize",
                                 load_if_exists=True)
     old = study.user_attrs.get("made_with")
