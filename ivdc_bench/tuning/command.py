@@ -264,6 +264,7 @@ def run_tune(config: Path, space_path: Path, trials: int, *, jobs: int = 1, exec
         raise
     finally:
         runner.close()
+        st.close_study(study)
 
 
 def _summary(study, space, space_path, config, overrides, url, name, seed, sampler, jobs, runner, start_result,

@@ -166,6 +166,15 @@ def open_study(url: str, name: str, sampler, meta: dict):
     return study, True
 
 
+def close_study(study) -> None:
+    """Close the storage's connections (sqlite folds its write-ahead log back into the file)."""
+    storage = getattr(study, "_storage", None)
+    backend = getattr(storage, "_backend", storage)
+    engine = getattr(backend, "engine", None)
+    if engine is not None:
+        engine.dispose()
+
+
 def suggest(trial, space: SearchSpace) -> dict:
     """A trial's ``{key: value}`` from the space (optuna's suggest API)."""
     out = {}
