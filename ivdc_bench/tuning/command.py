@@ -237,7 +237,8 @@ def _training_text(space) -> tuple[list, str]:
         "at dt and dt/2",
     ] + (["the same series with the DYC alone (chatter and convergence)"] if tr.dyc_only else []) + (
         [f"a training double lane change, {tr.dlc.amplitude_deg:g} deg at {tr.dlc.speed_kph:g} km/h "
-         f"({', '.join(tr.dlc.cases)}; chatter and convergence)"] if tr.dlc else [])
+         f"({', '.join(tr.dlc.cases)}; chatter and convergence"
+         + (f"; {', '.join(tr.dlc.must_settle)} must settle" if tr.dlc.must_settle else "") + ")"] if tr.dlc else [])
     pl = space.plants
     n_plants = 1 + (pl.samples.samples if pl.samples else 0) + len(pl.variants)
     plants_text = ("the nominal car" if n_plants == 1 else

@@ -18,8 +18,9 @@ most their limits less the margin, the displacement at least its limit plus the 
 whole-window yaw rate stays within ``max_window_ratio`` of the eq. 4.6 bound (on the nominal car at
 dt/2 as well), no command chatters (at dt/2 neither)
 (``max_chatter_share``), halving the step moves no peak, ratio, displacement or DLC figure beyond
-``convergence``, and no run is marginal (its margin to a limit within its dt -> dt/2 uncertainty:
-:func:`ivdc_bench.procedures.uncertainty.marginal`, the verification's rule). The checks run in that order and
+``convergence``, no run is marginal (its margin to a limit within its dt -> dt/2 uncertainty:
+:func:`ivdc_bench.procedures.uncertainty.marginal`, the verification's rule), and the training DLC's
+``must_settle`` cases end settled at dt and dt/2. The checks run in that order and
 a trial stops at the first that fails (the rest is not simulated); what it violated is recorded.
 
 **The intervention** of a series (:func:`effort_terms`): the brake energy (the brake torques at the
@@ -46,7 +47,7 @@ from ivdc_bench.units import DEG, KPH
 
 #: The constraints in the order optuna gets them (each <= 0 when met).
 CONSTRAINTS = ("S5.2 with margins", "whole-window ratio", "chatter", "dt/2 peak", "dt/2 ratio",
-               "dt/2 displacement", "dt/2 DLC", "marginal runs")
+               "dt/2 displacement", "dt/2 DLC", "marginal runs", "DLC settles")
 #: A constraint not evaluated (an earlier one failed, the trial stopped) counts as unmet by this; a
 #: measured excess counts as less (:func:`_unmet`).
 UNKNOWN = 1.0
@@ -423,6 +424,13 @@ class _Trial:
             self.violations.append(f"DLC: chatter {chatter:.3f}")
         if conv is not None and change >= conv.dlc_pct:
             self.violations.append(f"DLC: dt/2 change {change:.2f} %")
+        unsettled = [f"{r['case']} {r['outcome']}" + (" at dt/2" if k else "")
+                     for k, rs in enumerate((rows, fine)) for r in rs
+                     if r["case"] in self.space.training.dlc.must_settle and r["outcome"] != "ok"]
+        n_judged = 2 * len(self.space.training.dlc.must_settle)            # at dt and at dt/2
+        self._worst("DLC settles", len(unsettled) / n_judged if unsettled else -1.0)
+        if unsettled:
+            self.violations.append(f"DLC: {', '.join(unsettled)}")
         return {"dlc_chatter": chatter, "dlc_change_pct": change,
                 "dlc_outcomes": {r["case"]: r["outcome"] for r in rows}}
 
@@ -451,6 +459,7 @@ class _Trial:
             self.nominal.update(self._convergence(nominal, dyc_rows, self._a_deg, "dyc_only_", dyc_only=True))
         if self.space.training.dlc is None:
             self.checks.setdefault("dt/2 DLC", -1.0)
+            self.checks.setdefault("DLC settles", -1.0)
         elif not self.violations:
             self.nominal.update(self._dlc_checks())
         if not self.violations and self.space.training.dlc is not None and conv is None:

@@ -171,6 +171,17 @@ class TrainingDlc(ConfigModel):
     mu: float | None = Field(None, gt=0.05, le=1.5, description="Road mu; null = the config's road.mu [-].")
     cases: list[Literal["afs", "dyc", "afs_dyc"]] = Field(["dyc", "afs_dyc"], min_length=1,
                                                           description="The controller cases run.")
+    must_settle: list[Literal["afs", "dyc", "afs_dyc"]] = Field(
+        default_factory=list, description="Cases that must end settled (no spin-out, no other failure) at dt and "
+        "at dt/2; empty: the DLC is judged for chatter and convergence only.")
+
+    @model_validator(mode="after")
+    def _settle_cases_run(self):
+        missing = [c for c in self.must_settle if c not in self.cases]
+        if missing:
+            raise ValueError(f"must_settle names {', '.join(missing)}, not among the cases run "
+                             f"({', '.join(self.cases)})")
+        return self
 
 
 class Training(ConfigModel):

@@ -100,3 +100,31 @@ def test_an_invalid_trial_config_is_infeasible_with_the_reason():
     assert r["violations"][0].startswith("invalid config: controller.afs.weight_yaw")
     assert all(c == 1.0 for c in r["constraints"]) and r["plants"] == []
     assert score(r, _space(), {}) is None and NO_SCORE > 1
+
+
+def test_the_training_lane_change_cases_named_must_settle_are_a_constraint():
+    dlc = {"amplitude_deg": 120.0, "speed_kph": 60.0, "cases": ["afs"], "must_settle": ["afs"]}
+    mild = _space(training={"dyc_only": False, "dlc": dlc})
+    ten = IDEAL + ("procedures.dlc.end_s=10",)             # the thesis's end: room to settle after COS 7.22 s
+    r = evaluate(TrialJob(QUICK, ten, mild))
+    assert r["violations"] == [] and r["nominal"]["dlc_outcomes"] == {"afs": "ok"}
+    assert r["constraints"][CONSTRAINTS.index("DLC settles")] <= 0
+    # the thesis's lane change (600 deg at 120 km/h on mu 0.85): the AFS alone cannot hold it, the car spins
+    severe = _space(training={"dyc_only": False, "dlc": {**dlc, "amplitude_deg": 600.0, "speed_kph": 120.0,
+                                                         "mu": 0.85}},
+                    constraints={"convergence": None, "not_marginal": False})
+    r = evaluate(TrialJob(QUICK, ten, severe))
+    assert "DLC: afs spin-out, afs spin-out at dt/2" in r["violations"]
+    assert r["constraints"][CONSTRAINTS.index("DLC settles")] > 0
+    # not named: the same spin is a figure, not a violation
+    judged_only = _space(training={"dyc_only": False, "dlc": {**severe.training.dlc.model_dump(), "must_settle": []}},
+                         constraints={"convergence": None, "not_marginal": False})
+    r = evaluate(TrialJob(QUICK, ten, judged_only))
+    assert not any(v.startswith("DLC: afs") for v in r["violations"]) and r["nominal"]["dlc_outcomes"] == {
+        "afs": "spin-out"}
+    assert r["constraints"][CONSTRAINTS.index("DLC settles")] <= 0
+
+
+def test_must_settle_names_only_cases_that_run():
+    with pytest.raises(Exception, match="must_settle names dyc, not among the cases run"):
+        _space(training={"dlc": {"cases": ["afs_dyc"], "must_settle": ["dyc"]}})
