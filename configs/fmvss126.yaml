@@ -5,11 +5,11 @@
 # file. Studies extend this file and change one key (configs/studies/).
 name: "FMVSS 126 homologation (SIS, full SwD sweep, thesis DLC cases)"
 description: >-
-  The thesis's IVDC (AFS + DYC, Appendix A gains) on the Table 3.1 plant: slowly increasing steer
+  The thesis's IVDC (AFS + DYC, the production setting for the production hardware chain) on the Table 3.1 plant: slowly increasing steer
   for A, sine with dwell from 1.5A to max(6.5A, 270 deg) capped at 300 deg, and the four DLC cases.
 vehicle: vehicles/thesis_table31.yaml
 controller:
-  extends: controllers/ivdc.yaml
+  extends: controllers/ivdc_production_chain.yaml   # the production setting searched on this hardware chain (controllers/ivdc.yaml: on the ideal chain)
   hardware: hardware/production.yaml   # the ESC's sensors, ECU timing, brake hydraulics with ABS, AFS motor (docs/model.md); hardware/ideal.yaml is the thesis's bench
 road:
   mu: 0.9                  # Appendix A (mu = 0.90), dry asphalt of the thesis's SIS/SwD runs

@@ -45,9 +45,16 @@ from ivdc_bench.procedures.swd import run_swd  # noqa: E402
 from ivdc_bench.thesis.values import TABLE_5_1, TABLE_5_3  # noqa: E402
 
 #: The shipped controller settings, by the config that runs each.
-SETTINGS = (("default (production)", "configs/fmvss126.yaml"), ("thesis", "configs/thesis_ideal.yaml"),
+SETTINGS = (("default (production chain)", "configs/fmvss126.yaml"),
+            ("production, ideal chain", "configs/fmvss126_ideal_chain.yaml"),
+            ("thesis", "configs/thesis_ideal.yaml"),
             ("thesis, Table 4.1 gains", "configs/studies/table_4_1_gains.yaml"))
 LEVELS = (1.0, 0.5, 0.25)
+#: The convergence requirement (docs/model.md): the largest change from dt to dt/2 and from dt/2 to dt/4.
+LIMITS = {"peak": 1.0, "ratio": 0.1, "disp": 5.0}
+#: The DLC's: the verification's tolerance, the larger of 1 % and 0.01 deg/s of the yaw-rate RMSE, 1 % of
+#: the largest side slip, no outcome changed.
+DLC_RMSE_PCT, DLC_RMSE_ABS, DLC_BETA_PCT = 1.0, 0.01, 1.0
 
 
 def _finite_max(values):
@@ -91,11 +98,22 @@ def dlc_changes(a_rows, b_rows) -> dict:
     return out
 
 
+def swd_meets(c1: dict, c2: dict) -> bool:
+    """Both changes below :data:`LIMITS` and the second no larger than the first, for every metric."""
+    return all(c1[k] < lim and c2[k] < lim and c2[k] <= c1[k] for k, lim in LIMITS.items())
+
+
+def dlc_meets(d1: dict, d2: dict) -> bool:
+    """Both changes within the DLC's tolerances and no outcome changed."""
+    return all((d["rmse"] < DLC_RMSE_PCT or d["rmse_abs"] < DLC_RMSE_ABS) and d["beta"] < DLC_BETA_PCT
+               and not d["outcome"] for d in (d1, d2))
+
+
 def setting_figures(config: str) -> dict:
     cfg = load_config(config, ["procedures.dlc.enabled=false"]).config
     a_deg = run_sis(context_from_config(cfg), cfg.procedures.sis)[2]["a_deg"]
     levels = [runs_at(config, f, a_deg) for f in LEVELS]
-    out = {"a_deg": a_deg, "levels": levels, "swd": {}, "dlc": []}
+    out = {"config": config, "a_deg": a_deg, "levels": levels, "swd": {}, "dlc": []}
     for series in ("ccw", "cw"):
         rows = [[r for r in swd if r["series"] == series] for swd, _ in levels]
         out["swd"][series] = [changes(rows[k], rows[k + 1]) for k in range(len(LEVELS) - 1)]
@@ -122,24 +140,28 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
              "dt/2 -> dt/4), over every controlled run of the series (SwD) or every case (DLC). "
              "Requirement (docs/model.md): peak < 1 %, ratio < 0.1 point, displacement < 5 mm, the second "
              "change no larger than the first.", "",
-             "| setting | procedure | peak dt->dt/2 [%] | peak dt/2->dt/4 [%] | ratio [pt] | ratio [pt] | "
-             "displacement [mm] | displacement [mm] |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| setting (config) | procedure | peak dt->dt/2 [%] | peak dt/2->dt/4 [%] | ratio [pt] | ratio [pt] | "
+             "displacement [mm] | displacement [mm] | meets it |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, f in figures.items():
         for series in ("ccw", "cw"):
             c1, c2 = f["swd"][series]
-            lines.append(f"| {name} | SwD {series} | {_fmt(c1['peak'])} | {_fmt(c2['peak'])} | {_fmt(c1['ratio'])} | "
-                         f"{_fmt(c2['ratio'])} | {_fmt(c1['disp'], 2)} | {_fmt(c2['disp'], 2)} |")
+            lines.append(f"| {name} (`{f['config']}`) | SwD {series} | {_fmt(c1['peak'])} | {_fmt(c2['peak'])} | "
+                         f"{_fmt(c1['ratio'])} | {_fmt(c2['ratio'])} | {_fmt(c1['disp'], 2)} | {_fmt(c2['disp'], 2)} | "
+                         f"{'yes' if swd_meets(c1, c2) else 'no'} |")
     lines += ["", "The DLC cases (Table 5.3): the largest change of the yaw-rate RMSE (relative, and in deg/s, "
               "with its case; the verification's tolerance is the larger of 1 % and 0.01 deg/s) and of the "
-              "largest side slip.", "",
+              "largest side slip (within 1 %), and whether an outcome changed; a case that spins is judged up to "
+              "its spin. The cases' outcomes at dt are listed.", "",
               "| setting | DLC yaw-rate RMSE dt->dt/2 | dt/2->dt/4 | max side slip dt->dt/2 [%] | dt/2->dt/4 [%] | "
-              "an outcome changed |", "|---|---|---|---|---|---|"]
+              "an outcome changed | outcomes | meets it |", "|---|---|---|---|---|---|---|---|"]
     for name, f in figures.items():
         d1, d2 = f["dlc"]
+        outcomes = ", ".join(f"{r['case']} {r['outcome']}" for r in f["levels"][0][1])
         lines.append(f"| {name} | {_fmt(d1['rmse'])} % ({_fmt(d1['rmse_abs'])} deg/s, {d1['rmse_case']}) | "
                      f"{_fmt(d2['rmse'])} % ({_fmt(d2['rmse_abs'])} deg/s, {d2['rmse_case']}) | {_fmt(d1['beta'])} | "
-                     f"{_fmt(d2['beta'])} | {'yes' if d1['outcome'] or d2['outcome'] else 'no'} |")
+                     f"{_fmt(d2['beta'])} | {'yes' if d1['outcome'] or d2['outcome'] else 'no'} | {outcomes} | "
+                     f"{'yes' if dlc_meets(d1, d2) else 'no'} |")
     lines += ["", "## Chatter", "",
               "The largest share of the AFS command's and the DYC yaw moment's spectral energy above 10 Hz over "
               "the controlled runs at dt (`ivdc_bench.procedures.metrics.chatter_share`; limit 5 %).", "",
@@ -179,8 +201,8 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
                   f"| distance | {100 * (top['peak_yaw_rate_deg_s'] / t['peak_yaw_rate_deg_s'] - 1):+.1f} % | | | "
                   f"{100 * (top['displacement_m'] / t['displacement_m'] - 1):+.1f} % |"]
     lines += ["", "## Held-out validation (`configs/held_out.yaml`)", "",
-              "The default setting where no tuning ran (its training set: the SIS and the counter-clockwise SwD "
-              "series of the nominal car at 80 km/h on mu 0.9, at dt and dt/2).", "",
+              "The default setting where no tuning ran (its training set, from its `tuning` record: "
+              + "; ".join(held["training_set"]) + ").", "",
               "| variant | A [deg] | runs passed | max ratio COS+1.00 [%] | max ratio COS+1.75 [%] | "
               "min Y [m] | max whole-window ratio | max chatter |", "|---|---|---|---|---|---|---|---|"]
     for r in held["variants"]:
@@ -206,7 +228,9 @@ def held_out_figures() -> dict:
     variants, _ = run_held_out(ctx, cfg.procedures.held_out, cfg)
     _, dlc = run_dlc(ctx, cfg.procedures.dlc)
     _, _, ladders, _ = run_lane_change(ctx, cfg.procedures.lane_change, cfg.vehicle.body)
-    return {"variants": variants, "dlc": dlc, "lane_change": ladders}
+    tuning = cfg.controller.tuning
+    return {"variants": variants, "dlc": dlc, "lane_change": ladders,
+            "training_set": list(tuning.training_set) if tuning is not None else ["not recorded"]}
 
 
 def main(argv=None):

@@ -12,10 +12,12 @@ from ivdc_bench.plant.vehicle import plant_roll_gradient, plant_understeer_gradi
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"
-#: The overrides that put a config extending fmvss126.yaml on the ideal hardware chain and the instant
-#: tires (the bench before issue 30; configs/fmvss126_ideal_chain.yaml): for the tests of the plant, the
-#: loop and its paths, whose numbers and properties are the ideal bench's.
-IDEAL_CHAIN = [f"controller.hardware={CONFIGS / 'hardware' / 'ideal.yaml'}",
+#: The overrides that put a config extending fmvss126.yaml on the ideal hardware chain, with the setting
+#: searched there (controllers/ivdc.yaml), and the instant tires (the bench before issue 30;
+#: configs/fmvss126_ideal_chain.yaml): for the tests of the plant, the loop and its paths, whose numbers
+#: and properties are the ideal bench's.
+IDEAL_CHAIN = [f"controller={CONFIGS / 'controllers' / 'ivdc.yaml'}",
+               f"controller.hardware={CONFIGS / 'hardware' / 'ideal.yaml'}",
                "vehicle.tire.relaxation_length_lateral_m=null", "vehicle.tire.relaxation_length_longitudinal_m=null"]
 
 

@@ -1,8 +1,10 @@
 # The thesis's integrated vehicle dynamics controller (chapter 4) with a production AFS
-# actuator and the gain set tuned for it: the bench's default, because it is what a car can
-# have. The gains live in gains/; the bicycle model below is the controller's belief about the
-# car (Appendix A), not the plant. ivdc_thesis.yaml is the thesis's own setting (Appendix A
-# gains, ideal steer-by-wire) for the reproduction.
+# actuator and the gain set tuned for it on the ideal hardware chain (the ECU reading the plant's
+# truth every 1 ms): configs/fmvss126_ideal_chain.yaml runs it. The default config runs the
+# production hardware chain and ivdc_production_chain.yaml, this file with the gains and keys
+# searched on that chain. The gains live in gains/; the bicycle model below is the controller's
+# belief about the car (Appendix A), not the plant. ivdc_thesis.yaml is the thesis's own setting
+# (Appendix A gains, ideal steer-by-wire) for the reproduction.
 name: "IVDC (thesis chapter 4), production actuator: AFS (ITSM side slip + NFTSM yaw) + DYC (NFTSM side slip)"
 enabled: true
 mode: actuate          # actuate | observe (compute everything, actuate nothing: the thesis's reference rows)

@@ -121,8 +121,9 @@ def test_anti_windup_each_saturation_alone_holds_the_integrators(controller_fact
 
 def test_the_brakes_shortfall_is_remembered_from_the_allocation(controller_factory):
     """An allocation at the torque cap sets the memory that holds the integrators next period;
-    one within the cap clears it."""
-    c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=0.0)
+    one within the cap clears it (a 1000 N m cap, which the default setting's moment far beyond the
+    bound exceeds)."""
+    c, chi, rho = _ecu(controller_factory, afs_deadband_rad_s=0.0, max_brake_torque_nm=1000.0)
     for r, short in ((1.0, 1.0), (0.30, 0.0)):      # far beyond the bound / just past the DYC threshold
         mem, out = np.zeros(ivdc.N_MEMORY), np.zeros(ivdc.N_OUTPUTS)
         mem[ivdc.M_BRAKES_SHORT] = 1.0 - short

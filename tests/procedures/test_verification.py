@@ -19,9 +19,9 @@ QUICK = str(REPO / "configs" / "quick.yaml")
 THESIS_IDEAL = str(REPO / "configs" / "thesis_ideal.yaml")
 LINE_COLUMNS = ["procedure", "run_id", "metric", "unit", "value_dt", "value_dt2", "value_dt4", "change_1", "change_2",
                 "observed_order", "tolerance", "within_tolerance"]
-# The quick run's controlled SwD runs move by 0.05 and 3.4 mm from dt to dt/2, the uncontrolled
-# ones by less than 0.01 mm: with a 0.02 mm displacement tolerance exactly the controlled ones go
-# to dt/4.
+# The quick run's controlled SwD runs move by 0.008 mm (60 deg) and 2.3 mm (270 deg) from dt to
+# dt/2, the uncontrolled ones by 0.004 and 0.010 mm: with a 0.02 mm displacement tolerance exactly the
+# controlled 270 deg run goes to dt/4.
 TIGHT_M = 0.00002
 TIGHT = ["--set", f"simulation.verify.tolerances.displacement_m.abs={TIGHT_M}"]
 
@@ -67,7 +67,7 @@ def test_only_the_runs_that_moved_are_rerun_at_dt4(verified):
     out, _ = verified
     swd = pd.read_csv(out / "tables" / "swd.csv").set_index("run_id")
     moved = swd["displacement_unc_m"] > TIGHT_M
-    assert set(swd.index[moved]) == {"swd_controlled_ccw_01", "swd_controlled_ccw_02"}
+    assert set(swd.index[moved]) == {"swd_controlled_ccw_02"}
     assert (swd.loc[moved, "verify_levels"] == 3).all() and (swd.loc[~moved, "verify_levels"] == 2).all()
     lines = pd.read_csv(out / "tables" / "verification.csv")
     assert list(lines.columns) == LINE_COLUMNS and lines["value_dt"].dtype == float
@@ -94,14 +94,14 @@ def test_the_summary_block(verified):
     assert block["controller_period_s"] == 0.01      # the production hardware's ECU
     lines = pd.read_csv(out / "tables" / "verification.csv")
     moved = lines[~lines["within_tolerance"]].groupby(["procedure", "run_id"]).size()
-    assert {"swd_controlled_ccw_01", "swd_controlled_ccw_02"} <= set(moved.index.get_level_values("run_id"))
+    assert "swd_controlled_ccw_02" in set(moved.index.get_level_values("run_id"))
     assert block["counts"] == {"runs_checked": 8, "rerun_dt4": len(moved), "not_within_tolerance": len(moved),
                                "marginal": 0, "outcome_depends_on_step": 0}
     assert block["tolerances"]["swd"]["displacement_m"]["abs"] == TIGHT_M         # the override
     worst = block["worst"]["swd"]["displacement_m"]
     assert worst["run_id"].startswith("swd_controlled") and worst["within_tolerance"] is False
     assert set(block["worst"]) == {"sis", "swd", "dlc"}
-    assert block["observed_order"]["swd"]["displacement_m"]["n"] == 2
+    assert block["observed_order"]["swd"]["displacement_m"]["n"] == 1             # the one run at dt/4
     assert block["sis_a_deg"]["dt"] == summary["sis"]["a_deg"] and block["sis_a_deg"]["dt2"] is not None
     assert block["record_rates_hz"] == pytest.approx([200.0] * 3) and block["notes"] == []
     cost = block["cost"]

@@ -23,9 +23,10 @@ from ivdc_bench.config import load_config  # noqa: E402
 REPO = Path(__file__).resolve().parents[2]
 QUICK = REPO / "configs" / "quick.yaml"
 
-#: The quick config on the ideal hardware chain (the chain the production setting was searched on;
-#: tests/conftest.py IDEAL_CHAIN), where a setting near the production one is feasible.
+#: The quick config on the ideal hardware chain with the setting searched there (controllers/ivdc.yaml;
+#: tests/conftest.py IDEAL_CHAIN), where a setting near it is feasible.
 ON_IDEAL_CHAIN = f"""controller:
+  extends: {REPO / 'configs' / 'controllers' / 'ivdc.yaml'}
   hardware: {REPO / 'configs' / 'hardware' / 'ideal.yaml'}
 vehicle:
   tire: {{relaxation_length_lateral_m: null, relaxation_length_longitudinal_m: null}}

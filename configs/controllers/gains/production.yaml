@@ -1,5 +1,6 @@
 # Sliding-mode gains tuned for the production AFS actuator (authority/production.yaml: 10 deg
-# at 300 deg/s), the bench's default, with the continuous (boundary-layer) laws. Found by
+# at 300 deg/s) on the ideal hardware chain, with the continuous (boundary-layer) laws
+# (gains/production_chain.yaml: the default config's, on the production chain). Found by
 #   python scripts/tune_production_gains.py --space production --trials 400 --seed 7 \
 #     --set controller.sliding_law=boundary_layer
 # (trial 216, three significant digits), on the training set only (the SIS and the
