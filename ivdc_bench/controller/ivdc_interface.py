@@ -30,7 +30,8 @@ DEFAULT_VEHICLE = Path(__file__).resolve().parents[2] / "configs" / "vehicles" /
 class IvdcController:
     """The IVDC as a controller of the interface.
 
-    config : a controller YAML file (default: the shipped ``configs/controllers/ivdc.yaml``)
+    config : a controller YAML file (default: the shipped ``configs/controllers/ivdc.yaml``, the setting
+        searched on the ideal hardware chain, whose measurements this class gets as they come)
     mu_estimate : the road friction the ECU assumes (the bounds of eqs. 4.6-4.7) [-]
     vehicle : a vehicle YAML file whose linear-range understeer and roll gradients the reference and
         the side-slip estimator take where the config says ``vehicle`` (default: the shipped
