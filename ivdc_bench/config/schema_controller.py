@@ -177,6 +177,14 @@ class AfsConfig(ConfigModel):
         "(|r| < |r_des|) by less than this, the AFS does not correct, leaving the linear range to "
         "the driver; oversteer is always corrected (not in the thesis: 0 = always on) [deg/s].",
     )
+    oversteer_deadband_deg_s: float = Field(
+        0.0,
+        ge=0,
+        le=20,
+        description="Oversteer deadband of the AFS: while the car turns more than the target by less "
+        "than this, the AFS does not correct (an error its sensors' residual offsets can make; not in "
+        "the thesis: 0 = every oversteer corrected) [deg/s].",
+    )
     engagement_ramp_deg_s: float = Field(
         0.0, ge=0,
         description="Width of the AFS's fade-in [deg/s]: over the first this much of oversteer and "

@@ -60,16 +60,20 @@ def afs_residual_moment(shortfall_rad, lf_m, cf_n_per_rad):
 
 
 @kernel
-def afs_engagement(oversteer_rad_s, deadband_rad_s, ramp_rad_s):
+def afs_engagement(oversteer_rad_s, deadband_rad_s, ramp_rad_s, oversteer_deadband_rad_s):
     """How much of its correction the AFS applies, in [0, 1] (not in the thesis: the bench's
-    understeer deadband). ``oversteer_rad_s`` is ``|r| - |r_des|``. The AFS corrects oversteer,
-    and understeer only beyond ``deadband_rad_s``: the linear range of an understeering car is
-    left to the driver (and A, measured with the controller on, is the car's). With
-    ``ramp_rad_s`` > 0 it fades in over the first ``ramp_rad_s`` of oversteer and over the
-    ``ramp_rad_s`` past the deadband, so its command is continuous in the yaw-rate error
-    (a switch chatters at ``|r| = |r_des|``); with 0 it switches."""
+    deadbands). ``oversteer_rad_s`` is ``|r| - |r_des|``. The AFS corrects oversteer beyond
+    ``oversteer_deadband_rad_s`` (an error the size of the sensors' residual offsets is not the
+    car's; 0: every oversteer), and understeer only beyond ``deadband_rad_s``: the linear range of
+    an understeering car is left to the driver (and A, measured with the controller on, is the
+    car's). With ``ramp_rad_s`` > 0 it fades in over the first ``ramp_rad_s`` of oversteer past its
+    deadband and over the ``ramp_rad_s`` past the understeer deadband, so its command is continuous
+    in the yaw-rate error (a switch chatters at ``|r| = |r_des|``); with 0 it switches."""
     if oversteer_rad_s > 0.0:
-        return 1.0 if ramp_rad_s <= 0.0 else min(1.0, oversteer_rad_s / ramp_rad_s)
+        beyond_oversteer = oversteer_rad_s - oversteer_deadband_rad_s
+        if beyond_oversteer <= 0.0:
+            return 0.0
+        return 1.0 if ramp_rad_s <= 0.0 else min(1.0, beyond_oversteer / ramp_rad_s)
     beyond = -oversteer_rad_s - deadband_rad_s
     if beyond <= 0.0:
         return 0.0
@@ -171,7 +175,8 @@ def controller_step(mem, handwheel_rad, yaw_rate_rad_s, ay_mps2, vx_mps, dt_s, c
     beta_err_dot = beta_dot - beta_des_dot
     yaw_err = r - r_des                                              # the yaw-rate error psi_err_dot
     oversteer = abs(r) - abs(r_des)                                  # Appendix C u1
-    engagement = afs_engagement(oversteer, c.afs_deadband_rad_s, c.afs_engagement_ramp_rad_s)
+    engagement = afs_engagement(oversteer, c.afs_deadband_rad_s, c.afs_engagement_ramp_rad_s,
+                                c.afs_oversteer_deadband_rad_s)
     afs_on = engagement > 0.0
     # Saturations (the docstring's anti-windup): the part of the AFS's last command beyond its
     # angle authority, the applied correction's lag behind it beyond one period's rate step, and

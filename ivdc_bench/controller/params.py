@@ -69,6 +69,7 @@ class ControllerParams(NamedTuple):
     front_lever: str = "corrected"         # brake_allocation.FRONT_LEVERS
     afs_deadband_rad_s: float = 0.0        # the AFS acts only while |r - r_des| exceeds it
     afs_engagement_ramp_rad_s: float = 0.0  # width of the AFS's fade in and out at its deadband's edges (0: a switch)
+    afs_oversteer_deadband_rad_s: float = 0.0  # the AFS corrects oversteer only beyond it
     anti_windup: bool = True               # hold the integrators while an actuator saturates or the AFS is idle
     yaw_rate_target_filter_s: float = 0.0  # time constant of a first-order filter on r_des (0: none)
     side_slip_target_filter_s: float = 0.0  # time constant of a first-order filter on beta_des (0: none)
@@ -156,6 +157,7 @@ def _record(p: ControllerParams, n: int) -> np.recarray:
         "front_lever": float(FRONT_LEVERS[p.front_lever]),
         "afs_deadband_rad_s": p.afs_deadband_rad_s, "anti_windup": float(p.anti_windup),
         "afs_engagement_ramp_rad_s": p.afs_engagement_ramp_rad_s,
+        "afs_oversteer_deadband_rad_s": p.afs_oversteer_deadband_rad_s,
         "yaw_rate_target_filter_s": p.yaw_rate_target_filter_s, "afs_residual_to_dyc": float(p.afs_residual_to_dyc),
         "side_slip_target_filter_s": p.side_slip_target_filter_s,
         "afs_max_angle_rad": p.afs_max_angle_rad, "afs_max_rate_rad_s": p.afs_max_rate_rad_s,
@@ -278,6 +280,7 @@ def params_from_config(c, mu_estimate, rho_override, n_runs, plant_understeer_ra
         wheel_selection=c.dyc.wheel_selection, front_lever=c.dyc.front_lever,
         afs_deadband_rad_s=c.afs.deadband_deg_s * DEG, anti_windup=c.afs.anti_windup,
         afs_engagement_ramp_rad_s=c.afs.engagement_ramp_deg_s * DEG,
+        afs_oversteer_deadband_rad_s=c.afs.oversteer_deadband_deg_s * DEG,
         yaw_rate_target_filter_s=c.yaw_rate_target_filter_s, afs_residual_to_dyc=c.dyc.afs_residual,
         side_slip_target_filter_s=c.side_slip_target_filter_s,
         afs_max_angle_rad=c.afs.max_angle_deg * DEG, afs_max_rate_rad_s=c.afs.max_rate_deg_s * DEG,

@@ -149,19 +149,27 @@ def test_understeer_deadband_leaves_the_linear_range_but_corrects_oversteer(cont
 def test_afs_engagement_switches_or_fades_in_at_the_deadband_edges():
     db, w = 5 * DEG, 1.5 * DEG
     # The switch (w = 0): oversteer always, understeer only beyond the deadband.
-    assert ivdc.afs_engagement(0.1 * DEG, db, 0.0) == 1.0
-    assert ivdc.afs_engagement(-4.9 * DEG, db, 0.0) == 0.0
-    assert ivdc.afs_engagement(-5.1 * DEG, db, 0.0) == 1.0
+    assert ivdc.afs_engagement(0.1 * DEG, db, 0.0, 0.0) == 1.0
+    assert ivdc.afs_engagement(-4.9 * DEG, db, 0.0, 0.0) == 0.0
+    assert ivdc.afs_engagement(-5.1 * DEG, db, 0.0, 0.0) == 1.0
     # The fade-in: linear over w of oversteer and over w past the deadband, nothing in between.
-    assert ivdc.afs_engagement(0.75 * DEG, db, w) == pytest.approx(0.5)
-    assert ivdc.afs_engagement(2.0 * DEG, db, w) == 1.0
-    assert ivdc.afs_engagement(0.0, db, w) == 0.0
-    assert ivdc.afs_engagement(-3.0 * DEG, db, w) == 0.0
-    assert ivdc.afs_engagement(-5.75 * DEG, db, w) == pytest.approx(0.5)
-    assert ivdc.afs_engagement(-7.0 * DEG, db, w) == 1.0
+    assert ivdc.afs_engagement(0.75 * DEG, db, w, 0.0) == pytest.approx(0.5)
+    assert ivdc.afs_engagement(2.0 * DEG, db, w, 0.0) == 1.0
+    assert ivdc.afs_engagement(0.0, db, w, 0.0) == 0.0
+    assert ivdc.afs_engagement(-3.0 * DEG, db, w, 0.0) == 0.0
+    assert ivdc.afs_engagement(-5.75 * DEG, db, w, 0.0) == pytest.approx(0.5)
+    assert ivdc.afs_engagement(-7.0 * DEG, db, w, 0.0) == 1.0
     # Continuous in the yaw-rate error: no step anywhere on a fine sweep.
     u = np.linspace(-10, 5, 30001) * DEG
-    e = np.array([ivdc.afs_engagement(x, db, w) for x in u])
+    e = np.array([ivdc.afs_engagement(x, db, w, 0.0) for x in u])
+    assert np.max(np.abs(np.diff(e))) < 2 * (u[1] - u[0]) / w
+    # The oversteer deadband: no correction of an oversteer within it, the fade-in from its edge.
+    od = 0.5 * DEG
+    assert ivdc.afs_engagement(0.4 * DEG, db, w, od) == 0.0
+    assert ivdc.afs_engagement(0.5 * DEG + 0.75 * DEG, db, w, od) == pytest.approx(0.5)
+    assert ivdc.afs_engagement(0.6 * DEG, db, 0.0, od) == 1.0
+    assert ivdc.afs_engagement(-5.75 * DEG, db, w, od) == pytest.approx(0.5)       # understeer as before
+    e = np.array([ivdc.afs_engagement(x, db, w, od) for x in u])
     assert np.max(np.abs(np.diff(e))) < 2 * (u[1] - u[0]) / w
 
 
