@@ -8,39 +8,43 @@ extends: ivdc.yaml
 name: "IVDC (thesis chapter 4), production actuator, tuned for the production hardware chain"
 gains: gains/production_chain.yaml
 dyc:
-  yaw_rate_threshold_deg_s: 2.068917467606956   # tuned (section 4.4.2; the thesis: 5 deg/s)
-  engagement_ramp_deg_s: 5.973035625219626      # tuned
+  yaw_rate_threshold_deg_s: 1.833967480806958   # tuned (section 4.4.2; the thesis: 5 deg/s)
+  engagement_ramp_deg_s: 7.070815159620126      # tuned
   afs_residual: true                            # tuned
 afs:
-  engagement_ramp_deg_s: 0.8768970683054864     # tuned
+  engagement_ramp_deg_s: 0.8818719746841686     # tuned
+  oversteer_deadband_deg_s: 0.5                 # our choice, not tuned: the sensors' residual offsets (the gyro's 0.3 deg/s, 0.14 deg/s from the steering-angle sensor's 0.5 deg at 80 km/h), rounded up
 target_side_slip: zero                          # tuned
 rho:
-  chi: [0.0, 0.30509823605498626, 1.0]          # tuned: the knee of rho(chi)
+  chi: [0.0, 0.4030646686023488, 1.0]           # tuned: the knee of rho(chi)
   rho: [1.0, 1.0, 0.0]
 boundary_layer:                                 # tuned (docs/model.md, the boundary-layer law)
-  yaw_rate_error_deg_s: 2.167954217753024
-  yaw_surface_deg: 0.4670372532639805
-  side_slip_error_deg: 0.14408797090051226
-  side_slip_surface_deg: 0.9153722186011425
-  dyc_side_slip_rate_error_deg_s: 1.805689337305474
-  dyc_surface_deg: 2.7313346184596665
-stability_index_filter_s: 0.04387158326233143   # tuned
-yaw_rate_target_filter_s: 0.02249539230559617   # tuned
-side_slip_target_filter_s: 0.1418707310409964   # tuned
+  yaw_rate_error_deg_s: 2.421325922443934
+  yaw_surface_deg: 0.6477521100480428
+  side_slip_error_deg: 0.11952345546715387
+  side_slip_surface_deg: 0.625219066881787
+  dyc_side_slip_rate_error_deg_s: 2.2488366427538917
+  dyc_surface_deg: 2.110257761968755
+stability_index_filter_s: 0.04558301570729527   # tuned
+yaw_rate_target_filter_s: 0.02945767498671688   # tuned
+side_slip_target_filter_s: 0.11552060655461983  # tuned
 tuning:
   summary: >-
-    Searched by ivdc-bench tune on the production hardware chain (space
-    configs/tuning/production_chain.yaml), on the training set only: the least intervention (the
-    brake energy, then 0.25 times the AFS angle integral, each over the start's) plus the worst
-    whole-window ratio, among the settings that pass every run of both SwD directions, do not chatter
-    (below 5 %, at dt and dt/2, the DYC-only series and the training lane change too), converge at
-    dt/2, have no marginal run and settle the training lane change with AFS+DYC. This set is trial 178
-    of a first study (seed 11, 300 trials, the counter-clockwise series only), enqueued with two others
-    into the second (seed 12, 800 trials, both directions, the lane change settled), where it was the
-    only feasible set. No thesis number and no held-out case was a target.
+    Searched by ivdc-bench tune on the production hardware chain, on the training set only: the
+    least intervention (the brake energy, then 0.25 times the AFS angle integral, each over the
+    start's) plus the worst whole-window ratio, among the settings that pass every run of both SwD
+    directions, do not chatter (below 5 %, at dt and dt/2, the DYC-only series and the training lane
+    change too), converge at dt/2, have no marginal run and settle the training lane change with
+    AFS+DYC. In two steps: the space configs/tuning/production_chain.yaml (seed 12, 800 trials; its
+    one feasible set was trial 178 of a first study, seed 11, 300 trials, the counter-clockwise
+    series only, enqueued into it), then, with the AFS's oversteer deadband set to the sensors'
+    offsets (0.5 deg/s, not searched), the space configs/tuning/production_chain_local.yaml around
+    that set (seed 14, 300 trials, 19 feasible; this is trial 176). No thesis number and no held-out
+    case was a target.
   command: >-
-    ivdc-bench tune configs/fmvss126.yaml --space configs/tuning/production_chain.yaml --trials 800
-    --jobs 2 --seed 12 -o reports/tune/production_chain
+    ivdc-bench tune configs/fmvss126.yaml --space configs/tuning/production_chain_local.yaml --trials 300
+    --jobs 2 --seed 14 --set controller.afs.oversteer_deadband_deg_s=0.5 -o reports/tune/production_chain_od
+    (the default config at commit 897aaf9, whose controller was the first step's set)
   training_set:
     - "SIS with the controller on (A of each trial), the config's speed and road"
     - "FMVSS 126 SwD series of the controlled car, ccw and cw, the config's amplitudes, at dt and dt/2"

@@ -121,11 +121,12 @@ def test_fmvss126_is_the_thesis_setup():
     assert k.enabled and k.mode == "actuate"
     assert k.gains.afs_yaw.gamma2 == 1.285 and k.gains.dyc_side_slip.gamma2 == 1.01  # Appendix A's exponents
     # tuned for the production AFS on the production hardware chain (gains/production_chain.yaml)
-    assert (k.gains.afs_yaw.alpha, k.gains.dyc_side_slip.k1) == (0.5008348519323242, 0.550241282599725)
+    assert (k.gains.afs_yaw.alpha, k.gains.dyc_side_slip.k1) == (0.4712990059447492, 0.7106055478728539)
     assert (k.dyc.yaw_rate_threshold_deg_s, k.yaw_rate_target_filter_s, k.target_side_slip) == (
-        2.068917467606956, 0.02249539230559617, "zero")
-    assert (k.afs.deadband_deg_s, k.afs.engagement_ramp_deg_s) == (5.0, 0.8768970683054864)
-    assert k.sliding_law == "boundary_layer" and k.boundary_layer.yaw_rate_error_deg_s == 2.167954217753024
+        1.833967480806958, 0.02945767498671688, "zero")
+    assert (k.afs.deadband_deg_s, k.afs.engagement_ramp_deg_s) == (5.0, 0.8818719746841686)
+    assert k.afs.oversteer_deadband_deg_s == 0.5                  # the production sensors' residual offsets
+    assert k.sliding_law == "boundary_layer" and k.boundary_layer.yaw_rate_error_deg_s == 2.421325922443934
     assert k.tuning is not None and "production hardware chain" in k.tuning.summary
     assert k.tuning is not None and k.tuning.conditions.speed_kph == 80
     assert c.simulation.controller_period_s == 0.001
@@ -134,7 +135,7 @@ def test_fmvss126_is_the_thesis_setup():
     assert k.model.cornering_stiffness_front_n_per_rad == 40000
     assert (k.afs.weight_yaw, k.afs.weight_side_slip) == (0.9, 0.1)
     assert k.sign_function == "exp" and k.sign_function_b == 100
-    assert (k.rho.chi, k.rho.rho) == ([0.0, 0.30509823605498626, 1.0], [1.0, 1.0, 0.0])
+    assert (k.rho.chi, k.rho.rho) == ([0.0, 0.4030646686023488, 1.0], [1.0, 1.0, 0.0])
     assert k.rho_override is None
     # the corrected controller and the production AFS authority by default
     assert (k.dyc.wheel_selection, k.dyc.front_lever, k.afs.anti_windup) == ("moment_sign", "corrected", True)
