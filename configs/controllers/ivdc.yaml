@@ -28,6 +28,7 @@ afs:
   weight_side_slip: 0.1    # w2
   deadband_deg_s: 5.0      # our choice: understeer deadband, the DYC's threshold of section 4.4.2; keeps the AFS out of the SIS fit window (0.1-0.375 g) so A with the controller on is the car's (the thesis has none)
   engagement_ramp_deg_s: 0.847 # tuned with the gains: the AFS fades in over this much oversteer and past the deadband (no switch to chatter)
+  oversteer_deadband_deg_s: 0.0  # every oversteer corrected: the ideal chain's sensors have no offsets (ivdc_production_chain.yaml: 0.5)
   anti_windup: true        # our choice: integrators hold while the AFS is saturated (angle, rate), the brakes at their cap, or the AFS idle (the thesis has none)
 dyc:
   enabled: true

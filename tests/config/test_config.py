@@ -776,3 +776,23 @@ def test_every_problem_of_every_file_is_reported(configs):
 def test_problems_are_tuples_of_strings(configs):
     found = problems(study(configs, "road: {mu: 0}\n"))
     assert all(isinstance(part, str) for problem in found for part in problem)
+
+
+@pytest.mark.parametrize("config, controller", [
+    ("fmvss126.yaml", "controllers/ivdc_production_chain.yaml"),
+    ("fmvss126_ideal_chain.yaml", "controllers/ivdc.yaml"),
+    ("thesis_ideal.yaml", "controllers/ivdc_thesis.yaml"),
+    ("studies/table_4_1_gains.yaml", "controllers/ivdc_thesis.yaml"),
+])
+def test_a_config_that_names_another_controller_file_gets_that_setting_whole(config, controller):
+    """A config that extends another and names its own controller file (a nested ``extends``)
+    merges over the parent's controller: every key the parent's setting sets that the new file does
+    not would leak into it. The shipped configs' controllers are their files' settings, key for key
+    (the hardware and, for Table 4.1, the gains are the configs' own)."""
+    from ivdc_bench.config import load_part
+
+    ran = load_config(CONFIGS / config).config.controller.model_dump(mode="json")
+    alone = load_part(CONFIGS / controller, "controller").config.model_dump(mode="json")
+    for key in ("hardware", "gains"):
+        ran.pop(key), alone.pop(key)
+    assert ran == alone
