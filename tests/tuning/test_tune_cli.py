@@ -5,6 +5,7 @@ inputs."""
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -185,12 +186,13 @@ def _command(files, out, trials):
 
 
 def test_ctrl_c_loses_no_finished_trial_and_the_resumed_study_ends_as_an_uninterrupted_one(files):
+    n = 30                     # a trial of the tiny study takes about 0.1 s: room to interrupt after 3
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    whole = subprocess.run(_command(files, files / "whole", 8), cwd=REPO, env=env, capture_output=True, text=True,
+    whole = subprocess.run(_command(files, files / "whole", n), cwd=REPO, env=env, capture_output=True, text=True,
                            timeout=600)
     assert whole.returncode == 0, whole.stderr
     out = files / "cut"
-    proc = subprocess.Popen(_command(files, out, 8), cwd=REPO, env=env, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(_command(files, out, n), cwd=REPO, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300
     while _storage_complete(out / "study.db") < 3 and time.monotonic() < deadline and proc.poll() is None:
@@ -199,18 +201,22 @@ def test_ctrl_c_loses_no_finished_trial_and_the_resumed_study_ends_as_an_uninter
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     done = _storage_complete(out / "study.db")
-    assert 3 <= done < 8
-    resumed = subprocess.run(_command(files, out, 8), cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert 3 <= done < n
+    resumed = subprocess.run(_command(files, out, n), cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"resuming at {done} of 8" in resumed.stderr
+    assert f"resuming at {done} of {n}" in resumed.stderr
     a, b = json.loads((files / "whole" / "tune.json").read_text()), json.loads((out / "tune.json").read_text())
     assert a["best"]["values"] == b["best"]["values"] and a["best"]["value"] == b["best"]["value"]
     def done(folder):
         return [(r["value"], r["controller.gains.afs_yaw.k2"]) for r in _trials(folder) if r["state"] == "COMPLETE"]
 
     assert done(files / "whole") == done(out)
-    assert (files / "whole" / "best_gains.yaml").read_text().split("\n", 3)[3] == \
-        (out / "best_gains.yaml").read_text().split("\n", 3)[3]
+    # the same set; its trial number is one higher in the resumed study when the interrupted trial
+    # took a number (it is recorded as failed)
+    def gains(folder):
+        return re.sub(r"trial \d+", "trial N", (folder / "best_gains.yaml").read_text().split("\n", 3)[3])
+
+    assert gains(files / "whole") == gains(out)
 
 
 @pytest.mark.parametrize("runner", [("--jobs", "2"), pytest.param(("--executor", "dask", "--jobs", "2"),
