@@ -36,6 +36,7 @@ from .exit_codes import (
     verdict_exit_code,
 )
 from .guard import guarded, install_signal_handlers, one_line
+from .lazy_group import LazyGroup
 from .progress import Progress
 
 
@@ -43,7 +44,8 @@ def _debug_option(fn):
     return click.option("--debug", is_flag=True, help="Print the traceback of a failure (for a bug report).")(fn)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=LazyGroup, lazy_subcommands={"tune": "ivdc_bench.tuning.command:tune"},
+             context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ivdc-bench")
 @click.option("--debug", is_flag=True, help="Print the traceback of a failure (also an option of every command).")
 @click.pass_context
@@ -395,11 +397,6 @@ def compare(run_a, run_b, tolerances, output, quiet, debug):
         click.echo(f"comparison: {csv}  {html}", err=True)
     click.echo(headline(result))
     sys.exit(EXIT_FAIL if result["regressions"] else EXIT_PASS)
-
-
-from ..tuning.command import tune as _tune  # noqa: E402 - the tune command lives in its package
-
-cli.add_command(_tune)
 
 
 def _start_figure_server(cfg) -> bool:

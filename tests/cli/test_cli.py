@@ -76,6 +76,27 @@ def test_report_alone_starts_no_numba_and_draws_the_same_page(quick_run, tmp_pat
     assert target.read_text(encoding="utf-8") == (out / "report.html").read_text(encoding="utf-8")
 
 
+def test_run_imports_no_tuning_module_and_tune_loads_on_use(tmp_path):
+    """``tune`` is a lazy subcommand: a ``run`` never imports ``ivdc_bench.tuning``; ``--help``
+    lists it and ``tune --help`` loads it."""
+    out = tmp_path / "run"
+    code = ("import sys\n"
+            "from ivdc_bench.cli import cli\n"
+            "try:\n"
+            f"    cli.main(['run', {QUICK!r}, '-o', {str(out)!r}, '-q', '--no-report', '--no-verify'])\n"
+            "except SystemExit as exc:\n"
+            "    print('exit', exc.code)\n"
+            "print(sorted(m for m in sys.modules if m.startswith('ivdc_bench.tuning')))\n")
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-2:] == ["exit 4", "[]"], res.stdout      # quick.yaml: NOT COMPLIANT
+    listing = CliRunner().invoke(cli, ["--help"])
+    assert listing.exit_code == 0 and "  tune " in listing.output
+    tune = CliRunner().invoke(cli, ["tune", "--help"])
+    assert tune.exit_code == 0 and "--space" in tune.output
+
+
 @pytest.mark.slow
 def test_controller_off_fails_on_a_reduced_procedure_with_exit_4(tmp_path):
     args = ["run", QUICK, "-o", str(tmp_path / "off"), "--quiet", "--no-report",
