@@ -15,7 +15,7 @@ procedures:
     hardware_chains:
       amplitude_deg: 270
       directions: [ccw, cw]
-      a_deg: 30.7            # A of the default car with the production chain (configs/fmvss126.yaml's SIS, ESC on)
+      a_deg: 30.3            # A of the default car with the production chain (configs/fmvss126.yaml's SIS, ESC on)
       ideal_controller_period_s: 0.001
 simulation:
   verify: false
