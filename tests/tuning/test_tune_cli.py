@@ -9,7 +9,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -194,11 +193,17 @@ def test_ctrl_c_loses_no_finished_trial_and_the_resumed_study_ends_as_an_uninter
     out = files / "cut"
     proc = subprocess.Popen(_command(files, out, n), cwd=REPO, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 300
-    while _storage_complete(out / "study.db") < 3 and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
+    # interrupt once three trials have reported (their lines on stderr: a trial is told to the
+    # storage before its line is printed)
+    seen, reported = [], 0
+    for line in proc.stderr:
+        seen.append(line)
+        reported += line.lstrip().startswith("trial ")
+        if reported >= 3:
+            break
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, rest = proc.communicate(timeout=120)
+    err = "".join(seen) + rest
     assert proc.returncode == 130, err
     done = _storage_complete(out / "study.db")
     assert 3 <= done < n
