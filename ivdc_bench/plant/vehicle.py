@@ -60,8 +60,8 @@ D_ALPHA, D_FZ, D_FY, D_FX = 7, 11, 15, 19      # + wheel index
 LAGGED = (D_AX, D_AY, D_FY_FRONT)
 N_DERIVED = 23
 # Rows of the per-wheel scratch array of :func:`rhs`, ``(N_WHEEL_ROWS, 4)``.
-W_FZ, W_INV_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY = range(9)
-N_WHEEL_ROWS = 9
+W_FZ, W_INV_VDEN, W_VLAT, W_KAPPA, W_ALPHA, W_SMOOTH, W_KY_SCALE, W_FX, W_FY, W_COS, W_SIN = range(11)
+N_WHEEL_ROWS = 11
 
 
 @kernel
@@ -223,7 +223,28 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
         slips of the step are written into its entries 8-15 (the lag's input)
     mu_wheels : None (``mu`` under every wheel), or ``(4,)``: the road friction under each wheel
         (a mu-split), each tire's forces then evaluated with its own
+
+    In three stages, each its own kernel: :func:`wheel_slips` (the tires' inputs), the tire forces
+    (:func:`ivdc_bench.plant.tire.tire_forces`), :func:`body_derivatives` (the rest); the lanes of
+    :mod:`ivdc_bench.sim.lanes` call the same stages with the tire forces of a whole batch in one call.
     """
+    wheel_slips(x, road_wheel_angle_rad, lagged, p, out, ws, relaxed)
+    if mu_wheels is None:
+        tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY])
+    else:
+        for w in range(4):
+            tire_forces(ws[W_KAPPA, w:w + 1], ws[W_ALPHA, w:w + 1], ws[W_FZ, w:w + 1], mu_wheels[w], t,
+                        ws[W_KY_SCALE, w:w + 1], ws[W_FX, w:w + 1], ws[W_FY, w:w + 1])
+    body_derivatives(x, brake_nm, drive_total_nm, p, t, dx, jac, out, ws)
+
+
+@kernel
+def wheel_slips(x, road_wheel_angle_rad, lagged, p, out, ws, relaxed):
+    """The first stage of :func:`rhs`: the tires' inputs of the step into ``ws`` (loads ``W_FZ``,
+    slips ``W_KAPPA`` and ``W_ALPHA``, or the lagged ones of ``relaxed``, each wheel's cornering
+    stiffness scale ``W_KY_SCALE``, its steer angle's cosine and sine ``W_COS``, ``W_SIN``, the
+    spin smoothing ``W_SMOOTH``, the slips' denominator ``W_INV_VDEN``) and the compliance and roll
+    steer into ``out[D_COMPLIANCE_STEER]`` (arguments as :func:`rhs`'s)."""
     vx, vy, r = x[VX], x[VY], x[R]
     phi, phid = x[PHI], x[PHI_DOT]
     radius = p.wheel_radius_m
@@ -236,6 +257,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     for w in range(4):
         # Contact-point velocity in body axes, then in wheel axes; slips (eqs. 3.1-3.2, large-angle form).
         cos_d, sin_d = (cos_f, sin_f) if w < 2 else (1.0, 0.0)
+        ws[W_COS, w], ws[W_SIN, w] = cos_d, sin_d
         v_bx = vx - r * (p.half_track_m if w % 2 == 0 else -p.half_track_m)
         v_by = vy + r * (p.lf_m if w < 2 else -p.lr_m)
         v_long = v_bx * cos_d + v_by * sin_d
@@ -252,17 +274,22 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     for w in range(4):
         ws[W_SMOOTH, w] = math.tanh(x[W_FL + w] / OMEGA_SMOOTH_RAD_S)
         ws[W_KY_SCALE, w] = p.ky_scale_front if w < 2 else p.ky_scale_rear
-    if mu_wheels is None:
-        tire_forces(ws[W_KAPPA], ws[W_ALPHA], ws[W_FZ], mu, t, ws[W_KY_SCALE], ws[W_FX], ws[W_FY])
-    else:
-        for w in range(4):
-            tire_forces(ws[W_KAPPA, w:w + 1], ws[W_ALPHA, w:w + 1], ws[W_FZ, w:w + 1], mu_wheels[w], t,
-                        ws[W_KY_SCALE, w:w + 1], ws[W_FX, w:w + 1], ws[W_FY, w:w + 1])
+    out[D_COMPLIANCE_STEER] = steer
+
+
+@kernel
+def body_derivatives(x, brake_nm, drive_total_nm, p, t, dx, jac, out, ws):
+    """The last stage of :func:`rhs`: from the tire forces in ``ws`` (``W_FX``, ``W_FY``) and the
+    first stage's rows, the state derivative ``dx``, the wheels' self-coupling bounds ``jac`` and
+    the derived outputs ``out`` (arguments as :func:`rhs`'s)."""
+    vx, vy, r = x[VX], x[VY], x[R]
+    phi, phid = x[PHI], x[PHI_DOT]
+    radius = p.wheel_radius_m
     sum_fx = 0.0
     sum_fy = 0.0
     sum_mz = 0.0
     for w in range(4):
-        cos_d, sin_d = (cos_f, sin_f) if w < 2 else (1.0, 0.0)
+        cos_d, sin_d = ws[W_COS, w], ws[W_SIN, w]
         fz, fx_w, fy_w = ws[W_FZ, w], ws[W_FX, w], ws[W_FY, w]
         # Tire forces in body axes and their resultants.
         fx_b = fx_w * cos_d - fy_w * sin_d
@@ -318,7 +345,6 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     out[D_AY_SENSOR] = ((vy_dot + vx * r - p.sprung_height_m * phi_ddot) * math.cos(phi)
                         + G * math.sin(phi + p.road_bank_rad))
     out[D_FY_FRONT] = ws[W_FY, 0] + ws[W_FY, 1]
-    out[D_COMPLIANCE_STEER] = steer
 
 
 @kernel
