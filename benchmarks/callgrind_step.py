@@ -6,8 +6,9 @@ Counts do not drift with the machine's load, so two versions of a kernel compare
 machine. This script runs itself under ``valgrind --tool=callgrind`` and dumps the counts
 (``callgrind_control -d``) around each measured section: a section of no work (what a dump
 costs), ``N`` calls of the plant's right-hand side, of the tire forces and of the ECU's period
-(``benchmarks/kernel_ab.py``'s loops, the current tree), and a batch of 64 SwD runs of 0.5 s and
-of 1.0 s (their difference per run-step: a simulation's fixed costs cancel). It prints the
+(``benchmarks/kernel_ab.py``'s loops, the current tree), and a batch of 64 SwD runs (``--runs``) of
+0.5 s and of 1.0 s (their difference per run-step: a simulation's fixed costs cancel), by the
+scalar loop and in lanes (the prototype of :mod:`benchmarks.lanes_loop`). It prints the
 instructions a call and a run-step, and the C library's functions of the batch a run-step
 (numba's compiled code has no names for callgrind: its blocks are shown by address). Takes
 5-15 minutes (valgrind runs the interpreter about 50 times slower).
@@ -33,10 +34,11 @@ def _dump(label: str) -> None:
     time.sleep(0.5)
 
 
-def child(calls: int) -> None:
+def child(calls: int, n_runs: int) -> None:
     """The measured process (under callgrind)."""
     import numpy as np
 
+    from benchmarks import lanes_loop
     from benchmarks.bench import Swd
     from benchmarks.kernel_ab import Kernels
 
@@ -44,18 +46,21 @@ def child(calls: int) -> None:
     swd = Swd()
     runs = {}
     for t in (0.5, 1.0):
-        batch, params = swd.batch(BATCH_RUNS, controlled=np.arange(BATCH_RUNS) % 4 < 2,
-                                  amplitudes_deg=np.linspace(45.0, 300.0, BATCH_RUNS), t_end=t)
-        swd.run(batch, params)
+        batch, params = swd.batch(n_runs, controlled=np.arange(n_runs) % 4 < 2,
+                                  amplitudes_deg=np.linspace(45.0, 300.0, n_runs), t_end=t)
         runs[t] = (batch, params)
     _dump("start")
     _dump("null")
     for what in ("rhs", "tires", "ecu"):
         k.work[what](calls)
         _dump(what)
-    for t in (0.5, 1.0):
-        swd.run(*runs[t])
-        _dump(f"batch_{t}")
+    in_lanes = lambda batch, params: lanes_loop.simulate(swd.ctx.vehicle, params, batch, swd.settings())  # noqa: E731
+    for run in (swd.run, in_lanes):
+        run(*runs[0.5])     # compiled (or loaded) outside the measured sections
+    for run, name in ((swd.run, "batch"), (in_lanes, "lanes")):
+        for t in (0.5, 1.0):
+            run(*runs[t])
+            _dump(f"{name}_{t}")
 
 
 def _functions(path: Path) -> dict:
@@ -78,15 +83,16 @@ def _total(path: Path) -> int:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--calls", type=int, default=20_000, help="kernel calls a section (default 20,000)")
+    parser.add_argument("--runs", type=int, default=BATCH_RUNS, help=f"runs in the batch (default {BATCH_RUNS})")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
-        child(args.calls)
+        child(args.calls, args.runs)
         return
     with tempfile.TemporaryDirectory(prefix="ivdc-callgrind-") as d:
         out = Path(d) / "cg"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}.%p", "--dump-instr=no", sys.executable,
-               "-m", "benchmarks.callgrind_step", "--child", "--calls", str(args.calls)]
+               "-m", "benchmarks.callgrind_step", "--child", "--calls", str(args.calls), "--runs", str(args.runs)]
         res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
         if res.returncode != 0:
             sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-500:]}")
@@ -98,14 +104,16 @@ def main(argv=None) -> None:
         print(f"callgrind instruction counts (a dump costs {null} instructions)")
         for what in ("rhs", "tires", "ecu"):
             print(f"{what:6s} {(_total(dumps[what]) - null) / args.calls:8.0f} instructions a call")
-        steps = BATCH_RUNS * 500
-        a, b = _functions(dumps["batch_0.5"]), _functions(dumps["batch_1.0"])
-        per_step = (_total(dumps["batch_1.0"]) - _total(dumps["batch_0.5"])) / steps
-        print(f"batch of {BATCH_RUNS} SwD runs: {per_step:8.0f} instructions a run-step; by function (a run-step):")
-        rows = sorted(((b.get(k, 0) - a.get(k, 0)) / steps, k) for k in set(a) | set(b))
-        for v, name in rows[::-1]:
-            if v >= 5.0 and ("???:0x" in name and "[???]" in name or "libm" in name or "/math/" in name):
-                print(f"   {v:8.1f}  {name}")
+        steps = args.runs * 500
+        for name, what in (("batch", "the scalar loop"), ("lanes", "in lanes")):
+            a, b = _functions(dumps[f"{name}_0.5"]), _functions(dumps[f"{name}_1.0"])
+            per_step = (_total(dumps[f"{name}_1.0"]) - _total(dumps[f"{name}_0.5"])) / steps
+            print(f"batch of {args.runs} SwD runs, {what}: {per_step:8.0f} instructions a run-step; "
+                  "by function (a run-step):")
+            rows = sorted(((b.get(k, 0) - a.get(k, 0)) / steps, k) for k in set(a) | set(b))
+            for v, fn in rows[::-1]:
+                if v >= 5.0 and ("???:0x" in fn and "[???]" in fn or "libm" in fn or "/math/" in fn):
+                    print(f"   {v:8.1f}  {fn}")
 
 
 if __name__ == "__main__":

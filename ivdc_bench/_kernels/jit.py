@@ -51,13 +51,26 @@ def plain_kernels() -> bool:
     return NO_JIT
 
 
+#: The vector width [lanes] LLVM's loop vectoriser gives a loop's remainder (the iterations short of
+#: a full vector; its ``-epilogue-vectorization-force-VF``). On a machine with 512-bit vectors
+#: (AVX-512) a loop of doubles is vectorised eight wide, and the plant's loops over its four wheels
+#: (the tire forces, :func:`ivdc_bench.plant.tire.tire_forces`) would run entirely in the scalar
+#: remainder; with a four-wide remainder they run in one vector (measured: docs/speed.md, issue 32).
+#: The same arithmetic lane by lane: no result changes. Set for the process's LLVM when numba starts
+#: (this module's source keys the kernel cache, so a change of it compiles afresh).
+EPILOGUE_VECTOR_WIDTH = 4
+
+
 def _start_numba():
-    """Import numba (once) and prepare its start (:func:`~ivdc_bench._kernels.cache.array_math_without_blas`)."""
+    """Import numba (once) and prepare its start (:func:`~ivdc_bench._kernels.cache.array_math_without_blas`,
+    :data:`EPILOGUE_VECTOR_WIDTH`)."""
     global numba
     if numba is None:
+        import llvmlite.binding
         import numba as nb
 
         cache.array_math_without_blas()
+        llvmlite.binding.set_option("ivdc-bench", f"-epilogue-vectorization-force-VF={EPILOGUE_VECTOR_WIDTH}")
         numba = nb
     return numba
 

@@ -33,7 +33,7 @@ from ..plant import driver, tire
 from ..plant import vehicle as veh
 from ..plant.driver import path_fields
 from . import chain as ch
-from . import compile_ahead, lanes, loop
+from . import compile_ahead, loop
 from . import outcomes as oc
 from .fmu_plant import FmuPlantStage
 from .handwheel import handwheel_table, step_counts
@@ -107,14 +107,13 @@ class ControllerStage:
 
 def drive(state, n_steps: int, every: int, ctrl_every: int, handwheel: Callable, chunk: int,
           progress: Optional[Callable[[float], None]] = None, controller: Optional[ControllerStage] = None,
-          plant: Optional[FmuPlantStage] = None, chain=None, lane_work: Optional[lanes.Lanes] = None) -> None:
+          plant: Optional[FmuPlantStage] = None, chain=None) -> None:
     """Steps ``0 .. n_steps`` of every run: ``state`` are :func:`ivdc_bench.sim.loop.advance`'s
     arguments from ``path`` on, ``handwheel(k0, k1)`` the handwheel table of steps ``k0 .. k1-1``,
     tabulated ``chunk`` steps at a time (``progress(fraction)`` after each chunk). Between two calls
     of the compiled loop run the external stages: the ``controller`` at the start of each ECU
     period, the ``plant``'s exchange after each step; ``chain`` a realistic hardware chain's record
-    (:mod:`ivdc_bench.sim.chain`), or None; ``lane_work`` given (both stages compiled): the runs step
-    side by side (:func:`ivdc_bench.sim.lanes.advance`)."""
+    (:mod:`ivdc_bench.sim.chain`), or None."""
     ist = state[9]
     inputs = None if plant is None else plant.inputs
     total = n_steps + 1
@@ -125,9 +124,6 @@ def drive(state, n_steps: int, every: int, ctrl_every: int, handwheel: Callable,
         k = k0
         if plant is not None and controller is None and plant.compiled is not None:
             plant.run(k0, k1, n_steps, every, ctrl_every, table, state, chain)   # the exchange compiled too
-            k = k1
-        elif lane_work is not None:
-            lanes.advance(k0, k1, n_steps, every, ctrl_every, table, *state[:-1], lane_work, chain)
             k = k1
         while k < k1:
             k_next = k1
@@ -257,10 +253,7 @@ def simulate_here(vehicle: veh.VehicleParams, controller: controller_params.Cont
             table = _columns_table(batch.handwheel.take(only), only, dt, n, steps)
         else:
             table = lambda k0, k1: handwheel_table(batch.handwheel, k0, k1, dt, n)     # noqa: E731
-        lane_work = None
-        if lanes.usable(int(np.count_nonzero(ist[:, loop.I_ALIVE])), records[1], records[3], settings):
-            lane_work = lanes.scratch(n)
-        drive(state, n_steps, every, ctrl_every, table, steps, progress, ecu, plant, chain, lane_work)
+        drive(state, n_steps, every, ctrl_every, table, steps, progress, ecu, plant, chain)
     finally:
         if plant is not None:
             plant.close()

@@ -1,26 +1,29 @@
-"""Runs side by side in SIMD lanes: a batch stepped step after step, the tire forces of every live
-run in one call.
+"""The lanes prototype's loop (issue 32; measured by ``python -m benchmarks.lanes_prototype --loop``):
+a batch stepped step after step, the runs side by side, the tire forces of every live run in one call.
 
-:func:`ivdc_bench.sim.loop.advance` steps each run through a whole chunk before the next: its four
-tires are one loop of four, too short for the vectors of a wide machine (on an AVX-512 machine
-numba's loop is eight lanes wide, so four tires take its scalar remainder). Here the loop over the
-runs is inside the loop over the steps, and the tire forces of all live runs of a step are one call
-of :func:`ivdc_bench.plant.tire.tire_forces` over ``4 m`` tires (the runs' wheel scratch side by
-side, ``(N_WHEEL_ROWS, 4 n)``), which the compiler evaluates in full vectors. Everything else of
-the step is the loop's own kernels called per run, in the loop's order (:func:`before_tires`: the
-handwheel, the chain's sensing and its ECU sample, the ECU, the actuators, the driver, the first
-stage of the right-hand side, :func:`ivdc_bench.plant.vehicle.wheel_slips`; :func:`after_tires`: its
-last stage, :func:`ivdc_bench.plant.vehicle.body_derivatives`, the tires' relaxation, the chain's
-derived sensing, the record, the integrator and the outcome): the same arithmetic in the same order
-on each run, so the results are the scalar loop's to the bit (``tests/sim/test_lanes.py``). A run's
-state stays in its row of ``kst`` (the scalar loop holds it in scratch arrays for a chunk); a run
-that ends leaves the live list, so the next steps' calls and the tire call cover the live runs alone.
+Not the package's path: measured against the scalar loop (:func:`ivdc_bench.sim.loop.advance`), it
+gave no real gain once the scalar loop's four tires run in one vector (docs/speed.md, issue 32), so
+the package steps every batch by the scalar loop, and this stays a benchmark that reproduces the
+figure.
 
-Used (:func:`usable`) for a batch of at least :data:`MIN_RUNS` runs to simulate whose stages are all
-compiled (the built-in plant, the compiled IVDC, either hardware chain), whose runs share one tire
-record and one road friction and have no mu-split (the tire call takes one of each); every other
-batch is stepped by the scalar loop. :data:`ENABLED` False steps every batch by the scalar loop.
-Measured: docs/speed.md, issue 32.
+The scalar loop steps each run through a whole chunk before the next. Here the loop over the runs
+is inside the loop over the steps, and the tire forces of all live runs of a step are one call of
+:func:`ivdc_bench.plant.tire.tire_forces` over ``4 m`` tires (the runs' wheel scratch side by side,
+``(N_WHEEL_ROWS, 4 n)``), which the compiler evaluates in full vectors. Everything else of the step
+is the loop's own kernels called per run, in the loop's order (:func:`before_tires`: the handwheel,
+the chain's sensing and its ECU sample, the ECU, the actuators, the driver, the first stage of the
+right-hand side, :func:`ivdc_bench.plant.vehicle.wheel_slips`; :func:`after_tires`: its last stage,
+:func:`ivdc_bench.plant.vehicle.body_derivatives`, the tires' relaxation, the chain's derived
+sensing, the record, the integrator and the outcome): the same arithmetic in the same order on each
+run, so the results are the scalar loop's to the bit (``tests/sim/test_lanes_prototype.py``). A
+run's state stays in its row of ``kst`` (the scalar loop holds it in scratch arrays for a chunk); a
+run that ends leaves the live list, so the next steps' calls and the tire call cover the live runs
+alone.
+
+For a batch whose stages are all compiled (the built-in plant, the compiled IVDC, either hardware
+chain), whose runs share one tire record and one road friction and have no mu-split (the tire call
+takes one of each: :func:`usable`). :func:`simulate` runs a batch through
+:func:`ivdc_bench.sim.cosimulation.simulate_here` with this loop in place of the scalar one.
 """
 
 from __future__ import annotations
@@ -30,16 +33,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._kernels.jit import kernel
-from ..controller import ivdc
-from ..plant import vehicle as veh
-from ..plant.actuators import afs_actuator, brake_actuator
-from ..plant.driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
-from ..plant.steering import road_wheel_angle
-from ..plant.tire import tire_forces
-from . import chain as ch
-from . import outcomes as oc
-from .loop import (
+from ivdc_bench._kernels.jit import kernel
+from ivdc_bench.controller import ivdc
+from ivdc_bench.plant import vehicle as veh
+from ivdc_bench.plant.actuators import afs_actuator, brake_actuator
+from ivdc_bench.plant.driver import drive_torque, human_handwheel, path_arc_position, path_nearest, preview_handwheel
+from ivdc_bench.plant.steering import road_wheel_angle
+from ivdc_bench.plant.tire import tire_forces
+from ivdc_bench.sim import chain as ch
+from ivdc_bench.sim import cosimulation
+from ivdc_bench.sim import outcomes as oc
+from ivdc_bench.sim.loop import (
     I_ALIVE,
     I_N_VALID,
     I_OUTCOME,
@@ -66,11 +70,6 @@ from .loop import (
     record_wheels,
 )
 
-#: False: every batch steps by the scalar loop (:func:`ivdc_bench.sim.loop.advance`).
-ENABLED = True
-#: Batches of fewer runs to simulate step by the scalar loop (measured: docs/speed.md, issue 32).
-MIN_RUNS = 8
-
 
 class Lanes(NamedTuple):
     """The lanes' working arrays for a batch of ``n`` runs (:func:`scratch`); slot ``j`` holds the
@@ -93,10 +92,10 @@ def scratch(n: int) -> Lanes:
                  np.empty(veh.N_DERIVED))
 
 
-def usable(n_live: int, runs, tires, settings) -> bool:
-    """Whether a batch steps in lanes (see the module docstring): ``n_live`` runs to simulate, the
-    loop's per-run and tire records, the simulation's settings."""
-    if not ENABLED or n_live < MIN_RUNS or settings.plant is not None or settings.external_controller is not None:
+def usable(runs, tires, settings) -> bool:
+    """Whether a batch can step in lanes (see the module docstring): the loop's per-run and tire
+    records, the simulation's settings."""
+    if settings.plant is not None or settings.external_controller is not None:
         return False
     runs, tires = np.asarray(runs), np.asarray(tires)
     if not np.all(runs["mu"] == runs["mu"][0]):
@@ -257,3 +256,28 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
         m = kept
         if m == 0:
             return
+
+
+def simulate(vehicle, controller, batch, settings, **kw):
+    """:func:`ivdc_bench.sim.cosimulation.simulate_here` of a batch (``kw`` its options) with this
+    loop in place of the scalar one; ValueError for a batch it cannot take (:func:`usable`)."""
+    real_drive = cosimulation.drive
+
+    def drive(state, n_steps, every, ctrl_every, handwheel, chunk, progress=None, controller=None, plant=None,
+              chain=None):
+        runs, tires = state[1], state[3]
+        if controller is not None or plant is not None or not usable(runs, tires, settings):
+            raise ValueError("the lanes take batches of compiled stages, one tire record, one mu, no mu-split")
+        work = scratch(state[8].shape[0])
+        total = n_steps + 1
+        for k0 in range(0, total, chunk):
+            k1 = min(total, k0 + chunk)
+            advance(k0, k1, n_steps, every, ctrl_every, handwheel(k0, k1), *state[:-1], work, chain)
+            if progress is not None:
+                progress(min(k1, n_steps) / n_steps if n_steps else 1.0)
+
+    cosimulation.drive = drive
+    try:
+        return cosimulation.simulate_here(vehicle, controller, batch, settings, **kw)
+    finally:
+        cosimulation.drive = real_drive
