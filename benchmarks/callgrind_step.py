@@ -17,6 +17,7 @@ instructions a call and a run-step, and the C library's functions of the batch a
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import re
 import subprocess
@@ -30,7 +31,14 @@ BATCH_RUNS = 64
 
 
 def _dump(label: str) -> None:
+    """Dump the counts so far as ``label`` and wait until the dump is written (on a loaded machine
+    valgrind takes the request late; a section measured before it lands would count in the last)."""
+    folder = os.environ.get("IVDC_CALLGRIND_DIR")
+    before = len(list(Path(folder).glob("cg.*.*"))) if folder else 0
     subprocess.run(["callgrind_control", "-d", label, str(os.getpid())], capture_output=True)
+    deadline = time.monotonic() + 300.0
+    while folder and len(list(Path(folder).glob("cg.*.*"))) <= before and time.monotonic() < deadline:
+        time.sleep(0.2)
     time.sleep(0.5)
 
 
@@ -57,6 +65,8 @@ def child(calls: int, n_runs: int) -> None:
     in_lanes = lambda batch, params: lanes_loop.simulate(swd.ctx.vehicle, params, batch, swd.settings())  # noqa: E731
     for run in (swd.run, in_lanes):
         run(*runs[0.5])     # compiled (or loaded) outside the measured sections
+    gc.collect()
+    gc.disable()            # a collection of the whole heap in a section would count in it
     for run, name in ((swd.run, "batch"), (in_lanes, "lanes")):
         for t in (0.5, 1.0):
             run(*runs[t])
@@ -93,7 +103,7 @@ def main(argv=None) -> None:
         out = Path(d) / "cg"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}.%p", "--dump-instr=no", sys.executable,
                "-m", "benchmarks.callgrind_step", "--child", "--calls", str(args.calls), "--runs", str(args.runs)]
-        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=dict(os.environ, IVDC_CALLGRIND_DIR=d))
         if res.returncode != 0:
             sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-500:]}")
         dumps = {}
@@ -101,7 +111,8 @@ def main(argv=None) -> None:
             desc = next((ln for ln in p.read_text(errors="replace").splitlines() if ln.startswith("desc: Trigger")), "")
             dumps[desc.rsplit(" ", 1)[-1]] = p
         null = _total(dumps["null"])
-        print(f"callgrind instruction counts (a dump costs {null} instructions)")
+        print(f"callgrind instruction counts (a dump costs {null} instructions); each section's total: "
+              + ", ".join(f"{k} {_total(p)}" for k, p in sorted(dumps.items())))
         for what in ("rhs", "tires", "ecu"):
             print(f"{what:6s} {(_total(dumps[what]) - null) / args.calls:8.0f} instructions a call")
         steps = args.runs * 500

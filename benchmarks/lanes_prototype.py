@@ -234,8 +234,9 @@ def timed(n: int, calls: int, turns: int) -> None:
 
 
 def _dump(label: str) -> None:
-    subprocess.run(["callgrind_control", "-d", label, str(os.getpid())], capture_output=True)
-    time.sleep(0.5)
+    from benchmarks.callgrind_step import _dump as dump
+
+    dump(label)
 
 
 def _total(path: Path) -> int:
@@ -259,7 +260,7 @@ def callgrind(n: int, calls: int) -> None:
         out = Path(d) / "cg"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}.%p", "--dump-instr=no", sys.executable,
                "-m", "benchmarks.lanes_prototype", "--child", "--runs", str(n), "--calls", str(calls)]
-        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=dict(os.environ, IVDC_CALLGRIND_DIR=d))
         if res.returncode != 0:
             sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-800:]}")
         dumps = {}
