@@ -34,11 +34,11 @@ def _dump(label: str) -> None:
     """Dump the counts so far as ``label`` and wait until the dump is written (on a loaded machine
     valgrind takes the request late; a section measured before it lands would count in the last)."""
     folder = os.environ.get("IVDC_CALLGRIND_DIR")
-    before = len(list(Path(folder).glob("cg.*.*"))) if folder else 0
+    before = len(os.listdir(folder)) if folder else 0
     subprocess.run(["callgrind_control", "-d", label, str(os.getpid())], capture_output=True)
     deadline = time.monotonic() + 300.0
-    while folder and len(list(Path(folder).glob("cg.*.*"))) <= before and time.monotonic() < deadline:
-        time.sleep(0.2)
+    while folder and len(os.listdir(folder)) <= before and time.monotonic() < deadline:
+        time.sleep(0.05)        # a few thousand instructions a look, counted in the section just ended
     time.sleep(0.5)
 
 
