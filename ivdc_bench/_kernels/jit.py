@@ -104,6 +104,14 @@ def _njit(fn, options):
     return dispatcher
 
 
+def inlined_kernel(fn):
+    """:func:`kernel`, inlined into its callers by numba (``inline="always"``): a stage of a larger
+    kernel, compiled as part of it (the optimiser sees the whole), callable on its own too."""
+    global _DEFINED
+    _DEFINED = True
+    return fn if NO_JIT else _njit(fn, dict(OPTIONS, inline="always"))
+
+
 def plain(fn):
     """The plain-Python body of a kernel (numba's dispatcher keeps it as ``py_func``): the same
     equation for a few scalars or arrays outside the loop (tables, figures), without starting

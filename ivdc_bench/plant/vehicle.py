@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._kernels.elementary import atan
-from .._kernels.jit import kernel, plain
+from .._kernels.jit import inlined_kernel, kernel, plain
 from .._kernels.records import memoised, record_array
 from ..controller.references import understeer_coefficient
 from ..units import DEG, G
@@ -224,9 +224,11 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     mu_wheels : None (``mu`` under every wheel), or ``(4,)``: the road friction under each wheel
         (a mu-split), each tire's forces then evaluated with its own
 
-    In three stages, each its own kernel: :func:`wheel_slips` (the tires' inputs), the tire forces
-    (:func:`ivdc_bench.plant.tire.tire_forces`), :func:`body_derivatives` (the rest); the lanes of
-    :mod:`ivdc_bench.sim.lanes` call the same stages with the tire forces of a whole batch in one call.
+    In three stages: :func:`wheel_slips` (the tires' inputs), the tire forces
+    (:func:`ivdc_bench.plant.tire.tire_forces`), :func:`body_derivatives` (the rest), the first and
+    the last inlined here (one function for the optimiser, as before the split); the lanes prototype
+    of issue 32 (``benchmarks/lanes_loop.py``) calls the same stages with the tire forces of a whole
+    batch in one call.
     """
     wheel_slips(x, road_wheel_angle_rad, lagged, p, out, ws, relaxed)
     if mu_wheels is None:
@@ -238,7 +240,7 @@ def rhs(x, road_wheel_angle_rad, brake_nm, drive_total_nm, mu, lagged, p, t, dx,
     body_derivatives(x, brake_nm, drive_total_nm, p, t, dx, jac, out, ws)
 
 
-@kernel
+@inlined_kernel
 def wheel_slips(x, road_wheel_angle_rad, lagged, p, out, ws, relaxed):
     """The first stage of :func:`rhs`: the tires' inputs of the step into ``ws`` (loads ``W_FZ``,
     slips ``W_KAPPA`` and ``W_ALPHA``, or the lagged ones of ``relaxed``, each wheel's cornering
@@ -277,7 +279,7 @@ def wheel_slips(x, road_wheel_angle_rad, lagged, p, out, ws, relaxed):
     out[D_COMPLIANCE_STEER] = steer
 
 
-@kernel
+@inlined_kernel
 def body_derivatives(x, brake_nm, drive_total_nm, p, t, dx, jac, out, ws):
     """The last stage of :func:`rhs`: from the tire forces in ``ws`` (``W_FX``, ``W_FY``) and the
     first stage's rows, the state derivative ``dx``, the wheels' self-coupling bounds ``jac`` and
