@@ -20,6 +20,7 @@ import argparse
 import gc
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -68,9 +69,10 @@ def child(calls: int, n_runs: int) -> None:
     gc.collect()
     gc.disable()            # a collection of the whole heap in a section would count in it
     for run, name in ((swd.run, "batch"), (in_lanes, "lanes")):
-        for t in (0.5, 1.0):
-            run(*runs[t])
-            _dump(f"{name}_{t}")
+        for rep in ("warm", ""):    # the first pair after other work counts more (measured): the second is kept
+            for t in (0.5, 1.0):
+                run(*runs[t])
+                _dump(f"{name}{rep}_{t}")
 
 
 def _functions(path: Path) -> dict:
@@ -94,6 +96,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--calls", type=int, default=20_000, help="kernel calls a section (default 20,000)")
     parser.add_argument("--runs", type=int, default=BATCH_RUNS, help=f"runs in the batch (default {BATCH_RUNS})")
+    parser.add_argument("--keep", type=Path, default=None, metavar="DIR", help="copy the dumps into DIR")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -113,6 +116,9 @@ def main(argv=None) -> None:
         null = _total(dumps["null"])
         print(f"callgrind instruction counts (a dump costs {null} instructions); each section's total: "
               + ", ".join(f"{k} {_total(p)}" for k, p in sorted(dumps.items())))
+        if args.keep:
+            for p in dumps.values():
+                shutil.copy(p, args.keep)
         for what in ("rhs", "tires", "ecu"):
             print(f"{what:6s} {(_total(dumps[what]) - null) / args.calls:8.0f} instructions a call")
         steps = args.runs * 500
