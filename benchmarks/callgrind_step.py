@@ -92,6 +92,23 @@ def _total(path: Path) -> int:
     return 0
 
 
+def callgrind_dumps(module: str, child_args: list, folder: Path) -> dict:
+    """Run ``python -m module --child *child_args`` under callgrind, its dumps written into
+    ``folder``; returns each dump's path by its section's label (the ``desc: Trigger`` line). A failed
+    valgrind ends the benchmark with its error."""
+    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={folder / 'cg'}.%p", "--dump-instr=no",
+           sys.executable, "-m", module, "--child", *child_args]
+    res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True,
+                         env=dict(os.environ, IVDC_CALLGRIND_DIR=str(folder)))
+    if res.returncode != 0:
+        sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-800:]}")
+    dumps = {}
+    for p in folder.glob("cg.*.*"):
+        desc = next((ln for ln in p.read_text(errors="replace").splitlines() if ln.startswith("desc: Trigger")), "")
+        dumps[desc.rsplit(" ", 1)[-1]] = p
+    return dumps
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--calls", type=int, default=20_000, help="kernel calls a section (default 20,000)")
@@ -103,16 +120,8 @@ def main(argv=None) -> None:
         child(args.calls, args.runs)
         return
     with tempfile.TemporaryDirectory(prefix="ivdc-callgrind-") as d:
-        out = Path(d) / "cg"
-        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}.%p", "--dump-instr=no", sys.executable,
-               "-m", "benchmarks.callgrind_step", "--child", "--calls", str(args.calls), "--runs", str(args.runs)]
-        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=dict(os.environ, IVDC_CALLGRIND_DIR=d))
-        if res.returncode != 0:
-            sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-500:]}")
-        dumps = {}
-        for p in Path(d).glob("cg.*.*"):
-            desc = next((ln for ln in p.read_text(errors="replace").splitlines() if ln.startswith("desc: Trigger")), "")
-            dumps[desc.rsplit(" ", 1)[-1]] = p
+        dumps = callgrind_dumps("benchmarks.callgrind_step", ["--calls", str(args.calls), "--runs", str(args.runs)],
+                                Path(d))
         null = _total(dumps["null"])
         print(f"callgrind instruction counts (a dump costs {null} instructions); each section's total: "
               + ", ".join(f"{k} {_total(p)}" for k, p in sorted(dumps.items())))

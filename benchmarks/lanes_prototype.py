@@ -29,10 +29,7 @@ from __future__ import annotations
 
 import argparse
 import gc
-import os
 import re
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -240,10 +237,9 @@ def _dump(label: str) -> None:
 
 
 def _total(path: Path) -> int:
-    for line in path.read_text(errors="replace").splitlines():
-        if line.startswith(("summary:", "totals:")):
-            return int(line.split()[1])
-    return 0
+    from benchmarks.callgrind_step import _total as total
+
+    return total(path)
 
 
 def callgrind_child(n: int, calls: int) -> None:
@@ -256,17 +252,10 @@ def callgrind_child(n: int, calls: int) -> None:
 
 
 def callgrind(n: int, calls: int) -> None:
+    from benchmarks.callgrind_step import callgrind_dumps
+
     with tempfile.TemporaryDirectory(prefix="ivdc-lanes-") as d:
-        out = Path(d) / "cg"
-        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}.%p", "--dump-instr=no", sys.executable,
-               "-m", "benchmarks.lanes_prototype", "--child", "--runs", str(n), "--calls", str(calls)]
-        res = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=dict(os.environ, IVDC_CALLGRIND_DIR=d))
-        if res.returncode != 0:
-            sys.exit(f"valgrind failed ({res.returncode}): {res.stderr.strip()[-800:]}")
-        dumps = {}
-        for p in Path(d).glob("cg.*.*"):
-            desc = next((ln for ln in p.read_text(errors="replace").splitlines() if ln.startswith("desc: Trigger")), "")
-            dumps[desc.rsplit(" ", 1)[-1]] = p
+        dumps = callgrind_dumps("benchmarks.lanes_prototype", ["--runs", str(n), "--calls", str(calls)], Path(d))
         null = _total(dumps["null"])
         print(f"callgrind: batch of {n} runs, {calls} calls a work (a dump costs {null} instructions)")
         per = {w: (_total(dumps[w]) - null) / (calls * n) for w in WORKS}
