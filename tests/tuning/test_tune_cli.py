@@ -191,9 +191,9 @@ def test_ctrl_c_loses_no_finished_trial_and_the_resumed_study_ends_as_an_uninter
                            timeout=600)
     assert whole.returncode == 0, whole.stderr
     out = files / "cut"
-    # As from a terminal: Ctrl-C not ignored, whatever an earlier test left in this process's signal
-    # dispositions (an ignored SIGINT is inherited, and Python then keeps ignoring it: the whole suite
-    # ran the study to its end).
+    # As from a terminal: Ctrl-C not ignored, whatever this process's signal dispositions are (an
+    # ignored SIGINT is inherited and Python then keeps ignoring it: a suite started as a background
+    # job of a non-interactive shell ignores it, and the study ran to its end).
     proc = subprocess.Popen(_command(files, out, n), cwd=REPO, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
