@@ -1,5 +1,5 @@
 """``python -m ivdc_bench.cli``."""
 
-from .commands import main
+from .entry import main
 
 main()

@@ -97,6 +97,32 @@ def test_run_imports_no_tuning_module_and_tune_loads_on_use(tmp_path):
     assert tune.exit_code == 0 and "--space" in tune.output
 
 
+@pytest.mark.parametrize("user_value", [None, "2"])
+def test_the_console_entry_gives_openblas_one_thread_before_numpy_unless_the_user_set_it(user_value):
+    """``ivdc-bench`` (``cli.entry.main``) sets OPENBLAS_NUM_THREADS=1 before numpy loads (its worker
+    threads only spin on the bench's small matrices); a user's value stays; importing the package
+    imports no numpy and sets nothing."""
+    code = ("import os, sys\n"
+            "import ivdc_bench.cli\n"
+            "print('numpy' in sys.modules, os.environ.get('OPENBLAS_NUM_THREADS'))\n"
+            "from ivdc_bench.cli import entry\n"
+            "sys.argv = ['ivdc-bench', '--version']\n"
+            "try:\n"
+            "    entry.main()\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2])
+    if user_value is not None:
+        env["OPENBLAS_NUM_THREADS"] = user_value
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    assert lines[0] == f"False {user_value}"
+    assert "ivdc-bench, version" in res.stdout and lines[-1] == (user_value or "1")
+
+
 @pytest.mark.slow
 def test_controller_off_fails_on_a_reduced_procedure_with_exit_4(tmp_path):
     args = ["run", QUICK, "-o", str(tmp_path / "off"), "--quiet", "--no-report",
