@@ -59,13 +59,13 @@ SIGNALS = (
     Signal("brake_rf_nm", "N m", "brake torque, right front"),
     Signal("brake_lr_nm", "N m", "brake torque, left rear"),
     Signal("brake_rr_nm", "N m", "brake torque, right rear"),
-    Signal("brake_cmd_lf_nm", "N m", "brake torque commanded by the ECU, left front (before the"
+    Signal("brake_cmd_lf_nm", "N m", "brake torque commanded by the ECU, left front (before the "
            "hydraulics and the ABS)"),
-    Signal("brake_cmd_rf_nm", "N m", "brake torque commanded by the ECU, right front (before the"
+    Signal("brake_cmd_rf_nm", "N m", "brake torque commanded by the ECU, right front (before the "
            "hydraulics and the ABS)"),
-    Signal("brake_cmd_lr_nm", "N m", "brake torque commanded by the ECU, left rear (before the"
+    Signal("brake_cmd_lr_nm", "N m", "brake torque commanded by the ECU, left rear (before the "
            "hydraulics and the ABS)"),
-    Signal("brake_cmd_rr_nm", "N m", "brake torque commanded by the ECU, right rear (before the"
+    Signal("brake_cmd_rr_nm", "N m", "brake torque commanded by the ECU, right rear (before the "
            "hydraulics and the ABS)"),
     Signal("wheel_slip_lf", "-", "longitudinal wheel slip (omega R - v) / |v| (the plant's truth), left front"),
     Signal("wheel_slip_rf", "-", "longitudinal wheel slip (omega R - v) / |v| (the plant's truth), right front"),
