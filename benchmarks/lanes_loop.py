@@ -112,7 +112,7 @@ def before_tires(k, k0, i, j, ecu_step, record_due, ctrl_every, hw, path, run, p
     steps 1-5 to the first stage of the right-hand side, on the run's row of ``kst``."""
     dt = lim.dt_s
     ctrl_dt = dt * ctrl_every
-    x, mem, brake = kst[i, :K_MEM], kst[i, K_MEM:K_BRAKE], kst[i, K_BRAKE:K_CORR]
+    x, mem = kst[i, :K_MEM], kst[i, K_MEM:K_BRAKE]
     out, prev, prev2 = kst[i, K_OUT:K_PREV], kst[i, K_PREV:K_DX_PREV], kst[i, K_PREV2:K_W_PREV]
     correction = kst[i, K_CORR]
     afs_acts = run.actuate_afs != 0.0
@@ -138,20 +138,6 @@ def before_tires(k, k0, i, j, ecu_step, record_due, ctrl_every, hw, path, run, p
         else:
             ivdc.controller_step(mem, hwk, x[veh.R], kst[i, K_AY_HELD], x[veh.VX], ctrl_dt, c, rho_chi,
                                  rho_values, out, afs_acts, afs_acts or record_due, dyc_acts, record_due)
-    if chain is not None:
-        correction = ch.afs_step(kst, i, K_CHAIN, k, out[ivdc.O_AFS] * run.actuate_afs, correction,
-                                 lim.afs_max_step_rad, lim.afs_max_angle_rad, dt, chain[i])
-    else:
-        correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs, lim.afs_max_step_rad,
-                                  lim.afs_max_angle_rad)
-    for w in range(4):
-        if chain is not None:
-            brake[w] = ch.brake_step(kst, i, K_CHAIN, w, k, out[ivdc.O_BRAKE + w] * run.actuate_dyc, brake[w],
-                                     p.brake_lag_factor, p.brake_max_torque_nm, chain[i])
-        else:
-            brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc, p.brake_lag_factor,
-                                      p.brake_max_torque_nm)
-    kst[i, K_CORR] = correction
     omega_mean = 0.25 * (x[veh.W_FL] + x[veh.W_FR] + x[veh.W_RL] + x[veh.W_RR])
     target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
     drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
@@ -192,6 +178,21 @@ def after_tires(k, i, j, n_steps, every, ecu_step, first, run, p, t, lim, kst, i
         record_wheels(rec, i, k // every, out, run.actuate_dyc, ws, True)
         if chain is not None:
             record_chain(rec, i, k // every, kst)
+    # The actuators to the step's end (as the scalar loop: its right-hand side took their values at its start).
+    if chain is not None:
+        correction = ch.afs_step(kst, i, K_CHAIN, k, out[ivdc.O_AFS] * run.actuate_afs, kst[i, K_CORR],
+                                 lim.afs_max_step_rad, lim.afs_max_angle_rad, dt, chain[i])
+    else:
+        correction = afs_actuator(kst[i, K_CORR], out[ivdc.O_AFS] * run.actuate_afs, lim.afs_max_step_rad,
+                                  lim.afs_max_angle_rad)
+    for w in range(4):
+        if chain is not None:
+            brake[w] = ch.brake_step(kst, i, K_CHAIN, w, k, out[ivdc.O_BRAKE + w] * run.actuate_dyc, brake[w],
+                                     p.brake_lag_factor, p.brake_max_torque_nm, chain[i])
+        else:
+            brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc, p.brake_lag_factor,
+                                      p.brake_max_torque_nm)
+    kst[i, K_CORR] = correction
     if k == n_steps:
         return True
     integrate(x, dx, dx_prev, w_prev, first, jac, dt, x_new)

@@ -9,7 +9,7 @@ the config's step dt and at dt/2 and dt/4, and writes:
 * the convergence table: per setting and procedure, the largest change of the peak yaw rate [%],
   the ratios [percentage points] and the lateral displacement [mm] from dt to dt/2 and from dt/2
   to dt/4 (the requirement of docs/model.md: below 1 %, 0.1 point and 5 mm, the second change no
-  larger than the first);
+  larger than the first where the first reaches a tenth of its limit);
 * the chatter: the largest share of the AFS command's and the DYC yaw moment's energy above 10 Hz
   over the runs (below 5 %);
 * the default setting's first-peak and whole-window ratios to the eq. 4.6 bound per amplitude;
@@ -52,6 +52,10 @@ SETTINGS = (("default (production chain)", "configs/fmvss126.yaml"),
 LEVELS = (1.0, 0.5, 0.25)
 #: The convergence requirement (docs/model.md): the largest change from dt to dt/2 and from dt/2 to dt/4.
 LIMITS = {"peak": 1.0, "ratio": 0.1, "disp": 5.0}
+#: The ordering "second change no larger than the first" is asked of a metric whose first change is at least
+#: this share of its limit; below it the two changes are the check's own resolution (the peak's and the
+#: displacement's interpolation between 200 Hz samples, a quantized sensor), where their order says nothing.
+ORDER_FLOOR = 0.1
 #: The DLC's: the verification's tolerance, the larger of 1 % and 0.01 deg/s of the yaw-rate RMSE, 1 % of
 #: the largest side slip, no outcome changed.
 DLC_RMSE_PCT, DLC_RMSE_ABS, DLC_BETA_PCT = 1.0, 0.01, 1.0
@@ -98,9 +102,17 @@ def dlc_changes(a_rows, b_rows) -> dict:
     return out
 
 
+def out_of_order(c1: dict, c2: dict) -> list:
+    """The metrics whose second change exceeds the first, each marked ``(floor)`` where the first is
+    below :data:`ORDER_FLOOR` of its limit."""
+    return [k if c1[k] >= ORDER_FLOOR * lim else f"{k} (floor)" for k, lim in LIMITS.items() if c2[k] > c1[k]]
+
+
 def swd_meets(c1: dict, c2: dict) -> bool:
-    """Both changes below :data:`LIMITS` and the second no larger than the first, for every metric."""
-    return all(c1[k] < lim and c2[k] < lim and c2[k] <= c1[k] for k, lim in LIMITS.items())
+    """Both changes below :data:`LIMITS`, and the second no larger than the first for every metric whose
+    first change reaches :data:`ORDER_FLOOR` of its limit."""
+    return all(c1[k] < lim and c2[k] < lim and (c2[k] <= c1[k] or c1[k] < ORDER_FLOOR * lim)
+               for k, lim in LIMITS.items())
 
 
 def dlc_meets(d1: dict, d2: dict) -> bool:
@@ -139,16 +151,18 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
              "The largest change of a run's judged quantity when the step is halved (dt -> dt/2, then "
              "dt/2 -> dt/4), over every controlled run of the series (SwD) or every case (DLC). "
              "Requirement (docs/model.md): peak < 1 %, ratio < 0.1 point, displacement < 5 mm, the second "
-             "change no larger than the first.", "",
+             "change no larger than the first where the first reaches a tenth of its limit (0.1 %, 0.01 point, "
+             "0.5 mm; below that the two are the check's resolution). \"second > first\" names every metric "
+             "whose second change is the larger, \"(floor)\" where its first is below that tenth.", "",
              "| setting (config) | procedure | peak dt->dt/2 [%] | peak dt/2->dt/4 [%] | ratio [pt] | ratio [pt] | "
-             "displacement [mm] | displacement [mm] | meets it |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "displacement [mm] | displacement [mm] | second > first | meets it |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for name, f in figures.items():
         for series in ("ccw", "cw"):
             c1, c2 = f["swd"][series]
             lines.append(f"| {name} (`{f['config']}`) | SwD {series} | {_fmt(c1['peak'])} | {_fmt(c2['peak'])} | "
                          f"{_fmt(c1['ratio'])} | {_fmt(c2['ratio'])} | {_fmt(c1['disp'], 2)} | {_fmt(c2['disp'], 2)} | "
-                         f"{'yes' if swd_meets(c1, c2) else 'no'} |")
+                         f"{', '.join(out_of_order(c1, c2)) or '-'} | {'yes' if swd_meets(c1, c2) else 'no'} |")
     lines += ["", "The DLC cases (Table 5.3): the largest change of the yaw-rate RMSE (relative, and in deg/s, "
               "with its case; the verification's tolerance is the larger of 1 % and 0.01 deg/s) and of the "
               "largest side slip (within 1 %), and whether an outcome changed; a case that spins is judged up to "

@@ -94,3 +94,32 @@ def test_halving_dt_moves_every_verdict_quantity_of_the_sweep_by_under_1_percent
         assert abs(a["ratio_175_pct"] - b["ratio_175_pct"]) < 1.0, where
         assert abs(a["displacement_m"] / b["displacement_m"] - 1) < 0.01, where
     assert compared >= len(coarse) - 2
+
+
+def _braked_dlc(dt):
+    """Yaw rate and lateral position of the thesis's DYC-only lane change (differential braking
+    alone, the ideal chain's 1 ms ECU whatever the step) at fixed instants, at step ``dt``."""
+    from ivdc_bench.config import load_config
+    from ivdc_bench.procedures.dlc import run_dlc
+
+    cfg = load_config("configs/fmvss126_ideal_chain.yaml",
+                      ["procedures.sis.enabled=false", "procedures.dlc.cases=[dyc]", f"simulation.dt_s={dt!r}",
+                       "simulation.controller_period_s=0.001"]).config
+    response, rows = run_dlc(context_from_config(cfg), cfg.procedures.dlc)
+    assert rows[0]["outcome"] == "ok"
+    run = response.run(0)
+    t = run["time_s"]
+    picks = [int(np.argmin(abs(t - tk))) for tk in (2.0, 3.0, 4.0, 5.0, 6.0, 7.0)]
+    assert np.nanmax(run["brake_lf_nm"]) + np.nanmax(run["brake_rf_nm"]) > 500.0     # the brakes act
+    return np.array([run["yaw_rate_rad_s"][k] for k in picks] + [run["y_m"][k] for k in picks])
+
+
+def test_a_braked_run_converges_at_second_order_with_the_ecu_period_fixed():
+    """The actuators act with their values at the step's start and move to its end afterwards (the
+    command held over the step, :mod:`ivdc_bench.sim.loop`): the ECU's 1 ms commands are then the
+    same at every step, and the braked lane change's errors fall four-fold a halving. Moved before
+    the right-hand side, an actuator led its command by one step: two-fold (first order: 0.077 then
+    0.041 deg/s of the RMSE)."""
+    q = [_braked_dlc(dt) for dt in (1e-3, 5e-4, 2.5e-4)]
+    e1, e2 = np.abs(q[0] - q[1]), np.abs(q[1] - q[2])
+    assert np.log2(np.sum(e1) / np.sum(e2)) > 1.7

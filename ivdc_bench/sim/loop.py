@@ -1,4 +1,4 @@
-"""The one step loop: handwheel -> ECU -> actuators -> driver -> plant -> record -> integrator -> outcome.
+"""The one step loop: handwheel -> ECU -> driver -> plant -> record -> actuators -> integrator -> outcome.
 
 :func:`advance` runs steps ``k0 .. k1-1`` of every run of a batch, run after run (runs are
 independent), compiled as one numba function that calls the physics kernels of
@@ -17,13 +17,18 @@ outside it (``limits.external_ecu``; ``plant_inputs`` given): another controller
    (handwheel, yaw rate, lateral acceleration as sampled at its last period, speed) and computes
    its commands (an external ECU wrote them into the held output before the period: the loop holds
    them the same way);
-3. the actuators: AFS correction through its rate and angle limits, brake torques through
-   their limit and first-order lag; the commands of a subsystem that does not act are zero;
-4. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
+3. the longitudinal driver: coast or speed hold (released, i.e. coasting, once the CG is past
    the run's ``release_x_m``);
-5. the plant's right-hand side, its derived outputs; an external plant's are its outputs after its
-   last exchange (its state at this step's start), which its stage wrote into the run's state;
-6. the step is recorded every ``every`` steps (:func:`record_step`);
+4. the plant's right-hand side, its derived outputs, with the actuators' outputs at the step's
+   start; an external plant's are its outputs after its last exchange (its state at this step's
+   start), which its stage wrote into the run's state;
+5. the step is recorded every ``every`` steps (:func:`record_step`: the actuators' outputs at
+   the step's start, what the plant acted with);
+6. the actuators to the step's end, the step's command held over it: AFS correction through its
+   rate and angle limits, brake torques through their limit and exact first-order lag (or the
+   hardware chain's motor and hydraulics); the commands of a subsystem that does not act are
+   zero. (Moved before the right-hand side, an actuator led its command by one step: a
+   first-order error in dt.)
 7. the integrator, second order throughout with one right-hand side a step: Adams-Bashforth
    for the body, the linearly implicit (semi-implicit) BDF2 for the stiff wheel spins, stable at
    any speed; the plant's algebraic loops take their inputs extrapolated from the last two
@@ -342,20 +347,6 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 else:
                     ivdc.controller_step(mem, hwk, x[veh.R], ay_held, x[veh.VX], ctrl_dt, c, rho_chi,
                                          rho_values, out, afs_acts, afs_acts or record_due, dyc_acts, record_due)
-            # Actuators (ivdc_bench.plant.actuators): what acts is zero for a subsystem that does not.
-            if chain is not None:           # the hardware chain's AFS motor
-                correction = ch.afs_step(kst, i, K_CHAIN, k, out[ivdc.O_AFS] * run.actuate_afs, correction,
-                                         limits.afs_max_step_rad, limits.afs_max_angle_rad, dt, chain[i])
-            else:
-                correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
-                                          limits.afs_max_step_rad, limits.afs_max_angle_rad)
-            for w in range(4):
-                if chain is not None:       # the hardware chain's brake system (hydraulics, ABS)
-                    brake[w] = ch.brake_step(kst, i, K_CHAIN, w, k, out[ivdc.O_BRAKE + w] * run.actuate_dyc, brake[w],
-                                             p.brake_lag_factor, p.brake_max_torque_nm, chain[i])
-                else:
-                    brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc,
-                                              p.brake_lag_factor, p.brake_max_torque_nm)
             omega_mean = 0.25 * (x[veh.W_FL] + x[veh.W_FR] + x[veh.W_RL] + x[veh.W_RR])
             target_speed = run.target_speed_mps if x[veh.X] < run.release_x_m else math.nan
             drive_total = drive_torque(x[veh.VX], target_speed, omega_mean, p.wheel_radius_m, p)
@@ -389,6 +380,24 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                 plant_inputs[i, P_CORRECTION], plant_inputs[i, P_DRIVE] = correction, drive_total
                 for w in range(4):
                     plant_inputs[i, P_BRAKE + w] = brake[w]
+            # Actuators (ivdc_bench.plant.actuators) to the step's end, the step's command held over it:
+            # the step's right-hand side took their values at its start (an actuator moved first would
+            # lead its command by one step: a first-order error in dt). What acts is zero for a
+            # subsystem that does not.
+            if chain is not None:           # the hardware chain's AFS motor
+                correction = ch.afs_step(kst, i, K_CHAIN, k, out[ivdc.O_AFS] * run.actuate_afs, correction,
+                                         limits.afs_max_step_rad, limits.afs_max_angle_rad, dt, chain[i])
+            else:
+                correction = afs_actuator(correction, out[ivdc.O_AFS] * run.actuate_afs,
+                                          limits.afs_max_step_rad, limits.afs_max_angle_rad)
+            for w in range(4):
+                if chain is not None:       # the hardware chain's brake system (hydraulics, ABS)
+                    brake[w] = ch.brake_step(kst, i, K_CHAIN, w, k, out[ivdc.O_BRAKE + w] * run.actuate_dyc, brake[w],
+                                             p.brake_lag_factor, p.brake_max_torque_nm, chain[i])
+                else:
+                    brake[w] = brake_actuator(brake[w], out[ivdc.O_BRAKE + w] * run.actuate_dyc,
+                                              p.brake_lag_factor, p.brake_max_torque_nm)
+            if plant_inputs is not None:
                 break
             if k == n_steps:
                 break

@@ -156,21 +156,36 @@ def test_a_record_rate_that_differs_between_the_steps_is_noted(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_chattering_controller_at_a_coarse_step_is_marginal_and_exits_5(tmp_path):
-    """The thesis's controller with the discontinuous sgn() (it chatters) at dt 2.5 ms: some
-    controlled runs' displacements move by about half a metre at dt/2, more than their margin
-    to the 1.83 m limit, and some runs that fail do so within their uncertainty: MARGINAL, exit 5,
-    never a clean PASS or FAIL."""
+def test_a_run_within_its_uncertainty_of_a_limit_is_marginal_and_exits_5(tmp_path, monkeypatch):
+    """The thesis's controller with the discontinuous sgn() (it chatters) at dt 5 ms: its
+    controlled displacements move at dt/2. With the regulation's displacement limit put at the
+    smallest judged controlled displacement (that run's margin zero, smaller than its uncertainty;
+    every other run above it; the rest of the bench as shipped), that run is marginal, and so is
+    the verdict: MARGINAL, exit 5, never a clean PASS or FAIL."""
+    import dataclasses
+
+    from ivdc_bench.regulation import rules
+
+    args = ["run", THESIS_IDEAL, "--verify", "--no-report", "--set", "controller.sliding_law=thesis",
+            "--set", "controller.sign_function=sgn", "--set", "simulation.dt_s=0.005",
+            "--set", "simulation.controller_period_s=0.005"]
+    first = tmp_path / "first"
+    assert CliRunner().invoke(cli, [*args, "-o", str(first)]).exit_code == 0
+    swd = pd.read_csv(first / "tables" / "swd.csv")
+    judged = swd[swd["run_id"].str.startswith("swd_controlled") & swd["responsiveness_applies"].astype(bool)]
+    pick = judged.loc[judged["displacement_m"].idxmin()]
+    assert pick["displacement_unc_m"] > 1e-4
+    fmvss = rules.REGULATIONS["fmvss126"]
+    monkeypatch.setitem(rules.REGULATIONS, "fmvss126",
+                        dataclasses.replace(fmvss, displacement_limit_light_m=float(pick["displacement_m"])))
     out = tmp_path / "run"
-    res = CliRunner().invoke(cli, ["run", THESIS_IDEAL, "-o", str(out), "--verify", "--no-report",
-                                   "--set", "controller.sliding_law=thesis", "--set", "controller.sign_function=sgn",
-                                   "--set", "simulation.dt_s=0.0025",
-                                   "--set", "simulation.controller_period_s=0.0025"])
+    res = CliRunner().invoke(cli, [*args, "-o", str(out)])
     assert res.exit_code == EXIT_MARGINAL, res.output
     _, summary = results.load_summary(out)
     v = summary["verdict"]
     assert v["state"] == "marginal"
     n = len(v["marginal_runs"])
+    assert pick["run_id"] in v["marginal_runs"]
     assert n >= 1 and v["text"].startswith("MARGINAL: the controlled vehicle ")
     assert v["text"].endswith(f", {n} within the numerical uncertainty of a limit (fmvss126)")
     swd = pd.read_csv(out / "tables" / "swd.csv").set_index("run_id")

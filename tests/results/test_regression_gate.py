@@ -204,7 +204,8 @@ def _shifted(run_dir, shift_m=0.0, unc=None, drop_unc=False):
 def test_compare_takes_the_numerical_uncertainty_of_both_runs_as_the_tolerance(verified_run, tmp_path, unc_a, unc_b,
                                                                               drop_b, code, tolerance):
     (row,) = results.read_json(verified_run / results.SUMMARY)["tables"]["swd"]
-    assert row["verify_levels"] >= 2 and 0 <= row["displacement_unc_m"] < 0.01
+    # below the configured 5 cm, so that the first case's tolerance is the configured one
+    assert row["verify_levels"] >= 2 and 0 <= row["displacement_unc_m"] < 0.05
     a, b = tmp_path / "a", tmp_path / "b"
     shutil.copytree(verified_run, a)
     shutil.copytree(verified_run, b)

@@ -34,12 +34,14 @@ def _production(**changes):
     return cx.hardware_chain(HardwareConfig(**raw), 0.001)
 
 
-def _stop(chain, mu, torque_nm=3000.0, t_end_s=5.0, speed_kph=80.0):
+def _stop(chain, mu, torque_nm=3000.0, t_end_s=5.0, speed_kph=80.0, output_rate_hz=None):
     from ivdc_bench.controller.interface import PythonControllerSpec
     from tests.sim.test_chain import _ctx, _straight
 
     spec = PythonControllerSpec("tests.sim.test_abs:FullBrake", (("torque_nm", torque_nm),))
     ctx = _ctx(chain, period_s=0.01, external=spec)._replace(road_mu=mu)
+    if output_rate_hz is not None:
+        ctx = ctx._replace(settings=ctx.settings._replace(output_rate_hz=output_rate_hz))
     return _straight(ctx, t_end_s=t_end_s, hold_speed=False, speed_mps=speed_kph / 3.6).signals
 
 
@@ -65,14 +67,15 @@ def test_abs_keeps_every_wheel_in_its_slip_band_in_a_straight_stop_at_mu_03():
 
 def test_the_brake_dead_time_delays_a_pressure_step_by_exactly_its_steps():
     """A step request at 1 s (the ECU period's start, step 1000): the delivered torque is zero
-    until step 1000 + 15 (15 ms of 1 ms steps), the step the request arrives, and rises then,
-    by no more than the build rate a step."""
-    s = _stop(_production(abs=None), 0.9, torque_nm=500.0, t_end_s=1.2)
+    up to step 1000 + 15 (15 ms of 1 ms steps), the step the request arrives, and rises over
+    that step, by no more than the build rate a step (recorded every step: a sample is the
+    torque at its step's start, what that step's plant acts with)."""
+    s = _stop(_production(abs=None), 0.9, torque_nm=500.0, t_end_s=1.2, output_rate_hz=1000.0)
     chain = _production(abs=None)
     dead_s, build = chain.hydraulics[0], chain.hydraulics[1]
     t = s["time_s"]
     first = t[np.argmax(s["brake_lf_nm"][0] > 0.0)]
-    assert first == pytest.approx(1.0 + dead_s, abs=1e-9)      # recorded at 200 Hz: 1.015 s is a sample
+    assert first == pytest.approx(1.0 + dead_s + 0.001, abs=1e-9)
     k = np.searchsorted(t, first - 1e-9)
     assert s["brake_lf_nm"][0, k - 1] == 0.0
     assert 0.0 < s["brake_lf_nm"][0, k] <= chain.hydraulics[4] * build * 0.001 + 1e-9   # one step's build

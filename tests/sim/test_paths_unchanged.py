@@ -1,18 +1,20 @@
-"""The external stages give the numbers they gave before the one loop: a Python controller and a
-controller FMU on the built-in plant (the shipped examples, examples/controllers/pi_yaw_rate*.yaml),
-and the plant FMU of tests/sim/test_fmu_plant.py with the compiled IVDC, with the Python
-controller and failing at a step, each compared with its records at the branch point f8928ca
-(tests/data/paths_f8928ca.npz: the SwD series of 60 and 270 deg, controlled; 16 signals at 20 Hz,
-the outcomes, the valid samples and the event times).
+"""The external stages give the numbers of the reference: a Python controller and a controller
+FMU on the built-in plant (the shipped examples, examples/controllers/pi_yaw_rate*.yaml), and the
+plant FMU of tests/sim/test_fmu_plant.py with the compiled IVDC, with the Python controller and
+failing at a step, each compared with its records (tests/data/paths_reference.npz: the SwD series
+of 60 and 270 deg, controlled; 16 signals at 20 Hz, the outcomes, the valid samples and the event
+times).
 
-Bit for bit: the one loop runs the arithmetic of the three loops it replaced, in their order (the
-plant FMU's accelerometer as its stage reads it, the step's outputs after its ``doStep``), so
-nothing may move, not even a last bit. The reference holds this machine's maths library's last
-bits (numpy's and libm's sine, the FMUs' own numpy): on another, the controlled runs' sliding
-modes turn such differences into visible ones, and the file is written again from the branch
-point's tree (``git archive f8928ca | tar -x -C OLD``) with this module's writer::
+Bit for bit: the reference was first written at the branch point of the one loop (f8928ca), whose
+loop ran the arithmetic of the three loops it replaced in their order, and written again when the
+actuators moved to the step's end (their outputs at the step's start in the right-hand side; the
+commit that changed ``ivdc_bench/sim/loop.py``'s step order and this file together). Nothing else
+may move, not even a last bit. The reference holds this machine's maths library's last bits
+(numpy's and libm's sine, the FMUs' own numpy): on another, the controlled runs' sliding modes
+turn such differences into visible ones, and the file is written again from the tree that wrote
+it (``git archive COMMIT | tar -x -C OLD``) with this module's writer::
 
-    PYTHONPATH=OLD python tests/sim/test_paths_unchanged.py --write tests/data/paths_f8928ca.npz
+    PYTHONPATH=OLD python tests/sim/test_paths_unchanged.py --write tests/data/paths_reference.npz
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from ivdc_bench.sim.fmu_plant import plant_spec_from_config
 from tests.conftest import IDEAL_CHAIN
 from tests.sim.test_fmu_plant import MAPPING, PLANT_FMU, _PlantCfg
 
-REFERENCE = Path(__file__).resolve().parents[2] / "tests" / "data" / "paths_f8928ca.npz"
+REFERENCE = Path(__file__).resolve().parents[2] / "tests" / "data" / "paths_reference.npz"
 #: The simulating tree: its configs, examples and plant (the writer's, when it writes).
 ROOT = Path(ivdc_bench.__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples" / "controllers"
