@@ -14,41 +14,46 @@ target_side_slip: steady_state
 model:
   understeer_gradient_deg_per_g: bicycle   # the thesis's reference (eq. 4.4 of the bicycle model)
 # The bench's regularisation of the thesis's laws (numerics, not performance; the gains are the
-# thesis's): the least smoothing under which no command chatters and halving the step moves no
-# judged quantity beyond the requirement, on the training set only. Found by
-#   python scripts/tune_production_gains.py --space regularisation --config configs/thesis_ideal.yaml \
-#     --objective least-regularisation --max-window-ratio 10 --trials 250 --seed 7 --set controller.sliding_law=boundary_layer
-# (trial 248, three significant digits; docs/model.md, the boundary-layer law).
+# thesis's): the least smoothing under which no command chatters (below 4 %, a margin under the
+# 5 % requirement) and halving the step moves no judged quantity beyond the requirement, on the
+# training set only. Found by
+#   ivdc-bench tune configs/thesis_ideal.yaml --space configs/tuning/regularisation.yaml --trials 250 --seed 7 \
+#     --held-out-top 0 -o reports/tune/regularisation_margin
+# (trial 246, its values as the study wrote them; docs/tuning.md, docs/model.md, the boundary-layer law).
 sliding_law: boundary_layer
 boundary_layer:
-  yaw_rate_error_deg_s: 17.4
-  yaw_surface_deg: 7.48
-  side_slip_error_deg: 0.838
-  side_slip_surface_deg: 1.33
-  dyc_side_slip_rate_error_deg_s: 0.582
-  dyc_surface_deg: 4.42
+  yaw_rate_error_deg_s: 3.4858987015897402
+  yaw_surface_deg: 1.473890344423964
+  side_slip_error_deg: 0.103352491382703
+  side_slip_surface_deg: 0.11075280618620525
+  dyc_side_slip_rate_error_deg_s: 0.5598431823881318
+  dyc_surface_deg: 6.011948557580556
 afs:
   extends: authority/thesis_ideal.yaml
-  engagement_ramp_deg_s: 1.03
+  engagement_ramp_deg_s: 1.5186879439016825
 dyc:
   yaw_rate_threshold_deg_s: 5.0   # section 4.4.2
-  engagement_ramp_deg_s: 2.78
+  engagement_ramp_deg_s: 4.293412714821021
   afs_residual: false             # the thesis's DYC controls side slip only
 rho:                              # our reading of Fig. 4.5 (set here, not inherited: the default setting's is its own)
   chi: [0.0, 0.6, 1.0]
   rho: [1.0, 1.0, 0.0]
-stability_index_filter_s: 0.00591
-yaw_rate_target_filter_s: 0.0971
-side_slip_target_filter_s: 0.0335
+stability_index_filter_s: 0.005281223137271634
+yaw_rate_target_filter_s: 0.08810369474540494
+side_slip_target_filter_s: 0.06549171351455112
 tuning:
   summary: >-
     Appendix A's gains are the thesis's, tuned on its CarSim car, not on this plant. The bench's
     regularisation of the laws (boundary-layer widths, fade-ins, the stability index's and the
     targets' filters) was searched on this plant as the least smoothing that keeps every command
-    free of chatter and every judged quantity converged at dt/2, every run passing.
+    below 4 % of its energy above 10 Hz (a margin under the 5 % requirement), every judged
+    quantity converged at dt/2, every run passing. Searched again when the loop's actuators moved
+    to the step's end (the earlier set, searched at the 5 % limit with the actuators leading their
+    command by a step, chattered at 5.4-5.7 % in the thesis's lane change, a case no search saw);
+    this is trial 246 of 250. No thesis number and no held-out case was a target.
   command: >-
-    python scripts/tune_production_gains.py --space regularisation --config configs/thesis_ideal.yaml
-    --objective least-regularisation --max-window-ratio 10 --trials 250 --seed 7 --set controller.sliding_law=boundary_layer
+    ivdc-bench tune configs/thesis_ideal.yaml --space configs/tuning/regularisation.yaml --trials 250 --seed 7
+    --held-out-top 0 -o reports/tune/regularisation_margin
   training_set:
     - "SIS, controller on, at 80 km/h on mu 0.9 (A of each trial)"
     - "FMVSS 126 SwD series, counter-clockwise, controlled, 80 km/h, mu 0.9, 1300 kg, at dt and dt/2"

@@ -25,3 +25,7 @@ objective:
 constraints:
   max_window_ratio: 10.0
   not_marginal: true
+  # A margin under the requirement (below 5 % in every run, docs/model.md): searched at the limit
+  # itself, the least smoothing put the training set's DYC-only chatter at 4.97 % and a lane change
+  # the search never saw (the thesis's, 600 deg at 120 km/h) at 5.4-5.7 %.
+  max_chatter_share: 0.04

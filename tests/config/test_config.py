@@ -159,7 +159,8 @@ def test_thesis_ideal_is_the_thesis_controller_setting():
     assert (k.afs.max_angle_deg, k.afs.max_rate_deg_s) == (30.0, 1000.0)
     assert (k.gains.afs_yaw.alpha, k.gains.afs_yaw.k2, k.gains.dyc_side_slip.k1) == (2.1, 1.5, 1.6)   # Appendix A
     assert (k.dyc.yaw_rate_threshold_deg_s, k.target_side_slip) == (5.0, "steady_state")     # section 4.4.2, eq. 4.5
-    assert k.sliding_law == "boundary_layer" and k.yaw_rate_target_filter_s == 0.0971    # the bench's regularisation
+    assert k.sliding_law == "boundary_layer"     # the bench's regularisation (its searched values)
+    assert k.yaw_rate_target_filter_s == pytest.approx(0.0881, abs=1e-4)
     assert (k.rho.chi, k.dyc.afs_residual) == ([0.0, 0.6, 1.0], False)    # its own, not the default setting's
     assert k.model.understeer_gradient_deg_per_g == "bicycle"      # the thesis's reference (eq. 4.4)
     assert load_config(CONFIGS / "fmvss126.yaml").config.controller.model.understeer_gradient_deg_per_g == "vehicle"
