@@ -170,7 +170,7 @@ def after_tires(k, i, j, n_steps, every, ecu_step, first, run, p, t, lim, kst, i
     if chain is not None:
         if chain[i].relax_on != 0.0:
             ch.relax_step(kst, i, K_CHAIN, ws, dt, chain[i], t, first)
-        ch.sense_derived(kst, i, K_CHAIN, x, dx, der, chain[i], True, drive_total)
+        ch.sense_derived(kst, i, K_CHAIN, k, x, dx, der, chain[i], True, drive_total)
     if ecu_step:
         kst[i, K_AY_HELD] = der[veh.D_AY_SENSOR]
     if k % every == 0:

@@ -14,7 +14,11 @@ is a per-run record (:func:`record`) and a block of the runs' float state after 
    periods), and the reference speed from the delayed wheel speeds; the ECU reads these
    (``C_M_*``), a controller of the interface too (its stage calls :func:`sample_runs`);
 3. after the plant's right-hand side, :func:`sense_derived`: the accelerometers' filters take the
-   step's specific forces at their mounting position (lever arms).
+   step's specific forces at their mounting position (lever arms); at an ECU period's step their
+   readings, at the step's start, go onto the bus, which the ECU reads a latency of whole periods
+   later, exactly (read from the filters as the last step left them, as before, a reading lagged
+   one integration step: an error of order dt). Without a latency the ECU reads before this
+   stage, and so the filters as the last step left them: a reading one integration step old.
 
 The noise of run ``i``'s sample ``m`` is :func:`ivdc_bench._kernels.counter_rng.normal` of the
 run's key (the config's seed and its label), its sensor's stream and ``m``: the same whatever the
@@ -241,12 +245,12 @@ def sense_state(kst, i, kc, k, x, dt, h):
 
 
 @kernel
-def sense_derived(kst, i, kc, x, dx, der, h, rates_known, drive_nm):
+def sense_derived(kst, i, kc, k, x, dx, der, h, rates_known, drive_nm):
     """After the plant's right-hand side: the accelerometers' filters take the step's specific
     forces at their position (:func:`ivdc_bench.plant.sensors.lateral_lever_arm`; a plant FMU
     gives no roll rate, no yaw and roll accelerations and maybe no longitudinal acceleration,
-    ``rates_known`` False: their terms are zero); the
-    engine's torque ``drive_nm`` goes on the bus."""
+    ``rates_known`` False: their terms are zero); at an ECU period's step ``k`` their readings go
+    onto the bus (the step's start: exact); the engine's torque ``drive_nm`` goes on the bus."""
     kst[i, kc + C_DRIVE] = drive_nm
     r = x[veh.R]
     p = x[veh.PHI_DOT] if rates_known else 0.0
@@ -257,9 +261,28 @@ def sense_derived(kst, i, kc, x, dx, der, h, rates_known, drive_nm):
     ax = sn.longitudinal_lever_arm(ax_cg, r, r_dot, p, h.acc_x_m, h.acc_y_m, h.acc_z_m)
     ay_prev = ay if kst[i, kc + C_U_SET] == 0.0 else kst[i, kc + C_U_AY]
     ax_prev = ax if kst[i, kc + C_U_SET] == 0.0 else kst[i, kc + C_U_AX]
-    kst[i, kc + C_F_AY] = sn.lowpass(kst[i, kc + C_F_AY], ay, ay_prev, h.ay_decay, h.ay_w_new, h.ay_w_old)
-    kst[i, kc + C_F_AX] = sn.lowpass(kst[i, kc + C_F_AX], ax, ax_prev, h.ax_decay, h.ax_w_new, h.ax_w_old)
+    f_ay = sn.lowpass(kst[i, kc + C_F_AY], ay, ay_prev, h.ay_decay, h.ay_w_new, h.ay_w_old)
+    f_ax = sn.lowpass(kst[i, kc + C_F_AX], ax, ax_prev, h.ax_decay, h.ax_w_new, h.ax_w_old)
+    kst[i, kc + C_F_AY], kst[i, kc + C_F_AX] = f_ay, f_ax
     kst[i, kc + C_U_AY], kst[i, kc + C_U_AX], kst[i, kc + C_U_SET] = ay, ax, 1.0
+    every = int(h.ctrl_every)
+    if k % every == 0:          # an ECU sample's step: its accelerometer readings, at its start, onto the bus
+        m = k // every
+        ay_read, ax_read = _accelerometer_readings(kst, i, kc, m, f_ay, f_ax, h)
+        kst[i, kc + C_BUF + B_AY * N_BUF + m % N_BUF] = ay_read
+        kst[i, kc + C_BUF + B_AX * N_BUF + m % N_BUF] = ax_read
+
+
+@kernel
+def _accelerometer_readings(kst, i, kc, m, f_ay, f_ax, h):
+    """The accelerometers' readings of ECU sample ``m`` from their filters' outputs ``f_ay``,
+    ``f_ax`` at the sample's instant [m/s^2]: scale error, bias, noise (sample ``m``'s), quantisation."""
+    key = int(h.noise_key)
+    ay = sn.inertial_reading(f_ay, h.ay_scale, h.ay_bias, h.ay_sigma,
+                             normal(key, S_AY, m) if h.ay_sigma > 0.0 else 0.0, h.ay_res)
+    ax = sn.inertial_reading(f_ax, h.ax_scale, h.ax_bias, h.ax_sigma,
+                             normal(key, S_AX, m) if h.ax_sigma > 0.0 else 0.0, h.ax_res)
+    return ay, ax
 
 
 @kernel
@@ -279,14 +302,17 @@ def ecu_sample(kst, i, kc, m, t_s, x, handwheel_rad, h):
     hw = sn.steering_angle_reading(handwheel_rad, h.sas_offset_rad, h.sas_res_rad)
     r = sn.inertial_reading(kst[i, kc + C_F_R], h.gyro_scale, h.gyro_bias, h.gyro_sigma,
                             normal(key, S_GYRO, m) if h.gyro_sigma > 0.0 else 0.0, h.gyro_res)
-    ay = sn.inertial_reading(kst[i, kc + C_F_AY], h.ay_scale, h.ay_bias, h.ay_sigma,
-                             normal(key, S_AY, m) if h.ay_sigma > 0.0 else 0.0, h.ay_res)
-    ax = sn.inertial_reading(kst[i, kc + C_F_AX], h.ax_scale, h.ax_bias, h.ax_sigma,
-                             normal(key, S_AX, m) if h.ax_sigma > 0.0 else 0.0, h.ax_res)
     kst[i, kc + C_M_HW] = _bus(kst, i, kc, B_HW, m, h.lat_0, hw)
     kst[i, kc + C_M_R] = _bus(kst, i, kc, B_R, m, h.lat_1, r)
-    kst[i, kc + C_M_AY] = _bus(kst, i, kc, B_AY, m, h.lat_2, ay)
-    kst[i, kc + C_M_AX] = _bus(kst, i, kc, B_AX, m, h.lat_3, ax)
+    # The accelerometers: sense_derived puts a sample's readings on the bus after its step's right-hand
+    # side (their filters then hold the step's specific forces); a latency of whole periods reads those,
+    # exactly. Without latency the ECU reads before that stage: the filters as the last step left them.
+    if h.lat_2 == 0.0 or h.lat_3 == 0.0:
+        ay, ax = _accelerometer_readings(kst, i, kc, m, kst[i, kc + C_F_AY], kst[i, kc + C_F_AX], h)
+    else:
+        ay = ax = 0.0
+    kst[i, kc + C_M_AY] = ay if h.lat_2 == 0.0 else kst[i, kc + C_BUF + B_AY * N_BUF + (m - int(h.lat_2)) % N_BUF]
+    kst[i, kc + C_M_AX] = ax if h.lat_3 == 0.0 else kst[i, kc + C_BUF + B_AX * N_BUF + (m - int(h.lat_3)) % N_BUF]
     for w in range(4):
         if h.ws_teeth > 0.0:
             omega = sn.wheel_speed_reading(kst[i, kc + C_EDGES + w], kst[i, kc + C_T_EDGE + w],

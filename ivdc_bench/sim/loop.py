@@ -361,7 +361,7 @@ def advance(k0, k1, n_steps, every, ctrl_every, hw, path, runs, plant, tires, ct
                     ch.plant_rhs(x, delta, brake, drive_total, lagged, p, t, dx, jac, der, ws, kst, i, K_CHAIN, dt,
                                  chain[i], run, first)
             if chain is not None:
-                ch.sense_derived(kst, i, K_CHAIN, x, dx, der, chain[i], plant_inputs is None, drive_total)
+                ch.sense_derived(kst, i, K_CHAIN, k, x, dx, der, chain[i], plant_inputs is None, drive_total)
             if ecu_tick:
                 # The accelerometer as the ECU samples it: this period's reading, used at the next
                 # (one ECU period of latency, whatever the integration step). An external plant's

@@ -60,11 +60,13 @@ def _chain(**changes):
     return ZERO._replace(**changes)
 
 
-def test_a_zero_noise_zero_delay_chain_is_the_ideal_bench_bit_for_bit():
+def test_a_zero_noise_chain_with_the_ideal_benchs_latency_is_the_ideal_bench_bit_for_bit():
     """The chain's kernels with every part ideal give the old bench's series exactly (1 ms ECU):
-    the record of every signal but the ideal chain's accelerometer readings (recorded at their
-    sample, what the ECU reads one period later) is the same to the bit."""
-    ideal, zero = _swd(_ctx()), _swd(_ctx(ZERO))
+    the ideal bench's ECU reads the accelerometers of its previous period, so the chain with one
+    period of bus latency on them and nothing else gives the record of every signal but the
+    accelerometer readings (the ideal chain's recorded at their sample, what the ECU reads one
+    period later) to the bit."""
+    ideal, zero = _swd(_ctx()), _swd(_ctx(_chain(latency_periods=(0, 0, 1, 1, 0))))
     assert ideal.outcome == zero.outcome
     for name, values in ideal.signals.items():
         if name not in ("ay_meas_mps2", "ax_meas_mps2"):
@@ -120,6 +122,29 @@ def test_a_bus_latency_delays_a_step_by_exactly_its_periods():
         t_first[latency] = t[np.argmax(res.signals["handwheel_meas_rad"][0] > 5.0 * DEG)]
     assert t_first[0] == pytest.approx(1.0, abs=1e-9)
     assert t_first[3] - t_first[0] == pytest.approx(3 * period, abs=1e-9)
+
+
+def _accelerometer_error(dt, latency):
+    """Largest |ECU's lateral accelerometer reading - the plant's at that sample's step| [m/s^2]
+    over a controlled 270 deg SwD run, the zero chain with ``latency`` periods of 1 ms on the
+    accelerometers, step ``dt`` (the reading of a latency compared with the plant that many periods before)."""
+    ctx = _ctx(_chain(latency_periods=(0, 0, latency, latency, 0)))
+    ctx = ctx._replace(settings=ctx.settings._replace(dt_s=dt, output_rate_hz=1000.0))
+    s = _swd(ctx, amps_deg=(270.0,), dirs=(1.0,)).signals
+    truth = s["ay_sensor_mps2"][0]
+    truth = truth if latency == 0 else np.concatenate([np.full(latency, truth[0]), truth[:-latency]])
+    return float(np.max(np.abs(s["ay_meas_mps2"][0] - truth)))
+
+
+def test_the_ecu_reads_the_accelerometer_at_its_sample_through_a_bus_latency():
+    """With a bus latency the reading is the plant's a whole number of periods before, exactly,
+    whatever the step (the bus takes it after the sample's step's right-hand side). Without one the
+    ECU reads before that stage, the filters as the last step left them: one integration step old,
+    an error that halves with the step (the production chain's accelerometers have a latency)."""
+    assert _accelerometer_error(1e-3, 1) == 0.0
+    assert _accelerometer_error(5e-4, 1) == 0.0
+    e1, e2 = _accelerometer_error(1e-3, 0), _accelerometer_error(5e-4, 0)
+    assert 0.0 < e2 < 0.6 * e1
 
 
 @pytest.mark.parametrize("r, r_dot, p, p_dot, pos, ay_cg, expected", [
