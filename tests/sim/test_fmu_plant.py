@@ -7,8 +7,9 @@ that run only.
 Stated tolerance: an FMU's outputs after a step are the state at its end with the inputs held,
 so the ECU reads the lateral acceleration one input step (1 ms) later than in the compiled
 loop, and the record shows it one step on; the SwD metrics agree within the peak yaw rate's 1 %,
-the ratios' 0.1 percentage points and the displacement's 0.01 m (measured with the IVDC: 0.1 %,
-0.001 percentage points, 0.004 m).
+the ratios' 0.1 percentage points and the displacement's 0.01 m (measured with the IVDC at
+e851ec0: 0.001 %, 0.0002 percentage points, 0.001 m; before the actuators moved to the step's
+end 0.1 %, 0.001, 0.004 m).
 """
 
 from pathlib import Path
