@@ -15,10 +15,10 @@ is a per-run record (:func:`record`) and a block of the runs' float state after 
    (``C_M_*``), a controller of the interface too (its stage calls :func:`sample_runs`);
 3. after the plant's right-hand side, :func:`sense_derived`: the accelerometers' filters take the
    step's specific forces at their mounting position (lever arms); at an ECU period's step their
-   readings, at the step's start, go onto the bus, which the ECU reads a latency of whole periods
-   later, exactly (read from the filters as the last step left them, as before, a reading lagged
-   one integration step: an error of order dt). Without a latency the ECU reads before this
-   stage, and so the filters as the last step left them: a reading one integration step old.
+   readings, at the step's start, go onto the bus, and the ECU reads them a latency of whole
+   periods later, exactly. (It used to read the filters as the step before had left them: one
+   integration step old, an error of order dt.) Without a latency the ECU reads before this
+   stage, and so still the filters as the step before left them.
 
 The noise of run ``i``'s sample ``m`` is :func:`ivdc_bench._kernels.counter_rng.normal` of the
 run's key (the config's seed and its label), its sensor's stream and ``m``: the same whatever the
