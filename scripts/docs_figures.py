@@ -16,7 +16,11 @@ the config's step dt and at dt/2 and dt/4, and writes:
 * the thesis's setting's 270 deg controlled row at dt/4 beside the thesis's Table 5.1 row (a
   distance, not a target);
 * the held-out validation (``configs/held_out.yaml``): the FMVSS 126 variants, the thesis's double
-  lane changes and the ISO 3888-2 ladders.
+  lane changes and the ISO 3888-2 ladders;
+* the production chain's whole-window ratio with one element of the chain taken back to its ideal
+  at a time;
+* the thesis's discontinuous law (``sliding_law: thesis``, sgn) on every shipped setting: its
+  changes at dt/2 and its chatter.
 
 The page says the commit and the machine load it was measured at. Nothing here is tuned.
 """
@@ -66,10 +70,11 @@ def _finite_max(values):
     return max(values) if values else float("nan")
 
 
-def runs_at(config: str, dt_factor: float, a_deg: float):
-    """The controlled SwD rows of both series and the DLC rows at ``dt_factor`` times the step."""
-    cfg = load_config(config).config
-    cfg = load_config(config, [f"simulation.dt_s={cfg.simulation.dt_s * dt_factor!r}",
+def runs_at(config: str, dt_factor: float, a_deg: float, extra=()):
+    """The controlled SwD rows of both series and the DLC rows at ``dt_factor`` times the step
+    (``extra``: more ``--set`` overrides)."""
+    cfg = load_config(config, list(extra)).config
+    cfg = load_config(config, [*extra, f"simulation.dt_s={cfg.simulation.dt_s * dt_factor!r}",
                                "procedures.swd.vehicles=[controlled]"]).config
     ctx = context_from_config(cfg)
     _, swd, _ = run_swd(ctx, cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
@@ -233,7 +238,82 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
     lines += ["", "| ISO 3888-2 case | road mu | highest entry speed passed [km/h] |", "|---|---|---|"]
     for r in held["lane_change"]:
         lines.append(f"| {r['case']} | {r['mu']:g} | {_fmt(r['highest_passed_kph'], 0)} |")
+    a_default = next(iter(figures.values()))["a_deg"]
+    lines += ["", "## The production chain's whole window, element by element", "",
+              "The counter-clockwise controlled series of the default config at its A "
+              f"({a_default:.1f} deg), one element of the production hardware chain taken back to its ideal "
+              "at a time (docs/tuning.md, \"Why no search reaches the 1.05 bound on this chain\"): the worst "
+              "whole-window ratio to the eq. 4.6 bound and the worst chatter share.", "",
+              "| controller setting | chain | whole-window ratio | chatter |", "|---|---|---|---|"]
+    for setting, change, ratio, chat in held["attribution"]:
+        lines.append(f"| {setting} | {change} | {ratio:.3f} | {100 * chat:.1f} % |")
+    lines += ["", "## The thesis's discontinuous law", "",
+              "Each shipped setting with `controller.sliding_law=thesis` and `controller.sign_function=sgn` "
+              "(docs/model.md): the largest change from dt to dt/2 over both SwD series and the DLC cases, and "
+              "the chatter at dt.", "",
+              "| setting | peak [%] | ratio [pt] | displacement [mm] | DLC RMSE [%] | chatter, SwD | chatter, DLC |",
+              "|---|---|---|---|---|---|---|"]
+    for name, f in held["thesis_law"].items():
+        lines.append(f"| {name} | {_fmt(f['swd']['peak'])} | {_fmt(f['swd']['ratio'])} | {_fmt(f['swd']['disp'], 2)} | "
+                     f"{_fmt(f['dlc']['rmse'])} | {100 * f['chatter_swd']:.1f} % | {100 * f['chatter_dlc']:.1f} % |")
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+#: The thesis's discontinuous law with the sgn substitute (docs/model.md, "sliding_law: thesis").
+THESIS_LAW = ("controller.sliding_law=thesis", "controller.sign_function=sgn")
+
+
+def thesis_law_figures(figures: dict) -> dict:
+    """Per shipped setting, with :data:`THESIS_LAW`: the dt -> dt/2 changes of both SwD series and the
+    DLC (at the setting's own A) and the chatter at dt."""
+    out = {}
+    for name, config in SETTINGS:
+        levels = [runs_at(config, f, figures[name]["a_deg"], THESIS_LAW) for f in LEVELS[:2]]
+        swd0, dlc0 = levels[0]
+        out[name] = {"swd": changes(levels[0][0], levels[1][0]), "dlc": dlc_changes(levels[0][1], levels[1][1]),
+                     "chatter_swd": _finite_max([r.get("chatter_afs_share") for r in swd0]
+                                                + [r.get("chatter_yaw_moment_share") for r in swd0]),
+                     "chatter_dlc": _finite_max([r.get("chatter_afs_share") for r in dlc0]
+                                                + [r.get("chatter_yaw_moment_share") for r in dlc0])}
+    return out
+
+
+#: The production chain's elements taken back to ideal one at a time: (controller setting, what changes,
+#: the overrides). The counter-clockwise series at the default setting's A.
+_RELAX_OFF = ("vehicle.tire.relaxation_length_lateral_m=null", "vehicle.tire.relaxation_length_longitudinal_m=null")
+_NO_LATENCY = tuple(f"controller.hardware.ecu.latency_periods.{s}=0"
+                    for s in ("handwheel", "yaw_rate", "lateral_acceleration", "longitudinal_acceleration"))
+_IDEAL_SETTING = ("controller=configs/controllers/ivdc.yaml",)
+ATTRIBUTION = (
+    ("the ideal chain's (`ivdc.yaml`)", "the production chain", _IDEAL_SETTING),
+    ("the ideal chain's", "the ECU told the road's mu", _IDEAL_SETTING + ("controller.hardware.estimation.mu=road",)),
+    ("the ideal chain's", "no tire relaxation", _IDEAL_SETTING + _RELAX_OFF),
+    ("the ideal chain's", "a 1 ms ECU", _IDEAL_SETTING + ("controller.hardware.ecu.period_s=0.001",)),
+    ("the ideal chain's", "no bus latency", _IDEAL_SETTING + _NO_LATENCY),
+    ("the ideal chain's", "no hydraulics, no ABS",
+     _IDEAL_SETTING + ("controller.hardware.abs=null", "controller.hardware.brake_hydraulics=null")),
+    ("the ideal chain's", "no AFS motor", _IDEAL_SETTING + ("controller.hardware.steering_actuator=null",)),
+    ("the ideal chain's", "the whole chain ideal, the tires relaxing",
+     _IDEAL_SETTING + ("controller.hardware=configs/hardware/ideal.yaml",)),
+    ("the ideal chain's", "the whole chain ideal, no relaxation",
+     _IDEAL_SETTING + ("controller.hardware=configs/hardware/ideal.yaml",) + _RELAX_OFF),
+    ("the default (`ivdc_production_chain.yaml`)", "the production chain", ()),
+    ("the default", "the whole chain ideal, the tires relaxing", ("controller.hardware=configs/hardware/ideal.yaml",)),
+)
+
+
+def attribution_figures(a_deg: float) -> list:
+    """``(setting, change, worst whole-window ratio, worst chatter)`` of :data:`ATTRIBUTION` on the default
+    config's counter-clockwise controlled series at ``a_deg``."""
+    rows = []
+    for setting, change, extra in ATTRIBUTION:
+        cfg = load_config("configs/fmvss126.yaml", [*extra, "procedures.swd.vehicles=[controlled]",
+                                                    "procedures.swd.directions=[ccw]"]).config
+        _, swd, _ = run_swd(context_from_config(cfg), cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
+        rows.append((setting, change, _finite_max(r.get("window_ratio_to_bound") for r in swd),
+                     _finite_max([r.get("chatter_afs_share") for r in swd] + [r.get("chatter_yaw_moment_share")
+                                                                             for r in swd])))
+    return rows
 
 
 def held_out_figures() -> dict:
@@ -255,6 +335,8 @@ def main(argv=None):
     np.seterr(all="ignore")
     figures = {name: setting_figures(config) for name, config in SETTINGS}
     held = held_out_figures()
+    held["thesis_law"] = thesis_law_figures(figures)
+    held["attribution"] = attribution_figures(next(iter(figures.values()))["a_deg"])
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     meta = {"commit": commit or "unknown", "date": datetime.date.today().isoformat(),
             "load": " ".join(Path("/proc/loadavg").read_text().split()[:3]) if Path("/proc/loadavg").exists()
