@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.callgrind_step import _dump, _total, callgrind_dumps
+
 REPO = Path(__file__).resolve().parents[1]
 WORKS = ("tires_runs", "tires_lanes", "rhs_runs", "rhs_lanes")
 
@@ -230,18 +232,6 @@ def timed(n: int, calls: int, turns: int) -> None:
     print(f"after: /proc/loadavg {Path('/proc/loadavg').read_text().split()[:3]}")
 
 
-def _dump(label: str) -> None:
-    from benchmarks.callgrind_step import _dump as dump
-
-    dump(label)
-
-
-def _total(path: Path) -> int:
-    from benchmarks.callgrind_step import _total as total
-
-    return total(path)
-
-
 def callgrind_child(n: int, calls: int) -> None:
     proto = Prototype(n)
     _dump("start")
@@ -252,8 +242,6 @@ def callgrind_child(n: int, calls: int) -> None:
 
 
 def callgrind(n: int, calls: int) -> None:
-    from benchmarks.callgrind_step import callgrind_dumps
-
     with tempfile.TemporaryDirectory(prefix="ivdc-lanes-") as d:
         dumps = callgrind_dumps("benchmarks.lanes_prototype", ["--runs", str(n), "--calls", str(calls)], Path(d))
         null = _total(dumps["null"])
