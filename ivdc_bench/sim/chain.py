@@ -269,8 +269,8 @@ def sense_derived(kst, i, kc, k, x, dx, der, h, rates_known, drive_nm):
     if k % every == 0:          # an ECU sample's step: its accelerometer readings, at its start, onto the bus
         m = k // every
         ay_read, ax_read = _accelerometer_readings(kst, i, kc, m, f_ay, f_ax, h)
-        kst[i, kc + C_BUF + B_AY * N_BUF + m % N_BUF] = ay_read
-        kst[i, kc + C_BUF + B_AX * N_BUF + m % N_BUF] = ax_read
+        kst[i, _slot(kc, B_AY, m)] = ay_read
+        kst[i, _slot(kc, B_AX, m)] = ax_read
 
 
 @kernel
@@ -286,12 +286,17 @@ def _accelerometer_readings(kst, i, kc, m, f_ay, f_ax, h):
 
 
 @kernel
+def _slot(kc, signal, m):
+    """The column of signal ``signal``'s bus entry of ECU sample ``m`` (a ring of :data:`N_BUF`)."""
+    return kc + C_BUF + signal * N_BUF + m % N_BUF
+
+
+@kernel
 def _bus(kst, i, kc, signal, m, latency, value):
     """``value`` onto signal ``signal``'s bus at ECU sample ``m``; what the ECU reads, ``latency``
     samples old."""
-    base = kc + C_BUF + signal * N_BUF
-    kst[i, base + m % N_BUF] = value
-    return kst[i, base + (m - int(latency)) % N_BUF]
+    kst[i, _slot(kc, signal, m)] = value
+    return kst[i, _slot(kc, signal, m - int(latency))]
 
 
 @kernel
@@ -311,8 +316,8 @@ def ecu_sample(kst, i, kc, m, t_s, x, handwheel_rad, h):
         ay, ax = _accelerometer_readings(kst, i, kc, m, kst[i, kc + C_F_AY], kst[i, kc + C_F_AX], h)
     else:
         ay = ax = 0.0
-    kst[i, kc + C_M_AY] = ay if h.lat_2 == 0.0 else kst[i, kc + C_BUF + B_AY * N_BUF + (m - int(h.lat_2)) % N_BUF]
-    kst[i, kc + C_M_AX] = ax if h.lat_3 == 0.0 else kst[i, kc + C_BUF + B_AX * N_BUF + (m - int(h.lat_3)) % N_BUF]
+    kst[i, kc + C_M_AY] = ay if h.lat_2 == 0.0 else kst[i, _slot(kc, B_AY, m - int(h.lat_2))]
+    kst[i, kc + C_M_AX] = ax if h.lat_3 == 0.0 else kst[i, _slot(kc, B_AX, m - int(h.lat_3))]
     for w in range(4):
         if h.ws_teeth > 0.0:
             omega = sn.wheel_speed_reading(kst[i, kc + C_EDGES + w], kst[i, kc + C_T_EDGE + w],
