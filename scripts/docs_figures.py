@@ -20,7 +20,10 @@ the config's step dt and at dt/2 and dt/4, and writes:
 * the production chain's whole-window ratio with one element of the chain taken back to its ideal
   at a time;
 * the thesis's discontinuous law (``sliding_law: thesis``, sgn) on every shipped setting: its
-  changes at dt/2 and its chatter.
+  changes at dt/2 and its chatter;
+* the AFS loop's reaction at the steering reversal of the 270 deg counter-clockwise run on each chain:
+  how long after the yaw-rate error passes 1 deg/s the AFS's counter-steer passes half its authority,
+  the yaw acceleration then, and the largest yaw-rate error.
 
 The page says the commit and the machine load it was measured at. Nothing here is tuned.
 """
@@ -247,6 +250,19 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
               "| controller setting | chain | whole-window ratio | chatter |", "|---|---|---|---|"]
     for setting, change, ratio, chat in held["attribution"]:
         lines.append(f"| {setting} | {change} | {ratio:.3f} | {100 * chat:.1f} % |")
+    lines += ["", "## The AFS loop's reaction at the reversal", "",
+              "The 270 deg counter-clockwise controlled run of each chain (the default config's A, recorded at "
+              f"1 kHz): from the instant the yaw-rate error passes {LAG_ERROR_DEG_S:g} deg/s on the oversteer side "
+              "to the instant the AFS's counter-steer passes half its authority, the yaw acceleration at the first "
+              "instant, and the largest oversteer error in the lobe (docs/tuning.md, \"Why no search reaches the "
+              "1.05 bound on this chain\"). A dash: the error never passed the threshold, or the AFS never "
+              "passed half its authority after it.", "",
+              "| controller setting | chain | lobe | reaction [ms] | yaw acceleration [deg/s^2] | "
+              "largest error [deg/s] | whole-window ratio |", "|---|---|---|---|---|---|---|"]
+    for row in held["loop_lag"]:
+        for name, lag_ms, acc, worst in row["lobes"]:
+            lines.append(f"| {row['setting']} | {row['chain']} | {name} | {_fmt(lag_ms, 0)} | {_fmt(acc, 0)} | "
+                         f"{worst:.1f} | {row['window_ratio']:.3f} |")
     lines += ["", "## The thesis's discontinuous law", "",
               "Each shipped setting with `controller.sliding_law=thesis` and `controller.sign_function=sgn` "
               "(docs/model.md): the largest change from dt to dt/2 over both SwD series and the DLC cases, and "
@@ -316,6 +332,53 @@ def attribution_figures(a_deg: float) -> list:
     return rows
 
 
+#: The loop-lag rows: (controller setting, chain, config, overrides).
+LOOP_LAG = (
+    ("the default", "the production chain", "configs/fmvss126.yaml", ()),
+    ("the ideal chain's", "the production chain", "configs/fmvss126.yaml", _IDEAL_SETTING),
+    ("the ideal chain's", "the ideal chain", "configs/fmvss126_ideal_chain.yaml", ()),
+)
+#: The yaw-rate error [deg/s] past which the loop is asked to react; the lobes' windows from the start of
+#: the steer [s] and the sign of the yaw rate in each (counter-clockwise: left first).
+LAG_ERROR_DEG_S = 1.0
+LAG_LOBES = (("first lobe", 0.0, 0.6, 1.0), ("the reversal", 0.6, 1.3, -1.0))
+
+
+def loop_lag_figures(a_deg: float, amplitude_deg: float = 270.0) -> list:
+    """Per :data:`LOOP_LAG` row: the whole-window ratio of the ``amplitude_deg`` counter-clockwise
+    controlled run, and per lobe (:data:`LAG_LOBES`) the time from the yaw-rate error passing
+    :data:`LAG_ERROR_DEG_S` on the oversteer side to the AFS counter-steer passing half its authority
+    [ms] (None where either never happens), the yaw acceleration at the first instant [deg/s^2] and the
+    largest oversteer error [deg/s]. Recorded at 1 kHz."""
+    rows = []
+    for setting, chain, config, extra in LOOP_LAG:
+        cfg = load_config(config, [*extra, "procedures.swd.vehicles=[controlled]", "procedures.swd.directions=[ccw]",
+                                   f"procedures.swd.fixed_amplitudes_deg=[{amplitude_deg!r}]",
+                                   "simulation.output_rate_hz=1000"]).config
+        resp, swd, _ = run_swd(context_from_config(cfg), cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
+        run = resp.run(0)
+        t = run["time_s"] - cfg.procedures.swd.settle_s
+        err = np.degrees(run["yaw_rate_rad_s"] - run["yaw_rate_des_rad_s"])
+        afs = np.degrees(run["afs_correction_rad"])
+        yaw_acc = np.gradient(np.degrees(run["yaw_rate_rad_s"]), run["time_s"])
+        half = 0.5 * cfg.controller.afs.max_angle_deg
+        lobes = []
+        for name, t0, t1, sign in LAG_LOBES:
+            inside = (t >= t0) & (t < t1)
+            late = np.flatnonzero(inside & (sign * err > LAG_ERROR_DEG_S))
+            worst = float(np.max(sign * err[inside]))
+            if len(late) == 0:
+                lobes.append((name, None, None, worst))
+                continue
+            i0 = late[0]
+            acted = np.flatnonzero(inside & (t >= t[i0]) & (-sign * afs > half))
+            lag_ms = float(1000.0 * (t[acted[0]] - t[i0])) if len(acted) else None
+            lobes.append((name, lag_ms, float(sign * yaw_acc[i0]), worst))
+        rows.append({"setting": setting, "chain": chain, "window_ratio": swd[0]["window_ratio_to_bound"],
+                     "half_authority_deg": half, "lobes": lobes})
+    return rows
+
+
 def held_out_figures() -> dict:
     cfg = load_config("configs/held_out.yaml").config
     ctx = context_from_config(cfg)
@@ -337,6 +400,7 @@ def main(argv=None):
     held = held_out_figures()
     held["thesis_law"] = thesis_law_figures(figures)
     held["attribution"] = attribution_figures(next(iter(figures.values()))["a_deg"])
+    held["loop_lag"] = loop_lag_figures(next(iter(figures.values()))["a_deg"])
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     meta = {"commit": commit or "unknown", "date": datetime.date.today().isoformat(),
             "load": " ".join(Path("/proc/loadavg").read_text().split()[:3]) if Path("/proc/loadavg").exists()
