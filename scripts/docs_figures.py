@@ -252,13 +252,13 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
         lines.append(f"| {setting} | {change} | {ratio:.3f} | {100 * chat:.1f} % |")
     lines += ["", "## The AFS loop's reaction at the reversal", "",
               "The 270 deg counter-clockwise controlled run of each chain (the default config's A, recorded at "
-              f"1 kHz): from the instant the yaw-rate error passes {LAG_ERROR_DEG_S:g} deg/s on the oversteer side "
-              "to the instant the AFS's counter-steer passes half its authority, the yaw acceleration at the first "
-              "instant, and the largest oversteer error in the lobe (docs/tuning.md, \"Why no search reaches the "
+              f"1 kHz): from the instant the oversteer |r| - |r_des| passes {LAG_ERROR_DEG_S:g} deg/s to the instant "
+              "the AFS's counter-steer passes half its authority, the yaw acceleration at the first instant, and "
+              "the largest oversteer in the lobe (docs/tuning.md, \"Why no search reaches the "
               "1.05 bound on this chain\"). A dash: the error never passed the threshold, or the AFS never "
               "passed half its authority after it.", "",
               "| controller setting | chain | lobe | reaction [ms] | yaw acceleration [deg/s^2] | "
-              "largest error [deg/s] | whole-window ratio |", "|---|---|---|---|---|---|---|"]
+              "largest oversteer [deg/s] | whole-window ratio |", "|---|---|---|---|---|---|---|"]
     for row in held["loop_lag"]:
         for name, lag_ms, acc, worst in row["lobes"]:
             lines.append(f"| {row['setting']} | {row['chain']} | {name} | {_fmt(lag_ms, 0)} | {_fmt(acc, 0)} | "
@@ -338,18 +338,21 @@ LOOP_LAG = (
     ("the ideal chain's", "the production chain", "configs/fmvss126.yaml", _IDEAL_SETTING),
     ("the ideal chain's", "the ideal chain", "configs/fmvss126_ideal_chain.yaml", ()),
 )
-#: The yaw-rate error [deg/s] past which the loop is asked to react; the lobes' windows from the start of
-#: the steer [s] and the sign of the yaw rate in each (counter-clockwise: left first).
+#: The oversteer ``|r| - |r_des|`` [deg/s] past which the loop is asked to react, and the lobes: their
+#: windows from the start of the steer [s] and the sign of their yaw rate (counter-clockwise: left first).
+#: A lobe's oversteer counts while the yaw rate has the lobe's sign: near a zero crossing ``|r_des|`` leads
+#: ``|r|`` down, an "oversteer" of the old lobe that no law is asked to stop.
 LAG_ERROR_DEG_S = 1.0
 LAG_LOBES = (("first lobe", 0.0, 0.6, 1.0), ("the reversal", 0.6, 1.3, -1.0))
 
 
 def loop_lag_figures(a_deg: float, amplitude_deg: float = 270.0) -> list:
     """Per :data:`LOOP_LAG` row: the whole-window ratio of the ``amplitude_deg`` counter-clockwise
-    controlled run, and per lobe (:data:`LAG_LOBES`) the time from the yaw-rate error passing
-    :data:`LAG_ERROR_DEG_S` on the oversteer side to the AFS counter-steer passing half its authority
-    [ms] (None where either never happens), the yaw acceleration at the first instant [deg/s^2] and the
-    largest oversteer error [deg/s]. Recorded at 1 kHz."""
+    controlled run, and per lobe (:data:`LAG_LOBES`, while the yaw rate has the lobe's sign) the time
+    from the oversteer ``|r| - |r_des|`` passing :data:`LAG_ERROR_DEG_S` to the AFS's counter-steer
+    (against the yaw rate's sign) passing half its authority [ms] (None where either never happens),
+    the yaw acceleration's magnitude at the first instant [deg/s^2] and the largest oversteer [deg/s].
+    Recorded at 1 kHz."""
     rows = []
     for setting, chain, config, extra in LOOP_LAG:
         cfg = load_config(config, [*extra, "procedures.swd.vehicles=[controlled]", "procedures.swd.directions=[ccw]",
@@ -358,22 +361,22 @@ def loop_lag_figures(a_deg: float, amplitude_deg: float = 270.0) -> list:
         resp, swd, _ = run_swd(context_from_config(cfg), cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
         run = resp.run(0)
         t = run["time_s"] - cfg.procedures.swd.settle_s
-        err = np.degrees(run["yaw_rate_rad_s"] - run["yaw_rate_des_rad_s"])
-        afs = np.degrees(run["afs_correction_rad"])
+        over = np.degrees(np.abs(run["yaw_rate_rad_s"]) - np.abs(run["yaw_rate_des_rad_s"]))
+        counter = -np.sign(run["yaw_rate_rad_s"]) * np.degrees(run["afs_correction_rad"])
         yaw_acc = np.gradient(np.degrees(run["yaw_rate_rad_s"]), run["time_s"])
         half = 0.5 * cfg.controller.afs.max_angle_deg
         lobes = []
         for name, t0, t1, sign in LAG_LOBES:
-            inside = (t >= t0) & (t < t1)
-            late = np.flatnonzero(inside & (sign * err > LAG_ERROR_DEG_S))
-            worst = float(np.max(sign * err[inside]))
+            inside = (t >= t0) & (t < t1) & (sign * run["yaw_rate_rad_s"] > 0.0)
+            late = np.flatnonzero(inside & (over > LAG_ERROR_DEG_S))
+            worst = float(np.max(over[inside]))
             if len(late) == 0:
                 lobes.append((name, None, None, worst))
                 continue
             i0 = late[0]
-            acted = np.flatnonzero(inside & (t >= t[i0]) & (-sign * afs > half))
+            acted = np.flatnonzero(inside & (t >= t[i0]) & (counter > half))
             lag_ms = float(1000.0 * (t[acted[0]] - t[i0])) if len(acted) else None
-            lobes.append((name, lag_ms, float(sign * yaw_acc[i0]), worst))
+            lobes.append((name, lag_ms, float(abs(yaw_acc[i0])), worst))
         rows.append({"setting": setting, "chain": chain, "window_ratio": swd[0]["window_ratio_to_bound"],
                      "half_authority_deg": half, "lobes": lobes})
     return rows
