@@ -252,7 +252,8 @@ def write_page(path: Path, figures: dict, held: dict, meta: dict):
         lines.append(f"| {setting} | {change} | {ratio:.3f} | {100 * chat:.1f} % |")
     lines += ["", "## The AFS loop's reaction at the reversal", "",
               "The 270 deg counter-clockwise controlled run of each chain (the default config's A, recorded at "
-              f"1 kHz): from the instant the oversteer |r| - |r_des| passes {LAG_ERROR_DEG_S:g} deg/s to the instant "
+              f"1 kHz): from the instant the oversteer |r| - |r_des| passes {LAG_ERROR_DEG_S:g} deg/s (while the yaw "
+              "rate has the lobe's sign) to the instant "
               "the AFS's counter-steer passes half its authority, the yaw acceleration at the first instant, and "
               "the largest oversteer in the lobe (docs/tuning.md, \"Why no search reaches the "
               "1.05 bound on this chain\"). A dash: the error never passed the threshold, or the AFS never "
