@@ -532,8 +532,40 @@ with tempfile.TemporaryDirectory() as d:
             executor.close()
 T4 = time.perf_counter()
 out = {"imports": T1 - T0, "config": T2 - T1, "report imports": T3 - T2, "run_bench": T4 - T3, **acc}
+# the other projects' modules the run loaded (for the import floor, :func:`import_floor`)
+out["third-party modules"] = sorted(m for m in list(sys.modules) if m.split(".")[0] not in sys.stdlib_module_names
+                                    and m.split(".")[0] not in ("ivdc_bench", "__main__") and not m.startswith("_"))
 print(json.dumps(out))
 """
+
+# The floor under a run's imports: a fresh process importing the other projects' modules a run loaded
+# (numpy, numba, pydantic, pyarrow, ...), nothing of the bench's; names on stdin.
+FLOOR_CODE = r"""
+import importlib, json, sys, time
+names = json.loads(sys.stdin.read())
+t = time.perf_counter()
+for name in names:
+    try:
+        importlib.import_module(name)
+    except Exception:
+        pass
+print(json.dumps({"imports": time.perf_counter() - t}))
+"""
+
+
+def import_floor(modules: list) -> dict | None:
+    """Wall time of a fresh Python process that starts and imports ``modules`` (the other projects'
+    modules a default run loaded) and nothing of the bench's: ``{"start-up": s, "imports": s}``, the
+    start-up from ``python -c pass`` in the same call. What no change of the bench's own imports can go
+    under, short of loading less of those projects."""
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "pass"], check=True)
+    start = time.perf_counter() - t
+    out = subprocess.run([sys.executable, "-c", FLOOR_CODE], input=json.dumps(modules), capture_output=True,
+                         text=True)
+    if out.returncode != 0:
+        return None
+    return {"start-up": start, "imports": json.loads(out.stdout.strip().splitlines()[-1])["imports"]}
 
 
 def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
@@ -553,7 +585,8 @@ def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
             "writing results": p.get("writing", 0.0), "report figures": p.get("figures", 0.0),
             "report template (and figures from workers)": p.get("template", 0.0),
             "report: reading results, tables": max(report - p.get("figures", 0.0) - p.get("template", 0.0), 0.0),
-            "total (fresh process)": p["imports"] + p["report imports"] + p["config"] + p["run_bench"]}
+            "total (fresh process)": p["imports"] + p["report imports"] + p["config"] + p["run_bench"],
+            "third-party modules": p.get("third-party modules", [])}
 
 
 def _tree_rss_kib(pid: int) -> int:
@@ -658,9 +691,16 @@ def phases(quick, trees, pairs=1):
         _header(f"Phases of `run {config.relative_to(REPO)}`{'' if render else ' --no-report'} in a fresh process "
                 f"(wall s; warm numba cache{f'; median of {pairs} alternating repeats' if pairs > 1 else ''})")
         runs = [[] for _ in trees]                # per tree (a tree may be given twice: an A/A check)
+        floors = []                               # the first tree's import floor, in the same turns
         for _ in range(max(1, pairs)):
             for i, t in enumerate(trees):
                 runs[i].append(phase_breakdown(Path(t) / config.relative_to(REPO), t, render))   # None: failed
+            if runs[0][-1] is not None and runs[0][-1]["third-party modules"]:
+                floors.append(import_floor(runs[0][-1]["third-party modules"]))
+        for rs in runs:
+            for r in rs:
+                if r is not None:
+                    modules = r.pop("third-party modules")
         cols = [(str(t), [r for r in rs if r is not None], rs) for t, rs in zip(trees, runs)]
         cols = [(t, {k: float(np.median([r[k] for r in ok])) for k in ok[0]}, rs) for t, ok, rs in cols if ok]
         if not cols:
@@ -668,6 +708,13 @@ def phases(quick, trees, pairs=1):
         print(f"{'phase':44s}" + "".join(f"{Path(t).name:>14s}" for t, _, _ in cols))
         for key in cols[0][1]:
             print(f"{key:44s}" + "".join(f"{c.get(key, float('nan')):14.3f}" for _, c, _ in cols))
+        floors = [f for f in floors if f is not None]
+        if floors:
+            start = float(np.median([f["start-up"] for f in floors]))
+            floor = float(np.median([f["imports"] for f in floors]))
+            print(f"the floor under the first tree's imports, in the same turns: Python's start-up {start:.3f} s, and "
+                  f"importing the {len(modules)} modules of other projects the run loaded (numpy, numba, pydantic, "
+                  f"pyarrow, ...), nothing of the bench's, {floor:.3f} s")
         if pairs > 1 and len(cols) > 1:
             total, first = "total (fresh process)", cols[0][2]
             print(f"{'total / first tree, median of the pairs':44s}" + f"{1.0:14.3f}" + "".join(
