@@ -571,6 +571,7 @@ def import_floor(modules: list) -> dict | None:
 def phase_breakdown(config: Path, tree: Path, render: bool) -> dict | None:
     """Wall time of each phase of a default run in a fresh process, on the code of ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree))
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")     # as the console entry sets for its process (cli/entry.py)
     out = subprocess.run([sys.executable, "-c", PHASES_CODE, str(config), "1" if render else "0"], env=env,
                          cwd=tree, capture_output=True, text=True)
     if out.returncode != 0:

@@ -71,6 +71,39 @@ def test_local_threads_equal_serial(swd_task, serial, monkeypatch):
     assert out[1].signals[names[0]].base is not record
 
 
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+
+    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+def test_the_threads_run_with_blas_on_one_thread_and_restore_it(swd_task, serial, monkeypatch):
+    """While the executor's threads simulate, BLAS uses one thread (its idle workers would spin on
+    the cores the simulation's threads want, docs/speed.md); afterwards its counts are back."""
+    from threadpoolctl import threadpool_limits
+
+    seen = []
+    part = ex._run_part_in_thread
+
+    def spy(*args, **kwargs):
+        seen.append(_blas_threads())
+        return part(*args, **kwargs)
+
+    monkeypatch.setattr(ex, "_run_part_in_thread", spy)
+    monkeypatch.setattr(ex, "MIN_THREADED_RUN_STEPS", 0)
+    with threadpool_limits(limits=2, user_api="blas"):      # as a process that did not limit BLAS
+        before = _blas_threads()
+        local = ex.LocalExecutor(jobs=2)
+        try:
+            out = local.simulate_many([swd_task])
+        finally:
+            local.close()
+        after = _blas_threads()
+    _same(out[0], serial)
+    assert seen and all(counts and set(counts) == {1} for counts in seen)
+    assert after == before
+
+
 def test_a_large_batch_goes_to_the_threads_in_more_chunks_than_threads(swd_task, serial, monkeypatch):
     """A batch worth it is cut into THREAD_CHUNKS_PER_JOB strided chunks per thread, taken by the
     threads as they become free; the merged response is the serial one."""

@@ -12,6 +12,7 @@ limits after it. :mod:`ivdc_bench.sim.chain` wires the kernel into the loop.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -19,9 +20,12 @@ import numpy as np
 from .._kernels.jit import kernel
 
 
+@functools.lru_cache(maxsize=64)
 def discretisation(dt_s: float, bandwidth_hz: float, damping_ratio: float) -> tuple:
     """``(phi00, phi01, phi10, phi11, gamma0, gamma1)``: the exact one-step transition of
-    ``(theta, theta')`` and the response to the command held over the step (zero-order hold)."""
+    ``(theta, theta')`` and the response to the command held over the step (zero-order hold).
+    Memoised: every chunk of a batch builds its hardware record, and each matrix exponential is a
+    BLAS call (docs/speed.md)."""
     from scipy.linalg import expm
 
     wn = 2.0 * math.pi * bandwidth_hz

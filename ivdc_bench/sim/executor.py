@@ -203,6 +203,18 @@ class _ChunkingExecutor(_Executor):
         return tasks[t_i] if idx is None or len(idx) == tasks[t_i].n_runs else split_task(tasks[t_i], idx)
 
 
+def one_blas_thread():
+    """A context in which BLAS (OpenBLAS, MKL, ...) uses one thread of this process, as the console
+    process sets for itself (:mod:`ivdc_bench.cli.entry`): the records' setup makes a few BLAS calls
+    on 3 x 3 matrices (the AFS motor's matrix exponential, a chunk's records), after each of which
+    OpenBLAS's idle worker thread spins about 0.1 s on another core, the core a simulation thread
+    wants (docs/speed.md). Restores the counts on exit; the libraries' threads are found by
+    threadpoolctl."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 class LocalExecutor(_ChunkingExecutor):
     """The local cores: threads for the compiled loop, a pool of worker processes for the rest
     (each created on first use, reused)."""
@@ -254,7 +266,11 @@ class LocalExecutor(_ChunkingExecutor):
     def _simulate_threaded(self, tasks, progress):
         """Every chunk of ``tasks`` on a thread of this process; ``progress`` gets the run-steps
         done so far (weighted by each chunk's share) from the calling thread every
-        :attr:`progress_interval_s`."""
+        :attr:`progress_interval_s`. BLAS runs on one thread meanwhile (:func:`one_blas_thread`)."""
+        with one_blas_thread():
+            return self._simulate_in_threads(tasks, progress)
+
+    def _simulate_in_threads(self, tasks, progress):
         plan = self._plan(tasks, MIN_THREADED_RUN_STEPS, strided=True, chunks_per_job=THREAD_CHUNKS_PER_JOB)
         if self._threads is None:
             self._threads = ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="ivdc-sim")

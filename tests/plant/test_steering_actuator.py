@@ -32,3 +32,16 @@ def test_the_rate_and_angle_limits_bound_the_servo():
     assert np.max(np.diff(np.concatenate([[0.0], angle]))) <= 0.5e-3 + 1e-15
     assert angle.max() == pytest.approx(0.008)
     np.testing.assert_allclose(np.diff(angle[1:16]), 0.5e-3, rtol=1e-9)   # a rate-limited ramp to the stop
+
+
+def test_the_discretisation_is_memoised(monkeypatch):
+    """Each matrix exponential is a BLAS call; every chunk of a batch asks for the same one."""
+    import scipy.linalg
+
+    calls = []
+    expm = scipy.linalg.expm
+    monkeypatch.setattr(scipy.linalg, "expm", lambda m: calls.append(1) or expm(m))
+    st.discretisation.cache_clear()
+    first = st.discretisation(1e-3, 10.0, 0.7)
+    assert st.discretisation(1e-3, 10.0, 0.7) == first and len(calls) == 1
+    assert st.discretisation(5e-4, 10.0, 0.7) != first and len(calls) == 2
