@@ -298,20 +298,40 @@ def throughput(swd, quick):
     return peak
 
 
-def thread_ceiling(jobs, seconds=0.5):
+def thread_ceiling(jobs, seconds=0.5, throughput=False):
     """The machine's ceiling for ``jobs`` threads: a trivial compute-bound ``nogil`` numba loop on
-    one thread and the same loop on ``jobs`` threads at once, in this run: ``jobs x t_one / t_all``."""
+    one thread and the same loop on ``jobs`` threads at once, in this run: ``jobs x t_one / t_all``.
+
+    The loop is one chain of dependent multiply-adds (bound by their latency: it leaves most of a
+    core's execution units idle), or with ``throughput`` eight independent chains (bound by the
+    units' throughput, as the simulation's code is, about 2.8 instructions a cycle): on a VM whose
+    vCPUs share a physical core or its caches with other work the second scales worse."""
     import threading
 
     from numba import njit
 
-    @njit(nogil=True, cache=False)
-    def spin(n):
-        x, s = 1.0, 0.0
-        for _ in range(n):
-            x = x * 1.0000001 + 1e-9
-            s += x
-        return s
+    if throughput:
+        @njit(nogil=True, cache=False)
+        def spin(n):
+            a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 1.0
+            for _ in range(n // 4):
+                a0 = a0 * 1.0000001 + 1e-9
+                a1 = a1 * 1.0000002 + 1e-9
+                a2 = a2 * 1.0000003 + 1e-9
+                a3 = a3 * 1.0000004 + 1e-9
+                a4 = a4 * 1.0000005 + 1e-9
+                a5 = a5 * 1.0000006 + 1e-9
+                a6 = a6 * 1.0000007 + 1e-9
+                a7 = a7 * 1.0000008 + 1e-9
+            return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
+    else:
+        @njit(nogil=True, cache=False)
+        def spin(n):
+            x, s = 1.0, 0.0
+            for _ in range(n):
+                x = x * 1.0000001 + 1e-9
+                s += x
+            return s
 
     spin(10)
     t0 = time.perf_counter()
@@ -352,21 +372,26 @@ def threads_vs_one_core(swd, quick, n=None):
     rows = []
     try:
         local.simulate_many([task])
-        for _ in range(turns):      # ceiling, one core, the threads: in turns, so the load hits all alike
+        for _ in range(turns):      # ceilings, one core, the threads: in turns, so the load hits all alike
             ceiling = thread_ceiling(jobs, 0.1 if quick else 0.5)
+            wide = thread_ceiling(jobs, 0.1 if quick else 0.5, throughput=True)
             one = _wall_cpu(lambda: SerialExecutor().simulate_many([task]))
             many = _wall_cpu(lambda: local.simulate_many([task]))
-            rows.append((ceiling, one, many))
+            rows.append((ceiling, one, many, wide))
     finally:
         local.close()
     ceiling = float(np.median([r[0] for r in rows]))
+    wide = float(np.median([r[3] for r in rows]))
     (one, one_cpu), (many, many_cpu) = (tuple(np.median([r[k] for r in rows], axis=0)) for k in (1, 2))
     print(f"the same {n} runs on one core {one:7.3f} s (CPU {one_cpu:.3f} s), on {jobs} threads (the CLI's local "
           f"executor) {many:7.3f} s (CPU {many_cpu:.3f} s): {one / many:4.2f}x")
     share = float(np.median([r[1][0] / r[2][0] / r[0] for r in rows]))
+    share_wide = float(np.median([r[1][0] / r[2][0] / r[3] for r in rows]))
     print(f"the machine's {jobs}-thread ceiling (a nogil numba loop, same turns) {ceiling:4.2f}x: the executor gives "
           f"{100 * share:3.0f} % of it (median of {turns} turns' shares; load "
           f"{' '.join(open('/proc/loadavg').read().split()[:3]) if os.path.exists('/proc/loadavg') else '?'})")
+    print(f"the same ceiling for a throughput-bound loop (eight independent chains, same turns) {wide:4.2f}x: the "
+          f"executor gives {100 * share_wide:3.0f} % of it")
 
 
 def scaling(swd, quick, peak):
