@@ -314,7 +314,7 @@ def thread_ceiling(jobs, seconds=0.5, throughput=False):
         @njit(nogil=True, cache=False)
         def spin(n):
             a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 1.0
-            for _ in range(n // 4):
+            for _ in range(n):
                 a0 = a0 * 1.0000001 + 1e-9
                 a1 = a1 * 1.0000002 + 1e-9
                 a2 = a2 * 1.0000003 + 1e-9
@@ -717,16 +717,15 @@ def phases(quick, trees, pairs=1):
         _header(f"Phases of `run {config.relative_to(REPO)}`{'' if render else ' --no-report'} in a fresh process "
                 f"(wall s; warm numba cache{f'; median of {pairs} alternating repeats' if pairs > 1 else ''})")
         runs = [[] for _ in trees]                # per tree (a tree may be given twice: an A/A check)
-        floors = []                               # the first tree's import floor, in the same turns
+        floors, modules = [], []                  # the first tree's import floor, in the same turns
         for _ in range(max(1, pairs)):
             for i, t in enumerate(trees):
-                runs[i].append(phase_breakdown(Path(t) / config.relative_to(REPO), t, render))   # None: failed
-            if runs[0][-1] is not None and runs[0][-1]["third-party modules"]:
-                floors.append(import_floor(runs[0][-1]["third-party modules"]))
-        for rs in runs:
-            for r in rs:
-                if r is not None:
-                    modules = r.pop("third-party modules")
+                run = phase_breakdown(Path(t) / config.relative_to(REPO), t, render)     # None: failed
+                names = run.pop("third-party modules") if run is not None else []
+                if i == 0 and names:
+                    modules = names
+                    floors.append(import_floor(names))
+                runs[i].append(run)
         cols = [(str(t), [r for r in rs if r is not None], rs) for t, rs in zip(trees, runs)]
         cols = [(t, {k: float(np.median([r[k] for r in ok])) for k in ok[0]}, rs) for t, ok, rs in cols if ok]
         if not cols:

@@ -22,8 +22,8 @@ the config's step dt and at dt/2 and dt/4, and writes:
 * the thesis's discontinuous law (``sliding_law: thesis``, sgn) on every shipped setting: its
   changes at dt/2 and its chatter;
 * the AFS loop's reaction at the steering reversal of the 270 deg counter-clockwise run on each chain:
-  how long after the yaw-rate error passes 1 deg/s the AFS's counter-steer passes half its authority,
-  the yaw acceleration then, and the largest yaw-rate error.
+  how long after the oversteer |r| - |r_des| passes 1 deg/s the AFS's counter-steer passes half its
+  authority, the yaw acceleration then, and the largest oversteer.
 
 The page says the commit and the machine load it was measured at. Nothing here is tuned.
 """
@@ -71,6 +71,11 @@ DLC_RMSE_PCT, DLC_RMSE_ABS, DLC_BETA_PCT = 1.0, 0.01, 1.0
 def _finite_max(values):
     values = [float(v) for v in values if v is not None and np.isfinite(v)]
     return max(values) if values else float("nan")
+
+
+def _worst_chatter(rows) -> float:
+    """The largest chatter share, AFS command or yaw moment, over ``rows``."""
+    return _finite_max([r.get("chatter_afs_share") for r in rows] + [r.get("chatter_yaw_moment_share") for r in rows])
 
 
 def runs_at(config: str, dt_factor: float, a_deg: float, extra=()):
@@ -139,10 +144,8 @@ def setting_figures(config: str) -> dict:
         out["swd"][series] = [changes(rows[k], rows[k + 1]) for k in range(len(LEVELS) - 1)]
     out["dlc"] = [dlc_changes(levels[k][1], levels[k + 1][1]) for k in range(len(LEVELS) - 1)]
     swd0, dlc0 = levels[0]
-    out["chatter_swd"] = _finite_max([r.get("chatter_afs_share") for r in swd0]
-                                     + [r.get("chatter_yaw_moment_share") for r in swd0])
-    out["chatter_dlc"] = _finite_max([r.get("chatter_afs_share") for r in dlc0]
-                                     + [r.get("chatter_yaw_moment_share") for r in dlc0])
+    out["chatter_swd"] = _worst_chatter(swd0)
+    out["chatter_dlc"] = _worst_chatter(dlc0)
     out["passed"] = sum(bool(r["passed"]) for r in swd0), len(swd0)
     return out
 
@@ -288,10 +291,8 @@ def thesis_law_figures(figures: dict) -> dict:
         levels = [runs_at(config, f, figures[name]["a_deg"], THESIS_LAW) for f in LEVELS[:2]]
         swd0, dlc0 = levels[0]
         out[name] = {"swd": changes(levels[0][0], levels[1][0]), "dlc": dlc_changes(levels[0][1], levels[1][1]),
-                     "chatter_swd": _finite_max([r.get("chatter_afs_share") for r in swd0]
-                                                + [r.get("chatter_yaw_moment_share") for r in swd0]),
-                     "chatter_dlc": _finite_max([r.get("chatter_afs_share") for r in dlc0]
-                                                + [r.get("chatter_yaw_moment_share") for r in dlc0])}
+                     "chatter_swd": _worst_chatter(swd0),
+                     "chatter_dlc": _worst_chatter(dlc0)}
     return out
 
 
@@ -328,8 +329,7 @@ def attribution_figures(a_deg: float) -> list:
                                                     "procedures.swd.directions=[ccw]"]).config
         _, swd, _ = run_swd(context_from_config(cfg), cfg.procedures.swd, a_deg, cfg.simulation.spin_heading_deg)
         rows.append((setting, change, _finite_max(r.get("window_ratio_to_bound") for r in swd),
-                     _finite_max([r.get("chatter_afs_share") for r in swd] + [r.get("chatter_yaw_moment_share")
-                                                                             for r in swd])))
+                     _worst_chatter(swd)))
     return rows
 
 
@@ -379,7 +379,7 @@ def loop_lag_figures(a_deg: float, amplitude_deg: float = 270.0) -> list:
             lag_ms = float(1000.0 * (t[acted[0]] - t[i0])) if len(acted) else None
             lobes.append((name, lag_ms, float(abs(yaw_acc[i0])), worst))
         rows.append({"setting": setting, "chain": chain, "window_ratio": swd[0]["window_ratio_to_bound"],
-                     "half_authority_deg": half, "lobes": lobes})
+                     "lobes": lobes})
     return rows
 
 
